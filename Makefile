@@ -1,0 +1,23 @@
+# The two commands of the README: `make demo` (the main job) and `make test` (the suite).
+# Each does its own set-up (scripts/setup.sh): libusb for open3d, a virtual environment,
+# the package and its test tools.
+VENV ?= .venv
+OUT ?= runs/demo
+
+.PHONY: demo test setup lint clean
+
+setup:
+	@bash scripts/setup.sh $(VENV)
+
+demo: setup
+	$(VENV)/bin/graspsense demo --out $(OUT)
+
+test: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/python -m pytest -q
+
+lint: setup
+	$(VENV)/bin/ruff check .
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache .ruff_cache

@@ -1,0 +1,416 @@
+"""Planar grasp behaviours: Contact Geometry (with subtasks) and Pregrasp (DESIGN.md 7).
+
+Every behaviour controls one descriptor with one subset of the degrees of freedom, using
+the first-order model of how the summed error vector ``S = sum_k e_k`` changes:
+
+    |S(x + dx)|^2 ~ |S - dx P dW/dx|^2,  dx_opt = <P dW/dx, S> / |P dW/dx|^2,
+
+``P`` the projection on the task subspace and ``W`` the summed generator wrenches of the
+grasp. Steps are bounded by a per-DOF trust radius that grows on success and halves when
+a step does not lower ``|S|^2`` (a step across a discontinuity of an exact polygon model
+can overshoot).
+
+*Contact Geometry* moves one contact along the surface (``x = u``); which one is the
+nested-optimality rule: ``steepest`` (largest ``|<S, P dW_j/du>|``) or ``least``
+(least registered: the contact whose own generators leave the largest squared task
+error). *Subtasks* make the rule see a symmetric axis that no contact spans: on a
+deficient axis ``t_i`` each contact gets one side, ``(alpha_i+, 0)`` or ``(0, alpha_i-)``,
+and is driven by the uncovered part of that side only.
+
+*Pregrasp* moves the hand frame ``(x, y, phi)`` one DOF at a time, the fingers closing
+along fixed approach directions in the hand frame so that the contacts ride with it, and
+picks the DOF with the largest predicted reduction ``<P dW/dx, S>^2 / |P dW/dx|^2``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from modeling.tolerances import GAIN_TOL, STEP_TOL
+
+from .problem import PlanarProblem
+from .tasks import Task
+from .wrench import task_errors
+
+__all__ = [
+    "CGResult",
+    "contact_geometry",
+    "migration_field",
+    "assign_subtasks",
+    "Subtask",
+    "PlanarHand",
+    "PregraspResult",
+    "pregrasp",
+    "SELECTION_RULES",
+]
+
+SELECTION_RULES = ("steepest", "least")
+
+
+def _summed_errors(task: Task, gens: np.ndarray, subtasks: dict | None) -> np.ndarray:
+    """Per-contact summed error vectors S_j, shape (n, D).
+
+    Parameters
+    ----------
+    gens : ndarray, shape (n, G, D)
+        Generator wrenches of every contact.
+    subtasks : dict, optional
+        Deficient axis index -> :class:`Subtask`.
+
+    Without subtasks every contact sees the same ``S = sum_k e_k``. On a deficient axis
+    with a subtask, contact j sees instead the uncovered part of its own one-sided
+    subtask: ``max(0, target_j - <w_j, t_i>)`` for the ``+`` side and
+    ``min(0, target_j - <w_j, t_i>)`` for the ``-`` side.
+    """
+    n = gens.shape[0]
+    ep, em = task_errors(gens.reshape(-1, gens.shape[2]), task)
+    coef = np.tile(ep + em, (n, 1))  # (n, N)
+    if subtasks:
+        for i, sub in subtasks.items():
+            own = gens.sum(axis=1) @ task.directions[i]  # (n,)
+            gap = sub.targets - own
+            coef[:, i] = np.where(sub.signs > 0, np.clip(gap, 0, None), np.clip(gap, None, 0))
+    return coef @ task.directions
+
+
+@dataclass(frozen=True)
+class Subtask:
+    """One-sided subtasks on one deficient axis.
+
+    Attributes
+    ----------
+    signs : ndarray, shape (n,)
+        +1 for contacts given ``(alpha+, 0)``, -1 for ``(0, alpha-)``.
+    targets : ndarray, shape (n,)
+        Each contact's own share of its side's magnitude, with a margin, along ``t_i``.
+    """
+
+    signs: np.ndarray
+    targets: np.ndarray
+
+
+def _drives(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks):
+    """Proposed steps (n,), drives <S_j, P dW_j> (n,) and S (n, D) for every contact."""
+    gens = model.wrench(us)
+    s = _summed_errors(task, gens, subtasks)
+    dw = task.project(model.dwrench(us).sum(axis=1))  # (n, D)
+    denom = np.einsum("ij,ij->i", dw, dw)
+    drive = np.einsum("ij,ij->i", dw, s)
+    tiny = 1e-18
+    step = np.where(denom > tiny, drive / np.maximum(denom, tiny), 0.0)
+    return step, drive, s
+
+
+def _own_error2(problem: PlanarProblem, model, us, task: Task) -> np.ndarray:
+    gens = model.wrench(us)  # (n, G, D)
+    out = np.empty(len(us))
+    for j in range(len(us)):
+        ep, em = task_errors(gens[j], task)
+        out[j] = ep @ ep + em @ em
+    return out
+
+
+@dataclass
+class CGResult:
+    """Outcome of one Contact Geometry run.
+
+    Attributes
+    ----------
+    us : ndarray, shape (n,)
+        Final surface coordinates.
+    steps : int
+        Accepted steps.
+    converged : bool
+        Every proposed step fell below tolerance (or its trust radius vanished).
+    stopped : bool
+        The ``stop`` callback ended the run (e.g. the goal was reached).
+    constraint_hits : int
+        Steps cut short by an inaccessible arc or a contact range.
+    path : list of (int, float)
+        ``(contact, u)`` after each accepted step, for plotting migration paths.
+    """
+
+    us: np.ndarray
+    steps: int
+    converged: bool
+    stopped: bool
+    constraint_hits: int
+    path: list = field(default_factory=list)
+
+
+def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None = None,
+                     rule: str = "steepest", subtasks=None, max_steps: int = 2000,
+                     max_step: float | None = None, stop=None,
+                     step_tol: float = STEP_TOL, gain_tol: float = GAIN_TOL) -> CGResult:
+    """Run Contact Geometry until the proposed steps vanish.
+
+    Parameters
+    ----------
+    problem : PlanarProblem
+    us : array_like, shape (n,)
+        Starting surface coordinates.
+    model : force model, optional
+        The model the behaviour descends (default: the problem's).
+    task : Task, optional
+        Default: the problem's task.
+    rule : {"steepest", "least"}
+        Nested-optimality contact selection.
+    subtasks : dict, optional
+        Deficient axis index -> per-contact signs (n,), see :func:`assign_subtasks`.
+    max_steps : int
+        Bound on proposed steps (accepted or rejected).
+    max_step : float, optional
+        Largest move per step in arc length (default ``L / 16``).
+    stop : callable(us) -> bool, optional
+        Checked after each accepted step; True ends the run.
+    step_tol : float
+        Converged when every proposed step is below ``step_tol * L`` ...
+    gain_tol : float
+        ... or predicts a reduction of ``|S|^2`` below ``gain_tol`` (the first-order
+        model's ``<P dW, S>^2 / |P dW|^2``).
+    """
+    if rule not in SELECTION_RULES:
+        raise ValueError(f"unknown contact-selection rule '{rule}'; expected steepest or least")
+    model = problem.model() if model is None else model
+    task = problem.task if task is None else task
+    us = np.array(us, dtype=np.float64)
+    n = len(us)
+    length = problem.length
+    max_step = length / 16 if max_step is None else max_step
+    tol = step_tol * length
+    trust = np.full(n, max_step)
+    steps = hits = 0
+    path: list = []
+    for _ in range(max_steps):
+        step, drive, s = _drives(problem, model, us, task, subtasks)
+        gain = drive * step
+        live = (np.abs(step) > tol) & (trust > tol) & (gain > gain_tol)
+        if not np.any(live):
+            return CGResult(us, steps, True, False, hits, path)
+        if rule == "steepest":
+            j = int(np.argmax(np.where(live, np.abs(drive), -np.inf)))
+        else:
+            own = _own_error2(problem, model, us, task)
+            j = int(np.argmax(np.where(live, own, -np.inf)))
+        du = float(np.clip(step[j], -trust[j], trust[j]))
+        u_new, hit = problem.constraints.move(us[j], du, j)
+        if hit and np.isclose(np.mod(u_new - us[j] + length / 2, length), length / 2,
+                              atol=tol):
+            trust[j] = 0.0  # pressed against a constraint: this contact is done
+            hits += 1
+            continue
+        trial = us.copy()
+        trial[j] = u_new
+        before = float(s[j] @ s[j])
+        after_s = _summed_errors(task, model.wrench(trial), subtasks)[j]
+        if float(after_s @ after_s) <= before + 1e-15:
+            us = trial
+            steps += 1
+            hits += int(hit)
+            trust[j] = min(max_step, trust[j] * 1.5)
+            path.append((j, float(u_new)))
+            if stop is not None and stop(us):
+                return CGResult(us, steps, False, True, hits, path)
+        else:
+            trust[j] *= 0.5
+    return CGResult(us, steps, False, False, hits, path)
+
+
+def migration_field(problem: PlanarProblem, fixed: float, u, model=None,
+                    task: Task | None = None) -> np.ndarray:
+    """The migration rule ``du(u)`` of a second contact with one contact fixed.
+
+    Parameters
+    ----------
+    fixed : float
+        Surface coordinate of the fixed contact.
+    u : ndarray, shape (m,)
+        Positions of the moving contact.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        ``<P dw/du, S> / |P dw/du|^2`` at each position (0 where the derivative vanishes).
+    """
+    model = problem.model() if model is None else model
+    task = problem.task if task is None else task
+    u = np.atleast_1d(np.asarray(u, dtype=np.float64))
+    w_fixed = model.wrench([fixed])[0]  # (G, D)
+    w = model.wrench(u)  # (m, G, D)
+    # S = sum_i (alpha_i+ + alpha_i-) t_i - P(sum of all generators), per position
+    base = (task.alpha_plus + task.alpha_minus) @ task.directions
+    # extents are sums of clipped projections, so compute them per position:
+    proj_fixed = w_fixed @ task.directions.T  # (G, N)
+    proj = w @ task.directions.T  # (m, G, N)
+    bp = np.clip(proj_fixed, 0, None).sum(0) + np.clip(proj, 0, None).sum(1)
+    bm = np.clip(proj_fixed, None, 0).sum(0) + np.clip(proj, None, 0).sum(1)
+    s = base - (bp + bm) @ task.directions  # (m, D)
+    dw = task.project(model.dwrench(u).sum(axis=1))
+    denom = np.einsum("ij,ij->i", dw, dw)
+    drive = np.einsum("ij,ij->i", dw, s)
+    return np.where(denom > 1e-18, drive / np.maximum(denom, 1e-18), 0.0)
+
+
+def assign_subtasks(problem: PlanarProblem, us, task: Task | None = None,
+                    margin: float = 0.1) -> dict:
+    """One-sided subtasks for every deficient (uncovered) symmetric task axis.
+
+    The contacts pushing furthest along ``t_i`` (the upper half by projection) take the
+    ``+`` side, the rest the ``-`` side; when no contact pushes along ``t_i`` yet they are
+    dealt alternately in surface order (which makes a pinwheel on a regular polygon).
+    Each contact's target is its side's magnitude shared equally within the side, times
+    ``1 + margin``.
+
+    Returns
+    -------
+    dict
+        axis index -> :class:`Subtask`; empty when no symmetric axis is deficient.
+    """
+    task = problem.task if task is None else task
+    us = np.asarray(us, dtype=np.float64)
+    n = len(us)
+    gens = problem.exact.wrench(us)  # (n, G, D)
+    ep, em = task_errors(gens.reshape(-1, gens.shape[2]), task)
+    out = {}
+    if n < 2:
+        return out
+    order = np.argsort(us)
+    for i in range(task.n):
+        if ep[i] <= 1e-9 and em[i] >= -1e-9:
+            continue
+        if task.alpha_plus[i] == 0 or task.alpha_minus[i] == 0:
+            continue  # one-sided already: the plain rule has drive there
+        p = gens.sum(axis=1) @ task.directions[i]
+        # alternate in surface order where no contact pushes yet (a pinwheel), else
+        # split at the median projection: the upper half takes the + side
+        alternate = np.empty(n)
+        alternate[order] = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+        key = alternate if np.all(np.abs(p) < 1e-9) else p + 1e-12 * alternate
+        signs = -np.ones(n)
+        signs[np.argsort(-key)[: (n + 1) // 2]] = 1.0
+        n_plus = int(np.sum(signs > 0))
+        targets = np.where(signs > 0, task.alpha_plus[i] / n_plus,
+                           task.alpha_minus[i] / (n - n_plus)) * (1.0 + margin)
+        out[i] = Subtask(signs, targets)
+    return out
+
+
+@dataclass(frozen=True)
+class PlanarHand:
+    """A planar hand: fingers close along fixed approach directions in the hand frame.
+
+    Finger k starts at ``R (cos psi_k, sin psi_k)`` in the hand frame, ``psi_k = 2 pi k / n``,
+    and closes toward the hand origin; its contact is where that ray first meets the object.
+
+    Attributes
+    ----------
+    n_fingers : int
+    reach : float
+        Radius R of the finger bases, in contour units (must clear the object).
+    """
+
+    n_fingers: int
+    reach: float
+
+    def rays(self, pose) -> tuple[np.ndarray, np.ndarray]:
+        """Ray origins and directions in the object frame for hand pose ``(x, y, phi)``.
+
+        Returns
+        -------
+        origins, directions : ndarray, shape (n_fingers, 2)
+        """
+        x, y, phi = pose
+        psi = 2 * np.pi * np.arange(self.n_fingers) / self.n_fingers + phi
+        radial = np.stack([np.cos(psi), np.sin(psi)], 1)
+        return np.array([x, y]) + self.reach * radial, -radial
+
+    def contacts(self, problem: PlanarProblem, pose) -> np.ndarray | None:
+        """Surface coordinates where the fingers land, or None when a finger misses."""
+        o, d = self.rays(pose)
+        out = []
+        for oi, di in zip(o, d, strict=True):
+            u = problem.contour.ray_hit(oi, di)
+            if u is None:
+                return None
+            out.append(u)
+        return np.array(out)
+
+
+@dataclass
+class PregraspResult:
+    """Outcome of Pregrasp: hand pose ``(x, y, phi)``, contacts, steps, the pose trace."""
+
+    pose: np.ndarray
+    us: np.ndarray
+    steps: int
+    converged: bool
+    poses: list = field(default_factory=list)
+
+
+def pregrasp(problem: PlanarProblem, hand: PlanarHand, pose, model=None,
+             task: Task | None = None, max_steps: int = 300) -> PregraspResult:
+    """Move the hand frame one DOF at a time to lower ``|S|^2``.
+
+    Parameters
+    ----------
+    pose : array_like, shape (3,)
+        Starting hand pose ``(x, y, phi)`` in the object frame (contour units, radians).
+
+    Raises
+    ------
+    ValueError
+        If a finger misses the object at the starting pose.
+    """
+    model = problem.model() if model is None else model
+    task = problem.task if task is None else task
+    pose = np.array(pose, dtype=np.float64)
+    us = hand.contacts(problem, pose)
+    if us is None:
+        raise ValueError("a finger misses the object at the starting hand pose")
+    size = problem.moment_scale
+    max_move = np.array([0.1 * size, 0.1 * size, 0.1])
+    trust = max_move.copy()
+    fd = np.array([1e-5 * size, 1e-5 * size, 1e-5])
+    length = problem.length
+    poses = [pose.copy()]
+    steps = 0
+    for _ in range(max_steps):
+        gens = model.wrench(us)
+        s = _summed_errors(task, gens, None)[0]
+        dwu = task.project(model.dwrench(us).sum(axis=1))  # (n, D) per unit du
+        best = None
+        for d in range(3):
+            if trust[d] < 1e-9:
+                continue
+            plus, minus = pose.copy(), pose.copy()
+            plus[d] += fd[d]
+            minus[d] -= fd[d]
+            up, um = hand.contacts(problem, plus), hand.contacts(problem, minus)
+            if up is None or um is None:
+                continue
+            dudx = (np.mod(up - um + length / 2, length) - length / 2) / (2 * fd[d])
+            dwdx = dudx @ dwu  # (D,)
+            den = float(dwdx @ dwdx)
+            if den < 1e-18:
+                continue
+            gain = float(dwdx @ s) ** 2 / den
+            if best is None or gain > best[0]:
+                best = (gain, d, float(dwdx @ s) / den)
+        if best is None or best[0] < 1e-14:
+            return PregraspResult(pose, us, steps, True, poses)
+        _, d, dx = best
+        trial = pose.copy()
+        trial[d] += float(np.clip(dx, -trust[d], trust[d]))
+        ut = hand.contacts(problem, trial)
+        if ut is not None:
+            st = _summed_errors(task, model.wrench(ut), None)[0]
+            if float(st @ st) < float(s @ s):
+                pose, us = trial, ut
+                steps += 1
+                trust[d] = min(max_move[d], trust[d] * 1.5)
+                poses.append(pose.copy())
+                continue
+        trust[d] *= 0.5
+    return PregraspResult(pose, us, steps, False, poses)

@@ -1,0 +1,228 @@
+"""The planar grasp problem: shape, contact model, task, force model and constraints.
+
+:class:`PlanarProblem` bundles what every planar planner needs and answers the questions
+they ask: the generator wrenches of a set of contacts on the *behaviour's model* (exact or
+a truncated Fourier series) and the evaluation of a grasp on the *true geometry* (the
+exact diagram), which is how results are judged and compared.
+
+:class:`Constraints` holds surface accessibility (arcs marked inaccessible, as a support
+or a mating part makes them) and per-contact ranges (from the hand's kinematics), and
+moves a contact along the surface without entering a forbidden arc.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from modeling import ContactModel, Contour, ExactForceModel, build_force_model, max_harmonics
+
+from .tasks import Task
+from .wrench import GraspQuality, error_sum, evaluate_grasp, is_covered, sufficiency, task_errors
+
+__all__ = ["Constraints", "PlanarProblem", "parse_arcs"]
+
+
+def parse_arcs(text: str, length: float) -> list[tuple[float, float]]:
+    """Parse ``A:B,C:D`` into arcs of surface coordinate (counterclockwise from A to B).
+
+    Raises
+    ------
+    ValueError
+        A malformed pair, a non-number, or an empty arc.
+    """
+    arcs = []
+    for part in [p for p in text.split(",") if p.strip()]:
+        bits = part.split(":")
+        if len(bits) != 2:
+            raise ValueError(f"arc '{part}' must be written A:B")
+        try:
+            a, b = float(bits[0]), float(bits[1])
+        except ValueError as exc:
+            raise ValueError(f"arc '{part}' must be two numbers A:B") from exc
+        if not (np.isfinite(a) and np.isfinite(b)):
+            raise ValueError(f"arc '{part}' must be finite")
+        if np.isclose(np.mod(b - a, length), 0.0):
+            raise ValueError(f"arc '{part}' is empty or covers the whole contour")
+        arcs.append((float(np.mod(a, length)), float(np.mod(b, length))))
+    return arcs
+
+
+def _arc_contains(a: float, b: float, u: np.ndarray, length: float) -> np.ndarray:
+    """Open arc (a, b) counterclockwise: strictly inside."""
+    span = np.mod(b - a, length)
+    d = np.mod(u - a, length)
+    return (d > 0) & (d < span)
+
+
+@dataclass
+class Constraints:
+    """Where contacts may go.
+
+    Attributes
+    ----------
+    length : float
+        Contour length L.
+    inaccessible : list of (float, float)
+        Open arcs ``(a, b)`` (counterclockwise from a to b) no contact may enter.
+    ranges : list of (float, float) or None
+        Per contact, the closed arc ``[lo, hi]`` it must stay in (None: anywhere).
+    """
+
+    length: float
+    inaccessible: list[tuple[float, float]] = field(default_factory=list)
+    ranges: list[tuple[float, float]] | None = None
+
+    def forbidden_arcs(self, j: int) -> list[tuple[float, float]]:
+        arcs = list(self.inaccessible)
+        if self.ranges is not None:
+            lo, hi = self.ranges[j]
+            arcs.append((hi, lo))  # the complement of [lo, hi]
+        return arcs
+
+    def allowed(self, u, j: int) -> np.ndarray:
+        """Whether contact j may sit at each ``u``, (m,) bool."""
+        u = np.atleast_1d(np.asarray(u, dtype=np.float64))
+        ok = np.ones(u.shape, dtype=bool)
+        for a, b in self.forbidden_arcs(j):
+            ok &= ~_arc_contains(a, b, u, self.length)
+        return ok
+
+    def move(self, u: float, du: float, j: int) -> tuple[float, bool]:
+        """Move contact j from ``u`` by ``du`` along the surface, stopping at a forbidden arc.
+
+        Returns
+        -------
+        (float, bool)
+            The new coordinate (wrapped) and whether a constraint stopped the move.
+        """
+        limit = abs(du)
+        hit = False
+        for a, b in self.forbidden_arcs(j):
+            dist = np.mod(a - u, self.length) if du > 0 else np.mod(u - b, self.length)
+            if dist < limit:
+                limit, hit = dist, True
+        return float(np.mod(u + np.sign(du) * limit, self.length)), hit
+
+    def project(self, u: float, j: int) -> float:
+        """Nearest allowed coordinate to ``u`` for contact j."""
+        if self.allowed(u, j)[0]:
+            return float(u)
+        best, dbest = float(u), np.inf
+        for a, b in self.forbidden_arcs(j):
+            for edge in (a, b):
+                d = min(np.mod(edge - u, self.length), np.mod(u - edge, self.length))
+                if d < dbest and self.allowed(edge, j)[0]:
+                    best, dbest = edge, d
+        return float(best)
+
+    def sample(self, rng: np.random.Generator, j: int, tries: int = 1000) -> float:
+        """A uniformly random allowed coordinate for contact j."""
+        for _ in range(tries):
+            u = float(rng.uniform(0, self.length))
+            if self.allowed(u, j)[0]:
+                return u
+        raise ValueError(f"contact {j} has no accessible surface left")
+
+
+class PlanarProblem:
+    """A planar grasp problem.
+
+    Parameters
+    ----------
+    contour : Contour
+    contact : ContactModel
+    task : Task (D = 3)
+    samples : int
+        N, samples of the force diagram for the Fourier model.
+    harmonics : int or "exact"
+        Resolution of the behaviour's final model (default ``"exact"``: the graduated
+        schedule climbs 1, 2, 4, ..., ``(N-1)//2`` and ends on the exact diagram).
+    constraints : Constraints, optional
+    """
+
+    def __init__(self, contour: Contour, contact: ContactModel, task: Task, samples: int = 64,
+                 harmonics: int | str | None = None, constraints: Constraints | None = None):
+        if task.dim != 3:
+            raise ValueError(f"a planar problem needs a planar task (dimension 3), got {task.dim}")
+        self.contour = contour
+        self.contact = contact
+        self.task = task
+        self.exact = ExactForceModel(contour, contact, task.origin)
+        self.samples = int(samples)
+        self.k_full = max_harmonics(self.samples)
+        if harmonics is None:
+            harmonics = "exact"
+        if harmonics != "exact":
+            harmonics = int(harmonics)
+            if harmonics < 1 or harmonics > self.k_full:
+                raise ValueError(
+                    f"harmonics must be between 1 and {self.k_full} for {self.samples} samples "
+                    f"(or 'exact'), got {harmonics}"
+                )
+        self.harmonics = harmonics
+        self._series = build_force_model(self.exact, self.samples, self.k_full)
+        self.constraints = constraints or Constraints(contour.length)
+        self.moment_scale = contour.max_radius(self.exact.origin)
+        self.normal_weights = contact.normal_weights
+
+    @property
+    def length(self) -> float:
+        return self.contour.length
+
+    def model(self, harmonics: int | str | None = None):
+        """The behaviour's force model at a resolution (``exact`` or K harmonics)."""
+        k = self.harmonics if harmonics is None else harmonics
+        if k == "exact":
+            return self.exact
+        return self._series.truncated(int(k))
+
+    def schedule(self) -> list:
+        """Graduated-optimality schedule: 1, 2, 4, 8, ... below the final model, then it."""
+        final = self.harmonics
+        top = self.k_full if final == "exact" else final
+        out, k = [], 1
+        while k < top:
+            out.append(k)
+            k *= 2
+        out.append(top)
+        if final == "exact":
+            out.append("exact")
+        return out
+
+    # -- the true grasp -------------------------------------------------------------------
+    def generators(self, us) -> np.ndarray:
+        """True generator wrenches of contacts at ``us``, flattened (n*G, 3)."""
+        return self.exact.wrench(us).reshape(-1, 3)
+
+    def covered(self, us) -> bool:
+        ep, em = task_errors(self.generators(us), self.task)
+        return is_covered(ep, em)
+
+    def goal(self, us) -> bool:
+        """Covered and sufficient on the true geometry (the LP runs only when covered)."""
+        g = self.generators(us)
+        ep, em = task_errors(g, self.task)
+        return is_covered(ep, em) and sufficiency(g, self.task).sufficient
+
+    def sufficient(self, us) -> bool:
+        return sufficiency(self.generators(us), self.task).sufficient
+
+    def evaluate(self, us, task: Task | None = None, with_efficiency: bool = True) -> GraspQuality:
+        """Every quality measure of the grasp on the true geometry."""
+        t = self.task if task is None else task
+        w = np.tile(self.normal_weights, len(np.atleast_1d(us)))
+        return evaluate_grasp(self.generators(us), w, t, self.moment_scale, with_efficiency)
+
+    # -- the behaviour's view -------------------------------------------------------------
+    def objective(self, model, us, task: Task | None = None) -> float:
+        """``|sum of error vectors|^2`` on a model: what Contact Geometry descends."""
+        t = self.task if task is None else task
+        s = error_sum(model.wrench(us).reshape(-1, 3), t)
+        return float(s @ s)
+
+    def points(self, us) -> tuple[np.ndarray, np.ndarray]:
+        """Contact points (n, 2) and inward normals (n, 2)."""
+        g = self.contour.evaluate(us)
+        return g.points, g.normals
