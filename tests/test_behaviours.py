@@ -1,0 +1,126 @@
+"""planning.behaviours: Contact Geometry, its migration field, subtasks and Pregrasp."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from modeling import ContactModel, make_contour
+from planning import (
+    Constraints,
+    PlanarHand,
+    PlanarProblem,
+    assign_subtasks,
+    contact_geometry,
+    hypercube,
+    migration_field,
+    pregrasp,
+)
+
+
+def square_problem(harmonics="exact", kind="frictionless", constraints=None):
+    sq = make_contour("square")
+    return PlanarProblem(sq, ContactModel(kind), hypercube(), 64, harmonics, constraints)
+
+
+def test_one_harmonic_field_is_a_sine():
+    # With one harmonic, fx, fy of the moving contact are a cos(theta), a sin(theta) plus
+    # constants and mz is constant; with the fixed contact at theta = 0, W = (a + a cos,
+    # a sin, const) and the rule is <dw, -W> / |dw|^2 = (L / 2 pi) sin(theta): the same
+    # for any a. Zero at theta = pi with negative slope: one attractor, opposite.
+    p = square_problem(1)
+    u = np.linspace(0, 8, 33)
+    np.testing.assert_allclose(migration_field(p, 0.0, u), 8 / (2 * np.pi) * np.sin(
+        2 * np.pi * u / 8), atol=1e-12)
+
+
+def test_exact_field_points_at_the_edge_midpoints():
+    # Exact square, fixed contact at (1, 0): on the +y edge W = (-1, -1, -x) with
+    # x = 2 - u and dw/du = (0, 0, 1), so du = x = 2 - u: the edge midpoint u = 2 attracts.
+    p = square_problem()
+    u = np.array([1.25, 1.75, 2.5, 3.6, 4.4, 5.2, 6.8])
+    np.testing.assert_allclose(migration_field(p, 0.0, u),
+                               [0.75, 0.25, -0.5, 0.4, -0.4, 0.8, -0.8], atol=1e-12)
+
+
+def test_balanced_midpoints_have_no_drive():
+    # DESIGN.md's blind spot: frictionless contacts at every edge midpoint sum to zero,
+    # so the rule sees nothing to do although the grasp cannot resist mz.
+    p = square_problem()
+    r = contact_geometry(p, [0.0, 2.0, 4.0, 6.0])
+    assert r.converged and r.steps == 0
+    assert not p.sufficient(r.us)
+
+
+@pytest.mark.parametrize("k", [1, 2, 4, 8, 16, 31, "exact"])
+def test_contact_geometry_converges_on_every_model_without_raising_its_objective(k):
+    p = square_problem(k, "friction")
+    model = p.model()
+    start = np.array([0.7, 2.9, 5.3])
+    r = contact_geometry(p, start, model=model, max_steps=5000)
+    assert r.converged
+    assert p.objective(model, r.us) <= p.objective(model, start) + 1e-12
+
+
+def test_one_harmonic_second_contact_goes_opposite_the_fixed_one():
+    # the fixed contact is pinned with a zero-length range [0, 0]
+    cons = Constraints(8.0, [], ranges=[(0.0, 0.0), (0.0, 8.0 - 1e-12)])
+    p = square_problem(1, constraints=cons)
+    for u0 in (1.0, 2.5, 6.9):
+        r = contact_geometry(p, [0.0, u0])
+        assert r.us[0] == 0.0
+        assert r.us[1] == pytest.approx(4.0, abs=1e-3)
+
+
+def test_exact_model_second_contact_settles_on_an_edge_midpoint():
+    cons = Constraints(8.0, [], ranges=[(0.0, 0.0), (0.0, 8.0 - 1e-12)])
+    p = square_problem(constraints=cons)
+    for u0, mid in ((2.7, 2.0), (5.5, 6.0), (3.2, 4.0)):
+        r = contact_geometry(p, [0.0, u0])
+        assert r.us[1] == pytest.approx(mid, abs=1e-6)
+
+
+@given(st.lists(st.floats(0, 8, exclude_max=True), min_size=3, max_size=3),
+       st.sampled_from(["steepest", "least"]))
+def test_contacts_never_enter_inaccessible_surface(start, rule):
+    cons = Constraints(8.0, [(5.2, 6.8)])
+    p = square_problem(constraints=cons)
+    start = [cons.project(u, j) for j, u in enumerate(start)]
+    r = contact_geometry(p, start, rule=rule, max_steps=300)
+    assert all(cons.allowed(u, j)[0] for j, u in enumerate(r.us))
+    for j, u in r.path:
+        assert cons.allowed(u, j)[0]
+
+
+def test_subtasks_turn_the_blind_spot_into_a_pinwheel():
+    p = square_problem()
+    us = np.array([0.0, 2.0, 4.0, 6.0])
+    sub = assign_subtasks(p, us)
+    assert list(sub) == [2]  # only mz is deficient
+    np.testing.assert_allclose(sub[2].signs, [1, -1, 1, -1])  # alternate around the square
+    np.testing.assert_allclose(sub[2].targets, [0.55, -0.55, 0.55, -0.55])
+    r = contact_geometry(p, us, subtasks=sub)
+    assert p.goal(r.us)
+
+
+def test_unknown_rule():
+    with pytest.raises(ValueError, match="unknown contact-selection rule"):
+        contact_geometry(square_problem(), [0.0, 1.0], rule="random")
+
+
+def test_pregrasp_lowers_the_error_and_keeps_contacts_on_the_surface():
+    p = square_problem(1)
+    hand = PlanarHand(3, reach=4.0)
+    pose0 = np.array([0.3, -0.2, 0.4])
+    u0 = hand.contacts(p, pose0)
+    r = pregrasp(p, hand, pose0)
+    assert r.steps > 0
+    model = p.model()
+    assert p.objective(model, r.us) < p.objective(model, u0)
+    np.testing.assert_allclose(r.us, hand.contacts(p, r.pose))
+
+
+def test_pregrasp_rejects_a_pose_that_misses():
+    p = square_problem()
+    with pytest.raises(ValueError, match="misses"):
+        pregrasp(p, PlanarHand(3, reach=4.0), [10.0, 10.0, 0.0])
