@@ -15,7 +15,8 @@ nested-optimality rule: ``steepest`` (largest ``|<S, P dW_j/du>|``) or ``least``
 (least registered: the contact whose own generators leave the largest squared task
 error). *Subtasks* make the rule see a symmetric axis that no contact spans: on a
 deficient axis ``t_i`` each contact gets one side, ``(alpha_i+, 0)`` or ``(0, alpha_i-)``,
-and is driven by the uncovered part of that side only.
+and is driven by the uncovered part of that side only; a covered grasp of deficient rank
+gets the same along the direction its generators miss.
 
 *Pregrasp* moves the hand frame ``(x, y, phi)`` one DOF at a time, the fingers closing
 along fixed approach directions in the hand frame so that the contacts ride with it, and
@@ -49,44 +50,47 @@ __all__ = [
 SELECTION_RULES = ("steepest", "least")
 
 
-def _summed_errors(task: Task, gens: np.ndarray, subtasks: dict | None) -> np.ndarray:
+def _summed_errors(task: Task, gens: np.ndarray, subtasks: list | None) -> np.ndarray:
     """Per-contact summed error vectors S_j, shape (n, D).
 
     Parameters
     ----------
     gens : ndarray, shape (n, G, D)
         Generator wrenches of every contact.
-    subtasks : dict, optional
-        Deficient axis index -> :class:`Subtask`.
+    subtasks : list of Subtask, optional
 
-    Without subtasks every contact sees the same ``S = sum_k e_k``. On a deficient axis
-    with a subtask, contact j sees instead the uncovered part of its own one-sided
-    subtask: ``max(0, target_j - <w_j, t_i>)`` for the ``+`` side and
-    ``min(0, target_j - <w_j, t_i>)`` for the ``-`` side.
+    Without subtasks every contact sees the same ``S = sum_k e_k``. Along a subtask's
+    direction ``d`` contact j sees instead the uncovered part of its own one-sided
+    subtask: ``max(0, target_j - <w_j, d>)`` on the ``+`` side, ``min(0, ...)`` on the
+    ``-`` side; the rest of ``S`` is unchanged.
     """
     n = gens.shape[0]
     ep, em = task_errors(gens.reshape(-1, gens.shape[2]), task)
-    coef = np.tile(ep + em, (n, 1))  # (n, N)
-    if subtasks:
-        for i, sub in subtasks.items():
-            own = gens.sum(axis=1) @ task.directions[i]  # (n,)
-            gap = sub.targets - own
-            coef[:, i] = np.where(sub.signs > 0, np.clip(gap, 0, None), np.clip(gap, None, 0))
-    return coef @ task.directions
+    s = np.tile((ep + em) @ task.directions, (n, 1))  # (n, D)
+    for sub in subtasks or ():
+        d = sub.direction
+        gap = sub.targets - gens.sum(axis=1) @ d  # (n,)
+        own = np.where(sub.signs > 0, np.clip(gap, 0, None), np.clip(gap, None, 0))
+        s += (own - s @ d)[:, None] * d
+    return s
 
 
 @dataclass(frozen=True)
 class Subtask:
-    """One-sided subtasks on one deficient axis.
+    """One-sided subtasks along one direction the grasp does not yet span.
 
     Attributes
     ----------
+    direction : ndarray, shape (D,)
+        Unit direction in wrench space (a deficient task axis, or the direction a
+        rank-deficient grasp cannot push along).
     signs : ndarray, shape (n,)
-        +1 for contacts given ``(alpha+, 0)``, -1 for ``(0, alpha-)``.
+        +1 for contacts asked to push along ``direction``, -1 for those asked against it.
     targets : ndarray, shape (n,)
-        Each contact's own share of its side's magnitude, with a margin, along ``t_i``.
+        Each contact's own signed target for ``<w_j, direction>``.
     """
 
+    direction: np.ndarray
     signs: np.ndarray
     targets: np.ndarray
 
@@ -157,8 +161,8 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
         Default: the problem's task.
     rule : {"steepest", "least"}
         Nested-optimality contact selection.
-    subtasks : dict, optional
-        Deficient axis index -> per-contact signs (n,), see :func:`assign_subtasks`.
+    subtasks : list of Subtask, optional
+        One-sided subtasks, see :func:`assign_subtasks`.
     max_steps : int
         Bound on proposed steps (accepted or rejected).
     max_step : float, optional
@@ -253,47 +257,70 @@ def migration_field(problem: PlanarProblem, fixed: float, u, model=None,
     return np.where(denom > 1e-18, drive / np.maximum(denom, 1e-18), 0.0)
 
 
-def assign_subtasks(problem: PlanarProblem, us, task: Task | None = None,
-                    margin: float = 0.1) -> dict:
-    """One-sided subtasks for every deficient (uncovered) symmetric task axis.
+def _split(p: np.ndarray, us: np.ndarray) -> np.ndarray:
+    """+1 for the upper half of contacts by projection ``p``, -1 for the rest.
 
-    The contacts pushing furthest along ``t_i`` (the upper half by projection) take the
-    ``+`` side, the rest the ``-`` side; when no contact pushes along ``t_i`` yet they are
-    dealt alternately in surface order (which makes a pinwheel on a regular polygon).
-    Each contact's target is its side's magnitude shared equally within the side, times
-    ``1 + margin``.
+    Where no contact pushes along the direction yet, contacts are dealt alternately in
+    surface order (which makes a pinwheel on a regular polygon).
+    """
+    n = len(us)
+    alternate = np.empty(n)
+    alternate[np.argsort(us)] = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    key = alternate if np.all(np.abs(p) < 1e-9) else p + 1e-12 * alternate
+    signs = -np.ones(n)
+    signs[np.argsort(-key)[: (n + 1) // 2]] = 1.0
+    return signs
+
+
+def assign_subtasks(problem: PlanarProblem, us, task: Task | None = None,
+                    margin: float = 0.1) -> list:
+    """One-sided subtasks where the grasp falls short.
+
+    - Every uncovered symmetric task axis ``t_i`` gets one: the upper half of contacts by
+      projection take ``(alpha_i+, 0)``, the rest ``(0, alpha_i-)``, each side's magnitude
+      shared equally within it, times ``1 + margin``.
+    - When every axis is covered but the generators do not span the task subspace (say
+      opposite contacts on one line), the direction they cannot push along gets one, with
+      a quarter of the task's largest magnitude per side: enough to break the alignment.
 
     Returns
     -------
-    dict
-        axis index -> :class:`Subtask`; empty when no symmetric axis is deficient.
+    list of Subtask
+        Empty when nothing is deficient.
     """
     task = problem.task if task is None else task
     us = np.asarray(us, dtype=np.float64)
     n = len(us)
-    gens = problem.exact.wrench(us)  # (n, G, D)
-    ep, em = task_errors(gens.reshape(-1, gens.shape[2]), task)
-    out = {}
     if n < 2:
-        return out
-    order = np.argsort(us)
+        return []
+    gens = problem.exact.wrench(us)  # (n, G, D)
+    flat = gens.reshape(-1, gens.shape[2])
+    ep, em = task_errors(flat, task)
+    w = gens.sum(axis=1)  # (n, D)
+    out = []
     for i in range(task.n):
         if ep[i] <= 1e-9 and em[i] >= -1e-9:
             continue
         if task.alpha_plus[i] == 0 or task.alpha_minus[i] == 0:
             continue  # one-sided already: the plain rule has drive there
-        p = gens.sum(axis=1) @ task.directions[i]
-        # alternate in surface order where no contact pushes yet (a pinwheel), else
-        # split at the median projection: the upper half takes the + side
-        alternate = np.empty(n)
-        alternate[order] = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
-        key = alternate if np.all(np.abs(p) < 1e-9) else p + 1e-12 * alternate
-        signs = -np.ones(n)
-        signs[np.argsort(-key)[: (n + 1) // 2]] = 1.0
+        d = task.directions[i]
+        signs = _split(w @ d, us)
         n_plus = int(np.sum(signs > 0))
         targets = np.where(signs > 0, task.alpha_plus[i] / n_plus,
                            task.alpha_minus[i] / (n - n_plus)) * (1.0 + margin)
-        out[i] = Subtask(signs, targets)
+        out.append(Subtask(d, signs, targets))
+    if not out:
+        q = task.basis
+        a = q @ flat.T  # (r, M)
+        left, sv, _ = np.linalg.svd(a, full_matrices=True)
+        sv = np.r_[sv, np.zeros(left.shape[0] - len(sv))]
+        if sv[-1] < 1e-6 * max(1.0, sv[0]):
+            d = q.T @ left[:, -1]
+            signs = _split(w @ d, us)
+            n_plus = int(np.sum(signs > 0))
+            mag = 0.25 * float(np.max(np.abs(np.r_[task.alpha_plus, task.alpha_minus])))
+            targets = np.where(signs > 0, mag / n_plus, -mag / (n - n_plus))
+            out.append(Subtask(d, signs, targets))
     return out
 
 

@@ -266,6 +266,10 @@ class _Machine:
         if q.goal:
             self._record("GOAL_REACHED", "DONE", q)
             return
+        if self.best[2].goal:  # converged past a goal grasp: anytime, keep the goal
+            self.us = self.best[1].copy()
+            self._record("GOAL_REACHED", "DONE", self.best[2])
+            return
         subtasks = assign_subtasks(self.p, self.us)
         if subtasks and self.subtask_rounds < self.cfg.max_subtask_rounds:
             self._subtasks = subtasks

@@ -96,11 +96,26 @@ def test_subtasks_turn_the_blind_spot_into_a_pinwheel():
     p = square_problem()
     us = np.array([0.0, 2.0, 4.0, 6.0])
     sub = assign_subtasks(p, us)
-    assert list(sub) == [2]  # only mz is deficient
-    np.testing.assert_allclose(sub[2].signs, [1, -1, 1, -1])  # alternate around the square
-    np.testing.assert_allclose(sub[2].targets, [0.55, -0.55, 0.55, -0.55])
+    assert len(sub) == 1  # only mz is deficient
+    np.testing.assert_allclose(sub[0].direction, [0, 0, 1])
+    np.testing.assert_allclose(sub[0].signs, [1, -1, 1, -1])  # alternate around the square
+    np.testing.assert_allclose(sub[0].targets, [0.55, -0.55, 0.55, -0.55])
     r = contact_geometry(p, us, subtasks=sub)
     assert p.goal(r.us)
+
+
+def test_covered_but_aligned_grasp_gets_a_subtask_along_the_missing_direction():
+    # +x at y = 0.6 and -x at y = 0.6 share a line, as do +y and -y at x = -0.6: every axis
+    # is covered (|mz| = 0.6 + 0.6 each way) but the rank is 2
+    p = square_problem()
+    us = np.array([0.6, 2.6, 3.4, 5.4])
+    assert p.covered(us) and not p.sufficient(us)
+    sub = assign_subtasks(p, us)
+    assert len(sub) == 1
+    g = p.generators(us)
+    np.testing.assert_allclose(g @ sub[0].direction, 0, atol=1e-12)  # what none can push
+    r = contact_geometry(p, us, subtasks=sub)
+    assert p.sufficient(r.us)
 
 
 def test_unknown_rule():
