@@ -1,0 +1,150 @@
+"""planning.cli: every command end to end, JSON shapes, and one-line usage errors."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from planning.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_force_model_json_and_plot(capsys, tmp_path):
+    png = tmp_path / "fm.png"
+    code, out, _ = run(capsys, "force-model", "--shape", "square", "--samples", "64",
+                       "--harmonics", "4", "--json", "--plot", str(png))
+    assert code == 0
+    d = json.loads(out)
+    assert d["channels"] == ["fx", "fy", "mz"] and d["length"] == 8.0
+    assert len(d["A"]) == 5 and len(d["A"][0]) == 3 and d["harmonics"] == 4
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_force_model_table_for_friction(capsys):
+    code, out, _ = run(capsys, "force-model", "--shape", "ngon:5", "--contact", "friction",
+                       "--harmonics", "2")
+    assert code == 0 and "g1.mz" in out and out.count("\n") >= 4
+
+
+def test_policy_json_zeros(capsys, tmp_path):
+    code, out, _ = run(capsys, "policy", "--shape", "square", "--fixed", "0", "--harmonics",
+                       "1", "--json", "--plot", str(tmp_path / "p.png"))
+    assert code == 0
+    d = json.loads(out)
+    assert len(d["u"]) == len(d["du"]) == 512
+    stable = [z["u"] for z in d["zeros"] if z["kind"] == "stable"]
+    assert stable == [pytest.approx(4.0, abs=1e-6)]
+
+
+def test_plan_behaviours_and_astar(capsys, tmp_path):
+    code, out, _ = run(capsys, "plan", "--shape", "square", "--contacts", "3", "--contact",
+                       "friction", "--task", "hypercube", "--init", "0.3,3.1,5.9", "--json",
+                       "--plot", str(tmp_path / "plan.png"))
+    assert code == 0
+    d = json.loads(out)
+    for key in ("contacts", "points", "normals", "covered", "sufficient", "error2", "epsilon",
+                "steps", "time_s", "trace"):
+        assert key in d
+    assert d["covered"] and d["sufficient"] and len(d["points"]) == 3
+    code, out, _ = run(capsys, "plan", "--shape", "square", "--contacts", "3", "--contact",
+                       "friction", "--task", "hypercube", "--init", "0.3,3.1,5.9",
+                       "--method", "astar", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["method"] == "astar" and d["found"] and d["sufficient"]
+
+
+def test_plan_with_inaccessible_arcs_and_ranges(capsys):
+    code, out, _ = run(capsys, "plan", "--shape", "lshape", "--contacts", "4", "--task",
+                       "hypercube", "--inaccessible", "0:1.5", "--seed", "2", "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert all(not (0 < u < 1.5) for u in d["contacts"])
+    code, out, _ = run(capsys, "plan", "--shape", "square", "--contacts", "3", "--contact",
+                       "friction", "--task", "hypercube", "--ranges", "7:1,1:5,3:7", "--json")
+    assert code == 0
+
+
+def test_polygon_from_file(capsys, tmp_path):
+    f = tmp_path / "poly.json"
+    f.write_text(json.dumps({"vertices": [[0, 0], [0, 2], [3, 2], [3, 0]]}))  # clockwise
+    code, out, _ = run(capsys, "plan", "--shape", "polygon", "--vertices", str(f),
+                       "--contacts", "3", "--contact", "friction", "--task", "fx,fy",
+                       "--json")
+    assert code == 0 and json.loads(out)["sufficient"]
+
+
+def test_regrasp_sequence(capsys, tmp_path):
+    code, out, _ = run(capsys, "regrasp", "--shape", "square", "--contact", "friction",
+                       "--tasks", "hypercube;+mz", "--json", "--plot", str(tmp_path / "r.png"))
+    assert code == 0
+    d = json.loads(out)
+    assert len(d["stages"]) == 2 and all(s["sufficient"] for s in d["stages"])
+
+
+def test_demo_writes_figures_and_summary(capsys, tmp_path):
+    code, out, _ = run(capsys, "demo", "--out", str(tmp_path / "demo"))
+    assert code == 0 and "regrasp" in out
+    summary = json.loads((tmp_path / "demo" / "demo.json").read_text())
+    assert [s["task"] for s in summary["stages"]] == ["hypercube", "deemphasise-fx", "+mz"]
+    for f in summary["figures"]:
+        assert Path(f).read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize(
+    "argv, match",
+    [
+        (["plan", "--shape", "blob", "--contacts", "3", "--task", "hypercube"], "unknown shape"),
+        (["policy", "--shape", "square", "--fixed", "abc"], "invalid float value"),
+        (["plan", "--shape", "polygon", "--vertices", "/nonexistent.json", "--contacts", "3",
+          "--task", "hypercube"], "cannot read vertices file"),
+        (["plan", "--shape", "square", "--contacts", "3", "--task", "+qq"], "unknown task axis"),
+        (["plan", "--shape", "square", "--contacts", "3", "--task", "hypercube", "--init",
+          "1,2"], "--init gives 2 contacts"),
+        (["plan", "--shape", "square", "--contacts", "3", "--task", "hypercube", "--init",
+          "1,x,2"], "comma list of numbers"),
+        (["plan", "--shape", "square", "--contacts", "0", "--task", "hypercube"],
+         "--contacts must be >= 1"),
+        (["plan", "--shape", "square", "--contacts", "2", "--task", "hypercube",
+          "--inaccessible", "1-2"], "must be written A:B"),
+        (["plan", "--shape", "square", "--contacts", "2", "--task", "hypercube",
+          "--ranges", "0:1"], "one LO:HI per contact"),
+        (["plan", "--shape", "square", "--contacts", "2", "--task", "hypercube",
+          "--harmonics", "many"], "--harmonics must be"),
+        (["force-model", "--shape", "square", "--samples", "8", "--harmonics", "6"],
+         "need at least 13 samples"),
+        (["force-model", "--shape", "square", "--plot", "out.jpg"], "must name a .png"),
+        (["force-model", "--shape", "square", "--vertices", "x.json"], "goes with --shape polygon"),
+        (["bench", "nothing"], "unknown benchmark"),
+        (["regrasp", "--shape", "square", "--tasks", ";"], "at least one task"),
+    ],
+)
+def test_usage_errors_are_one_line_with_exit_code_2(capsys, argv, match):
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own errors leave through SystemExit
+        code = exc.code
+    _, err = capsys.readouterr()
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert code == 2
+    assert len(lines) == 1 and lines[0].startswith("graspsense: error:") and match in lines[0]
+
+
+def test_console_script_exit_code(tmp_path):
+    exe = Path(sys.executable).with_name("graspsense")
+    if not exe.exists():
+        pytest.skip("console script not installed in this environment")
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    ok = subprocess.run([str(exe), "force-model", "--shape", "triangle", "--json"],
+                        capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert ok.returncode == 0 and json.loads(ok.stdout)["shape"] == "triangle"
+    bad = subprocess.run([str(exe), "force-model", "--shape", "blob"], capture_output=True,
+                         text=True, env=env, cwd=tmp_path)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1
