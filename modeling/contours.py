@@ -141,23 +141,42 @@ class Contour:
         float or None
             ``u`` of the nearest hit at positive ray parameter, ``None`` on a miss.
         """
-        o = np.asarray(origin, dtype=np.float64)
-        d = np.asarray(direction, dtype=np.float64)
-        poly = self._ray_polyline()
-        a = poly
-        b = np.roll(poly, -1, axis=0)
-        e = b - a
-        denom = d[0] * e[:, 1] - d[1] * e[:, 0]
+        u = self.ray_hits(np.asarray(origin, dtype=np.float64)[None, :],
+                          np.asarray(direction, dtype=np.float64)[None, :])[0]
+        return None if np.isnan(u) else float(u)
+
+    def ray_hits(self, origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
+        """First crossings of many rays at once.
+
+        Parameters
+        ----------
+        origins, directions : ndarray, shape (k, 2)
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            ``u`` of each ray's nearest hit at positive parameter, NaN on a miss.
+        """
+        o = np.asarray(origins, dtype=np.float64)
+        d = np.asarray(directions, dtype=np.float64)
+        if o.ndim != 2 or o.shape[1] != 2 or d.shape != o.shape:
+            raise ValueError(f"ray origins and directions must be (k, 2), got {o.shape}, {d.shape}")
+        a = self._ray_polyline()  # (E, 2)
+        e = np.roll(a, -1, axis=0) - a
+        denom = d[:, 0:1] * e[None, :, 1] - d[:, 1:2] * e[None, :, 0]  # (k, E)
+        ao = a[None, :, :] - o[:, None, :]  # (k, E, 2)
         ok = np.abs(denom) > 1e-15
-        ao = a - o
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t_ray = (ao[:, 0] * e[:, 1] - ao[:, 1] * e[:, 0]) / denom
-            s_seg = (ao[:, 0] * d[1] - ao[:, 1] * d[0]) / denom
+        safe = np.where(ok, denom, 1.0)
+        t_ray = (ao[..., 0] * e[None, :, 1] - ao[..., 1] * e[None, :, 0]) / safe
+        s_seg = (ao[..., 0] * d[:, 1:2] - ao[..., 1] * d[:, 0:1]) / safe
         hit = ok & (t_ray > 1e-12) & (s_seg >= 0.0) & (s_seg < 1.0)
-        if not np.any(hit):
-            return None
-        i = int(np.flatnonzero(hit)[np.argmin(t_ray[hit])])
-        return self._polyline_u(i, float(s_seg[i]))
+        t_ray = np.where(hit, t_ray, np.inf)
+        i = np.argmin(t_ray, axis=1)
+        rows = np.arange(len(o))
+        out = np.full(len(o), np.nan)
+        for r in np.flatnonzero(np.isfinite(t_ray[rows, i])):
+            out[r] = self._polyline_u(int(i[r]), float(s_seg[r, i[r]]))
+        return out
 
     # Ray casting runs on a polyline; subclasses map a hit on segment i back to u.
     def _ray_polyline(self) -> np.ndarray:  # pragma: no cover - abstract
@@ -216,7 +235,7 @@ class PolygonContour(Contour):
 
     def _evaluate(self, u):
         idx, s = self._edge_index(u)
-        along = np.clip(s - self.cum[idx], 0.0, None)
+        along = np.maximum(s - self.cum[idx], 0.0)
         t = self.edge_tangents[idx]
         p = self.vertices[idx] + along[:, None] * t
         return p, self.edge_normals[idx], t, np.zeros(len(u))

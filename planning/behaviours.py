@@ -66,11 +66,11 @@ def _summed_errors(task: Task, gens: np.ndarray, subtasks: list | None) -> np.nd
     """
     n = gens.shape[0]
     ep, em = task_errors(gens.reshape(-1, gens.shape[2]), task)
-    s = np.tile((ep + em) @ task.directions, (n, 1))  # (n, D)
+    s = np.repeat(((ep + em) @ task.directions)[None, :], n, axis=0)  # (n, D)
     for sub in subtasks or ():
         d = sub.direction
         gap = sub.targets - gens.sum(axis=1) @ d  # (n,)
-        own = np.where(sub.signs > 0, np.clip(gap, 0, None), np.clip(gap, None, 0))
+        own = np.where(sub.signs > 0, np.maximum(gap, 0.0), np.minimum(gap, 0.0))
         s += (own - s @ d)[:, None] * d
     return s
 
@@ -198,7 +198,7 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
         else:
             own = _own_error2(problem, model, us, task)
             j = int(np.argmax(np.where(live, own, -np.inf)))
-        du = float(np.clip(step[j], -trust[j], trust[j]))
+        du = max(-trust[j], min(trust[j], float(step[j])))
         u_new, hit = problem.constraints.move(us[j], du, j)
         if hit and np.isclose(np.mod(u_new - us[j] + length / 2, length), length / 2,
                               atol=tol):
@@ -356,13 +356,8 @@ class PlanarHand:
     def contacts(self, problem: PlanarProblem, pose) -> np.ndarray | None:
         """Surface coordinates where the fingers land, or None when a finger misses."""
         o, d = self.rays(pose)
-        out = []
-        for oi, di in zip(o, d, strict=True):
-            u = problem.contour.ray_hit(oi, di)
-            if u is None:
-                return None
-            out.append(u)
-        return np.array(out)
+        us = problem.contour.ray_hits(o, d)
+        return None if np.any(np.isnan(us)) else us
 
 
 @dataclass
@@ -409,7 +404,7 @@ def pregrasp(problem: PlanarProblem, hand: PlanarHand, pose, model=None,
         dwu = task.project(model.dwrench(us).sum(axis=1))  # (n, D) per unit du
         best = None
         for d in range(3):
-            if trust[d] < 1e-9:
+            if trust[d] < 1e-4 * max_move[d]:
                 continue
             plus, minus = pose.copy(), pose.copy()
             plus[d] += fd[d]
@@ -425,7 +420,7 @@ def pregrasp(problem: PlanarProblem, hand: PlanarHand, pose, model=None,
             gain = float(dwdx @ s) ** 2 / den
             if best is None or gain > best[0]:
                 best = (gain, d, float(dwdx @ s) / den)
-        if best is None or best[0] < 1e-14:
+        if best is None or best[0] < 1e-10:
             return PregraspResult(pose, us, steps, True, poses)
         _, d, dx = best
         trial = pose.copy()

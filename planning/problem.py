@@ -179,16 +179,12 @@ class PlanarProblem:
         return self._series.truncated(int(k))
 
     def schedule(self) -> list:
-        """Graduated-optimality schedule: 1, 2, 4, 8, ... below the final model, then it."""
+        """Graduated-optimality schedule: 1, 2, 4, 8 (those below the final model), then
+        the final model itself (K or ``"exact"``), as DESIGN.md's "1, 2, 4, 8, full"."""
         final = self.harmonics
         top = self.k_full if final == "exact" else final
-        out, k = [], 1
-        while k < top:
-            out.append(k)
-            k *= 2
-        out.append(top)
-        if final == "exact":
-            out.append("exact")
+        out = [k for k in (1, 2, 4, 8) if k < top]
+        out.append(final)
         return out
 
     # -- the true grasp -------------------------------------------------------------------

@@ -10,7 +10,7 @@ state               behaviour
                     stage's harmonics; ``HARMONICS_RAISED`` moves to the next stage
 ``CHECK``           judge the grasp on the true geometry: covered and sufficient?
 ``SUBTASK``         one-sided subtasks on the deficient axes (the rule's blind spot)
-``RESTART``         a fresh, seeded start (bounded number of restarts)
+``RESTART``         a fresh, seeded random start (bounded number of restarts)
 ``DONE`` / ``FAILED`` terminal; FAILED still returns the best grasp seen (anytime)
 ==================  ===========================================================================
 

@@ -86,7 +86,7 @@ def _check_gens(gens, task: Task) -> np.ndarray:
 def extents(gens, task: Task) -> tuple[np.ndarray, np.ndarray]:
     """``beta+`` and ``beta-`` per task direction, each (N,)."""
     p = _check_gens(gens, task) @ task.directions.T  # (M, N)
-    return np.clip(p, 0, None).sum(0), np.clip(p, None, 0).sum(0)
+    return np.maximum(p, 0.0).sum(0), np.minimum(p, 0.0).sum(0)
 
 
 def task_errors(gens, task: Task) -> tuple[np.ndarray, np.ndarray]:

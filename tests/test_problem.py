@@ -69,9 +69,11 @@ def test_problem_validation_and_schedule():
     with pytest.raises(ValueError, match="between 1 and 31"):
         PlanarProblem(sq, ContactModel(), hypercube(), harmonics=32)
     p = PlanarProblem(sq, ContactModel(), hypercube())
-    assert p.schedule() == [1, 2, 4, 8, 16, 31, "exact"]
+    assert p.schedule() == [1, 2, 4, 8, "exact"]
     p8 = PlanarProblem(sq, ContactModel(), hypercube(), harmonics=8)
     assert p8.schedule() == [1, 2, 4, 8]
+    p3 = PlanarProblem(sq, ContactModel(), hypercube(), harmonics=3)
+    assert p3.schedule() == [1, 2, 3]
     assert p.moment_scale == pytest.approx(np.sqrt(2))
 
 

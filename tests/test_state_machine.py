@@ -94,8 +94,8 @@ def test_graduated_schedule_is_climbed_in_order():
     p = _problem("square", "friction")
     r = plan_grasp(p, PlannerConfig(n_contacts=3, stop_at_goal=False), init=[0.3, 3.1, 5.9])
     stages = [t["harmonics"] for t in r.trace if t["event"] == "HARMONICS_RAISED"]
-    assert stages[:6] == [1, 2, 4, 8, 16, 31]
-    assert r.trace[7]["harmonics"] == "exact"  # the last stage: the exact diagram
+    assert stages[:4] == [1, 2, 4, 8]
+    assert r.trace[5]["harmonics"] == "exact"  # the last stage: the exact diagram
     assert r.goal
 
 
