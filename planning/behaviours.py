@@ -95,11 +95,17 @@ class Subtask:
     targets: np.ndarray
 
 
-def _drives(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks):
-    """Proposed steps (n,), drives <S_j, P dW_j> (n,) and S (n, D) for every contact."""
-    gens = model.wrench(us)
+def _drives(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks,
+            gens=None, dws=None):
+    """Proposed steps (n,), drives <S_j, P dW_j> (n,) and S (n, D) for every contact.
+
+    ``gens`` and ``dws`` (n, G, D), the model's wrenches and derivatives at ``us``, are
+    evaluated when not given (Contact Geometry keeps them and updates one row a step).
+    """
+    gens = model.wrench(us) if gens is None else gens
+    dws = model.dwrench(us) if dws is None else dws
     s = _summed_errors(task, gens, subtasks)
-    dw = task.project(model.dwrench(us).sum(axis=1))  # (n, D)
+    dw = task.project(dws.sum(axis=1))  # (n, D)
     denom = np.einsum("ij,ij->i", dw, dw)
     drive = np.einsum("ij,ij->i", dw, s)
     tiny = 1e-18
@@ -107,10 +113,10 @@ def _drives(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks)
     return step, drive, s
 
 
-def _own_error2(problem: PlanarProblem, model, us, task: Task) -> np.ndarray:
-    gens = model.wrench(us)  # (n, G, D)
-    out = np.empty(len(us))
-    for j in range(len(us)):
+def _own_error2(gens: np.ndarray, task: Task) -> np.ndarray:
+    """Squared task error each contact's own generators leave, (n,); gens (n, G, D)."""
+    out = np.empty(gens.shape[0])
+    for j in range(gens.shape[0]):
         ep, em = task_errors(gens[j], task)
         out[j] = ep @ ep + em @ em
     return out
@@ -187,8 +193,10 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
     trust = np.full(n, max_step)
     steps = hits = 0
     path: list = []
+    gens = model.wrench(us)  # kept current: a step re-evaluates only the moved contact
+    dws = model.dwrench(us)
     for _ in range(max_steps):
-        step, drive, s = _drives(problem, model, us, task, subtasks)
+        step, drive, s = _drives(problem, model, us, task, subtasks, gens, dws)
         gain = drive * step
         live = (np.abs(step) > tol) & (trust > tol) & (gain > gain_tol)
         if not np.any(live):
@@ -196,7 +204,7 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
         if rule == "steepest":
             j = int(np.argmax(np.where(live, np.abs(drive), -np.inf)))
         else:
-            own = _own_error2(problem, model, us, task)
+            own = _own_error2(gens, task)
             j = int(np.argmax(np.where(live, own, -np.inf)))
         du = max(-trust[j], min(trust[j], float(step[j])))
         u_new, hit = problem.constraints.move(us[j], du, j)
@@ -208,9 +216,13 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
         trial = us.copy()
         trial[j] = u_new
         before = float(s[j] @ s[j])
-        after_s = _summed_errors(task, model.wrench(trial), subtasks)[j]
+        trial_gens = gens.copy()
+        trial_gens[j] = model.wrench([u_new])[0]
+        after_s = _summed_errors(task, trial_gens, subtasks)[j]
         if float(after_s @ after_s) <= before + 1e-15:
             us = trial
+            gens = trial_gens
+            dws[j] = model.dwrench([u_new])[0]
             steps += 1
             hits += int(hit)
             trust[j] = min(max_step, trust[j] * 1.5)

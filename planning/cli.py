@@ -328,6 +328,11 @@ def cmd_bench(args):
     text = json.dumps(_clean(result), indent=2)
     if args.out:
         _write_text(Path(args.out), text + "\n")
+    if args.plot:
+        from .figures import bench_figure
+
+        bench_figure(result, args.plot)
+        progress(f"figure: {args.plot}")
     print(text)
 
 
@@ -443,6 +448,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")
     b.add_argument("--out", help="also write the JSON here")
     b.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    b.add_argument("--plot", metavar="PATH", help="write a PNG of the per-run times")
     b.set_defaults(func=cmd_bench)
 
     d = sub.add_parser("demo", help="the main job for now: the planar regrasp demo")

@@ -4,7 +4,8 @@
 - :func:`policy_figure`: the migration rule ``du(u)`` with attractors and repellers;
 - :func:`plan_figure`: the shape with contacts, normals and migration paths, and bars of
   task against contact wrench volume per axis;
-- :func:`regrasp_figure`: one such pair of panels per task of a sequence.
+- :func:`regrasp_figure`: one such pair of panels per task of a sequence;
+- :func:`bench_figure`: per-run times of the behaviours against A*, per configuration.
 
 Files are written to a temporary name and renamed, so an interrupted run never leaves a
 half-written PNG where a good one stood.
@@ -17,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["force_model_figure", "policy_figure", "plan_figure", "regrasp_figure", "save"]
+__all__ = ["force_model_figure", "policy_figure", "plan_figure", "regrasp_figure",
+           "bench_figure", "save"]
 
 
 def _plt():
@@ -185,4 +187,32 @@ def regrasp_figure(problem_for, stages, path) -> Path:
             p = prob.contour.evaluate([mv.u_from, mv.u_to]).points
             axes[k, 0].plot(p[:, 0], p[:, 1], "--", color=f"C{mv.contact % 10}", lw=1)
         _bars_panel(axes[k, 1], st.task, st.quality)
+    return save(fig, path)
+
+
+def bench_figure(result: dict, path) -> Path:
+    """Times to the goal, behaviours against A*, one column of dots per configuration."""
+    plt = _plt()
+    cfgs = result["per_config"]
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for k, c in enumerate(cfgs):
+        rows = [r for r in result["runs"]
+                if (r["shape"], r["contact"], r["contacts"]) == (c["shape"], c["contact"],
+                                                                 c["contacts"])]
+        tb = [r["behaviours"]["time_s"] for r in rows]
+        ta = [r["astar"]["time_s"] for r in rows]
+        ax.plot(np.full(len(tb), k - 0.12), tb, "o", color="C0", ms=4, alpha=0.7)
+        ax.plot(np.full(len(ta), k + 0.12), ta, "s", color="C3", ms=4, alpha=0.7)
+        ax.plot([k - 0.25, k + 0.01], [c["behaviours_median_time_s"]] * 2, color="C0", lw=2)
+        ax.plot([k - 0.01, k + 0.25], [c["astar_median_time_s"]] * 2, color="C3", lw=2)
+    ax.plot([], [], "o", color="C0", label="behaviours")
+    ax.plot([], [], "s", color="C3", label=f"A* ({result['bins']} bins)")
+    ax.set_yscale("log")
+    ax.set_xticks(range(len(cfgs)),
+                  [f"{c['shape']}\n{c['contacts']} {c['contact']}" for c in cfgs], fontsize=8)
+    ax.set_ylabel("time to a covered, sufficient grasp (s)")
+    ax.set_title(f"bench planar: median ratio {result['overall']['median_ratio']:.1f}x, "
+                 f"ratio of medians {result['overall']['ratio_of_medians']:.1f}x", fontsize=10)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3, axis="y")
     return save(fig, path)

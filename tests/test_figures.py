@@ -12,7 +12,14 @@ from planning import (
     plan_grasp,
     regrasp,
 )
-from planning.figures import force_model_figure, plan_figure, policy_figure, regrasp_figure
+from planning.bench import bench_planar
+from planning.figures import (
+    bench_figure,
+    force_model_figure,
+    plan_figure,
+    policy_figure,
+    regrasp_figure,
+)
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -49,3 +56,9 @@ def test_paths_with_restart_breaks_draw(tmp_path):
     plan_figure(p, us, p.evaluate(us), tmp_path / "a.png",
                 [[0.1, 0.3, np.nan, 0.4, 0.5], [2.5], [4.5], [6.5]])
     assert _is_png(tmp_path / "a.png")
+
+
+def test_bench_figure(tmp_path):
+    res = bench_planar(seeds=1, time_limit=10.0, configs=(("square", "friction", 3, "hypercube"),))
+    bench_figure(res, tmp_path / "bench.png")
+    assert _is_png(tmp_path / "bench.png")
