@@ -315,20 +315,27 @@ def cmd_regrasp(args):
 
 
 def cmd_bench(args):
-    from .bench import bench_planar
-
-    if args.what != "planar":
-        raise UsageError(f"unknown benchmark '{args.what}'; available: planar")
+    if args.what not in ("planar", "model"):
+        raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model")
 
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
 
-    result = bench_planar(seeds=args.seeds, bins=args.bins, time_limit=args.time_limit,
-                          progress=None if args.quiet else progress)
+    if args.what == "planar":
+        from .bench import bench_planar
+
+        result = bench_planar(seeds=args.seeds, bins=args.bins, time_limit=args.time_limit,
+                              progress=None if args.quiet else progress)
+    else:
+        from modeling.benchmarks import bench_model
+
+        result = bench_model(progress=None if args.quiet else progress)
+        if args.plot:
+            raise UsageError("bench model has no --plot; its figures are in the JSON")
     text = json.dumps(_clean(result), indent=2)
     if args.out:
         _write_text(Path(args.out), text + "\n")
-    if args.plot:
+    if args.plot and args.what == "planar":
         from .figures import bench_figure
 
         bench_figure(result, args.plot)
@@ -380,6 +387,121 @@ def cmd_demo(args):
             f"\nfigures in {figs}/ ({', '.join(p.name for p in written)}); summary "
             f"{out / 'demo.json'}; {summary['time_s']:.2f} s")
     _emit(args, _clean(summary), text)
+
+
+def cmd_fixture(args):
+    """A vision-like patch model and synthetic touches from a ground-truth object."""
+    from modeling.fixtures import in_notch, object_mesh, synthetic_touches, vision_like_model
+    from modeling.meshes import write_obj
+    from perception.streams import Touch, write_touches
+
+    truth = object_mesh(args.object)
+    model = vision_like_model(truth, perturb=args.perturb * 1e-3, seed=args.seed)
+    region = in_notch if args.region == "inner-corner" else None
+    if region is not None and args.object != "lshape":
+        raise UsageError("--region inner-corner goes with --object lshape")
+    out = Path(args.out)
+    pts, nrm = synthetic_touches(truth, args.touches, seed=args.seed + 1, region=region)
+    touches = [Touch(float(k), p + 0.05 * n, -n, True, p, n, 1.0, "synthetic")
+               for k, (p, n) in enumerate(zip(pts, nrm, strict=True))]
+    model.save(out / "patches.npz")
+    write_touches(out / "touches.jsonl", touches)
+    write_obj(out / "ground_truth.obj", truth)
+    payload = {"object": args.object, "patches": len(model), "touches": len(touches),
+               "files": [str(out / f) for f in ("patches.npz", "touches.jsonl",
+                                                "ground_truth.obj")]}
+    _emit(args, payload, f"fixture {args.object}: {len(model)} vision-like patches, "
+                         f"{len(touches)} touches, in {out}/")
+
+
+def _load_obj(path):
+    import trimesh
+
+    try:
+        m = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many kinds on a broken file
+        raise UsageError(f"cannot read mesh {path}: {exc}") from exc
+    if not hasattr(m, "faces") or len(m.faces) == 0:
+        raise UsageError(f"mesh {path} has no triangles")
+    return np.asarray(m.vertices)[np.asarray(m.faces)].astype(np.float64)
+
+
+def cmd_model(args):
+    """Integrate touches one by one with the 3-D force model kept current."""
+    from modeling.contacts3d import ContactModel3D
+    from modeling.meshes import chamfer, fscore, sample_surface
+    from modeling.patches import PatchModel
+    from modeling.plots import diagram_figure, patches_figure, spectrum_figure
+    from modeling.refine import build_force_model3d, parse_pair, refine
+    from perception.streams import read_touches
+
+    harm = parse_pair(args.harmonics, "--harmonics")
+    grid = parse_pair(args.grid, "--grid")
+    patches = PatchModel.load(args.patches)
+    if len(patches) == 0:
+        raise UsageError(f"patch file {args.patches} holds no patches")
+    touches = read_touches(args.touches) if args.touches else []
+    hits = [t for t in touches if t.hit]
+    truth = _load_obj(args.truth) if args.truth else None
+    out = Path(args.out)
+    contact = ContactModel3D(args.contact, args.mu, args.edges)
+    t0 = time.perf_counter()
+    force = build_force_model3d(patches, args.param, grid, harm, contact)
+    build_s = time.perf_counter() - t0
+    start = patches.copy()
+    pts = np.array([t.point for t in hits]).reshape(-1, 3)
+    nrm = np.array([t.normal for t in hits]).reshape(-1, 3)
+    res = refine(patches, pts, nrm, force)
+    model_dir = out / "model"
+    patches.save(model_dir / "patches_refined.npz")
+    patches.export_obj(model_dir / "patches_refined.obj")
+    _save_npz(model_dir / "coefficients.npz", F=np.array(res.coefficients),
+              grid=np.array(grid), harmonics=np.array(harm))
+    steps = [{"index": s.index, "kind": s.kind, "consistent": s.consistent,
+              "removed": s.removed, "added": s.added, "modified": s.modified,
+              "cells": s.cells, "update_s": s.update_s} for s in res.steps]
+    _write_text(model_dir / "steps.jsonl", "".join(json.dumps(s) + "\n" for s in steps))
+    metrics = {}
+    if truth is not None:
+        diag = float(np.linalg.norm(np.ptp(truth.reshape(-1, 3), axis=0)))
+        tp = sample_surface(truth, 20000, np.random.default_rng(0))
+        for name, m in (("before", start), ("after", patches)):
+            mp = sample_surface(m.triangles, 20000, np.random.default_rng(1))
+            metrics[name] = {"chamfer_m": chamfer(mp, tp),
+                             "fscore_1pct": fscore(mp, tp, 0.01 * diag),
+                             "fscore_2pct": fscore(mp, tp, 0.02 * diag)}
+    figs = out / "figures"
+    written = [diagram_figure(force, figs / "diagram.png"),
+               spectrum_figure(force, figs / "spectrum.png"),
+               patches_figure(start, figs / "patches_before.png", None, truth,
+                              f"before touch: {len(start)} patches"),
+               patches_figure(patches, figs / "patches_after.png", pts, truth,
+                              f"after {len(hits)} touches: {len(patches)} patches")]
+    kinds = {k: sum(s.kind == k for s in res.steps) for k in ("reposition", "subdivide", "new")}
+    payload = {"patches_before": len(start), "patches_after": len(patches),
+               "touches": len(hits), "misses": len(touches) - len(hits), "kinds": kinds,
+               "param": args.param, "grid": list(grid), "harmonics": list(harm),
+               "build_s": build_s,
+               "update_median_s": float(np.median([s.update_s for s in res.steps]))
+               if res.steps else None,
+               "metrics": metrics, "out": str(out), "figures": [str(p) for p in written]}
+    _write_text(out / "model.json", json.dumps(_clean(payload)) + "\n")
+    lines = [f"model: {len(start)} -> {len(patches)} patches after {len(hits)} touches "
+             f"({kinds['reposition']} repositioned, {kinds['subdivide']} subdivided, "
+             f"{kinds['new']} new); force model {grid[0]}x{grid[1]} grid, "
+             f"{harm[0]}x{harm[1]} harmonics"]
+    if metrics:
+        lines.append(f"  Chamfer {metrics['before']['chamfer_m'] * 1e3:.2f} mm -> "
+                     f"{metrics['after']['chamfer_m'] * 1e3:.2f} mm")
+    lines.append(f"  written to {out}/ (model/, figures/)")
+    _emit(args, _clean(payload), "\n".join(lines))
+
+
+def _save_npz(path: Path, **arrays):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
 
 
 # -- parser ---------------------------------------------------------------------------------
@@ -441,8 +563,37 @@ def build_parser() -> argparse.ArgumentParser:
     _add_out(r)
     r.set_defaults(func=cmd_regrasp)
 
+    fx = sub.add_parser("fixture", help="vision-like patches and synthetic touches from a "
+                                        "ground-truth object")
+    fx.add_argument("--object", default="lshape",
+                    choices=["lshape", "square", "hexprism", "box", "cube", "sphere"])
+    fx.add_argument("--touches", type=int, default=20)
+    fx.add_argument("--perturb", type=float, default=3.0, help="patch offsets up to this (mm)")
+    fx.add_argument("--region", choices=["all", "inner-corner"], default="all",
+                    help="where the synthetic touches land")
+    fx.add_argument("--seed", type=int, default=0)
+    fx.add_argument("--out", required=True)
+    fx.add_argument("--json", action="store_true")
+    fx.set_defaults(func=cmd_fixture)
+
+    mo = sub.add_parser("model", help="integrate touches into a patch model, force model "
+                                      "kept current")
+    mo.add_argument("--patches", required=True, help="patches .npz")
+    mo.add_argument("--touches", help="touches.jsonl")
+    mo.add_argument("--harmonics", default="8x8", help="MxN (default 8x8)")
+    mo.add_argument("--grid", default="64x32", help="UxV cells (default 64x32)")
+    mo.add_argument("--param", default="spherical", choices=["spherical", "prism"])
+    mo.add_argument("--contact", default="frictionless",
+                    choices=["frictionless", "friction", "soft"])
+    mo.add_argument("--mu", type=float, default=0.5)
+    mo.add_argument("--edges", type=int, default=8, help="friction cone edges")
+    mo.add_argument("--truth", help="ground-truth mesh (OBJ/STL) for Chamfer and F-score")
+    mo.add_argument("--out", required=True)
+    mo.add_argument("--json", action="store_true")
+    mo.set_defaults(func=cmd_model)
+
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
-    b.add_argument("what", help="which benchmark: planar")
+    b.add_argument("what", help="which benchmark: planar or model")
     b.add_argument("--seeds", type=int, default=10, help="starting grasps per configuration")
     b.add_argument("--bins", type=int, default=64)
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")

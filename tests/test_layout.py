@@ -8,13 +8,16 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("perception", "modeling", "planning", "sim")
-# who may import whom: data flows one way (DESIGN.md section 2)
+# who may import whom: data flows one way (DESIGN.md section 2). The command line is the
+# one place that wires the stages together (it reads sensor files and hands arrays on),
+# so planning/cli.py alone may import perception.
 FORBIDDEN = {
-    "perception": {"sim", "planning"},
-    "modeling": {"sim", "planning"},
-    "planning": {"perception"},
-    "sim": set(),
+    "perception": {"sim", "planning", "modeling"},
+    "modeling": {"sim", "planning", "perception"},
+    "planning": {"perception", "sim"},
+    "sim": {"planning"},
 }
+ORCHESTRATION = {"cli.py"}
 
 
 def _imports(path: Path) -> set[str]:
@@ -31,6 +34,8 @@ def _imports(path: Path) -> set[str]:
 @pytest.mark.parametrize("pkg", PACKAGES)
 def test_data_flows_one_way(pkg):
     for f in (ROOT / pkg).glob("*.py"):
+        if pkg == "planning" and f.name in ORCHESTRATION:
+            continue
         bad = _imports(f) & FORBIDDEN[pkg]
         assert not bad, f"{f.relative_to(ROOT)} imports {bad}"
 

@@ -1,0 +1,102 @@
+"""Spatial contact models and their generator wrenches (DESIGN.md section 5).
+
+A spatial wrench is ``(fx, fy, fz, tx, ty, tz)``, moments about a task-frame origin. At a
+contact point ``r`` (relative to that origin) with inward unit normal ``n`` and tangent
+frame ``t1, t2``:
+
+``frictionless``
+    one generator, ``(n, r x n)``;
+``friction``
+    ``k`` edges of the linearised cone (default 8, as GraspIt! and Dex-Net use),
+    ``e_j = (n + mu (cos a_j t1 + sin a_j t2)) / sqrt(1 + mu^2)``, ``a_j = 2 pi j / k``,
+    each with its moment ``r x e_j``;
+``soft``
+    the friction edges plus two generators that add the torsional moment ``+- gamma n``
+    about the normal to the unit normal force: ``(n, r x n +- gamma n)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ContactModel3D", "CONTACT_KINDS_3D"]
+
+CONTACT_KINDS_3D = ("frictionless", "friction", "soft")
+
+
+@dataclass(frozen=True)
+class ContactModel3D:
+    """A spatial contact model.
+
+    Attributes
+    ----------
+    kind : str
+    mu : float
+        Friction coefficient, >= 0.
+    edges : int
+        Cone edges k >= 3.
+    gamma : float
+        Torsional coefficient (m): moment per unit normal force about the normal.
+    """
+
+    kind: str = "frictionless"
+    mu: float = 0.5
+    edges: int = 8
+    gamma: float = 0.005
+
+    def __post_init__(self):
+        if self.kind not in CONTACT_KINDS_3D:
+            raise ValueError(f"unknown contact type '{self.kind}'; expected one of "
+                             f"{', '.join(CONTACT_KINDS_3D)}")
+        if not (np.isfinite(self.mu) and self.mu >= 0):
+            raise ValueError(f"friction coefficient mu must be finite and >= 0, got {self.mu}")
+        if int(self.edges) != self.edges or self.edges < 3:
+            raise ValueError(
+                f"a friction cone needs a whole number of edges >= 3, got {self.edges}")
+        if not (np.isfinite(self.gamma) and self.gamma >= 0):
+            raise ValueError(f"torsional coefficient gamma must be >= 0, got {self.gamma}")
+
+    @property
+    def n_generators(self) -> int:
+        return {"frictionless": 1, "friction": self.edges, "soft": self.edges + 2}[self.kind]
+
+    @property
+    def normal_weights(self) -> np.ndarray:
+        """Normal-force component of each generator, (G,)."""
+        s = 1 / np.sqrt(1 + self.mu**2)
+        if self.kind == "frictionless":
+            return np.ones(1)
+        w = np.full(self.edges, s)
+        return w if self.kind == "friction" else np.r_[w, 1.0, 1.0]
+
+    def wrenches(self, r: np.ndarray, n: np.ndarray, t1: np.ndarray, t2: np.ndarray):
+        """Generator wrenches.
+
+        Parameters
+        ----------
+        r : ndarray, shape (m, 3)
+            Contact points relative to the moment origin (m).
+        n, t1, t2 : ndarray, shape (m, 3)
+            Inward unit normal and tangent frame.
+
+        Returns
+        -------
+        ndarray, shape (m, G, 6)
+        """
+        m = len(r)
+        if self.kind == "frictionless":
+            f = n[:, None, :]
+        else:
+            a = 2 * np.pi * np.arange(self.edges) / self.edges
+            d = (np.cos(a)[None, :, None] * t1[:, None, :]
+                 + np.sin(a)[None, :, None] * t2[:, None, :])
+            f = (n[:, None, :] + self.mu * d) / np.sqrt(1 + self.mu**2)
+        tau = np.cross(np.broadcast_to(r[:, None, :], f.shape), f)
+        w = np.concatenate([f, tau], axis=2)
+        if self.kind == "soft":
+            base = np.concatenate([n, np.cross(r, n)], axis=1)  # (m, 6)
+            twist = np.concatenate([np.zeros((m, 3)), self.gamma * n], axis=1)
+            w = np.concatenate([w, (base + twist)[:, None], (base - twist)[:, None]], axis=1)
+        return w

@@ -1,0 +1,129 @@
+"""Sensor-stream records: touches, and their ``touches.jsonl`` file (DESIGN.md section 10).
+
+Perception owns what a sensor stream is. This module holds the touch record that the
+tactile probe writes and every later stage reads; the camera frames and the run
+directory join it with the workcell issue.
+
+One JSON object per line of ``touches.jsonl``::
+
+    {"t": 0.0, "origin": [x, y, z], "direction": [dx, dy, dz], "hit": true,
+     "point": [x, y, z], "normal": [nx, ny, nz], "force": 1.2, "reason": "task"}
+
+``point`` (m) and ``normal`` (outward unit normal) are in the object frame; ``origin`` and
+``direction`` describe the approach ray; a miss has ``"hit": false`` and no point.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Touch", "read_touches", "write_touches"]
+
+
+@dataclass(frozen=True)
+class Touch:
+    """One probe or grasp contact.
+
+    Attributes
+    ----------
+    t : float
+        Time (s).
+    origin, direction : ndarray, shape (3,)
+        Approach ray (m; direction unit).
+    hit : bool
+    point : ndarray, shape (3,) or None
+        Contact point (m).
+    normal : ndarray, shape (3,) or None
+        Outward unit surface normal.
+    force : float
+        Normal force (N).
+    reason : str
+        Why it was asked for (``task``, ``uncertainty``, ``random``, ``even``,
+        ``opportunistic``, ...).
+    """
+
+    t: float
+    origin: np.ndarray
+    direction: np.ndarray
+    hit: bool
+    point: np.ndarray | None
+    normal: np.ndarray | None
+    force: float = 0.0
+    reason: str = ""
+
+    def to_json(self) -> dict:
+        d = {"t": float(self.t), "origin": self.origin.tolist(),
+             "direction": self.direction.tolist(), "hit": bool(self.hit),
+             "force": float(self.force), "reason": self.reason}
+        if self.hit:
+            d["point"] = self.point.tolist()
+            d["normal"] = self.normal.tolist()
+        return d
+
+
+def _vec(d: dict, key: str, where: str, unit: bool = False) -> np.ndarray:
+    if key not in d:
+        raise ValueError(f"{where}: missing field '{key}'")
+    try:
+        v = np.asarray(d[key], dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: field '{key}' must be 3 numbers") from exc
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"{where}: field '{key}' must be 3 finite numbers")
+    if unit:
+        n = np.linalg.norm(v)
+        if abs(n - 1.0) > 1e-3:
+            raise ValueError(f"{where}: field '{key}' must be a unit vector (norm {n:.4g})")
+        v = v / n
+    return v
+
+
+def read_touches(path) -> list[Touch]:
+    """Read ``touches.jsonl``; errors name the file, the line and the field.
+
+    Blank lines are skipped.
+    """
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except OSError as exc:
+        raise ValueError(f"cannot read touches file {path}: {exc.strerror}") from exc
+    out = []
+    for k, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        where = f"{path}:{k}"
+        try:
+            d = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{where}: not valid JSON ({exc.msg})") from exc
+        if not isinstance(d, dict):
+            raise ValueError(f"{where}: each line must be a JSON object")
+        hit = bool(d.get("hit", True))
+        origin = _vec(d, "origin", where) if "origin" in d else np.zeros(3)
+        direction = _vec(d, "direction", where, unit=True) if "direction" in d else np.zeros(3)
+        point = _vec(d, "point", where) if hit else None
+        normal = _vec(d, "normal", where, unit=True) if hit else None
+        try:
+            t = float(d.get("t", 0.0))
+            force = float(d.get("force", 0.0))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{where}: 't' and 'force' must be numbers") from exc
+        out.append(Touch(t, origin, direction, hit, point, normal, force,
+                         str(d.get("reason", ""))))
+    return out
+
+
+def write_touches(path, touches) -> Path:
+    """Write touches as JSON lines, atomically (temporary name, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text("".join(json.dumps(t.to_json()) + "\n" for t in touches))
+    os.replace(tmp, path)
+    return path
