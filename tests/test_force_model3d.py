@@ -174,3 +174,19 @@ def test_validation():
         ForceModel3D(prm, (0, 16), (1, 1))
     with pytest.raises(ValueError, match="need a grid of at least"):
         series_from_grid(np.zeros((4, 4, 1)), (2, 2), 1.0, 1.0)
+
+
+def test_outermost_hit_wins_and_the_cell_is_flagged():
+    # a small sphere inside a big one: every ray from the centre meets both; the diagram
+    # must be the outer sphere's (inward normals point at the centre: fx = -sin v cos u)
+    # and every cell covered by both is flagged
+    outer = sphere_mesh(0.05, 3)
+    inner = sphere_mesh(0.02, 3)
+    t = np.r_[outer, inner]
+    prm = SphericalParam(np.zeros(3))
+    both = ForceModel3D(prm, (32, 16), (4, 4))
+    both.build(np.arange(len(t)), t, triangle_normals(t))
+    alone = ForceModel3D(prm, (32, 16), (4, 4))
+    alone.build(np.arange(len(outer)), outer, triangle_normals(outer))
+    np.testing.assert_allclose(both.values, alone.values, atol=1e-12)
+    assert both.flagged.mean() > 0.95 and not alone.flagged.any()
