@@ -48,6 +48,8 @@ def triangulate_polygon(v: np.ndarray) -> np.ndarray:
     ndarray, shape (n - 2, 3), int
         Vertex indices of counterclockwise triangles.
     """
+    v = np.asarray(v, dtype=np.float64)
+    v = (v - v.min(0)) / max(float(np.max(np.ptp(v, axis=0))), 1e-300)  # scale-free tests
     idx = list(range(len(v)))
     tris = []
 
@@ -61,7 +63,7 @@ def triangulate_polygon(v: np.ndarray) -> np.ndarray:
         for k in range(m):
             i0, i1, i2 = idx[(k - 1) % m], idx[k], idx[(k + 1) % m]
             a, b, c = v[i0], v[i1], v[i2]
-            if cross(a, b, c) <= 1e-15:
+            if cross(a, b, c) <= 1e-12:
                 continue  # reflex or flat corner: not an ear
             inside = False
             for j in idx:

@@ -315,8 +315,8 @@ def cmd_regrasp(args):
 
 
 def cmd_bench(args):
-    if args.what not in ("planar", "model"):
-        raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model")
+    if args.what not in ("planar", "model", "sim"):
+        raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model, sim")
 
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -326,12 +326,14 @@ def cmd_bench(args):
 
         result = bench_planar(seeds=args.seeds, bins=args.bins, time_limit=args.time_limit,
                               progress=None if args.quiet else progress)
+    elif args.what == "sim":
+        result = cmd_bench_sim(args)
     else:
         from modeling.benchmarks import bench_model
 
         result = bench_model(progress=None if args.quiet else progress)
-        if args.plot:
-            raise UsageError("bench model has no --plot; its figures are in the JSON")
+    if args.plot and args.what != "planar":
+        raise UsageError(f"bench {args.what} has no --plot; its figures are in the JSON")
     text = json.dumps(_clean(result), indent=2)
     if args.out:
         _write_text(Path(args.out), text + "\n")
@@ -504,6 +506,78 @@ def _save_npz(path: Path, **arrays):
     os.replace(tmp, path)
 
 
+def cmd_objects(args):
+    from sim.objects import catalogue
+
+    cat = catalogue()
+    _emit(args, {"objects": cat}, "\n".join(f"  {k:<20} {v}" for k, v in cat.items()))
+
+
+def _triple(text, what):
+    vals = _floats(text, what)
+    if len(vals) != 3:
+        raise UsageError(f"{what} must be three numbers X,Y,Z, got '{text}'")
+    return vals
+
+
+def cmd_sim_render(args):
+    from sim.camera import poses_from_file
+    from sim.record import render_run
+
+    size = parse_size(args.size)
+    elev = _floats(args.elevation, "--elevation")
+    poses = poses_from_file(args.poses) if args.poses else None
+    if args.views < 1:
+        raise UsageError(f"--views must be >= 1, got {args.views}")
+
+    def progress(msg):
+        if not args.json:
+            print(msg, file=sys.stderr, flush=True)
+
+    summary = render_run(args.object, args.out, views=args.views, radius=args.radius,
+                         elevations=elev, size=size, fov=args.fov, markings=args.markings,
+                         seed=args.seed, poses=poses, progress=progress)
+    _emit(args, summary, f"rendered {summary['frames']} frames of {args.object} "
+                         f"({size[0]}x{size[1]}, {summary['render_s_per_frame'] * 1e3:.0f} "
+                         f"ms/frame) into {args.out}/; contact sheet "
+                         f"{Path(args.out) / 'figures' / 'contact_sheet.png'}")
+
+
+def parse_size(text):
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError as exc:
+        raise UsageError(f"--size must be WxH, got '{text}'") from exc
+    if w < 8 or h < 8:
+        raise UsageError(f"--size must be at least 8x8, got '{text}'")
+    return w, h
+
+
+def cmd_sim_probe(args):
+    from sim.engine import Session
+    from sim.objects import make_object, spawn
+    from sim.probe import ProbeNoise, probe
+
+    origin = _triple(args.origin, "--origin")
+    toward = _triple(args.toward, "--toward")
+    noise = ProbeNoise(args.sigma_p, np.radians(args.sigma_n_deg), args.sigma_f)
+    with Session() as s:
+        body = spawn(s, make_object(args.object), fixed=True)
+        t = probe(s, body, origin, toward, mode=args.mode, reach=args.reach, force=args.force,
+                  noise=noise, rng=np.random.default_rng(args.seed), reason="cli")
+    print(json.dumps(t.to_json()))
+
+
+def cmd_bench_sim(args):
+    from sim.sim_bench import bench_sim
+
+    def progress(msg):
+        if not args.quiet:
+            print(msg, file=sys.stderr, flush=True)
+
+    return bench_sim(progress=progress)
+
+
 # -- parser ---------------------------------------------------------------------------------
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="graspsense", description="Active-sensing grasp planning: the planar core.")
@@ -592,8 +666,40 @@ def build_parser() -> argparse.ArgumentParser:
     mo.add_argument("--json", action="store_true")
     mo.set_defaults(func=cmd_model)
 
+    ob = sub.add_parser("objects", help="the workcell's object catalogue")
+    ob.add_argument("--json", action="store_true")
+    ob.set_defaults(func=cmd_objects)
+
+    si = sub.add_parser("sim", help="the simulated workcell")
+    ssub = si.add_subparsers(dest="sim_command", required=True, parser_class=_Parser)
+    sr = ssub.add_parser("render", help="render an object from a camera path into a run")
+    sr.add_argument("--object", required=True, help="catalogue name or mesh file")
+    sr.add_argument("--views", type=int, default=12, help="views per elevation")
+    sr.add_argument("--radius", type=float, default=0.35, help="orbit radius (m)")
+    sr.add_argument("--elevation", default="25", help="elevations in degrees, DEG,...")
+    sr.add_argument("--poses", help="camera poses JSON instead of an orbit")
+    sr.add_argument("--size", default="640x480", help="WxH pixels")
+    sr.add_argument("--fov", type=float, default=45.0, help="vertical field of view (deg)")
+    sr.add_argument("--markings", action="store_true", help="paint stripes on the object")
+    sr.add_argument("--seed", type=int, default=0)
+    sr.add_argument("--out", required=True)
+    sr.add_argument("--json", action="store_true")
+    sr.set_defaults(func=cmd_sim_render)
+    sp = ssub.add_parser("probe", help="touch the object along a ray (JSON out)")
+    sp.add_argument("--object", required=True)
+    sp.add_argument("--origin", required=True, help="X,Y,Z (m)")
+    sp.add_argument("--toward", required=True, help="X,Y,Z (m), a point on the ray")
+    sp.add_argument("--mode", choices=["contact", "ray"], default="contact")
+    sp.add_argument("--reach", type=float, default=0.5)
+    sp.add_argument("--force", type=float, default=2.0, help="probe push (N)")
+    sp.add_argument("--sigma-p", type=float, default=0.0, help="position noise (m)")
+    sp.add_argument("--sigma-n-deg", type=float, default=0.0, help="normal noise (deg)")
+    sp.add_argument("--sigma-f", type=float, default=0.0, help="relative force noise")
+    sp.add_argument("--seed", type=int, default=0)
+    sp.set_defaults(func=cmd_sim_probe)
+
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
-    b.add_argument("what", help="which benchmark: planar or model")
+    b.add_argument("what", help="which benchmark: planar, model or sim")
     b.add_argument("--seeds", type=int, default=10, help="starting grasps per configuration")
     b.add_argument("--bins", type=int, default=64)
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")

@@ -1,0 +1,289 @@
+"""The object catalogue: what the workcell can put on its table.
+
+An object spec is a string:
+
+========================  ===============================================================
+spec                      object (metres; footprint centred, base at z = 0 of its frame)
+========================  ===============================================================
+``square`` ``lshape``     a prism extruded from that planar contour of modeling.contours,
+``triangle`` ``ngon:N``   ``@SIZE,HEIGHT`` optional: metres per contour unit (default
+``polygon:FILE.json``     0.05) and height (default 0.06), e.g. ``lshape@0.04,0.05``
+``cylinder[:R,H]``        radius R (0.04) and height H (0.08), 48 sides
+``box:DX,DY,DZ``          an axis-aligned box
+``cube[:S]``              a cube of side S (0.06)
+``duck`` ``bunny``        models shipped in pybullet_data, scaled to about 10 cm
+``PATH.obj|.stl``         any mesh file (trimesh), used as it is (metres)
+========================  ===============================================================
+
+Collision: a prism is split exactly into convex pieces (each triangle of its footprint's
+ear-clipping triangulation, extruded), so the L-shape's notch is empty in physics too;
+convex meshes collide as their hull; other meshes go through pybullet's V-HACD convex
+decomposition. Mass is density x volume (default 600 kg/m^3), inertia from the mesh
+(trimesh), friction 0.8 lateral, 0.002 spinning, 0.0005 rolling.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["ObjectSpec", "make_object", "spawn", "CATALOGUE", "catalogue", "COLLISION_MARGIN"]
+
+#: pybullet pads convex shapes by a margin (1 mm here by default), which would put every
+#: contact that far off the true surface; 0.1 mm keeps contacts stable and true.
+COLLISION_MARGIN = 1e-4
+
+CATALOGUE = {
+    "square": "square prism, 10 cm side, 6 cm tall",
+    "lshape": "L-shaped prism (concave), 10 cm outer sides, 5 cm arms, 6 cm tall",
+    "triangle": "right isosceles triangular prism, 10 cm legs, 6 cm tall",
+    "ngon:N": "regular N-gon prism, circumradius 5 cm, 6 cm tall",
+    "polygon:FILE": "prism from a vertices JSON file, 5 cm per unit, 6 cm tall",
+    "cylinder[:R,H]": "cylinder, radius 4 cm, height 8 cm by default",
+    "box:DX,DY,DZ": "box of the given dimensions (m)",
+    "cube[:S]": "cube, 6 cm side by default",
+    "duck": "pybullet_data duck.obj, scaled to 10 cm (V-HACD collision)",
+    "bunny": "pybullet_data bunny.obj, scaled to 10 cm (V-HACD collision)",
+    "PATH.obj|PATH.stl": "a mesh file, metres",
+}
+
+
+@dataclass
+class ObjectSpec:
+    """A catalogue object.
+
+    Attributes
+    ----------
+    name : str
+    triangles : ndarray, shape (n, 3, 3)
+        Visual and ground-truth mesh in the object frame (m).
+    pieces : list of ndarray (k_i, 3)
+        Convex collision pieces (vertices); empty: decompose with V-HACD.
+    density : float
+        kg/m^3.
+    color : tuple
+        RGBA.
+    """
+
+    name: str
+    triangles: np.ndarray
+    pieces: list = field(default_factory=list)
+    density: float = 600.0
+    color: tuple = (0.8, 0.45, 0.25, 1.0)
+    lateral_friction: float = 0.8
+    spinning_friction: float = 0.002
+    rolling_friction: float = 0.0005
+
+    @property
+    def mass(self) -> float:
+        return self.density * self._trimesh().volume
+
+    def _trimesh(self):
+        import trimesh
+
+        t = self.triangles
+        return trimesh.Trimesh(t.reshape(-1, 3), np.arange(t.size // 3).reshape(-1, 3),
+                               process=True)
+
+
+def _floats(text: str, n: int, what: str) -> list[float]:
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError as exc:
+        raise ValueError(f"object '{what}': '{text}' must be {n} numbers") from exc
+    if len(vals) != n or not all(np.isfinite(vals)) or min(vals) <= 0:
+        raise ValueError(f"object '{what}' needs {n} positive number(s), got '{text}'")
+    return vals
+
+
+def _prism_pieces(contour, size, height):
+    from modeling.meshes import triangulate_polygon
+
+    v = (contour.vertices - contour.centroid) * size
+    pieces = []
+    for tri in triangulate_polygon(v):
+        p = v[tri]
+        pieces.append(np.r_[np.c_[p, np.zeros(3)], np.c_[p, np.full(3, height)]])
+    return pieces
+
+
+def _load_mesh_file(path: Path) -> np.ndarray:
+    import trimesh
+
+    if not path.is_file():
+        raise ValueError(f"mesh file {path} does not exist")
+    try:
+        m = trimesh.load(path, force="mesh")
+    except Exception as exc:  # trimesh raises many kinds on a broken file
+        raise ValueError(f"cannot read mesh file {path}: {exc}") from exc
+    if not hasattr(m, "faces") or len(m.faces) < 4:
+        raise ValueError(f"mesh file {path} has no usable triangles")
+    t = np.asarray(m.vertices)[np.asarray(m.faces)].astype(np.float64)
+    if not np.all(np.isfinite(t)):
+        raise ValueError(f"mesh file {path} has non-finite vertices")
+    return t
+
+
+def _normalise(t: np.ndarray, target: float | None) -> np.ndarray:
+    """Scale so the largest extent is ``target`` (if given), centre the footprint, base at 0."""
+    v = t.reshape(-1, 3)
+    lo, hi = v.min(0), v.max(0)
+    s = 1.0 if target is None else target / float(np.max(hi - lo))
+    c = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
+    return (t - c) * s
+
+
+def make_object(spec: str) -> ObjectSpec:
+    """Build an object from a spec string (see the module table).
+
+    Raises
+    ------
+    ValueError
+        Unknown name, bad parameters, or an unreadable/broken mesh file.
+    """
+    from modeling import make_contour
+    from modeling.meshes import box_mesh, prism_mesh
+
+    s = spec.strip()
+    low = s.lower()
+    if low.endswith((".obj", ".stl")):
+        t = _normalise(_load_mesh_file(Path(s)), None)
+        return ObjectSpec(Path(s).name, t)
+    if low in ("duck", "bunny"):
+        import pybullet_data
+
+        t = _load_mesh_file(Path(pybullet_data.getDataPath()) / f"{low}.obj")
+        if low == "duck":  # the duck's up axis is y
+            t = t[..., [0, 2, 1]] * np.array([1, -1, 1])
+            t = t[:, ::-1]  # the swap mirrored it: restore the winding
+        return ObjectSpec(low, _normalise(t, 0.10), color=(0.9, 0.75, 0.2, 1.0))
+    name, _, at = low.partition("@")
+    size, height = (_floats(at, 2, s) if at else (0.05, 0.06))
+    if name in ("square", "lshape", "triangle") or name.startswith(("ngon:", "polygon:")):
+        if name.startswith("polygon:"):
+            contour = make_contour("polygon", s.partition(":")[2].partition("@")[0])
+        else:
+            contour = make_contour(name)
+        return ObjectSpec(name, prism_mesh(contour, size, height),
+                          _prism_pieces(contour, size, height))
+    if name.startswith("cylinder"):
+        r, h = _floats(name.partition(":")[2], 2, s) if ":" in name else (0.04, 0.08)
+        from modeling.contours import PolygonContour
+
+        ang = 2 * np.pi * np.arange(48) / 48
+        c = PolygonContour(np.c_[np.cos(ang), np.sin(ang)] * r)
+        ring = c.vertices - c.centroid
+        hull = np.r_[np.c_[ring, np.zeros(48)], np.c_[ring, np.full(48, h)]]  # convex
+        return ObjectSpec("cylinder", prism_mesh(c, 1.0, h), [hull])
+    if name.startswith("box:"):
+        dx, dy, dz = _floats(name[4:], 3, s)
+        t = box_mesh((dx, dy, dz))
+        return ObjectSpec("box", t, [t.reshape(-1, 3)])
+    if name.startswith("cube"):
+        (a,) = _floats(name[5:], 1, s) if name.startswith("cube:") else (0.06,)
+        t = box_mesh((a, a, a))
+        return ObjectSpec("cube", t, [t.reshape(-1, 3)])
+    raise ValueError(f"unknown object '{spec}'; see 'graspsense objects' for the catalogue")
+
+
+def catalogue() -> dict:
+    """Names and one-line descriptions."""
+    return dict(CATALOGUE)
+
+
+def _collision_shape(session, obj: ObjectSpec) -> int:
+    p = session.p
+    if obj.pieces:
+        # one OBJ object per convex piece: pybullet loads it as a compound of hulls
+        from scipy.spatial import ConvexHull
+
+        lines, base = [], 1
+        for k, pc in enumerate(obj.pieces):
+            hull = ConvexHull(pc)
+            lines.append(f"o piece{k}")
+            lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in pc]
+            lines += [f"f {a + base} {b + base} {c + base}" for a, b, c in hull.simplices]
+            base += len(pc)
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "pieces.obj")
+            Path(path).write_text("\n".join(lines) + "\n")
+            return session.call("createCollisionShape", p.GEOM_MESH, fileName=path)
+    with tempfile.TemporaryDirectory() as d:
+        src, dst = os.path.join(d, "in.obj"), os.path.join(d, "out.obj")
+        from modeling.meshes import write_obj
+
+        write_obj(src, obj.triangles)
+        from .engine import quiet_stdout
+
+        with quiet_stdout():  # V-HACD reports its progress on stdout
+            session.call("vhacd", src, dst, os.path.join(d, "log.txt"), resolution=50000)
+        return session.call("createCollisionShape", p.GEOM_MESH, fileName=dst)
+
+
+def spawn(session, obj: ObjectSpec, X_WO=None, fixed: bool = False, texture=None) -> int:
+    """Create the object in a session; returns its body id.
+
+    Parameters
+    ----------
+    X_WO : ndarray, shape (4, 4), optional
+        Pose of the object frame in the world (default: identity).
+    fixed : bool
+        Mass zero (held in place), as for probing.
+    texture : int, optional
+        A pybullet texture id for surface markings.
+    """
+    p = session.p
+    X = np.eye(4) if X_WO is None else np.asarray(X_WO, dtype=np.float64)
+    verts = _visual_triangles(obj.triangles).reshape(-1, 3)
+    idx = np.arange(len(verts))
+    vis_kw = {"rgbaColor": list(obj.color)}
+    if texture is not None:
+        uv = np.c_[np.arctan2(verts[:, 1], verts[:, 0]) / (2 * np.pi) + 0.5,
+                   verts[:, 2] / max(float(np.ptp(verts[:, 2])), 1e-9)]
+        vis_kw = {"rgbaColor": [1, 1, 1, 1], "uvs": uv.tolist()}
+    vis = session.call("createVisualShape", p.GEOM_MESH, vertices=verts.tolist(),
+                       indices=idx.tolist(), **vis_kw)
+    col = _collision_shape(session, obj)
+    tm = obj._trimesh()
+    com = np.asarray(tm.center_mass) if tm.is_volume else verts.mean(0)
+    mass = 0.0 if fixed else obj.mass
+    quat = _quat_from_matrix(X[:3, :3])
+    axes = np.eye(3)
+    if tm.is_volume:  # the inertial frame on the principal axes of the mesh
+        axes = np.array(tm.principal_inertia_vectors, dtype=np.float64).T.copy()
+        if np.linalg.det(axes) < 0:
+            axes[:, 2] *= -1
+    body = session.call("createMultiBody", baseMass=mass, baseCollisionShapeIndex=col,
+                        baseVisualShapeIndex=vis, basePosition=X[:3, 3].tolist(),
+                        baseOrientation=quat, baseInertialFramePosition=com.tolist(),
+                        baseInertialFrameOrientation=_quat_from_matrix(axes))
+    dyn = {"lateralFriction": obj.lateral_friction, "spinningFriction": obj.spinning_friction,
+           "rollingFriction": obj.rolling_friction, "collisionMargin": COLLISION_MARGIN}
+    if not fixed and tm.is_volume:
+        principal = obj.density * np.asarray(tm.principal_inertia_components)
+        dyn["localInertiaDiagonal"] = np.maximum(principal, 1e-9).tolist()
+    session.call("changeDynamics", body, -1, **dyn)
+    if texture is not None:
+        session.call("changeVisualShape", body, -1, textureUniqueId=texture)
+    return body
+
+
+def _visual_triangles(tris: np.ndarray, max_edge: float = 0.01) -> np.ndarray:
+    """Split large triangles for the renderer: TinyRenderer interpolates depth affinely
+    in screen space, which bends the depth of a large triangle by millimetres."""
+    from modeling.meshes import subdivide
+
+    e = np.max(np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2), axis=1)
+    levels = np.clip(np.ceil(np.log2(np.maximum(e / max_edge, 1.0))), 0, 5).astype(int)
+    parts = [subdivide(tris[levels == k], k) for k in np.unique(levels)]
+    return np.concatenate(parts) if parts else tris
+
+
+def _quat_from_matrix(R: np.ndarray) -> list:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(R).as_quat().tolist()  # x, y, z, w as pybullet wants

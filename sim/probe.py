@@ -1,0 +1,154 @@
+"""The tactile probe: touch an object along an approach ray.
+
+Two modes:
+
+``contact``
+    a sphere of radius 3 mm is driven along the ray by a constraint of bounded force
+    (``force`` N) through the physics engine until it touches the (held) object; the
+    engine's contact gives the point, the normal and the normal force, averaged over the
+    last steps once the push has settled.
+``ray``
+    a ray cast: the first surface point along the ray and its normal, no force: fast.
+
+Both report a miss as a miss (``hit = False``) when nothing lies within ``reach`` of the
+origin. A noise model adds Gaussian position noise (``sigma_p``, m), a random tilt of the
+normal (``sigma_n``, rad) and multiplicative force noise (``sigma_f``), from a seeded
+generator. Points and normals are reported in the world frame; the normal points out of
+the object, toward the probe.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.streams import Touch
+
+__all__ = ["ProbeNoise", "probe", "PROBE_RADIUS"]
+
+PROBE_RADIUS = 0.003
+
+
+@dataclass(frozen=True)
+class ProbeNoise:
+    """Noise model: position sigma (m), normal tilt sigma (rad), relative force sigma."""
+
+    sigma_p: float = 0.0
+    sigma_n: float = 0.0
+    sigma_f: float = 0.0
+
+    def __post_init__(self):
+        if min(self.sigma_p, self.sigma_n, self.sigma_f) < 0:
+            raise ValueError("noise standard deviations must be >= 0")
+
+
+def _unit(v, what):
+    v = np.asarray(v, dtype=np.float64).reshape(3)
+    n = np.linalg.norm(v)
+    if not np.isfinite(n) or n < 1e-12:
+        raise ValueError(f"{what} must be a finite non-zero vector")
+    return v / n
+
+
+def _tilt(n, sigma, rng):
+    if sigma == 0:
+        return n
+    a = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
+    t1 = np.cross(n, a)
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    dx, dy = rng.normal(0, sigma, 2)
+    m = n + dx * t1 + dy * t2
+    return m / np.linalg.norm(m)
+
+
+def probe(session, body: int, origin, toward, mode: str = "contact", reach: float = 0.5,
+          force: float = 2.0, noise: ProbeNoise | None = None, rng=None, t: float = 0.0,
+          reason: str = "") -> Touch:
+    """Probe ``body`` along the ray from ``origin`` toward the point ``toward``.
+
+    Parameters
+    ----------
+    session : sim.engine.Session
+    body : int
+        The object (best spawned ``fixed`` so that the push does not move it).
+    origin, toward : array_like, shape (3,)
+        Ray start and a point it passes through (m, world).
+    mode : {"contact", "ray"}
+    reach : float
+        Largest travel (m).
+    force : float
+        Push of the contact probe (N).
+
+    Raises
+    ------
+    ValueError
+        Unknown mode, non-finite input, or ``toward`` equal to ``origin``.
+    """
+    if mode not in ("contact", "ray"):
+        raise ValueError(f"unknown probe mode '{mode}'; expected contact or ray")
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    if not np.all(np.isfinite(o)):
+        raise ValueError("probe origin must be finite")
+    d = _unit(np.asarray(toward, dtype=np.float64).reshape(3) - o, "probe direction")
+    noise = noise or ProbeNoise()
+    rng = np.random.default_rng(0) if rng is None else rng
+    if mode == "ray":
+        hit = session.call("rayTest", o.tolist(), (o + reach * d).tolist())[0]
+        if hit[0] != body:
+            return Touch(t, o, d, False, None, None, 0.0, reason)
+        point, normal, fn = np.asarray(hit[3]), np.asarray(hit[4]), 0.0
+    else:
+        res = _contact_probe(session, body, o, d, reach, force)
+        if res is None:
+            return Touch(t, o, d, False, None, None, 0.0, reason)
+        point, normal, fn = res
+    point = point + rng.normal(0, noise.sigma_p, 3) if noise.sigma_p else point
+    normal = _tilt(_unit(normal, "contact normal"), noise.sigma_n, rng)
+    fn = fn * (1 + rng.normal(0, noise.sigma_f)) if noise.sigma_f else fn
+    return Touch(t, o, d, True, point, normal, float(fn), reason)
+
+
+def _contact_probe(session, body, o, d, reach, force):
+    p = session.p
+    # the ray cast tells where contact will happen; start the sphere 1 cm before that
+    first = session.call("rayTest", o.tolist(), (o + reach * d).tolist())[0]
+    if first[0] != body:
+        return None
+    dist = float(np.linalg.norm(np.asarray(first[3]) - o))
+    start = o + max(0.0, dist - 0.01 - PROBE_RADIUS) * d
+    col = session.call("createCollisionShape", p.GEOM_SPHERE, radius=PROBE_RADIUS)
+    sphere = session.call("createMultiBody", baseMass=0.01, baseCollisionShapeIndex=col,
+                          basePosition=start.tolist())
+    cons = session.call("createConstraint", sphere, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0],
+                        [0, 0, 0], start.tolist())
+    try:
+        session.call("changeDynamics", sphere, -1, lateralFriction=0.0, linearDamping=0.9)
+        target = start.copy()
+        step = 0.0005  # m per step: 0.24 m/s at 480 Hz
+        samples = []
+        for _ in range(2000):
+            target = target + step * d
+            session.call("changeConstraint", cons, target.tolist(), maxForce=force)
+            session.step()
+            cps = session.call("getContactPoints", sphere, body)
+            if cps:
+                step = 0.0  # hold the target: the constraint now pushes with `force`
+                c = max(cps, key=lambda c: c[9])
+                samples.append((np.asarray(c[6]), np.asarray(c[7]), float(c[9])))
+                if len(samples) >= 60:
+                    break
+            elif np.linalg.norm(target - o) > reach:
+                return None
+        if not samples:
+            return None
+        last = samples[-20:]
+        point = np.mean([s[0] for s in last], axis=0)
+        # contactNormalOnB points from the object (B) toward the probe (A): outward
+        normal = np.mean([s[1] for s in last], axis=0)
+        fn = float(np.mean([s[2] for s in last]))
+        return point, normal, fn
+    finally:
+        session.call("removeConstraint", cons)
+        session.call("removeBody", sphere)

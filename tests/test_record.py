@@ -1,0 +1,41 @@
+"""sim.record: a rendered run is complete, deterministic and readable."""
+
+import numpy as np
+import pytest
+
+from perception.runs import read_frames, read_ground_truth, read_manifest
+from sim.record import render_run
+
+
+def test_same_seed_gives_byte_identical_frames(tmp_path):
+    a = render_run("lshape", tmp_path / "a", views=3, size=(160, 120), seed=5)
+    b = render_run("lshape", tmp_path / "b", views=3, size=(160, 120), seed=5)
+    assert a["frames"] == b["frames"] == 3
+    for k in range(3):
+        fa = (tmp_path / "a" / "frames" / f"{k:04d}.png").read_bytes()
+        fb = (tmp_path / "b" / "frames" / f"{k:04d}.png").read_bytes()
+        assert fa == fb
+    c = render_run("lshape", tmp_path / "c", views=3, size=(160, 120), seed=6)
+    assert c["frames"] == 3
+    assert (tmp_path / "c" / "frames" / "0000.png").read_bytes() != \
+        (tmp_path / "a" / "frames" / "0000.png").read_bytes()  # another yaw
+
+
+def test_run_contents(tmp_path):
+    render_run("cube", tmp_path / "r", views=4, elevations=(20, 50), size=(160, 120),
+               markings=True, seed=1)
+    cam, frames = read_frames(tmp_path / "r")
+    assert len(frames) == 8 and (cam.width, cam.height) == (160, 120)
+    gt = read_ground_truth(tmp_path / "r")
+    assert gt["mask"](0).any() and np.all(gt["depth"](0) > 0)
+    assert read_manifest(tmp_path / "r").config["markings"] is True
+    assert (tmp_path / "r" / "figures" / "contact_sheet.png").read_bytes()[:4] == b"\x89PNG"
+    assert (tmp_path / "r" / "transforms.json").exists()
+
+
+def test_camera_inside_the_object_is_refused(tmp_path):
+    X = np.eye(4)
+    X[:3, 3] = [0, 0, 0.03]
+    with pytest.raises(ValueError, match="inside the object"):
+        render_run("cube", tmp_path / "x", poses=[X])
+    assert not (tmp_path / "x").exists()
