@@ -280,6 +280,12 @@ class RunWriter:
     def write_json(self, name: str, data) -> None:
         _write_json(self.tmp / name, data)
 
+    def write_touches(self, touches) -> None:
+        """``touches.jsonl`` (see perception.streams)."""
+        from .streams import write_touches
+
+        write_touches(self.tmp / "touches.jsonl", touches)
+
 
 def _load_json(path: Path):
     if not path.is_file():

@@ -536,7 +536,8 @@ def cmd_sim_render(args):
 
     summary = render_run(args.object, args.out, views=args.views, radius=args.radius,
                          elevations=elev, size=size, fov=args.fov, markings=args.markings,
-                         seed=args.seed, poses=poses, progress=progress)
+                         seed=args.seed, poses=poses, progress=progress,
+                         touches=args.touches)
     _emit(args, summary, f"rendered {summary['frames']} frames of {args.object} "
                          f"({size[0]}x{size[1]}, {summary['render_s_per_frame'] * 1e3:.0f} "
                          f"ms/frame) into {args.out}/; contact sheet "
@@ -566,6 +567,20 @@ def cmd_sim_probe(args):
         t = probe(s, body, origin, toward, mode=args.mode, reach=args.reach, force=args.force,
                   noise=noise, rng=np.random.default_rng(args.seed), reason="cli")
     print(json.dumps(t.to_json()))
+
+
+def cmd_sim_trial(args):
+    from sim.trial import read_grasp, run_trial, trial_figure
+
+    pts, nrm = read_grasp(args.grasp)
+    res = run_trial(args.object, pts, nrm)
+    payload = res.to_json()
+    if args.out:
+        out = Path(args.out)
+        _write_text(out / "trial.json", json.dumps(payload) + "\n")
+        trial_figure(res, out / "figures" / "trial.png",
+                     f"{args.object}: {'held' if res.held else 'not held'}")
+    print(json.dumps({k: v for k, v in payload.items() if k != "trace"}))
 
 
 def cmd_bench_sim(args):
@@ -682,6 +697,8 @@ def build_parser() -> argparse.ArgumentParser:
     sr.add_argument("--fov", type=float, default=45.0, help="vertical field of view (deg)")
     sr.add_argument("--markings", action="store_true", help="paint stripes on the object")
     sr.add_argument("--seed", type=int, default=0)
+    sr.add_argument("--touches", type=int, default=0,
+                    help="also record this many seeded probe touches")
     sr.add_argument("--out", required=True)
     sr.add_argument("--json", action="store_true")
     sr.set_defaults(func=cmd_sim_render)
@@ -697,6 +714,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--sigma-f", type=float, default=0.0, help="relative force noise")
     sp.add_argument("--seed", type=int, default=0)
     sp.set_defaults(func=cmd_sim_probe)
+    st = ssub.add_parser("trial", help="execute a grasp with the hand and test that it holds")
+    st.add_argument("--object", required=True)
+    st.add_argument("--grasp", required=True,
+                    help='JSON {"contacts": [{"p_O": [x,y,z], "n_O": [nx,ny,nz]}, ...]}')
+    st.add_argument("--out", help="folder for trial.json and figures/trial.png")
+    st.set_defaults(func=cmd_sim_trial)
 
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
     b.add_argument("what", help="which benchmark: planar, model or sim")

@@ -84,8 +84,11 @@ def contact_sheet(frames, poses, center, path, cols: int = 6) -> Path:
 
 def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=(25.0,),
                size=(640, 480), fov: float = 45.0, markings: bool = False, seed: int = 0,
-               poses=None, progress=None) -> dict:
-    """Render ``obj`` from an orbit (or the given poses) into the run directory ``out``.
+               poses=None, progress=None, touches: int = 0, probe_mode: str = "contact",
+               probe_noise=None) -> dict:
+    """Render ``obj`` from an orbit (or the given poses) into the run directory ``out``,
+    and record ``touches`` seeded probes (rays from random directions above the table
+    toward random points of the object) into ``touches.jsonl``.
 
     Returns
     -------
@@ -125,9 +128,23 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
             images.append(r.rgb)
             if progress:
                 progress(f"render: frame {k + 1}/{len(X_all)}")
+        if touches:
+            from .probe import probe
+
+            verts = spec.triangles.reshape(-1, 3) @ X_WO[:3, :3].T
+            recorded = []
+            for k in range(int(touches)):
+                target = verts[rng.integers(len(verts))] * 0.8 + [0, 0, 0.2 * height]
+                d = rng.normal(size=3)
+                d[2] = abs(d[2]) + 0.2
+                d /= np.linalg.norm(d)
+                recorded.append(probe(s, body, target + 0.3 * d, target, mode=probe_mode,
+                                      noise=probe_noise, rng=rng, t=float(k),
+                                      reason="survey"))
+            w.write_touches(recorded)
         w.write_ground_truth(spec.triangles, X_WO)
         contact_sheet(images, X_all, center, w.path / "figures" / "contact_sheet.png")
-        summary = {"object": obj, "seed": seed, "frames": len(X_all),
+        summary = {"object": obj, "seed": seed, "frames": len(X_all), "touches": int(touches),
                    "size": [cam.width, cam.height], "fov_deg": fov, "markings": markings,
                    "render_s_per_frame": float(np.median(times))}
         from importlib.metadata import version

@@ -2,8 +2,8 @@
 
 Rendering: the L-shape prism on the table, 8 orbit views, at 320 x 240 and 640 x 480
 (median per frame, CPU renderer). Probing: 200 rays at random points of the object from
-outside, in both modes (probes per second). Physics trials are not measured yet: the
-hand and the trial are still to come.
+outside, in both modes (probes per second). Trials: a force-closure grasp of the cube,
+seconds of wall time per physics trial (palm placement and IK included).
 """
 
 from __future__ import annotations
@@ -57,6 +57,17 @@ def bench_sim(progress=None) -> dict:
                                  "probes_per_s": n / dt})
             if progress:
                 progress(f"bench sim: probe {mode}: {n / dt:.0f} probes/s")
-    out["trial"] = None
-    out["note"] = "physics trials are not measured: the hand and trial are not built yet"
+    from .trial import run_trial
+
+    p = np.array([[0.03, 0, 0.03], [-0.03, 0.012, 0.03], [-0.03, -0.012, 0.03]])
+    n = np.array([[-1.0, 0, 0], [1, 0, 0], [1, 0, 0]])
+    walls = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        r = run_trial("cube", p, n)
+        walls.append(time.perf_counter() - t0)
+    out["trial"] = {"object": "cube", "trials": 3, "held": bool(r.held),
+                    "s_per_trial": float(np.median(walls)), "simulated_s": r.sim_time_s}
+    if progress:
+        progress(f"bench sim: trial: {np.median(walls):.2f} s per trial")
     return out

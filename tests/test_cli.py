@@ -251,3 +251,23 @@ def test_sim_console_script_prints_clean_json(tmp_path):
     r = subprocess.run([str(exe), "sim", "probe", "--object", "cube", "--origin", "0.2,0,0.03",
                         "--toward", "0,0,0.03"], capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 0 and r.stderr == "" and json.loads(r.stdout)["hit"]
+
+
+def test_sim_trial_command(capsys, tmp_path):
+    g = tmp_path / "g.json"
+    g.write_text(json.dumps({"contacts": [
+        {"p_O": [0.03, 0, 0.03], "n_O": [-1, 0, 0]},
+        {"p_O": [-0.03, 0.012, 0.03], "n_O": [1, 0, 0]},
+        {"p_O": [-0.03, -0.012, 0.03], "n_O": [1, 0, 0]}]}))
+    code, out, _ = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g), "--out",
+                       str(tmp_path / "t"))
+    assert code == 0 and json.loads(out)["held"] is True
+    assert "trace" in json.loads((tmp_path / "t" / "trial.json").read_text())
+    assert (tmp_path / "t" / "figures" / "trial.png").read_bytes()[:4] == b"\x89PNG"
+    g.write_text(json.dumps({"contacts": [{"p_O": [0, 0, 0.5], "n_O": [0, 0, 1]},
+                                          {"p_O": [0.3, 0, 0], "n_O": [-1, 0, 0]}]}))
+    code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
+    assert code == 2 and "cannot reach contact" in err and err.count("\n") == 1
+    g.write_text("{broken")
+    code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
+    assert code == 2 and "not valid JSON" in err

@@ -39,3 +39,16 @@ def test_camera_inside_the_object_is_refused(tmp_path):
     with pytest.raises(ValueError, match="inside the object"):
         render_run("cube", tmp_path / "x", poses=[X])
     assert not (tmp_path / "x").exists()
+
+
+def test_touches_are_recorded_and_identical_for_a_seed(tmp_path):
+    from perception.streams import read_touches
+
+    for name in ("a", "b"):
+        render_run("cube", tmp_path / name, views=2, size=(80, 60), seed=2, touches=5,
+                   probe_mode="ray")
+    ta = read_touches(tmp_path / "a" / "touches.jsonl")
+    tb = read_touches(tmp_path / "b" / "touches.jsonl")
+    assert len(ta) == 5 and sum(t.hit for t in ta) >= 3
+    for x, y in zip(ta, tb, strict=True):
+        assert x.hit == y.hit and (not x.hit or np.array_equal(x.point, y.point))

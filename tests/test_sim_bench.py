@@ -9,4 +9,4 @@ def test_bench_sim_reports_both_sizes_and_modes():
     assert {r["mode"] for r in out["probe"]} == {"ray", "contact"}
     for r in out["probe"]:
         assert 0 < r["hits"] <= r["probes"] and r["probes_per_s"] > 0
-    assert out["trial"] is None  # not measured yet, and says so
+    assert out["trial"]["held"] and out["trial"]["s_per_trial"] > 0

@@ -1,0 +1,292 @@
+"""Grasp execution and the physics trial (DESIGN.md section 9).
+
+A grasp is a list of fingertip contacts in the object frame: points ``p_O`` (m) and the
+inward surface normals ``n_O`` there. The trial:
+
+1. *place*: the object stands on the table at ``X_WO``; the palm is put above the contacts
+   (:func:`sim.hand.palm_pose_for`) and every finger's IK solved; a finger that cannot
+   reach its contact is an error naming it (the plan must be re-planned, not sent);
+2. *approach*: the fingers are set 2 cm back from their contacts along the normals; only
+   the fingertips collide with the object (a fingertip grasp: the links and the palm do
+   not, so nothing but the planned contacts can hold it);
+3. *close and squeeze*: position control drives each tip to a target ``squeeze`` metres
+   inside the surface, scaled per finger by the grasp's internal-force null space (the
+   weights ``lambda >= 1`` with ``sum lambda_j n_j = 0``, uniform where there are none),
+   with bounded joint torques: the fingers press with bounded force;
+4. *release*: the table is removed and the object held against gravity for ``hold`` s;
+5. *perturb*: a force of the object's weight (default) pushes along +x, -x, +y, -y, +z, -z
+   in turn, ``push`` s each.
+
+The grasp *holds* when the object stays within 2 cm and 15 degrees of its pose in the
+hand frame at the end of the squeeze, throughout 4 and 5. Per phase the trial records
+fingertip contact counts, mean normal force, and the displacement and rotation reached.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .engine import SETTINGS, Session
+from .hand import HandSpec, load_hand, palm_pose_for, solve_hand
+from .objects import make_object, spawn
+
+__all__ = ["TrialConfig", "TrialResult", "run_trial", "UnreachableGrasp", "read_grasp",
+           "trial_figure"]
+
+
+class UnreachableGrasp(ValueError):
+    """A finger cannot reach its contact: re-plan, do not send."""
+
+
+@dataclass(frozen=True)
+class TrialConfig:
+    squeeze: float = 0.008
+    close_s: float = 0.6
+    hold_s: float = 1.0
+    push_s: float = 1.0
+    push_force: float | None = None  # N; default: the object's weight
+    max_displacement: float = 0.02
+    max_rotation_deg: float = 15.0
+
+
+@dataclass
+class TrialResult:
+    held: bool
+    max_displacement_m: float
+    max_rotation_deg: float
+    phases: list = field(default_factory=list)
+    X_WH: list | None = None
+    assignment: list | None = None
+    ik_residual_m: float = 0.0
+    sim_time_s: float = 0.0
+    wall_time_s: float = 0.0
+    trace: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"held": self.held, "max_displacement_m": self.max_displacement_m,
+                "max_rotation_deg": self.max_rotation_deg, "phases": self.phases,
+                "X_WH": self.X_WH, "assignment": self.assignment,
+                "ik_residual_m": self.ik_residual_m, "sim_time_s": self.sim_time_s,
+                "wall_time_s": self.wall_time_s, "trace": self.trace}
+
+
+def read_grasp(path) -> tuple[np.ndarray, np.ndarray]:
+    """Read ``{"contacts": [{"p_O": [..], "n_O": [..]}, ...]}``; returns points, normals."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        d = json.loads(path.read_text())
+    except OSError as exc:
+        raise ValueError(f"cannot read grasp file {path}: {exc.strerror}") from exc
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"grasp file {path} is not valid JSON: {exc.msg}") from exc
+    if not isinstance(d, dict) or not isinstance(d.get("contacts"), list) or not d["contacts"]:
+        raise ValueError(f'grasp file {path} needs a non-empty "contacts" list')
+    pts, nrm = [], []
+    for k, c in enumerate(d["contacts"]):
+        try:
+            p = np.asarray(c["p_O"], dtype=np.float64)
+            n = np.asarray(c["n_O"], dtype=np.float64)
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"grasp file {path}: contacts[{k}] needs numeric 'p_O' and "
+                             f"'n_O'") from exc
+        if p.shape != (3,) or n.shape != (3,) or not (np.all(np.isfinite(p)) and
+                                                      np.all(np.isfinite(n))):
+            raise ValueError(f"grasp file {path}: contacts[{k}] 'p_O' and 'n_O' must be 3 "
+                             "finite numbers")
+        if np.linalg.norm(n) < 1e-9:
+            raise ValueError(f"grasp file {path}: contacts[{k}] 'n_O' is a zero vector")
+        pts.append(p)
+        nrm.append(n / np.linalg.norm(n))
+    return np.array(pts), np.array(nrm)
+
+
+def _squeeze_weights(n_in: np.ndarray) -> np.ndarray:
+    from scipy.optimize import nnls
+
+    d, res = nnls(n_in.T, -n_in.T @ np.ones(len(n_in)))
+    if res > 1e-6 * len(n_in):
+        return np.ones(len(n_in))
+    w = 1.0 + d
+    return w / w.max()
+
+
+def _rotation_deg(R: np.ndarray) -> float:
+    return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))))
+
+
+def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = None,
+              config: TrialConfig | None = None) -> TrialResult:
+    """Execute a grasp on ``obj`` (spec string or ObjectSpec) and run the physics trial.
+
+    Raises
+    ------
+    UnreachableGrasp
+        When a finger cannot reach its contact.
+    ValueError
+        More contacts than fingers, or bad input.
+    """
+    t_wall = time.perf_counter()
+    spec = make_object(obj) if isinstance(obj, str) else obj
+    hand = hand or HandSpec()
+    cfg = config or TrialConfig()
+    p_O = np.asarray(points_O, dtype=np.float64).reshape(-1, 3)
+    n_in_O = np.asarray(normals_in_O, dtype=np.float64).reshape(-1, 3)
+    if len(p_O) > hand.fingers:
+        raise ValueError(f"{len(p_O)} contacts but the hand has {hand.fingers} fingers")
+    X_WO = np.eye(4) if X_WO is None else np.asarray(X_WO, dtype=np.float64)
+    p_W = p_O @ X_WO[:3, :3].T + X_WO[:3, 3]
+    out_W = -(n_in_O @ X_WO[:3, :3].T)
+    X_WH, assign, sols = palm_pose_for(hand, p_W, out_W)
+    for f, s in enumerate(sols):
+        if s is not None and not s.reachable:
+            raise UnreachableGrasp(f"finger {f} cannot reach contact {assign[f]} "
+                                   f"(IK residual {s.residual * 1e3:.1f} mm)")
+    dt = SETTINGS["time_step"]
+    w = _squeeze_weights(-out_W)
+    trace = {"t": [], "displacement_m": [], "rotation_deg": [], "phase": []}
+    with Session() as s:
+        table = _table(s)
+        _floor(s)
+        body = spawn(s, spec, X_WO)
+        h = load_hand(s, hand, X_WH)
+        # a fingertip grasp: only the fingertips touch the object (links and palm pass
+        # through it), so the trial judges the planned contact set and nothing else
+        for link in range(-1, s.call("getNumJoints", h.body)):
+            if link not in h.tips:
+                s.call("setCollisionFilterPair", h.body, body, link, -1, 0)
+        pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=0.02)
+        squeeze = []
+        for f in range(hand.fingers):
+            ci = assign[f]
+            if ci < 0:
+                q_open = np.r_[0.0, hand.flexion_limits[0], np.zeros(hand.joints_per_finger - 2)]
+                for j, qj in zip(h.joints[f], q_open, strict=True):
+                    s.call("resetJointState", h.body, j, float(qj))
+                squeeze.append(q_open)
+                continue
+            for j, qj in zip(h.joints[f], pre[f].q, strict=True):
+                s.call("resetJointState", h.body, j, float(qj))
+            sol = solve_hand(hand, X_WH, p_W, out_W, assign,
+                             standoff=-cfg.squeeze * float(w[ci]))[f]
+            squeeze.append(sol.q)
+        for f in range(hand.fingers):
+            s.call("setJointMotorControlArray", h.body, h.joints[f], s.p.POSITION_CONTROL,
+                   targetPositions=[float(x) for x in squeeze[f]],
+                   forces=[hand.max_torque] * hand.joints_per_finger,
+                   positionGains=[0.3] * hand.joints_per_finger)
+        phases = []
+        weight = spec.mass * abs(SETTINGS["gravity"])
+        push = cfg.push_force if cfg.push_force is not None else weight
+        X_ref = None
+        worst_d, worst_r = 0.0, 0.0
+        plan = [("close", cfg.close_s, None)]
+        plan += [("hold", cfg.hold_s, None)]
+        for axis, name in ((0, "x"), (1, "y"), (2, "z")):
+            for sign in (1.0, -1.0):
+                e = np.zeros(3)
+                e[axis] = sign
+                plan.append((f"push {'+' if sign > 0 else '-'}{name}", cfg.push_s, e))
+        t_sim = 0.0
+        for name, dur, direction in plan:
+            if name == "hold":
+                s.call("removeBody", table)  # release the support
+            steps = int(round(dur / dt))
+            counts, forces = [], []
+            for _ in range(steps):
+                if direction is not None:
+                    com = s.call("getBasePositionAndOrientation", body)[0]
+                    s.call("applyExternalForce", body, -1, (push * direction).tolist(), com,
+                           s.p.WORLD_FRAME)
+                s.step()
+                t_sim += dt
+                if name != "close":
+                    X = s.pose(body)
+                    dpos = float(np.linalg.norm(X[:3, 3] - X_ref[:3, 3]))
+                    drot = _rotation_deg(X_ref[:3, :3].T @ X[:3, :3])
+                    worst_d, worst_r = max(worst_d, dpos), max(worst_r, drot)
+                    if len(trace["t"]) == 0 or t_sim - trace["t"][-1] >= 1 / 48 - 1e-9:
+                        trace["t"].append(t_sim)
+                        trace["displacement_m"].append(dpos)
+                        trace["rotation_deg"].append(drot)
+                        trace["phase"].append(name)
+                cps = [c for c in s.call("getContactPoints", h.body, body) if c[3] in h.tips]
+                counts.append(len({c[3] for c in cps}))
+                forces.append(sum(c[9] for c in cps))
+            X_end = s.pose(body)
+            if name == "close":
+                X_ref = X_end
+            phases.append({
+                "phase": name, "duration_s": dur,
+                "tip_contacts_mean": float(np.mean(counts)), "tip_contacts_min": int(min(counts)),
+                "normal_force_mean_N": float(np.mean(forces)),
+                "displacement_m": float(np.linalg.norm(X_end[:3, 3] - X_ref[:3, 3])),
+                "rotation_deg": _rotation_deg(X_ref[:3, :3].T @ X_end[:3, :3])})
+    held = worst_d < cfg.max_displacement and worst_r < cfg.max_rotation_deg
+    return TrialResult(
+        held=bool(held), max_displacement_m=worst_d, max_rotation_deg=worst_r, phases=phases,
+        X_WH=X_WH.tolist(), assignment=[int(a) for a in assign],
+        ik_residual_m=float(max(x.residual for x in sols if x is not None)), sim_time_s=t_sim,
+        wall_time_s=time.perf_counter() - t_wall, trace=trace)
+
+
+def _floor(session) -> int:
+    """A floor 30 cm below the table: a dropped object comes to rest somewhere."""
+    col = session.call("createCollisionShape", session.p.GEOM_PLANE)
+    return session.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=col,
+                        basePosition=[0, 0, -0.3])
+
+
+def trial_figure(result: TrialResult, path, title: str = ""):
+    """Displacement (mm) and rotation (deg) of the object in the hand frame over the trial,
+    phases shaded, thresholds dashed; saved as PNG atomically."""
+    import os
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr = result.trace
+    t = np.asarray(tr["t"])
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    a1.plot(t, 1e3 * np.asarray(tr["displacement_m"]), color="C0")
+    a1.axhline(20, color="C3", ls="--", lw=1)
+    a1.set_ylabel("displacement (mm)")
+    a2.plot(t, tr["rotation_deg"], color="C1")
+    a2.axhline(15, color="C3", ls="--", lw=1)
+    a2.set_ylabel("rotation (deg)")
+    a2.set_xlabel("time (s)")
+    phases = tr["phase"]
+    for k, name in enumerate(dict.fromkeys(phases)):
+        sel = t[[i for i, p in enumerate(phases) if p == name]]
+        for ax in (a1, a2):
+            ax.axvspan(sel.min(), sel.max(), color=f"C{k % 10}", alpha=0.08)
+        a1.text(sel.mean(), a1.get_ylim()[1] * 0.9, name, fontsize=7, ha="center")
+    for ax in (a1, a2):
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title or f"physics trial: {'held' if result.held else 'not held'}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    fig.savefig(tmp, format="png", dpi=100, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+    return path
+
+
+def _table(session) -> int:
+    p = session.p
+    col = session.call("createCollisionShape", p.GEOM_BOX, halfExtents=[0.3, 0.3, 0.01])
+    body = session.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=col,
+                        basePosition=[0, 0, -0.01])
+    session.call("changeDynamics", body, -1, lateralFriction=0.8)
+    return body
+
