@@ -19,6 +19,14 @@ GOOD = {
     "box:0.1,0.06,0.04": (np.array([[0, 0.03, 0.02], [0.015, -0.03, 0.02],
                                     [-0.015, -0.03, 0.02]]),
                           np.array([[0, -1.0, 0], [0, 1, 0], [0, 1, 0]])),
+    # three faces of the 10 cm square prism at 0, 120, 240 degrees: the two side contacts'
+    # friction (mu 0.8) balances the first one's push
+    "square": (np.array([[0.05, 0, 0.03], [-0.0289, 0.05, 0.03], [-0.0289, -0.05, 0.03]]),
+               np.array([[-1.0, 0, 0], [0, -1, 0], [0, 1, 0]])),
+    "cylinder": (np.c_[0.04 * np.cos(np.radians([0, 120, 240])),
+                       0.04 * np.sin(np.radians([0, 120, 240])), np.full(3, 0.04)],
+                 -np.c_[np.cos(np.radians([0, 120, 240])), np.sin(np.radians([0, 120, 240])),
+                        np.zeros(3)]),
 }
 BAD = {
     "cube one side": ("cube", np.array([[0.03, -0.015, 0.03], [0.03, 0, 0.03],
@@ -26,6 +34,11 @@ BAD = {
     "cube two on a face": ("cube", np.array([[0.03, -0.012, 0.03], [0.03, 0.012, 0.03],
                                              [0, 0.03, 0.03]]),
                            np.array([[-1.0, 0, 0], [-1, 0, 0], [0, -1, 0]])),
+    "cylinder one side": ("cylinder", np.c_[0.04 * np.cos(np.radians([-20, 0, 20])),
+                                            0.04 * np.sin(np.radians([-20, 0, 20])),
+                                            np.full(3, 0.04)],
+                          -np.c_[np.cos(np.radians([-20, 0, 20])),
+                                 np.sin(np.radians([-20, 0, 20])), np.zeros(3)]),
 }
 
 
