@@ -29,12 +29,12 @@ the tangent turned by +90 degrees. Curvature is positive where the contour is co
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .jsonio import read_json
 from .tolerances import CORNER_SNAP, MIN_AREA_FRACTION, MIN_EDGE_FRACTION
 
 __all__ = [
@@ -431,12 +431,7 @@ def load_polygon_file(path) -> np.ndarray:
         message names the file.
     """
     p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read vertices file {p}: {exc.strerror}") from exc
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"vertices file {p} is not valid JSON: {exc.msg}") from exc
+    data = read_json(p, "vertices")
     if not isinstance(data, dict) or "vertices" not in data:
         raise ValueError(f'vertices file {p} must hold an object with a "vertices" list')
     try:

@@ -16,12 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["diagram_figure", "spectrum_figure", "patches_figure"]
+__all__ = ["diagram_figure", "spectrum_figure", "patches_figure", "pyplot", "save_png"]
 
 CHANNELS = ("fx", "fy", "fz", "tx", "ty", "tz")
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -30,24 +31,29 @@ def _plt():
     return plt
 
 
-def _save(fig, path) -> Path:
+def save_png(fig, path, dpi: int = 100) -> Path:
+    """Save a figure as PNG atomically (temporary name, then rename) and close it.
+
+    Every figure of the project goes through here.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
-        fig.savefig(tmp, format="png", dpi=100, bbox_inches="tight")
+        fig.savefig(tmp, format="png", dpi=dpi, bbox_inches="tight")
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
-        _plt().close(fig)
+        pyplot().close(fig)
     return path
+
 
 
 def diagram_figure(model, path, title: str = "") -> Path:
     """Grid diagram (left) and truncated series on the cell centres (right), 6 channels
     of the first generator."""
-    plt = _plt()
+    plt = pyplot()
     nu, nv = model.grid
     u, v = model.cell_uv()
     series = model.series.evaluate(u, v).reshape(nu, nv, -1)
@@ -67,12 +73,12 @@ def diagram_figure(model, path, title: str = "") -> Path:
     axes[-1, 0].set_ylabel("v")
     mm, nn = model.harmonics
     fig.suptitle(title or f"force diagram, {nu}x{nv} grid, {mm}x{nn} harmonics")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def spectrum_figure(model, path, title: str = "") -> Path:
     """``log10 |F[m, n]|`` for each of the six channels of the first generator."""
-    plt = _plt()
+    plt = pyplot()
     mm, nn = model.harmonics
     fig, axes = plt.subplots(2, 3, figsize=(10, 6), squeeze=False)
     for c in range(6):
@@ -85,12 +91,12 @@ def spectrum_figure(model, path, title: str = "") -> Path:
         ax.set_ylabel("n", fontsize=8)
         fig.colorbar(im, ax=ax, shrink=0.8)
     fig.suptitle(title or "spectrum log10 |F[m, n]|")
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def patches_figure(model, path, touches=None, truth=None, title: str = "") -> Path:
     """Patches coloured by prism height (mm), touches as black dots, truth as a wireframe."""
-    plt = _plt()
+    plt = pyplot()
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     fig = plt.figure(figsize=(7, 6))
@@ -116,4 +122,4 @@ def patches_figure(model, path, touches=None, truth=None, title: str = "") -> Pa
     sm = plt.cm.ScalarMappable(norm=norm, cmap=cmap)
     fig.colorbar(sm, ax=ax, shrink=0.6, label="prism height (mm)")
     ax.set_title(title or f"patch model: {len(model)} patches", fontsize=10)
-    return _save(fig, path)
+    return save_png(fig, path)

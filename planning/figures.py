@@ -13,37 +13,20 @@ half-written PNG where a good one stood.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
+
+from modeling.plots import pyplot as _plt
+from modeling.plots import save_png
 
 __all__ = ["force_model_figure", "policy_figure", "plan_figure", "regrasp_figure",
            "bench_figure", "save"]
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def save(fig, path) -> Path:
     """Save a figure as PNG atomically; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-        _plt().close(fig)
-    return path
+    return save_png(fig, path, dpi=110)
 
 
 def force_model_figure(exact, series, samples: int, path, title: str = "") -> Path:

@@ -22,13 +22,13 @@ Spec strings (case-insensitive):
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
+from modeling.jsonio import read_json
 from modeling.tolerances import MIN_NORM, RANK_TOL
 
 __all__ = ["Task", "parse_task", "hypercube", "AXES_2D", "AXES_3D", "deemphasise"]
@@ -167,12 +167,7 @@ def deemphasise(axis: str = "fx", weight: float = 0.2, dim: int = 3) -> Task:
 
 
 def _task_from_json(path: Path, dim: int) -> Task:
-    try:
-        data = json.loads(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read task file {path}: {exc.strerror}") from exc
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"task file {path} is not valid JSON: {exc.msg}") from exc
+    data = read_json(path, "task")
     if not isinstance(data, dict) or not isinstance(data.get("directions"), list):
         raise ValueError(f'task file {path} must hold an object with a "directions" list')
     file_dim = data.get("dimension", dim)

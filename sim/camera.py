@@ -9,12 +9,12 @@ metric z-depth along the optical axis (m); the mask is the object's segmentation
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from modeling.jsonio import read_json
 from perception.runs import CameraModel, check_pose
 
 __all__ = ["look_at", "orbit", "poses_from_file", "Render", "render", "NEAR", "FAR"]
@@ -59,12 +59,7 @@ def orbit(center, radius: float, views: int, elevations_deg=(20.0,), start_deg: 
 def poses_from_file(path) -> np.ndarray:
     """Camera poses from ``{"poses": [4x4, ...]}`` or ``{"poses": [{"eye", "target"}]}``."""
     path = Path(path)
-    try:
-        d = json.loads(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read poses file {path}: {exc.strerror}") from exc
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"poses file {path} is not valid JSON: {exc.msg}") from exc
+    d = read_json(path, "poses")
     if not isinstance(d, dict) or not isinstance(d.get("poses"), list) or not d["poses"]:
         raise ValueError(f'poses file {path} needs a non-empty "poses" list')
     out = []

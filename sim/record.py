@@ -10,7 +10,6 @@ object (a texture), so that perception meets markings beside creases.
 
 from __future__ import annotations
 
-import os
 import platform
 import tempfile
 from pathlib import Path
@@ -49,11 +48,9 @@ def _table(session) -> int:
 
 def contact_sheet(frames, poses, center, path, cols: int = 6) -> Path:
     """Thumbnails of the frames and a top view of the camera path, as one PNG."""
-    import matplotlib
+    from modeling.plots import pyplot, save_png
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     n = len(frames)
     rows = int(np.ceil(n / cols))
     fig = plt.figure(figsize=(2.2 * cols + 4, 1.8 * rows + 0.5))
@@ -73,13 +70,7 @@ def contact_sheet(frames, poses, center, path, cols: int = 6) -> Path:
     ax.plot(center[0], center[1], "k+")
     ax.set_aspect("equal")
     ax.set_title("camera path (top view)", fontsize=8)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    fig.savefig(tmp, format="png", dpi=80, bbox_inches="tight")
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    return save_png(fig, path, dpi=80)
 
 
 def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=(25.0,),

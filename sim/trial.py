@@ -75,16 +75,12 @@ class TrialResult:
 
 def read_grasp(path) -> tuple[np.ndarray, np.ndarray]:
     """Read ``{"contacts": [{"p_O": [..], "n_O": [..]}, ...]}``; returns points, normals."""
-    import json
     from pathlib import Path
 
+    from modeling.jsonio import read_json
+
     path = Path(path)
-    try:
-        d = json.loads(path.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read grasp file {path}: {exc.strerror}") from exc
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"grasp file {path} is not valid JSON: {exc.msg}") from exc
+    d = read_json(path, "grasp")
     if not isinstance(d, dict) or not isinstance(d.get("contacts"), list) or not d["contacts"]:
         raise ValueError(f'grasp file {path} needs a non-empty "contacts" list')
     pts, nrm = [], []
@@ -245,14 +241,9 @@ def _floor(session) -> int:
 def trial_figure(result: TrialResult, path, title: str = ""):
     """Displacement (mm) and rotation (deg) of the object in the hand frame over the trial,
     phases shaded, thresholds dashed; saved as PNG atomically."""
-    import os
-    from pathlib import Path
+    from modeling.plots import pyplot, save_png
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     tr = result.trace
     t = np.asarray(tr["t"])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
@@ -273,13 +264,7 @@ def trial_figure(result: TrialResult, path, title: str = ""):
         ax.set_ylim(bottom=0)
         ax.grid(alpha=0.3)
     fig.suptitle(title or f"physics trial: {'held' if result.held else 'not held'}")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    fig.savefig(tmp, format="png", dpi=100, bbox_inches="tight")
-    plt.close(fig)
-    os.replace(tmp, path)
-    return path
+    return save_png(fig, path)
 
 
 def _table(session) -> int:
