@@ -3,7 +3,8 @@
 Rendering: the L-shape prism on the table, 8 orbit views, at 320 x 240 and 640 x 480
 (median per frame, CPU renderer). Probing: 200 rays at random points of the object from
 outside, in both modes (probes per second). Trials: a force-closure grasp of the cube,
-seconds of wall time per physics trial (palm placement and IK included).
+seconds of wall time per physics trial (palm placement and IK included), and the
+hand-derived good and bad grasps of :data:`HAND_GRASPS` through the trial: how many held.
 """
 
 from __future__ import annotations
@@ -19,10 +20,79 @@ from .engine import Session
 from .objects import make_object, spawn
 from .probe import probe
 
-__all__ = ["bench_sim"]
+__all__ = ["bench_sim", "HAND_GRASPS", "grasp_discrimination"]
 
 
-def bench_sim(progress=None) -> dict:
+def _faces(points, outward):
+    return np.array(points, float), -np.array(outward, float)
+
+
+def _ring(r, z, degrees):
+    a = np.radians(degrees)
+    p = np.c_[r * np.cos(a), r * np.sin(a), np.full(len(a), z)]
+    return p, -np.c_[np.cos(a), np.sin(a), np.zeros(len(a))]
+
+
+_AP = 0.05 * np.cos(np.pi / 6)  # apothem of the hexagonal prism
+_HEX30 = np.array([np.cos(np.pi / 6), np.sin(np.pi / 6), 0.0])
+_HEXT = np.array([-np.sin(np.pi / 6), np.cos(np.pi / 6), 0.0])
+
+#: Hand-derived grasps (object frame, base at z = 0; inward normals), "good" = force
+#: closure with friction (opposing contacts, or three faces at 120 degrees), "bad" = every
+#: finger on one side, or two on a face and the third on an adjacent face or the top.
+HAND_GRASPS = [
+    ("cube", "good", *_faces([[0.03, 0, 0.03], [-0.03, 0.012, 0.03], [-0.03, -0.012, 0.03]],
+                             [[1, 0, 0], [-1, 0, 0], [-1, 0, 0]])),
+    ("cube", "bad", *_faces([[0.03, -0.015, 0.03], [0.03, 0, 0.03], [0.03, 0.015, 0.03]],
+                            [[1, 0, 0]] * 3)),
+    ("cube", "bad", *_faces([[0.03, -0.012, 0.03], [0.03, 0.012, 0.03], [0, 0.03, 0.03]],
+                            [[1, 0, 0], [1, 0, 0], [0, 1, 0]])),
+    ("box:0.1,0.06,0.04", "good", *_faces([[0, 0.03, 0.02], [0.015, -0.03, 0.02],
+                                           [-0.015, -0.03, 0.02]],
+                                          [[0, 1, 0], [0, -1, 0], [0, -1, 0]])),
+    ("box:0.1,0.06,0.04", "good", *_faces([[0.05, 0, 0.02], [-0.0289, 0.03, 0.02],
+                                           [-0.0289, -0.03, 0.02]],
+                                          [[1, 0, 0], [0, 1, 0], [0, -1, 0]])),
+    ("box:0.1,0.06,0.04", "bad", *_faces([[-0.02, 0.03, 0.02], [0, 0.03, 0.02],
+                                          [0.02, 0.03, 0.02]], [[0, 1, 0]] * 3)),
+    ("box:0.1,0.06,0.04", "bad", *_faces([[0.015, 0.03, 0.02], [-0.015, 0.03, 0.02],
+                                          [0, -0.03, 0.04]],
+                                         [[0, 1, 0], [0, 1, 0], [0, 0, 1]])),
+    ("square", "good", *_faces([[0.05, 0, 0.03], [-0.0289, 0.05, 0.03], [-0.0289, -0.05, 0.03]],
+                               [[1, 0, 0], [0, 1, 0], [0, -1, 0]])),
+    ("square", "bad", *_faces([[0.05, -0.02, 0.03], [0.05, 0, 0.03], [0.05, 0.02, 0.03]],
+                              [[1, 0, 0]] * 3)),
+    ("ngon:6", "good", *_ring(_AP, 0.03, [90, 210, 330])),
+    ("ngon:6", "bad", np.array([_AP * _HEX30 + d * _HEXT + [0, 0, 0.03]
+                                for d in (-0.015, 0, 0.015)]), np.tile(-_HEX30, (3, 1))),
+    ("cylinder", "good", *_ring(0.04, 0.04, [0, 120, 240])),
+    ("cylinder", "bad", *_ring(0.04, 0.04, [-20, 0, 20])),
+]
+
+
+def grasp_discrimination(progress=None) -> dict:
+    """Run every hand-derived grasp through the physics trial; count what held."""
+    from .trial import UnreachableGrasp, run_trial
+
+    rows = []
+    for obj, kind, p, n in HAND_GRASPS:
+        try:
+            r = run_trial(obj, p, n)
+            rows.append({"object": obj, "kind": kind, "held": r.held,
+                         "max_displacement_m": r.max_displacement_m,
+                         "max_rotation_deg": r.max_rotation_deg})
+        except UnreachableGrasp as exc:
+            rows.append({"object": obj, "kind": kind, "held": None, "error": str(exc)})
+        if progress:
+            progress(f"bench sim: trial {obj} {kind}: {rows[-1].get('held')}")
+    good = [r for r in rows if r["kind"] == "good" and r["held"] is not None]
+    bad = [r for r in rows if r["kind"] == "bad" and r["held"] is not None]
+    return {"good_held": sum(r["held"] for r in good), "good_tried": len(good),
+            "bad_held": sum(r["held"] for r in bad), "bad_tried": len(bad),
+            "unreachable": sum(r["held"] is None for r in rows), "trials": rows}
+
+
+def bench_sim(progress=None, discrimination: bool = True) -> dict:
     out = {"benchmark": "sim", "render": [], "probe": []}
     spec = make_object("lshape")
     with Session() as s:
@@ -70,4 +140,6 @@ def bench_sim(progress=None) -> dict:
                     "s_per_trial": float(np.median(walls)), "simulated_s": r.sim_time_s}
     if progress:
         progress(f"bench sim: trial: {np.median(walls):.2f} s per trial")
+    if discrimination:
+        out["discrimination"] = grasp_discrimination(progress)
     return out
