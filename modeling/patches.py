@@ -151,7 +151,7 @@ class PatchModel:
         return m
 
     # -- queries --------------------------------------------------------------------------
-    def reach(self, points_rho: np.ndarray | None = None) -> np.ndarray:
+    def reach(self) -> np.ndarray:
         """Largest distance off each patch plane its uncertainty allows (n,)."""
         rho = np.max(np.linalg.norm(self.triangles - self.centroids[:, None], axis=2), axis=1)
         return self.uncertainty + rho * np.tan(np.minimum(self.tilt, np.pi / 2 - 1e-6))

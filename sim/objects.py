@@ -31,7 +31,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ObjectSpec", "make_object", "spawn", "CATALOGUE", "catalogue", "COLLISION_MARGIN"]
+__all__ = ["ObjectSpec", "make_object", "spawn", "spawn_table", "CATALOGUE", "catalogue",
+           "COLLISION_MARGIN"]
 
 #: pybullet pads convex shapes by a margin (1 mm here by default), which would put every
 #: contact that far off the true surface; 0.1 mm keeps contacts stable and true.
@@ -281,6 +282,19 @@ def _visual_triangles(tris: np.ndarray, max_edge: float = 0.01) -> np.ndarray:
     levels = np.clip(np.ceil(np.log2(np.maximum(e / max_edge, 1.0))), 0, 5).astype(int)
     parts = [subdivide(tris[levels == k], k) for k in np.unique(levels)]
     return np.concatenate(parts) if parts else tris
+
+
+def spawn_table(session, half: float = 0.4) -> int:
+    """The support: a static grey slab whose top face is the plane z = 0."""
+    p = session.p
+    ext = [half, half, 0.01]
+    col = session.call("createCollisionShape", p.GEOM_BOX, halfExtents=ext)
+    vis = session.call("createVisualShape", p.GEOM_BOX, halfExtents=ext,
+                       rgbaColor=[0.55, 0.57, 0.6, 1])
+    body = session.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=col,
+                        baseVisualShapeIndex=vis, basePosition=[0, 0, -0.01])
+    session.call("changeDynamics", body, -1, lateralFriction=0.8)
+    return body
 
 
 def _quat_from_matrix(R: np.ndarray) -> list:

@@ -20,7 +20,7 @@ from perception.runs import CameraModel, Frame, RunManifest, RunWriter
 
 from .camera import orbit, render
 from .engine import SETTINGS, Session
-from .objects import make_object, spawn
+from .objects import make_object, spawn, spawn_table
 
 __all__ = ["render_run", "stripe_texture", "contact_sheet"]
 
@@ -35,15 +35,6 @@ def stripe_texture(session, path: Path, stripes: int = 6) -> int:
         img[:, 2 * k * w: (2 * k + 1) * w] = (40, 40, 150)
     cv2.imwrite(str(path), img)
     return session.call("loadTexture", str(path))
-
-
-def _table(session) -> int:
-    p = session.p
-    col = session.call("createCollisionShape", p.GEOM_BOX, halfExtents=[0.4, 0.4, 0.01])
-    vis = session.call("createVisualShape", p.GEOM_BOX, halfExtents=[0.4, 0.4, 0.01],
-                       rgbaColor=[0.55, 0.57, 0.6, 1])
-    return session.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=col,
-                        baseVisualShapeIndex=vis, basePosition=[0, 0, -0.01])
 
 
 def contact_sheet(frames, poses, center, path, cols: int = 6) -> Path:
@@ -107,7 +98,7 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
             raise ValueError(f"camera {k} at {np.round(e, 3).tolist()} is inside the object")
     times = []
     with Session() as s, RunWriter(out) as w, tempfile.TemporaryDirectory() as tmpd:
-        _table(s)
+        spawn_table(s)
         tex = stripe_texture(s, Path(tmpd) / "stripes.png") if markings else None
         body = spawn(s, spec, X_WO, fixed=True, texture=tex)
         images = []

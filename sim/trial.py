@@ -31,7 +31,7 @@ import numpy as np
 
 from .engine import SETTINGS, Session
 from .hand import HandSpec, load_hand, palm_pose_for, solve_hand
-from .objects import make_object, spawn
+from .objects import make_object, spawn, spawn_table
 
 __all__ = ["TrialConfig", "TrialResult", "run_trial", "UnreachableGrasp", "read_grasp",
            "trial_figure"]
@@ -147,7 +147,7 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
     w = _squeeze_weights(-out_W)
     trace = {"t": [], "displacement_m": [], "rotation_deg": [], "phase": []}
     with Session() as s:
-        table = _table(s)
+        table = spawn_table(s, 0.3)
         _floor(s)
         body = spawn(s, spec, X_WO)
         h = load_hand(s, hand, X_WH)
@@ -266,12 +266,4 @@ def trial_figure(result: TrialResult, path, title: str = ""):
     fig.suptitle(title or f"physics trial: {'held' if result.held else 'not held'}")
     return save_png(fig, path)
 
-
-def _table(session) -> int:
-    p = session.p
-    col = session.call("createCollisionShape", p.GEOM_BOX, halfExtents=[0.3, 0.3, 0.01])
-    body = session.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=col,
-                        basePosition=[0, 0, -0.01])
-    session.call("changeDynamics", body, -1, lateralFriction=0.8)
-    return body
 
