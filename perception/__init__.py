@@ -1,12 +1,18 @@
 """Perception: sensor-stream types and their on-disk format, line extraction, epipolar
 matching, 3-D lines, contour reconstruction (Giblin-Weiss) and triangle-patch building.
 
-So far it holds the sensor-stream records and the run directory format (camera models,
-frames, manifests, NeRF transforms, ground truth: :mod:`perception.runs`; touches:
-:mod:`perception.streams`); the perception issue adds the vision pipeline. perception never
+It holds the sensor-stream records and the run directory format (camera models, frames,
+manifests, NeRF transforms, ground truth: :mod:`perception.runs`; touches:
+:mod:`perception.streams`) and the first stages of the vision pipeline: line segments
+(:mod:`perception.lines`), epipolar matching (:mod:`perception.matching`) and 3-D lines
+from consistent tracks (:mod:`perception.lines3d`). Classification, patches, silhouettes
+and the ``perceive`` command are still to come. perception never
 imports sim (DESIGN.md section 2).
 """
 
+from .lines import LineParams, Segments, detect_lines
+from .lines3d import Line3D, chain_tracks, fit_line, grow_tracks, triangulate_pair
+from .matching import MatchParams, fundamental, match_segments
 from .runs import (
     CameraModel,
     Frame,
@@ -20,6 +26,8 @@ from .runs import (
 )
 from .streams import Touch, read_touches, write_touches
 
-__all__ = ["CameraModel", "Frame", "RunManifest", "RunWriter", "check_pose", "read_frames",
+__all__ = ["LineParams", "Segments", "detect_lines", "Line3D", "chain_tracks", "fit_line",
+           "grow_tracks", "triangulate_pair", "MatchParams", "fundamental", "match_segments",
+           "CameraModel", "Frame", "RunManifest", "RunWriter", "check_pose", "read_frames",
            "read_ground_truth", "read_manifest", "read_transforms", "Touch", "read_touches",
            "write_touches"]

@@ -1,0 +1,105 @@
+"""perception.lines3d: planes, pairwise and multi-view triangulation, tracks."""
+
+import numpy as np
+
+from perception.lines import Segments
+from perception.lines3d import (
+    backproject_plane,
+    chain_tracks,
+    fit_line,
+    grow_tracks,
+    triangulate_pair,
+)
+from perception.runs import CameraModel
+from sim.camera import orbit
+
+CAM = CameraModel.from_fov(50, 640, 480)
+POSES = orbit([0, 0, 0.03], 0.4, 8, (25,))[:5]  # 45 degrees apart
+LINE = np.array([[0.05, -0.03, 0.04], [0.05, 0.03, 0.04]])
+
+
+def _seg(X, ends):
+    Xc = np.linalg.inv(X)
+    px = CAM.project(ends @ Xc[:3, :3].T + Xc[:3, 3])
+    return Segments(px[:1], px[1:], np.array([200.0]), np.array([50.0]))
+
+
+def test_backprojected_plane_contains_the_line_and_the_camera():
+    s = _seg(POSES[0], LINE)
+    pl = backproject_plane(CAM.K, POSES[0], s.homogeneous_lines())[0]
+    np.testing.assert_allclose(LINE @ pl[:3] + pl[3], 0, atol=1e-9)
+    assert abs(POSES[0][:3, 3] @ pl[:3] + pl[3]) < 1e-9
+
+
+def test_pair_and_multi_view_triangulation_recover_the_line():
+    s0, s1 = _seg(POSES[0], LINE), _seg(POSES[1], LINE)
+    tri = triangulate_pair(CAM.K, POSES[0], POSES[1], np.r_[s0.p0, s0.p1],
+                           s1.homogeneous_lines()[0])
+    np.testing.assert_allclose(tri, LINE, atol=1e-9)
+    segs = [_seg(X, LINE) for X in POSES[:4]]
+    L = fit_line(CAM.K, list(POSES[:4]), [np.r_[s.p0, s.p1] for s in segs],
+                 [s.homogeneous_lines()[0] for s in segs], [(k, 0) for k in range(4)])
+    ends = L.endpoints if L.endpoints[0] @ [0, 1, 0] < 0 else L.endpoints[::-1]
+    np.testing.assert_allclose(ends, LINE, atol=1e-9)
+    assert L.plane_residual < 1e-9 and L.spread < 1e-9 and abs(L.length - 0.06) < 1e-9
+
+
+def test_chain_tracks():
+    pm = {(0, 1): np.array([[0, 2], [1, 0]]), (1, 2): np.array([[2, 1]]),
+          (2, 3): np.array([[1, 0]])}
+    assert chain_tracks(pm) == [[(0, 0), (1, 2), (2, 1), (3, 0)], [(0, 1), (1, 0)]]
+    assert chain_tracks(pm, min_views=3) == [[(0, 0), (1, 2), (2, 1), (3, 0)]]
+
+
+def test_grow_tracks_cuts_a_jump_to_another_edge():
+    other = LINE + [0.0, 0.0, -0.04]  # a parallel edge 4 cm lower
+    segs = [_seg(X, LINE) for X in POSES[:3]] + [_seg(X, other) for X in POSES[3:5]]
+    pm = {(k, k + 1): np.array([[0, 0]]) for k in range(4)}
+    lines = grow_tracks(CAM.K, list(POSES), segs, pm, min_views=2)
+    assert len(lines) == 2
+    assert sorted(len(L.views) for L in lines) == [2, 3]
+    for L in lines:
+        true = LINE if len(L.views) == 3 else other
+        assert np.min(np.abs(L.endpoints[:, 2] - true[0, 2])) < 1e-9
+
+
+def _sharp_edges(tris, deg=30.0):
+    edges = {}
+    for t in tris:
+        n = np.cross(t[1] - t[0], t[2] - t[0])
+        n /= np.linalg.norm(n)
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            k = tuple(sorted([tuple(np.round(t[a], 6)), tuple(np.round(t[b], 6))]))
+            edges.setdefault(k, []).append(n)
+    return [np.array(k) for k, ns in edges.items()
+            if len(ns) == 2 and ns[0] @ ns[1] < np.cos(np.radians(deg))]
+
+
+def _dist_to_edges(p, edges):
+    return min(np.linalg.norm(p - (a + np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
+                                   * (b - a))) for a, b in edges)
+
+
+def test_stages_one_to_three_on_a_rendered_l_prism(tmp_path):
+    # end to end on real renders: lines, epipolar matches, consistent tracks, 3-D lines;
+    # the lines that lie on the object must sit on its true creases
+    from perception.lines import detect_lines
+    from perception.matching import fundamental, match_segments
+    from perception.runs import read_frames, read_ground_truth
+    from sim.record import render_run
+
+    render_run("lshape", tmp_path / "run", views=24, size=(640, 480), seed=0)
+    cam, frames = read_frames(tmp_path / "run")
+    gt = read_ground_truth(tmp_path / "run")
+    segs = [detect_lines(f.image) for f in frames]
+    pm = {(i, i + 1): match_segments(fundamental(cam.K, frames[i].X_WC, frames[i + 1].X_WC),
+                                     segs[i], segs[i + 1]) for i in range(len(frames) - 1)}
+    lines = grow_tracks(cam.K, [f.X_WC for f in frames], segs, pm)
+    tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
+    lo, hi = tris.reshape(-1, 3).min(0) - 0.01, tris.reshape(-1, 3).max(0) + 0.01
+    on_obj = [L for L in lines if np.all((L.endpoints.mean(0) > lo) & (L.endpoints.mean(0) < hi))]
+    edges = _sharp_edges(tris)
+    d = np.array([max(_dist_to_edges(e, edges) for e in L.endpoints) for L in on_obj])
+    diag = np.linalg.norm(np.ptp(tris.reshape(-1, 3), axis=0))
+    assert len(on_obj) >= 20
+    assert np.median(d) < 2e-3 and np.mean(d < 0.02 * diag) >= 0.75
