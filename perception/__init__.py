@@ -5,7 +5,8 @@ It holds the sensor-stream records and the run directory format (camera models, 
 manifests, NeRF transforms, ground truth: :mod:`perception.runs`; touches:
 :mod:`perception.streams`) and the first stages of the vision pipeline: line segments
 (:mod:`perception.lines`), epipolar matching (:mod:`perception.matching`) and 3-D lines
-from consistent tracks (:mod:`perception.lines3d`). Classification, patches, silhouettes
+from consistent tracks (:mod:`perception.lines3d`), silhouettes from the known
+background and the visual hull (:mod:`perception.silhouettes`). Classification, patches
 and the ``perceive`` command are still to come. perception never
 imports sim (DESIGN.md section 2).
 """
@@ -19,15 +20,25 @@ from .runs import (
     RunManifest,
     RunWriter,
     check_pose,
+    read_background,
     read_frames,
     read_ground_truth,
     read_manifest,
     read_transforms,
 )
+from .silhouettes import (
+    VoxelHull,
+    hull_surface_points,
+    silhouette,
+    silhouette_polygons,
+    visual_hull,
+)
 from .streams import Touch, read_touches, write_touches
 
 __all__ = ["LineParams", "Segments", "detect_lines", "Line3D", "chain_tracks", "fit_line",
            "grow_tracks", "triangulate_pair", "MatchParams", "fundamental", "match_segments",
+           "VoxelHull", "hull_surface_points", "silhouette", "silhouette_polygons",
+           "visual_hull", "read_background",
            "CameraModel", "Frame", "RunManifest", "RunWriter", "check_pose", "read_frames",
            "read_ground_truth", "read_manifest", "read_transforms", "Touch", "read_touches",
            "write_touches"]

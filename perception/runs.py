@@ -7,6 +7,7 @@ A run directory holds::
     frames.json           {"format": "graspsense.frames/1", "width", "height", "K",
                           "frames": [{"index", "file", "X_WC", "t"}]}
     frames/NNNN.png       RGB images
+    background/NNNN.png   the same views of the empty workcell (known background)
     transforms.json       the same cameras in the NeRF convention (OpenGL camera axes:
                           x right, y up, z backward; "camera_angle_x", "fl_x", "fl_y",
                           "cx", "cy", "w", "h", "frames": [{"file_path",
@@ -41,6 +42,7 @@ __all__ = [
     "read_transforms",
     "read_manifest",
     "read_ground_truth",
+    "read_background",
     "read_png",
     "FRAMES_FORMAT",
     "RUN_FORMAT",
@@ -280,6 +282,11 @@ class RunWriter:
     def write_json(self, name: str, data) -> None:
         _write_json(self.tmp / name, data)
 
+    def add_background(self, index: int, image: np.ndarray) -> None:
+        """The view ``index`` of the empty workcell (``background/NNNN.png``)."""
+        (self.tmp / "background").mkdir(exist_ok=True)
+        _write_png(self.tmp / "background" / f"{index:04d}.png", np.asarray(image))
+
     def write_touches(self, touches) -> None:
         """``touches.jsonl`` (see perception.streams)."""
         from .streams import write_touches
@@ -381,6 +388,11 @@ def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[F
                 img = np.repeat(img[..., None], 3, axis=2)
         frames.append(Frame(k, img, X, float(f.get("time", k))))
     return cam, frames
+
+
+def read_background(run_dir, index: int) -> np.ndarray:
+    """The background plate of view ``index`` (H, W, 3) uint8."""
+    return read_png(Path(run_dir) / "background" / f"{index:04d}.png")
 
 
 def read_manifest(run_dir) -> RunManifest:

@@ -124,6 +124,10 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
                                       noise=probe_noise, rng=rng, t=float(k),
                                       reason="survey"))
             w.write_touches(recorded)
+        # the known background: every view again without the object
+        s.call("removeBody", body)
+        for k, X in enumerate(X_all):
+            w.add_background(k, render(s, cam, X).rgb)
         w.write_ground_truth(spec.triangles, X_WO)
         contact_sheet(images, X_all, center, w.path / "figures" / "contact_sheet.png")
         summary = {"object": obj, "seed": seed, "frames": len(X_all), "touches": int(touches),

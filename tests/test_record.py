@@ -31,6 +31,11 @@ def test_run_contents(tmp_path):
     assert read_manifest(tmp_path / "r").config["markings"] is True
     assert (tmp_path / "r" / "figures" / "contact_sheet.png").read_bytes()[:4] == b"\x89PNG"
     assert (tmp_path / "r" / "transforms.json").exists()
+    from perception.runs import read_background
+
+    bg = read_background(tmp_path / "r", 3)
+    assert bg.shape == (120, 160, 3)
+    assert not np.array_equal(bg, frames[3].image)  # the object is only in the frame
 
 
 def test_camera_inside_the_object_is_refused(tmp_path):
