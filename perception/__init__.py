@@ -6,8 +6,11 @@ manifests, NeRF transforms, ground truth: :mod:`perception.runs`; touches:
 :mod:`perception.streams`) and the first stages of the vision pipeline: line segments
 (:mod:`perception.lines`), epipolar matching (:mod:`perception.matching`) and 3-D lines
 from consistent tracks (:mod:`perception.lines3d`), silhouettes from the known
-background and the visual hull (:mod:`perception.silhouettes`). Classification, patches
-and the ``perceive`` command are still to come. perception never
+background and the visual hull (:mod:`perception.silhouettes`), a first fixed/extremal
+classification and the pipeline over a run (:mod:`perception.pipeline`), evaluation
+against ground truth with the TSDF baseline (:mod:`perception.evaluation`, the only
+reader of ground truth) and figures (:mod:`perception.drawings`). Crease/marking
+labels, triangle patches and closing unseen faces are still to come. perception never
 imports sim (DESIGN.md section 2).
 """
 

@@ -73,7 +73,8 @@ class Line3D:
     plane_residual : float
         RMS distance (m) of the endpoints from the observing planes.
     spread : float
-        Largest distance (m) between pairwise triangulations of the line's midpoint.
+        Largest distance (m) of a pairwise triangulation of the line's midpoint from their
+        median, over pairs of views whose planes meet at 20 degrees or more.
     label : str
         Set by classification (``unknown`` until then).
     """
@@ -90,7 +91,8 @@ class Line3D:
         return float(np.linalg.norm(self.endpoints[1] - self.endpoints[0]))
 
 
-def fit_line(K, poses, segs_p: list, lines: list, views: list) -> Line3D | None:
+def fit_line(K, poses, segs_p: list, lines: list, views: list,
+             min_pair_angle_deg: float = 20.0) -> Line3D | None:
     """Least-squares 3-D line over several views.
 
     Parameters
@@ -130,6 +132,8 @@ def fit_line(K, poses, segs_p: list, lines: list, views: list) -> Line3D | None:
     mids = []
     for i in range(len(poses)):
         for j in range(i + 1, len(poses)):
+            if abs(N[i] @ N[j]) > np.cos(np.radians(min_pair_angle_deg)):
+                continue  # too little baseline between these two planes to triangulate
             tri = triangulate_pair(K, poses[i], poses[j], segs_p[i], lines[j])
             if tri is not None:
                 mids.append(tri.mean(axis=0))

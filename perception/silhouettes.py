@@ -5,10 +5,11 @@ the empty workcell (``background/NNNN.png``). A pixel belongs to the object wher
 frame differs from its background plate by more than ``threshold`` grey levels (after a
 small opening and closing to remove speckle). Each silhouette gives a cone from the camera
 centre; the object lies inside every cone. :func:`visual_hull` carves a voxel grid with
-them (a voxel survives when its centre projects inside every silhouette it falls in the
-image of); :func:`hull_surface_points` keeps the surviving voxels on the boundary, for
-reconstruction metrics. :func:`silhouette_polygons` turns masks into outline polygons for
-the visual cones that touch is checked against.
+them (a voxel survives when its centre projects inside every silhouette: every view
+sees the whole object, as the camera path is aimed at it); :func:`hull_surface_points`
+keeps the surviving voxels on the boundary, for reconstruction metrics.
+:func:`silhouette_polygons` turns masks into outline polygons for the visual cones that
+touch is checked against.
 """
 
 from __future__ import annotations
@@ -110,7 +111,9 @@ def visual_hull(K: np.ndarray, poses, masks, lo, hi, voxel: float = 0.002) -> Vo
             v = np.rint(uvw[:, 1] / uvw[:, 2]).astype(np.int64, copy=False)
         h, w = m.shape
         inimg = (z > 0) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
-        inside = np.ones(len(pc), dtype=bool)  # outside this image: the view says nothing
+        # the camera path is aimed at the object, so every view sees all of it: a voxel
+        # outside an image is not the object
+        inside = np.zeros(len(pc), dtype=bool)
         inside[inimg] = m[v[inimg], u[inimg]]
         idx = np.flatnonzero(keep)
         keep[idx[~inside]] = False

@@ -583,6 +583,72 @@ def cmd_sim_trial(args):
     print(json.dumps({k: v for k, v in payload.items() if k != "trace"}))
 
 
+def _perception_outputs(run, res, out: Path) -> dict:
+    """Write what perceive produced; returns the metrics (when ground truth exists)."""
+    from perception.drawings import lines3d_figure, lines_figure, matches_figure
+    from perception.evaluation import line_metrics, surface_metrics, true_creases
+    from perception.matching import fundamental
+    from perception.runs import read_ground_truth
+
+    lines = [{"endpoints": L.endpoints.tolist(), "label": L.label, "views": L.views,
+              "plane_residual_m": L.plane_residual, "spread_m": L.spread}
+             for L in res.lines]
+    _write_text(out / "model" / "lines3d.json", json.dumps({"lines": lines}) + "\n")
+    if res.hull_points is not None:
+        _save_npz(out / "model" / "visual_hull.npz", surface_points=res.hull_points,
+                  origin=res.hull.origin, voxel=np.array(res.hull.voxel))
+    f0 = res.frames[0]
+    lines_figure(f0.image, res.segments[0], out / "figures" / "lines.png")
+    if len(res.frames) > 1:
+        F = fundamental(res.camera.K, res.frames[0].X_WC, res.frames[1].X_WC)
+        matches_figure(res.frames[0].image, res.frames[1].image, res.segments[0],
+                       res.segments[1], res.matches[(0, 1)], F, out / "figures" / "matches.png")
+    metrics = {}
+    truth_edges = None
+    if (Path(run) / "ground_truth" / "pose.json").exists():
+        gt = read_ground_truth(run)
+        tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
+        truth_edges = true_creases(tris)
+        metrics["lines"] = line_metrics(res.lines, tris)
+        if res.hull_points is not None:
+            metrics["visual_hull"] = surface_metrics(res.hull_points, tris)
+        _write_text(out / "metrics.json", json.dumps(_clean(metrics)) + "\n")
+    lines3d_figure(res.lines, res.hull_points, out / "figures" / "lines3d.png", truth_edges)
+    return metrics
+
+
+def cmd_perceive(args):
+    from perception.pipeline import perceive
+
+    out = Path(args.out or args.run)
+
+    def progress(msg):
+        if not args.json:
+            print(msg, file=sys.stderr, flush=True)
+
+    res = perceive(args.run, progress=progress)
+    for w in res.warnings:
+        print(f"graspsense: warning: {w}", file=sys.stderr)
+    metrics = _perception_outputs(args.run, res, out)
+    labels = [L.label for L in res.lines]
+    payload = {"frames": len(res.frames), "segments": int(sum(len(s) for s in res.segments)),
+               "lines3d": len(res.lines), "fixed": labels.count("fixed"),
+               "extremal": labels.count("extremal"), "timings": res.timings,
+               "metrics": metrics, "out": str(out)}
+    text = (f"perceive: {payload['frames']} frames, {payload['segments']} segments, "
+            f"{payload['lines3d']} 3-D lines ({payload['fixed']} fixed, "
+            f"{payload['extremal']} extremal), {res.timings['total_s']:.2f} s")
+    if metrics.get("lines"):
+        m = metrics["lines"]
+        text += (f"\n  lines: precision {m['precision']:.2f}, recall {m['recall']:.2f}, "
+                 f"classification {m['classification_accuracy']:.2f}")
+    if metrics.get("visual_hull"):
+        v = metrics["visual_hull"]
+        text += (f"\n  visual hull: Chamfer {v['chamfer_m'] * 1e3:.1f} mm, F@2% "
+                 f"{v['fscore_2pct']:.2f}")
+    _emit(args, _clean(payload), text + f"\n  written to {out}/")
+
+
 def cmd_bench_sim(args):
     from sim.sim_bench import bench_sim
 
@@ -720,6 +786,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help='JSON {"contacts": [{"p_O": [x,y,z], "n_O": [nx,ny,nz]}, ...]}')
     st.add_argument("--out", help="folder for trial.json and figures/trial.png")
     st.set_defaults(func=cmd_sim_trial)
+
+    pc = sub.add_parser("perceive", help="lines, matches, 3-D lines and the visual hull of a "
+                                         "run")
+    pc.add_argument("run", help="run directory (frames, poses, background plates)")
+    pc.add_argument("--out", help="where to write (default: the run directory)")
+    pc.add_argument("--json", action="store_true")
+    pc.set_defaults(func=cmd_perceive)
 
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
     b.add_argument("what", help="which benchmark: planar, model or sim")

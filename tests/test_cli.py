@@ -271,3 +271,19 @@ def test_sim_trial_command(capsys, tmp_path):
     g.write_text("{broken")
     code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
     assert code == 2 and "not valid JSON" in err
+
+
+def test_perceive_command(capsys, tmp_path):
+    from sim.record import render_run
+
+    render_run("cube", tmp_path / "run", views=12, size=(320, 240), seed=0)
+    code, out, _ = run(capsys, "perceive", str(tmp_path / "run"), "--out",
+                       str(tmp_path / "p"), "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["frames"] == 12 and d["lines3d"] > 0 and "lines" in d["metrics"]
+    for f in ("model/lines3d.json", "model/visual_hull.npz", "metrics.json",
+              "figures/lines.png", "figures/matches.png", "figures/lines3d.png"):
+        assert (tmp_path / "p" / f).exists(), f
+    code, _, err = run(capsys, "perceive", str(tmp_path / "nothing"))
+    assert code == 2 and "missing file" in err and err.count("\n") == 1
