@@ -315,8 +315,9 @@ def cmd_regrasp(args):
 
 
 def cmd_bench(args):
-    if args.what not in ("planar", "model", "sim"):
-        raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model, sim")
+    if args.what not in ("planar", "model", "sim", "perception"):
+        raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model, sim, "
+                         "perception")
 
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -328,6 +329,14 @@ def cmd_bench(args):
                               progress=None if args.quiet else progress)
     elif args.what == "sim":
         result = cmd_bench_sim(args)
+    elif args.what == "perception":
+        from perception.perception_bench import bench_perception
+        from sim.record import render_run
+
+        def render(obj, d, views, size):
+            render_run(obj, d, views=views, size=size, seed=0)
+
+        result = bench_perception(render=render, progress=None if args.quiet else progress)
     else:
         from modeling.benchmarks import bench_model
 
@@ -795,7 +804,7 @@ def build_parser() -> argparse.ArgumentParser:
     pc.set_defaults(func=cmd_perceive)
 
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
-    b.add_argument("what", help="which benchmark: planar, model or sim")
+    b.add_argument("what", help="which benchmark: planar, model, sim or perception")
     b.add_argument("--seeds", type=int, default=10, help="starting grasps per configuration")
     b.add_argument("--bins", type=int, default=64)
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")
