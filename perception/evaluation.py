@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["true_creases", "line_metrics", "surface_metrics"]
+__all__ = ["true_creases", "point_segment_distance", "line_metrics", "surface_metrics",
+           "tsdf_points"]
 
 
 def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:
@@ -32,7 +33,7 @@ def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:
     return np.array(out, dtype=np.float64).reshape(-1, 2, 3)
 
 
-def _point_segment_dist(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
+def point_segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
     """Distance of points (n, 3) to their nearest segment (k, 2, 3): (n,)."""
     if len(segs) == 0:
         return np.full(len(p), np.inf)
@@ -54,14 +55,14 @@ def line_metrics(lines, tris: np.ndarray, tau: float | None = None) -> dict:
                 "tau_m": tau, "creases": len(creases)}
     ends = np.array([L.endpoints for L in lines])
     probe = np.concatenate([ends, ends.mean(axis=1, keepdims=True)], axis=1)
-    d = _point_segment_dist(probe.reshape(-1, 3), creases).reshape(len(lines), 3)
+    d = point_segment_distance(probe.reshape(-1, 3), creases).reshape(len(lines), 3)
     on_crease = np.all(d <= tau, axis=1)
     samples = []
     for a, b in creases:
         n = max(int(np.linalg.norm(b - a) / 1e-3), 1)
         samples.append(a + (np.arange(n) + 0.5)[:, None] / n * (b - a))
     samples = np.concatenate(samples) if samples else np.zeros((0, 3))
-    covered = _point_segment_dist(samples, ends) <= tau
+    covered = point_segment_distance(samples, ends) <= tau
     truth_label = np.where(on_crease, "fixed", "extremal")
     labels = np.array([L.label for L in lines])
     return {"lines": len(lines), "precision": float(on_crease.mean()),

@@ -63,26 +63,10 @@ def test_grow_tracks_cuts_a_jump_to_another_edge():
         assert np.min(np.abs(L.endpoints[:, 2] - true[0, 2])) < 1e-9
 
 
-def _sharp_edges(tris, deg=30.0):
-    edges = {}
-    for t in tris:
-        n = np.cross(t[1] - t[0], t[2] - t[0])
-        n /= np.linalg.norm(n)
-        for a, b in ((0, 1), (1, 2), (2, 0)):
-            k = tuple(sorted([tuple(np.round(t[a], 6)), tuple(np.round(t[b], 6))]))
-            edges.setdefault(k, []).append(n)
-    return [np.array(k) for k, ns in edges.items()
-            if len(ns) == 2 and ns[0] @ ns[1] < np.cos(np.radians(deg))]
-
-
-def _dist_to_edges(p, edges):
-    return min(np.linalg.norm(p - (a + np.clip((p - a) @ (b - a) / ((b - a) @ (b - a)), 0, 1)
-                                   * (b - a))) for a, b in edges)
-
-
 def test_stages_one_to_three_on_a_rendered_l_prism(tmp_path):
     # end to end on real renders: lines, epipolar matches, consistent tracks, 3-D lines;
     # the lines that lie on the object must sit on its true creases
+    from perception.evaluation import point_segment_distance, true_creases
     from perception.lines import detect_lines
     from perception.matching import fundamental, match_segments
     from perception.runs import read_frames, read_ground_truth
@@ -98,8 +82,8 @@ def test_stages_one_to_three_on_a_rendered_l_prism(tmp_path):
     tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
     lo, hi = tris.reshape(-1, 3).min(0) - 0.01, tris.reshape(-1, 3).max(0) + 0.01
     on_obj = [L for L in lines if np.all((L.endpoints.mean(0) > lo) & (L.endpoints.mean(0) < hi))]
-    edges = _sharp_edges(tris)
-    d = np.array([max(_dist_to_edges(e, edges) for e in L.endpoints) for L in on_obj])
+    edges = true_creases(tris)
+    d = np.array([point_segment_distance(L.endpoints, edges).max() for L in on_obj])
     diag = np.linalg.norm(np.ptp(tris.reshape(-1, 3), axis=0))
     assert len(on_obj) >= 20
     assert np.median(d) < 2e-3 and np.mean(d < 0.02 * diag) >= 0.75
