@@ -28,6 +28,7 @@ import numpy as np
 from .contacts3d import ContactModel3D
 from .force_model3d import ForceModel3D, sample_patches, wls_fit
 from .surface_coords import SphericalParam
+from .touch import touch_triangle
 
 __all__ = ["sphere_patches", "bench_model", "refinement_experiment"]
 
@@ -57,15 +58,6 @@ def cen_unit(rng) -> np.ndarray:
     """A uniformly random unit vector (3,)."""
     v = rng.normal(size=3)
     return v / np.linalg.norm(v)
-
-
-def _small_triangle(p, n, size):
-    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(n, a)
-    t1 /= np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
-    ang = 2 * np.pi * np.arange(3) / 3
-    return p + size * (np.cos(ang)[:, None] * t1 + np.sin(ang)[:, None] * t2)
 
 
 def _normals(t):
@@ -100,7 +92,7 @@ def bench_update(sizes=(100, 1000, 10_000, 100_000), grid=(64, 32), harmonics=(8
             nxt += 1
             # a fixed-size touch-born triangle just outside the surface, then taken away
             p = cen_unit(rng) * 0.0505
-            tri = _small_triangle(p, p / np.linalg.norm(p), 4e-3)
+            tri = touch_triangle(p, p / np.linalg.norm(p), 4e-3)
             t0 = time.perf_counter()
             out = fm.update(added_ids=[nxt], added_tris=tri[None],
                             added_normals=(p / np.linalg.norm(p))[None])

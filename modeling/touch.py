@@ -27,7 +27,7 @@ import numpy as np
 
 from .patches import PatchModel
 
-__all__ = ["TouchUpdate", "integrate_touch", "VisualCones"]
+__all__ = ["TouchUpdate", "integrate_touch", "VisualCones", "normal_frame", "touch_triangle"]
 
 
 @dataclass
@@ -62,11 +62,20 @@ def _unit(v):
     return v / n
 
 
-def _frame(n):
+def normal_frame(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents ``t1, t2`` (3,) with ``(t1, t2, n)`` right-handed, for a unit n."""
     a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     t1 = np.cross(n, a)
     t1 /= np.linalg.norm(t1)
     return t1, np.cross(n, t1)
+
+
+def touch_triangle(point: np.ndarray, normal: np.ndarray, size: float) -> np.ndarray:
+    """The equilateral triangle (3, 3) of circumradius ``size`` centred at ``point``,
+    perpendicular to the unit ``normal`` and counterclockwise about it."""
+    t1, t2 = normal_frame(normal)
+    ang = 2 * np.pi * np.arange(3) / 3
+    return point + size * (np.cos(ang)[:, None] * t1 + np.sin(ang)[:, None] * t2)
 
 
 def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
@@ -123,9 +132,7 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
         added = model.add(pieces[ok], h, tilt, prov).tolist()
         return TouchUpdate("subdivide", removed=[pid], added=added, consistent=consistent,
                            row=row)
-    t1, t2 = _frame(n)
-    ang = 2 * np.pi * np.arange(3) / 3
-    tri = p + new_size * (np.cos(ang)[:, None] * t1 + np.sin(ang)[:, None] * t2)
+    tri = touch_triangle(p, n, new_size)
     added = model.add(tri[None], noise, np.radians(new_tilt_deg), 1).tolist()
     return TouchUpdate("new", added=added, consistent=consistent)
 

@@ -43,13 +43,10 @@ class PerceptionResult:
     warnings: list = field(default_factory=list)
 
 
-def _near_hull(line, hull, tol) -> bool:
-    from scipy.spatial import cKDTree
-
-    if not hasattr(hull, "_tree"):
-        hull._tree = cKDTree(hull.centres())
+def _near_hull(line, tree, tol) -> bool:
+    """Whether a line's ends and midpoint lie within ``tol`` of occupied hull voxels."""
     pts = np.r_[line.endpoints, line.endpoints.mean(0, keepdims=True)]
-    d, _ = hull._tree.query(pts)
+    d, _ = tree.query(pts)
     return bool(np.all(d <= tol))
 
 
@@ -110,7 +107,10 @@ def perceive(run_dir, line_params: LineParams | None = None,
     t["silhouettes_s"] = time.perf_counter() - t0
     if hull is not None and hull.occupied.any():
         # lines of the scene off the object (the table's edges) are not the object's
-        lines = [L for L in lines if _near_hull(L, hull, 3 * voxel)]
+        from scipy.spatial import cKDTree
+
+        tree = cKDTree(hull.centres())
+        lines = [L for L in lines if _near_hull(L, tree, 3 * voxel)]
     t["total_s"] = sum(v for k, v in t.items() if k != "lines_s_per_frame") + \
         t["lines_s_per_frame"] * len(frames)
     return PerceptionResult(cam, frames, segs, matches, lines, hull, hull_pts, masks, t,

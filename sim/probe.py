@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from modeling.touch import normal_frame
 from perception.streams import Touch
 
 __all__ = ["ProbeNoise", "probe", "PROBE_RADIUS"]
@@ -54,10 +55,7 @@ def _unit(v, what):
 def _tilt(n, sigma, rng):
     if sigma == 0:
         return n
-    a = np.array([1.0, 0, 0]) if abs(n[0]) < 0.9 else np.array([0, 1.0, 0])
-    t1 = np.cross(n, a)
-    t1 /= np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
+    t1, t2 = normal_frame(n)
     dx, dy = rng.normal(0, sigma, 2)
     m = n + dx * t1 + dy * t2
     return m / np.linalg.norm(m)
