@@ -1,9 +1,9 @@
 """sim.trial: the physics trial tells force-closure grasps from bad ones.
 
-Hand-derived grasps on catalogue objects (object frame, base at z = 0; n_O inward):
-good grasps oppose a contact on one side by two on the opposite side (force closure with
-friction); bad ones put every finger on one side, or two fingers on one face and the
-third on the adjacent face (nothing pushes back).
+The hand-derived grasps of ``sim.sim_bench.HAND_GRASPS`` (object frame, base at z = 0;
+n_O inward): good grasps oppose a contact on one side by two on the opposite side, or
+take three faces at 120 degrees (force closure with friction); bad ones put every finger
+on one side, or two fingers on one face and the third on the adjacent face.
 """
 
 import json
@@ -11,43 +11,21 @@ import json
 import numpy as np
 import pytest
 
+from sim.sim_bench import HAND_GRASPS
 from sim.trial import UnreachableGrasp, read_grasp, run_trial
 
-GOOD = {
-    "cube": (np.array([[0.03, 0, 0.03], [-0.03, 0.012, 0.03], [-0.03, -0.012, 0.03]]),
-             np.array([[-1.0, 0, 0], [1, 0, 0], [1, 0, 0]])),
-    "box:0.1,0.06,0.04": (np.array([[0, 0.03, 0.02], [0.015, -0.03, 0.02],
-                                    [-0.015, -0.03, 0.02]]),
-                          np.array([[0, -1.0, 0], [0, 1, 0], [0, 1, 0]])),
-    # three faces of the 10 cm square prism at 0, 120, 240 degrees: the two side contacts'
-    # friction (mu 0.8) balances the first one's push
-    "square": (np.array([[0.05, 0, 0.03], [-0.0289, 0.05, 0.03], [-0.0289, -0.05, 0.03]]),
-               np.array([[-1.0, 0, 0], [0, -1, 0], [0, 1, 0]])),
-    "cylinder": (np.c_[0.04 * np.cos(np.radians([0, 120, 240])),
-                       0.04 * np.sin(np.radians([0, 120, 240])), np.full(3, 0.04)],
-                 -np.c_[np.cos(np.radians([0, 120, 240])), np.sin(np.radians([0, 120, 240])),
-                        np.zeros(3)]),
-}
-BAD = {
-    "cube one side": ("cube", np.array([[0.03, -0.015, 0.03], [0.03, 0, 0.03],
-                                        [0.03, 0.015, 0.03]]), np.array([[-1.0, 0, 0]] * 3)),
-    "cube two on a face": ("cube", np.array([[0.03, -0.012, 0.03], [0.03, 0.012, 0.03],
-                                             [0, 0.03, 0.03]]),
-                           np.array([[-1.0, 0, 0], [-1, 0, 0], [0, -1, 0]])),
-    "cylinder one side": ("cylinder", np.c_[0.04 * np.cos(np.radians([-20, 0, 20])),
-                                            0.04 * np.sin(np.radians([-20, 0, 20])),
-                                            np.full(3, 0.04)],
-                          -np.c_[np.cos(np.radians([-20, 0, 20])),
-                                 np.sin(np.radians([-20, 0, 20])), np.zeros(3)]),
-}
+GOOD = {f"{o} #{k}": (o, p, n) for k, (o, kind, p, n) in enumerate(HAND_GRASPS)
+        if kind == "good" and o in ("cube", "box:0.1,0.06,0.04", "square", "cylinder")}
+BAD = {f"{o} #{k}": (o, p, n) for k, (o, kind, p, n) in enumerate(HAND_GRASPS)
+       if kind == "bad" and o in ("cube", "cylinder")}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("obj", list(GOOD))
-def test_force_closure_grasps_hold(obj):
-    p, n = GOOD[obj]
+@pytest.mark.parametrize("name", list(GOOD))
+def test_force_closure_grasps_hold(name):
+    obj, p, n = GOOD[name]
     r = run_trial(obj, p, n)
-    assert r.held, (obj, r.max_displacement_m, r.max_rotation_deg)
+    assert r.held, (name, r.max_displacement_m, r.max_rotation_deg)
     assert [ph["phase"] for ph in r.phases][:2] == ["close", "hold"]
     assert len(r.phases) == 8 and r.phases[-1]["tip_contacts_mean"] >= 2
 
