@@ -1,12 +1,13 @@
 """Perception figures, each saved as a PNG: detected lines over a frame, matches between two
-frames with the epipolar lines of the first frame's segment ends, and the 3-D lines
-coloured by label over the visual hull's surface points."""
+frames with the epipolar lines of the first frame's segment ends, the 3-D lines coloured
+by label over the visual hull's surface points, and the patch mesh (coloured by prism
+height, unseen patches hatched grey) beside the true mesh."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["lines_figure", "matches_figure", "lines3d_figure"]
+__all__ = ["lines_figure", "matches_figure", "lines3d_figure", "patches_figure"]
 
 
 def _plt_save():
@@ -81,11 +82,57 @@ def lines3d_figure(lines, hull_points, path, truth_edges=None, title=""):
     if truth_edges is not None:
         for a, b in truth_edges:
             ax.plot(*np.c_[a, b], color="k", lw=0.6, ls="--")
-    colors = {"fixed": "C0", "extremal": "C3", "unknown": "C7"}
+    colors = {"crease": "C0", "marking": "C2", "extremal": "C3", "fixed": "C1",
+              "unknown": "C7"}
     for L in lines:
         ax.plot(*L.endpoints.T, color=colors.get(L.label, "C7"), lw=2)
     for lab, c in colors.items():
-        ax.plot([], [], color=c, label=lab)
+        if any(L.label == lab for L in lines):
+            ax.plot([], [], color=c, label=lab)
     ax.legend(fontsize=8)
     ax.set_title(title or f"{len(lines)} 3-D lines", fontsize=10)
+    return save(fig, path)
+
+
+def _equal_axes(ax, pts):
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    c, r = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 1e-3)
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(c[2] - r, c[2] + r)
+
+
+def patches_figure(patches, path, truth_tris=None, title=""):
+    """The patch mesh coloured by prism height (mm; unseen patches grey), and beside it
+    the true mesh when given."""
+    plt, save = _plt_save()
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    n = 2 if truth_tris is not None else 1
+    fig = plt.figure(figsize=(6.5 * n, 6))
+    ax = fig.add_subplot(1, n, 1, projection="3d")
+    T = patches.triangles
+    if len(T):
+        h = patches.uncertainty * 1e3
+        seen = patches.seen
+        cmap = plt.get_cmap("viridis")
+        vmax = max(float(h[seen].max()) if seen.any() else 1.0, 1e-3)
+        colors = [cmap(min(v / vmax, 1.0)) if s else (0.6, 0.6, 0.6, 0.5)
+                  for v, s in zip(h, seen, strict=True)]
+        ax.add_collection3d(Poly3DCollection(T, facecolors=colors, edgecolors="k",
+                                             linewidths=0.3))
+        sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, vmax))
+        fig.colorbar(sm, ax=ax, shrink=0.6, label="prism height (mm); grey: not seen")
+        _equal_axes(ax, T.reshape(-1, 3))
+    ax.set_title(title or f"patches: {len(patches.faces)} faces, {len(T)} triangles",
+                 fontsize=10)
+    if truth_tris is not None:
+        ax2 = fig.add_subplot(1, 2, 2, projection="3d")
+        ax2.add_collection3d(Poly3DCollection(truth_tris, facecolors=(0.85, 0.5, 0.3, 0.6),
+                                              edgecolors="k", linewidths=0.2))
+        _equal_axes(ax2, truth_tris.reshape(-1, 3) if not len(T) else
+                    np.r_[truth_tris.reshape(-1, 3), T.reshape(-1, 3)])
+        if len(T):
+            _equal_axes(ax, np.r_[truth_tris.reshape(-1, 3), T.reshape(-1, 3)])
+        ax2.set_title("true mesh", fontsize=10)
     return save(fig, path)

@@ -1,26 +1,37 @@
 """Evaluation of perception against ground truth (read here and only here).
 
-- 3-D line *precision*: the share of lines whose endpoints and midpoint lie within ``tau``
-  of a true crease (a mesh edge whose faces meet at more than ``crease_deg``);
-- *recall*: the share of true crease length within ``tau`` of some 3-D line (sampled every
-  millimetre);
-- *classification accuracy*: a line near a true crease should be ``fixed``, any other
-  (a contour of a curved surface) ``extremal``;
-- Chamfer distance and F-score at 1% and 2% of the bounding-box diagonal between sampled
-  reconstruction points and the true surface.
-``tau`` defaults to 2% of the object's bounding-box diagonal.
+Lengths are relative to the object's bounding-box diagonal in its own frame (``tau``
+defaults to 2% of it), so that the metrics do not change with the object's yaw.
+
+- 3-D line *precision*: the share of lines whose ends and midpoint lie within ``tau`` of
+  a true crease (a mesh edge whose faces meet at more than ``crease_deg``) or of the true
+  surface; ``crease_precision`` the share of lines labelled ``crease`` that lie on a true
+  crease;
+- *recall*: the share of true crease length within ``tau`` of a line that is not
+  extremal (sampled every millimetre); *edges recovered*: the true edges (collinear
+  crease pieces merged) of which at least 90% of the length is within ``tau`` of a line
+  or of a patch face's boundary;
+- *classification accuracy* against true labels: a line on a true crease is a
+  ``crease``; one elsewhere on a curved surface (within ``tau`` of a mesh edge whose faces
+  meet at between 1 degree and ``crease_deg``: the tessellation of a curved surface) is
+  ``extremal`` (judged at its midpoint); any other line on the surface is a ``marking``;
+- Chamfer distance (the sum of the two mean distances) and F-score at 1% and 2% of the
+  diagonal. Distances to a mesh are exact point-to-triangle distances (Open3D's raycasting
+  scene); a point cloud (the baselines) is reached by its nearest point.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["true_creases", "point_segment_distance", "line_metrics", "surface_metrics",
-           "tsdf_points"]
+__all__ = ["mesh_edges", "true_creases", "true_edges", "object_diagonal",
+           "point_segment_distance", "mesh_distance", "line_metrics", "recovered_edges",
+           "edge_metrics",
+           "surface_metrics", "tsdf_points"]
 
 
-def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:
-    """Mesh edges (k, 2, 3) whose two faces meet at more than ``crease_deg``."""
+def mesh_edges(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Interior mesh edges (k, 2, 3) and their dihedral angles (k,), degrees (0: flat)."""
     edges: dict = {}
     for t in tris:
         n = np.cross(t[1] - t[0], t[2] - t[0])
@@ -28,69 +39,217 @@ def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:
         for a, b in ((0, 1), (1, 2), (2, 0)):
             k = tuple(sorted([tuple(np.round(t[a], 7)), tuple(np.round(t[b], 7))]))
             edges.setdefault(k, []).append(n)
-    out = [k for k, ns in edges.items()
-           if len(ns) == 2 and ns[0] @ ns[1] < np.cos(np.radians(crease_deg))]
-    return np.array(out, dtype=np.float64).reshape(-1, 2, 3)
+    keys = [k for k, ns in edges.items() if len(ns) == 2]
+    ang = np.array([np.degrees(np.arccos(np.clip(edges[k][0] @ edges[k][1], -1, 1)))
+                    for k in keys])
+    return np.array(keys, dtype=np.float64).reshape(-1, 2, 3), ang.reshape(-1)
+
+
+def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:
+    """Mesh edges (k, 2, 3) whose two faces meet at more than ``crease_deg``."""
+    e, ang = mesh_edges(tris)
+    return e[ang > crease_deg]
+
+
+def true_edges(creases: np.ndarray, tol: float = 1e-6) -> list:
+    """Crease pieces (k, 2, 3) merged into maximal straight edges: a list of (2, 3)."""
+    pieces = [c.copy() for c in creases]
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(pieces)):
+            for j in range(i + 1, len(pieces)):
+                a, b = pieces[i], pieces[j]
+                da = (a[1] - a[0]) / np.linalg.norm(a[1] - a[0])
+                shared = [(p, q) for p in range(2) for q in range(2)
+                          if np.linalg.norm(a[p] - b[q]) < tol]
+                if not shared:
+                    continue
+                p, q = shared[0]
+                other = b[1 - q]
+                off = other - a[p]
+                if np.linalg.norm(off - (off @ da) * da) > tol:
+                    continue
+                pieces[i] = np.array([a[1 - p], other])
+                pieces.pop(j)
+                merged = True
+                break
+            if merged:
+                break
+    return pieces
+
+
+def object_diagonal(tris_object: np.ndarray) -> float:
+    """Bounding-box diagonal (m) of a mesh (n, 3, 3) in its own frame."""
+    return float(np.linalg.norm(np.ptp(np.asarray(tris_object).reshape(-1, 3), axis=0)))
 
 
 def point_segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
     """Distance of points (n, 3) to their nearest segment (k, 2, 3): (n,)."""
     if len(segs) == 0:
         return np.full(len(p), np.inf)
+    out = np.empty(len(p))
     a, b = segs[:, 0], segs[:, 1]
     d = b - a
-    t = np.clip(np.einsum("nkd,kd->nk", p[:, None] - a[None], d) / np.maximum(
-        np.einsum("kd,kd->k", d, d), 1e-300), 0, 1)
-    q = a[None] + t[..., None] * d[None]
-    return np.min(np.linalg.norm(p[:, None] - q, axis=2), axis=1)
+    dd = np.maximum(np.einsum("kd,kd->k", d, d), 1e-300)
+    for s in range(0, len(p), 2048):
+        q = p[s:s + 2048]
+        t = np.clip(np.einsum("nkd,kd->nk", q[:, None] - a[None], d) / dd, 0, 1)
+        r = a[None] + t[..., None] * d[None]
+        out[s:s + 2048] = np.min(np.linalg.norm(q[:, None] - r, axis=2), axis=1)
+    return out
 
 
-def line_metrics(lines, tris: np.ndarray, tau: float | None = None) -> dict:
-    """Precision, recall and classification accuracy of 3-D lines (see module doc)."""
-    creases = true_creases(tris)
-    diag = float(np.linalg.norm(np.ptp(tris.reshape(-1, 3), axis=0)))
-    tau = 0.02 * diag if tau is None else tau
-    if not lines:
-        return {"lines": 0, "precision": 0.0, "recall": 0.0, "classification_accuracy": None,
-                "tau_m": tau, "creases": len(creases)}
+def mesh_distance(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Exact distance (n,) of points (n, 3) to a triangle mesh (k, 3, 3), m."""
+    import open3d as o3d
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if len(tris) == 0:
+        return np.full(len(points), np.inf)
+    v = np.asarray(tris, dtype=np.float32).reshape(-1, 3)
+    f = np.arange(len(v), dtype=np.uint32).reshape(-1, 3)
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(f))
+    if len(points) == 0:
+        return np.zeros(0)
+    q = o3d.core.Tensor(points.astype(np.float32))
+    return scene.compute_distance(q).numpy().astype(np.float64)
+
+
+def _probes(lines) -> np.ndarray:
     ends = np.array([L.endpoints for L in lines])
-    probe = np.concatenate([ends, ends.mean(axis=1, keepdims=True)], axis=1)
-    d = point_segment_distance(probe.reshape(-1, 3), creases).reshape(len(lines), 3)
-    on_crease = np.all(d <= tau, axis=1)
+    return np.concatenate([ends, ends.mean(axis=1, keepdims=True)], axis=1)  # (m, 3, 3)
+
+
+def _crease_samples(creases: np.ndarray, step: float = 1e-3) -> np.ndarray:
     samples = []
     for a, b in creases:
-        n = max(int(np.linalg.norm(b - a) / 1e-3), 1)
+        n = max(int(np.linalg.norm(b - a) / step), 1)
         samples.append(a + (np.arange(n) + 0.5)[:, None] / n * (b - a))
-    samples = np.concatenate(samples) if samples else np.zeros((0, 3))
-    covered = point_segment_distance(samples, ends) <= tau
-    truth_label = np.where(on_crease, "fixed", "extremal")
+    return np.concatenate(samples) if samples else np.zeros((0, 3))
+
+
+def line_metrics(lines, tris: np.ndarray, tau: float | None = None,
+                 diagonal: float | None = None, crease_deg: float = 30.0) -> dict:
+    """Precision, recall and classification of 3-D lines (see the module doc).
+
+    Parameters
+    ----------
+    lines : list of Line3D
+    tris : ndarray, shape (n, 3, 3)
+        The true surface, in the lines' (world) frame.
+    diagonal : float, optional
+        The object's own bounding-box diagonal (m); the world box of ``tris`` otherwise.
+    """
+    edges, ang = mesh_edges(tris)
+    creases = edges[ang > crease_deg]
+    soft = edges[(ang > 1.0) & (ang <= crease_deg)]
+    diag = object_diagonal(tris) if diagonal is None else float(diagonal)
+    tau = 0.02 * diag if tau is None else tau
+    base = {"tau_m": tau, "diagonal_m": diag, "creases": len(creases)}
+    if not lines:
+        return dict(base, lines=0, precision=0.0, crease_precision=None, recall=0.0,
+                    classification_accuracy=None, confusion={})
+    probe = _probes(lines)
+    m = len(lines)
+    d_crease = point_segment_distance(probe.reshape(-1, 3), creases).reshape(m, 3)
+    d_surf = mesh_distance(probe.reshape(-1, 3), tris).reshape(m, 3)
+    d_soft = point_segment_distance(probe.reshape(-1, 3), soft).reshape(m, 3)
+    on_crease = np.all(d_crease <= tau, axis=1)
+    on_surface = np.all(d_surf <= tau, axis=1)
+    curved = d_soft[:, 2] <= tau  # the midpoint: a contour's ends reach past the rims
     labels = np.array([L.label for L in lines])
-    return {"lines": len(lines), "precision": float(on_crease.mean()),
-            "recall": float(covered.mean()) if len(samples) else 0.0,
-            "classification_accuracy": float(np.mean(labels == truth_label)),
-            "tau_m": tau, "creases": len(creases)}
+    truth = np.where(on_crease, "crease", np.where(curved, "extremal", "marking"))
+    samples = _crease_samples(creases)
+    edge_like = [i for i, L in enumerate(lines) if L.label != "extremal"]
+    ends = np.array([lines[i].endpoints for i in edge_like]).reshape(-1, 2, 3)
+    covered = point_segment_distance(samples, ends) <= tau
+    is_crease = labels == "crease"
+    confusion: dict = {}
+    for t, lab in zip(truth, labels, strict=True):
+        confusion.setdefault(str(t), {}).setdefault(str(lab), 0)
+        confusion[str(t)][str(lab)] += 1
+    return dict(base, lines=m, precision=float(np.mean(on_crease | on_surface)),
+                crease_precision=float(on_crease[is_crease].mean()) if is_crease.any()
+                else None,
+                recall=float(covered.mean()) if len(samples) else 0.0,
+                classification_accuracy=float(np.mean(labels == truth)),
+                confusion=confusion)
 
 
-def surface_metrics(points: np.ndarray, tris: np.ndarray, n: int = 20000, seed: int = 0) -> dict:
-    """Chamfer (m) and F-score at 1% and 2% of the diagonal, points (k, 3) vs the truth."""
-    from scipy.spatial import cKDTree
+def recovered_edges(lines, faces=()) -> np.ndarray:
+    """Segments (k, 2, 3) a perception result claims as edges: its 3-D lines that are not
+    extremal, and the boundary edges of its faces' polygons."""
+    segs = [L.endpoints for L in lines if L.label != "extremal"]
+    for f in faces:
+        segs += [np.stack([a, b]) for a, b in zip(f.polygon, np.roll(f.polygon, -1, 0),
+                                                   strict=True)]
+    return np.array(segs, dtype=np.float64).reshape(-1, 2, 3)
 
+
+def edge_metrics(tris: np.ndarray, segments: np.ndarray, tau: float | None = None,
+                 diagonal: float | None = None, share: float = 0.9,
+                 crease_deg: float = 30.0) -> dict:
+    """How many true edges are recovered: at least ``share`` of an edge's length within
+    ``tau`` of the recovered segments (k, 2, 3) (lines and patch-face boundaries)."""
+    diag = object_diagonal(tris) if diagonal is None else float(diagonal)
+    tau = 0.02 * diag if tau is None else tau
+    edges = true_edges(true_creases(tris, crease_deg))
+    cover = []
+    for e in edges:
+        s = _crease_samples(e[None])
+        cover.append(float(np.mean(point_segment_distance(s, segments) <= tau)))
+    cover = np.array(cover)
+    return {"edges": len(edges), "edges_recovered": int(np.sum(cover >= share)),
+            "worst_edge_coverage": float(cover.min()) if len(cover) else None,
+            "tau_m": tau}
+
+
+def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: int = 0,
+                    diagonal: float | None = None) -> dict:
+    """Chamfer (m) and F-score at 1% and 2% of the diagonal, reconstruction vs truth.
+
+    Parameters
+    ----------
+    recon : ndarray, shape (k, 3) or (k, 3, 3)
+        Reconstructed points, or a reconstructed triangle mesh (sampled with ``n`` points,
+        and reached exactly from the true samples).
+    tris : ndarray, shape (m, 3, 3)
+        The true surface.
+    """
     rng = np.random.default_rng(seed)
-    a = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
-    k = rng.choice(len(tris), n, p=a / a.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    s = np.sqrt(r1)
-    w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
-    truth = np.einsum("nk,nkd->nd", w, tris[k])
-    d1, _ = cKDTree(truth).query(points)
-    d2, _ = cKDTree(points).query(truth)
-    diag = float(np.linalg.norm(np.ptp(tris.reshape(-1, 3), axis=0)))
-    out = {"chamfer_m": float(d1.mean() + d2.mean()), "diagonal_m": diag}
+    recon = np.asarray(recon, dtype=np.float64)
+    truth = _sample(tris, n, rng)
+    if recon.ndim == 3:
+        pts = _sample(recon, n, rng) if len(recon) else np.zeros((0, 3))
+        d2 = mesh_distance(truth, recon)
+    else:
+        from scipy.spatial import cKDTree
+
+        pts = recon.reshape(-1, 3)
+        d2 = cKDTree(pts).query(truth)[0] if len(pts) else np.full(n, np.inf)
+    d1 = mesh_distance(pts, tris)
+    diag = object_diagonal(tris) if diagonal is None else float(diagonal)
+    if len(pts) == 0:
+        return {"chamfer_m": float("inf"), "diagonal_m": diag, "fscore_1pct": 0.0,
+                "fscore_2pct": 0.0}
+    out = {"chamfer_m": float(d1.mean() + d2.mean()), "diagonal_m": diag,
+           "accuracy_m": float(d1.mean()), "completeness_m": float(d2.mean())}
     for pct in (1, 2):
         tau = pct / 100 * diag
         p, r = float(np.mean(d1 < tau)), float(np.mean(d2 < tau))
         out[f"fscore_{pct}pct"] = 0.0 if p + r == 0 else 2 * p * r / (p + r)
     return out
+
+
+def _sample(tris: np.ndarray, n: int, rng) -> np.ndarray:
+    a = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+    k = rng.choice(len(tris), n, p=a / a.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
+    return np.einsum("nk,nkd->nd", w, tris[k])
 
 
 def tsdf_points(K, width, height, poses, depths, origin=(-0.15, -0.15, -0.05),

@@ -9,6 +9,17 @@ its point the least-squares point on all planes (nearest the planes' centroid al
 direction), its extent the span of every view's back-projected endpoints. The spread of
 the pairwise triangulations is kept as evidence (fixed features agree, sliding contours
 do not).
+
+A sliding contour (the occluding contour of a curved surface) has no common 3-D line: its
+back-projected planes are tangent planes of the surface. :func:`fit_envelope` fits the
+Giblin-Weiss envelope of a track's planes for a locally cylindrical patch: the planes share
+the direction ``a`` of the surface's generators (the null direction of their normals), and
+in the plane across ``a`` each is a tangent line ``m_i . x + d_i = 0`` of one circle, so
+``m_i . c + d_i = -r`` for its centre ``c`` and signed radius ``r`` (normals oriented
+consistently along the track): a linear least-squares problem in ``(c, r)``. The contour
+generator seen in view ``i`` is the foot ``c + r m_i`` of the perpendicular from ``c``,
+swept along ``a``; ``|r|`` is the radius of curvature across the generators (a crease, all
+planes through one line, has ``r = 0``).
 """
 
 from __future__ import annotations
@@ -18,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["projection", "backproject_plane", "triangulate_pair", "Line3D", "fit_line",
-           "chain_tracks", "grow_tracks"]
+           "fit_envelope", "chain_tracks", "grow_tracks"]
 
 
 def projection(K: np.ndarray, X_WC: np.ndarray) -> np.ndarray:
@@ -73,10 +84,23 @@ class Line3D:
     plane_residual : float
         RMS distance (m) of the endpoints from the observing planes.
     spread : float
-        Largest distance (m) of a pairwise triangulation of the line's midpoint from their
-        median, over pairs of views whose planes meet at 20 degrees or more.
+        Largest distance (m), across the line, of a pairwise triangulation of a view's
+        segment midpoint from their median, over pairs of views whose planes meet at 20
+        degrees or more.
     label : str
-        Set by classification (``unknown`` until then).
+        Set by classification (``unknown`` until then): ``crease``, ``marking`` (fixed
+        features) or ``extremal``.
+    radius, radius_sigma : float
+        Envelope radius of curvature across the line and its standard error (m); zero for
+        lines fitted as fixed.
+    generators : ndarray, shape (k, 2, 3) or None
+        For an envelope fit: the contour generator (a surface segment, m) seen in each of
+        the k views.
+    centre : ndarray, shape (3,) or None
+        For an envelope fit: a point of the axis of the osculating cylinder (m), on the
+        object's side of the generators.
+    evidence : dict
+        What the label rests on (filled by classification).
     """
 
     endpoints: np.ndarray
@@ -85,6 +109,11 @@ class Line3D:
     plane_residual: float = 0.0
     spread: float = 0.0
     label: str = "unknown"
+    radius: float = 0.0
+    radius_sigma: float = 0.0
+    generators: np.ndarray | None = None
+    centre: np.ndarray | None = None
+    evidence: dict = field(default_factory=dict)
 
     @property
     def length(self) -> float:
@@ -139,9 +168,95 @@ def fit_line(K, poses, segs_p: list, lines: list, views: list,
                 mids.append(tri.mean(axis=0))
     spread = 0.0
     if len(mids) > 1:
-        m = np.array(mids)
-        spread = float(np.max(np.linalg.norm(m - np.median(m, axis=0), axis=1)))
+        # across the line only: each view sees its own stretch of it, so the midpoints
+        # slide along it even for a perfect fixed feature
+        w = np.array(mids) - x0
+        w -= np.outer(w @ direction, direction)
+        spread = float(np.max(np.linalg.norm(w - np.median(w, axis=0), axis=1)))
     return Line3D(ends, direction, list(views), float(np.sqrt(np.mean(res**2))), spread)
+
+
+def _perpendicular_basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    e1 = np.cross(a, [1.0, 0.0, 0.0])
+    if np.linalg.norm(e1) < 0.3:
+        e1 = np.cross(a, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(a, e1)
+
+
+def fit_envelope(K, poses, segs_p: list, lines: list, views: list,
+                 max_direction_sine: float = 0.02) -> Line3D | None:
+    """Envelope of a sliding contour's tangent planes (see the module doc).
+
+    Parameters
+    ----------
+    poses : list of ndarray (4, 4)
+        ``X_WC`` of each of the k >= 4 observations.
+    segs_p : list of ndarray (2, 2)
+        Segment endpoints (pixels) in each view.
+    lines : list of ndarray (3,)
+        Their image lines.
+    max_direction_sine : float
+        The planes must share a direction: the smallest singular value of their stacked
+        unit normals, per view, at most this.
+
+    Returns
+    -------
+    Line3D or None
+        ``endpoints`` the generator of the middle view, ``radius`` ``|r|`` (m),
+        ``radius_sigma`` its least-squares standard error, ``plane_residual`` the RMS
+        tangency residual (m), ``generators`` (k, 2, 3); None when the planes share no
+        direction or the fit is singular (fewer than 4 views, too little turn).
+    """
+    k = len(poses)
+    if k < 4:
+        return None
+    planes = np.vstack([backproject_plane(K, X, ln[None]) for X, ln in zip(poses, lines,
+                                                                         strict=True)])
+    for i in range(1, k):  # orient consistently along the track
+        if planes[i, :3] @ planes[i - 1, :3] < 0:
+            planes[i] = -planes[i]
+    N = planes[:, :3]
+    _, sv, vt = np.linalg.svd(N)
+    if sv[-1] > max_direction_sine * np.sqrt(k):
+        return None
+    a = vt[-1]
+    e1, e2 = _perpendicular_basis(a)
+    m = np.c_[N @ e1, N @ e2]
+    nm = np.linalg.norm(m, axis=1)
+    m /= nm[:, None]
+    d = planes[:, 3] / nm
+    A = np.c_[m, np.ones(k)]
+    AtA = A.T @ A
+    if np.linalg.cond(AtA) > 1e10:
+        return None
+    x = np.linalg.solve(AtA, -A.T @ d)
+    res = A @ x + d
+    rss = float(res @ res)
+    sigma = float(np.sqrt(max(rss / (k - 3), 0.0) * np.linalg.inv(AtA)[2, 2]))
+    c3 = x[0] * e1 + x[1] * e2
+    r = float(x[2])
+    feet = c3[None] + r * (m[:, :1] * e1 + m[:, 1:] * e2)  # (k, 3), generator points
+    gens = []
+    for X, sp, g in zip(poses, segs_p, feet, strict=True):
+        ts = []
+        for px in sp:
+            o, dr = _ray(K, X, px)
+            w0 = g - o
+            b, dd, e = a @ dr, a @ w0, dr @ w0
+            den = 1.0 - b * b
+            if abs(den) > 1e-12:
+                ts.append((b * e - dd) / den)
+        if len(ts) < 2:
+            return None
+        gens.append([g + min(ts) * a, g + max(ts) * a])
+    gens = np.array(gens)
+    t_all = np.einsum("kpd,d->kp", gens, a)
+    mid = gens[k // 2]
+    t0 = float(mid[0] @ a)
+    ends = np.array([mid[0] + (t_all.min() - t0) * a, mid[0] + (t_all.max() - t0) * a])
+    return Line3D(ends, a, list(views), float(np.sqrt(rss / k)), 0.0, radius=abs(r),
+                  radius_sigma=sigma, generators=gens, centre=c3)
 
 
 def chain_tracks(pair_matches: dict, min_views: int = 2) -> list:
@@ -176,13 +291,18 @@ def chain_tracks(pair_matches: dict, min_views: int = 2) -> list:
 
 
 def grow_tracks(K, poses, segments, pair_matches: dict, max_residual: float = 1e-3,
-                min_views: int = 3) -> list:
+                min_views: int = 3, envelope_views: int = 4, min_radius: float = 2e-3,
+                max_radius: float = 0.5) -> list:
     """Chain matches into tracks that stay geometrically consistent, and fit each.
 
     A track grows along successive-frame matches while the new view's back-projected
     plane passes within ``max_residual`` (m) of the line fitted to the views so far;
     otherwise it ends there and the new observation starts a track of its own (a match
-    that jumped to a neighbouring edge, or a contour that slides).
+    that jumped to a neighbouring edge, or a contour that slides). The observations no
+    fixed line took are then grown, run by run, as sliding contours: while the envelope
+    of :func:`fit_envelope` stays tangent within ``max_residual``. An envelope of at
+    least ``envelope_views`` views whose radius exceeds ``min_radius`` and three standard
+    errors (and stays under ``max_radius``) is kept.
 
     Parameters
     ----------
@@ -195,18 +315,20 @@ def grow_tracks(K, poses, segments, pair_matches: dict, max_residual: float = 1e
     Returns
     -------
     list of Line3D
+        Fixed-line fits first (``radius`` 0), then envelope fits (``generators`` set).
     """
     lines_px = [s.homogeneous_lines() for s in segments]
 
     def obs(f, s):
         return (poses[f], np.stack([segments[f].p0[s], segments[f].p1[s]]), lines_px[f][s])
 
-    def fit(track):
+    def fit(track, fn=fit_line):
         X, sp, ln = zip(*(obs(f, s) for f, s in track), strict=True)
-        return fit_line(K, list(X), list(sp), list(ln), track)
+        return fn(K, list(X), list(sp), list(ln), list(track))
 
     out = []
-    for track in chain_tracks(pair_matches, min_views=2):
+    chains = chain_tracks(pair_matches, min_views=2)
+    for track in chains:
         cur = track[:2]
         for nxt in track[2:]:
             line = fit(cur)
@@ -224,4 +346,37 @@ def grow_tracks(K, poses, segments, pair_matches: dict, max_residual: float = 1e
             line = fit(cur)
             if line is not None:
                 out.append(line)
+    used = {v for L in out for v in L.views}
+
+    def envelope_ok(E):
+        return (E is not None and E.plane_residual <= max_residual
+                and min_radius < E.radius < max_radius and E.radius > 3 * E.radius_sigma)
+
+    for track in chains:
+        runs, run = [], []
+        for v in track:
+            if v in used:
+                runs.append(run)
+                run = []
+            else:
+                run.append(v)
+        runs.append(run)
+        for run in runs:
+            i = 0
+            while i + envelope_views <= len(run):
+                cur = run[i:i + envelope_views]
+                best = fit(cur, fit_envelope)
+                if best is None or best.plane_residual > max_residual:
+                    i += 1
+                    continue
+                j = i + envelope_views
+                while j < len(run):
+                    E = fit(cur + [run[j]], fit_envelope)
+                    if E is None or E.plane_residual > max_residual:
+                        break
+                    cur, best = cur + [run[j]], E
+                    j += 1
+                if envelope_ok(best):
+                    out.append(best)
+                i = j
     return out

@@ -1,16 +1,21 @@
-"""The vision pipeline over a run directory, as far as it is built (stages 1-4 and 6).
+"""The vision pipeline over a run directory (DESIGN.md section 8, stages 1 to 7).
 
 :func:`perceive` reads only frames, poses and the background plates (never the ground
-truth), and returns per-frame segments, successive-frame matches, consistent tracks fitted
-as 3-D lines with a first classification, and the visual hull:
+truth) and returns per-frame segments, successive-frame matches, 3-D lines, the visual
+hull and the triangle patches:
 
-- a line whose pairwise triangulations agree (``spread`` below ``fixed_spread``) and whose
-  observing planes it lies on is *fixed* (a crease or a surface marking);
-- one whose triangulations disagree is *extremal* (an occluding contour sliding over a
-  curved surface);
+- tracks that triangulate consistently are fitted as 3-D lines; the rest of the matched
+  observations are grown as sliding contours and fitted as envelopes
+  (:func:`perception.lines3d.fit_envelope`), which carry surface points and a radius;
+- lines are clipped to the support plane (nothing is below the table) and those off the
+  visual hull (the table's own edges) dropped;
+- :func:`classify` labels a line ``fixed`` when its pairwise triangulations agree
+  (``spread`` at most 2 mm, planes within 1 mm) and ``extremal`` otherwise or when it is
+  an envelope; :func:`perception.faces.build_patches` then tells the fixed lines apart as
+  ``crease`` or ``marking`` by the dihedral angle of the faces on either side.
 
-telling creases from markings (the dihedral angle of the faces on either side) needs the
-faces, which come with the patch stage. Per-stage times are recorded.
+Per-stage times are recorded in ``timings``; problems that leave a stage empty (a frame
+without lines, no background plates) are warnings, not errors.
 """
 
 from __future__ import annotations
@@ -20,13 +25,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .faces import build_patches
 from .lines import LineParams, detect_lines
 from .lines3d import grow_tracks
 from .matching import MatchParams, fundamental, match_segments
 from .runs import read_background, read_frames
 from .silhouettes import hull_surface_points, silhouette, visual_hull
 
-__all__ = ["PerceptionResult", "perceive", "classify"]
+__all__ = ["PerceptionResult", "perceive", "classify", "clip_to_support"]
 
 
 @dataclass
@@ -39,6 +45,7 @@ class PerceptionResult:
     hull: object | None
     hull_points: np.ndarray | None
     masks: list = field(default_factory=list)
+    patches: object | None = None
     timings: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
 
@@ -50,23 +57,63 @@ def _near_hull(line, tree, tol) -> bool:
     return bool(np.all(d <= tol))
 
 
+def clip_to_support(lines, support_plane) -> list:
+    """Clip lines (and envelope generators) to the upper side of the support plane (4,):
+    nothing of the object is below the table; a line entirely below it is dropped."""
+    n, d = np.asarray(support_plane[:3], dtype=np.float64), float(support_plane[3])
+    out = []
+    for L in lines:
+        e = L.endpoints
+        s = e @ n + d
+        if np.all(s < 0):
+            continue
+        if np.any(s < 0):
+            lo = int(np.argmin(s))
+            t = s[lo] / (s[lo] - s[1 - lo])
+            e = e.copy()
+            e[lo] = e[lo] + t * (e[1 - lo] - e[lo])
+            L.endpoints = e
+        if L.generators is not None:
+            g = L.generators.copy()
+            sg = g @ n + d
+            a = L.direction
+            na = a @ n
+            if abs(na) > 1e-9:
+                below = sg < 0
+                g[below] -= (sg[below] / na)[:, None] * a
+            L.generators = g
+        out.append(L)
+    return out
+
+
 def classify(lines, fixed_spread: float = 2e-3, max_residual: float = 1e-3) -> None:
     """Label 3-D lines ``fixed`` or ``extremal`` in place (see the module doc)."""
     for L in lines:
-        L.label = "fixed" if (L.spread <= fixed_spread and L.plane_residual <= max_residual) \
-            else "extremal"
+        if L.generators is not None:
+            L.label = "extremal"
+            L.evidence = {"radius_m": L.radius, "radius_sigma_m": L.radius_sigma,
+                          "tangency_rms_m": L.plane_residual, "views": len(L.views)}
+        elif L.spread <= fixed_spread and L.plane_residual <= max_residual:
+            L.label = "fixed"
+            L.evidence = {"spread_m": L.spread, "plane_rms_m": L.plane_residual}
+        else:
+            L.label = "extremal"
+            L.evidence = {"spread_m": L.spread, "plane_rms_m": L.plane_residual}
 
 
 def perceive(run_dir, line_params: LineParams | None = None,
              match_params: MatchParams | None = None, voxel: float = 0.002,
-             work_box=((-0.15, -0.15, 0.0), (0.15, 0.15, 0.2)), progress=None
-             ) -> PerceptionResult:
+             work_box=((-0.15, -0.15, 0.0), (0.15, 0.15, 0.2)),
+             support_plane=(0.0, 0.0, 1.0, 0.0), progress=None) -> PerceptionResult:
     """Run the built stages on a run directory.
 
     Parameters
     ----------
     work_box : ((3,), (3,))
         The workcell volume the visual hull carves (m): above the table, around its centre.
+    support_plane : (4,) or None
+        ``(n, d)`` of the table top the object rests on (world, ``n`` up): the unseen face
+        is closed on it.
     """
     t = {}
     t0 = time.perf_counter()
@@ -89,6 +136,8 @@ def perceive(run_dir, line_params: LineParams | None = None,
     t["matching_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     lines = grow_tracks(cam.K, [f.X_WC for f in frames], segs, matches)
+    if support_plane is not None:
+        lines = clip_to_support(lines, support_plane)
     classify(lines)
     t["lines3d_s"] = time.perf_counter() - t0
     if progress:
@@ -111,7 +160,12 @@ def perceive(run_dir, line_params: LineParams | None = None,
 
         tree = cKDTree(hull.centres())
         lines = [L for L in lines if _near_hull(L, tree, 3 * voxel)]
+    t0 = time.perf_counter()
+    patches = build_patches(lines, hull, support_plane)
+    t["patches_s"] = time.perf_counter() - t0
+    if progress:
+        progress(f"perceive: {len(patches.faces)} faces, {len(patches)} triangle patches")
     t["total_s"] = sum(v for k, v in t.items() if k != "lines_s_per_frame") + \
         t["lines_s_per_frame"] * len(frames)
-    return PerceptionResult(cam, frames, segs, matches, lines, hull, hull_pts, masks, t,
-                            warnings)
+    return PerceptionResult(cam, frames, segs, matches, lines, hull, hull_pts, masks=masks,
+                            timings=t, warnings=warnings, patches=patches)

@@ -2,12 +2,17 @@
 
 The workcell's background is known and plain: a run records, per view, the same view of
 the empty workcell (``background/NNNN.png``). A pixel belongs to the object where the
-frame differs from its background plate by more than ``threshold`` grey levels (after a
-small opening and closing to remove speckle). Each silhouette gives a cone from the camera
-centre; the object lies inside every cone. :func:`visual_hull` carves a voxel grid with
-them (a voxel survives when its centre projects inside every silhouette: every view
-sees the whole object, as the camera path is aimed at it); :func:`hull_surface_points`
-keeps the surviving voxels on the boundary, for reconstruction metrics.
+frame differs from its background plate by more than ``threshold`` grey levels in some
+channel (after a small opening and closing to remove speckle). The default, 6, suits the
+noise-free renders of the workcell: at 12, the shaded white of a painted stripe came
+within the threshold of the grey table and was lost from the silhouette (27,745 pixels
+over 24 views of the striped box, against 40 at 6, with no false pixel at either).
+
+Each silhouette gives a cone from the camera centre; the object lies inside every cone.
+:func:`visual_hull` carves a voxel grid with them (a voxel survives when its centre
+projects inside every silhouette: every view sees the whole object, as the camera path
+is aimed at it); :func:`hull_surface_points` keeps the surviving voxels on the boundary,
+for reconstruction metrics.
 :func:`silhouette_polygons` turns masks into outline polygons for the visual cones that
 touch is checked against.
 """
@@ -22,7 +27,7 @@ __all__ = ["silhouette", "silhouette_polygons", "VoxelHull", "visual_hull",
            "hull_surface_points"]
 
 
-def silhouette(image: np.ndarray, background: np.ndarray, threshold: float = 12.0,
+def silhouette(image: np.ndarray, background: np.ndarray, threshold: float = 6.0,
                kernel: int = 3) -> np.ndarray:
     """Object mask (H, W) bool: where ``image`` differs from its background plate."""
     import cv2

@@ -333,8 +333,8 @@ def cmd_bench(args):
         from perception.perception_bench import bench_perception
         from sim.record import render_run
 
-        def render(obj, d, views, size):
-            render_run(obj, d, views=views, size=size, seed=0)
+        def render(obj, d, views, size, markings):
+            render_run(obj, d, views=views, size=size, seed=0, markings=markings)
 
         result = bench_perception(render=render, progress=None if args.quiet else progress)
     else:
@@ -594,18 +594,41 @@ def cmd_sim_trial(args):
 
 def _perception_outputs(run, res, out: Path) -> dict:
     """Write what perceive produced; returns the metrics (when ground truth exists)."""
-    from perception.drawings import lines3d_figure, lines_figure, matches_figure
-    from perception.evaluation import line_metrics, surface_metrics, true_creases
+    from perception.drawings import (
+        lines3d_figure,
+        lines_figure,
+        matches_figure,
+        patches_figure,
+    )
+    from perception.evaluation import (
+        edge_metrics,
+        line_metrics,
+        object_diagonal,
+        recovered_edges,
+        surface_metrics,
+        true_creases,
+    )
     from perception.matching import fundamental
     from perception.runs import read_ground_truth
 
-    lines = [{"endpoints": L.endpoints.tolist(), "label": L.label, "views": L.views,
-              "plane_residual_m": L.plane_residual, "spread_m": L.spread}
-             for L in res.lines]
-    _write_text(out / "model" / "lines3d.json", json.dumps({"lines": lines}) + "\n")
+    def line_json(L):
+        d = {"endpoints": L.endpoints.tolist(), "label": L.label, "views": L.views,
+             "plane_residual_m": L.plane_residual, "spread_m": L.spread,
+             "evidence": L.evidence}
+        if L.generators is not None:
+            d.update(radius_m=L.radius, radius_sigma_m=L.radius_sigma,
+                     generators=L.generators.tolist())
+        return d
+
+    _write_text(out / "model" / "lines3d.json",
+                json.dumps(_clean({"lines": [line_json(L) for L in res.lines]})) + "\n")
     if res.hull_points is not None:
         _save_npz(out / "model" / "visual_hull.npz", surface_points=res.hull_points,
                   origin=res.hull.origin, voxel=np.array(res.hull.voxel))
+    P = res.patches
+    if P is not None:
+        P.save(out / "model" / "patches_vision.npz")
+        P.save_obj(out / "model" / "patches_vision.obj")
     f0 = res.frames[0]
     lines_figure(f0.image, res.segments[0], out / "figures" / "lines.png")
     if len(res.frames) > 1:
@@ -613,16 +636,23 @@ def _perception_outputs(run, res, out: Path) -> dict:
         matches_figure(res.frames[0].image, res.frames[1].image, res.segments[0],
                        res.segments[1], res.matches[(0, 1)], F, out / "figures" / "matches.png")
     metrics = {}
-    truth_edges = None
+    truth_edges = tris = None
     if (Path(run) / "ground_truth" / "pose.json").exists():
         gt = read_ground_truth(run)
         tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
+        diag = object_diagonal(gt["triangles"])
         truth_edges = true_creases(tris)
-        metrics["lines"] = line_metrics(res.lines, tris)
+        metrics["lines"] = line_metrics(res.lines, tris, diagonal=diag)
+        if P is not None and len(P):
+            metrics["patches"] = surface_metrics(P.triangles, tris, diagonal=diag)
+            metrics["edges"] = edge_metrics(tris, recovered_edges(res.lines, P.faces),
+                                            diagonal=diag)
         if res.hull_points is not None:
-            metrics["visual_hull"] = surface_metrics(res.hull_points, tris)
+            metrics["visual_hull"] = surface_metrics(res.hull_points, tris, diagonal=diag)
         _write_text(out / "metrics.json", json.dumps(_clean(metrics)) + "\n")
     lines3d_figure(res.lines, res.hull_points, out / "figures" / "lines3d.png", truth_edges)
+    if P is not None:
+        patches_figure(P, out / "figures" / "patches.png", tris)
     return metrics
 
 
@@ -640,21 +670,36 @@ def cmd_perceive(args):
         print(f"graspsense: warning: {w}", file=sys.stderr)
     metrics = _perception_outputs(args.run, res, out)
     labels = [L.label for L in res.lines]
+    P = res.patches
     payload = {"frames": len(res.frames), "segments": int(sum(len(s) for s in res.segments)),
-               "lines3d": len(res.lines), "fixed": labels.count("fixed"),
-               "extremal": labels.count("extremal"), "timings": res.timings,
-               "metrics": metrics, "out": str(out)}
+               "lines3d": len(res.lines),
+               "labels": {k: labels.count(k) for k in sorted(set(labels))},
+               "radii_m": [L.radius for L in res.lines if L.generators is not None],
+               "faces": len(P.faces) if P is not None else 0,
+               "patches": len(P) if P is not None else 0,
+               "unseen_patches": int((~P.seen).sum()) if P is not None else 0,
+               "timings": res.timings, "metrics": metrics, "out": str(out)}
     text = (f"perceive: {payload['frames']} frames, {payload['segments']} segments, "
-            f"{payload['lines3d']} 3-D lines ({payload['fixed']} fixed, "
-            f"{payload['extremal']} extremal), {res.timings['total_s']:.2f} s")
+            f"{payload['lines3d']} 3-D lines ("
+            + ", ".join(f"{v} {k}" for k, v in payload["labels"].items())
+            + f"), {payload['faces']} faces, {payload['patches']} patches "
+            f"({payload['unseen_patches']} unseen), {res.timings['total_s']:.2f} s")
+    if payload["radii_m"]:
+        text += "\n  envelope radii: " + ", ".join(f"{r * 1e3:.1f} mm"
+                                                 for r in payload["radii_m"])
     if metrics.get("lines"):
         m = metrics["lines"]
         text += (f"\n  lines: precision {m['precision']:.2f}, recall {m['recall']:.2f}, "
                  f"classification {m['classification_accuracy']:.2f}")
-    if metrics.get("visual_hull"):
-        v = metrics["visual_hull"]
-        text += (f"\n  visual hull: Chamfer {v['chamfer_m'] * 1e3:.1f} mm, F@2% "
-                 f"{v['fscore_2pct']:.2f}")
+    for key, name in (("patches", "patches"), ("visual_hull", "visual hull")):
+        if metrics.get(key):
+            v = metrics[key]
+            text += (f"\n  {name}: Chamfer {v['chamfer_m'] * 1e3:.2f} mm "
+                     f"({v['chamfer_m'] / v['diagonal_m'] * 100:.2f}% of the diagonal), "
+                     f"F@1% {v['fscore_1pct']:.2f}, F@2% {v['fscore_2pct']:.2f}")
+    if metrics.get("edges"):
+        e = metrics["edges"]
+        text += f"\n  true edges recovered: {e['edges_recovered']}/{e['edges']}"
     _emit(args, _clean(payload), text + f"\n  written to {out}/")
 
 
@@ -796,8 +841,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--out", help="folder for trial.json and figures/trial.png")
     st.set_defaults(func=cmd_sim_trial)
 
-    pc = sub.add_parser("perceive", help="lines, matches, 3-D lines and the visual hull of a "
-                                         "run")
+    pc = sub.add_parser("perceive", help="lines, matches, labelled 3-D lines, the visual "
+                                         "hull and triangle patches of a run")
     pc.add_argument("run", help="run directory (frames, poses, background plates)")
     pc.add_argument("--out", help="where to write (default: the run directory)")
     pc.add_argument("--json", action="store_true")

@@ -1,11 +1,13 @@
 """perception.lines3d: planes, pairwise and multi-view triangulation, tracks."""
 
 import numpy as np
+import pytest
 
 from perception.lines import Segments
 from perception.lines3d import (
     backproject_plane,
     chain_tracks,
+    fit_envelope,
     fit_line,
     grow_tracks,
     triangulate_pair,
@@ -87,3 +89,56 @@ def test_stages_one_to_three_on_a_rendered_l_prism(tmp_path):
     diag = np.linalg.norm(np.ptp(tris.reshape(-1, 3), axis=0))
     assert len(on_obj) >= 20
     assert np.median(d) < 2e-3 and np.mean(d < 0.02 * diag) >= 0.75
+
+
+R_CYL, C_CYL = 0.03, np.array([0.01, 0.02])
+
+
+def _contour(X, side=1.0):
+    """The occluding contour of a vertical cylinder (radius R_CYL about C_CYL, z from 0 to
+    0.05) seen from camera X: the tangent from the camera centre, one side."""
+    e = X[:3, 3][:2] - C_CYL
+    d = np.linalg.norm(e)
+    ang = np.arctan2(e[1], e[0]) + side * np.arccos(R_CYL / d)
+    foot = C_CYL + R_CYL * np.array([np.cos(ang), np.sin(ang)])
+    return np.array([[*foot, 0.0], [*foot, 0.05]]), foot
+
+
+ORBIT = orbit([0, 0, 0.03], 0.4, 16, (25,))[:6]  # 22.5 degrees apart
+
+
+def _contour_views(poses):
+    segs = [_seg(X, _contour(X)[0]) for X in poses]
+    return ([np.r_[s.p0, s.p1] for s in segs], [s.homogeneous_lines()[0] for s in segs],
+            segs)
+
+
+def test_the_envelope_of_a_circles_tangents_gives_its_radius_and_contact_points():
+    # every view's contour plane is tangent to the cylinder: the least-squares circle
+    # tangent to the planes across their common direction is the cylinder's section
+    sp, ln, _ = _contour_views(ORBIT)
+    E = fit_envelope(CAM.K, list(ORBIT), sp, ln, [(k, 0) for k in range(len(ORBIT))])
+    assert E.radius == pytest.approx(R_CYL, abs=1e-9) and E.plane_residual < 1e-9
+    assert abs(abs(E.direction[2]) - 1) < 1e-9
+    np.testing.assert_allclose(E.centre[:2], C_CYL, atol=1e-9)
+    for X, g in zip(ORBIT, E.generators, strict=True):  # the contact generator per view
+        np.testing.assert_allclose(g[:, :2], np.tile(_contour(X)[1], (2, 1)), atol=1e-9)
+        np.testing.assert_allclose(np.sort(g[:, 2]), [0.0, 0.05], atol=1e-9)
+
+
+def test_a_crease_is_an_envelope_of_radius_zero_and_few_views_give_none():
+    segs = [_seg(X, LINE) for X in POSES]
+    sp, ln = [np.r_[s.p0, s.p1] for s in segs], [s.homogeneous_lines()[0] for s in segs]
+    E = fit_envelope(CAM.K, list(POSES), sp, ln, list(range(5)))
+    assert E.radius < 1e-9
+    assert fit_envelope(CAM.K, list(POSES[:3]), sp[:3], ln[:3], [0, 1, 2]) is None
+
+
+def test_grow_tracks_keeps_a_sliding_contour_as_an_envelope():
+    _, _, segs = _contour_views(ORBIT)
+    pm = {(k, k + 1): np.array([[0, 0]]) for k in range(len(ORBIT) - 1)}
+    (E,) = grow_tracks(CAM.K, list(ORBIT), segs, pm)
+    assert E.generators is not None and len(E.views) == len(ORBIT)
+    assert E.radius == pytest.approx(R_CYL, abs=1e-9)
+    # the same track as a fixed feature is not kept: no line fits three of its planes
+    assert grow_tracks(CAM.K, list(ORBIT), segs, pm, envelope_views=99) == []
