@@ -89,7 +89,8 @@ def lines3d_figure(lines, hull_points, path, truth_edges=None, title=""):
     for lab, c in colors.items():
         if any(L.label == lab for L in lines):
             ax.plot([], [], color=c, label=lab)
-    ax.legend(fontsize=8)
+    if lines:
+        ax.legend(fontsize=8)
     ax.set_title(title or f"{len(lines)} 3-D lines", fontsize=10)
     return save(fig, path)
 

@@ -73,6 +73,10 @@ def bench_perception(objects=BENCH_OBJECTS, views: int = 24, size=(640, 480),
             P = res.patches
             row = {"object": obj, "markings": markings, "frames": len(frames),
                    "render_s": render_s, "perceive_s": wall, "stages": res.timings,
+                   "stages_per_frame_s": {
+                       k.removesuffix("_s"): v / max(len(frames), 1)
+                       for k, v in res.timings.items() if k.endswith("_s")}
+                   | {"lines": res.timings["lines_s_per_frame"]},
                    "perception_lines": line_metrics(res.lines, tris, diagonal=diag),
                    "envelope_radii_m": [L.radius for L in res.lines
                                         if L.generators is not None],

@@ -160,6 +160,9 @@ def perceive(run_dir, line_params: LineParams | None = None,
 
         tree = cKDTree(hull.centres())
         lines = [L for L in lines if _near_hull(L, tree, 3 * voxel)]
+    elif hull is not None:
+        warnings.append("the silhouettes leave nothing of the work volume: no object seen")
+        lines = []
     t0 = time.perf_counter()
     patches = build_patches(lines, hull, support_plane)
     t["patches_s"] = time.perf_counter() - t0

@@ -679,15 +679,16 @@ def cmd_perceive(args):
                "patches": len(P) if P is not None else 0,
                "unseen_patches": int((~P.seen).sum()) if P is not None else 0,
                "timings": res.timings, "metrics": metrics, "out": str(out)}
+    by_label = ", ".join(f"{v} {k}" for k, v in payload["labels"].items())
     text = (f"perceive: {payload['frames']} frames, {payload['segments']} segments, "
-            f"{payload['lines3d']} 3-D lines ("
-            + ", ".join(f"{v} {k}" for k, v in payload["labels"].items())
-            + f"), {payload['faces']} faces, {payload['patches']} patches "
+            f"{payload['lines3d']} 3-D lines"
+            + (f" ({by_label})" if by_label else "")
+            + f", {payload['faces']} faces, {payload['patches']} patches "
             f"({payload['unseen_patches']} unseen), {res.timings['total_s']:.2f} s")
     if payload["radii_m"]:
         text += "\n  envelope radii: " + ", ".join(f"{r * 1e3:.1f} mm"
                                                  for r in payload["radii_m"])
-    if metrics.get("lines"):
+    if metrics.get("lines", {}).get("lines"):
         m = metrics["lines"]
         text += (f"\n  lines: precision {m['precision']:.2f}, recall {m['recall']:.2f}, "
                  f"classification {m['classification_accuracy']:.2f}")

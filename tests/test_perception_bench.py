@@ -19,6 +19,7 @@ def test_bench_on_one_small_run():
     assert row["patches"]["faces"] >= 1 and row["edges"]["edges"] == 12
     assert set(row["stages"]) >= {"lines_s_per_frame", "matching_s", "lines3d_s",
                                   "silhouettes_s", "patches_s", "total_s"}
+    assert row["stages_per_frame_s"]["patches"] == pytest.approx(row["stages"]["patches_s"] / 8)
     assert out["perceive_s_median"] == row["perceive_s"] == out["perceive_s_max"]
 
 

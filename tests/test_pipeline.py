@@ -140,3 +140,20 @@ def test_missing_background_is_a_warning_not_a_crash(run, tmp_path):
     assert res.hull is None and any("no silhouettes" in w for w in res.warnings)
     assert res.patches is not None  # faces without the hull checks, nothing closed
     assert res.patches.seen.all()
+
+
+def test_images_without_lines_give_an_empty_result_and_warnings(run, tmp_path):
+    # every frame and plate a flat grey: no segment anywhere, no silhouette, no object
+    import shutil
+
+    import cv2
+
+    d = tmp_path / "blank"
+    shutil.copytree(run, d)
+    for png in list((d / "frames").glob("*.png")) + list((d / "background").glob("*.png")):
+        cv2.imwrite(str(png), np.full((480, 640, 3), 128, np.uint8))
+    res = perceive(d)
+    assert res.lines == [] and all(len(s) == 0 for s in res.segments)
+    assert sum("no line segments" in w for w in res.warnings) == 24
+    assert any("no object seen" in w for w in res.warnings)
+    assert len(res.patches) == 0 and res.patches.faces == []
