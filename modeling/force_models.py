@@ -20,12 +20,14 @@ Channels are flattened generator-major for tables: ``g0.fx, g0.fy, g0.mz, g1.fx,
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .contacts import ContactModel
-from .contours import Contour
+from .contours import Contour, PolygonContour
+from .tolerances import CORNER_SNAP
 
 __all__ = [
     "ExactForceModel",
@@ -73,6 +75,43 @@ class ExactForceModel:
         if o.shape != (2,) or not np.all(np.isfinite(o)):
             raise ValueError(f"task-frame origin must be a finite (2,) point, got {o.shape}")
         self.origin = o
+        self._affine = None
+        if isinstance(self.contour, PolygonContour):
+            # on a polygon every generator wrench is affine in u along an edge (constant
+            # force, moment linear in the position): tabulate its value at each edge's
+            # start and its constant slope, so that the planners' single-contact updates
+            # cost one table lookup instead of the general contour evaluation
+            c = self.contour
+            starts = np.mod(c.cum[:-1] - c.start_offset, c.length)
+            g = c.evaluate(starts)
+            w0 = self.contact.wrenches(g.points - o, g.normals, g.tangents)
+            w1 = self.contact.wrench_derivatives(g.points - o, g.normals, g.tangents,
+                                                 g.curvature)
+            self._affine = (w0, w1, c.cum.tolist(), c.start_offset, c.length,
+                            CORNER_SNAP * c.length, len(c.vertices))
+
+    def _edge_affine(self, u):
+        """Edge index (m,) and arc length along it (m,) for any ``u`` (polygons only); the
+        same rule as the contour's (a corner belongs to the edge that begins there)."""
+        w0, w1, cum, off, length, snap, nv = self._affine
+        one = isinstance(u, float | int) or (isinstance(u, list | tuple | np.ndarray)
+                                             and len(u) == 1 and np.ndim(u) == 1)
+        if one:
+            x = float(u if isinstance(u, float | int) else u[0])
+            if not np.isfinite(x):
+                raise ValueError("surface coordinates must be finite")
+            x = x % length
+            if x >= length:
+                x = 0.0
+            s = (x + off) % length
+            k = bisect_right(cum, s + snap) - 1
+            k %= nv
+            if s > length - snap:
+                s = 0.0
+            return np.array([k]), np.array([max(s - cum[k], 0.0)])
+        c = self.contour
+        idx, s = c._edge_index(c.wrap(u))
+        return idx, np.maximum(s - c.cum[idx], 0.0)
 
     @property
     def length(self) -> float:
@@ -88,11 +127,18 @@ class ExactForceModel:
 
     def wrench(self, u) -> np.ndarray:
         """Generator wrenches at ``u``; returns (m, G, 3)."""
+        if self._affine is not None:
+            idx, along = self._edge_affine(u)
+            w0, w1 = self._affine[:2]
+            return w0[idx] + along[:, None, None] * w1[idx]
         g = self.contour.evaluate(u)
         return self.contact.wrenches(g.points - self.origin, g.normals, g.tangents)
 
     def dwrench(self, u) -> np.ndarray:
         """Derivative ``dw/du`` of every generator at ``u``; returns (m, G, 3)."""
+        if self._affine is not None:
+            idx, _ = self._edge_affine(u)
+            return self._affine[1][idx].copy()
         g = self.contour.evaluate(u)
         return self.contact.wrench_derivatives(
             g.points - self.origin, g.normals, g.tangents, g.curvature

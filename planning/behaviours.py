@@ -96,15 +96,17 @@ class Subtask:
 
 
 def _drives(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks,
-            gens=None, dws=None):
+            gens=None, dws=None, s=None):
     """Proposed steps (n,), drives <S_j, P dW_j> (n,) and S (n, D) for every contact.
 
     ``gens`` and ``dws`` (n, G, D), the model's wrenches and derivatives at ``us``, are
-    evaluated when not given (Contact Geometry keeps them and updates one row a step).
+    evaluated when not given (Contact Geometry keeps them and updates one row a step), and
+    so is ``s``, the summed errors of ``gens`` (Contact Geometry keeps those of its last
+    accepted trial).
     """
     gens = model.wrench(us) if gens is None else gens
     dws = model.dwrench(us) if dws is None else dws
-    s = _summed_errors(task, gens, subtasks)
+    s = _summed_errors(task, gens, subtasks) if s is None else s
     dw = task.project(dws.sum(axis=1))  # (n, D)
     denom = np.einsum("ij,ij->i", dw, dw)
     drive = np.einsum("ij,ij->i", dw, s)
@@ -195,8 +197,25 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
     path: list = []
     gens = model.wrench(us)  # kept current: a step re-evaluates only the moved contact
     dws = model.dwrench(us)
+    s = None
+    # without subtasks every contact sees the same S: keep each contact's share of the
+    # extents, so that a trial re-projects only the moved contact's generators
+    inc = subtasks is None and rule == "steepest"
+    if inc:
+        dirs = task.directions
+        alpha = task.alpha_plus + task.alpha_minus
+        proj = gens @ dirs.T  # (n, G, N)
+        share = np.maximum(proj, 0.0).sum(axis=1) + np.minimum(proj, 0.0).sum(axis=1)
+        total = share.sum(axis=0)  # (N,): beta+ + beta-
+        pdw = task.project(dws.sum(axis=1))  # (n, D)
+        denom = np.einsum("ij,ij->i", pdw, pdw)
     for _ in range(max_steps):
-        step, drive, s = _drives(problem, model, us, task, subtasks, gens, dws)
+        if inc:
+            s_vec = (alpha - total) @ dirs  # (D,)
+            drive = pdw @ s_vec
+            step = np.where(denom > 1e-18, drive / np.maximum(denom, 1e-18), 0.0)
+        else:
+            step, drive, s = _drives(problem, model, us, task, subtasks, gens, dws, s)
         gain = drive * step
         live = (np.abs(step) > tol) & (trust > tol) & (gain > gain_tol)
         if not np.any(live):
@@ -215,14 +234,31 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
             continue
         trial = us.copy()
         trial[j] = u_new
-        before = float(s[j] @ s[j])
-        trial_gens = gens.copy()
-        trial_gens[j] = model.wrench([u_new])[0]
-        after_s = _summed_errors(task, trial_gens, subtasks)[j]
+        w_new = model.wrench([u_new])[0]
+        if inc:
+            before = float(s_vec @ s_vec)
+            p_new = w_new @ dirs.T  # (G, N)
+            share_new = np.maximum(p_new, 0.0).sum(axis=0) + np.minimum(p_new, 0.0).sum(axis=0)
+            total_new = total - share[j] + share_new
+            after_s = (alpha - total_new) @ dirs
+        else:
+            before = float(s[j] @ s[j])
+            trial_gens = gens.copy()
+            trial_gens[j] = w_new
+            trial_s = _summed_errors(task, trial_gens, subtasks)
+            after_s = trial_s[j]
         if float(after_s @ after_s) <= before + 1e-15:
             us = trial
-            gens = trial_gens
+            if inc:
+                gens[j] = w_new
+                share[j], total = share_new, total_new
+            else:
+                gens = trial_gens
+                s = trial_s
             dws[j] = model.dwrench([u_new])[0]
+            if inc:
+                pdw[j] = task.project(dws[j].sum(axis=0))
+                denom[j] = pdw[j] @ pdw[j]
             steps += 1
             hits += int(hit)
             trust[j] = min(max_step, trust[j] * 1.5)

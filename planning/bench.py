@@ -6,7 +6,11 @@ geometry). For the behaviours the time is the state machine's wall time until th
 first holds (``stop_at_goal``); for A* its wall time until it pops a goal state. A run
 that does not reach the goal within its budget is reported as such (and its time counted
 as the budget spent, which favours the one that failed, so the ratio is conservative).
-Figures are medians over the runs; nothing here asserts a timing.
+Each planner runs ``repeats`` times from every start (on a fresh problem, so no cache
+carries over) and its fastest time counts: on a shared 2-core machine single timings of a
+few milliseconds scatter by +-30%, and the minimum is the usual estimate of the cost
+itself (the plans are deterministic, so every repeat does the same work). Figures are
+medians over the runs; nothing here asserts a timing.
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ def _throughput(fn, u, repeats=5):
 
 
 def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
-                 configs=PLANAR_CONFIGS, progress=None) -> dict:
+                 configs=PLANAR_CONFIGS, repeats: int = 3, progress=None) -> dict:
     """Run the planar benchmark; returns a JSON-ready dict.
 
     Parameters
@@ -56,6 +60,8 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
         A*'s discretisation.
     time_limit : float
         A*'s budget per run, seconds.
+    repeats : int
+        Timed repeats of each planner from each start; the fastest counts.
     progress : callable(str), optional
         Receives one line per run.
     """
@@ -68,6 +74,8 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
 
     if seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
     # warm-up: imports and first-call costs must not land on the first timed run
     warm = PlanarProblem(make_contour("square"), ContactModel("friction"), parse_task("hypercube"))
     plan_grasp(warm, PlannerConfig(n_contacts=3))
@@ -75,16 +83,21 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
 
     rows = []
     for shape, kind, n, task in configs:
-        prob = PlanarProblem(make_contour(shape), ContactModel(kind), parse_task(task))
+        def fresh(shape=shape, kind=kind, task=task):
+            return PlanarProblem(make_contour(shape), ContactModel(kind), parse_task(task))
+
+        prob = fresh()
         for s in range(seeds):
             rng = np.random.default_rng(1000 + s)
             init = [prob.constraints.sample(rng, j) for j in range(n)]
-            r = plan_grasp(prob, PlannerConfig(n_contacts=n, seed=s), init=init)
+            tb = ta = np.inf
+            for _ in range(repeats):
+                r = plan_grasp(fresh(), PlannerConfig(n_contacts=n, seed=s), init=init)
+                tb = min(tb, r.time_to_goal_s if r.goal else r.time_s)
+                a = astar_plan(fresh(), init, bins=bins, time_limit=time_limit)
+                ta = min(ta, a.time_s)
             qb = prob.evaluate(r.us, with_efficiency=False)
-            a = astar_plan(prob, init, bins=bins, time_limit=time_limit)
             qa = prob.evaluate(a.us, with_efficiency=False)
-            tb = r.time_to_goal_s if r.goal else r.time_s
-            ta = a.time_s
             row = {
                 "shape": shape, "contact": kind, "contacts": n, "task": task, "seed": s,
                 "init": [float(u) for u in init],
@@ -139,6 +152,7 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
     }
     return {
         "benchmark": "planar", "bins": bins, "seeds": seeds, "astar_time_limit_s": time_limit,
+        "repeats": repeats,
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
         "overall": summary(rows), "per_config": per_config, "series_throughput": thr,
         "runs": rows,

@@ -326,6 +326,7 @@ def cmd_bench(args):
         from .bench import bench_planar
 
         result = bench_planar(seeds=args.seeds, bins=args.bins, time_limit=args.time_limit,
+                              repeats=args.repeats,
                               progress=None if args.quiet else progress)
     elif args.what == "sim":
         result = cmd_bench_sim(args)
@@ -854,6 +855,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--seeds", type=int, default=10, help="starting grasps per configuration")
     b.add_argument("--bins", type=int, default=64)
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")
+    b.add_argument("--repeats", type=int, default=3,
+                   help="bench planar: timed repeats per start (the fastest counts)")
     b.add_argument("--out", help="also write the JSON here")
     b.add_argument("--quiet", action="store_true", help="no progress on stderr")
     b.add_argument("--plot", metavar="PATH", help="write a PNG of the per-run times")

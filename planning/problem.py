@@ -166,6 +166,7 @@ class PlanarProblem:
         self.constraints = constraints or Constraints(contour.length)
         self.moment_scale = contour.max_radius(self.exact.origin)
         self.normal_weights = contact.normal_weights
+        self._exact_cache: dict = {}
 
     @property
     def length(self) -> float:
@@ -188,9 +189,27 @@ class PlanarProblem:
         return out
 
     # -- the true grasp -------------------------------------------------------------------
+    #: Entries of the exact-wrench cache before it is emptied.
+    CACHE_SIZE = 4096
+
     def generators(self, us) -> np.ndarray:
-        """True generator wrenches of contacts at ``us``, flattened (n*G, 3)."""
-        return self.exact.wrench(us).reshape(-1, 3)
+        """True generator wrenches of contacts at ``us``, flattened (n*G, 3).
+
+        The planners judge the true grasp after every step, and a step moves one contact:
+        the exact wrenches are cached per surface coordinate, so only the moved contact is
+        evaluated (the exact model is a pure function of ``u``).
+        """
+        keys = np.atleast_1d(np.asarray(us, dtype=np.float64)).tolist()
+        cache = self._exact_cache
+        if len(cache) + len(keys) > self.CACHE_SIZE:
+            cache.clear()
+        out = []
+        for k in keys:
+            w = cache.get(k)
+            if w is None:
+                w = cache[k] = self.exact.wrench([k])[0]
+            out.append(w)
+        return np.concatenate(out).reshape(-1, 3)
 
     def covered(self, us) -> bool:
         ep, em = task_errors(self.generators(us), self.task)

@@ -139,3 +139,21 @@ def test_pregrasp_rejects_a_pose_that_misses():
     p = square_problem()
     with pytest.raises(ValueError, match="misses"):
         pregrasp(p, PlanarHand(3, reach=4.0), [10.0, 10.0, 0.0])
+
+
+@pytest.mark.parametrize("kind", ["frictionless", "friction"])
+def test_incremental_contact_geometry_equals_the_general_update(kind):
+    # without subtasks Contact Geometry keeps each contact's share of the extents and
+    # re-projects only the moved contact; an empty subtask list takes the general path,
+    # which recomputes every error from all generators: both must walk the same way
+    prob = square_problem(kind=kind)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        us = rng.uniform(0, prob.length, 3)
+        for k in (2, "exact"):
+            a = contact_geometry(prob, us, model=prob.model(k))
+            b = contact_geometry(prob, us, model=prob.model(k), subtasks=[])
+            np.testing.assert_allclose(a.us, b.us, atol=1e-12)
+            assert a.steps == b.steps and [j for j, _ in a.path] == [j for j, _ in b.path]
+            np.testing.assert_allclose([u for _, u in a.path], [u for _, u in b.path],
+                                       atol=1e-12)

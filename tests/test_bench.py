@@ -27,3 +27,8 @@ def test_bench_runs_both_methods_on_the_same_starts():
 def test_bench_rejects_no_seeds():
     with pytest.raises(ValueError, match="seeds must be >= 1"):
         bench_planar(seeds=0)
+
+
+def test_bench_rejects_no_repeats():
+    with pytest.raises(ValueError, match="repeats must be >= 1"):
+        bench_planar(seeds=1, repeats=0)

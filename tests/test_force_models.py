@@ -150,3 +150,27 @@ def test_validation():
         FourierForceModel(8.0, 1, np.zeros((2, 6)), np.zeros((2, 6)), 8)
     with pytest.raises(ValueError, match="origin must be a finite"):
         ExactForceModel(make_contour("square"), ContactModel(), origin=np.array([np.nan, 0]))
+
+
+@given(st.sampled_from(["square", "lshape", "triangle", "ngon:5", "ngon:6"]),
+       st.sampled_from(["frictionless", "friction", "soft"]),
+       st.lists(st.floats(-20, 20, allow_nan=False), min_size=1, max_size=8))
+def test_exact_polygon_tables_equal_the_contour_evaluation(shape, kind, us):
+    # a polygon's generator wrenches are affine along each edge; the tables built from
+    # each edge's start must reproduce the general evaluation, corners included, for a
+    # single coordinate (the scalar path) and for several (the vectorised path)
+    c = make_contour(shape)
+    m = ExactForceModel(c, ContactModel(kind))
+    u = np.r_[us, c.corners_u, c.corners_u - 1e-12, c.length]
+    g = c.evaluate(u)
+    ref = m.contact.wrenches(g.points - m.origin, g.normals, g.tangents)
+    dref = m.contact.wrench_derivatives(g.points - m.origin, g.normals, g.tangents,
+                                        g.curvature)
+    np.testing.assert_allclose(m.wrench(u), ref, atol=1e-12)
+    np.testing.assert_allclose(m.dwrench(u), dref, atol=1e-12)
+    for i in (0, len(us)):
+        np.testing.assert_allclose(m.wrench([u[i]]), ref[i:i + 1], atol=1e-12)
+        np.testing.assert_allclose(m.wrench(float(u[i])), ref[i:i + 1], atol=1e-12)
+        np.testing.assert_allclose(m.dwrench(np.array([u[i]])), dref[i:i + 1], atol=1e-12)
+    with pytest.raises(ValueError, match="finite"):
+        m.wrench([np.nan])

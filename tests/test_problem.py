@@ -85,3 +85,16 @@ def test_task_origin_moves_the_moment_reference():
     # contact at (1, 0) with normal (-1, 0): about the origin (1, 0) its moment is zero;
     # the contact at (0, 1) (u = 2), normal (0, -1), r = (-1, 1): mz = (-1)(-1) - 0 = 1
     np.testing.assert_allclose(p.generators([0.0, 2.0])[:, 2], [0.0, 1.0], atol=1e-15)
+
+
+def test_cached_true_generators_equal_the_exact_model():
+    p = PlanarProblem(make_contour("lshape"), ContactModel("friction"), hypercube())
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        us = rng.uniform(-3, 12, 3)
+        np.testing.assert_allclose(p.generators(us), p.exact.wrench(us).reshape(-1, 3),
+                                   atol=1e-12)
+    assert 0 < len(p._exact_cache) <= p.CACHE_SIZE
+    p.CACHE_SIZE = 4  # a full cache is emptied, not grown
+    p.generators(rng.uniform(0, 5, 3))
+    assert len(p._exact_cache) <= 4
