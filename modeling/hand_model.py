@@ -113,23 +113,49 @@ class IKResult:
     reachable: bool
 
 
+def _fk_full(lengths: np.ndarray, q: np.ndarray):
+    """Tip centre, last-link direction and their Jacobians (3, J) in the base frame, in
+    one pass (the closed forms of :func:`fk` and :func:`jacobian`, and for the direction
+    ``d = Rz(q0) (cos s_n, 0, -sin s_n)``: ``dd/dq0 = Rz'(q0) (...)`` and ``dd/dq_k =
+    Rz(q0) (-sin s_n, 0, -cos s_n)`` for every flexion joint)."""
+    s = np.cumsum(q[1:])
+    cs, sn = np.cos(s), np.sin(s)
+    lc, ls = lengths * cs, lengths * sn
+    x, z = lc.sum(), -ls.sum()
+    c0, s0 = np.cos(q[0]), np.sin(q[0])
+    n = len(q)
+    p = np.array([c0 * x, s0 * x, z])
+    d = np.array([c0 * cs[-1], s0 * cs[-1], -sn[-1]])
+    dx = -np.cumsum(ls[::-1])[::-1]  # d x / d q_k, k = 1..n-1
+    dz = -np.cumsum(lc[::-1])[::-1]
+    Jp = np.empty((3, n))
+    Jp[:, 0] = (-s0 * x, c0 * x, 0.0)
+    Jp[0, 1:], Jp[1, 1:], Jp[2, 1:] = c0 * dx, s0 * dx, dz
+    Jd = np.empty((3, n))
+    Jd[:, 0] = (-s0 * cs[-1], c0 * cs[-1], 0.0)
+    Jd[:, 1:] = np.array([-c0 * sn[-1], -s0 * sn[-1], -cs[-1]])[:, None]
+    return p, d, Jp, Jd
+
+
 def _dls(spec, q, target_B, approach_B, weight, iters):
     lo, hi = spec.lower, spec.upper
+    lengths = np.asarray(spec.link_lengths, dtype=np.float64)
     lam = 1e-4
     eye = np.eye(len(q))
+    use_d = approach_B is not None and weight > 0
     for _ in range(iters):
-        p, d = fk(spec, q)
+        p, d, Jp, Jd = _fk_full(lengths, q)
         e = target_B - p
-        rows, err = [jacobian(spec, q)], [e]
-        if approach_B is not None and weight > 0:
-            h = 1e-6
-            Jd = np.stack([(fk(spec, q + h * eye[k])[1] - d) / h for k in range(len(q))], 1)
-            rows.append(weight * Jd)
-            err.append(weight * (approach_B - d))
-        A, b = np.vstack(rows), np.concatenate(err)
+        if use_d:
+            A = np.vstack([Jp, weight * Jd])
+            b = np.concatenate([e, weight * (approach_B - d)])
+        else:
+            if e @ e < 1e-16:  # within 1e-8 m: done
+                break
+            A, b = Jp, e
         dq = np.linalg.solve(A.T @ A + lam * eye, A.T @ b)
         q = np.clip(q + dq, lo, hi)
-        if np.linalg.norm(dq) < 1e-10:
+        if dq @ dq < 1e-20:
             break
     return q
 
@@ -141,15 +167,16 @@ def ik_finger(spec: HandSpec, target_B: np.ndarray, approach_B: np.ndarray | Non
     ``approach_B`` if given, within the joint limits.
 
     Damped least squares from a few starting postures: first position and approach
-    together (the approach weighted by ``approach_weight`` m per unit direction error),
-    then position alone from there, so the approach is met as well as the position allows.
+    together for a third of ``iters`` (the approach weighted by ``approach_weight`` m per
+    unit direction error), then position alone from there until it converges, so the
+    approach is met as well as the position allows.
     """
     inits = [spec.nominal.copy()] if q0 is None else [np.array(q0, dtype=np.float64)]
     if q0 is None and spec.joints_per_finger == 4:
         inits += [np.r_[0.0, 0.8, 0.4, 0.2], np.r_[0.0, 0.2, 0.8, 0.8]]
     best = None
     for q in inits[:starts]:
-        q = _dls(spec, q, target_B, approach_B, approach_weight, iters)
+        q = _dls(spec, q, target_B, approach_B, approach_weight, max(iters // 3, 1))
         q = _dls(spec, q, target_B, None, 0.0, iters)
         p, d = fk(spec, q)
         res = float(np.linalg.norm(target_B - p))

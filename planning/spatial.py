@@ -1,0 +1,300 @@
+"""The spatial grasp problem: a surface with ``(u, v)`` coordinates, its force model and
+the true grasp geometry (DESIGN.md sections 5 to 7, in 3-D).
+
+A contact is a surface coordinate pair ``(u, v)`` of a parameterisation
+(:mod:`modeling.surface_coords`). Where it lies is found by casting the coordinate's ray
+onto the object's triangles and keeping the outermost hit (the first from outside):
+
+- spherical ``(azimuth, polar angle)`` about the centre: a ray from far outside along
+  the direction, toward the centre;
+- prism ``(azimuth, v)``: on the sides (``cap <= v <= 1 - cap``) a horizontal ray from
+  outside at the height ``v`` stands for, toward the axis; on the caps a vertical ray
+  from below (bottom) or above (top) at the radius ``v`` stands for.
+
+The behaviours descend the truncated 2-D Fourier series of the force model
+(:class:`modeling.force_model3d.ForceModel3D`, built from the same triangles); the goal
+(task covered, grasp sufficient) is judged on the true geometry: the hit point, its
+inward normal, the contact model's generators there. Wrenches are made commensurate
+before any comparison with a task: moment channels are divided by the object's largest
+radius ``rho`` (as the Ferrari-Canny metric does), so the hypercube task asks for unit
+force and unit ``moment / rho`` along every axis.
+
+A contact is *accessible* when its ray hits the surface at least ``min_height`` above the
+support (the table makes the base and everything just above it unreachable for a
+fingertip), when contact ranges are given inside its ``(u, v)`` box, and when a hand
+reach is set (:class:`planning.reach.FingerReach`) where its finger reaches.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from modeling.contacts3d import ContactModel3D
+from modeling.surface_coords import make_param, tangent_frame
+
+from .tasks import Task
+from .wrench import evaluate_grasp, is_covered, moment_mask, sufficiency, task_errors
+
+__all__ = ["SpatialProblem", "SurfaceHits"]
+
+
+@dataclass
+class SurfaceHits:
+    """Where contacts at ``(u, v)`` lie.
+
+    Attributes
+    ----------
+    points : ndarray, shape (n, 3)
+        Object frame (m); NaN where the ray missed.
+    normals : ndarray, shape (n, 3)
+        Inward unit normals.
+    valid : ndarray, shape (n,), bool
+        The ray hit the surface.
+    triangle : ndarray, shape (n,), int
+        Index of the hit triangle (-1 on a miss).
+    """
+
+    points: np.ndarray
+    normals: np.ndarray
+    valid: np.ndarray
+    triangle: np.ndarray
+
+
+class SpatialProblem:
+    """A spatial grasp problem on a triangle surface.
+
+    Parameters
+    ----------
+    triangles : ndarray, shape (n, 3, 3)
+        The object's surface in its frame (m), counterclockwise seen from outside: ground
+        truth or a patch model.
+    contact : ContactModel3D
+    task : Task
+        Six-dimensional; its moment magnitudes are read in units of ``moment / rho``.
+    param : {"prism", "spherical"}
+        Surface coordinates (``prism`` for extrusions along z, the default).
+    grid, harmonics : (int, int)
+        The force model's ``U x V`` cells and the final ``M x N`` harmonics.
+    min_height : float
+        Lowest accessible contact height above the base (m).
+    ranges : sequence of ((u0, u1), (v0, v1)) or None
+        Per-contact boxes in ``(u, v)`` (u wraps: ``u0 > u1`` spans the seam).
+    """
+
+    def __init__(self, triangles, contact: ContactModel3D, task: Task, param: str = "prism",
+                 grid=(64, 32), harmonics=(8, 8), min_height: float = 0.012, ranges=None):
+        from modeling.force_model3d import ForceModel3D
+        from modeling.meshes import triangle_normals
+
+        t = np.asarray(triangles, dtype=np.float64)
+        if t.ndim != 3 or t.shape[1:] != (3, 3) or len(t) == 0:
+            raise ValueError(f"triangles must have shape (n, 3, 3) with n > 0, got {t.shape}")
+        if task.dim != 6:
+            raise ValueError(f"a spatial problem needs a 6-D task, got dimension {task.dim}")
+        self.triangles = t
+        self.outward = triangle_normals(t)
+        self.contact = contact
+        self.task = task
+        self.param = make_param(param, t)
+        self.origin = np.asarray(self.param.center, dtype=np.float64)
+        v = t.reshape(-1, 3)
+        self.base_z = float(v[:, 2].min())
+        self.rho = float(np.max(np.linalg.norm(v - self.origin, axis=1)))
+        self.min_height = float(min_height)
+        self.ranges = None if ranges is None else [tuple(map(tuple, r)) for r in ranges]
+        self._scale = np.where(moment_mask(6), 1.0 / self.rho, 1.0)
+        self.harmonics = (int(harmonics[0]), int(harmonics[1]))
+        self.force_model = ForceModel3D(self.param, grid, self.harmonics, contact, self.origin)
+        self.force_model.build(np.arange(len(t)), t, self.outward)
+        self._hit_cache: dict = {}
+        #: Optional hand reach ``(j, points, normals) -> bool``: see planning.reach.
+        self.reach = None
+
+    # -- geometry -------------------------------------------------------------------------
+    @property
+    def periods(self) -> tuple[float, float]:
+        return self.param.period_u, self.param.period_v
+
+    def wrap(self, uv) -> np.ndarray:
+        """Coordinates (n, 2) with ``u`` wrapped into ``[0, P_u)`` and ``v`` clamped to
+        ``[0, P_v]`` (v is not periodic on the surface: it runs pole to pole)."""
+        uv = np.array(uv, dtype=np.float64).reshape(-1, 2)
+        uv[:, 0] = np.mod(uv[:, 0], self.param.period_u)
+        uv[:, 1] = np.clip(uv[:, 1], 0.0, self.param.period_v)
+        return uv
+
+    def _rays(self, uv: np.ndarray) -> np.ndarray:
+        """Rays (n, 6): origin and unit direction standing for each coordinate pair."""
+        u, v = uv[:, 0], uv[:, 1]
+        far = 4.0 * self.rho + 1.0
+        c = self.origin
+        if self.param.name == "spherical":
+            d = np.c_[np.sin(v) * np.cos(u), np.sin(v) * np.sin(u), np.cos(v)]
+            return np.c_[c + far * d, -d]
+        p = self.param
+        cap = p.cap
+        radial = np.c_[np.cos(u), np.sin(u), np.zeros(len(u))]
+        h = p.z1 - p.z0
+        z_side = p.z0 + np.clip((v - cap) / (1 - 2 * cap), 0, 1) * h
+        side_o = np.c_[c[0] + far * radial[:, 0], c[1] + far * radial[:, 1], z_side]
+        rays = np.c_[side_o, -radial]
+        bottom, top = v < cap, v > 1 - cap
+        rho = np.where(bottom, v / cap, (1 - v) / cap) * p.rim
+        xy = c[:2] + rho[:, None] * radial[:, :2]
+        rays[bottom] = np.c_[xy[bottom], np.full(bottom.sum(), p.z0 - far),
+                             np.tile([0.0, 0.0, 1.0], (bottom.sum(), 1))]
+        rays[top] = np.c_[xy[top], np.full(top.sum(), p.z1 + far),
+                          np.tile([0.0, 0.0, -1.0], (top.sum(), 1))]
+        return rays
+
+    def _cast(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6):
+        Moeller-Trumbore over every triangle, vectorised (the planners cast one ray at a
+        time, where a raycasting library's call overhead dominates)."""
+        if not hasattr(self, "_mt"):
+            a = self.triangles[:, 0]
+            self._mt = (a, self.triangles[:, 1] - a, self.triangles[:, 2] - a)
+        a, e1, e2 = self._mt
+        th = np.full(len(rays), np.inf)
+        tri = np.full(len(rays), -1, dtype=np.int64)
+        for i, r in enumerate(rays):
+            o, d = r[:3], r[3:]
+            # pv = d x e2, qv = (o - a) x e1, by components (np.cross is slow on rows)
+            pv = np.c_[d[1] * e2[:, 2] - d[2] * e2[:, 1], d[2] * e2[:, 0] - d[0] * e2[:, 2],
+                       d[0] * e2[:, 1] - d[1] * e2[:, 0]]
+            det = np.einsum("ij,ij->i", e1, pv)
+            ok = np.abs(det) > 1e-14
+            inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+            tv = o - a
+            bu = np.einsum("ij,ij->i", tv, pv) * inv
+            qv = np.c_[tv[:, 1] * e1[:, 2] - tv[:, 2] * e1[:, 1],
+                       tv[:, 2] * e1[:, 0] - tv[:, 0] * e1[:, 2],
+                       tv[:, 0] * e1[:, 1] - tv[:, 1] * e1[:, 0]]
+            bv = (qv @ d) * inv
+            t = np.einsum("ij,ij->i", e2, qv) * inv
+            hit = ok & (bu >= -1e-12) & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12) & (t > 0)
+            if hit.any():
+                k = np.flatnonzero(hit)[np.argmin(t[hit])]
+                th[i], tri[i] = t[k], k
+        return th, tri
+
+    def surface(self, uv) -> SurfaceHits:
+        """Cast the coordinates onto the surface (see the module doc); cached per pair."""
+        uv = self.wrap(uv)
+        keys = [tuple(r) for r in uv.tolist()]
+        miss = [i for i, k in enumerate(keys) if k not in self._hit_cache]
+        if miss:
+            rays = self._rays(uv[miss])
+            th, tri = self._cast(rays)
+            if len(self._hit_cache) > 200_000:
+                self._hit_cache.clear()
+            for k, i in enumerate(miss):
+                if tri[k] >= 0:
+                    p = rays[k, :3] + th[k] * rays[k, 3:]
+                    self._hit_cache[keys[i]] = (p, -self.outward[tri[k]], int(tri[k]))
+                else:
+                    self._hit_cache[keys[i]] = None
+        pts = np.full((len(uv), 3), np.nan)
+        nrm = np.full((len(uv), 3), np.nan)
+        tri = np.full(len(uv), -1, dtype=np.int64)
+        for i, k in enumerate(keys):
+            h = self._hit_cache[k]
+            if h is not None:
+                pts[i], nrm[i], tri[i] = h
+        return SurfaceHits(pts, nrm, tri >= 0, tri)
+
+    def accessible(self, uv, contacts=None) -> np.ndarray:
+        """Whether each contact (n,) may sit at its coordinates (module doc); ``contacts``
+        names the contact each row belongs to, for the ranges (default 0, 1, ...)."""
+        uv = self.wrap(uv)
+        h = self.surface(uv)
+        ok = h.valid.copy()
+        ok[ok] &= h.points[ok, 2] >= self.base_z + self.min_height
+        idx = np.arange(len(uv)) if contacts is None else np.asarray(contacts)
+        if self.ranges is not None:
+            for i, j in enumerate(idx):
+                (u0, u1), (v0, v1) = self.ranges[j]
+                u = uv[i, 0]
+                in_u = (u0 <= u <= u1) if u0 <= u1 else (u >= u0 or u <= u1)
+                ok[i] &= in_u and v0 <= uv[i, 1] <= v1
+        if self.reach is not None:
+            for i in np.flatnonzero(ok):
+                ok[i] = bool(self.reach(int(idx[i]), h.points[i:i + 1], h.normals[i:i + 1])[0])
+        return ok
+
+    def sample(self, rng: np.random.Generator, j: int = 0, tries: int = 2000) -> np.ndarray:
+        """A uniformly random accessible coordinate pair (2,) for contact ``j``."""
+        pu, pv = self.periods
+        for _ in range(tries):
+            uv = np.array([rng.uniform(0, pu), rng.uniform(0, pv)])
+            if self.ranges is not None:
+                (u0, u1), (v0, v1) = self.ranges[j]
+                span = (u1 - u0) % pu or pu
+                uv = np.array([(u0 + rng.uniform(0, span)) % pu, rng.uniform(v0, v1)])
+            if self.accessible(uv[None], [j])[0]:
+                return uv
+        raise ValueError(f"contact {j} has no accessible surface")
+
+    # -- wrenches -------------------------------------------------------------------------
+    def contact_wrenches(self, points, normals_in) -> np.ndarray:
+        """Scaled generator wrenches (n, G, 6) of contacts at points with inward normals."""
+        t1, t2 = tangent_frame(points, normals_in, self.origin)
+        return self.contact.wrenches(points - self.origin, normals_in, t1, t2) * self._scale
+
+    def generators(self, uv) -> np.ndarray:
+        """True scaled generators of contacts at ``uv`` (n, 2), flattened (n*G, 6); a
+        contact whose ray misses contributes nothing."""
+        h = self.surface(uv)
+        if not h.valid.any():
+            return np.zeros((0, 6))
+        return self.contact_wrenches(h.points[h.valid], h.normals[h.valid]).reshape(-1, 6)
+
+    def goal(self, uv) -> bool:
+        """Covered and sufficient on the true geometry (the LP runs only when covered)."""
+        g = self.generators(uv)
+        if len(g) == 0:
+            return False
+        ep, em = task_errors(g, self.task)
+        return is_covered(ep, em) and sufficiency(g, self.task).sufficient
+
+    def evaluate(self, uv, with_efficiency: bool = True):
+        """Every quality measure of the grasp on the true geometry (GraspQuality); epsilon
+        on the scaled generators (so its moment scale is 1)."""
+        g = self.generators(uv)
+        w = np.tile(self.contact.normal_weights, len(g) // max(self.contact.n_generators, 1))
+        return evaluate_grasp(g if len(g) else np.zeros((0, 6)), w, self.task, 1.0,
+                              with_efficiency)
+
+    # -- the behaviours' view -------------------------------------------------------------
+    def schedule(self) -> list:
+        """Graduated harmonics: (1, 1), (2, 2), (4, 4) below the final, then the final."""
+        mm, nn = self.harmonics
+        out = [(k, k) for k in (1, 2, 4) if k < min(mm, nn)]
+        out.append((mm, nn))
+        return out
+
+    def model(self, harmonics=None):
+        """The force model's series truncated to ``harmonics`` (M, N)."""
+        from modeling.force_model3d import Series2D
+
+        s = self.force_model.series
+        if harmonics is None or tuple(harmonics) == self.harmonics:
+            return s
+        mm, nn = self.harmonics
+        m, n = min(int(harmonics[0]), mm), min(int(harmonics[1]), nn)
+        return Series2D(s.F[mm - m:mm + m + 1, nn - n:nn + n + 1], s.period_u, s.period_v)
+
+    def model_wrench(self, series, uv) -> np.ndarray:
+        """Scaled model wrenches (n, G, 6) at ``uv`` (n, 2)."""
+        uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+        w = series.evaluate(uv[:, 0], uv[:, 1]).reshape(len(uv), -1, 6)
+        return w * self._scale
+
+    def model_gradient(self, series, uv) -> tuple[np.ndarray, np.ndarray]:
+        """Scaled ``dw/du`` and ``dw/dv`` (n, G, 6) of the model at ``uv`` (n, 2)."""
+        uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)
+        du, dv = series.gradient(uv[:, 0], uv[:, 1])
+        return (du.reshape(len(uv), -1, 6) * self._scale,
+                dv.reshape(len(uv), -1, 6) * self._scale)

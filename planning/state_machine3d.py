@@ -1,0 +1,380 @@
+"""The spatial state machine: Pregrasp, then graduated Contact Geometry, then the check
+(DESIGN.md section 7, in 3-D).
+
+States: ``PREGRASP`` (the hand frame, 6 DOFs, fingers closing onto the surface),
+``CONTACT_GEOMETRY`` (one stage of the harmonic schedule per entry), ``CHECK`` (the goal
+on the true geometry), ``RESTART`` (a fresh seeded hand pose), ``DONE``/``FAILED``
+(terminal; FAILED returns the best grasp seen: anytime). Events: ``START``,
+``CONVERGED``, ``HARMONICS_RAISED``, ``GOAL_REACHED``, ``STALLED``, ``BUDGET_SPENT``,
+``RESTARTED``, ``CONSTRAINT_HIT`` (with a hand: the start is out of its reach). Every transition is traced with the contacts, errors and harmonics;
+pre- and postconditions (contacts accessible on entry and exit of a behaviour) raise
+:class:`StateMachineError` when broken.
+
+**Pregrasp.** The hand frame ``H`` (origin ``c``, axes ``R``) closes ``F`` fingers in its
+xy-plane: finger ``f`` approaches along ``-(cos psi_f, sin psi_f, 0)`` in ``H``,
+``psi_f = 2 pi f / F``, from outside the object, and touches where that ray first meets
+the surface. The behaviour moves one of the six DOFs (translation along the three axes,
+rotation about them) at a time by a step, keeping the move with the largest predicted
+reduction of the task error ``E^2`` on the true surface, halving the steps when none
+helps. Its contacts, mapped to ``(u, v)``, start Contact Geometry.
+
+**The hand.** Given a hand (``Planner3DConfig.hand``), a start whose contacts the hand
+cannot reach restarts the machine; otherwise the palm pose and finger assignment found
+for it (:func:`planning.reach.reach`) become the contact ranges of Contact Geometry
+(:class:`planning.reach.FingerReach`): a contact only moves where its finger reaches.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .behaviours3d import contact_geometry_3d
+from .spatial import SpatialProblem
+from .wrench import error2, task_errors
+
+__all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d", "pregrasp_3d",
+           "closing_contacts", "StateMachineError", "STATES_3D"]
+
+STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "RESTART", "DONE", "FAILED")
+
+
+class StateMachineError(RuntimeError):
+    """A pre- or postcondition failed: a planner bug, not bad input."""
+
+
+@dataclass
+class Planner3DConfig:
+    """Settings of the spatial state machine.
+
+    Attributes
+    ----------
+    n_contacts : int
+        Fingers (contacts).
+    rule : {"steepest", "least"}
+    graduated : bool
+        Climb the harmonic schedule (else only the final model).
+    stop_at_goal : bool
+    max_restarts : int
+    max_steps : int
+        Bound on Contact Geometry steps per stage.
+    use_pregrasp : bool
+        Start from a Pregrasp hand pose (else seeded random contacts).
+    hand : HandSpec or None
+        With a hand, each start's contacts must be reachable (:func:`planning.reach.reach`)
+        or the machine restarts; Contact Geometry then keeps every contact where its
+        finger reaches from that palm pose.
+    seed : int
+    """
+
+    n_contacts: int = 3
+    rule: str = "steepest"
+    graduated: bool = True
+    stop_at_goal: bool = True
+    max_restarts: int = 6
+    max_steps: int = 300
+    use_pregrasp: bool = True
+    hand: object = None
+    seed: int = 0
+
+
+@dataclass
+class Plan3DResult:
+    """A spatial plan.
+
+    Attributes
+    ----------
+    uv : ndarray, shape (n, 2)
+    points, normals : ndarray, shape (n, 3)
+        Contacts on the true surface (object frame, m) and inward normals.
+    quality : GraspQuality
+    goal : bool
+    steps, restarts : int
+    time_s, time_to_goal_s : float, float or None
+    trace : list of dict
+    paths : list of list of (u, v)
+    hand_pose : ndarray, shape (4, 4) or None
+        The last Pregrasp frame ``X_OH``.
+    reach : Reach or None
+        With a hand: the palm pose and finger assignment the contacts were kept
+        reachable from.
+    """
+
+    uv: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    quality: object
+    goal: bool
+    steps: int
+    restarts: int
+    time_s: float
+    time_to_goal_s: float | None
+    trace: list = field(default_factory=list)
+    paths: list = field(default_factory=list)
+    hand_pose: np.ndarray | None = None
+    reach: object = None
+
+
+def _rot(axis: int, a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    R = np.eye(3)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def closing_contacts(problem: SpatialProblem, X_OH: np.ndarray, fingers: int):
+    """Where ``fingers`` fingers closing in the hand frame's xy-plane touch the surface.
+
+    Returns
+    -------
+    (points (F, 3), inward normals (F, 3), ok (F,) bool)
+    """
+    R, c = X_OH[:3, :3], X_OH[:3, 3]
+    psi = 2 * np.pi * np.arange(fingers) / fingers
+    radial = np.c_[np.cos(psi), np.sin(psi), np.zeros(fingers)] @ R.T
+    far = 4.0 * problem.rho + 1.0
+    rays = np.c_[c + far * radial, -radial]
+    th, tri = problem._cast(rays)
+    ok = tri >= 0
+    pts = np.where(ok[:, None], rays[:, :3] + np.where(ok, th, 0.0)[:, None] * rays[:, 3:],
+                   np.nan)
+    nrm = np.where(ok[:, None], -problem.outward[np.maximum(tri, 0)], np.nan)
+    ok &= np.nan_to_num(pts[:, 2], nan=-np.inf) >= problem.base_z + problem.min_height
+    return pts, nrm, ok
+
+
+def _pose_error(problem, X, fingers):
+    p, n, ok = closing_contacts(problem, X, fingers)
+    if not ok.all():
+        return np.inf, p, n
+    g = problem.contact_wrenches(p, n).reshape(-1, 6)
+    ep, em = task_errors(g, problem.task)
+    return error2(ep, em), p, n
+
+
+def pregrasp_3d(problem: SpatialProblem, X_OH: np.ndarray, fingers: int,
+                max_iters: int = 60, step_m: float | None = None, step_rad: float = 0.2,
+                min_step: float = 1e-3):
+    """Pregrasp over the six hand-frame DOFs (module doc).
+
+    Returns
+    -------
+    (X_OH (4, 4), points (F, 3), normals (F, 3), E^2, iterations)
+    """
+    step_m = 0.25 * problem.rho if step_m is None else step_m
+    X = np.array(X_OH, dtype=np.float64)
+    e, p, n = _pose_error(problem, X, fingers)
+    it = 0
+    scale = 1.0
+    while it < max_iters and scale * max(step_m / problem.rho, step_rad) > min_step:
+        it += 1
+        best = (e, None)
+        for dof in range(6):
+            for sign in (1.0, -1.0):
+                Y = X.copy()
+                if dof < 3:
+                    Y[:3, 3] += sign * scale * step_m * X[:3, dof]
+                else:
+                    Y[:3, :3] = X[:3, :3] @ _rot(dof - 3, sign * scale * step_rad)
+                ey, py, ny = _pose_error(problem, Y, fingers)
+                if ey < best[0] - 1e-12:
+                    best = (ey, (Y, py, ny))
+        if best[1] is None:
+            scale *= 0.5
+            continue
+        e = best[0]
+        X, p, n = best[1]
+    return X, p, n, e, it
+
+
+class _Machine:
+    def __init__(self, problem: SpatialProblem, cfg: Planner3DConfig, init):
+        self.p, self.cfg = problem, cfg
+        self.rng = np.random.default_rng(cfg.seed)
+        self.t0 = time.perf_counter()
+        self.trace: list = []
+        self.steps = self.restarts = 0
+        self.time_to_goal = None
+        self.best = None
+        self.best_reach = None
+        self.hand_pose = None
+        self.schedule = problem.schedule() if cfg.graduated else [problem.harmonics]
+        self.stage = 0
+        self.reach = None
+        problem.reach = None
+        n = cfg.n_contacts
+        if init is not None:
+            uv = problem.wrap(init)
+            if len(uv) != n:
+                raise ValueError(f"init gives {len(uv)} contacts, expected {n}")
+            bad = np.flatnonzero(~problem.accessible(uv))
+            if len(bad):
+                raise ValueError(f"initial contact {bad[0]} is inaccessible")
+            self.uv = uv
+            self.state = "CONTACT_GEOMETRY"
+        else:
+            self.uv = self._random_start()
+            self.state = "PREGRASP" if cfg.use_pregrasp else "CONTACT_GEOMETRY"
+        self.paths = [[tuple(x)] for x in self.uv.tolist()]
+        self._consider(self.uv)
+
+    def _random_start(self):
+        return np.array([self.p.sample(self.rng, j) for j in range(self.cfg.n_contacts)])
+
+    def _consider(self, uv):
+        q = self.p.evaluate(uv, with_efficiency=False)
+        key = (q.goal, q.sufficient, -q.residual2)
+        if self.cfg.hand is not None and self.reach is None:
+            key = (False, False, -np.inf)  # not yet a hand's grasp
+        if self.best is None or key > self.best[0]:
+            self.best = (key, uv.copy(), q)
+            self.best_reach = self.reach
+        if q.goal and self.time_to_goal is None:
+            self.time_to_goal = time.perf_counter() - self.t0
+        return q
+
+    def _record(self, event, nxt, q):
+        self.trace.append({
+            "step": self.steps, "state": self.state, "event": event, "next": nxt,
+            "contacts": self.uv.tolist(), "error2": q.error2, "residual2": q.residual2,
+            "covered": q.covered, "sufficient": q.sufficient,
+            "harmonics": list(self.schedule[min(self.stage, len(self.schedule) - 1)]),
+            "restarts": self.restarts, "t": time.perf_counter() - self.t0})
+        self._check_contacts(self.state, "exit")
+        self.state = nxt
+        self._check_contacts(nxt, "entry")
+
+    def _check_contacts(self, state, when):
+        if state in ("CONTACT_GEOMETRY", "CHECK") and not self.p.accessible(self.uv).all():
+            raise StateMachineError(f"{state} {when}: a contact is inaccessible")
+
+    def _stop(self, uv):
+        if self.cfg.stop_at_goal and self.p.goal(uv):
+            self._consider(uv)
+            return True
+        return False
+
+    def run(self) -> Plan3DResult:
+        self._record("START", self.state, self._consider(self.uv))
+        while self.state not in ("DONE", "FAILED"):
+            getattr(self, "_" + self.state.lower())()
+        _, uv, q = (None, self.uv.copy(), self._consider(self.uv)) if self.state == "DONE" \
+            else self.best
+        h = self.p.surface(uv)
+        reach_used = self.reach if self.state == "DONE" else self.best_reach
+        self.p.reach = None
+        return Plan3DResult(uv, h.points, h.normals, q, bool(q.goal), self.steps,
+                            self.restarts, time.perf_counter() - self.t0, self.time_to_goal,
+                            self.trace, self.paths, self.hand_pose, reach_used)
+
+    def _pregrasp(self):
+        p = self.p
+        c = p.origin.copy()
+        X = np.eye(4)
+        X[:3, :3] = _rot(2, self.rng.uniform(0, 2 * np.pi))
+        X[:3, 3] = c + self.rng.normal(0, 0.1 * p.rho, 3)
+        X, pts, nrm, e, it = pregrasp_3d(p, X, self.cfg.n_contacts)
+        self.steps += it
+        self.hand_pose = X
+        if np.isfinite(e):
+            u, v = p.param.uv(pts)
+            uv = p.wrap(np.c_[u, v])
+            if p.accessible(uv).all():
+                self.uv = uv
+                for j, x in enumerate(uv.tolist()):
+                    self.paths[j].append(tuple(x))
+        if not self._fix_reach():
+            q = self._consider(self.uv)
+            nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
+            self._record("CONSTRAINT_HIT", nxt, q)
+            return
+        q = self._consider(self.uv)
+        if q.goal and self.cfg.stop_at_goal:
+            self._record("GOAL_REACHED", "DONE", q)
+        else:
+            self._record("CONVERGED", "CONTACT_GEOMETRY", q)
+
+    def _fix_reach(self) -> bool:
+        """With a hand: solve the palm for the current contacts and, if every finger
+        reaches, keep Contact Geometry within that reach."""
+        if self.cfg.hand is None:
+            return True
+        from .reach import FingerReach, reach
+
+        h = self.p.surface(self.uv)
+        if not h.valid.all():
+            return False
+        r = reach(h.points, h.normals, self.cfg.hand)
+        if not r.reachable:
+            return False
+        self.reach = r
+        self.p.reach = FingerReach(self.cfg.hand, r)
+        return True
+
+    def _contact_geometry(self):
+        if self.cfg.hand is not None and self.reach is None and not self._fix_reach():
+            q = self._consider(self.uv)
+            nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
+            self._record("CONSTRAINT_HIT", nxt, q)
+            return
+        k = self.schedule[self.stage]
+        final = self.stage + 1 == len(self.schedule)
+        res = contact_geometry_3d(self.p, self.uv, self.p.model(k), rule=self.cfg.rule,
+                                  max_steps=self.cfg.max_steps,
+                                  step_tol=1e-4 if final else 1e-3, stop=self._stop)
+        self.steps += res.steps
+        self.uv = res.uv
+        for j, u, v in res.path:
+            self.paths[j].append((u, v))
+        q = self._consider(self.uv)
+        if res.stopped or (q.goal and self.cfg.stop_at_goal):
+            self._record("GOAL_REACHED", "DONE", q)
+        elif not final:
+            self._record("HARMONICS_RAISED", "CONTACT_GEOMETRY", q)
+            self.stage += 1
+        else:
+            self._record("CONVERGED", "CHECK", q)
+
+    def _check(self):
+        q = self._consider(self.uv)
+        if q.goal:
+            self._record("GOAL_REACHED", "DONE", q)
+        elif self.best[2].goal:
+            self.uv = self.best[1].copy()
+            self._record("GOAL_REACHED", "DONE", self.best[2])
+        elif self.restarts < self.cfg.max_restarts:
+            self._record("STALLED", "RESTART", q)
+        else:
+            self._record("BUDGET_SPENT", "FAILED", q)
+
+    def _restart(self):
+        self.restarts += 1
+        self.stage = 0
+        self.reach = None
+        self.p.reach = None
+        self.uv = self._random_start()
+        for j, x in enumerate(self.uv.tolist()):
+            self.paths[j].append((float("nan"), float("nan")))
+            self.paths[j].append(tuple(x))
+        nxt = "PREGRASP" if self.cfg.use_pregrasp else "CONTACT_GEOMETRY"
+        self._record("RESTARTED", nxt, self._consider(self.uv))
+
+
+def plan_grasp_3d(problem: SpatialProblem, config: Planner3DConfig | None = None,
+                  init=None) -> Plan3DResult:
+    """Synthesise a spatial grasp with the behaviours composed by the state machine.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 contacts, or ``init`` of the wrong length or inaccessible.
+    """
+    cfg = config or Planner3DConfig()
+    if cfg.n_contacts < 2:
+        raise ValueError(f"a spatial grasp needs at least 2 contacts, got {cfg.n_contacts}")
+    if problem.ranges is not None and len(problem.ranges) != cfg.n_contacts:
+        raise ValueError(f"{len(problem.ranges)} contact ranges for {cfg.n_contacts} contacts")
+    return _Machine(problem, cfg, init).run()
