@@ -192,8 +192,11 @@ def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
     """Choose a palm pose above the contacts and assign contacts to fingers.
 
     Tries palm heights above the highest contact and yaws about z (the palm level, over
-    the contacts' centroid), assigns contacts to fingers in angular order, and keeps the
-    pose whose worst finger IK residual is smallest.
+    the contacts' centroid): ``yaws`` uniform ones and, when there are as many contacts as
+    fingers, the yaw that puts every finger's base azimuth best over its contact (a finger
+    barely swings sideways where its contact lies below its base, as on a cylinder the
+    palm's size); assigns contacts to fingers in angular order, and keeps the pose whose
+    worst finger IK residual is smallest.
 
     Returns
     -------
@@ -204,10 +207,13 @@ def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
     top = float(points_W[:, 2].max())
     ang = np.arctan2(points_W[:, 1] - c[1], points_W[:, 0] - c[0])
     order = np.argsort(ang)
+    cands = [2 * np.pi * k / yaws for k in range(yaws)]
+    if len(points_W) == spec.fingers:
+        slots = 2 * np.pi * np.arange(spec.fingers) / spec.fingers
+        cands.append(float(np.angle(np.mean(np.exp(1j * (ang[order] - slots))))))
     best = None
     for h in heights:
-        for k in range(yaws):
-            yaw = 2 * np.pi * k / yaws
+        for yaw in cands:
             X = np.eye(4)
             X[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
             X[:3, 3] = [c[0], c[1], top + h]

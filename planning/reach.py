@@ -5,9 +5,10 @@ The planner keeps the hand in the loop through its kinematic model
 solves every finger's inverse kinematics (the tip sphere touching its contact from
 outside): the set is reachable when every assigned finger's tip residual is within 1 mm.
 :class:`FingerReach` turns a chosen palm pose and finger assignment into the planner's
-contact ranges: contact ``j`` may only sit where its finger's IK, warm-started from the
-last solution, reaches it; Contact Geometry then migrates contacts within what the hand
-can do, so the plan it ends with is reachable by construction (and checked again).
+contact ranges: contact ``j`` may only sit where its finger's IK reaches it (position
+only, warm-started from the finger's last posture, then the full search). Contact
+Geometry then migrates contacts within what the hand can do, so the plan it ends with is
+reachable by construction (and checked again).
 """
 
 from __future__ import annotations
@@ -87,8 +88,12 @@ class FingerReach:
         out = np.zeros(len(points), dtype=bool)
         for i, (p, n) in enumerate(zip(points, normals_in, strict=True)):
             target = T[:3, :3] @ (p - self.hand.tip_radius * n) + T[:3, 3]
-            s = ik_finger(self.hand, target, T[:3, :3] @ n, q0=self.q[f], starts=1)
-            if s.reachable:
+            # warm start: position only from the finger's last posture (a small move of
+            # the contact is a small move of the joints); the full search only if that fails
+            s = ik_finger(self.hand, target, None, q0=self.q[f], starts=1)
+            if s.residual > self.tol:
+                s = ik_finger(self.hand, target, T[:3, :3] @ n)
+            if s.residual <= self.tol:
                 self.q[f] = s.q
             out[i] = s.residual <= self.tol
         return out

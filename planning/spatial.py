@@ -81,10 +81,14 @@ class SpatialProblem:
         Lowest accessible contact height above the base (m).
     ranges : sequence of ((u0, u1), (v0, v1)) or None
         Per-contact boxes in ``(u, v)`` (u wraps: ``u0 > u1`` spans the seam).
+    v_range : (float, float) or None
+        Accessible ``v`` for every contact (for instance the sides of a prism, between
+        the caps, for a hand that closes from around).
     """
 
     def __init__(self, triangles, contact: ContactModel3D, task: Task, param: str = "prism",
-                 grid=(64, 32), harmonics=(8, 8), min_height: float = 0.012, ranges=None):
+                 grid=(64, 32), harmonics=(8, 8), min_height: float = 0.012, ranges=None,
+                 v_range=None):
         from modeling.force_model3d import ForceModel3D
         from modeling.meshes import triangle_normals
 
@@ -104,6 +108,7 @@ class SpatialProblem:
         self.rho = float(np.max(np.linalg.norm(v - self.origin, axis=1)))
         self.min_height = float(min_height)
         self.ranges = None if ranges is None else [tuple(map(tuple, r)) for r in ranges]
+        self.v_range = None if v_range is None else (float(v_range[0]), float(v_range[1]))
         self._scale = np.where(moment_mask(6), 1.0 / self.rho, 1.0)
         self.harmonics = (int(harmonics[0]), int(harmonics[1]))
         self.force_model = ForceModel3D(self.param, grid, self.harmonics, contact, self.origin)
@@ -213,6 +218,8 @@ class SpatialProblem:
         ok = h.valid.copy()
         ok[ok] &= h.points[ok, 2] >= self.base_z + self.min_height
         idx = np.arange(len(uv)) if contacts is None else np.asarray(contacts)
+        if self.v_range is not None:
+            ok &= (uv[:, 1] >= self.v_range[0]) & (uv[:, 1] <= self.v_range[1])
         if self.ranges is not None:
             for i, j in enumerate(idx):
                 (u0, u1), (v0, v1) = self.ranges[j]
@@ -224,11 +231,24 @@ class SpatialProblem:
                 ok[i] = bool(self.reach(int(idx[i]), h.points[i:i + 1], h.normals[i:i + 1])[0])
         return ok
 
-    def sample(self, rng: np.random.Generator, j: int = 0, tries: int = 2000) -> np.ndarray:
-        """A uniformly random accessible coordinate pair (2,) for contact ``j``."""
+    def side_band(self) -> tuple[float, float]:
+        """The ``v`` of the sides: between the caps of a prism, within 50 degrees of the
+        equator for spherical coordinates."""
+        if self.param.name == "prism":
+            return (self.param.cap, 1.0 - self.param.cap)
+        return (np.pi / 2 - np.radians(50), np.pi / 2 + np.radians(50))
+
+    def sample(self, rng: np.random.Generator, j: int = 0, tries: int = 2000,
+               u=None, v=None, jitter: float = 0.1) -> np.ndarray:
+        """A random accessible coordinate pair (2,) for contact ``j``: uniform, or near the
+        given azimuth ``u`` (within ``jitter`` rad) and height-like ``v`` (within 2% of
+        its period)."""
         pu, pv = self.periods
+        v0, v1 = self.v_range if self.v_range is not None else (0.0, pv)
         for _ in range(tries):
-            uv = np.array([rng.uniform(0, pu), rng.uniform(0, pv)])
+            uv = np.array([rng.uniform(0, pu) if u is None else u + rng.uniform(-jitter, jitter),
+                           rng.uniform(v0, v1) if v is None
+                           else v + rng.uniform(-0.02, 0.02) * pv])
             if self.ranges is not None:
                 (u0, u1), (v0, v1) = self.ranges[j]
                 span = (u1 - u0) % pu or pu

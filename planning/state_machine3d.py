@@ -3,11 +3,12 @@
 
 States: ``PREGRASP`` (the hand frame, 6 DOFs, fingers closing onto the surface),
 ``CONTACT_GEOMETRY`` (one stage of the harmonic schedule per entry), ``CHECK`` (the goal
-on the true geometry), ``RESTART`` (a fresh seeded hand pose), ``DONE``/``FAILED``
+on the true geometry), ``RESTART`` (a fresh seeded start), ``DONE``/``FAILED``
 (terminal; FAILED returns the best grasp seen: anytime). Events: ``START``,
 ``CONVERGED``, ``HARMONICS_RAISED``, ``GOAL_REACHED``, ``STALLED``, ``BUDGET_SPENT``,
-``RESTARTED``, ``CONSTRAINT_HIT`` (with a hand: the start is out of its reach). Every transition is traced with the contacts, errors and harmonics;
-pre- and postconditions (contacts accessible on entry and exit of a behaviour) raise
+``RESTARTED`` and ``CONSTRAINT_HIT`` (with a hand: the start is out of its reach). Every
+transition is traced with the contacts, errors and harmonics; pre- and postconditions
+(contacts accessible on entry to and exit from a behaviour) raise
 :class:`StateMachineError` when broken.
 
 **Pregrasp.** The hand frame ``H`` (origin ``c``, axes ``R``) closes ``F`` fingers in its
@@ -18,10 +19,13 @@ rotation about them) at a time by a step, keeping the move with the largest pred
 reduction of the task error ``E^2`` on the true surface, halving the steps when none
 helps. Its contacts, mapped to ``(u, v)``, start Contact Geometry.
 
-**The hand.** Given a hand (``Planner3DConfig.hand``), a start whose contacts the hand
-cannot reach restarts the machine; otherwise the palm pose and finger assignment found
-for it (:func:`planning.reach.reach`) become the contact ranges of Contact Geometry
-(:class:`planning.reach.FingerReach`): a contact only moves where its finger reaches.
+**The hand.** Given a hand (``Planner3DConfig.hand``), starts are shaped like it
+(contacts ``2 pi / F`` apart in azimuth, at one height); Pregrasp's contacts are kept
+only if the hand reaches them (else the start's own, if it reaches those), and a start
+of which the hand reaches neither restarts the machine. Otherwise the palm pose and
+finger assignment found (:func:`planning.reach.reach`) become the contact ranges of
+Contact Geometry (:class:`planning.reach.FingerReach`): a contact only moves where its
+finger reaches.
 """
 
 from __future__ import annotations
@@ -222,7 +226,23 @@ class _Machine:
         self._consider(self.uv)
 
     def _random_start(self):
-        return np.array([self.p.sample(self.rng, j) for j in range(self.cfg.n_contacts)])
+        n = self.cfg.n_contacts
+        if self.cfg.hand is None:
+            return np.array([self.p.sample(self.rng, j) for j in range(n)])
+        # shaped like the hand: its fingers close from 2 pi / F apart, at one height
+        pv = self.p.periods[1]
+        v0, v1 = self.p.v_range if self.p.v_range is not None else (0.0, pv)
+        f = self.cfg.hand.fingers
+        for _ in range(100):
+            u0 = self.rng.uniform(0, 2 * np.pi)
+            v = self.rng.uniform(v0 + 0.02 * pv, v1 - 0.02 * pv)
+            try:
+                return np.array([self.p.sample(self.rng, j, tries=40,
+                                               u=u0 + 2 * np.pi * j / f, v=v)
+                                 for j in range(n)])
+            except ValueError:
+                continue  # that height is not accessible all round: another
+        return np.array([self.p.sample(self.rng, j) for j in range(n)])
 
     def _consider(self, uv):
         q = self.p.evaluate(uv, with_efficiency=False)
@@ -279,14 +299,21 @@ class _Machine:
         X, pts, nrm, e, it = pregrasp_3d(p, X, self.cfg.n_contacts)
         self.steps += it
         self.hand_pose = X
+        start = self.uv.copy()
+        moved = False
         if np.isfinite(e):
             u, v = p.param.uv(pts)
             uv = p.wrap(np.c_[u, v])
             if p.accessible(uv).all():
-                self.uv = uv
-                for j, x in enumerate(uv.tolist()):
-                    self.paths[j].append(tuple(x))
-        if not self._fix_reach():
+                self.uv, moved = uv, True
+        ok = self._fix_reach()
+        if not ok and moved:  # the hand cannot take Pregrasp's contacts: try the start's
+            self.uv, moved = start, False
+            ok = self._fix_reach()
+        if moved:
+            for j, x in enumerate(self.uv.tolist()):
+                self.paths[j].append(tuple(x))
+        if not ok:
             q = self._consider(self.uv)
             nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
             self._record("CONSTRAINT_HIT", nxt, q)

@@ -117,8 +117,12 @@ def _rotation_deg(R: np.ndarray) -> float:
 
 
 def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = None,
-              config: TrialConfig | None = None) -> TrialResult:
+              config: TrialConfig | None = None, palm=None) -> TrialResult:
     """Execute a grasp on ``obj`` (spec string or ObjectSpec) and run the physics trial.
+
+    ``palm``, optional, is ``(X_OH, assignment)``: the palm pose in the object frame and
+    the contact index per finger (-1 idle) the planner kept the contacts reachable from;
+    otherwise the palm is placed by :func:`sim.hand.palm_pose_for`.
 
     Raises
     ------
@@ -138,7 +142,15 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
     X_WO = np.eye(4) if X_WO is None else np.asarray(X_WO, dtype=np.float64)
     p_W = p_O @ X_WO[:3, :3].T + X_WO[:3, 3]
     out_W = -(n_in_O @ X_WO[:3, :3].T)
-    X_WH, assign, sols = palm_pose_for(hand, p_W, out_W)
+    if palm is None:
+        X_WH, assign, sols = palm_pose_for(hand, p_W, out_W)
+    else:
+        X_WH = X_WO @ np.asarray(palm[0], dtype=np.float64)
+        assign = np.asarray(palm[1], dtype=int)
+        if assign.shape != (hand.fingers,):
+            raise ValueError(f"palm assignment needs one entry per finger ({hand.fingers}), "
+                             f"got {assign.shape}")
+        sols = solve_hand(hand, X_WH, p_W, out_W, assign)
     for f, s in enumerate(sols):
         if s is not None and not s.reachable:
             raise UnreachableGrasp(f"finger {f} cannot reach contact {assign[f]} "

@@ -1,0 +1,53 @@
+"""planning.behaviours3d: Contact Geometry over (u, v)."""
+
+import numpy as np
+import pytest
+
+from modeling.contacts3d import ContactModel3D
+from modeling.meshes import box_mesh
+from planning.behaviours3d import _summed_error, contact_geometry_3d
+from planning.spatial import SpatialProblem
+from planning.tasks import hypercube
+
+
+@pytest.fixture(scope="module")
+def cube():
+    return SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.8),
+                          hypercube(6))
+
+
+@pytest.mark.parametrize("rule", ["steepest", "least"])
+@pytest.mark.parametrize("k", [(1, 1), (4, 4), (8, 8)])
+def test_never_raises_the_model_objective_and_stays_accessible(cube, rule, k):
+    rng = np.random.default_rng(3)
+    series = cube.model(k)
+    for _ in range(3):
+        uv = np.array([cube.sample(rng, j) for j in range(3)])
+        before = _summed_error(cube.model_wrench(series, uv), cube.task)
+        res = contact_geometry_3d(cube, uv, series, rule=rule, max_steps=200)
+        after = _summed_error(cube.model_wrench(series, res.uv), cube.task)
+        assert after @ after <= before @ before + 1e-12
+        assert cube.accessible(res.uv).all()
+        assert all(cube.accessible([[u, v]], [j])[0] for j, u, v in res.path)
+        assert res.steps == len(res.path)
+
+
+def test_a_stop_callback_ends_the_run(cube):
+    rng = np.random.default_rng(5)
+    uv = np.array([cube.sample(rng, j) for j in range(3)])
+    calls = []
+    res = contact_geometry_3d(cube, uv, stop=lambda x: calls.append(x) or True)
+    assert res.stopped and res.steps == 1 and len(calls) == 1
+
+
+def test_inaccessible_surface_is_refused(cube):
+    cube_v = SpatialProblem(cube.triangles, cube.contact, cube.task, v_range=(0.45, 0.55))
+    rng = np.random.default_rng(0)
+    uv = np.array([cube_v.sample(rng, j) for j in range(3)])
+    res = contact_geometry_3d(cube_v, uv, max_steps=200)
+    assert np.all((res.uv[:, 1] >= 0.45) & (res.uv[:, 1] <= 0.55))
+
+
+def test_unknown_rule(cube):
+    with pytest.raises(ValueError, match="contact-selection rule"):
+        contact_geometry_3d(cube, [[0, 0.5], [2, 0.5]], rule="random")

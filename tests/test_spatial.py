@@ -1,0 +1,111 @@
+"""planning.spatial: surface coordinates onto the mesh, scaled 6-D generators, and the
+sufficiency LP on textbook spatial grasps."""
+
+import numpy as np
+import pytest
+
+from modeling.contacts3d import ContactModel3D
+from modeling.meshes import box_mesh, sphere_mesh
+from planning.spatial import SpatialProblem
+from planning.tasks import hypercube
+
+CUBE = box_mesh((0.06, 0.06, 0.06))  # base at z = 0, centre (0, 0, 0.03)
+
+
+def _cube(kind="friction", **kw):
+    return SpatialProblem(CUBE, ContactModel3D(kind, mu=0.8), hypercube(6), **kw)
+
+
+def _uv_of(P, points):
+    u, v = P.param.uv(np.asarray(points, float))
+    return np.c_[u, v]
+
+
+def test_prism_coordinates_cast_onto_the_sides_and_caps():
+    P = _cube()
+    # the prism parameterisation: v = cap + (1 - 2 cap) z / h on the sides
+    h = P.surface([[0.0, 0.5], [np.pi / 2, 0.2 + 0.6 * (0.01 / 0.06)], [0.3, 0.95]])
+    np.testing.assert_allclose(h.points[0], [0.03, 0.0, 0.03], atol=1e-12)
+    np.testing.assert_allclose(h.normals[0], [-1.0, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(h.points[1], [0.0, 0.03, 0.01], atol=1e-12)
+    # the top cap: v = 1 - cap rho / R, a vertical ray from above
+    assert h.points[2, 2] == pytest.approx(0.06) and h.normals[2] @ [0, 0, 1] == -1.0
+    assert h.valid.all()
+
+
+def test_spherical_coordinates_on_a_sphere_hit_its_radius():
+    S = sphere_mesh(0.05, 3) + [0, 0, 0.05]
+    P = SpatialProblem(S, ContactModel3D(), hypercube(6), param="spherical")
+    rng = np.random.default_rng(0)
+    uv = np.c_[rng.uniform(0, 2 * np.pi, 20), rng.uniform(0.3, np.pi - 0.3, 20)]
+    h = P.surface(uv)
+    r = np.linalg.norm(h.points - P.origin, axis=1)
+    assert np.all((r > 0.049) & (r <= 0.0500001))  # the icosphere lies inside its radius
+    # the inward normal points roughly to the centre
+    assert np.all(np.einsum("ij,ij->i", h.normals, P.origin - h.points) / r > 0.98)
+
+
+def test_accessibility_min_height_v_range_and_wrapping_ranges():
+    P = _cube()
+    low = [0.0, 0.2 + 0.6 * (0.005 / 0.06)]  # 5 mm above the base
+    assert list(P.accessible([low, [0.0, 0.5]])) == [False, True]
+    P.v_range = P.side_band()
+    assert not P.accessible([[0.3, 0.95]])[0]  # the top cap is not a side
+    P.ranges = [((6.0, 0.2), (0.2, 0.8))]  # across the seam at u = 0
+    assert list(P.accessible([[0.1, 0.5], [3.0, 0.5], [6.1, 0.5]], [0, 0, 0])) == [
+        True, False, True]
+    uv = P.sample(np.random.default_rng(1), 0)
+    assert P.accessible(uv[None], [0])[0]
+
+
+def test_generators_are_the_contact_model_with_moments_over_rho():
+    P = _cube("frictionless")
+    g = P.generators([[0.0, 0.5]])  # at (0.03, 0, 0.03), pushing along -x
+    # r = p - centre = (0.03, 0, 0): the force (-1, 0, 0) has no moment about the centre
+    np.testing.assert_allclose(g, [[-1, 0, 0, 0, 0, 0]], atol=1e-12)
+    g = P.generators([[np.pi / 2, 0.2 + 0.6 * (0.05 / 0.06)]])  # (0, 0.03, 0.05)
+    # r = (0, 0.03, 0.02), f = (0, -1, 0): r x f = (0.02, 0, 0), over rho
+    np.testing.assert_allclose(g[0], [0, -1, 0, 0.02 / P.rho, 0, 0], atol=1e-12)
+    assert P.rho == pytest.approx(np.sqrt(3) * 0.03)
+
+
+def test_textbook_spatial_grasps():
+    def q(P, pts):
+        return P.evaluate(_uv_of(P, pts))
+
+    mid = [[0.03, 0, 0.03], [-0.03, 0, 0.03]]
+    # two antipodal point contacts with friction cannot resist a twist about their axis
+    f2 = q(_cube("friction"), mid)
+    assert not f2.sufficient and f2.rank == 5 and f2.epsilon == 0.0
+    # soft fingers add the torsion: force closure
+    s2 = q(_cube("soft"), mid)
+    assert s2.sufficient and s2.rank == 6 and s2.epsilon > 0
+    # three contacts with friction at 120 degrees around a cylinder-like box section
+    a = np.radians([0, 120, 240])
+    three = q(_cube("friction"), np.c_[0.03 * np.cos(a) / np.maximum(
+        np.abs(np.cos(a)), np.abs(np.sin(a))), 0.03 * np.sin(a) / np.maximum(
+        np.abs(np.cos(a)), np.abs(np.sin(a))), np.full(3, 0.03)])
+    assert three.sufficient and three.epsilon > 0
+    # every contact on one face: nothing pulls back
+    one = q(_cube("friction"), [[0.03, -0.01, 0.02], [0.03, 0.01, 0.02], [0.03, 0, 0.04]])
+    assert not one.sufficient and not one.covered
+
+
+def test_the_final_model_follows_the_true_generators_on_a_face():
+    P = _cube(harmonics=(8, 8))
+    uv = [[0.0, 0.5], [np.pi, 0.5]]
+    err = np.abs(P.model_wrench(P.model(), uv).reshape(-1, 6) - P.generators(uv))
+    assert err.max() < 0.15  # the 8 x 8 series of a face's constant force, mid-face
+    assert P.schedule() == [(1, 1), (2, 2), (4, 4), (8, 8)]
+    assert P.model((2, 2)).harmonics == (2, 2)
+
+
+def test_validation():
+    with pytest.raises(ValueError, match=r"shape \(n, 3, 3\)"):
+        SpatialProblem(np.zeros((3, 3)), ContactModel3D(), hypercube(6))
+    with pytest.raises(ValueError, match="6-D task"):
+        SpatialProblem(CUBE, ContactModel3D(), hypercube(3))
+    P = _cube()
+    P.min_height = 1.0
+    with pytest.raises(ValueError, match="no accessible surface"):
+        P.sample(np.random.default_rng(0), 0, tries=20)

@@ -1,0 +1,87 @@
+"""planning.state_machine3d: Pregrasp, graduated Contact Geometry, the check, restarts."""
+
+import numpy as np
+import pytest
+
+from modeling.contacts3d import ContactModel3D
+from modeling.hand_model import HandSpec
+from modeling.meshes import box_mesh, prism_mesh
+from planning.reach import reach
+from planning.spatial import SpatialProblem
+from planning.state_machine3d import (
+    STATES_3D,
+    Planner3DConfig,
+    closing_contacts,
+    plan_grasp_3d,
+    pregrasp_3d,
+)
+from planning.tasks import hypercube
+from planning.wrench import error2, task_errors
+
+
+def _cylinder():
+    from modeling import make_contour
+
+    return prism_mesh(make_contour("ngon:48"), size=0.04, height=0.08)  # the catalogue's
+
+
+@pytest.fixture(scope="module")
+def cyl():
+    return SpatialProblem(_cylinder(), ContactModel3D("friction", mu=0.8), hypercube(6))
+
+
+def test_closing_contacts_of_a_centred_hand_on_a_box():
+    P = SpatialProblem(box_mesh((0.1, 0.06, 0.04)), ContactModel3D(), hypercube(6))
+    X = np.eye(4)
+    X[:3, 3] = [0, 0, 0.02]
+    p, n, ok = closing_contacts(P, X, 4)  # fingers along +x, +y, -x, -y
+    assert ok.all()
+    np.testing.assert_allclose(p, [[0.05, 0, 0.02], [0, 0.03, 0.02], [-0.05, 0, 0.02],
+                                   [0, -0.03, 0.02]], atol=1e-12)
+    np.testing.assert_allclose(n, [[-1, 0, 0], [0, -1, 0], [1, 0, 0], [0, 1, 0]], atol=1e-12)
+
+
+def test_pregrasp_never_raises_the_error(cyl):
+    X = np.eye(4)
+    X[:3, 3] = cyl.origin + [0.02, -0.01, 0.02]
+    p, n, _ = closing_contacts(cyl, X, 3)
+    ep, em = task_errors(cyl.contact_wrenches(p, n).reshape(-1, 6), cyl.task)
+    _, p2, n2, e, it = pregrasp_3d(cyl, X, 3)
+    assert e <= error2(ep, em) + 1e-12 and it >= 1
+
+
+def test_plans_a_sufficient_grasp_on_a_cylinder(cyl):
+    r = plan_grasp_3d(cyl, Planner3DConfig(seed=0))
+    assert r.goal and r.quality.sufficient and r.quality.covered
+    assert r.time_to_goal_s is not None and r.time_to_goal_s <= r.time_s
+    assert all(t["state"] in STATES_3D and t["next"] in STATES_3D for t in r.trace)
+    assert r.trace[0]["event"] == "START" and r.trace[-1]["next"] == "DONE"
+    assert cyl.accessible(r.uv).all() and cyl.reach is None
+
+
+def test_with_the_hand_the_plan_is_reachable_from_its_palm(cyl):
+    cyl.v_range = cyl.side_band()
+    try:
+        r = plan_grasp_3d(cyl, Planner3DConfig(seed=1, hand=HandSpec()))
+    finally:
+        cyl.v_range = None
+    assert r.goal and r.reach is not None and r.reach.reachable
+    again = reach(r.points, r.normals)  # a fresh palm search agrees it is reachable
+    assert again.reachable
+
+
+def test_an_impossible_task_fails_but_returns_the_best_grasp():
+    # three frictionless contacts can never be sufficient in 6-D (rank 3 at most)
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("frictionless"),
+                       hypercube(6))
+    r = plan_grasp_3d(P, Planner3DConfig(seed=0, max_restarts=1))
+    assert not r.goal and r.restarts == 1
+    assert r.trace[-1]["event"] == "BUDGET_SPENT" and r.trace[-1]["next"] == "FAILED"
+    assert np.isfinite(r.quality.residual2)
+
+
+def test_validation(cyl):
+    with pytest.raises(ValueError, match="at least 2 contacts"):
+        plan_grasp_3d(cyl, Planner3DConfig(n_contacts=1))
+    with pytest.raises(ValueError, match="expected 3"):
+        plan_grasp_3d(cyl, Planner3DConfig(), init=[[0, 0.5]])
