@@ -62,3 +62,20 @@ def test_grasp_file(tmp_path):
     f.write_text("{")
     with pytest.raises(ValueError, match="not valid JSON"):
         read_grasp(f)
+
+
+def test_a_given_palm_pose_is_used_and_checked():
+    from modeling.hand_model import palm_pose_for
+
+    obj, p, n = next(iter(GOOD.values()))
+    from sim.hand import HandSpec
+
+    X, assign, _ = palm_pose_for(HandSpec(), np.asarray(p), -np.asarray(n))
+    res = run_trial(obj, p, n, palm=(X, assign))
+    assert res.held
+    with pytest.raises(ValueError, match="one entry per finger"):
+        run_trial(obj, p, n, palm=(X, assign[:2]))
+    far = X.copy()
+    far[:3, 3] += [0, 0, 0.5]  # the palm half a metre up: no finger reaches
+    with pytest.raises(UnreachableGrasp, match="cannot reach"):
+        run_trial(obj, p, n, palm=(far, assign))
