@@ -315,9 +315,9 @@ def cmd_regrasp(args):
 
 
 def cmd_bench(args):
-    if args.what not in ("planar", "model", "sim", "perception"):
+    if args.what not in ("planar", "model", "sim", "perception", "grasp"):
         raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model, sim, "
-                         "perception")
+                         "perception, grasp")
 
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -330,6 +330,21 @@ def cmd_bench(args):
                               progress=None if args.quiet else progress)
     elif args.what == "sim":
         result = cmd_bench_sim(args)
+    elif args.what == "grasp":
+        from sim.objects import make_object
+        from sim.trial import UnreachableGrasp, run_trial
+
+        from .bench3d import bench_grasp
+
+        def trial(obj, points, normals, palm):
+            try:
+                return run_trial(obj, points, normals, palm=palm).held
+            except UnreachableGrasp:
+                return False
+
+        result = bench_grasp(seeds=args.seeds, triangles=lambda o: make_object(o).triangles,
+                             trial=None if args.no_trial else trial,
+                             progress=None if args.quiet else progress)
     elif args.what == "perception":
         from perception.perception_bench import bench_perception
         from sim.record import render_run
@@ -657,6 +672,120 @@ def _perception_outputs(run, res, out: Path) -> dict:
     return metrics
 
 
+def _grasp_model(args):
+    """The object spec, the planning surface (object frame) and its parameterisation."""
+    from sim.objects import make_object
+
+    spec = make_object(args.object)
+    if args.model == "ground-truth":
+        tris = spec.triangles
+    else:
+        from modeling.patches import PatchModel
+
+        pm = PatchModel.load(args.model)
+        pose = Path(args.model).resolve().parent.parent / "ground_truth" / "pose.json"
+        tris = pm.triangles
+        if args.model_frame == "run" and pose.exists():
+            # perception writes patches in its run's world frame: back to the object frame
+            X_WO = np.asarray(json.loads(pose.read_text())["X_WO"], dtype=np.float64)
+            X_OW = np.linalg.inv(X_WO)
+            tris = tris @ X_OW[:3, :3].T + X_OW[:3, 3]
+    param = args.param
+    if param == "auto":
+        prism = any(args.object.startswith(k) for k in ("square", "lshape", "triangle",
+                                                          "ngon", "polygon", "cylinder",
+                                                          "box", "cube"))
+        param = "prism" if prism else "spherical"
+    return spec, tris, param
+
+
+def cmd_grasp(args):
+    from modeling.contacts3d import ContactModel3D
+    from modeling.hand_model import HandSpec
+
+    from .figures3d import contacts_figure, hand_figure, wrench_figure
+    from .reach import reach
+    from .spatial import SpatialProblem
+    from .state_machine3d import Planner3DConfig, plan_grasp_3d
+    from .tasks import parse_task
+
+    out = Path(args.out)
+    spec, tris, param = _grasp_model(args)
+    hand = HandSpec(fingers=max(args.fingers, 2))
+    task = parse_task(args.task, dim=6)
+    P = SpatialProblem(tris, ContactModel3D(args.contact, mu=args.mu), task, param=param)
+    P.v_range = P.side_band()
+    cfg = Planner3DConfig(n_contacts=args.fingers, seed=args.seed, hand=hand)
+    t0 = time.perf_counter()
+    if args.method == "behaviours":
+        plan = plan_grasp_3d(P, cfg)
+        uv, r = plan.uv, plan.reach
+        trace, paths = plan.trace, plan.paths
+    else:
+        from .astar3d import astar_plan_3d
+
+        rng = np.random.default_rng(args.seed)
+        start = np.array([P.sample(rng, j) for j in range(args.fingers)])
+        a = astar_plan_3d(P, start, time_limit=args.time_limit)
+        uv, r = a.uv, None
+        trace = [{"method": "astar", "found": a.found, "reason": a.reason,
+                  "expansions": a.expansions, "cost_m": a.cost, "t": a.time_s}]
+        paths = [[tuple(x), tuple(y)] for x, y in zip(start.tolist(), uv.tolist(),
+                                                       strict=True)]
+    plan_s = time.perf_counter() - t0
+    h = P.surface(uv)
+    if r is None and h.valid.all():
+        r = reach(h.points, h.normals, hand)
+    q = P.evaluate(uv)
+    _write_text(out / "plan.jsonl", "".join(json.dumps(_clean(e)) + "\n" for e in trace))
+    from types import SimpleNamespace
+
+    view = SimpleNamespace(points=h.points, normals=h.normals, paths=paths, quality=q)
+    contacts_figure(P, view, out / "figures" / "contacts.png",
+                    f"{args.object}, {args.method}: "
+                    f"{'sufficient' if q.sufficient else 'not sufficient'}")
+    wrench_figure(q, task, out / "figures" / "wrench.png")
+    if r is not None:
+        hand_figure(P, h.points, h.normals, r.X_OH, hand, r.joints,
+                    out / "figures" / "hand.png",
+                    f"palm pose ({'reachable' if r.reachable else 'unreachable'})")
+    trial = None
+    if not args.no_trial:
+        from sim.trial import UnreachableGrasp, run_trial, trial_figure
+
+        if r is None or not r.reachable:
+            trial = {"held": False, "sent": False,
+                     "reason": "the hand cannot reach the plan (not sent)"}
+        else:
+            try:
+                res = run_trial(spec, h.points, h.normals, palm=(r.X_OH, r.assignment))
+                trial = dict(res.to_json(), sent=True)
+                trial_figure(res, out / "figures" / "trial.png",
+                             f"{args.object}: {'held' if res.held else 'not held'}")
+            except UnreachableGrasp as exc:
+                trial = {"held": False, "sent": False, "reason": str(exc)}
+        _write_text(out / "trial.json", json.dumps(_clean(trial)) + "\n")
+    payload = {
+        "object": args.object, "method": args.method, "model": args.model,
+        "contacts": [{"p_O": p.tolist(), "n_O": n.tolist()} for p, n in
+                     zip(h.points, h.normals, strict=True)],
+        "uv": uv.tolist(), "covered": q.covered, "sufficient": q.sufficient,
+        "error2": q.error2, "epsilon": q.epsilon, "hand_index": None,
+        "reachable": None if r is None else r.reachable,
+        "planning_time_s": plan_s,
+        "trial": None if trial is None else {k: v for k, v in trial.items() if k != "trace"},
+        "out": str(out)}
+    text = (f"grasp {args.object} ({args.method}): "
+            f"{'covered' if q.covered else 'not covered'}, "
+            f"{'sufficient' if q.sufficient else 'not sufficient'}, epsilon {q.epsilon:.3f}, "
+            f"planned in {plan_s:.2f} s")
+    if trial is not None:
+        text += f"\n  trial: {'held' if trial['held'] else 'not held'}"
+        if not trial.get("sent", True):
+            text += f" ({trial['reason']})"
+    _emit(args, _clean(payload), text + f"\n  written to {out}/")
+
+
 def cmd_perceive(args):
     from perception.pipeline import perceive
 
@@ -843,6 +972,27 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--out", help="folder for trial.json and figures/trial.png")
     st.set_defaults(func=cmd_sim_trial)
 
+    gp = sub.add_parser("grasp", help="plan a spatial grasp on a model of a catalogue "
+                                      "object, execute it with the hand, run the trial")
+    gp.add_argument("--object", default="box:0.1,0.06,0.04")
+    gp.add_argument("--task", default="hypercube", help="6-D task (moments in units of "
+                    "moment / rho)")
+    gp.add_argument("--fingers", type=int, default=3)
+    gp.add_argument("--method", choices=["behaviours", "astar"], default="behaviours")
+    gp.add_argument("--model", default="ground-truth",
+                    help="ground-truth or a patch file (.npz)")
+    gp.add_argument("--model-frame", choices=["run", "object"], default="run",
+                    help="a patch file's frame: its run's world (default) or the object's")
+    gp.add_argument("--param", choices=["auto", "prism", "spherical"], default="auto")
+    gp.add_argument("--contact", choices=["frictionless", "friction", "soft"],
+                    default="friction")
+    gp.add_argument("--mu", type=float, default=0.5)
+    gp.add_argument("--time-limit", type=float, default=60.0, help="A*: seconds")
+    gp.add_argument("--seed", type=int, default=0)
+    gp.add_argument("--no-trial", action="store_true", help="plan only")
+    gp.add_argument("--out", required=True)
+    gp.add_argument("--json", action="store_true")
+    gp.set_defaults(func=cmd_grasp)
     pc = sub.add_parser("perceive", help="lines, matches, labelled 3-D lines, the visual "
                                          "hull and triangle patches of a run")
     pc.add_argument("run", help="run directory (frames, poses, background plates)")
@@ -851,7 +1001,9 @@ def build_parser() -> argparse.ArgumentParser:
     pc.set_defaults(func=cmd_perceive)
 
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
-    b.add_argument("what", help="which benchmark: planar, model, sim or perception")
+    b.add_argument("what", help="which benchmark: planar, model, sim, perception or grasp")
+    b.add_argument("--no-trial", action="store_true",
+                   help="bench grasp: planning only, no physics trials")
     b.add_argument("--seeds", type=int, default=10, help="starting grasps per configuration")
     b.add_argument("--bins", type=int, default=64)
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")

@@ -292,3 +292,20 @@ def test_perceive_command(capsys, tmp_path):
                for L in lines)
     code, _, err = run(capsys, "perceive", str(tmp_path / "nothing"))
     assert code == 2 and "missing file" in err and err.count("\n") == 1
+
+
+def test_grasp_command(capsys, tmp_path):
+    code, out, _ = run(capsys, "grasp", "--object", "cube", "--out", str(tmp_path / "g"),
+                       "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["sufficient"] and d["covered"] and len(d["contacts"]) == 3
+    assert d["reachable"] and d["trial"]["sent"] and "held" in d["trial"]
+    for f in ("plan.jsonl", "trial.json", "figures/contacts.png", "figures/wrench.png",
+              "figures/hand.png", "figures/trial.png"):
+        assert (tmp_path / "g" / f).exists(), f
+    code, out, _ = run(capsys, "grasp", "--object", "ngon:6", "--method", "astar",
+                       "--no-trial", "--out", str(tmp_path / "a"), "--json")
+    assert code == 0 and json.loads(out)["trial"] is None
+    code, _, err = run(capsys, "grasp", "--object", "nosuch", "--out", str(tmp_path / "x"))
+    assert code == 2 and err.count("\n") == 1

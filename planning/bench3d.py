@@ -1,0 +1,136 @@
+"""``graspsense bench grasp``: behaviours against A* and the sampling baseline in 3-D.
+
+Side by side in one process, over catalogue objects and seeds, on their ground-truth
+models (friction 0.5, 8-edge cones, the hypercube task, 3 fingers):
+
+- *planning*: from the same seeded random start (contacts uniform over the sides), the
+  behaviours (the state machine without the hand, Pregrasp off, so both start from the
+  same contacts) and A* over (u, v) cells; the sampler draws its own contact sets. Per
+  run: time to the first sufficient grasp and the epsilon of the grasp returned;
+- *physics*: each method's grasp for the hand (the behaviours with the hand in the loop;
+  A*'s and the sampler's checked for reach, the sampler's candidates tried in epsilon
+  order), executed by ``trial(object, points, normals, palm)`` (the workcell's trial:
+  planning never imports sim, the caller passes it); an unreachable grasp is not sent
+  and counts as a failure.
+
+Figures are medians and rates; nothing here asserts a timing.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+__all__ = ["bench_grasp", "GRASP_OBJECTS"]
+
+#: The catalogue objects of the issue: box, cube, hexagonal prism, cylinder, L-prism and
+#: a pybullet_data mesh.
+GRASP_OBJECTS = ("box:0.1,0.06,0.04", "cube", "ngon:6", "cylinder", "lshape", "duck")
+
+
+def _median(x):
+    x = [v for v in x if v is not None and np.isfinite(v)]
+    return float(np.median(x)) if x else None
+
+
+def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=None,
+                astar_time_limit: float = 30.0, samples: int = 200, progress=None) -> dict:
+    """Run the grasp benchmark.
+
+    Parameters
+    ----------
+    triangles : callable(obj) -> ndarray (n, 3, 3)
+        The object's ground-truth surface (the catalogue's, from the caller).
+    trial : callable(obj, points, normals, palm) -> bool, optional
+        Executes a grasp; without it the physics part is skipped.
+    """
+    from modeling.contacts3d import ContactModel3D
+    from modeling.hand_model import HandSpec
+
+    from .astar3d import astar_plan_3d
+    from .reach import reach
+    from .sampling import sample_grasp
+    from .spatial import SpatialProblem
+    from .state_machine3d import Planner3DConfig, plan_grasp_3d
+    from .tasks import hypercube
+
+    if triangles is None:
+        raise ValueError("bench_grasp needs a triangles(obj) function")
+    if seeds < 1:
+        raise ValueError(f"seeds must be >= 1, got {seeds}")
+    hand = HandSpec()
+    rows = []
+    for obj in objects:
+        param = "spherical" if obj in ("duck", "bunny") or obj.endswith((".obj", ".stl")) \
+            else "prism"
+        P = SpatialProblem(triangles(obj), ContactModel3D("friction", mu=0.5), hypercube(6),
+                           param=param)
+        P.v_range = P.side_band()
+        for s in range(seeds):
+            rng = np.random.default_rng(2000 + s)
+            start = np.array([P.sample(rng, j) for j in range(3)])
+            b = plan_grasp_3d(P, Planner3DConfig(seed=s, use_pregrasp=False), init=start)
+            a = astar_plan_3d(P, start, time_limit=astar_time_limit)
+            smp = sample_grasp(P, 3, samples=samples, seed=s)
+            row = {"object": obj, "seed": s, "planning": {
+                "behaviours": {"goal": b.goal, "time_s": b.time_to_goal_s or b.time_s,
+                               "epsilon": P.evaluate(b.uv).epsilon},
+                "astar": {"goal": a.found, "time_s": a.time_s, "reason": a.reason,
+                          "epsilon": P.evaluate(a.uv).epsilon},
+                "sampling": {"goal": smp.uv is not None, "time_s": smp.time_to_first_s,
+                             "epsilon": smp.epsilon}}}
+            if trial is not None:
+                phys = {}
+                t0 = time.perf_counter()
+                bh = plan_grasp_3d(P, Planner3DConfig(seed=s, hand=hand))
+                cands = {"behaviours": (bh.uv, bh.reach, time.perf_counter() - t0),
+                         "astar": (a.uv, None, None)}
+                t0 = time.perf_counter()
+                sh = sample_grasp(P, 3, samples=samples, seed=s, hand=hand)
+                cands["sampling"] = (sh.uv, sh.reach, time.perf_counter() - t0)
+                for name, (uv, r, t) in cands.items():
+                    held = False
+                    if uv is not None:
+                        h = P.surface(uv)
+                        if r is None and h.valid.all():
+                            r = reach(h.points, h.normals, hand)
+                        if r is not None and r.reachable:
+                            held = bool(trial(obj, h.points, h.normals,
+                                              (r.X_OH, r.assignment)))
+                    phys[name] = {"held": held, "reachable": bool(r is not None and
+                                                                   r.reachable),
+                                  "plan_s": t}
+                row["physics"] = phys
+            rows.append(row)
+            if progress:
+                pl = row["planning"]
+                msg = (f"bench grasp: {obj} seed {s}: behaviours "
+                       f"{pl['behaviours']['time_s'] * 1e3:.0f} ms, A* "
+                       f"{pl['astar']['time_s'] * 1e3:.0f} ms ({pl['astar']['reason']})")
+                if "physics" in row:
+                    msg += " | held: " + ", ".join(
+                        f"{k} {'yes' if v['held'] else 'no'}" for k, v in row["physics"].items())
+                progress(msg)
+
+    def summary(sel):
+        out = {"runs": len(sel)}
+        for m in ("behaviours", "astar", "sampling"):
+            pl = [r["planning"][m] for r in sel]
+            out[m] = {"goal_rate": float(np.mean([p["goal"] for p in pl])),
+                      "median_time_to_first_sufficient_s": _median([p["time_s"] for p in pl]),
+                      "median_epsilon": _median([p["epsilon"] for p in pl])}
+            if all("physics" in r for r in sel) and sel:
+                ph = [r["physics"][m] for r in sel]
+                out[m]["success_rate"] = float(np.mean([p["held"] for p in ph]))
+                out[m]["reachable_rate"] = float(np.mean([p["reachable"] for p in ph]))
+        ratios = [r["planning"]["astar"]["time_s"] / r["planning"]["behaviours"]["time_s"]
+                  for r in sel if r["planning"]["behaviours"]["time_s"]]
+        out["median_ratio_astar_over_behaviours"] = _median(ratios)
+        return out
+
+    per_object = [{"object": o, **summary([r for r in rows if r["object"] == o])}
+                  for o in objects]
+    return {"benchmark": "grasp", "seeds": seeds, "contact": "friction mu 0.5, 8 edges",
+            "task": "hypercube", "overall": summary(rows), "per_object": per_object,
+            "runs": rows}

@@ -1,0 +1,42 @@
+"""planning.astar3d: A* over (u, v) cells."""
+
+import numpy as np
+import pytest
+
+from modeling.contacts3d import ContactModel3D
+from modeling.meshes import box_mesh
+from planning.astar3d import astar_plan_3d
+from planning.spatial import SpatialProblem
+from planning.tasks import hypercube
+
+
+@pytest.fixture(scope="module")
+def cube():
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.5),
+                       hypercube(6))
+    P.v_range = P.side_band()
+    return P
+
+
+def test_from_one_face_it_walks_to_a_sufficient_grasp(cube):
+    # every contact on the +x face: not sufficient; A* must move them apart
+    start = [[-0.2, 0.5], [0.0, 0.5], [0.2, 0.5]]
+    assert not cube.goal(start)
+    a = astar_plan_3d(cube, start, bins=(24, 8), time_limit=60)
+    assert a.found and a.reason == "goal" and a.expansions > 0 and a.cost > 0
+    assert cube.goal(a.uv) and cube.accessible(a.uv).all()
+
+
+def test_a_start_that_is_already_a_goal_needs_no_expansion(cube):
+    a = np.radians([0, 120, 240])
+    start = np.c_[a, np.full(3, 0.5)]
+    assert cube.goal(start)
+    r = astar_plan_3d(cube, start, bins=(24, 8))
+    assert r.found and r.expansions == 0 and r.cost == 0.0
+
+
+def test_validation(cube):
+    with pytest.raises(ValueError, match="at least 4 x 2"):
+        astar_plan_3d(cube, [[0, 0.5]] * 3, bins=(3, 8))
+    with pytest.raises(ValueError, match="inaccessible cell"):
+        astar_plan_3d(cube, [[0, 0.05], [2, 0.5], [4, 0.5]])  # the bottom cap
