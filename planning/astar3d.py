@@ -60,14 +60,15 @@ def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: 
     Parameters
     ----------
     init : array_like, shape (n, 2)
-        Starting coordinates (snapped to their cells).
+        Starting coordinates (snapped to their cells, or to the nearest accessible cell
+        when their own cell's centre is not accessible).
     bins : (int, int)
         Cells along ``u`` and ``v``.
 
     Raises
     ------
     ValueError
-        Fewer than 4 x 2 cells, or a starting contact in an inaccessible cell.
+        Fewer than 4 x 2 cells, or a starting contact with no accessible cell.
     """
     nu, nv = int(bins[0]), int(bins[1])
     if nu < 4 or nv < 2 or nu != bins[0] or nv != bins[1]:
@@ -87,17 +88,26 @@ def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: 
     pos, neg = np.clip(proj, 0, None).sum(1), np.clip(proj, None, 0).sum(1)
     allowed = np.stack([problem.accessible(cells_uv, np.full(len(cells_uv), j))
                         for j in range(n)])
-    pts = np.nan_to_num(hits.points)
+    pts = np.nan_to_num(hits.points, nan=1e9)
 
     def cell_of(uv):
         a = int(np.clip(np.floor(uv[0] / pu * nu), 0, nu - 1))
         b = int(np.clip(np.floor(uv[1] / pv * nv), 0, nv - 1))
         return a * nv + b
 
-    start = tuple(cell_of(x) for x in init)
-    for j, c in enumerate(start):
+    start = []
+    h0 = problem.surface(init)
+    for j, x in enumerate(init):
+        c = cell_of(x)
         if not allowed[j, c]:
-            raise ValueError(f"starting contact {j} lies in an inaccessible cell")
+            # the cell's centre is off limits though the contact is not: the nearest
+            # accessible cell on the surface stands for it
+            ok = np.flatnonzero(allowed[j])
+            if len(ok) == 0 or not h0.valid[j]:
+                raise ValueError(f"starting contact {j} has no accessible cell")
+            c = int(ok[np.argmin(np.linalg.norm(pts[ok] - h0.points[j], axis=1))])
+        start.append(c)
+    start = tuple(start)
     ap, am = task.alpha_plus, task.alpha_minus
 
     def goal(state, bp, bm):

@@ -703,7 +703,7 @@ def cmd_grasp(args):
     from modeling.contacts3d import ContactModel3D
     from modeling.hand_model import HandSpec
 
-    from .figures3d import contacts_figure, hand_figure, wrench_figure
+    from .figures3d import contacts_figure, hand_figure, hand_index_figure, wrench_figure
     from .reach import reach
     from .spatial import SpatialProblem
     from .state_machine3d import Planner3DConfig, plan_grasp_3d
@@ -721,6 +721,7 @@ def cmd_grasp(args):
         plan = plan_grasp_3d(P, cfg)
         uv, r = plan.uv, plan.reach
         trace, paths = plan.trace, plan.paths
+        hidx, htrace = plan.hand_index, plan.hand_index_trace
     else:
         from .astar3d import astar_plan_3d
 
@@ -732,6 +733,7 @@ def cmd_grasp(args):
                   "expansions": a.expansions, "cost_m": a.cost, "t": a.time_s}]
         paths = [[tuple(x), tuple(y)] for x, y in zip(start.tolist(), uv.tolist(),
                                                        strict=True)]
+        hidx, htrace = None, []
     plan_s = time.perf_counter() - t0
     h = P.surface(uv)
     if r is None and h.valid.all():
@@ -749,6 +751,8 @@ def cmd_grasp(args):
         hand_figure(P, h.points, h.normals, r.X_OH, hand, r.joints,
                     out / "figures" / "hand.png",
                     f"palm pose ({'reachable' if r.reachable else 'unreachable'})")
+    if htrace:
+        hand_index_figure(htrace, out / "figures" / "hand_index.png")
     trial = None
     if not args.no_trial:
         from sim.trial import UnreachableGrasp, run_trial, trial_figure
@@ -770,7 +774,7 @@ def cmd_grasp(args):
         "contacts": [{"p_O": p.tolist(), "n_O": n.tolist()} for p, n in
                      zip(h.points, h.normals, strict=True)],
         "uv": uv.tolist(), "covered": q.covered, "sufficient": q.sufficient,
-        "error2": q.error2, "epsilon": q.epsilon, "hand_index": None,
+        "error2": q.error2, "epsilon": q.epsilon, "hand_index": hidx,
         "reachable": None if r is None else r.reachable,
         "planning_time_s": plan_s,
         "trial": None if trial is None else {k: v for k, v in trial.items() if k != "trace"},

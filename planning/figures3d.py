@@ -1,7 +1,8 @@
 """Figures of a spatial grasp, each saved as a PNG: the object with the contacts, their
 inward normals and migration paths; the hand pose (palm and fingers, from the hand's own
 kinematics, over the object); and the task against the contact wrench volume per axis
-(the extents ``beta+-`` of the grasp's generators beside the task's ``alpha+-``)."""
+(the extents ``beta+-`` of the grasp's generators beside the task's ``alpha+-``); and the
+hand index along the Manipulability behaviour's moves."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import numpy as np
 
 from modeling.plots import pyplot, save_png
 
-__all__ = ["contacts_figure", "hand_figure", "wrench_figure"]
+__all__ = ["contacts_figure", "hand_figure", "wrench_figure", "hand_index_figure"]
 
 _AXES6 = ("fx", "fy", "fz", "mx/rho", "my/rho", "mz/rho")
 
@@ -94,4 +95,16 @@ def wrench_figure(quality, task, path, title=""):
     ax.set_ylabel("per unit normal force")
     ax.legend(fontsize=8)
     ax.set_title(title or ("covered" if quality.covered else "not covered"), fontsize=10)
+    return save_png(fig, path)
+
+
+def hand_index_figure(values, path, title=""):
+    """The hand index after each accepted Manipulability move."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    v = np.asarray(values, dtype=float)
+    ax.plot(np.arange(len(v)), v, "o-")
+    ax.set_xlabel("Manipulability move")
+    ax.set_ylabel("hand index (m^3, weighted)")
+    ax.set_title(title or "hand index along the trace", fontsize=10)
     return save_png(fig, path)

@@ -6,7 +6,9 @@ States: ``PREGRASP`` (the hand frame, 6 DOFs, fingers closing onto the surface),
 on the true geometry), ``RESTART`` (a fresh seeded start), ``DONE``/``FAILED``
 (terminal; FAILED returns the best grasp seen: anytime). Events: ``START``,
 ``CONVERGED``, ``HARMONICS_RAISED``, ``GOAL_REACHED``, ``STALLED``, ``BUDGET_SPENT``,
-``RESTARTED`` and ``CONSTRAINT_HIT`` (with a hand: the start is out of its reach). Every
+``RESTARTED`` and ``CONSTRAINT_HIT`` (with a hand: the start is out of its reach). With a
+hand, a goal leads to ``MANIPULABILITY`` (contacts held, the palm moved to the best hand
+index, :func:`planning.manipulability.improve_hand_pose`) before ``DONE``. Every
 transition is traced with the contacts, errors and harmonics; pre- and postconditions
 (contacts accessible on entry to and exit from a behaviour) raise
 :class:`StateMachineError` when broken.
@@ -42,7 +44,8 @@ from .wrench import error2, task_errors
 __all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d", "pregrasp_3d",
            "closing_contacts", "StateMachineError", "STATES_3D"]
 
-STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "RESTART", "DONE", "FAILED")
+STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "MANIPULABILITY", "RESTART", "DONE",
+             "FAILED")
 
 
 class StateMachineError(RuntimeError):
@@ -103,7 +106,11 @@ class Plan3DResult:
         The last Pregrasp frame ``X_OH``.
     reach : Reach or None
         With a hand: the palm pose and finger assignment the contacts were kept
-        reachable from.
+        reachable from (after the Manipulability behaviour).
+    hand_index : float or None
+        With a hand: the parallel-resistance hand index of the final palm pose.
+    hand_index_trace : list of float
+        The hand index after each Manipulability move.
     """
 
     uv: np.ndarray
@@ -119,6 +126,8 @@ class Plan3DResult:
     paths: list = field(default_factory=list)
     hand_pose: np.ndarray | None = None
     reach: object = None
+    hand_index: float | None = None
+    hand_index_trace: list = field(default_factory=list)
 
 
 def _rot(axis: int, a: float) -> np.ndarray:
@@ -205,6 +214,8 @@ class _Machine:
         self.best = None
         self.best_reach = None
         self.hand_pose = None
+        self.hand_index = None
+        self.hand_index_trace: list = []
         self.schedule = problem.schedule() if cfg.graduated else [problem.harmonics]
         self.stage = 0
         self.reach = None
@@ -262,7 +273,8 @@ class _Machine:
             "contacts": self.uv.tolist(), "error2": q.error2, "residual2": q.residual2,
             "covered": q.covered, "sufficient": q.sufficient,
             "harmonics": list(self.schedule[min(self.stage, len(self.schedule) - 1)]),
-            "restarts": self.restarts, "t": time.perf_counter() - self.t0})
+            "restarts": self.restarts, "hand_index": self.hand_index,
+            "t": time.perf_counter() - self.t0})
         self._check_contacts(self.state, "exit")
         self.state = nxt
         self._check_contacts(nxt, "entry")
@@ -288,7 +300,8 @@ class _Machine:
         self.p.reach = None
         return Plan3DResult(uv, h.points, h.normals, q, bool(q.goal), self.steps,
                             self.restarts, time.perf_counter() - self.t0, self.time_to_goal,
-                            self.trace, self.paths, self.hand_pose, reach_used)
+                            self.trace, self.paths, self.hand_pose, reach_used,
+                            self.hand_index, self.hand_index_trace)
 
     def _pregrasp(self):
         p = self.p
@@ -320,7 +333,7 @@ class _Machine:
             return
         q = self._consider(self.uv)
         if q.goal and self.cfg.stop_at_goal:
-            self._record("GOAL_REACHED", "DONE", q)
+            self._record("GOAL_REACHED", self._after_goal(), q)
         else:
             self._record("CONVERGED", "CONTACT_GEOMETRY", q)
 
@@ -358,7 +371,7 @@ class _Machine:
             self.paths[j].append((u, v))
         q = self._consider(self.uv)
         if res.stopped or (q.goal and self.cfg.stop_at_goal):
-            self._record("GOAL_REACHED", "DONE", q)
+            self._record("GOAL_REACHED", self._after_goal(), q)
         elif not final:
             self._record("HARMONICS_RAISED", "CONTACT_GEOMETRY", q)
             self.stage += 1
@@ -368,14 +381,34 @@ class _Machine:
     def _check(self):
         q = self._consider(self.uv)
         if q.goal:
-            self._record("GOAL_REACHED", "DONE", q)
+            self._record("GOAL_REACHED", self._after_goal(), q)
         elif self.best[2].goal:
             self.uv = self.best[1].copy()
-            self._record("GOAL_REACHED", "DONE", self.best[2])
+            self.reach = self.best_reach
+            self._record("GOAL_REACHED", self._after_goal(), self.best[2])
         elif self.restarts < self.cfg.max_restarts:
             self._record("STALLED", "RESTART", q)
         else:
             self._record("BUDGET_SPENT", "FAILED", q)
+
+    def _after_goal(self) -> str:
+        return "MANIPULABILITY" if self.cfg.hand is not None and self.reach is not None \
+            else "DONE"
+
+    def _manipulability(self):
+        """Contacts held, the palm moves to the best hand index (planning.manipulability)."""
+        from .manipulability import improve_hand_pose
+        from .reach import Reach
+
+        h = self.p.surface(self.uv)
+        r = self.reach
+        X, q, m, trace = improve_hand_pose(self.cfg.hand, r.X_OH, h.points, h.normals,
+                                           r.assignment, r.joints)
+        self.hand_index_trace = trace
+        if all(x is not None for x, c in zip(q, r.assignment, strict=True) if c >= 0):
+            self.reach = Reach(True, X, r.assignment, r.residuals, q)
+        self.hand_index = m
+        self._record("CONVERGED", "DONE", self._consider(self.uv))
 
     def _restart(self):
         self.restarts += 1

@@ -38,5 +38,14 @@ def test_a_start_that_is_already_a_goal_needs_no_expansion(cube):
 def test_validation(cube):
     with pytest.raises(ValueError, match="at least 4 x 2"):
         astar_plan_3d(cube, [[0, 0.5]] * 3, bins=(3, 8))
-    with pytest.raises(ValueError, match="inaccessible cell"):
-        astar_plan_3d(cube, [[0, 0.05], [2, 0.5], [4, 0.5]])  # the bottom cap
+    P = SpatialProblem(cube.triangles, cube.contact, cube.task, v_range=(0.4, 0.6))
+    # 24 cells along u are centred at (k + 1/2) 2 pi / 24: contact 2 may sit in
+    # [2.70, 2.90], and its start at 2.89 lies in the cell centred at 3.01, outside
+    P.ranges = [((0.0, 0.3), (0.4, 0.6)), ((0.0, 6.28), (0.4, 0.6)),
+                ((2.70, 2.90), (0.4, 0.6))]
+    r = astar_plan_3d(P, [[0.05, 0.5], [2.0, 0.5], [2.89, 0.5]], bins=(24, 8),
+                      max_expansions=10)
+    assert r.expansions <= 10  # started from the nearest accessible cell (centre 2.75)
+    P.ranges[2] = ((2.87, 2.95), (0.4, 0.6))  # no cell centre in range: nothing to stand on
+    with pytest.raises(ValueError, match="no accessible cell"):
+        astar_plan_3d(P, [[0.05, 0.5], [2.0, 0.5], [2.89, 0.5]], bins=(24, 8))

@@ -301,8 +301,9 @@ def test_grasp_command(capsys, tmp_path):
     d = json.loads(out)
     assert d["sufficient"] and d["covered"] and len(d["contacts"]) == 3
     assert d["reachable"] and d["trial"]["sent"] and "held" in d["trial"]
+    assert d["hand_index"] > 0
     for f in ("plan.jsonl", "trial.json", "figures/contacts.png", "figures/wrench.png",
-              "figures/hand.png", "figures/trial.png"):
+              "figures/hand.png", "figures/hand_index.png", "figures/trial.png"):
         assert (tmp_path / "g" / f).exists(), f
     code, out, _ = run(capsys, "grasp", "--object", "ngon:6", "--method", "astar",
                        "--no-trial", "--out", str(tmp_path / "a"), "--json")

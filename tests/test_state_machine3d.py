@@ -68,6 +68,11 @@ def test_with_the_hand_the_plan_is_reachable_from_its_palm(cyl):
     assert r.goal and r.reach is not None and r.reach.reachable
     again = reach(r.points, r.normals)  # a fresh palm search agrees it is reachable
     assert again.reachable
+    # the Manipulability behaviour ran last, never lowering the hand index
+    assert [t["state"] for t in r.trace][-1] == "MANIPULABILITY"
+    assert r.hand_index is not None and r.hand_index > 0
+    ht = r.hand_index_trace
+    assert ht[-1] == r.hand_index and np.all(np.diff(ht) >= 0)
 
 
 def test_an_impossible_task_fails_but_returns_the_best_grasp():
