@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .faces import sample_triangles
+
 __all__ = ["mesh_edges", "true_creases", "true_edges", "object_diagonal",
            "point_segment_distance", "mesh_distance", "line_metrics", "recovered_edges",
            "edge_metrics",
@@ -220,9 +222,9 @@ def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: i
     """
     rng = np.random.default_rng(seed)
     recon = np.asarray(recon, dtype=np.float64)
-    truth = _sample(tris, n, rng)
+    truth = sample_triangles(tris, n, rng)
     if recon.ndim == 3:
-        pts = _sample(recon, n, rng) if len(recon) else np.zeros((0, 3))
+        pts = sample_triangles(recon, n, rng) if len(recon) else np.zeros((0, 3))
         d2 = mesh_distance(truth, recon)
     else:
         from scipy.spatial import cKDTree
@@ -241,15 +243,6 @@ def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: i
         p, r = float(np.mean(d1 < tau)), float(np.mean(d2 < tau))
         out[f"fscore_{pct}pct"] = 0.0 if p + r == 0 else 2 * p * r / (p + r)
     return out
-
-
-def _sample(tris: np.ndarray, n: int, rng) -> np.ndarray:
-    a = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
-    k = rng.choice(len(tris), n, p=a / a.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    s = np.sqrt(r1)
-    w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
-    return np.einsum("nk,nkd->nd", w, tris[k])
 
 
 def tsdf_points(K, width, height, poses, depths, origin=(-0.15, -0.15, -0.05),

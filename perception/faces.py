@@ -58,9 +58,10 @@ from pathlib import Path
 import numpy as np
 
 from . import tolerances as tol
+from .lines3d import perpendicular_basis as _basis
 
 __all__ = ["Face", "PatchMesh", "find_faces", "triangulate_polygon", "build_patches",
-           "label_fixed", "SOURCES"]
+           "label_fixed", "sample_triangles", "SOURCES"]
 
 #: Where a patch came from, as stored in ``source``.
 SOURCES = ("face", "strip", "closed", "cap")
@@ -127,14 +128,7 @@ class PatchMesh:
         """Area-weighted random surface points (n, 3), m; empty for an empty mesh."""
         if len(self.triangles) == 0:
             return np.zeros((0, 3))
-        rng = np.random.default_rng(seed)
-        t = self.triangles
-        a = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
-        k = rng.choice(len(t), n, p=a / a.sum())
-        r1, r2 = rng.random(n), rng.random(n)
-        s = np.sqrt(r1)
-        w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
-        return np.einsum("nk,nkd->nd", w, t[k])
+        return sample_triangles(self.triangles, n, np.random.default_rng(seed))
 
     def save(self, path) -> Path:
         """Write ``model/patches_vision.npz`` (the modeling format, plus ``seen`` and
@@ -166,17 +160,19 @@ class PatchMesh:
 
 # -- small geometry -------------------------------------------------------------------
 
+def sample_triangles(tris: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` area-weighted uniform random points (n, 3) on triangles (k, 3, 3)."""
+    a = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+    k = rng.choice(len(tris), n, p=a / a.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
+    return np.einsum("nk,nkd->nd", w, tris[k])
+
+
 def _probes(L) -> np.ndarray:
     e = L.endpoints
     return np.r_[e, e.mean(axis=0, keepdims=True)]
-
-
-def _basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    e1 = np.cross(n, [1.0, 0.0, 0.0])
-    if np.linalg.norm(e1) < 0.3:
-        e1 = np.cross(n, [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(n, e1)
 
 
 def _in_plane(lines, plane: np.ndarray) -> np.ndarray:

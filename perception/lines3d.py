@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["projection", "backproject_plane", "triangulate_pair", "Line3D", "fit_line",
-           "fit_envelope", "chain_tracks", "grow_tracks"]
+           "fit_envelope", "chain_tracks", "grow_tracks", "perpendicular_basis"]
 
 
 def projection(K: np.ndarray, X_WC: np.ndarray) -> np.ndarray:
@@ -176,7 +176,8 @@ def fit_line(K, poses, segs_p: list, lines: list, views: list,
     return Line3D(ends, direction, list(views), float(np.sqrt(np.mean(res**2))), spread)
 
 
-def _perpendicular_basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def perpendicular_basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors ``e1, e2`` (3,) completing the unit ``a`` (3,) to a right-handed frame."""
     e1 = np.cross(a, [1.0, 0.0, 0.0])
     if np.linalg.norm(e1) < 0.3:
         e1 = np.cross(a, [0.0, 1.0, 0.0])
@@ -221,7 +222,7 @@ def fit_envelope(K, poses, segs_p: list, lines: list, views: list,
     if sv[-1] > max_direction_sine * np.sqrt(k):
         return None
     a = vt[-1]
-    e1, e2 = _perpendicular_basis(a)
+    e1, e2 = perpendicular_basis(a)
     m = np.c_[N @ e1, N @ e2]
     nm = np.linalg.norm(m, axis=1)
     m /= nm[:, None]

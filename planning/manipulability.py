@@ -29,6 +29,8 @@ import numpy as np
 
 from modeling.hand_model import HandSpec, finger_base, fk, ik_finger, jacobian
 
+from .spatial import axis_rotation
+
 __all__ = ["principal_axes", "finger_index", "joint_limit_weight", "hand_index",
            "ManipulabilityField", "build_field", "load_field", "improve_hand_pose"]
 
@@ -161,14 +163,6 @@ def load_field(spec: HandSpec, cache_dir=None, bin_size: float = 0.00635, steps:
     return f
 
 
-def _rot(axis: int, a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    R = np.eye(3)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
-
-
 def _pose_index(spec, X_OH, points, normals_in, assign, q0):
     """Hand index of a palm pose with every assigned finger on its contact (0 if any
     finger fails), and the joints."""
@@ -206,7 +200,7 @@ def improve_hand_pose(spec: HandSpec, X_OH, points, normals_in, assign, joints,
                 if dof < 3:
                     Y[:3, 3] += sign * step_m * X[:3, dof]
                 else:
-                    Y[:3, :3] = X[:3, :3] @ _rot(dof - 3, sign * step_rad)
+                    Y[:3, :3] = X[:3, :3] @ axis_rotation(dof - 3, sign * step_rad)
                 my, qy = _pose_index(spec, Y, points, normals_in, assign, q)
                 if my > best[0] + 1e-15:
                     best = (my, (Y, qy))

@@ -37,7 +37,16 @@ from modeling.surface_coords import make_param, tangent_frame
 from .tasks import Task
 from .wrench import evaluate_grasp, is_covered, moment_mask, sufficiency, task_errors
 
-__all__ = ["SpatialProblem", "SurfaceHits"]
+__all__ = ["SpatialProblem", "SurfaceHits", "axis_rotation"]
+
+
+def axis_rotation(axis: int, angle: float) -> np.ndarray:
+    """Rotation (3, 3) by ``angle`` (rad) about coordinate axis 0 (x), 1 (y) or 2 (z)."""
+    c, s = np.cos(angle), np.sin(angle)
+    R = np.eye(3)
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
 
 
 @dataclass

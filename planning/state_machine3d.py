@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .behaviours3d import contact_geometry_3d
-from .spatial import SpatialProblem
+from .spatial import SpatialProblem, axis_rotation
 from .wrench import error2, task_errors
 
 __all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d", "pregrasp_3d",
@@ -130,14 +130,6 @@ class Plan3DResult:
     hand_index_trace: list = field(default_factory=list)
 
 
-def _rot(axis: int, a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    R = np.eye(3)
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
-
-
 def closing_contacts(problem: SpatialProblem, X_OH: np.ndarray, fingers: int):
     """Where ``fingers`` fingers closing in the hand frame's xy-plane touch the surface.
 
@@ -191,7 +183,7 @@ def pregrasp_3d(problem: SpatialProblem, X_OH: np.ndarray, fingers: int,
                 if dof < 3:
                     Y[:3, 3] += sign * scale * step_m * X[:3, dof]
                 else:
-                    Y[:3, :3] = X[:3, :3] @ _rot(dof - 3, sign * scale * step_rad)
+                    Y[:3, :3] = X[:3, :3] @ axis_rotation(dof - 3, sign * scale * step_rad)
                 ey, py, ny = _pose_error(problem, Y, fingers)
                 if ey < best[0] - 1e-12:
                     best = (ey, (Y, py, ny))
@@ -307,7 +299,7 @@ class _Machine:
         p = self.p
         c = p.origin.copy()
         X = np.eye(4)
-        X[:3, :3] = _rot(2, self.rng.uniform(0, 2 * np.pi))
+        X[:3, :3] = axis_rotation(2, self.rng.uniform(0, 2 * np.pi))
         X[:3, 3] = c + self.rng.normal(0, 0.1 * p.rho, 3)
         X, pts, nrm, e, it = pregrasp_3d(p, X, self.cfg.n_contacts)
         self.steps += it

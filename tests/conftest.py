@@ -19,3 +19,18 @@ def square():
     from modeling import make_contour
 
     return make_contour("square")
+
+
+@pytest.fixture(scope="module")
+def side_cube():
+    """A 6 cm cube as a spatial problem: friction 0.5, the hypercube task, contacts on the
+    sides (between the caps)."""
+    from modeling.contacts3d import ContactModel3D
+    from modeling.meshes import box_mesh
+    from planning.spatial import SpatialProblem
+    from planning.tasks import hypercube
+
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.5),
+                       hypercube(6))
+    P.v_range = P.side_band()
+    return P

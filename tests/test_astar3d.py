@@ -3,19 +3,13 @@
 import numpy as np
 import pytest
 
-from modeling.contacts3d import ContactModel3D
-from modeling.meshes import box_mesh
 from planning.astar3d import astar_plan_3d
 from planning.spatial import SpatialProblem
-from planning.tasks import hypercube
 
 
 @pytest.fixture(scope="module")
-def cube():
-    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.5),
-                       hypercube(6))
-    P.v_range = P.side_band()
-    return P
+def cube(side_cube):
+    return side_cube
 
 
 def test_from_one_face_it_walks_to_a_sufficient_grasp(cube):

@@ -3,21 +3,14 @@
 import numpy as np
 import pytest
 
-from modeling.contacts3d import ContactModel3D
 from modeling.hand_model import HandSpec
-from modeling.meshes import box_mesh
 from planning.sampling import sample_grasp
-from planning.spatial import SpatialProblem
-from planning.tasks import hypercube
 from planning.wrench import ferrari_canny
 
 
 @pytest.fixture(scope="module")
-def cube():
-    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.5),
-                       hypercube(6))
-    P.v_range = P.side_band()
-    return P
+def cube(side_cube):
+    return side_cube
 
 
 def test_keeps_the_best_sufficient_sample(cube):
