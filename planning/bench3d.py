@@ -3,9 +3,11 @@
 Side by side in one process, over catalogue objects and seeds, on their ground-truth
 models (friction 0.5, 8-edge cones, the hypercube task, 3 fingers):
 
-- *planning*: from the same seeded random start (contacts uniform over the sides), the
-  behaviours (the state machine without the hand, Pregrasp off, so both start from the
-  same contacts) and A* over (u, v) cells; the sampler draws its own contact sets. Per
+- *planning*: from the same seeded random start, the behaviours (the state machine
+  without the hand, Pregrasp off, so both start from the same contacts) and A* over
+  (u, v) cells; the sampler draws its own contact sets. Starts are ``uniform`` over the
+  sides (with friction 0.5 often sufficient already) or ``clustered``: all contacts within
+  0.4 rad of one azimuth at one height, a one-sided grasp that has to be opened up. Per
   run: time to the first sufficient grasp and the epsilon of the grasp returned;
 - *physics*: each method's grasp for the hand (the behaviours with the hand in the loop;
   A*'s and the sampler's checked for reach, the sampler's candidates tried in epsilon
@@ -35,7 +37,8 @@ def _median(x):
 
 
 def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=None,
-                astar_time_limit: float = 30.0, samples: int = 200, progress=None) -> dict:
+                astar_time_limit: float = 30.0, samples: int = 200, starts: str = "uniform",
+                progress=None) -> dict:
     """Run the grasp benchmark.
 
     Parameters
@@ -59,6 +62,8 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
         raise ValueError("bench_grasp needs a triangles(obj) function")
     if seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
+    if starts not in ("uniform", "clustered"):
+        raise ValueError(f"starts must be uniform or clustered, got '{starts}'")
     hand = HandSpec()
     rows = []
     for obj in objects:
@@ -69,7 +74,12 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
         P.v_range = P.side_band()
         for s in range(seeds):
             rng = np.random.default_rng(2000 + s)
-            start = np.array([P.sample(rng, j) for j in range(3)])
+            if starts == "uniform":
+                start = np.array([P.sample(rng, j) for j in range(3)])
+            else:
+                first = P.sample(rng, 0)
+                start = np.array([first] + [P.sample(rng, j, u=first[0], v=first[1],
+                                                     jitter=0.4) for j in (1, 2)])
             b = plan_grasp_3d(P, Planner3DConfig(seed=s, use_pregrasp=False), init=start)
             a = astar_plan_3d(P, start, time_limit=astar_time_limit)
             smp = sample_grasp(P, 3, samples=samples, seed=s)
@@ -131,6 +141,7 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
 
     per_object = [{"object": o, **summary([r for r in rows if r["object"] == o])}
                   for o in objects]
-    return {"benchmark": "grasp", "seeds": seeds, "contact": "friction mu 0.5, 8 edges",
+    return {"benchmark": "grasp", "seeds": seeds, "starts": starts,
+            "contact": "friction mu 0.5, 8 edges",
             "task": "hypercube", "overall": summary(rows), "per_object": per_object,
             "runs": rows}

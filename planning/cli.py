@@ -343,7 +343,7 @@ def cmd_bench(args):
                 return False
 
         result = bench_grasp(seeds=args.seeds, triangles=lambda o: make_object(o).triangles,
-                             trial=None if args.no_trial else trial,
+                             trial=None if args.no_trial else trial, starts=args.starts,
                              progress=None if args.quiet else progress)
     elif args.what == "perception":
         from perception.perception_bench import bench_perception
@@ -1008,6 +1008,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("what", help="which benchmark: planar, model, sim, perception or grasp")
     b.add_argument("--no-trial", action="store_true",
                    help="bench grasp: planning only, no physics trials")
+    b.add_argument("--starts", choices=["uniform", "clustered"], default="uniform",
+                   help="bench grasp: starting contacts")
     b.add_argument("--seeds", type=int, default=10, help="starting grasps per configuration")
     b.add_argument("--bins", type=int, default=64)
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")

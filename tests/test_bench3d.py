@@ -42,3 +42,8 @@ def test_planning_only_and_validation():
         bench_grasp(objects=("cube",))
     with pytest.raises(ValueError, match="seeds must be >= 1"):
         bench_grasp(objects=("cube",), seeds=0, triangles=_tris)
+    with pytest.raises(ValueError, match="uniform or clustered"):
+        bench_grasp(objects=("cube",), seeds=1, triangles=_tris, starts="ring")
+    c = bench_grasp(objects=("cube",), seeds=1, triangles=_tris, samples=10,
+                    starts="clustered")
+    assert c["starts"] == "clustered" and c["runs"][0]["planning"]["astar"]["time_s"] > 0
