@@ -715,7 +715,8 @@ def cmd_grasp(args):
     task = parse_task(args.task, dim=6)
     P = SpatialProblem(tris, ContactModel3D(args.contact, mu=args.mu), task, param=param)
     P.v_range = P.side_band()
-    cfg = Planner3DConfig(n_contacts=args.fingers, seed=args.seed, hand=hand)
+    cfg = Planner3DConfig(n_contacts=args.fingers, seed=args.seed, hand=hand,
+                          refine=args.refine)
     t0 = time.perf_counter()
     if args.method == "behaviours":
         plan = plan_grasp_3d(P, cfg)
@@ -992,6 +993,8 @@ def build_parser() -> argparse.ArgumentParser:
                     default="friction")
     gp.add_argument("--mu", type=float, default=0.5)
     gp.add_argument("--time-limit", type=float, default=60.0, help="A*: seconds")
+    gp.add_argument("--refine", choices=["manipulability", "pka"], default="manipulability",
+                    help="the palm refinement after a goal")
     gp.add_argument("--seed", type=int, default=0)
     gp.add_argument("--no-trial", action="store_true", help="plan only")
     gp.add_argument("--out", required=True)

@@ -32,7 +32,8 @@ from modeling.hand_model import HandSpec, finger_base, fk, ik_finger, jacobian
 from .spatial import axis_rotation
 
 __all__ = ["principal_axes", "finger_index", "joint_limit_weight", "hand_index",
-           "ManipulabilityField", "build_field", "load_field", "improve_hand_pose"]
+           "ManipulabilityField", "build_field", "load_field", "hold_contacts", "palm_search",
+           "pose_hand_index", "improve_hand_pose"]
 
 
 def principal_axes(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -163,11 +164,11 @@ def load_field(spec: HandSpec, cache_dir=None, bin_size: float = 0.00635, steps:
     return f
 
 
-def _pose_index(spec, X_OH, points, normals_in, assign, q0):
-    """Hand index of a palm pose with every assigned finger on its contact (0 if any
-    finger fails), and the joints."""
+def hold_contacts(spec: HandSpec, X_OH, points, normals_in, assign, q0):
+    """Joints per finger (None for idle ones) holding every assigned fingertip on its
+    contact from the palm pose ``X_OH``, warm-started from ``q0``; None if any fails."""
     X_HO = np.linalg.inv(X_OH)
-    idx, qs = [], []
+    qs = []
     for f, c in enumerate(assign):
         if c < 0:
             qs.append(None)
@@ -176,21 +177,19 @@ def _pose_index(spec, X_OH, points, normals_in, assign, q0):
         target = T[:3, :3] @ (points[c] - spec.tip_radius * normals_in[c]) + T[:3, 3]
         s = ik_finger(spec, target, None, q0=q0[f], starts=1)
         if not s.reachable:
-            return 0.0, None
-        idx.append(_weighted(spec, s.q))
+            return None
         qs.append(s.q)
-    return hand_index(idx), qs
+    return qs
 
 
-def improve_hand_pose(spec: HandSpec, X_OH, points, normals_in, assign, joints,
-                      step_m: float = 0.005, step_rad: float = 0.08, max_iters: int = 20):
-    """The Manipulability behaviour (module doc): returns ``(X_OH, joints, index, trace)``
-    with ``trace`` the hand index after each accepted move."""
+def palm_search(spec: HandSpec, X_OH, points, normals_in, assign, joints, score,
+                step_m: float = 0.005, step_rad: float = 0.08, max_iters: int = 20):
+    """Hill-climb the palm pose with fingertips held: a step along and about each palm
+    axis, the move with the best ``score(X_OH, joints)`` (higher is better) while every
+    finger reaches, until none improves. Returns ``(X_OH, joints, score, trace)``."""
     X = np.array(X_OH, dtype=np.float64)
-    q = list(joints)
-    m, q2 = _pose_index(spec, X, points, normals_in, assign, q)
-    if q2 is not None:
-        q = q2
+    q = hold_contacts(spec, X, points, normals_in, assign, list(joints)) or list(joints)
+    m = score(X, q)
     trace = [m]
     for _ in range(max_iters):
         best = (m, None)
@@ -201,7 +200,10 @@ def improve_hand_pose(spec: HandSpec, X_OH, points, normals_in, assign, joints,
                     Y[:3, 3] += sign * step_m * X[:3, dof]
                 else:
                     Y[:3, :3] = X[:3, :3] @ axis_rotation(dof - 3, sign * step_rad)
-                my, qy = _pose_index(spec, Y, points, normals_in, assign, q)
+                qy = hold_contacts(spec, Y, points, normals_in, assign, q)
+                if qy is None:
+                    continue
+                my = score(Y, qy)
                 if my > best[0] + 1e-15:
                     best = (my, (Y, qy))
         if best[1] is None:
@@ -210,3 +212,17 @@ def improve_hand_pose(spec: HandSpec, X_OH, points, normals_in, assign, joints,
         X, q = best[1]
         trace.append(m)
     return X, q, m, trace
+
+
+def pose_hand_index(spec: HandSpec, joints) -> float:
+    """Hand index of a posture: the parallel-resistance combination of the fingers'
+    weighted indices (idle fingers left out)."""
+    return hand_index([_weighted(spec, q) for q in joints if q is not None])
+
+
+def improve_hand_pose(spec: HandSpec, X_OH, points, normals_in, assign, joints,
+                      step_m: float = 0.005, step_rad: float = 0.08, max_iters: int = 20):
+    """The Manipulability behaviour (module doc): returns ``(X_OH, joints, index, trace)``
+    with ``trace`` the hand index after each accepted move."""
+    return palm_search(spec, X_OH, points, normals_in, assign, joints,
+                       lambda X, q: pose_hand_index(spec, q), step_m, step_rad, max_iters)

@@ -8,7 +8,9 @@ on the true geometry), ``RESTART`` (a fresh seeded start), ``DONE``/``FAILED``
 ``CONVERGED``, ``HARMONICS_RAISED``, ``GOAL_REACHED``, ``STALLED``, ``BUDGET_SPENT``,
 ``RESTARTED`` and ``CONSTRAINT_HIT`` (with a hand: the start is out of its reach). With a
 hand, a goal leads to ``MANIPULABILITY`` (contacts held, the palm moved to the best hand
-index, :func:`planning.manipulability.improve_hand_pose`) before ``DONE``. Every
+index, :func:`planning.manipulability.improve_hand_pose`), or with ``refine="pka"`` to
+``PKA`` (the palm moved until the fingers' force axes best serve the task,
+:func:`planning.pka.align_pka`), before ``DONE``. Every
 transition is traced with the contacts, errors and harmonics; pre- and postconditions
 (contacts accessible on entry to and exit from a behaviour) raise
 :class:`StateMachineError` when broken.
@@ -44,8 +46,8 @@ from .wrench import error2, task_errors
 __all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d", "pregrasp_3d",
            "closing_contacts", "StateMachineError", "STATES_3D"]
 
-STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "MANIPULABILITY", "RESTART", "DONE",
-             "FAILED")
+STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "MANIPULABILITY", "PKA", "RESTART",
+             "DONE", "FAILED")
 
 
 class StateMachineError(RuntimeError):
@@ -73,6 +75,9 @@ class Planner3DConfig:
         With a hand, each start's contacts must be reachable (:func:`planning.reach.reach`)
         or the machine restarts; Contact Geometry then keeps every contact where its
         finger reaches from that palm pose.
+    refine : {"manipulability", "pka"}
+        With a hand, the palm refinement after a goal: the best hand index, or the PKA
+        wrenches best aligned with the task (:func:`planning.pka.align_pka`).
     seed : int
     """
 
@@ -84,6 +89,7 @@ class Planner3DConfig:
     max_steps: int = 300
     use_pregrasp: bool = True
     hand: object = None
+    refine: str = "manipulability"
     seed: int = 0
 
 
@@ -208,6 +214,7 @@ class _Machine:
         self.hand_pose = None
         self.hand_index = None
         self.hand_index_trace: list = []
+        self.pka_trace: list = []
         self.schedule = problem.schedule() if cfg.graduated else [problem.harmonics]
         self.stage = 0
         self.reach = None
@@ -384,8 +391,24 @@ class _Machine:
             self._record("BUDGET_SPENT", "FAILED", q)
 
     def _after_goal(self) -> str:
-        return "MANIPULABILITY" if self.cfg.hand is not None and self.reach is not None \
-            else "DONE"
+        if self.cfg.hand is None or self.reach is None:
+            return "DONE"
+        return "PKA" if self.cfg.refine == "pka" else "MANIPULABILITY"
+
+    def _pka(self):
+        """Contacts held, the palm moves so the fingers' force axes serve the task."""
+        from .manipulability import pose_hand_index
+        from .pka import align_pka
+        from .reach import Reach
+
+        h = self.p.surface(self.uv)
+        r = self.reach
+        X, q, e, trace = align_pka(self.cfg.hand, self.p.task, r.X_OH, h.points, h.normals,
+                                   r.assignment, r.joints, self.p.origin, self.p.rho)
+        self.pka_trace = trace
+        self.reach = Reach(True, X, r.assignment, r.residuals, q)
+        self.hand_index = pose_hand_index(self.cfg.hand, q)
+        self._record("CONVERGED", "DONE", self._consider(self.uv))
 
     def _manipulability(self):
         """Contacts held, the palm moves to the best hand index (planning.manipulability)."""
@@ -425,6 +448,8 @@ def plan_grasp_3d(problem: SpatialProblem, config: Planner3DConfig | None = None
         Fewer than 2 contacts, or ``init`` of the wrong length or inaccessible.
     """
     cfg = config or Planner3DConfig()
+    if cfg.refine not in ("manipulability", "pka"):
+        raise ValueError(f"refine must be manipulability or pka, got '{cfg.refine}'")
     if cfg.n_contacts < 2:
         raise ValueError(f"a spatial grasp needs at least 2 contacts, got {cfg.n_contacts}")
     if problem.ranges is not None and len(problem.ranges) != cfg.n_contacts:

@@ -75,6 +75,17 @@ def test_with_the_hand_the_plan_is_reachable_from_its_palm(cyl):
     assert ht[-1] == r.hand_index and np.all(np.diff(ht) >= 0)
 
 
+def test_the_pka_refinement_runs_last_when_asked(cyl):
+    cyl.v_range = cyl.side_band()
+    try:
+        r = plan_grasp_3d(cyl, Planner3DConfig(seed=1, hand=HandSpec(), refine="pka"))
+    finally:
+        cyl.v_range = None
+    assert r.goal and r.trace[-1]["state"] == "PKA" and r.reach.reachable
+    with pytest.raises(ValueError, match="refine must be"):
+        plan_grasp_3d(cyl, Planner3DConfig(refine="both"))
+
+
 def test_an_impossible_task_fails_but_returns_the_best_grasp():
     # three frictionless contacts can never be sufficient in 6-D (rank 3 at most)
     P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("frictionless"),
