@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "crease_edges",
     "triangulate_polygon",
     "prism_mesh",
     "box_mesh",
@@ -212,3 +213,22 @@ def write_obj(path, tris: np.ndarray) -> None:
     lines += [f"f {3 * i + 1} {3 * i + 2} {3 * i + 3}" for i in range(len(tris))]
     tmp.write_text("\n".join(lines) + "\n")
     os.replace(tmp, path)
+
+
+def crease_edges(tris: np.ndarray, min_deg: float = 30.0) -> np.ndarray:
+    """Edges (k, 2, 3) shared by two triangles whose normals differ by more than
+    ``min_deg`` degrees (vertices merged to 1e-7 m)."""
+    t = np.asarray(tris, dtype=np.float64)
+    n = triangle_normals(t)
+    v, inv = np.unique(np.round(t.reshape(-1, 3), 7), axis=0, return_inverse=True)
+    f = inv.reshape(-1, 3)
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(t)), 3)
+    key, first, counts = np.unique(e, axis=0, return_index=True, return_counts=True)
+    order = np.lexsort((owner, e[:, 1], e[:, 0]))
+    es, os_ = e[order], owner[order]
+    same = np.all(es[1:] == es[:-1], axis=1)
+    a, b = os_[:-1][same], os_[1:][same]
+    sharp = np.einsum("ij,ij->i", n[a], n[b]) < np.cos(np.radians(min_deg))
+    pairs = es[:-1][same][sharp]
+    return v[pairs]

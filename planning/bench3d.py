@@ -1,7 +1,8 @@
 """``graspsense bench grasp``: behaviours against A* and the sampling baseline in 3-D.
 
 Side by side in one process, over catalogue objects and seeds, on their ground-truth
-models (friction 0.5, 8-edge cones, the hypercube task, 3 fingers):
+models (friction 0.5, 8-edge cones, the hypercube task, 3 fingers; contacts on the sides,
+at least a fingertip radius from any crease):
 
 - *planning*: from the same seeded random start, the behaviours (the state machine
   without the hand, Pregrasp off, so both start from the same contacts) and A* over
@@ -70,7 +71,7 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
         param = "spherical" if obj in ("duck", "bunny") or obj.endswith((".obj", ".stl")) \
             else "prism"
         P = SpatialProblem(triangles(obj), ContactModel3D("friction", mu=0.5), hypercube(6),
-                           param=param)
+                           param=param, edge_margin=hand.tip_radius)
         P.v_range = P.side_band()
         for s in range(seeds):
             rng = np.random.default_rng(2000 + s)

@@ -713,7 +713,8 @@ def cmd_grasp(args):
     spec, tris, param = _grasp_model(args)
     hand = HandSpec(fingers=max(args.fingers, 2))
     task = parse_task(args.task, dim=6)
-    P = SpatialProblem(tris, ContactModel3D(args.contact, mu=args.mu), task, param=param)
+    P = SpatialProblem(tris, ContactModel3D(args.contact, mu=args.mu), task, param=param,
+                       edge_margin=hand.tip_radius)
     P.v_range = P.side_band()
     cfg = Planner3DConfig(n_contacts=args.fingers, seed=args.seed, hand=hand,
                           refine=args.refine)

@@ -21,8 +21,9 @@ force and unit ``moment / rho`` along every axis.
 
 A contact is *accessible* when its ray hits the surface at least ``min_height`` above the
 support (the table makes the base and everything just above it unreachable for a
-fingertip), when contact ranges are given inside its ``(u, v)`` box, and when a hand
-reach is set (:class:`planning.reach.FingerReach`) where its finger reaches.
+fingertip), at least ``edge_margin`` from any crease, when contact ranges are given
+inside its ``(u, v)`` box, and when a hand reach is set
+(:class:`planning.reach.FingerReach`) where its finger reaches.
 """
 
 from __future__ import annotations
@@ -38,6 +39,15 @@ from .tasks import Task
 from .wrench import evaluate_grasp, is_covered, moment_mask, sufficiency, task_errors
 
 __all__ = ["SpatialProblem", "SurfaceHits", "axis_rotation"]
+
+
+def _segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    """Distance (n,) of points (n, 3) to the nearest of segments (k, 2, 3)."""
+    a, d = segs[:, 0], segs[:, 1] - segs[:, 0]
+    dd = np.maximum(np.einsum("kd,kd->k", d, d), 1e-300)
+    t = np.clip(np.einsum("nkd,kd->nk", p[:, None] - a[None], d) / dd, 0.0, 1.0)
+    q = a[None] + t[..., None] * d[None]
+    return np.min(np.linalg.norm(p[:, None] - q, axis=2), axis=1)
 
 
 def axis_rotation(axis: int, angle: float) -> np.ndarray:
@@ -93,11 +103,15 @@ class SpatialProblem:
     v_range : (float, float) or None
         Accessible ``v`` for every contact (for instance the sides of a prism, between
         the caps, for a hand that closes from around).
+    edge_margin : float
+        Least distance (m) of a contact from a crease of the surface (an edge whose
+        faces meet at more than 30 degrees): a fingertip of radius r on a face closer
+        than r to its edge presses on the edge.
     """
 
     def __init__(self, triangles, contact: ContactModel3D, task: Task, param: str = "prism",
                  grid=(64, 32), harmonics=(8, 8), min_height: float = 0.012, ranges=None,
-                 v_range=None):
+                 v_range=None, edge_margin: float = 0.0):
         from modeling.force_model3d import ForceModel3D
         from modeling.meshes import triangle_normals
 
@@ -118,6 +132,10 @@ class SpatialProblem:
         self.min_height = float(min_height)
         self.ranges = None if ranges is None else [tuple(map(tuple, r)) for r in ranges]
         self.v_range = None if v_range is None else (float(v_range[0]), float(v_range[1]))
+        self.edge_margin = float(edge_margin)
+        from modeling.meshes import crease_edges
+
+        self.creases = crease_edges(t)
         self._scale = np.where(moment_mask(6), 1.0 / self.rho, 1.0)
         self.harmonics = (int(harmonics[0]), int(harmonics[1]))
         self.force_model = ForceModel3D(self.param, grid, self.harmonics, contact, self.origin)
@@ -229,6 +247,8 @@ class SpatialProblem:
         idx = np.arange(len(uv)) if contacts is None else np.asarray(contacts)
         if self.v_range is not None:
             ok &= (uv[:, 1] >= self.v_range[0]) & (uv[:, 1] <= self.v_range[1])
+        if self.edge_margin > 0 and len(self.creases) and ok.any():
+            ok[ok] &= _segment_distance(h.points[ok], self.creases) >= self.edge_margin
         if self.ranges is not None:
             for i, j in enumerate(idx):
                 (u0, u1), (v0, v1) = self.ranges[j]

@@ -85,7 +85,7 @@ class Planner3DConfig:
     rule: str = "steepest"
     graduated: bool = True
     stop_at_goal: bool = True
-    max_restarts: int = 6
+    max_restarts: int = 10
     max_steps: int = 300
     use_pregrasp: bool = True
     hand: object = None

@@ -79,3 +79,14 @@ def test_sampling_is_uniform_by_area(rng):
     p = sample_surface(b, 20000, rng)
     on_big = np.mean((p[:, 2] < 1e-9) | (p[:, 2] > 0.01 - 1e-9))
     assert on_big == pytest.approx(0.02 / 0.024, abs=0.02)
+
+
+def test_crease_edges_of_a_box_and_none_on_a_flat_sheet():
+    from modeling.meshes import crease_edges
+
+    c = crease_edges(box_mesh((0.1, 0.06, 0.04)))
+    # the 12 box edges, total length 4 (a + b + c); face diagonals are flat, not creases
+    assert len(c) == 12
+    assert np.linalg.norm(c[:, 1] - c[:, 0], axis=1).sum() == pytest.approx(0.8)
+    sheet = np.array([[[0, 0, 0], [1, 0, 0], [1, 1, 0]], [[0, 0, 0], [1, 1, 0], [0, 1, 0]]])
+    assert crease_edges(sheet.astype(float)).shape == (0, 2, 3)

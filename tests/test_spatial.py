@@ -58,6 +58,16 @@ def test_accessibility_min_height_v_range_and_wrapping_ranges():
     assert P.accessible(uv[None], [0])[0]
 
 
+def test_an_edge_margin_keeps_contacts_off_the_creases():
+    P = _cube(edge_margin=0.008)
+    assert len(P.creases) == 12  # the cube's edges
+    # on the +x face at height 3 cm: 3 cm from the vertical edges at y = +-0.03
+    near = _uv_of(P, [[0.03, 0.025, 0.03]])  # 5 mm from the edge at y = 0.03
+    mid = _uv_of(P, [[0.03, 0.0, 0.03]])
+    assert not P.accessible(near)[0] and P.accessible(mid)[0]
+    assert _cube().accessible(near)[0]  # without a margin it is fine
+
+
 def test_generators_are_the_contact_model_with_moments_over_rho():
     P = _cube("frictionless")
     g = P.generators([[0.0, 0.5]])  # at (0.03, 0, 0.03), pushing along -x
