@@ -266,7 +266,9 @@ def chain_tracks(pair_matches: dict, min_views: int = 2) -> list:
     Parameters
     ----------
     pair_matches : dict
-        ``(i, j) -> (m, 2)`` index pairs between frames i and j (j > i).
+        ``(i, j) -> (m, 2)`` index pairs between frames i and j (j > i). Matches between
+        successive frames take precedence; one to a later frame links a segment that has
+        no successor in the next frame.
 
     Returns
     -------
@@ -275,7 +277,10 @@ def chain_tracks(pair_matches: dict, min_views: int = 2) -> list:
     """
     nxt = {}
     has_prev = set()
-    for (i, j), m in sorted(pair_matches.items()):
+    # successive frames first; a match to a later frame only bridges a segment that has
+    # no successor in the next one (LSD missed it there)
+    for (i, j), m in sorted(pair_matches.items(), key=lambda kv: (kv[0][1] - kv[0][0],
+                                                                   kv[0])):
         for a, b in np.asarray(m, dtype=int).reshape(-1, 2):
             key, val = (i, int(a)), (j, int(b))
             if key not in nxt and val not in has_prev:
@@ -311,7 +316,7 @@ def grow_tracks(K, poses, segments, pair_matches: dict, max_residual: float = 1e
         ``X_WC`` per frame.
     segments : list of Segments
     pair_matches : dict
-        ``(i, i + 1) -> (m, 2)``.
+        ``(i, j) -> (m, 2)``, j > i (see :func:`chain_tracks`).
 
     Returns
     -------

@@ -104,7 +104,8 @@ def classify(lines, fixed_spread: float = 2e-3, max_residual: float = 1e-3) -> N
 def perceive(run_dir, line_params: LineParams | None = None,
              match_params: MatchParams | None = None, voxel: float = 0.002,
              work_box=((-0.15, -0.15, 0.0), (0.15, 0.15, 0.2)),
-             support_plane=(0.0, 0.0, 1.0, 0.0), progress=None) -> PerceptionResult:
+             support_plane=(0.0, 0.0, 1.0, 0.0), neighbours: int = 1,
+             progress=None) -> PerceptionResult:
     """Run the built stages on a run directory.
 
     Parameters
@@ -114,7 +115,17 @@ def perceive(run_dir, line_params: LineParams | None = None,
     support_plane : (4,) or None
         ``(n, d)`` of the table top the object rests on (world, ``n`` up): the unseen face
         is closed on it.
+    neighbours : int
+        Each frame's segments are matched with the next ``neighbours`` frames (1: only
+        successive frames); tracks chain successive matches first and bridge a missed
+        segment with a later one. Measured on the renders of the bench: 2 leaves the
+        polyhedra's metrics unchanged and recovers part of the cylinder's rims, but its
+        bridged tracks let short stretches of the cylinder's sliding contours pass as
+        fixed lines (3 of 8 contour lines extremal, against 4 of 4 with 1), so 1 is the
+        default.
     """
+    if int(neighbours) != neighbours or neighbours < 1:
+        raise ValueError(f"neighbours must be a whole number >= 1, got {neighbours}")
     t = {}
     t0 = time.perf_counter()
     cam, frames = read_frames(run_dir)
@@ -131,8 +142,9 @@ def perceive(run_dir, line_params: LineParams | None = None,
     t0 = time.perf_counter()
     matches = {}
     for i in range(len(frames) - 1):
-        F = fundamental(cam.K, frames[i].X_WC, frames[i + 1].X_WC)
-        matches[(i, i + 1)] = match_segments(F, segs[i], segs[i + 1], match_params)
+        for j in range(i + 1, min(i + 1 + neighbours, len(frames))):
+            F = fundamental(cam.K, frames[i].X_WC, frames[j].X_WC)
+            matches[(i, j)] = match_segments(F, segs[i], segs[j], match_params)
     t["matching_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     lines = grow_tracks(cam.K, [f.X_WC for f in frames], segs, matches)

@@ -142,3 +142,11 @@ def test_grow_tracks_keeps_a_sliding_contour_as_an_envelope():
     assert E.radius == pytest.approx(R_CYL, abs=1e-9)
     # the same track as a fixed feature is not kept: no line fits three of its planes
     assert grow_tracks(CAM.K, list(ORBIT), segs, pm, envelope_views=99) == []
+
+
+def test_chain_tracks_prefers_successive_frames_and_bridges_a_gap():
+    # segment 0 of frame 1 has no successor in frame 2: the (1, 3) match bridges it, but
+    # a (0, 2) match never steals frame 2's segment from the successive chain 1 -> 2
+    pm = {(0, 1): np.array([[0, 0]]), (1, 2): np.array([[1, 0]]),
+          (0, 2): np.array([[0, 0]]), (1, 3): np.array([[0, 0]])}
+    assert chain_tracks(pm) == [[(0, 0), (1, 0), (3, 0)], [(1, 1), (2, 0)]]

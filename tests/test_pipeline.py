@@ -157,3 +157,10 @@ def test_images_without_lines_give_an_empty_result_and_warnings(run, tmp_path):
     assert sum("no line segments" in w for w in res.warnings) == 24
     assert any("no object seen" in w for w in res.warnings)
     assert len(res.patches) == 0 and res.patches.faces == []
+
+
+def test_matching_more_neighbours_and_its_validation(run):
+    res = perceive(run, neighbours=2)
+    assert (0, 2) in res.matches and (0, 1) in res.matches and len(res.lines) >= 20
+    with pytest.raises(ValueError, match="neighbours must be"):
+        perceive(run, neighbours=0)
