@@ -801,7 +801,7 @@ def cmd_perceive(args):
         if not args.json:
             print(msg, file=sys.stderr, flush=True)
 
-    res = perceive(args.run, progress=progress)
+    res = perceive(args.run, neighbours=args.neighbours, progress=progress)
     for w in res.warnings:
         print(f"graspsense: warning: {w}", file=sys.stderr)
     metrics = _perception_outputs(args.run, res, out)
@@ -1005,6 +1005,8 @@ def build_parser() -> argparse.ArgumentParser:
                                          "hull and triangle patches of a run")
     pc.add_argument("run", help="run directory (frames, poses, background plates)")
     pc.add_argument("--out", help="where to write (default: the run directory)")
+    pc.add_argument("--neighbours", type=int, default=1,
+                    help="match each frame with the next N frames (default 1)")
     pc.add_argument("--json", action="store_true")
     pc.set_defaults(func=cmd_perceive)
 
