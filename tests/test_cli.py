@@ -310,3 +310,23 @@ def test_grasp_command(capsys, tmp_path):
     assert code == 0 and json.loads(out)["trial"] is None
     code, _, err = run(capsys, "grasp", "--object", "nosuch", "--out", str(tmp_path / "x"))
     assert code == 2 and err.count("\n") == 1
+
+
+def test_grasp_on_a_patch_model_from_perception(capsys, tmp_path):
+    # render, perceive, then plan on the vision patches (in the run's world frame; the
+    # grasp command maps them back to the object frame with the run's pose)
+    from sim.record import render_run
+
+    render_run("box:0.1,0.06,0.04", tmp_path / "run", views=16, size=(480, 360), seed=0)
+    code, _, _ = run(capsys, "perceive", str(tmp_path / "run"), "--json")
+    assert code == 0
+    patches = tmp_path / "run" / "model" / "patches_vision.npz"
+    code, out, _ = run(capsys, "grasp", "--object", "box:0.1,0.06,0.04", "--model",
+                       str(patches), "--no-trial", "--out", str(tmp_path / "g"), "--json")
+    assert code == 0
+    d = json.loads(out)
+    assert d["sufficient"] and d["model"] == str(patches)
+    # the contacts lie on the true box (object frame): |x| = 5 cm or |y| = 3 cm
+    p = np.array([c["p_O"] for c in d["contacts"]])
+    on_face = np.minimum(np.abs(np.abs(p[:, 0]) - 0.05), np.abs(np.abs(p[:, 1]) - 0.03))
+    assert np.all(on_face < 2e-3)
