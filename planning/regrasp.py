@@ -19,7 +19,7 @@ from .state_machine import PlannerConfig, PlanResult, plan_grasp
 from .tasks import Task
 from .wrench import GraspQuality, sufficiency
 
-__all__ = ["Move", "RegraspStage", "regrasp"]
+__all__ = ["Move", "RegraspStage", "regrasp", "migrate"]
 
 
 @dataclass(frozen=True)
@@ -62,27 +62,46 @@ class RegraspStage:
     quality: GraspQuality | None = None
 
 
-def _migrate(hold: PlanarProblem, current: np.ndarray, target: np.ndarray, tol: float):
-    """Move contacts to their targets one by one, lifting only where the rest hold."""
+def migrate(current: np.ndarray, target: np.ndarray, pending: list, rest_holds) -> tuple:
+    """Move contacts to their targets one at a time, lifting only where the rest hold.
+
+    Parameters
+    ----------
+    current, target : ndarray, shape (n, ...)
+        Contact coordinates (one row per contact: ``u`` in the plane, ``(u, v)`` in 3-D).
+    pending : list of int
+        The contacts whose target differs from where they are.
+    rest_holds : callable(rest) -> bool
+        Whether the contacts ``rest`` (the others, in order) hold the task being held.
+
+    Returns
+    -------
+    (final, lifts, blocked)
+        ``lifts`` as ``(contact, from, to)`` in order; ``blocked`` the contacts that could
+        not lift. The contact with the longest way to go lifts first: it gains most.
+    """
     cur = current.copy()
-    moves: list[Move] = []
-    pending = [j for j in range(len(cur))
-               if abs(np.mod(target[j] - cur[j] + hold.length / 2, hold.length)
-                      - hold.length / 2) > tol]
+    lifts = []
+    pending = list(pending)
     while pending:
-        liftable = []
-        for j in pending:
-            rest = np.delete(cur, j)
-            if len(rest) and sufficiency(hold.generators(rest), hold.task).sufficient:
-                liftable.append(j)
+        liftable = [j for j in pending
+                    if len(cur) > 1 and rest_holds(np.delete(cur, j, axis=0))]
         if not liftable:
             break
-        # lift the contact with the longest way to go first: it gains most
-        j = max(liftable, key=lambda k: abs(target[k] - cur[k]))
-        moves.append(Move(j, float(cur[j]), float(target[j])))
+        j = max(liftable, key=lambda k: float(np.linalg.norm(np.atleast_1d(target[k] - cur[k]))))
+        lifts.append((j, cur[j].copy() if np.ndim(cur[j]) else float(cur[j]), target[j]))
         cur[j] = target[j]
         pending.remove(j)
-    return cur, moves, pending
+    return cur, lifts, pending
+
+
+def _migrate(hold: PlanarProblem, current: np.ndarray, target: np.ndarray, tol: float):
+    pending = [j for j in range(len(current))
+               if abs(np.mod(target[j] - current[j] + hold.length / 2, hold.length)
+                      - hold.length / 2) > tol]
+    cur, lifts, blocked = migrate(current, target, pending, lambda rest: sufficiency(
+        hold.generators(rest), hold.task).sufficient)
+    return cur, [Move(j, float(a), float(b)) for j, a, b in lifts], blocked
 
 
 def regrasp(make_problem, tasks: list[Task], config: PlannerConfig | None = None,

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .regrasp import migrate
 from .spatial import SpatialProblem
 from .state_machine3d import Plan3DResult, Planner3DConfig, plan_grasp_3d
 from .tasks import Task
@@ -51,19 +52,11 @@ class Regrasp3DStage:
 
 
 def _migrate(hold: SpatialProblem, current: np.ndarray, target: np.ndarray, tol: float):
-    cur = current.copy()
-    moves: list = []
-    pending = [j for j in range(len(cur)) if np.max(np.abs(target[j] - cur[j])) > tol]
-    while pending:
-        liftable = [j for j in pending if len(cur) > 1 and sufficiency(
-            hold.generators(np.delete(cur, j, axis=0)), hold.task).sufficient]
-        if not liftable:
-            break
-        j = max(liftable, key=lambda k: float(np.linalg.norm(target[k] - cur[k])))
-        moves.append(Move3D(j, tuple(cur[j]), tuple(target[j])))
-        cur[j] = target[j]
-        pending.remove(j)
-    return cur, moves, pending
+    pending = [j for j in range(len(current))
+               if np.max(np.abs(target[j] - current[j])) > tol]
+    cur, lifts, blocked = migrate(current, target, pending, lambda rest: sufficiency(
+        hold.generators(rest), hold.task).sufficient)
+    return cur, [Move3D(j, tuple(a), tuple(b)) for j, a, b in lifts], blocked
 
 
 def regrasp_3d(make_problem, tasks: list, config: Planner3DConfig | None = None,
