@@ -55,7 +55,7 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
     from .astar3d import astar_plan_3d
     from .reach import reach
     from .sampling import sample_grasp
-    from .spatial import SpatialProblem
+    from .spatial import SpatialProblem, default_param
     from .state_machine3d import Planner3DConfig, plan_grasp_3d
     from .tasks import hypercube
 
@@ -68,10 +68,8 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
     hand = HandSpec()
     rows = []
     for obj in objects:
-        param = "spherical" if obj in ("duck", "bunny") or obj.endswith((".obj", ".stl")) \
-            else "prism"
         P = SpatialProblem(triangles(obj), ContactModel3D("friction", mu=0.5), hypercube(6),
-                           param=param, edge_margin=hand.tip_radius)
+                           param=default_param(obj), edge_margin=hand.tip_radius)
         P.v_range = P.side_band()
         for s in range(seeds):
             rng = np.random.default_rng(2000 + s)

@@ -690,12 +690,9 @@ def _grasp_model(args):
             X_WO = np.asarray(json.loads(pose.read_text())["X_WO"], dtype=np.float64)
             X_OW = np.linalg.inv(X_WO)
             tris = tris @ X_OW[:3, :3].T + X_OW[:3, 3]
-    param = args.param
-    if param == "auto":
-        prism = any(args.object.startswith(k) for k in ("square", "lshape", "triangle",
-                                                          "ngon", "polygon", "cylinder",
-                                                          "box", "cube"))
-        param = "prism" if prism else "spherical"
+    from .spatial import default_param
+
+    param = default_param(args.object) if args.param == "auto" else args.param
     return spec, tris, param
 
 
@@ -711,7 +708,7 @@ def cmd_grasp(args):
 
     out = Path(args.out)
     spec, tris, param = _grasp_model(args)
-    hand = HandSpec(fingers=max(args.fingers, 2))
+    hand = HandSpec(fingers=args.fingers)
     task = parse_task(args.task, dim=6)
     P = SpatialProblem(tris, ContactModel3D(args.contact, mu=args.mu), task, param=param,
                        edge_margin=hand.tip_radius)

@@ -29,7 +29,7 @@ import numpy as np
 
 from modeling.hand_model import HandSpec, finger_base, fk, ik_finger, jacobian
 
-from .spatial import axis_rotation
+from .spatial import pose_moves
 
 __all__ = ["principal_axes", "finger_index", "joint_limit_weight", "hand_index",
            "ManipulabilityField", "build_field", "load_field", "hold_contacts", "palm_search",
@@ -193,19 +193,13 @@ def palm_search(spec: HandSpec, X_OH, points, normals_in, assign, joints, score,
     trace = [m]
     for _ in range(max_iters):
         best = (m, None)
-        for dof in range(6):
-            for sign in (1.0, -1.0):
-                Y = X.copy()
-                if dof < 3:
-                    Y[:3, 3] += sign * step_m * X[:3, dof]
-                else:
-                    Y[:3, :3] = X[:3, :3] @ axis_rotation(dof - 3, sign * step_rad)
-                qy = hold_contacts(spec, Y, points, normals_in, assign, q)
-                if qy is None:
-                    continue
-                my = score(Y, qy)
-                if my > best[0] + 1e-15:
-                    best = (my, (Y, qy))
+        for Y in pose_moves(X, step_m, step_rad):
+            qy = hold_contacts(spec, Y, points, normals_in, assign, q)
+            if qy is None:
+                continue
+            my = score(Y, qy)
+            if my > best[0] + 1e-15:
+                best = (my, (Y, qy))
         if best[1] is None:
             break
         m = best[0]

@@ -60,7 +60,7 @@ def sample_grasp(problem: SpatialProblem, n_contacts: int = 3, samples: int = 20
     for _ in range(samples):
         uv = np.array([problem.sample(rng, j) for j in range(n_contacts)])
         g = problem.generators(uv)
-        if not problem.goal(uv):
+        if not problem.goal_of(g):
             continue
         if first is None:
             first = time.perf_counter() - t0

@@ -38,7 +38,17 @@ from modeling.surface_coords import make_param, tangent_frame
 from .tasks import Task
 from .wrench import evaluate_grasp, is_covered, moment_mask, sufficiency, task_errors
 
-__all__ = ["SpatialProblem", "SurfaceHits", "axis_rotation"]
+__all__ = ["SpatialProblem", "SurfaceHits", "axis_rotation", "pose_moves", "default_param"]
+
+#: Catalogue objects that are extrusions along z: they get prism coordinates.
+PRISM_OBJECTS = ("square", "lshape", "triangle", "ngon", "polygon", "cylinder", "box",
+                 "cube")
+
+
+def default_param(object_spec: str) -> str:
+    """``prism`` for the catalogue's extrusions along z (:data:`PRISM_OBJECTS`), else
+    ``spherical`` (meshes such as the duck, or mesh files)."""
+    return "prism" if str(object_spec).startswith(PRISM_OBJECTS) else "spherical"
 
 
 def _segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
@@ -57,6 +67,19 @@ def axis_rotation(axis: int, angle: float) -> np.ndarray:
     i, j = [(1, 2), (2, 0), (0, 1)][axis]
     R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
     return R
+
+
+def pose_moves(X: np.ndarray, step_m: float, step_rad: float):
+    """The twelve one-DOF moves of a frame X (4, 4): a step of ``step_m`` along and of
+    ``step_rad`` about each of its own axes, both ways; yields the moved frames."""
+    for dof in range(6):
+        for sign in (1.0, -1.0):
+            Y = X.copy()
+            if dof < 3:
+                Y[:3, 3] += sign * step_m * X[:3, dof]
+            else:
+                Y[:3, :3] = X[:3, :3] @ axis_rotation(dof - 3, sign * step_rad)
+            yield Y
 
 
 @dataclass
@@ -140,6 +163,7 @@ class SpatialProblem:
         self.harmonics = (int(harmonics[0]), int(harmonics[1]))
         self.force_model = ForceModel3D(self.param, grid, self.harmonics, contact, self.origin)
         self.force_model.build(np.arange(len(t)), t, self.outward)
+        self._edges = (t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
         self._hit_cache: dict = {}
         #: Optional hand reach ``(j, points, normals) -> bool``: see planning.reach.
         self.reach = None
@@ -181,14 +205,11 @@ class SpatialProblem:
                           np.tile([0.0, 0.0, -1.0], (top.sum(), 1))]
         return rays
 
-    def _cast(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def cast_rays(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6):
         Moeller-Trumbore over every triangle, vectorised (the planners cast one ray at a
         time, where a raycasting library's call overhead dominates)."""
-        if not hasattr(self, "_mt"):
-            a = self.triangles[:, 0]
-            self._mt = (a, self.triangles[:, 1] - a, self.triangles[:, 2] - a)
-        a, e1, e2 = self._mt
+        a, e1, e2 = self._edges
         th = np.full(len(rays), np.inf)
         tri = np.full(len(rays), -1, dtype=np.int64)
         for i, r in enumerate(rays):
@@ -219,7 +240,7 @@ class SpatialProblem:
         miss = [i for i, k in enumerate(keys) if k not in self._hit_cache]
         if miss:
             rays = self._rays(uv[miss])
-            th, tri = self._cast(rays)
+            th, tri = self.cast_rays(rays)
             if len(self._hit_cache) > 200_000:
                 self._hit_cache.clear()
             for k, i in enumerate(miss):
@@ -302,7 +323,10 @@ class SpatialProblem:
 
     def goal(self, uv) -> bool:
         """Covered and sufficient on the true geometry (the LP runs only when covered)."""
-        g = self.generators(uv)
+        return self.goal_of(self.generators(uv))
+
+    def goal_of(self, g: np.ndarray) -> bool:
+        """:meth:`goal` of generators (M, 6) already at hand."""
         if len(g) == 0:
             return False
         ep, em = task_errors(g, self.task)

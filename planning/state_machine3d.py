@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .behaviours3d import contact_geometry_3d
-from .spatial import SpatialProblem, axis_rotation
+from .spatial import SpatialProblem, axis_rotation, pose_moves
 from .wrench import error2, task_errors
 
 __all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d", "pregrasp_3d",
@@ -148,7 +148,7 @@ def closing_contacts(problem: SpatialProblem, X_OH: np.ndarray, fingers: int):
     radial = np.c_[np.cos(psi), np.sin(psi), np.zeros(fingers)] @ R.T
     far = 4.0 * problem.rho + 1.0
     rays = np.c_[c + far * radial, -radial]
-    th, tri = problem._cast(rays)
+    th, tri = problem.cast_rays(rays)
     ok = tri >= 0
     pts = np.where(ok[:, None], rays[:, :3] + np.where(ok, th, 0.0)[:, None] * rays[:, 3:],
                    np.nan)
@@ -183,16 +183,10 @@ def pregrasp_3d(problem: SpatialProblem, X_OH: np.ndarray, fingers: int,
     while it < max_iters and scale * max(step_m / problem.rho, step_rad) > min_step:
         it += 1
         best = (e, None)
-        for dof in range(6):
-            for sign in (1.0, -1.0):
-                Y = X.copy()
-                if dof < 3:
-                    Y[:3, 3] += sign * scale * step_m * X[:3, dof]
-                else:
-                    Y[:3, :3] = X[:3, :3] @ axis_rotation(dof - 3, sign * scale * step_rad)
-                ey, py, ny = _pose_error(problem, Y, fingers)
-                if ey < best[0] - 1e-12:
-                    best = (ey, (Y, py, ny))
+        for Y in pose_moves(X, scale * step_m, scale * step_rad):
+            ey, py, ny = _pose_error(problem, Y, fingers)
+            if ey < best[0] - 1e-12:
+                best = (ey, (Y, py, ny))
         if best[1] is None:
             scale *= 0.5
             continue
@@ -326,15 +320,18 @@ class _Machine:
             for j, x in enumerate(self.uv.tolist()):
                 self.paths[j].append(tuple(x))
         if not ok:
-            q = self._consider(self.uv)
-            nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
-            self._record("CONSTRAINT_HIT", nxt, q)
+            self._out_of_reach()
             return
         q = self._consider(self.uv)
         if q.goal and self.cfg.stop_at_goal:
             self._record("GOAL_REACHED", self._after_goal(), q)
         else:
             self._record("CONVERGED", "CONTACT_GEOMETRY", q)
+
+    def _out_of_reach(self):
+        """The hand reaches neither start: restart while the budget lasts."""
+        nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
+        self._record("CONSTRAINT_HIT", nxt, self._consider(self.uv))
 
     def _fix_reach(self) -> bool:
         """With a hand: solve the palm for the current contacts and, if every finger
@@ -355,9 +352,7 @@ class _Machine:
 
     def _contact_geometry(self):
         if self.cfg.hand is not None and self.reach is None and not self._fix_reach():
-            q = self._consider(self.uv)
-            nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
-            self._record("CONSTRAINT_HIT", nxt, q)
+            self._out_of_reach()
             return
         k = self.schedule[self.stage]
         final = self.stage + 1 == len(self.schedule)

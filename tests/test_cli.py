@@ -310,6 +310,14 @@ def test_grasp_command(capsys, tmp_path):
     assert code == 0 and json.loads(out)["trial"] is None
     code, _, err = run(capsys, "grasp", "--object", "nosuch", "--out", str(tmp_path / "x"))
     assert code == 2 and err.count("\n") == 1
+    (tmp_path / "bad.npz").write_text("not a patch file")
+    code, _, err = run(capsys, "grasp", "--object", "cube", "--model",
+                       str(tmp_path / "bad.npz"), "--no-trial", "--out", str(tmp_path / "b"))
+    assert code == 2 and "cannot read patch file" in err and err.count("\n") == 1
+    assert not (tmp_path / "b").exists()  # nothing written for a refused model
+    code, _, err = run(capsys, "grasp", "--object", "cube", "--fingers", "1", "--no-trial",
+                       "--out", str(tmp_path / "f"))
+    assert code == 2 and "at least 2 fingers" in err
 
 
 def test_grasp_on_a_patch_model_from_perception(capsys, tmp_path):

@@ -119,3 +119,11 @@ def test_validation():
     P.min_height = 1.0
     with pytest.raises(ValueError, match="no accessible surface"):
         P.sample(np.random.default_rng(0), 0, tries=20)
+
+
+def test_default_parameterisation_of_catalogue_names():
+    from planning.spatial import default_param
+
+    assert [default_param(o) for o in ("box:0.1,0.06,0.04", "cylinder", "ngon:6", "lshape",
+                                       "duck", "bunny", "part.obj")] == [
+        "prism", "prism", "prism", "prism", "spherical", "spherical", "spherical"]
