@@ -6,7 +6,8 @@ of the patch plane over the triangle), an orientation uncertainty ``tilt`` (rad;
 vision patches, nonzero for touch-born ones, whose uncertainty is a truncated tetrahedron:
 planes through the touched point within ``tilt`` of the measured normal, so the reach off
 the plane grows to ``h + rho tan(tilt)`` at distance ``rho`` from it), a provenance
-(``vision`` or ``touch``) and a stable integer id that survives every edit.
+(``vision``, ``touch``, or ``hull``: a hole of the vision patches filled from the visual
+hull) and a stable integer id that survives every edit.
 
 On disk (``.npz``, the format perception writes as ``model/patches_vision.npz``):
 
@@ -17,7 +18,7 @@ key                 shape, dtype                meaning
 ``normals``         (n, 3) float64, optional    outward unit normals (else from winding)
 ``uncertainty``     (n,) float64                prism height h, m
 ``tilt``            (n,) float64, optional      orientation uncertainty, rad (default 0)
-``provenance``      (n,) int8, optional         0 vision, 1 touch (default 0)
+``provenance``      (n,) int8, optional         0 vision, 1 touch, 2 hull (default 0)
 ``ids``             (n,) int64, optional        stable ids (default 0..n-1)
 ==================  ==========================  ========================================
 """
@@ -31,7 +32,7 @@ import numpy as np
 
 __all__ = ["PatchModel", "PROVENANCE", "point_triangle_distance"]
 
-PROVENANCE = ("vision", "touch")
+PROVENANCE = ("vision", "touch", "hull")
 
 
 def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:

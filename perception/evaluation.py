@@ -269,3 +269,38 @@ def tsdf_points(K, width, height, poses, depths, origin=(-0.15, -0.15, -0.05),
             color, depth, depth_scale=1.0, depth_trunc=max_depth, convert_rgb_to_intensity=False)
         vol.integrate(rgbd, intr, np.linalg.inv(X))
     return np.asarray(vol.extract_point_cloud().points)
+
+
+def near_metrics(recon: np.ndarray, tris: np.ndarray, centers: np.ndarray,
+                 radius: float = 0.02, n: int = 20000, seed: int = 0) -> dict:
+    """Chamfer (m) of a reconstructed mesh against the truth within ``radius`` (m) of
+    any of ``centers`` (k, 3): the mean distance of the reconstruction's samples there to
+    the true surface (accuracy) plus that of the true surface's samples there to the
+    reconstruction (completeness). Where a grasp's contacts sit is where the model has to
+    be right.
+
+    Parameters
+    ----------
+    recon : ndarray, shape (r, 3, 3)
+    tris : ndarray, shape (m, 3, 3)
+    centers : ndarray, shape (k, 3)
+    """
+    c = np.asarray(centers, dtype=np.float64).reshape(-1, 3)
+    recon = np.asarray(recon, dtype=np.float64).reshape(-1, 3, 3)
+    if len(c) == 0 or len(recon) == 0:
+        return {"chamfer_m": float("inf"), "radius_m": float(radius), "samples": 0}
+    rng = np.random.default_rng(seed)
+
+    def near(p):
+        d = np.min(np.linalg.norm(p[:, None] - c[None], axis=2), axis=1)
+        return p[d <= radius]
+
+    truth = near(sample_triangles(tris, n, rng))
+    pts = near(sample_triangles(recon, n, rng))
+    if len(truth) == 0:
+        return {"chamfer_m": float("inf"), "radius_m": float(radius), "samples": 0}
+    comp = mesh_distance(truth, recon)
+    acc = mesh_distance(pts, tris) if len(pts) else np.full(1, np.inf)
+    return {"chamfer_m": float(acc.mean() + comp.mean()), "accuracy_m": float(acc.mean()),
+            "completeness_m": float(comp.mean()), "radius_m": float(radius),
+            "samples": int(len(truth) + len(pts))}

@@ -29,7 +29,7 @@ from .faces import build_patches
 from .lines import LineParams, detect_lines
 from .lines3d import grow_tracks
 from .matching import MatchParams, fundamental, match_segments
-from .runs import read_background, read_frames
+from .runs import read_background, read_frames, read_transforms
 from .silhouettes import hull_surface_points, silhouette, visual_hull
 
 __all__ = ["PerceptionResult", "perceive", "classify", "clip_to_support"]
@@ -106,7 +106,9 @@ def perceive(run_dir, line_params: LineParams | None = None,
              work_box=((-0.15, -0.15, 0.0), (0.15, 0.15, 0.2)),
              support_plane=(0.0, 0.0, 1.0, 0.0), neighbours: int = 1,
              progress=None) -> PerceptionResult:
-    """Run the built stages on a run directory.
+    """Run the built stages on a run directory (``frames.json``, or a NeRF-style
+    ``transforms.json`` when there is no ``frames.json``; silhouettes need the
+    ``background/`` plates).
 
     Parameters
     ----------
@@ -128,7 +130,13 @@ def perceive(run_dir, line_params: LineParams | None = None,
         raise ValueError(f"neighbours must be a whole number >= 1, got {neighbours}")
     t = {}
     t0 = time.perf_counter()
-    cam, frames = read_frames(run_dir)
+    from pathlib import Path
+
+    run = Path(run_dir)
+    if not (run / "frames.json").exists() and (run / "transforms.json").exists():
+        cam, frames = read_transforms(run / "transforms.json")  # a NeRF-style dataset
+    else:
+        cam, frames = read_frames(run_dir)
     t["read_s"] = time.perf_counter() - t0
     warnings = []
     t0 = time.perf_counter()

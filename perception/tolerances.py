@@ -49,3 +49,9 @@ MARKING_INSET = 3e-3
 #: support plane and the visual cones (nothing saw it).
 MIN_PRISM = 5e-4
 UNSEEN_PRISM = 1e-2
+
+#: Hole filling from the visual hull (perception.hull_mesh): a hull triangle farther than
+#: HOLE_GAP (m) from every patch fills a hole, with prism height HULL_PRISM (m): the hull
+#: over-estimates the object by a few voxels where the views are sparse.
+HOLE_GAP = 4e-3
+HULL_PRISM = 5e-3

@@ -8,6 +8,7 @@ from perception.evaluation import (
     edge_metrics,
     line_metrics,
     mesh_distance,
+    near_metrics,
     object_diagonal,
     recovered_edges,
     surface_metrics,
@@ -126,3 +127,21 @@ def test_recovered_edges_are_lines_and_face_boundaries():
     np.testing.assert_allclose(e[1:, 0], sq)
     np.testing.assert_allclose(e[1:, 1], np.roll(sq, -1, axis=0))
     assert recovered_edges([]).shape == (0, 2, 3)
+
+
+def test_near_metrics_see_only_the_error_near_the_contacts():
+    # a 6 cm cube whose +x face is reconstructed 1 mm too far out: near the middle of
+    # that face (1 cm radius: no other face within reach) both the reconstruction's
+    # samples and the truth's are 1 mm from the other surface, Chamfer 1 + 1 = 2 mm;
+    # near the untouched -x face the reconstruction is exact
+    truth = box_mesh((0.06, 0.06, 0.06))
+    n = np.cross(truth[:, 1] - truth[:, 0], truth[:, 2] - truth[:, 0])
+    recon = truth.copy()
+    recon[n[:, 0] > 0] += [0.001, 0.0, 0.0]
+    m = near_metrics(recon, truth, [[0.03, 0.0, 0.03]], radius=0.01, n=20000)
+    assert m["accuracy_m"] == pytest.approx(0.001, rel=1e-6)
+    assert m["completeness_m"] == pytest.approx(0.001, rel=1e-6)
+    assert m["chamfer_m"] == pytest.approx(0.002, rel=1e-6)
+    # (exact distances by Open3D raycasting, in float32)
+    assert near_metrics(recon, truth, [[-0.03, 0.0, 0.03]], radius=0.01)["chamfer_m"] < 1e-7
+    assert near_metrics(recon, truth, np.zeros((0, 3)))["chamfer_m"] == np.inf

@@ -90,3 +90,10 @@ def test_validation(kwargs, match):
     kwargs.setdefault("uncertainty", 1e-3)
     with pytest.raises(ValueError, match=match):
         PatchModel(**kwargs)
+
+
+def test_hull_provenance_survives_a_round_trip(tmp_path):
+    m = PatchModel(box_mesh((0.02, 0.02, 0.02)), 5e-3, provenance="hull")
+    assert set(m.provenance.tolist()) == {2}
+    back = PatchModel.load(m.save(tmp_path / "hull.npz"))
+    assert set(back.provenance.tolist()) == {2}
