@@ -130,11 +130,14 @@ class SpatialProblem:
         Least distance (m) of a contact from a crease of the surface (an edge whose
         faces meet at more than 30 degrees): a fingertip of radius r on a face closer
         than r to its edge presses on the edge.
+    ids : ndarray, shape (n,), int, optional
+        Stable ids of the triangles (a patch model's), so that :meth:`update_surface`
+        can apply a touch's change incrementally; default ``0..n-1``.
     """
 
     def __init__(self, triangles, contact: ContactModel3D, task: Task, param: str = "prism",
                  grid=(64, 32), harmonics=(8, 8), min_height: float = 0.012, ranges=None,
-                 v_range=None, edge_margin: float = 0.0):
+                 v_range=None, edge_margin: float = 0.0, ids=None):
         from modeling.force_model3d import ForceModel3D
         from modeling.meshes import triangle_normals
 
@@ -161,12 +164,57 @@ class SpatialProblem:
         self.creases = crease_edges(t)
         self._scale = np.where(moment_mask(6), 1.0 / self.rho, 1.0)
         self.harmonics = (int(harmonics[0]), int(harmonics[1]))
+        self.ids = np.arange(len(t)) if ids is None else np.asarray(ids, np.int64).reshape(-1)
+        if self.ids.shape != (len(t),) or len(np.unique(self.ids)) != len(t):
+            raise ValueError(f"ids must be {len(t)} distinct integers, got shape "
+                             f"{self.ids.shape}")
         self.force_model = ForceModel3D(self.param, grid, self.harmonics, contact, self.origin)
-        self.force_model.build(np.arange(len(t)), t, self.outward)
+        self.force_model.build(self.ids, t, self.outward)
         self._edges = (t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
         self._hit_cache: dict = {}
         #: Optional hand reach ``(j, points, normals) -> bool``: see planning.reach.
         self.reach = None
+
+    def update_surface(self, removed=(), added_ids=(), added_triangles=None) -> dict:
+        """Apply a change of the surface (a touch's): triangles ``removed`` (ids) leave,
+        ``added_triangles`` (k, 3, 3) with ``added_ids`` (k,) join (a repositioned patch
+        is removed and added again). The force model is updated from the changed cells
+        only (:meth:`modeling.force_model3d.ForceModel3D.update`); the coordinates, the
+        moment origin and ``rho`` stay those of the first surface, so ``(u, v)`` keeps its
+        meaning and a plan can resume where it was.
+
+        Returns
+        -------
+        dict
+            The force model's ``cells`` and ``delta``.
+        """
+        from modeling.meshes import crease_edges, triangle_normals
+
+        removed = [int(x) for x in removed]
+        added_ids = np.asarray(list(added_ids), dtype=np.int64)
+        add = np.zeros((0, 3, 3)) if added_triangles is None else np.asarray(
+            added_triangles, dtype=np.float64).reshape(-1, 3, 3)
+        if len(add) != len(added_ids):
+            raise ValueError(f"{len(added_ids)} added ids for {len(add)} added triangles")
+        missing = set(removed) - set(self.ids.tolist())
+        if missing:
+            raise ValueError(f"no triangles with ids {sorted(missing)} to remove")
+        keep = ~np.isin(self.ids, removed)
+        if np.isin(added_ids, self.ids[keep]).any():
+            raise ValueError("an added id is already in the surface")
+        add_out = triangle_normals(add) if len(add) else np.zeros((0, 3))
+        t = np.concatenate([self.triangles[keep], add])
+        if len(t) == 0:
+            raise ValueError("the update would leave no surface")
+        self.triangles = t
+        self.outward = np.concatenate([self.outward[keep], add_out])
+        self.ids = np.concatenate([self.ids[keep], added_ids])
+        self.creases = crease_edges(t)
+        self._edges = (t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        self._hit_cache.clear()
+        return self.force_model.update(removed=removed, added_ids=added_ids,
+                                       added_tris=add if len(add) else None,
+                                       added_normals=add_out if len(add) else None)
 
     # -- geometry -------------------------------------------------------------------------
     @property

@@ -14,6 +14,8 @@ inward surface normals ``n_O`` there. The trial:
    weights ``lambda >= 1`` with ``sum lambda_j n_j = 0``, uniform where there are none),
    with bounded joint torques: the fingers press with bounded force;
 4. *release*: the table is removed and the object held against gravity for ``hold`` s;
+   The fingertips' contacts at the end of the squeeze are reported (``contacts``: point,
+   outward normal, force per finger, world frame) for the model to integrate;
 5. *perturb*: a force of the object's weight (default) pushes along +x, -x, +y, -y, +z, -z
    in turn, ``push`` s each.
 
@@ -64,9 +66,11 @@ class TrialResult:
     sim_time_s: float = 0.0
     wall_time_s: float = 0.0
     trace: dict = field(default_factory=dict)
+    contacts: list = field(default_factory=list)
 
     def to_json(self) -> dict:
-        return {"held": self.held, "max_displacement_m": self.max_displacement_m,
+        return {"held": self.held, "contacts": self.contacts,
+                "max_displacement_m": self.max_displacement_m,
                 "max_rotation_deg": self.max_rotation_deg, "phases": self.phases,
                 "X_WH": self.X_WH, "assignment": self.assignment,
                 "ik_residual_m": self.ik_residual_m, "sim_time_s": self.sim_time_s,
@@ -162,6 +166,7 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
         table = spawn_table(s, 0.3)
         _floor(s)
         body = spawn(s, spec, X_WO)
+        X_start = s.pose(body)  # pybullet's base frame (it may sit off the object frame)
         h = load_hand(s, hand, X_WH)
         # a fingertip grasp: only the fingertips touch the object (links and palm pass
         # through it), so the trial judges the planned contact set and nothing else
@@ -229,6 +234,9 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
             X_end = s.pose(body)
             if name == "close":
                 X_ref = X_end
+                # the object frame now: the base frame's motion applied to X_WO
+                grasp_contacts = _tip_contacts(s, h, body,
+                                               X_end @ np.linalg.inv(X_start) @ X_WO)
             phases.append({
                 "phase": name, "duration_s": dur,
                 "tip_contacts_mean": float(np.mean(counts)), "tip_contacts_min": int(min(counts)),
@@ -240,7 +248,31 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
         held=bool(held), max_displacement_m=worst_d, max_rotation_deg=worst_r, phases=phases,
         X_WH=X_WH.tolist(), assignment=[int(a) for a in assign],
         ik_residual_m=float(max(x.residual for x in sols if x is not None)), sim_time_s=t_sim,
-        wall_time_s=time.perf_counter() - t_wall, trace=trace)
+        wall_time_s=time.perf_counter() - t_wall, trace=trace, contacts=grasp_contacts)
+
+
+def _tip_contacts(session, h, body, X_WO_now) -> list:
+    """The fingertips' contacts with the object at the end of the squeeze, one per
+    touching finger: mean point on the object and mean outward normal in the world
+    (``point_W``, ``normal_W``) and in the object's frame at that moment (``point_O``,
+    ``normal_O``: the squeeze may have shifted the object; the workcell knows its pose),
+    summed normal force (N). This is the grasp's own touch (opportunistic touch)."""
+    X_OW = np.linalg.inv(X_WO_now)
+    out = []
+    cps = [c for c in session.call("getContactPoints", h.body, body) if c[3] in h.tips]
+    for f, link in enumerate(h.tips):
+        mine = [c for c in cps if c[3] == link]
+        if not mine:
+            continue
+        p = np.mean([c[6] for c in mine], axis=0)
+        # contactNormalOnB points from the object (B) toward the fingertip (A): outward
+        n = np.sum([np.asarray(c[7]) * max(c[9], 1e-9) for c in mine], axis=0)
+        n /= max(np.linalg.norm(n), 1e-12)
+        out.append({"finger": f, "point_W": p.tolist(), "normal_W": n.tolist(),
+                    "point_O": (X_OW[:3, :3] @ p + X_OW[:3, 3]).tolist(),
+                    "normal_O": (X_OW[:3, :3] @ n).tolist(),
+                    "force_N": float(sum(c[9] for c in mine))})
+    return out
 
 
 def _floor(session) -> int:

@@ -127,3 +127,39 @@ def test_default_parameterisation_of_catalogue_names():
     assert [default_param(o) for o in ("box:0.1,0.06,0.04", "cylinder", "ngon:6", "lshape",
                                        "duck", "bunny", "part.obj")] == [
         "prism", "prism", "prism", "prism", "spherical", "spherical", "spherical"]
+
+
+def test_update_surface_is_the_batch_model_of_the_new_surface():
+    # move the +x face of the cube 5 mm out (a touch repositioning its two triangles):
+    # the incrementally updated problem must equal one built from scratch on the new
+    # surface (same coordinates: the parameterisation of the first surface is kept)
+    P = _cube(ids=np.arange(100, 112))
+    n = np.cross(CUBE[:, 1] - CUBE[:, 0], CUBE[:, 2] - CUBE[:, 0])
+    px = np.flatnonzero(n[:, 0] > 0)
+    moved = CUBE.copy()
+    moved[px] += [0.005, 0.0, 0.0]
+    out = P.update_surface(removed=100 + px, added_ids=[200, 201], added_triangles=moved[px])
+    assert len(out["cells"]) > 0
+    ref = _cube()
+    ref.force_model.build(np.r_[np.delete(np.arange(100, 112), px), 200, 201],
+                          np.concatenate([np.delete(CUBE, px, 0), moved[px]]),
+                          np.concatenate([np.delete(ref.outward, px, 0), ref.outward[px]]))
+    np.testing.assert_allclose(P.force_model.F, ref.force_model.F, atol=1e-12)
+    # and the surface casts onto the moved face
+    h = P.surface([[0.0, 0.5]])
+    np.testing.assert_allclose(h.points[0], [0.035, 0.0, 0.03], atol=1e-12)
+    assert sorted(P.ids.tolist())[-2:] == [200, 201]
+
+
+def test_update_surface_validation():
+    P = _cube()
+    with pytest.raises(ValueError, match="no triangles with ids"):
+        P.update_surface(removed=[99])
+    with pytest.raises(ValueError, match="1 added ids for 2 added triangles"):
+        P.update_surface(added_ids=[50], added_triangles=CUBE[:2])
+    with pytest.raises(ValueError, match="already in the surface"):
+        P.update_surface(added_ids=[3], added_triangles=CUBE[:1])
+    with pytest.raises(ValueError, match="leave no surface"):
+        P.update_surface(removed=range(12))
+    with pytest.raises(ValueError, match="distinct integers"):
+        _cube(ids=np.zeros(12, int))

@@ -28,6 +28,21 @@ def test_force_closure_grasps_hold(name):
     assert r.held, (name, r.max_displacement_m, r.max_rotation_deg)
     assert [ph["phase"] for ph in r.phases][:2] == ["close", "hold"]
     assert len(r.phases) == 8 and r.phases[-1]["tip_contacts_mean"] >= 2
+    # the grasp's own touch: each touching fingertip reports a contact on the object's
+    # surface (object frame) with the outward normal of the face it touches (the tips
+    # may slide while squeezing: where they end up is what is reported)
+    from modeling.patches import point_triangle_distance
+    from sim.objects import make_object
+
+    assert len(r.contacts) >= 2 and max(c["force_N"] for c in r.contacts) > 0
+    tris = make_object(obj).triangles
+    nrm = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    for c in r.contacts:
+        d = point_triangle_distance(np.asarray(c["point_O"]), tris)
+        assert d.min() < 1.5e-3, (name, d.min())
+        near = d < d.min() + 1e-3  # the faces at the contact (an edge has two)
+        assert max(nrm[near] @ np.asarray(c["normal_O"])) > 0.9
 
 
 @pytest.mark.slow
