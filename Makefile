@@ -2,7 +2,7 @@
 # Each does its own set-up (scripts/setup.sh): libusb for open3d, a virtual environment,
 # the package and its test tools.
 VENV ?= .venv
-OUT ?= runs/demo
+OUT ?=
 
 .PHONY: demo test setup lint clean
 
@@ -10,7 +10,7 @@ setup:
 	@bash scripts/setup.sh $(VENV)
 
 demo: setup
-	$(VENV)/bin/graspsense demo --out $(OUT)
+	$(VENV)/bin/graspsense explore $(if $(OUT),--out $(OUT),)
 
 test: setup
 	$(VENV)/bin/ruff check .

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -315,9 +316,9 @@ def cmd_regrasp(args):
 
 
 def cmd_bench(args):
-    if args.what not in ("planar", "model", "sim", "perception", "grasp"):
+    if args.what not in ("planar", "model", "sim", "perception", "grasp", "loop"):
         raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model, sim, "
-                         "perception, grasp")
+                         "perception, grasp, loop")
 
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -345,6 +346,11 @@ def cmd_bench(args):
         result = bench_grasp(seeds=args.seeds, triangles=lambda o: make_object(o).triangles,
                              trial=None if args.no_trial else trial, starts=args.starts,
                              progress=None if args.quiet else progress)
+    elif args.what == "loop":
+        from .bench_loop import bench_loop
+
+        result = bench_loop(seeds=args.seeds, workers=args.workers, out=args.runs,
+                            progress=None if args.quiet else progress)
     elif args.what == "perception":
         from perception.perception_bench import bench_perception
         from sim.record import render_run
@@ -789,6 +795,111 @@ def cmd_grasp(args):
     _emit(args, _clean(payload), text + f"\n  written to {out}/")
 
 
+def _agent_config(args):
+    from .agent import AgentConfig
+
+    return AgentConfig(touches=args.touches, policy=args.policy, trust=args.trust_mm * 1e-3,
+                       trials=args.trials, fingers=args.fingers, task=args.task,
+                       seed=args.seed)
+
+
+def _stderr_progress(args):
+    import time as _time
+
+    t0 = _time.perf_counter()
+
+    def progress(msg):
+        if not getattr(args, "json", False) or getattr(args, "verbose", False):
+            print(f"[{_time.perf_counter() - t0:6.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    return progress
+
+
+def cmd_explore(args):
+    from .explore import DEFAULT_OBJECT, explore
+
+    obj = args.object or DEFAULT_OBJECT
+    s = explore(obj, out=args.out, views=args.views, seed=args.seed,
+                config=_agent_config(args), size=parse_size(args.size),
+                progress=_stderr_progress(args))
+    tm = s["timings_s"]
+
+    def mm(x):
+        return "-" if x is None else f"{x * 1e3:.2f} mm"
+
+    shares = ", ".join(f"{k} {v * 100:.0f}%" for k, v in s["time_share"].items())
+    text = (f"explore {obj} (seed {args.seed}, policy {args.policy}):\n"
+            f"  reconstruction Chamfer: {mm(s['chamfer_before_m'])} before touch, "
+            f"{mm(s['chamfer_after_m'])} after; near the contacts "
+            f"{mm(s['near_chamfer_before_m'])} -> {mm(s['near_chamfer_after_m'])}\n"
+            f"  touches: {s['touches_used']} of {s['touch_budget']} probes, "
+            f"{s['grasp_contacts']} grasp contacts; plan "
+            f"{'trusted' if s['trusted'] else 'not trusted'}\n"
+            f"  grasp: {'covered' if s['covered'] else 'not covered'}, "
+            f"{'sufficient' if s['sufficient'] else 'not sufficient'}, epsilon "
+            f"{s['epsilon'] if s['epsilon'] is None else round(s['epsilon'], 4)}\n"
+            f"  trial: {'held' if s['held'] else 'not held'} after {s['trials']} trial(s)\n"
+            f"  wall time {tm['wall_s']:.1f} s ({shares})\n"
+            f"  report: {s['report']}")
+    _emit(args, _clean(s), text)
+
+
+def cmd_replay(args):
+    from .agent import Divergence
+    from .explore import replay
+
+    try:
+        s = replay(args.run, out=args.out, progress=_stderr_progress(args))
+    except Divergence as exc:
+        print(f"graspsense: replay diverges: {str(exc).splitlines()[0]}", file=sys.stderr)
+        raise SystemExit(1) from exc
+    if "steps" in s:
+        text = (f"replay of {args.run}: reproduced {s['steps']} steps, {s['touches']} "
+                f"touches, the plan and the trial record ({'held' if s['held'] else 'not held'})"
+                f"\n  written to {s['out']}/")
+    else:
+        text = (f"replay of the dataset {args.run}: {s['frames']} frames, {s['patches']} "
+                f"patches ({s['hull_patches']} from the hull)\n  written to {s['out']}/")
+    _emit(args, _clean(s), text)
+
+
+def _object_list(text: str) -> list:
+    """Objects of ``--objects``: split on ';' when there is one, else on ',' with the
+    numbers of a spec (``box:0.1,0.06,0.04``) kept with their object."""
+    if ";" in text:
+        return [o.strip() for o in text.split(";") if o.strip()]
+    out: list = []
+    for piece in (x.strip() for x in text.split(",")):
+        if not piece:
+            continue
+        if out and re.match(r"^[-+.\d]", piece) and ":" in out[-1]:
+            out[-1] += "," + piece
+        else:
+            out.append(piece)
+    return out
+
+
+def cmd_sweep(args):
+    from .sweep import sweep
+
+    objects = _object_list(args.objects)
+    policies = [p.strip() for p in args.policy.split(",") if p.strip()]
+    settings = {"touches": args.touches, "views": args.views, "size": list(parse_size(args.size)),
+                "trust": args.trust_mm * 1e-3, "task": args.task}
+    r = sweep(objects, args.seeds, policies, out=args.out, workers=args.workers, ray=args.ray,
+              settings=settings, progress=_stderr_progress(args))
+    lines = [f"sweep: {len(r['rows'])} runs ({r['backend']}) in {args.out}/"]
+    for p, b in r["by_policy"].items():
+        near = b["median_near_chamfer_after_m"]
+        lines.append(f"  {p:12s} held {b['held']}/{b['runs']}, median touches to hold "
+                     f"{b['median_touches_to_hold']}, median near-contact Chamfer "
+                     f"{'-' if near is None else round(near * 1e3, 3)} mm")
+    failed = [x for x in r["rows"] if x["status"] == "failed"]
+    for x in failed:
+        lines.append(f"  failed: {x['name']}: {x['error']}")
+    _emit(args, _clean(r), "\n".join(lines))
+
+
 def cmd_perceive(args):
     from perception.pipeline import perceive
 
@@ -1018,12 +1129,58 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")
     b.add_argument("--repeats", type=int, default=3,
                    help="bench planar: timed repeats per start (the fastest counts)")
+    b.add_argument("--workers", type=int, default=2, help="bench loop: worker processes")
+    b.add_argument("--runs", default="runs/bench_loop",
+                   help="bench loop: the sweep directory (resumable)")
     b.add_argument("--out", help="also write the JSON here")
     b.add_argument("--quiet", action="store_true", help="no progress on stderr")
     b.add_argument("--plot", metavar="PATH", help="write a PNG of the per-run times")
     b.set_defaults(func=cmd_bench)
 
-    d = sub.add_parser("demo", help="the main job for now: the planar regrasp demo")
+    def loop_options(x, touches=8):
+        x.add_argument("--task", default="hypercube", help="6-D task")
+        x.add_argument("--views", type=int, default=12, help="camera views (one orbit)")
+        x.add_argument("--touches", type=int, default=touches, help="probe budget")
+        x.add_argument("--size", default="640x480", help="image WxH")
+        x.add_argument("--trust-mm", type=float, default=1.0,
+                       help="model uncertainty at the contacts under which a plan is "
+                            "trusted (mm)")
+
+    ex = sub.add_parser("explore", help="the main job: sense, model, plan and touch until a "
+                                        "grasp holds, into a run directory")
+    ex.add_argument("--object", help="catalogue name or mesh file (default: cube)")
+    loop_options(ex)
+    ex.add_argument("--policy", choices=["task", "uncertainty", "random", "even"],
+                    default="task", help="where to touch")
+    ex.add_argument("--trials", type=int, default=2,
+                    help="physics trials (a failed one is re-planned with the grasp's "
+                         "contacts integrated)")
+    ex.add_argument("--fingers", type=int, default=3)
+    ex.add_argument("--seed", type=int, default=0)
+    ex.add_argument("--out", help="run directory (default runs/<object>-<seed>)")
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(func=cmd_explore)
+    rp = sub.add_parser("replay", help="re-run a recorded run without pybullet and check it "
+                                       "(or perceive a NeRF-style dataset)")
+    rp.add_argument("run", help="run directory, or a folder with transforms.json and images")
+    rp.add_argument("--out", help="where to write (default RUN-replay)")
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(func=cmd_replay)
+    sw = sub.add_parser("sweep", help="many exploration runs in parallel (process pool or Ray)")
+    sw.add_argument("--objects", required=True,
+                    help="comma list of objects (use ';' between objects whose names have "
+                         "commas, e.g. 'box:0.1,0.06,0.04;cube')")
+    sw.add_argument("--seeds", type=int, required=True, help="seeds 0..N-1 per object")
+    sw.add_argument("--policy", default="task", help="comma list of touch policies")
+    loop_options(sw)
+    sw.add_argument("--workers", type=int, default=2, help="local worker processes")
+    sw.add_argument("--ray", metavar="ADDRESS",
+                    help="run on Ray: a cluster address, or 'local' to start one")
+    sw.add_argument("--out", required=True, help="sweep directory (resumable)")
+    sw.add_argument("--json", action="store_true")
+    sw.set_defaults(func=cmd_sweep)
+
+    d = sub.add_parser("demo", help="the planar regrasp demo (the first main job)")
     d.add_argument("--out", default="runs/demo", help="folder for figures and summary")
     d.add_argument("--contact", default="friction", choices=["frictionless", "friction", "soft"])
     d.add_argument("--mu", type=float, default=0.5)

@@ -34,3 +34,21 @@ def side_cube():
                        hypercube(6))
     P.v_range = P.side_band()
     return P
+
+
+#: The small exploration settings of the end-to-end tests (8 views at 480 x 360, a budget
+#: of 3 probes): the closed loop in seconds per run.
+LOOP_SETTINGS = {"touches": 3, "views": 8, "size": [480, 360], "report": True}
+LOOP_OBJECTS = ("cube", "box:0.1,0.06,0.04")
+
+
+@pytest.fixture(scope="session")
+def loop_runs(tmp_path_factory):
+    """Explorations of LOOP_OBJECTS with seeds 0 and 1, run one by one (the reference the
+    sweeps must reproduce): ``(root, rows)``; the run directories are under root/runs."""
+    from planning.sweep import run_one
+
+    root = tmp_path_factory.mktemp("one_by_one")
+    rows = [run_one(o, s, "task", str(root), LOOP_SETTINGS) for o in LOOP_OBJECTS
+            for s in (0, 1)]
+    return root, rows

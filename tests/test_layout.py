@@ -10,14 +10,15 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("perception", "modeling", "planning", "sim")
 # who may import whom: data flows one way (DESIGN.md section 2). The command line is the
 # one place that wires the stages together (it reads sensor files and hands arrays on),
-# so planning/cli.py alone may import perception.
+# so planning/cli.py and the closed loop's composition root planning/explore.py (the live
+# workcell and the recorded run as the agent's worlds) alone may import perception and sim.
 FORBIDDEN = {
     "perception": {"sim", "planning", "modeling"},
     "modeling": {"sim", "planning", "perception"},
     "planning": {"perception", "sim"},
     "sim": {"planning"},
 }
-ORCHESTRATION = {"cli.py"}
+ORCHESTRATION = {"cli.py", "explore.py"}
 
 
 def _imports(path: Path) -> set[str]:
