@@ -78,7 +78,8 @@ class PatchModel:
 
     def __init__(self, triangles, uncertainty, normals=None, tilt=0.0, provenance=0,
                  ids=None):
-        t = np.asarray(triangles, dtype=np.float64)
+        # the model owns its arrays: the touch rules edit them in place
+        t = np.array(triangles, dtype=np.float64)
         if t.ndim != 3 or t.shape[1:] != (3, 3):
             raise ValueError(f"triangles must have shape (n, 3, 3), got {t.shape}")
         if not np.all(np.isfinite(t)):
@@ -92,7 +93,7 @@ class PatchModel:
         if normals is None:
             nr = wn
         else:
-            nr = np.asarray(normals, dtype=np.float64)
+            nr = np.array(normals, dtype=np.float64)
             if nr.shape != (n, 3) or not np.all(np.isfinite(nr)):
                 raise ValueError(f"normals must be finite with shape ({n}, 3), got {nr.shape}")
             nr = nr / np.linalg.norm(nr, axis=1, keepdims=True)

@@ -12,6 +12,13 @@ force, kept for the record). :func:`integrate_touch` applies the rules:
    centred at ``p``, with a truncated-tetrahedron uncertainty (``noise`` along the normal,
    ``tilt`` in orientation) and provenance ``touch``.
 
+The way a probe went is evidence too: the segment it swept before it met anything is free
+space, so :func:`integrate_miss` removes every patch that segment crosses (``carve``):
+along the whole travel of a probe that met nothing, and up to the touched point (less
+each patch's own uncertainty) for one that met the surface. A phantom patch (the visual
+hull's over-estimate beside a corner or across a concavity, say) goes, and a planner can
+no longer put a contact on it.
+
 When visual cones are given, every datum is also checked against them: a point outside
 any cone contradicts the images. Such a touch is flagged ``consistent = False`` and still
 integrated: a probe that touched there is evidence too, and nothing is silently dropped.
@@ -27,7 +34,8 @@ import numpy as np
 
 from .patches import PatchModel
 
-__all__ = ["TouchUpdate", "integrate_touch", "VisualCones", "normal_frame", "touch_triangle"]
+__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "normal_frame",
+           "touch_triangle", "segment_crosses"]
 
 
 @dataclass
@@ -37,13 +45,15 @@ class TouchUpdate:
     Attributes
     ----------
     kind : str
-        ``reposition``, ``subdivide`` or ``new``.
+        ``reposition``, ``subdivide``, ``new``, or ``carve`` (a miss).
     removed, added, modified : list of int
         Patch ids.
     consistent : bool or None
         Against the visual cones (None when there are none).
     row : int or None
         The patch the touch fell in (before the change), if any.
+    carved : list of int
+        Ids removed because the probe's path crossed them (a subset of ``removed``).
     """
 
     kind: str
@@ -52,6 +62,7 @@ class TouchUpdate:
     modified: list = field(default_factory=list)
     consistent: bool | None = None
     row: int | None = None
+    carved: list = field(default_factory=list)
 
 
 def _unit(v):
@@ -135,6 +146,65 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     tri = touch_triangle(p, n, new_size)
     added = model.add(tri[None], noise, np.radians(new_tilt_deg), 1).tolist()
     return TouchUpdate("new", added=added, consistent=consistent)
+
+
+def _crossings(origin, end, tris: np.ndarray):
+    """Moeller-Trumbore of the segment ``origin -> end`` against every triangle (n, 3, 3):
+    (crosses (n,) bool, segment parameter s (n,) in [0, 1] where it crosses)."""
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    d = np.asarray(end, dtype=np.float64).reshape(3) - o
+    t = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    pv = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, pv)
+    ok = np.abs(det) > 1e-18
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    tv = o - t[:, 0]
+    bu = np.einsum("ij,ij->i", tv, pv) * inv
+    qv = np.cross(tv, e1)
+    bv = (qv @ d) * inv
+    s = np.einsum("ij,ij->i", e2, qv) * inv
+    return ok & (bu >= 0) & (bv >= 0) & (bu + bv <= 1) & (s >= 0) & (s <= 1), s
+
+
+def segment_crosses(origin, end, tris: np.ndarray) -> np.ndarray:
+    """Whether the segment ``origin -> end`` (each (3,), m) crosses each triangle of
+    (n, 3, 3): (n,) bool (Moeller-Trumbore, vectorised over the triangles)."""
+    return _crossings(origin, end, tris)[0]
+
+
+def integrate_miss(model: PatchModel, origin, direction, reach: float,
+                   hit_point=None, slack: float = 1e-3) -> TouchUpdate:
+    """Fold the free space a probe swept into ``model`` (in place): it went ``reach`` (m)
+    from ``origin`` (3,) along the unit ``direction`` (3,) and met nothing, so the patches
+    that segment crosses are not there and are removed (``carve``). With ``hit_point``
+    (3,) the probe met the surface there: the segment runs to it, and a patch it crosses
+    is removed only when the crossing lies farther before the point than the patch's own
+    uncertainty (prism reach) plus ``slack`` (m), so that the patch the probe landed on
+    stays for the touch rules.
+
+    Raises
+    ------
+    ValueError
+        Non-finite origin, zero direction or a non-positive reach.
+    """
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    if not np.all(np.isfinite(o)):
+        raise ValueError("probe origin must be finite")
+    d = _unit(direction)
+    if hit_point is not None:
+        reach = float(np.linalg.norm(np.asarray(hit_point, dtype=np.float64) - o))
+    if not reach > 0:
+        raise ValueError(f"probe reach must be positive, got {reach}")
+    if len(model) == 0:
+        return TouchUpdate("carve")
+    cross, s = _crossings(o, o + reach * d, model.triangles)
+    if hit_point is not None:
+        before = (1.0 - s) * reach  # how far before the touched point each crossing is
+        cross &= before > model.reach() + slack
+    rows = np.flatnonzero(cross)
+    removed = sorted(model.remove(int(r)) for r in sorted(rows.tolist(), reverse=True))
+    return TouchUpdate("carve", removed=removed, carved=list(removed))
 
 
 class VisualCones:

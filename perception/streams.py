@@ -10,7 +10,8 @@ One JSON object per line of ``touches.jsonl``::
      "point": [x, y, z], "normal": [nx, ny, nz], "force": 1.2, "reason": "task"}
 
 ``point`` (m) and ``normal`` (outward unit normal) are in the object frame; ``origin`` and
-``direction`` describe the approach ray; a miss has ``"hit": false`` and no point.
+``direction`` describe the approach ray; a miss has ``"hit": false``, no point, and
+``travel``: the free distance (m) the probe went along the ray.
 """
 
 from __future__ import annotations
@@ -45,6 +46,10 @@ class Touch:
     reason : str
         Why it was asked for (``task``, ``uncertainty``, ``random``, ``even``,
         ``opportunistic``, ...).
+    travel : float or None
+        For a miss: how far (m) along the ray the probe went through free space before it
+        stopped (its whole reach, or where something other than the object stopped it;
+        0 when it is not known). None for a hit.
     """
 
     t: float
@@ -55,6 +60,7 @@ class Touch:
     normal: np.ndarray | None
     force: float = 0.0
     reason: str = ""
+    travel: float | None = None
 
     def to_json(self) -> dict:
         d = {"t": float(self.t), "origin": self.origin.tolist(),
@@ -63,6 +69,8 @@ class Touch:
         if self.hit:
             d["point"] = self.point.tolist()
             d["normal"] = self.normal.tolist()
+        elif self.travel is not None:
+            d["travel"] = float(self.travel)
         return d
 
 
@@ -112,10 +120,13 @@ def read_touches(path) -> list[Touch]:
         try:
             t = float(d.get("t", 0.0))
             force = float(d.get("force", 0.0))
+            travel = None if hit or d.get("travel") is None else float(d["travel"])
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"{where}: 't' and 'force' must be numbers") from exc
+            raise ValueError(f"{where}: 't', 'force' and 'travel' must be numbers") from exc
+        if travel is not None and not (np.isfinite(travel) and travel >= 0):
+            raise ValueError(f"{where}: 'travel' must be a distance >= 0")
         out.append(Touch(t, origin, direction, hit, point, normal, force,
-                         str(d.get("reason", ""))))
+                         str(d.get("reason", "")), travel))
     return out
 
 

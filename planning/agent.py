@@ -99,6 +99,8 @@ class AgentConfig:
         Lowest probe target above the support (m).
     touch_noise : float
         The probe's position noise (m): the prism height a touched patch keeps.
+    probe_reach : float
+        The probe's travel (m): a probe that meets nothing sweeps this much free space.
     seed : int
     """
 
@@ -116,6 +118,7 @@ class AgentConfig:
     near: float = 0.015
     probe_min_height: float = 0.005
     touch_noise: float = 5e-4
+    probe_reach: float = 0.5
     seed: int = 0
 
     def check(self) -> AgentConfig:
@@ -348,7 +351,7 @@ def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> Explo
     ``plan(round, plan, summary)``, ``trial(k, trial)``, ``step(entry)``)."""
     from modeling.contacts3d import ContactModel3D
     from modeling.hand_model import HandSpec
-    from modeling.touch import integrate_touch
+    from modeling.touch import TouchUpdate, integrate_miss, integrate_touch
 
     from .tasks import parse_task
 
@@ -404,12 +407,30 @@ def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> Explo
         return summ["goal"] and summ["reachable"] and \
             all(u <= cfg.trust for u in summ["uncertainty_m"])
 
-    def integrate(k, touch, request_reason):
+    def integrate(k, touch, request_reason, carve_path=True):
         t = time.perf_counter()
-        upd = None
         if touch.hit:
+            # the way to the touched point was free: patches well before it go first
+            cut = integrate_miss(patches, touch.origin, touch.direction, 1.0,
+                                 hit_point=touch.point).removed if carve_path else []
+            if len(patches) == 0:
+                raise ValueError("a touch carved the whole model away")
             upd = integrate_touch(patches, touch.point, touch.normal, noise=cfg.touch_noise,
                                   cones=obs.cones)
+            upd.removed = sorted(cut + upd.removed)
+            upd.carved = list(cut)
+        else:  # the probe swept free space: what the model has across it is not there
+            # (as far as the probe went freely, and never below the support)
+            d = np.asarray(touch.direction, dtype=np.float64)
+            free = getattr(touch, "travel", None)
+            reach = min(cfg.probe_reach, 0.0 if free is None else float(free))
+            if d[2] < -1e-9:
+                reach = min(reach, (touch.origin[2] - P.base_z) / -d[2])
+            upd = integrate_miss(patches, touch.origin, d, reach) if reach > 1e-6 \
+                else TouchUpdate("carve")
+            if len(upd.removed) == len(P.ids):
+                upd.removed = []  # never carve the whole model away
+        if upd.removed or upd.added or upd.modified:
             changed = upd.added + upd.modified
             rows = [patches.index_of(pid) for pid in changed]
             P.update_surface(removed=upd.removed + upd.modified, added_ids=changed,
@@ -419,8 +440,8 @@ def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> Explo
             rec.touch(k, touch, upd)
             rec.model(k + 1, patches, P.force_model)
         log({"kind": "touch", "touch": k, "reason": request_reason, "hit": bool(touch.hit),
-             "rule": None if upd is None else upd.kind,
-             "consistent": None if upd is None else upd.consistent,
+             "rule": upd.kind, "consistent": upd.consistent, "removed": upd.removed,
+             "carved": upd.carved,
              "patches": len(patches)})
 
     result, summ = plan()
@@ -466,7 +487,8 @@ def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> Explo
              "sent": bool(trial.get("sent", True)), "contacts": len(contacts)})
         say(f"trial {k + 1}: {'held' if trial.get('held') else 'not held'}")
         for c in contacts:
-            integrate(len(touches), c, c.reason)
+            # a fingertip's contact: its "ray" is only the last 2 cm of the closing
+            integrate(len(touches), c, c.reason, carve_path=False)
             touches.append(c)
         if trial.get("held"):
             held, to_hold = True, probes

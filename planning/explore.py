@@ -158,12 +158,12 @@ class LiveWorld:
 
     def __init__(self, obj: str, run_dir: Path, views: int = 12, seed: int = 0,
                  size=(640, 480), probe_mode: str = "contact", probe_noise=None,
-                 progress=None):
+                 progress=None, probe_reach: float = 0.5):
         from sim.objects import make_object
 
         self.obj, self.spec = obj, make_object(obj)
         self.run_dir, self.views, self.seed, self.size = Path(run_dir), views, seed, size
-        self.probe_mode = probe_mode
+        self.probe_mode, self.reach = probe_mode, float(probe_reach)
         from sim.probe import ProbeNoise
 
         self.noise = probe_noise or ProbeNoise(2e-4, np.radians(1.0), 0.02)
@@ -200,8 +200,8 @@ class LiveWorld:
         from sim.probe import probe
 
         s = self._open()
-        return probe(s, self._body, origin, toward, mode=self.probe_mode, noise=self.noise,
-                     rng=self.rng, t=float(k), reason=reason)
+        return probe(s, self._body, origin, toward, mode=self.probe_mode, reach=self.reach,
+                     noise=self.noise, rng=self.rng, t=float(k), reason=reason)
 
     def execute(self, k, points_W, normals_in_W, X_WH, assignment, next_touch=0):
         from perception.streams import Touch
@@ -343,7 +343,7 @@ class RunRecorder:
         d["frame"] = "world"
         if update is not None:
             d.update(rule=update.kind, consistent=update.consistent, removed=update.removed,
-                     added=update.added, modified=update.modified)
+                     added=update.added, modified=update.modified, carved=update.carved)
         self.touch_log.append(d)
         _append_jsonl(self.dir / "touches.jsonl", d)
 
@@ -568,7 +568,8 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
             if progress:
                 progress(msg)
 
-        world = LiveWorld(obj, tmp, views=views, seed=seed, size=size, progress=say)
+        world = LiveWorld(obj, tmp, views=views, seed=seed, size=size, progress=say,
+                      probe_reach=cfg.probe_reach)
         try:
             rec = RunRecorder(tmp)
             result, summary = _run_agent(world, cfg, rec, say)

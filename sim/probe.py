@@ -95,12 +95,14 @@ def probe(session, body: int, origin, toward, mode: str = "contact", reach: floa
     if mode == "ray":
         hit = session.call("rayTest", o.tolist(), (o + reach * d).tolist())[0]
         if hit[0] != body:
-            return Touch(t, o, d, False, None, None, 0.0, reason)
+            # free space up to whatever else the ray met (the table), or its whole reach
+            free = reach * float(hit[2]) if hit[0] >= 0 else reach
+            return Touch(t, o, d, False, None, None, 0.0, reason, free)
         point, normal, fn = np.asarray(hit[3]), np.asarray(hit[4]), 0.0
     else:
         res = _contact_probe(session, body, o, d, reach, force)
-        if res is None:
-            return Touch(t, o, d, False, None, None, 0.0, reason)
+        if not isinstance(res, tuple):
+            return Touch(t, o, d, False, None, None, 0.0, reason, float(res))
         point, normal, fn = res
     point = point + rng.normal(0, noise.sigma_p, 3) if noise.sigma_p else point
     normal = _tilt(_unit(normal, "contact normal"), noise.sigma_n, rng)
@@ -112,8 +114,8 @@ def _contact_probe(session, body, o, d, reach, force):
     p = session.p
     # the ray cast tells where contact will happen; start the sphere 1 cm before that
     first = session.call("rayTest", o.tolist(), (o + reach * d).tolist())[0]
-    if first[0] != body:
-        return None
+    if first[0] != body:  # a miss: the free travel (up to the table, or the whole reach)
+        return reach * float(first[2]) if first[0] >= 0 else reach
     dist = float(np.linalg.norm(np.asarray(first[3]) - o))
     start = o + max(0.0, dist - 0.01 - PROBE_RADIUS) * d
     col = session.call("createCollisionShape", p.GEOM_SPHERE, radius=PROBE_RADIUS)
@@ -138,9 +140,9 @@ def _contact_probe(session, body, o, d, reach, force):
                 if len(samples) >= 60:
                     break
             elif np.linalg.norm(target - o) > reach:
-                return None
+                return 0.0  # the ray met the object but the sphere did not: travel unknown
         if not samples:
-            return None
+            return 0.0
         last = samples[-20:]
         point = np.mean([s[0] for s in last], axis=0)
         # contactNormalOnB points from the object (B) toward the probe (A): outward

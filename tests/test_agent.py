@@ -189,3 +189,33 @@ def test_a_tried_target_is_not_asked_again():
         tried.add(req.target)
         seen.append(req.target)
     assert min(np.linalg.norm(seen[i] - seen[j]) for i in range(3) for j in range(i)) > 2e-3
+
+
+class MissWorld(FakeWorld):
+    """Every probe reports a miss after ``travel`` m of free space."""
+
+    def __init__(self, travel):
+        super().__init__(uncertainty=5e-3)
+        self.travel = travel
+
+    def probe(self, k, origin, toward, reason):
+        d = (toward - origin) / np.linalg.norm(toward - origin)
+        self.probes.append((origin, toward, reason))
+        return Touch(float(k), origin, d, False, None, None, 0.0, reason, self.travel)
+
+
+@pytest.mark.parametrize("travel, carved", [(0.06, True), (0.03, False), (None, False)])
+def test_a_miss_carves_what_the_probe_passed_through(travel, carved):
+    # the probe starts 5 cm out along the normal: 6 cm of free travel passes the target
+    # patch (carve it), 3 cm stops short of it, an unknown travel carves nothing
+    w = MissWorld(travel)
+    rec = ListRecorder()
+    explore_loop(w, AgentConfig(touches=1), rec)
+    _, touch, upd = rec.touches[0]
+    assert upd.kind == "carve" and not touch.hit
+    first_plan = rec.plans[0]
+    target = w.probes[0][1]
+    j = int(np.argmin(np.linalg.norm(np.asarray(first_plan["points"]) - target, axis=1)))
+    pid = first_plan["patch_ids"][j]
+    assert (pid in upd.removed) == carved
+    assert (len(upd.removed) > 0) == carved

@@ -78,7 +78,7 @@ def test_replay_reproduces_the_run(loop_runs, tmp_path):
 
 
 def _tampered(loop_runs, tmp_path, edit, which):
-    """A copy of the cube-1 run with the last probe that ``which`` accepts edited;
+    """A copy of the cube-1 run with the last touch that ``which`` accepts edited;
     returns (the copy, that touch's index)."""
     root, _ = loop_runs
     src = _run(root, "cube", 1)
@@ -86,8 +86,7 @@ def _tampered(loop_runs, tmp_path, edit, which):
     shutil.copytree(src, dst)
     p = dst / "touches.jsonl"
     lines = [json.loads(x) for x in p.read_text().splitlines()]
-    k = max(i for i, t in enumerate(lines) if not t["reason"].startswith("grasp")
-            and which(t))
+    k = max(i for i, t in enumerate(lines) if which(t))
     edit(lines[k])
     p.write_text("".join(json.dumps(x) + "\n" for x in lines))
     return dst, k
@@ -97,7 +96,7 @@ def test_replay_of_a_tampered_touch_fails_at_that_touch(loop_runs, tmp_path):
     def move(t):
         t["point"][2] += 0.002  # the datum of a touch, 2 mm off
 
-    d, k = _tampered(loop_runs, tmp_path, move, lambda t: t["hit"])
+    d, k = _tampered(loop_runs, tmp_path, move, lambda t: t["hit"])  # a probe or a finger
     with pytest.raises(Divergence, match=rf"model step {k + 1} \(after touch {k}\)"):
         replay(d, out=tmp_path / "out")
     assert not (tmp_path / "out").exists()
@@ -107,7 +106,7 @@ def test_replay_of_a_tampered_request_names_the_touch(loop_runs, tmp_path, capsy
     def turn(t):
         t["origin"][0] += 0.01  # the run "asked" for the touch from elsewhere
 
-    d, k = _tampered(loop_runs, tmp_path, turn, lambda t: True)
+    d, k = _tampered(loop_runs, tmp_path, turn, lambda t: not t["reason"].startswith("grasp"))
     code = None
     try:
         main(["replay", str(d), "--out", str(tmp_path / "out"), "--json"])

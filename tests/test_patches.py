@@ -97,3 +97,12 @@ def test_hull_provenance_survives_a_round_trip(tmp_path):
     assert set(m.provenance.tolist()) == {2}
     back = PatchModel.load(m.save(tmp_path / "hull.npz"))
     assert set(back.provenance.tolist()) == {2}
+
+
+def test_the_model_owns_its_arrays():
+    # the touch rules edit a model in place: the caller's arrays must not change with it
+    tris = box_mesh((0.02, 0.02, 0.02))
+    keep = tris.copy()
+    m = PatchModel(tris, 1e-3)
+    m.replace(0, m.triangles[0] + [0.0, 0.0, 0.001], 5e-4)
+    np.testing.assert_array_equal(tris, keep)

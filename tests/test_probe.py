@@ -33,8 +33,24 @@ def test_box_faces(box_session, mode, origin, toward, point, normal):
 
 def test_miss_is_reported(box_session):
     s, b = box_session
-    assert not probe(s, b, [0.2, 0.3, 0.02], [0, 0.3, 0.02]).hit
-    assert not probe(s, b, [0.2, 0.3, 0.02], [0, 0.3, 0.02], mode="ray").hit
+    for mode in ("contact", "ray"):
+        t = probe(s, b, [0.2, 0.3, 0.02], [0, 0.3, 0.02], mode=mode)
+        assert not t.hit and t.travel == 0.5  # nothing in the way: its whole reach
+
+
+def test_a_miss_stopped_by_something_else_reports_how_far_it_went():
+    # a wall 10 cm along the ray (not the probed body): free space only up to it
+    with Session() as s:
+        b = spawn(s, make_object("box:0.1,0.06,0.04"), fixed=True)
+        wall = s.call("createMultiBody", baseMass=0, basePosition=[0.1, 0.3, 0.02],
+                      baseCollisionShapeIndex=s.call("createCollisionShape",
+                                                     s.p.GEOM_BOX,
+                                                     halfExtents=[0.01, 0.05, 0.05]))
+        assert wall >= 0
+        for mode in ("contact", "ray"):
+            t = probe(s, b, [0.2, 0.3, 0.02], [0, 0.3, 0.02], mode=mode)
+            # the wall's face is at x = 0.11: 0.09 m from the origin
+            assert not t.hit and t.travel == pytest.approx(0.09, abs=1e-3)
 
 
 def test_cylinder_side():

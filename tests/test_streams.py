@@ -20,8 +20,18 @@ def test_round_trip_is_lossless(tmp_path):
     assert len(back) == 2 and back[0].reason == "task" and not back[1].hit
     np.testing.assert_array_equal(back[0].point, [0.01, 0.02, 0.03])
     np.testing.assert_array_equal(back[0].normal, [0, 0, 1])
-    assert back[1].point is None
+    assert back[1].point is None and back[1].travel is None
     assert not list(tmp_path.glob(".*tmp*"))
+
+
+def test_a_miss_keeps_its_free_travel(tmp_path):
+    miss = Touch(0.0, np.zeros(3), np.array([1.0, 0, 0]), False, None, None, 0.0, "random",
+                 0.25)
+    back = read_touches(write_touches(tmp_path / "t.jsonl", [miss]))[0]
+    assert not back.hit and back.travel == 0.25
+    (tmp_path / "bad.jsonl").write_text('{"hit": false, "travel": -1}\n')
+    with pytest.raises(ValueError, match="'travel' must be a distance"):
+        read_touches(tmp_path / "bad.jsonl")
 
 
 @pytest.mark.parametrize(

@@ -1,9 +1,11 @@
-"""modeling.touch: the three touch rules and the visual-cone check, on hand-built cases."""
+"""modeling.touch: the three touch rules, the miss (carve), and the visual-cone check, on
+hand-built cases."""
 
 import numpy as np
 import pytest
 
 from modeling import PatchModel, VisualCones, integrate_touch
+from modeling.touch import integrate_miss, segment_crosses
 
 TRI = np.array([[[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]], dtype=float)  # normal +z
 
@@ -81,3 +83,49 @@ def test_cone_validation():
         VisualCones(np.eye(2), np.eye(4)[None], [np.zeros((3, 2))])
     with pytest.raises(ValueError, match="1 silhouettes for 2 views"):
         VisualCones(np.eye(3), np.stack([np.eye(4)] * 2), [np.zeros((3, 2))])
+
+
+def test_segment_crosses_by_hand():
+    # the segment from (0.02, 0.02, 1) down to (0.02, 0.02, -1) pierces TRI at z = 0;
+    # stopping at z = 0.5 it does not; passing beside the triangle (x + y > 0.1) neither
+    assert segment_crosses([0.02, 0.02, 1], [0.02, 0.02, -1], TRI).tolist() == [True]
+    assert segment_crosses([0.02, 0.02, 1], [0.02, 0.02, 0.5], TRI).tolist() == [False]
+    assert segment_crosses([0.08, 0.08, 1], [0.08, 0.08, -1], TRI).tolist() == [False]
+
+
+def test_a_miss_carves_the_patches_its_path_crosses():
+    # two stacked triangles (z = 0 and z = 0.01) and one beside them: a probe from above
+    # that met nothing within 0.5 m removes both stacked ones and leaves the other
+    beside = TRI + [0.3, 0.0, 0.0]
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01], beside]), 5e-3)
+    up = integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.5)
+    assert up.kind == "carve" and up.removed == [0, 1] and not up.added
+    assert m.ids.tolist() == [2]
+    # a shorter travel (0.195 m: it ends above z = 0.005) only removes what it crossed
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01]]), 5e-3)
+    assert integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.195).removed == [1]
+    assert integrate_miss(PatchModel(np.zeros((0, 3, 3)), 0.0), [0, 0, 1], [0, 0, -1],
+                          1.0).removed == []
+
+
+def test_miss_validation():
+    m = PatchModel(TRI, 5e-3)
+    with pytest.raises(ValueError, match="origin must be finite"):
+        integrate_miss(m, [np.nan, 0, 0], [0, 0, -1], 0.5)
+    with pytest.raises(ValueError, match="finite non-zero vector"):
+        integrate_miss(m, [0, 0, 1], [0, 0, 0], 0.5)
+    with pytest.raises(ValueError, match="reach must be positive"):
+        integrate_miss(m, [0, 0, 1], [0, 0, -1], 0.0)
+
+
+def test_the_way_to_a_touched_point_carves_what_lies_well_before_it():
+    # a phantom 2 cm above TRI (prism 5 mm) and TRI itself (prism 3 mm): a probe from
+    # z = 0.1 that touched TRI at z = 0 passed through the phantom 20 mm before the point
+    # (> 5 mm + 1 mm): gone; TRI, crossed at the point itself, stays for the touch rules
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.02]]), np.array([3e-3, 5e-3]))
+    up = integrate_miss(m, [0.02, 0.02, 0.1], [0, 0, -1], 1.0, hit_point=[0.02, 0.02, 0.0])
+    assert up.removed == [1] and up.carved == [1] and m.ids.tolist() == [0]
+    # a patch only 4 mm before the point is within its own 5 mm uncertainty: it stays
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.004]]), np.array([3e-3, 5e-3]))
+    up = integrate_miss(m, [0.02, 0.02, 0.1], [0, 0, -1], 1.0, hit_point=[0.02, 0.02, 0.0])
+    assert up.removed == []
