@@ -139,17 +139,6 @@ def perceive_model(run_dir, progress=None, hole_fill: bool = True):
     return Observation(model, cones, info), res
 
 
-def _touch_from(d: dict):
-    from perception.streams import Touch
-
-    hit = bool(d.get("hit"))
-    return Touch(float(d.get("t", 0.0)), np.asarray(d["origin"], float),
-                 np.asarray(d["direction"], float), hit,
-                 np.asarray(d["point"], float) if hit else None,
-                 np.asarray(d["normal"], float) if hit else None,
-                 float(d.get("force", 0.0)), str(d.get("reason", "")))
-
-
 # -- the live world ---------------------------------------------------------------------------
 class LiveWorld:
     """The pybullet workcell as the agent's world: renders the camera path into
@@ -172,6 +161,7 @@ class LiveWorld:
         self._session = None
         self.X_WO = None
         self.render_s = 0.0
+        self.last_trial = None  # sim.trial.TrialResult of the last trial, for its figure
 
     def sense(self) -> Observation:
         from sim.record import render_run
@@ -253,7 +243,6 @@ class RecordedWorld:
         self.progress = progress
         path = self.run_dir / "touches.jsonl"
         self.touches = read_touches(path) if path.exists() else []
-        self.raw = _read_jsonl(path)
         trial = self.run_dir / "trial.json"
         self.trials = json.loads(trial.read_text()).get("trials", []) if trial.exists() else []
 
@@ -396,7 +385,7 @@ def _metrics(run_dir: Path, before, after, contacts_W) -> dict:
     return out
 
 
-def _figures(run_dir: Path, result, before, obs, cfg, metrics) -> list:
+def _figures(run_dir: Path, result, before) -> list:
     from modeling.plots import pyplot, save_png
 
     fig_dir = run_dir / "figures"
@@ -473,7 +462,6 @@ def _spectra(run_dir: Path):
 def _grasp_figures(run_dir: Path, result, cfg) -> list:
     from modeling.contacts3d import ContactModel3D
     from modeling.hand_model import HandSpec
-    from sim.trial import trial_figure
 
     from .figures3d import contacts_figure, hand_figure, wrench_figure
     from .spatial import SpatialProblem
@@ -501,7 +489,7 @@ def _grasp_figures(run_dir: Path, result, cfg) -> list:
         made.append(hand_figure(P, plan.points, plan.normals, r.X_OH,
                                 HandSpec(fingers=cfg.fingers), r.joints,
                                 fig_dir / "hand.png", "palm pose"))
-    return made, trial_figure
+    return made
 
 
 # -- explore ----------------------------------------------------------------------------------
@@ -625,11 +613,12 @@ def _finish(tmp, world, result, cfg, rec, summary, obj, seed, views, size, wall,
     from .cli import _perception_outputs
 
     _perception_outputs(tmp, world.perception, tmp)
-    figs = _figures(tmp, result, before, None, cfg, metrics)
-    gf, trial_figure = _grasp_figures(tmp, result, cfg)
-    figs += gf
-    last_trial = getattr(world, "last_trial", None)
+    figs = _figures(tmp, result, before)
+    figs += _grasp_figures(tmp, result, cfg)
+    last_trial = world.last_trial
     if last_trial is not None:
+        from sim.trial import trial_figure
+
         figs.append(trial_figure(last_trial, tmp / "figures" / "trial.png",
                                  f"{obj}: {'held' if last_trial.held else 'not held'}"))
     tm = dict(result.timings)

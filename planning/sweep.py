@@ -6,8 +6,8 @@ exists; runs are written atomically) is kept and read, not run again; a run that
 is recorded with its error in ``OUT/failed/<name>.json`` and the sweep goes on (a later
 sweep tries it again). The summary is one row per run in ``OUT/summary.csv`` and
 ``OUT/summary.json``, with ``OUT/figures/success_vs_touches.png`` and
-``OUT/figures/error_vs_touches.png`` (per policy: the share of runs that held, and the
-Chamfer error near the contacts, against the touches used).
+``OUT/figures/error_vs_touches.png`` (per policy: the share of its runs that held within
+so many probes, and each run's Chamfer error near the contacts against its probes).
 
 Workers: ``workers`` processes (spawned, so each has its own pybullet and Open3D); with
 ``ray`` set, Ray tasks on the cluster at that address, or on a local Ray instance started
@@ -227,15 +227,16 @@ def _figures(root: Path, rows) -> None:
     for k, p in enumerate(pols):
         rs = [r for r in done if r["policy"] == p]
         t = np.array([r["touches_used"] for r in rs], dtype=float)
-        held = np.array([bool(r["held"]) for r in rs])
-        xs = np.unique(t)
-        ax.plot(xs, [held[t <= x].mean() if (t <= x).any() else 0 for x in xs], "o-",
-                label=p, color=f"C{k}")
+        # the share of all this policy's runs that held within x probes
+        tth = np.array([r["touches_to_hold"] if r["held"] and r["touches_to_hold"] is not None
+                        else np.inf for r in rs], dtype=float)
+        xs = np.arange(0, int(np.nanmax(t)) + 1 if len(t) else 1)
+        ax.step(xs, [(tth <= x).mean() for x in xs], where="post", label=p, color=f"C{k}")
         err = np.array([np.nan if r["near_chamfer_after_m"] is None else
                         r["near_chamfer_after_m"] for r in rs], dtype=float)
         ax2.scatter(t, err * 1e3, label=p, color=f"C{k}", s=20)
-    ax.set_xlabel("touches used (runs using at most this many)")
-    ax.set_ylabel("share that held")
+    ax.set_xlabel("probes")
+    ax.set_ylabel("share of runs holding within that many probes")
     ax.set_ylim(-0.05, 1.05)
     if pols:
         ax.legend(fontsize=8)
