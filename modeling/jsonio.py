@@ -1,15 +1,41 @@
-"""Reading small JSON input files with one-line errors that name the file.
+"""Reading small JSON input files with one-line errors that name the file, and writing
+files atomically.
 
-Shared by every reader of a user-written JSON file (polygon vertices, tasks, camera
-poses, grasps); each caller checks its own structure after :func:`read_json`.
+:func:`read_json` is shared by every reader of a user-written JSON file (polygon
+vertices, tasks, camera poses, grasps); each caller checks its own structure after it.
+:func:`write_text` and :func:`save_npz` write to a temporary name beside the target and
+rename, so that an interrupted write never leaves a half-written file.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
-__all__ = ["read_json"]
+__all__ = ["read_json", "write_text", "save_npz"]
+
+
+def write_text(path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (parents created); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+    return path
+
+
+def save_npz(path, **arrays) -> Path:
+    """``numpy.savez`` to ``path`` atomically (parents created); returns the path."""
+    import numpy as np
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
+    np.savez(tmp, **arrays)
+    os.replace(tmp, path)
+    return path
 
 
 def read_json(path, what: str):

@@ -180,6 +180,20 @@ def _write_json(path: Path, data) -> None:
     path.write_text(json.dumps(data, indent=1) + "\n")
 
 
+def replace_dir(tmp, final) -> None:
+    """Move the finished directory ``tmp`` to ``final``, replacing an older one there only
+    once the new one is in place (the old one is renamed aside first, then removed)."""
+    tmp, final = Path(tmp), Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    if final.exists():
+        old = final.with_name(f".{final.name}.old-{os.getpid()}")
+        os.replace(final, old)
+        os.replace(tmp, final)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, final)
+
+
 class RunWriter:
     """Write a run directory atomically.
 
@@ -205,14 +219,7 @@ class RunWriter:
             shutil.rmtree(self.tmp, ignore_errors=True)
             return False
         self._finish_frames()
-        self.final.parent.mkdir(parents=True, exist_ok=True)
-        if self.final.exists():
-            old = self.final.with_name(f".{self.final.name}.old-{os.getpid()}")
-            os.replace(self.final, old)
-            os.replace(self.tmp, self.final)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(self.tmp, self.final)
+        replace_dir(self.tmp, self.final)
         return False
 
     @property

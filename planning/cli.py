@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import sys
 import time
@@ -377,10 +376,9 @@ def cmd_bench(args):
 
 
 def _write_text(path: Path, text: str):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    from modeling.jsonio import write_text
+
+    write_text(path, text)
 
 
 def cmd_demo(args):
@@ -531,10 +529,9 @@ def cmd_model(args):
 
 
 def _save_npz(path: Path, **arrays):
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
+    from modeling.jsonio import save_npz
+
+    save_npz(path, **arrays)
 
 
 def cmd_objects(args):

@@ -38,6 +38,7 @@ import os
 import re
 import shutil
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -67,10 +68,9 @@ def _jsonable(x):
 
 
 def _write_json(path: Path, data) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(_jsonable(data)) + "\n")
-    os.replace(tmp, path)
+    from modeling.jsonio import write_text
+
+    write_text(path, json.dumps(_jsonable(data)) + "\n")
 
 
 def _append_jsonl(path: Path, entry) -> None:
@@ -321,10 +321,9 @@ class RunRecorder:
                             f"{float(np.max(np.abs(np.asarray(r[name]) - a))):.3g}"
                         raise Divergence(f"model step {k} (after {what}): '{name}' differs "
                                          f"from the recorded model ({diff})")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
+        from modeling.jsonio import save_npz
+
+        save_npz(path, **arrays)
 
     def touch(self, k, touch, update):
         d = touch.to_json()
@@ -530,6 +529,25 @@ def _partial(final: Path) -> Path:
     return final.with_name(f".{final.name}.partial-{os.getpid()}")
 
 
+@contextmanager
+def _atomic_dir(final: Path, make: bool = True):
+    """Build a directory under a temporary name beside ``final`` (created when ``make``)
+    and move it to ``final`` when the block ends cleanly; on any exception (Ctrl-C
+    included) the temporary directory goes and ``final`` is untouched."""
+    from perception.runs import replace_dir
+
+    tmp = _partial(final)
+    shutil.rmtree(tmp, ignore_errors=True)
+    if make:
+        tmp.mkdir(parents=True)
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    replace_dir(tmp, final)
+
+
 def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
             config: AgentConfig | None = None, size=(640, 480), progress=None,
             report: bool = True) -> dict:
@@ -546,52 +564,30 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
     if int(views) != views or views < 3:
         raise ValueError(f"views must be a whole number >= 3, got {views}")
     final = Path(out) if out is not None else Path("runs") / run_name(obj, seed)
-    tmp = _partial(final)
-    if tmp.exists():
-        shutil.rmtree(tmp)
     t_wall = time.perf_counter()
-    with _Interrupts() as stop:
+    # the renderer writes the temporary directory itself (make=False); the interrupt guard
+    # is outermost, so a swallowed Ctrl-C is re-raised before the directory is committed
+    with _Interrupts() as stop, _atomic_dir(final, make=False) as tmp:
         def say(msg):
             stop.check()
             if progress:
                 progress(msg)
 
         world = LiveWorld(obj, tmp, views=views, seed=seed, size=size, progress=say,
-                      probe_reach=cfg.probe_reach)
+                          probe_reach=cfg.probe_reach)
         try:
             rec = RunRecorder(tmp)
-            result, summary = _run_agent(world, cfg, rec, say)
-            summary["render_s"] = world.render_s
+            t0 = time.perf_counter()
+            result = explore_loop(world, cfg, rec, say)
+            summary = {"agent_s": time.perf_counter() - t0, "render_s": world.render_s}
             summary = _finish(tmp, world, result, cfg, rec, summary, obj, seed, views, size,
                               time.perf_counter() - t_wall, report, say)
             stop.check()
-            _commit(tmp, final)
-        except BaseException:
+        finally:
             world.close()
-            shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        world.close()
     summary["out"] = str(final)
     summary["report"] = str(final / "report.html")
     return summary
-
-
-def _commit(tmp: Path, final: Path) -> None:
-    final.parent.mkdir(parents=True, exist_ok=True)
-    if final.exists():
-        old = final.with_name(f".{final.name}.old-{os.getpid()}")
-        os.replace(final, old)
-        os.replace(tmp, final)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, final)
-
-
-def _run_agent(world, cfg, rec, progress):
-    t0 = time.perf_counter()
-    result = explore_loop(world, cfg, rec, progress)
-    summary = {"agent_s": time.perf_counter() - t0}
-    return result, summary
 
 
 def _finish(tmp, world, result, cfg, rec, summary, obj, seed, views, size, wall, report,
@@ -678,17 +674,24 @@ def replay(run_dir, out=None, progress=None) -> dict:
             return _replay_dataset(run, out, progress)
         raise ValueError(f"{run} is neither a recorded run (steps.jsonl) nor a dataset "
                          "(transforms.json or frames.json)")
-    manifest = json.loads((run / "run.json").read_text())
-    if manifest.get("format") != RUN_FORMAT:
-        raise ValueError(f"{run}/run.json: format {manifest.get('format')!r}, expected "
-                         f"{RUN_FORMAT!r}")
-    cfg = AgentConfig(**manifest["config"]["agent"]).check()
-    final = Path(out) if out is not None else run.with_name(run.name + "-replay")
-    tmp = _partial(final)
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    t0 = time.perf_counter()
+    from modeling.jsonio import read_json
+
+    manifest = read_json(run / "run.json", "run manifest")
+    if not isinstance(manifest, dict) or manifest.get("format") != RUN_FORMAT:
+        got = manifest.get("format") if isinstance(manifest, dict) else None
+        raise ValueError(f"{run}/run.json: format {got!r}, expected {RUN_FORMAT!r}")
+    config = manifest.get("config")
+    agent = config.get("agent") if isinstance(config, dict) else None
+    if not isinstance(agent, dict):
+        raise ValueError(f"{run}/run.json: missing the agent's configuration "
+                         "('config' -> 'agent')")
     try:
+        cfg = AgentConfig(**agent).check()
+    except TypeError as exc:
+        raise ValueError(f"{run}/run.json: bad agent configuration ({exc})") from exc
+    final = Path(out) if out is not None else run.with_name(run.name + "-replay")
+    t0 = time.perf_counter()
+    with _atomic_dir(final) as tmp:
         world = RecordedWorld(run, progress)
         rec = RunRecorder(tmp, check=run)
         result = explore_loop(world, cfg, rec, progress)
@@ -701,10 +704,6 @@ def replay(run_dir, out=None, progress=None) -> dict:
                    "held": result.held, "plan_uv": result.plan.uv.tolist(),
                    "replay_s": time.perf_counter() - t0, "reproduced": True}
         _write_json(tmp / "replay.json", summary)
-        _commit(tmp, final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     summary["out"] = str(final)
     return summary
 
@@ -714,17 +713,16 @@ def _replay_dataset(run: Path, out, progress) -> dict:
     from modeling.refine import build_force_model3d
 
     final = Path(out) if out is not None else run.with_name(run.name + "-replay")
-    tmp = _partial(final)
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    try:
+    with _atomic_dir(final) as tmp:
         obs, res = perceive_model(run, progress)
         info = dict(obs.info)
         if obs.patches is not None and len(obs.patches):
             obs.patches.save(tmp / "model" / "patches.npz")
             obs.patches.export_obj(tmp / "model" / "patches.obj")
             fm = build_force_model3d(obs.patches)
-            np.savez(tmp / "model" / "force_model.npz", F=fm.F)
+            from modeling.jsonio import save_npz
+
+            save_npz(tmp / "model" / "force_model.npz", F=fm.F)
             info["force_model"] = {"harmonics": list(fm.harmonics), "grid": list(fm.grid)}
         from .cli import _perception_outputs
 
@@ -732,9 +730,5 @@ def _replay_dataset(run: Path, out, progress) -> dict:
         summary = {"dataset": str(run), "patches": 0 if obs.patches is None else
                    len(obs.patches), **info}
         _write_json(tmp / "replay.json", summary)
-        _commit(tmp, final)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     summary["out"] = str(final)
     return summary

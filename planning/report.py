@@ -11,7 +11,6 @@ planning rounds and the behaviour trace, the grasp, the wrench volumes and the t
 from __future__ import annotations
 
 import html
-import os
 from pathlib import Path
 
 __all__ = ["write_report"]
@@ -127,8 +126,6 @@ def write_report(run_dir, summary: dict, metrics: dict, touches: list, plans: li
                                 ["trial", "sent", "held", "max displacement (m)",
                                  "max rotation (deg)", "note"]))
     parts.append("</body></html>")
-    path = run / "report.html"
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text("\n".join(parts) + "\n")
-    os.replace(tmp, path)
-    return path
+    from modeling.jsonio import write_text
+
+    return write_text(run / "report.html", "\n".join(parts) + "\n")

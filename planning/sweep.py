@@ -21,10 +21,11 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 from pathlib import Path
 
 import numpy as np
+
+from modeling.jsonio import write_text
 
 __all__ = ["sweep", "run_one", "ROW_KEYS"]
 
@@ -76,11 +77,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
         return _row(name, obj, seed, policy, summary)
     except Exception as exc:  # recorded, and the sweep goes on
         msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
-        failed.parent.mkdir(parents=True, exist_ok=True)
-        tmp = failed.with_name(f".{failed.name}.tmp-{os.getpid()}")
-        tmp.write_text(json.dumps({"name": name, "object": obj, "seed": seed,
-                                   "policy": policy, "error": msg}) + "\n")
-        os.replace(tmp, failed)
+        write_text(failed, json.dumps({"name": name, "object": obj, "seed": seed,
+                                       "policy": policy, "error": msg}) + "\n")
         return _row(name, obj, seed, policy, error=msg)
 
 
@@ -210,10 +208,7 @@ def _write_summary(root: Path, result) -> None:
     w.writeheader()
     for r in result["rows"]:
         w.writerow({k: r.get(k) for k in ROW_KEYS})
-    path = root / "summary.csv"
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(buf.getvalue())
-    os.replace(tmp, path)
+    write_text(root / "summary.csv", buf.getvalue())
 
 
 def _figures(root: Path, rows) -> None:

@@ -140,6 +140,19 @@ def test_replay_validation(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(ValueError, match="neither a recorded run"):
         replay(tmp_path / "empty")
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "steps.jsonl").write_text("")
+    with pytest.raises(ValueError, match="cannot read run manifest file"):
+        replay(bad)
+    for manifest, match in ((["x"], "format None"), ({"format": "old"}, "format 'old'"),
+                            ({"format": RUN_FORMAT}, "missing the agent's configuration"),
+                            ({"format": RUN_FORMAT, "config": {"agent": {"speed": 1}}},
+                             "bad agent configuration")):
+        (bad / "run.json").write_text(json.dumps(manifest))
+        with pytest.raises(ValueError, match=match):
+            replay(bad, out=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
 
 
 def test_explore_cli_errors_are_one_line(capsys, tmp_path):

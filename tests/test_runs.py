@@ -170,3 +170,16 @@ def test_writer_validation(tmp_path):
         w.add_frame(CameraModel.from_fov(40, 32, 24),
                     Frame(1, np.zeros((24, 32, 3), np.uint8), np.eye(4)))
     assert not (tmp_path / "r").exists()
+
+
+def test_replace_dir_swaps_in_the_new_directory(tmp_path):
+    from perception.runs import replace_dir
+
+    final = tmp_path / "run"
+    for k in (1, 2):
+        new = tmp_path / f".new{k}"
+        new.mkdir()
+        (new / "v.txt").write_text(str(k))
+        replace_dir(new, final)
+        assert (final / "v.txt").read_text() == str(k) and not new.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # the old one is gone
