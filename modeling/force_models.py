@@ -97,21 +97,25 @@ class ExactForceModel:
         one = isinstance(u, float | int) or (isinstance(u, list | tuple | np.ndarray)
                                              and len(u) == 1 and np.ndim(u) == 1)
         if one:
-            x = float(u if isinstance(u, float | int) else u[0])
-            if not np.isfinite(x):
-                raise ValueError("surface coordinates must be finite")
-            x = x % length
-            if x >= length:
-                x = 0.0
-            s = (x + off) % length
-            k = bisect_right(cum, s + snap) - 1
-            k %= nv
-            if s > length - snap:
-                s = 0.0
-            return np.array([k]), np.array([max(s - cum[k], 0.0)])
+            k, along = self._edge_at(float(u if isinstance(u, float | int) else u[0]))
+            return np.array([k]), np.array([along])
         c = self.contour
         idx, s = c._edge_index(c.wrap(u))
         return idx, np.maximum(s - c.cum[idx], 0.0)
+
+    def _edge_at(self, x: float) -> tuple[int, float]:
+        """:meth:`_edge_affine` for one coordinate, in plain floats."""
+        _, _, cum, off, length, snap, nv = self._affine
+        if not np.isfinite(x):
+            raise ValueError("surface coordinates must be finite")
+        x = x % length
+        if x >= length:
+            x = 0.0
+        s = (x + off) % length
+        k = (bisect_right(cum, s + snap) - 1) % nv
+        if s > length - snap:
+            s = 0.0
+        return k, max(s - cum[k], 0.0)
 
     @property
     def length(self) -> float:
@@ -124,6 +128,21 @@ class ExactForceModel:
     @property
     def harmonics(self) -> str:
         return "exact"
+
+    def wrench_and_derivative(self, u: float) -> tuple[np.ndarray, np.ndarray]:
+        """Generator wrenches and their derivative at one coordinate ``u``.
+
+        What a planner moving one contact asks after every step, in one call.
+
+        Returns
+        -------
+        w, dw : ndarray, shape (G, 3)
+        """
+        if self._affine is not None:
+            k, along = self._edge_at(float(u))
+            w0, w1 = self._affine[:2]
+            return w0[k] + along * w1[k], w1[k].copy()
+        return self.wrench([u])[0], self.dwrench([u])[0]
 
     def wrench(self, u) -> np.ndarray:
         """Generator wrenches at ``u``; returns (m, G, 3)."""
@@ -225,6 +244,14 @@ class FourierForceModel:
                 f"got {self.A.shape[1]}"
             )
         self._m = np.arange(self.A.shape[0], dtype=np.float64)
+        # coefficients of the derivative series, and both series side by side for the
+        # one-point evaluation (value and derivative from one basis)
+        scale = (2.0 * np.pi / self.length) * self._m
+        self._dA = scale[:, None] * self.B  # dg/du = sum dA_m cos + dB_m sin
+        self._dB = -scale[:, None] * self.A
+        self._cos_rows = np.concatenate([self.A, self._dA], axis=1)  # (K+1, 2C)
+        self._sin_rows = np.concatenate([self.B, self._dB], axis=1)
+        self._offset = np.concatenate([0.5 * self.A[0], np.zeros(self.A.shape[1])])
 
     @property
     def harmonics(self) -> int:
@@ -252,8 +279,19 @@ class FourierForceModel:
     def derivative(self, u) -> np.ndarray:
         """Analytic ``dg/du`` of every flattened channel at ``u``: (m, 3G)."""
         _, c, s = self._basis(u)
-        scale = (2.0 * np.pi / self.length) * self._m
-        return c @ (scale[:, None] * self.B) - s @ (scale[:, None] * self.A)
+        return c @ self._dA + s @ self._dB
+
+    def wrench_and_derivative(self, u: float) -> tuple[np.ndarray, np.ndarray]:
+        """Generator wrenches and their derivative at one coordinate ``u`` from one basis.
+
+        Returns
+        -------
+        w, dw : ndarray, shape (G, 3)
+        """
+        mt = (2.0 * np.pi / self.length * float(u)) * self._m
+        v = np.cos(mt) @ self._cos_rows + np.sin(mt) @ self._sin_rows - self._offset
+        c = self.A.shape[1]
+        return v[:c].reshape(self.n_generators, 3), v[c:].reshape(self.n_generators, 3)
 
     def wrench(self, u) -> np.ndarray:
         """Generator wrenches at ``u``: (m, G, 3)."""

@@ -192,30 +192,16 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
     length = problem.length
     max_step = length / 16 if max_step is None else max_step
     tol = step_tol * length
+    if subtasks is None and rule == "steepest":
+        return _cg_plain(problem, model, us, task, max_steps, max_step, stop, tol, gain_tol)
     trust = np.full(n, max_step)
     steps = hits = 0
     path: list = []
     gens = model.wrench(us)  # kept current: a step re-evaluates only the moved contact
     dws = model.dwrench(us)
     s = None
-    # without subtasks every contact sees the same S: keep each contact's share of the
-    # extents, so that a trial re-projects only the moved contact's generators
-    inc = subtasks is None and rule == "steepest"
-    if inc:
-        dirs = task.directions
-        alpha = task.alpha_plus + task.alpha_minus
-        proj = gens @ dirs.T  # (n, G, N)
-        share = np.maximum(proj, 0.0).sum(axis=1) + np.minimum(proj, 0.0).sum(axis=1)
-        total = share.sum(axis=0)  # (N,): beta+ + beta-
-        pdw = task.project(dws.sum(axis=1))  # (n, D)
-        denom = np.einsum("ij,ij->i", pdw, pdw)
     for _ in range(max_steps):
-        if inc:
-            s_vec = (alpha - total) @ dirs  # (D,)
-            drive = pdw @ s_vec
-            step = np.where(denom > 1e-18, drive / np.maximum(denom, 1e-18), 0.0)
-        else:
-            step, drive, s = _drives(problem, model, us, task, subtasks, gens, dws, s)
+        step, drive, s = _drives(problem, model, us, task, subtasks, gens, dws, s)
         gain = drive * step
         live = (np.abs(step) > tol) & (trust > tol) & (gain > gain_tol)
         if not np.any(live):
@@ -227,38 +213,23 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
             j = int(np.argmax(np.where(live, own, -np.inf)))
         du = max(-trust[j], min(trust[j], float(step[j])))
         u_new, hit = problem.constraints.move(us[j], du, j)
-        if hit and np.isclose(np.mod(u_new - us[j] + length / 2, length), length / 2,
-                              atol=tol):
+        if hit and _pressed(us[j], u_new, length, tol):
             trust[j] = 0.0  # pressed against a constraint: this contact is done
             hits += 1
             continue
         trial = us.copy()
         trial[j] = u_new
-        w_new = model.wrench([u_new])[0]
-        if inc:
-            before = float(s_vec @ s_vec)
-            p_new = w_new @ dirs.T  # (G, N)
-            share_new = np.maximum(p_new, 0.0).sum(axis=0) + np.minimum(p_new, 0.0).sum(axis=0)
-            total_new = total - share[j] + share_new
-            after_s = (alpha - total_new) @ dirs
-        else:
-            before = float(s[j] @ s[j])
-            trial_gens = gens.copy()
-            trial_gens[j] = w_new
-            trial_s = _summed_errors(task, trial_gens, subtasks)
-            after_s = trial_s[j]
+        w_new, dw_new = _at(model, u_new)
+        before = float(s[j] @ s[j])
+        trial_gens = gens.copy()
+        trial_gens[j] = w_new
+        trial_s = _summed_errors(task, trial_gens, subtasks)
+        after_s = trial_s[j]
         if float(after_s @ after_s) <= before + 1e-15:
             us = trial
-            if inc:
-                gens[j] = w_new
-                share[j], total = share_new, total_new
-            else:
-                gens = trial_gens
-                s = trial_s
-            dws[j] = model.dwrench([u_new])[0]
-            if inc:
-                pdw[j] = task.project(dws[j].sum(axis=0))
-                denom[j] = pdw[j] @ pdw[j]
+            gens = trial_gens
+            s = trial_s
+            dws[j] = dw_new
             steps += 1
             hits += int(hit)
             trust[j] = min(max_step, trust[j] * 1.5)
@@ -268,6 +239,88 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
         else:
             trust[j] *= 0.5
     return CGResult(us, steps, False, False, hits, path)
+
+
+def _pressed(u: float, u_new: float, length: float, tol: float) -> bool:
+    """A constrained move that went (almost) nowhere: the contact sits on the constraint."""
+    half = 0.5 * length
+    return abs((u_new - u + half) % length - half) <= tol + 1e-5 * half
+
+
+def _at(model, u: float) -> tuple[np.ndarray, np.ndarray]:
+    """The model's wrenches and derivative (G, D) at one coordinate."""
+    at = getattr(model, "wrench_and_derivative", None)
+    if at is not None:
+        return at(u)
+    return model.wrench([u])[0], model.dwrench([u])[0]
+
+
+def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_steps: int,
+              max_step: float, stop, tol: float, gain_tol: float) -> CGResult:
+    """Contact Geometry without subtasks, steepest rule: the planner's inner loop.
+
+    Without subtasks every contact sees the same ``S``, and ``S`` is linear in the summed
+    generators: ``beta_i+ + beta_i- = <W, t_i>`` (the clipped parts add back up), so
+    ``S = sum_i alpha_i t_i - M W`` with ``alpha_i = alpha_i+ + alpha_i-`` and
+    ``M = sum_i t_i t_i^T``. A trial that moves contact j changes ``W`` by
+    ``dw = W_j(new) - W_j`` and ``S`` by ``-M dw``, so each step costs one model evaluation
+    and a few D-vector products, done here in plain floats (D = 3: numpy's per-call cost
+    would dominate). Decisions are those of the general loop.
+    """
+    n = len(us)
+    length = problem.length
+    dirs = task.directions
+    d_range = range(task.dim)
+    a0 = ((task.alpha_plus + task.alpha_minus) @ dirs).tolist()
+    mm = (dirs.T @ dirs).tolist()
+    proj = task.projector
+    gens = model.wrench(us)
+    wsum = gens.sum(axis=1).tolist()  # (n, D): each contact's summed generators
+    pdw = (model.dwrench(us).sum(axis=1) @ proj).tolist()  # (n, D): P dW_j/du
+    denom = [sum(x * x for x in row) for row in pdw]
+    total = [sum(row[d] for row in wsum) for d in d_range]
+    s_vec = [a0[d] - sum(mm[d][e] * total[e] for e in d_range) for d in d_range]
+    s2 = sum(x * x for x in s_vec)
+    u = [float(x) for x in us]
+    trust = [max_step] * n
+    steps = hits = 0
+    path: list = []
+    for _ in range(max_steps):
+        j, best, step = -1, -1.0, 0.0
+        for k in range(n):
+            if denom[k] <= 1e-18 or trust[k] <= tol:
+                continue
+            drive = sum(p * q for p, q in zip(pdw[k], s_vec, strict=True))
+            st = drive / denom[k]
+            if abs(st) > tol and drive * st > gain_tol and abs(drive) > best:
+                j, best, step = k, abs(drive), st
+        if j < 0:
+            return CGResult(np.array(u), steps, True, False, hits, path)
+        du = max(-trust[j], min(trust[j], step))
+        u_new, hit = problem.constraints.move(u[j], du, j)
+        if hit and _pressed(u[j], u_new, length, tol):
+            trust[j] = 0.0  # pressed against a constraint: this contact is done
+            hits += 1
+            continue
+        w_new, dw_new = _at(model, u_new)
+        ws_new = w_new.sum(axis=0).tolist()
+        dw = [ws_new[d] - wsum[j][d] for d in d_range]
+        s_new = [s_vec[d] - sum(mm[d][e] * dw[e] for e in d_range) for d in d_range]
+        s2_new = sum(x * x for x in s_new)
+        if s2_new <= s2 + 1e-15:
+            u[j] = u_new
+            wsum[j], s_vec, s2 = ws_new, s_new, s2_new
+            pdw[j] = (dw_new.sum(axis=0) @ proj).tolist()
+            denom[j] = sum(x * x for x in pdw[j])
+            steps += 1
+            hits += int(hit)
+            trust[j] = min(max_step, trust[j] * 1.5)
+            path.append((j, float(u_new)))
+            if stop is not None and stop(np.array(u)):
+                return CGResult(np.array(u), steps, False, True, hits, path)
+        else:
+            trust[j] *= 0.5
+    return CGResult(np.array(u), steps, False, False, hits, path)
 
 
 def migration_field(problem: PlanarProblem, fixed: float, u, model=None,

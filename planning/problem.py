@@ -17,9 +17,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from modeling import ContactModel, Contour, ExactForceModel, build_force_model, max_harmonics
+from modeling.tolerances import COVER_TOL
 
 from .tasks import Task
-from .wrench import GraspQuality, error_sum, evaluate_grasp, is_covered, sufficiency, task_errors
+from .wrench import GraspQuality, error_sum, evaluate_grasp, sufficiency
 
 __all__ = ["Constraints", "PlanarProblem", "parse_arcs"]
 
@@ -89,6 +90,15 @@ class Constraints:
             ok &= ~_arc_contains(a, b, u, self.length)
         return ok
 
+    def allows(self, u: float, j: int) -> bool:
+        """:meth:`allowed` for one coordinate, in plain floats (the planners' per-step check)."""
+        u = float(u)
+        for a, b in self.forbidden_arcs(j):
+            d = (u - a) % self.length
+            if 0.0 < d < (b - a) % self.length:
+                return False
+        return True
+
     def move(self, u: float, du: float, j: int) -> tuple[float, bool]:
         """Move contact j from ``u`` by ``du`` along the surface, stopping at a forbidden arc.
 
@@ -97,23 +107,25 @@ class Constraints:
         (float, bool)
             The new coordinate (wrapped) and whether a constraint stopped the move.
         """
+        u, du = float(u), float(du)
         limit = abs(du)
         hit = False
         for a, b in self.forbidden_arcs(j):
-            dist = np.mod(a - u, self.length) if du > 0 else np.mod(u - b, self.length)
+            dist = (a - u) % self.length if du > 0 else (u - b) % self.length
             if dist < limit:
                 limit, hit = dist, True
-        return float(np.mod(u + np.sign(du) * limit, self.length)), hit
+        sign = 1.0 if du > 0 else -1.0 if du < 0 else 0.0
+        return (u + sign * limit) % self.length, hit
 
     def project(self, u: float, j: int) -> float:
         """Nearest allowed coordinate to ``u`` for contact j."""
-        if self.allowed(u, j)[0]:
+        if self.allows(u, j):
             return float(u)
         best, dbest = float(u), np.inf
         for a, b in self.forbidden_arcs(j):
             for edge in (a, b):
                 d = min(np.mod(edge - u, self.length), np.mod(u - edge, self.length))
-                if d < dbest and self.allowed(edge, j)[0]:
+                if d < dbest and self.allows(edge, j):
                     best, dbest = edge, d
         return float(best)
 
@@ -121,7 +133,7 @@ class Constraints:
         """A uniformly random allowed coordinate for contact j."""
         for _ in range(tries):
             u = float(rng.uniform(0, self.length))
-            if self.allowed(u, j)[0]:
+            if self.allows(u, j):
                 return u
         raise ValueError(f"contact {j} has no accessible surface left")
 
@@ -167,6 +179,7 @@ class PlanarProblem:
         self.moment_scale = contour.max_radius(self.exact.origin)
         self.normal_weights = contact.normal_weights
         self._exact_cache: dict = {}
+        self._alpha = (task.alpha_plus.tolist(), task.alpha_minus.tolist())
 
     @property
     def length(self) -> float:
@@ -199,27 +212,50 @@ class PlanarProblem:
         the exact wrenches are cached per surface coordinate, so only the moved contact is
         evaluated (the exact model is a pure function of ``u``).
         """
+        return np.concatenate([e[0] for e in self._entries(us)]).reshape(-1, 3)
+
+    def _entries(self, us) -> list:
+        """Per contact: its exact generators (G, 3), and the extents they add to the task's
+        ``beta+`` and ``beta-`` (two lists of N floats), cached per surface coordinate."""
         keys = np.atleast_1d(np.asarray(us, dtype=np.float64)).tolist()
         cache = self._exact_cache
         if len(cache) + len(keys) > self.CACHE_SIZE:
             cache.clear()
         out = []
         for k in keys:
-            w = cache.get(k)
-            if w is None:
-                w = cache[k] = self.exact.wrench([k])[0]
-            out.append(w)
-        return np.concatenate(out).reshape(-1, 3)
+            e = cache.get(k)
+            if e is None:
+                w = self.exact.wrench([k])[0]
+                p = w @ self.task.directions.T  # (G, N)
+                e = cache[k] = (w, np.maximum(p, 0.0).sum(0).tolist(),
+                                np.minimum(p, 0.0).sum(0).tolist())
+            out.append(e)
+        return out
+
+    def _covered(self, entries) -> bool:
+        """:func:`is_covered` of the grasp whose cached entries these are, in plain floats."""
+        ap, am = self._alpha
+        for i, (a, b) in enumerate(zip(ap, am, strict=True)):
+            if a - sum(e[1][i] for e in entries) > COVER_TOL:
+                return False
+            if b - sum(e[2][i] for e in entries) < -COVER_TOL:
+                return False
+        return True
 
     def covered(self, us) -> bool:
-        ep, em = task_errors(self.generators(us), self.task)
-        return is_covered(ep, em)
+        return self._covered(self._entries(us))
 
     def goal(self, us) -> bool:
-        """Covered and sufficient on the true geometry (the LP runs only when covered)."""
-        g = self.generators(us)
-        ep, em = task_errors(g, self.task)
-        return is_covered(ep, em) and sufficiency(g, self.task).sufficient
+        """Covered and sufficient on the true geometry (the LP runs only when covered).
+
+        Asked after every behaviour step: the coverage test adds cached per-contact
+        extents, and only a covered grasp is assembled for the sufficiency test.
+        """
+        entries = self._entries(us)
+        if not self._covered(entries):
+            return False
+        g = np.concatenate([e[0] for e in entries]).reshape(-1, 3)
+        return sufficiency(g, self.task).sufficient
 
     def sufficient(self, us) -> bool:
         return sufficiency(self.generators(us), self.task).sufficient

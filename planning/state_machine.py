@@ -126,7 +126,7 @@ class _Machine:
     def __init__(self, problem: PlanarProblem, config: PlannerConfig, init):
         self.p = problem
         self.cfg = config
-        self.rng = np.random.default_rng(config.seed)
+        self._rng = None  # made on first use: a start from given contacts needs none
         self.t0 = time.perf_counter()
         self.trace: list = []
         self.steps = 0
@@ -140,7 +140,7 @@ class _Machine:
             us = np.asarray(init, dtype=np.float64).reshape(-1)
             if len(us) != n:
                 raise ValueError(f"--init gives {len(us)} contacts, expected {n}")
-            bad = [j for j in range(n) if not problem.constraints.allowed(us[j], j)[0]]
+            bad = [j for j in range(n) if not problem.constraints.allows(us[j], j)]
             if bad:
                 raise ValueError(f"initial contact {bad[0]} (u={us[bad[0]]:g}) is inaccessible")
             self.us = problem.contour.wrap(us)
@@ -155,6 +155,12 @@ class _Machine:
         self._consider(self.us)
 
     # -- helpers ----------------------------------------------------------------------
+    @property
+    def rng(self) -> np.random.Generator:
+        if self._rng is None:
+            self._rng = np.random.default_rng(self.cfg.seed)
+        return self._rng
+
     def _random_start(self):
         c = self.p.constraints
         return np.array([c.sample(self.rng, j) for j in range(self.cfg.n_contacts)])
@@ -196,7 +202,7 @@ class _Machine:
     def _pre(self, state):
         if state in ("CONTACT_GEOMETRY", "SUBTASK", "CHECK"):
             for j, u in enumerate(self.us):
-                if not self.p.constraints.allowed(u, j)[0]:
+                if not self.p.constraints.allows(u, j):
                     raise StateMachineError(f"{state}: contact {j} starts inaccessible")
         if state == "CONTACT_GEOMETRY" and not 0 <= self.stage < len(self.schedule):
             raise StateMachineError("CONTACT_GEOMETRY entered past the harmonic schedule")
@@ -204,7 +210,7 @@ class _Machine:
     def _post(self, state):
         if state in ("CONTACT_GEOMETRY", "SUBTASK", "PREGRASP"):
             for j, u in enumerate(self.us):
-                if not self.p.constraints.allowed(u, j)[0]:
+                if not self.p.constraints.allows(u, j):
                     raise StateMachineError(f"{state}: left contact {j} on inaccessible surface")
 
     def _stop(self, us):

@@ -86,7 +86,7 @@ def _check_gens(gens, task: Task) -> np.ndarray:
 def extents(gens, task: Task) -> tuple[np.ndarray, np.ndarray]:
     """``beta+`` and ``beta-`` per task direction, each (N,)."""
     p = _check_gens(gens, task) @ task.directions.T  # (M, N)
-    return np.maximum(p, 0.0).sum(0), np.minimum(p, 0.0).sum(0)
+    return np.maximum(p, 0.0).sum(axis=0), np.minimum(p, 0.0).sum(axis=0)
 
 
 def task_errors(gens, task: Task) -> tuple[np.ndarray, np.ndarray]:
@@ -109,16 +109,17 @@ def error_sum(gens, task: Task) -> np.ndarray:
 
 def error2(e_plus, e_minus) -> float:
     """Total squared error ``E^2 = sum e+^2 + e-^2`` (DESIGN.md)."""
-    return float(np.sum(e_plus**2) + np.sum(e_minus**2))
+    return float(e_plus @ e_plus + e_minus @ e_minus)
 
 
 def residual2(e_plus, e_minus) -> float:
     """Squared *uncovered* error: only ``e+ > 0`` and ``e- < 0`` count (0 iff covered)."""
-    return float(np.sum(np.clip(e_plus, 0, None) ** 2) + np.sum(np.clip(e_minus, None, 0) ** 2))
+    p, m = np.maximum(e_plus, 0.0), np.minimum(e_minus, 0.0)
+    return float(p @ p + m @ m)
 
 
 def is_covered(e_plus, e_minus, tol: float = COVER_TOL) -> bool:
-    return bool(np.all(e_plus <= tol) and np.all(e_minus >= -tol))
+    return bool(e_plus.max(initial=-np.inf) <= tol and e_minus.min(initial=np.inf) >= -tol)
 
 
 @dataclass(frozen=True)
@@ -150,7 +151,7 @@ def _rank(a: np.ndarray) -> int:
     if a.size == 0:
         return 0
     s = np.linalg.svd(a, compute_uv=False)
-    return int(np.sum(s > RANK_TOL * max(1.0, float(np.max(np.abs(a))))))
+    return int((s > RANK_TOL * max(1.0, float(np.abs(a).max()))).sum())
 
 
 def sufficiency(gens, task: Task, method: str = "nnls") -> Sufficiency:
@@ -175,7 +176,7 @@ def sufficiency(gens, task: Task, method: str = "nnls") -> Sufficiency:
     if m == 0:
         return Sufficiency(False, False, 0, r_req, None)
     rank = _rank(a)
-    scale = max(1.0, float(np.max(np.abs(a))))
+    scale = max(1.0, float(np.abs(a).max()))
     if method == "nnls":
         from scipy.optimize import nnls
 

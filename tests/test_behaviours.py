@@ -143,9 +143,10 @@ def test_pregrasp_rejects_a_pose_that_misses():
 
 @pytest.mark.parametrize("kind", ["frictionless", "friction"])
 def test_incremental_contact_geometry_equals_the_general_update(kind):
-    # without subtasks Contact Geometry keeps each contact's share of the extents and
-    # re-projects only the moved contact; an empty subtask list takes the general path,
-    # which recomputes every error from all generators: both must walk the same way
+    # without subtasks Contact Geometry keeps S linear in the summed generators and
+    # updates it in plain floats from the moved contact alone; an empty subtask list
+    # takes the general path, which recomputes every error from all generators: both
+    # must walk the same way
     prob = square_problem(kind=kind)
     rng = np.random.default_rng(4)
     for _ in range(5):

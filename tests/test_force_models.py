@@ -174,3 +174,17 @@ def test_exact_polygon_tables_equal_the_contour_evaluation(shape, kind, us):
         np.testing.assert_allclose(m.dwrench(np.array([u[i]])), dref[i:i + 1], atol=1e-12)
     with pytest.raises(ValueError, match="finite"):
         m.wrench([np.nan])
+
+
+@given(st.sampled_from(["square", "lshape", "ellipse:2,1"]),
+       st.sampled_from(["frictionless", "friction"]),
+       st.floats(-20, 20, allow_nan=False), st.sampled_from([1, 4, 31, "exact"]))
+def test_one_point_value_and_derivative_equal_the_vectorised_ones(shape, kind, u, k):
+    # what a planner asks after each step (one coordinate, value and slope from one
+    # basis, or one table row on a polygon) must be the vectorised evaluation's row
+    exact = ExactForceModel(make_contour(shape), ContactModel(kind))
+    model = exact if k == "exact" else build_force_model(exact, 64, k)
+    w, dw = model.wrench_and_derivative(u)
+    np.testing.assert_allclose(w, model.wrench([u])[0], atol=1e-12)
+    np.testing.assert_allclose(dw, model.dwrench([u])[0], atol=1e-12)
+    assert w.shape == dw.shape == (exact.n_generators, 3)

@@ -56,6 +56,17 @@ def test_moves_never_enter_an_inaccessible_arc(u0, du, seed):
     assert c.allowed(u, 0)[0]
 
 
+@given(st.floats(-20, 20, allow_nan=False), st.integers(0, 100))
+def test_one_coordinate_check_equals_the_vectorised_one(u, seed):
+    # allows() is the planners' per-step form of allowed(): the same open arcs, wrapping
+    # arcs and contact ranges, boundaries included (arcs start and end on the samples)
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(0, 8, 2)
+    c = Constraints(8.0, [(a, b)], ranges=[(b, (b + 4.0) % 8)])
+    for x in (u, a, b, (b + 4.0) % 8):
+        assert c.allows(x, 0) == c.allowed(x, 0)[0]
+
+
 def test_sample_fails_when_nothing_is_accessible():
     c = Constraints(8.0, [(0.0, 7.999999)])
     with pytest.raises(ValueError, match="no accessible surface"):
@@ -95,6 +106,14 @@ def test_cached_true_generators_equal_the_exact_model():
         np.testing.assert_allclose(p.generators(us), p.exact.wrench(us).reshape(-1, 3),
                                    atol=1e-12)
     assert 0 < len(p._exact_cache) <= p.CACHE_SIZE
+    # the planners' goal test (cached extents added in floats) agrees with the full one
+    seen = set()
+    for _ in range(200):
+        us = rng.uniform(0, p.length, 3)
+        q = p.evaluate(us, with_efficiency=False)
+        assert p.covered(us) == q.covered and p.goal(us) == q.goal
+        seen.add((q.covered, q.goal))
+    assert seen == {(False, False), (True, True)}  # both outcomes were tested
     p.CACHE_SIZE = 4  # a full cache is emptied, not grown
     p.generators(rng.uniform(0, 5, 3))
     assert len(p._exact_cache) <= 4
