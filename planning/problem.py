@@ -180,6 +180,7 @@ class PlanarProblem:
         self.normal_weights = contact.normal_weights
         self._exact_cache: dict = {}
         self._alpha = (task.alpha_plus.tolist(), task.alpha_minus.tolist())
+        self._dirs_t = np.ascontiguousarray(task.directions.T)
 
     @property
     def length(self) -> float:
@@ -225,10 +226,10 @@ class PlanarProblem:
         for k in keys:
             e = cache.get(k)
             if e is None:
-                w = self.exact.wrench([k])[0]
-                p = w @ self.task.directions.T  # (G, N)
-                e = cache[k] = (w, np.maximum(p, 0.0).sum(0).tolist(),
-                                np.minimum(p, 0.0).sum(0).tolist())
+                w = self.exact.wrench_and_derivative(k)[0]  # (G, 3)
+                cols = list(zip(*(w @ self._dirs_t).tolist(), strict=True))  # N of (G,)
+                e = cache[k] = (w, [sum(x for x in c if x > 0.0) for c in cols],
+                                [sum(x for x in c if x < 0.0) for c in cols])
             out.append(e)
         return out
 
