@@ -192,7 +192,7 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
     length = problem.length
     max_step = length / 16 if max_step is None else max_step
     tol = step_tol * length
-    if subtasks is None and rule == "steepest":
+    if subtasks is None and rule == "steepest" and task.dim == 3:
         return _cg_plain(problem, model, us, task, max_steps, max_step, stop, tol, gain_tol)
     trust = np.full(n, max_step)
     steps = hits = 0
@@ -264,23 +264,26 @@ def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_ste
     ``S = sum_i alpha_i t_i - M W`` with ``alpha_i = alpha_i+ + alpha_i-`` and
     ``M = sum_i t_i t_i^T``. A trial that moves contact j changes ``W`` by
     ``dw = W_j(new) - W_j`` and ``S`` by ``-M dw``, so each step costs one model evaluation
-    and a few D-vector products, done here in plain floats (D = 3: numpy's per-call cost
-    would dominate). Decisions are those of the general loop.
+    and a few 3-vector products, written out here in plain floats (numpy's per-call cost
+    would dominate at D = 3). Decisions are those of the general loop.
     """
     n = len(us)
     length = problem.length
     dirs = task.directions
-    d_range = range(task.dim)
-    a0 = ((task.alpha_plus + task.alpha_minus) @ dirs).tolist()
-    mm = (dirs.T @ dirs).tolist()
+    a0, a1, a2 = ((task.alpha_plus + task.alpha_minus) @ dirs).tolist()
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (dirs.T @ dirs).tolist()
     proj = task.projector
     gens = model.wrench(us)
-    wsum = gens.sum(axis=1).tolist()  # (n, D): each contact's summed generators
-    pdw = (model.dwrench(us).sum(axis=1) @ proj).tolist()  # (n, D): P dW_j/du
-    denom = [sum(x * x for x in row) for row in pdw]
-    total = [sum(row[d] for row in wsum) for d in d_range]
-    s_vec = [a0[d] - sum(mm[d][e] * total[e] for e in d_range) for d in d_range]
-    s2 = sum(x * x for x in s_vec)
+    wsum = gens.sum(axis=1).tolist()  # (n, 3): each contact's summed generators
+    pdw = (model.dwrench(us).sum(axis=1) @ proj).tolist()  # (n, 3): P dW_j/du
+    denom = [x * x + y * y + z * z for x, y, z in pdw]
+    w0 = sum(r[0] for r in wsum)
+    w1 = sum(r[1] for r in wsum)
+    w2 = sum(r[2] for r in wsum)
+    s0 = a0 - (m00 * w0 + m01 * w1 + m02 * w2)
+    s1 = a1 - (m10 * w0 + m11 * w1 + m12 * w2)
+    s2 = a2 - (m20 * w0 + m21 * w1 + m22 * w2)
+    ss = s0 * s0 + s1 * s1 + s2 * s2
     u = [float(x) for x in us]
     trust = [max_step] * n
     steps = hits = 0
@@ -290,7 +293,8 @@ def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_ste
         for k in range(n):
             if denom[k] <= 1e-18 or trust[k] <= tol:
                 continue
-            drive = sum(p * q for p, q in zip(pdw[k], s_vec, strict=True))
+            p0, p1, p2 = pdw[k]
+            drive = p0 * s0 + p1 * s1 + p2 * s2
             st = drive / denom[k]
             if abs(st) > tol and drive * st > gain_tol and abs(drive) > best:
                 j, best, step = k, abs(drive), st
@@ -304,14 +308,18 @@ def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_ste
             continue
         w_new, dw_new = _at(model, u_new)
         ws_new = w_new.sum(axis=0).tolist()
-        dw = [ws_new[d] - wsum[j][d] for d in d_range]
-        s_new = [s_vec[d] - sum(mm[d][e] * dw[e] for e in d_range) for d in d_range]
-        s2_new = sum(x * x for x in s_new)
-        if s2_new <= s2 + 1e-15:
+        old = wsum[j]
+        d0, d1, d2 = ws_new[0] - old[0], ws_new[1] - old[1], ws_new[2] - old[2]
+        t0 = s0 - (m00 * d0 + m01 * d1 + m02 * d2)
+        t1 = s1 - (m10 * d0 + m11 * d1 + m12 * d2)
+        t2 = s2 - (m20 * d0 + m21 * d1 + m22 * d2)
+        tt = t0 * t0 + t1 * t1 + t2 * t2
+        if tt <= ss + 1e-15:
             u[j] = u_new
-            wsum[j], s_vec, s2 = ws_new, s_new, s2_new
-            pdw[j] = (dw_new.sum(axis=0) @ proj).tolist()
-            denom[j] = sum(x * x for x in pdw[j])
+            wsum[j] = ws_new
+            s0, s1, s2, ss = t0, t1, t2, tt
+            x, y, z = pdw[j] = (dw_new.sum(axis=0) @ proj).tolist()
+            denom[j] = x * x + y * y + z * z
             steps += 1
             hits += int(hit)
             trust[j] = min(max_step, trust[j] * 1.5)

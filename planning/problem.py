@@ -179,6 +179,7 @@ class PlanarProblem:
         self.moment_scale = contour.max_radius(self.exact.origin)
         self.normal_weights = contact.normal_weights
         self._exact_cache: dict = {}
+        self._truncated: dict = {}
         self._alpha = (task.alpha_plus.tolist(), task.alpha_minus.tolist())
         self._dirs_t = np.ascontiguousarray(task.directions.T)
 
@@ -191,7 +192,11 @@ class PlanarProblem:
         k = self.harmonics if harmonics is None else harmonics
         if k == "exact":
             return self.exact
-        return self._series.truncated(int(k))
+        k = int(k)
+        m = self._truncated.get(k)
+        if m is None:  # the schedule asks for each resolution again at every restart
+            m = self._truncated[k] = self._series.truncated(k)
+        return m
 
     def schedule(self) -> list:
         """Graduated-optimality schedule: 1, 2, 4, 8 (those below the final model), then
@@ -227,9 +232,15 @@ class PlanarProblem:
             e = cache.get(k)
             if e is None:
                 w = self.exact.wrench_and_derivative(k)[0]  # (G, 3)
-                cols = list(zip(*(w @ self._dirs_t).tolist(), strict=True))  # N of (G,)
-                e = cache[k] = (w, [sum(x for x in c if x > 0.0) for c in cols],
-                                [sum(x for x in c if x < 0.0) for c in cols])
+                p = (w @ self._dirs_t).tolist()  # G lists of N projections
+                if len(p) == 1:
+                    e = (w, [x if x > 0.0 else 0.0 for x in p[0]],
+                         [x if x < 0.0 else 0.0 for x in p[0]])
+                else:
+                    cols = list(zip(*p, strict=True))
+                    e = (w, [sum([x for x in c if x > 0.0]) for c in cols],
+                         [sum([x for x in c if x < 0.0]) for c in cols])
+                cache[k] = e
             out.append(e)
         return out
 
@@ -237,9 +248,9 @@ class PlanarProblem:
         """:func:`is_covered` of the grasp whose cached entries these are, in plain floats."""
         ap, am = self._alpha
         for i, (a, b) in enumerate(zip(ap, am, strict=True)):
-            if a - sum(e[1][i] for e in entries) > COVER_TOL:
+            if a - sum([e[1][i] for e in entries]) > COVER_TOL:
                 return False
-            if b - sum(e[2][i] for e in entries) < -COVER_TOL:
+            if b - sum([e[2][i] for e in entries]) < -COVER_TOL:
                 return False
         return True
 
