@@ -188,12 +188,23 @@ def contact_geometry(problem: PlanarProblem, us, model=None, task: Task | None =
     model = problem.model() if model is None else model
     task = problem.task if task is None else task
     us = np.array(us, dtype=np.float64)
-    n = len(us)
     length = problem.length
     max_step = length / 16 if max_step is None else max_step
     tol = step_tol * length
-    if subtasks is None and rule == "steepest" and task.dim == 3:
-        return _cg_plain(problem, model, us, task, max_steps, max_step, stop, tol, gain_tol)
+    if rule == "steepest" and task.dim == 3:
+        return _cg_floats(problem, model, us, task, subtasks, max_steps, max_step, stop, tol,
+                          gain_tol)
+    return _cg_general(problem, model, us, task, rule, subtasks, max_steps, max_step, stop,
+                       tol, gain_tol)
+
+
+def _cg_general(problem: PlanarProblem, model, us: np.ndarray, task: Task, rule: str,
+                subtasks, max_steps: int, max_step: float, stop, tol: float,
+                gain_tol: float) -> CGResult:
+    """Contact Geometry in numpy for any rule and dimension: every error recomputed from
+    all generators after each trial (the reference the float loop is tested against)."""
+    n = len(us)
+    length = problem.length
     trust = np.full(n, max_step)
     steps = hits = 0
     path: list = []
@@ -255,23 +266,37 @@ def _at(model, u: float) -> tuple[np.ndarray, np.ndarray]:
     return model.wrench([u])[0], model.dwrench([u])[0]
 
 
-def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_steps: int,
-              max_step: float, stop, tol: float, gain_tol: float) -> CGResult:
-    """Contact Geometry without subtasks, steepest rule: the planner's inner loop.
+def _cg_floats(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks,
+               max_steps: int, max_step: float, stop, tol: float, gain_tol: float) -> CGResult:
+    """Contact Geometry with the steepest rule in plain floats: the planner's inner loop.
 
-    Without subtasks every contact sees the same ``S``, and ``S`` is linear in the summed
-    generators: ``beta_i+ + beta_i- = <W, t_i>`` (the clipped parts add back up), so
-    ``S = sum_i alpha_i t_i - M W`` with ``alpha_i = alpha_i+ + alpha_i-`` and
-    ``M = sum_i t_i t_i^T``. A trial that moves contact j changes ``W`` by
-    ``dw = W_j(new) - W_j`` and ``S`` by ``-M dw``, so each step costs one model evaluation
-    and a few 3-vector products, written out here in plain floats (numpy's per-call cost
-    would dominate at D = 3). Decisions are those of the general loop.
+    ``S`` is linear in the summed generators: ``beta_i+ + beta_i- = <W, t_i>`` (the
+    clipped parts add back up), so ``S = sum_i alpha_i t_i - M W`` with
+    ``alpha_i = alpha_i+ + alpha_i-`` and ``M = sum_i t_i t_i^T``. A trial that moves
+    contact j changes ``W`` by ``dw = W_j(new) - W_j`` and ``S`` by ``-M dw``. A subtask
+    replaces, for contact k, the component of ``S`` along its direction ``d`` by the
+    uncovered part of k's own one-sided target, which depends on ``<W_k, d>`` alone
+    (:func:`_summed_errors`). So each step costs one model evaluation and a few 3-vector
+    products, written out here (numpy's per-call cost would dominate at D = 3); decisions
+    are those of :func:`_cg_general`.
     """
     n = len(us)
     length = problem.length
     dirs = task.directions
     a0, a1, a2 = ((task.alpha_plus + task.alpha_minus) @ dirs).tolist()
     (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (dirs.T @ dirs).tolist()
+    subs = [(*(float(x) for x in sub.direction), sub.signs.tolist(), sub.targets.tolist())
+            for sub in subtasks or ()]
+
+    def own_s(k, w, x, y, z):
+        """Contact k's S from the common S (x, y, z) and its summed generators w."""
+        for e0, e1, e2, signs, targets in subs:
+            gap = targets[k] - (w[0] * e0 + w[1] * e1 + w[2] * e2)
+            own = (gap if gap > 0.0 else 0.0) if signs[k] > 0 else (gap if gap < 0.0 else 0.0)
+            c = own - (x * e0 + y * e1 + z * e2)
+            x, y, z = x + c * e0, y + c * e1, z + c * e2
+        return x, y, z
+
     proj = task.projector
     gens = model.wrench(us)
     wsum = gens.sum(axis=1).tolist()  # (n, 3): each contact's summed generators
@@ -283,7 +308,6 @@ def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_ste
     s0 = a0 - (m00 * w0 + m01 * w1 + m02 * w2)
     s1 = a1 - (m10 * w0 + m11 * w1 + m12 * w2)
     s2 = a2 - (m20 * w0 + m21 * w1 + m22 * w2)
-    ss = s0 * s0 + s1 * s1 + s2 * s2
     u = [float(x) for x in us]
     trust = [max_step] * n
     steps = hits = 0
@@ -293,8 +317,9 @@ def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_ste
         for k in range(n):
             if denom[k] <= 1e-18 or trust[k] <= tol:
                 continue
+            x, y, z = own_s(k, wsum[k], s0, s1, s2) if subs else (s0, s1, s2)
             p0, p1, p2 = pdw[k]
-            drive = p0 * s0 + p1 * s1 + p2 * s2
+            drive = p0 * x + p1 * y + p2 * z
             st = drive / denom[k]
             if abs(st) > tol and drive * st > gain_tol and abs(drive) > best:
                 j, best, step = k, abs(drive), st
@@ -313,11 +338,18 @@ def _cg_plain(problem: PlanarProblem, model, us: np.ndarray, task: Task, max_ste
         t0 = s0 - (m00 * d0 + m01 * d1 + m02 * d2)
         t1 = s1 - (m10 * d0 + m11 * d1 + m12 * d2)
         t2 = s2 - (m20 * d0 + m21 * d1 + m22 * d2)
-        tt = t0 * t0 + t1 * t1 + t2 * t2
-        if tt <= ss + 1e-15:
+        if subs:
+            x, y, z = own_s(j, old, s0, s1, s2)
+            before = x * x + y * y + z * z
+            x, y, z = own_s(j, ws_new, t0, t1, t2)
+            after = x * x + y * y + z * z
+        else:
+            before = s0 * s0 + s1 * s1 + s2 * s2
+            after = t0 * t0 + t1 * t1 + t2 * t2
+        if after <= before + 1e-15:
             u[j] = u_new
             wsum[j] = ws_new
-            s0, s1, s2, ss = t0, t1, t2, tt
+            s0, s1, s2 = t0, t1, t2
             x, y, z = pdw[j] = (dw_new.sum(axis=0) @ proj).tolist()
             denom[j] = x * x + y * y + z * z
             steps += 1

@@ -6,6 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from modeling import ContactModel, make_contour
+from modeling.tolerances import GAIN_TOL, STEP_TOL
 from planning import (
     Constraints,
     PlanarHand,
@@ -16,6 +17,7 @@ from planning import (
     migration_field,
     pregrasp,
 )
+from planning.behaviours import Subtask, _cg_floats, _cg_general
 
 
 def square_problem(harmonics="exact", kind="frictionless", constraints=None):
@@ -142,19 +144,27 @@ def test_pregrasp_rejects_a_pose_that_misses():
 
 
 @pytest.mark.parametrize("kind", ["frictionless", "friction"])
-def test_incremental_contact_geometry_equals_the_general_update(kind):
-    # without subtasks Contact Geometry keeps S linear in the summed generators and
-    # updates it in plain floats from the moved contact alone; an empty subtask list
-    # takes the general path, which recomputes every error from all generators: both
-    # must walk the same way
+def test_float_contact_geometry_equals_the_general_update(kind):
+    # the steepest rule runs in plain floats, S kept linear in the summed generators and
+    # updated from the moved contact alone (subtasks as per-contact corrections); the
+    # general numpy loop recomputes every error from all generators: both must walk the
+    # same way, with and without subtasks, on series and exact models
     prob = square_problem(kind=kind)
     rng = np.random.default_rng(4)
+    sub = Subtask(np.array([0.0, 0.0, 1.0]), np.array([1.0, -1.0, 1.0]),
+                  np.array([0.5, -0.5, 0.5]))
+    walked = 0
     for _ in range(5):
         us = rng.uniform(0, prob.length, 3)
         for k in (2, "exact"):
-            a = contact_geometry(prob, us, model=prob.model(k))
-            b = contact_geometry(prob, us, model=prob.model(k), subtasks=[])
-            np.testing.assert_allclose(a.us, b.us, atol=1e-12)
-            assert a.steps == b.steps and [j for j, _ in a.path] == [j for j, _ in b.path]
-            np.testing.assert_allclose([u for _, u in a.path], [u for _, u in b.path],
-                                       atol=1e-12)
+            for subtasks in (None, [sub]):
+                args = (prob, prob.model(k), us, prob.task, subtasks, 2000, prob.length / 16,
+                        None, STEP_TOL * prob.length, GAIN_TOL)
+                a = _cg_floats(*args)
+                b = _cg_general(*args[:4], "steepest", *args[4:])
+                np.testing.assert_allclose(a.us, b.us, atol=1e-12)
+                assert a.steps == b.steps and [j for j, _ in a.path] == [j for j, _ in b.path]
+                np.testing.assert_allclose([u for _, u in a.path], [u for _, u in b.path],
+                                           atol=1e-12)
+                walked += a.steps
+    assert walked > 50  # the runs moved: the comparison had something to compare
