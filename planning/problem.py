@@ -22,7 +22,7 @@ from modeling.tolerances import COVER_TOL
 from .tasks import Task
 from .wrench import GraspQuality, error_sum, evaluate_grasp, sufficiency
 
-__all__ = ["Constraints", "PlanarProblem", "parse_arcs"]
+__all__ = ["Constraints", "Judgement", "PlanarProblem", "parse_arcs"]
 
 
 def parse_arcs(text: str, length: float) -> list[tuple[float, float]]:
@@ -136,6 +136,23 @@ class Constraints:
             if self.allows(u, j):
                 return u
         raise ValueError(f"contact {j} has no accessible surface left")
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """A grasp as the planners judge it: total and uncovered squared task error,
+    coverage and sufficiency (the fields of :class:`~planning.wrench.GraspQuality`
+    they share)."""
+
+    error2: float
+    residual2: float
+    covered: bool
+    sufficient: bool
+
+    @property
+    def goal(self) -> bool:
+        """Covered and sufficient."""
+        return self.covered and self.sufficient
 
 
 class PlanarProblem:
@@ -271,6 +288,26 @@ class PlanarProblem:
 
     def sufficient(self, us) -> bool:
         return sufficiency(self.generators(us), self.task).sufficient
+
+    def judge(self, us) -> Judgement:
+        """What a planner asks of a grasp on the true geometry after each behaviour: the
+        errors, coverage and sufficiency of :meth:`evaluate` without the rest (extents
+        added from the cached per-contact entries in plain floats)."""
+        entries = self._entries(us)
+        ap, am = self._alpha
+        e2 = r2 = 0.0
+        covered = True
+        for i, (a, b) in enumerate(zip(ap, am, strict=True)):
+            ep = a - sum([e[1][i] for e in entries])
+            em = b - sum([e[2][i] for e in entries])
+            e2 += ep * ep + em * em
+            if ep > 0.0:
+                r2 += ep * ep
+            if em < 0.0:
+                r2 += em * em
+            covered = covered and ep <= COVER_TOL and em >= -COVER_TOL
+        g = np.concatenate([e[0] for e in entries]).reshape(-1, 3)
+        return Judgement(e2, r2, covered, sufficiency(g, self.task).sufficient)
 
     def evaluate(self, us, task: Task | None = None, with_efficiency: bool = True) -> GraspQuality:
         """Every quality measure of the grasp on the true geometry."""

@@ -169,7 +169,7 @@ class _Machine:
         key = tuple(np.round(np.asarray(us, dtype=np.float64), 12))
         q = self._qcache.get(key)
         if q is None:
-            q = self.p.evaluate(us, with_efficiency=False)
+            q = self.p.judge(us)
             self._qcache[key] = q
         return q
 

@@ -112,6 +112,10 @@ def test_cached_true_generators_equal_the_exact_model():
         us = rng.uniform(0, p.length, 3)
         q = p.evaluate(us, with_efficiency=False)
         assert p.covered(us) == q.covered and p.goal(us) == q.goal
+        j = p.judge(us)  # the planners' judgement: the same four quantities
+        assert (j.covered, j.sufficient, j.goal) == (q.covered, q.sufficient, q.goal)
+        assert j.error2 == pytest.approx(q.error2, abs=1e-12)
+        assert j.residual2 == pytest.approx(q.residual2, abs=1e-12)
         seen.add((q.covered, q.goal))
     assert seen == {(False, False), (True, True)}  # both outcomes were tested
     p.CACHE_SIZE = 4  # a full cache is emptied, not grown
