@@ -500,6 +500,16 @@ class PlanarHand:
         us = problem.contour.ray_hits(o, d)
         return None if np.any(np.isnan(us)) else us
 
+    def contacts_at(self, problem: PlanarProblem, poses) -> np.ndarray:
+        """:meth:`contacts` of many hand poses (m, 3) with one ray cast: (m, n_fingers),
+        NaN where a finger misses."""
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        psi = (2 * np.pi * np.arange(self.n_fingers) / self.n_fingers)[None, :] + poses[:, 2:3]
+        radial = np.stack([np.cos(psi), np.sin(psi)], axis=-1)  # (m, n, 2)
+        o = poses[:, None, :2] + self.reach * radial
+        us = problem.contour.ray_hits(o.reshape(-1, 2), -radial.reshape(-1, 2))
+        return us.reshape(len(poses), self.n_fingers)
+
 
 @dataclass
 class PregraspResult:
@@ -544,14 +554,16 @@ def pregrasp(problem: PlanarProblem, hand: PlanarHand, pose, model=None,
         s = _summed_errors(task, gens, None)[0]
         dwu = task.project(model.dwrench(us).sum(axis=1))  # (n, D) per unit du
         best = None
+        # the contacts at pose +- fd along each DOF, all six hand poses in one ray cast
+        probes = np.repeat(pose[None, :], 6, axis=0)
+        probes[0::2] += np.diag(fd)
+        probes[1::2] -= np.diag(fd)
+        hits = hand.contacts_at(problem, probes)  # (6, n)
         for d in range(3):
             if trust[d] < 1e-4 * max_move[d]:
                 continue
-            plus, minus = pose.copy(), pose.copy()
-            plus[d] += fd[d]
-            minus[d] -= fd[d]
-            up, um = hand.contacts(problem, plus), hand.contacts(problem, minus)
-            if up is None or um is None:
+            up, um = hits[2 * d], hits[2 * d + 1]
+            if np.isnan(up).any() or np.isnan(um).any():
                 continue
             dudx = (np.mod(up - um + length / 2, length) - length / 2) / (2 * fd[d])
             dwdx = dudx @ dwu  # (D,)

@@ -137,6 +137,24 @@ def test_pregrasp_lowers_the_error_and_keeps_contacts_on_the_surface():
     np.testing.assert_allclose(r.us, hand.contacts(p, r.pose))
 
 
+@given(st.lists(st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(-7, 7)),
+                min_size=1, max_size=6))
+def test_many_hand_poses_in_one_cast_equal_one_pose_at_a_time(poses):
+    # Pregrasp's finite differences cast the rays of six hand poses at once
+    p = square_problem()
+    hand = PlanarHand(4, reach=3.0)
+    poses.append((3.0, 3.0, 0.0))  # a pose whose fingers miss the square: NaN rows
+    many = hand.contacts_at(p, poses)
+    assert many.shape == (len(poses), 4)
+    for row, pose in zip(many, poses, strict=True):
+        one = hand.contacts(p, pose)
+        if one is None:
+            assert np.isnan(row).any()
+        else:
+            np.testing.assert_array_equal(row, one)
+    assert np.isnan(many[-1]).any()
+
+
 def test_pregrasp_rejects_a_pose_that_misses():
     p = square_problem()
     with pytest.raises(ValueError, match="misses"):
