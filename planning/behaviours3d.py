@@ -52,11 +52,6 @@ class CG3DResult:
     path: list = field(default_factory=list)
 
 
-def _summed_error(gens: np.ndarray, task: Task) -> np.ndarray:
-    ep, em = task_errors(gens.reshape(-1, gens.shape[-1]), task)
-    return (ep + em) @ task.directions
-
-
 def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | None = None,
                         rule: str = "steepest", max_steps: int = 400,
                         max_step: float = 1 / 16, step_tol: float = 1e-4,
@@ -84,61 +79,71 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
     task = problem.task if task is None else task
     uv = problem.wrap(uv)
     n = len(uv)
-    per = np.array(problem.periods)
-    trust = np.full(n, float(max_step))
+    pu, pv = problem.periods
+    trust = [float(max_step)] * n
     gens = problem.model_wrench(series, uv)  # (n, G, D)
     du, dv = problem.model_gradient(series, uv)
     P = task.projector
+    # S = sum of the error vectors is linear in the summed generators W:
+    # S = sum_i (alpha_i+ + alpha_i-) t_i - M W, M = sum_i t_i t_i^T (the clipped parts
+    # of the extents add back up), so a trial of contact j changes S by -M dW_j
+    dirs = task.directions
+    a0 = (task.alpha_plus + task.alpha_minus) @ dirs
+    M = dirs.T @ dirs
+    wsum = gens.sum(axis=1)  # (n, D)
+    s = a0 - M @ wsum.sum(axis=0)
+    s2 = float(s @ s)
+    # per contact the rows of J_j^T = [P dW_j/du; P dW_j/dv] (2, D) and J_j^T J_j (2, 2)
+    Jt = np.stack([du.sum(axis=1) @ P, dv.sum(axis=1) @ P], axis=1)  # (n, 2, D)
+    A = (Jt @ Jt.transpose(0, 2, 1)).tolist()
+    u_list = uv.tolist()
     steps = refused = 0
     path: list = []
-
-    def jac(j):
-        return np.stack([du[j].sum(axis=0) @ P, dv[j].sum(axis=0) @ P], axis=1)  # (D, 2)
-
-    J = [jac(j) for j in range(n)]
-    s = _summed_error(gens, task)
     for _ in range(max_steps):
-        drive = np.array([np.linalg.norm(Jj.T @ s) for Jj in J])
-        props = []
-        for j in range(n):
-            A = J[j].T @ J[j]
-            lam = 1e-9 * max(float(np.trace(A)), 1e-12)
-            dx = np.linalg.solve(A + lam * np.eye(2), J[j].T @ s)
-            props.append(dx)
-        props = np.array(props)  # (n, 2), in coordinate units
-        size = np.max(np.abs(props) / per, axis=1)
-        gain = np.einsum("ij,ij->i", props, np.array([Jj.T @ s for Jj in J]))
-        live = (size > step_tol) & (trust > step_tol) & (gain > gain_tol)
-        if not live.any():
+        g = (Jt @ s).tolist()  # (n, 2): J_j^T S
+        best = None
+        if rule == "least":
+            own = [float(np.sum(np.square(task_errors(gens[k], task)))) for k in range(n)]
+        for k in range(n):
+            (a00, a01), (a10, a11) = A[k]
+            g0, g1 = g[k]
+            # the damped 2 x 2 normal equations (J^T J + lam I) dx = J^T S, by Cramer
+            lam = 1e-9 * max(a00 + a11, 1e-12)
+            a00, a11 = a00 + lam, a11 + lam
+            det = a00 * a11 - a01 * a10
+            x0, x1 = (a11 * g0 - a01 * g1) / det, (a00 * g1 - a10 * g0) / det
+            size = max(abs(x0) / pu, abs(x1) / pv)
+            if not (size > step_tol and trust[k] > step_tol and x0 * g0 + x1 * g1 > gain_tol):
+                continue
+            key = (g0 * g0 + g1 * g1) if rule == "steepest" else own[k]
+            if best is None or key > best[0]:
+                best = (key, k, x0, x1, size)
+        if best is None:
             return CG3DResult(uv, steps, True, False, refused, path)
-        if rule == "steepest":
-            j = int(np.argmax(np.where(live, drive, -np.inf)))
-        else:
-            own = np.array([float(np.sum(np.square(task_errors(gens[k], task))))
-                            for k in range(n)])
-            j = int(np.argmax(np.where(live, own, -np.inf)))
-        dx = props[j]
-        if size[j] > trust[j]:
-            dx = dx * (trust[j] / size[j])
-        trial = problem.wrap(uv[j] + dx)[0]
-        if not problem.accessible(trial[None], [j])[0]:
+        _, j, x0, x1, size = best
+        if size > trust[j]:
+            x0, x1 = x0 * (trust[j] / size), x1 * (trust[j] / size)
+        trial = np.array([[(u_list[j][0] + x0) % pu, min(max(u_list[j][1] + x1, 0.0), pv)]])
+        if not problem.accessible(trial, [j])[0]:
             trust[j] *= 0.5
             refused += 1
             continue
-        g_new = problem.model_wrench(series, trial[None])[0]
-        trial_gens = gens.copy()
-        trial_gens[j] = g_new
-        s_new = _summed_error(trial_gens, task)
-        if float(s_new @ s_new) <= float(s @ s) + 1e-15:
+        g_new = problem.model_wrench(series, trial)[0]
+        ws_new = g_new.sum(axis=0)
+        s_new = s - M @ (ws_new - wsum[j])
+        s2_new = float(s_new @ s_new)
+        if s2_new <= s2 + 1e-15:
             uv = uv.copy()
-            uv[j] = trial
-            gens, s = trial_gens, s_new
-            a, b = problem.model_gradient(series, trial[None])
-            du[j], dv[j] = a[0], b[0]
-            J[j] = jac(j)
+            uv[j] = trial[0]
+            u_list[j] = trial[0].tolist()
+            gens[j], wsum[j] = g_new, ws_new
+            s, s2 = s_new, s2_new
+            a, b = problem.model_gradient(series, trial)
+            Jt[j] = np.stack([a[0].sum(axis=0) @ P, b[0].sum(axis=0) @ P])
+            A[j] = (Jt[j] @ Jt[j].T).tolist()
             steps += 1
             trust[j] = min(max_step, trust[j] * 1.5)
-            path.append((j, float(trial[0]), float(trial[1])))
+            path.append((j, u_list[j][0], u_list[j][1]))
             if stop is not None and stop(uv):
                 return CG3DResult(uv, steps, False, True, refused, path)
         else:

@@ -170,8 +170,9 @@ class SpatialProblem:
                              f"{self.ids.shape}")
         self.force_model = ForceModel3D(self.param, grid, self.harmonics, contact, self.origin)
         self.force_model.build(self.ids, t, self.outward)
-        self._edges = (t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        self._set_edges()
         self._hit_cache: dict = {}
+        self._gen_cache: dict = {}
         #: Optional hand reach ``(j, points, normals) -> bool``: see planning.reach.
         self.reach = None
 
@@ -210,11 +211,20 @@ class SpatialProblem:
         self.outward = np.concatenate([self.outward[keep], add_out])
         self.ids = np.concatenate([self.ids[keep], added_ids])
         self.creases = crease_edges(t)
-        self._edges = (t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        self._set_edges()
         self._hit_cache.clear()
+        self._gen_cache.clear()
         return self.force_model.update(removed=removed, added_ids=added_ids,
                                        added_tris=add if len(add) else None,
                                        added_normals=add_out if len(add) else None)
+
+    def _set_edges(self):
+        """The triangles' first corners and edge vectors, component by component (nine
+        contiguous (n,) arrays) for :meth:`cast_rays`."""
+        t = self.triangles
+        a, e1, e2 = t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+        self._edge_cols = tuple(np.ascontiguousarray(x[:, k]) for x in (a, e1, e2)
+                                for k in range(3))
 
     # -- geometry -------------------------------------------------------------------------
     @property
@@ -234,50 +244,53 @@ class SpatialProblem:
         u, v = uv[:, 0], uv[:, 1]
         far = 4.0 * self.rho + 1.0
         c = self.origin
+        rays = np.empty((len(uv), 6))
         if self.param.name == "spherical":
-            d = np.c_[np.sin(v) * np.cos(u), np.sin(v) * np.sin(u), np.cos(v)]
-            return np.c_[c + far * d, -d]
+            sv = np.sin(v)
+            rays[:, 3], rays[:, 4], rays[:, 5] = -sv * np.cos(u), -sv * np.sin(u), -np.cos(v)
+            rays[:, :3] = c - far * rays[:, 3:]
+            return rays
         p = self.param
         cap = p.cap
-        radial = np.c_[np.cos(u), np.sin(u), np.zeros(len(u))]
+        cu, su = np.cos(u), np.sin(u)
         h = p.z1 - p.z0
-        z_side = p.z0 + np.clip((v - cap) / (1 - 2 * cap), 0, 1) * h
-        side_o = np.c_[c[0] + far * radial[:, 0], c[1] + far * radial[:, 1], z_side]
-        rays = np.c_[side_o, -radial]
+        rays[:, 0] = c[0] + far * cu
+        rays[:, 1] = c[1] + far * su
+        rays[:, 2] = p.z0 + np.clip((v - cap) / (1 - 2 * cap), 0, 1) * h
+        rays[:, 3], rays[:, 4], rays[:, 5] = -cu, -su, 0.0
         bottom, top = v < cap, v > 1 - cap
-        rho = np.where(bottom, v / cap, (1 - v) / cap) * p.rim
-        xy = c[:2] + rho[:, None] * radial[:, :2]
-        rays[bottom] = np.c_[xy[bottom], np.full(bottom.sum(), p.z0 - far),
-                             np.tile([0.0, 0.0, 1.0], (bottom.sum(), 1))]
-        rays[top] = np.c_[xy[top], np.full(top.sum(), p.z1 + far),
-                          np.tile([0.0, 0.0, -1.0], (top.sum(), 1))]
+        if bottom.any() or top.any():
+            rho = np.where(bottom, v / cap, (1 - v) / cap) * p.rim
+            x, y = c[0] + rho * cu, c[1] + rho * su
+            for sel, z, dz in ((bottom, p.z0 - far, 1.0), (top, p.z1 + far, -1.0)):
+                rays[sel, 0], rays[sel, 1], rays[sel, 2] = x[sel], y[sel], z
+                rays[sel, 3], rays[sel, 4], rays[sel, 5] = 0.0, 0.0, dz
         return rays
 
     def cast_rays(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6):
-        Moeller-Trumbore over every triangle, vectorised (the planners cast one ray at a
-        time, where a raycasting library's call overhead dominates)."""
-        a, e1, e2 = self._edges
+        Moeller-Trumbore over every triangle, vectorised over the triangles with each
+        vector's components as separate arrays (the planners cast one ray at a time,
+        where a raycasting library's call overhead, or numpy's stacking of rows,
+        dominates)."""
+        ax, ay, az, e1x, e1y, e1z, e2x, e2y, e2z = self._edge_cols
         th = np.full(len(rays), np.inf)
         tri = np.full(len(rays), -1, dtype=np.int64)
-        for i, r in enumerate(rays):
-            o, d = r[:3], r[3:]
-            # pv = d x e2, qv = (o - a) x e1, by components (np.cross is slow on rows)
-            pv = np.c_[d[1] * e2[:, 2] - d[2] * e2[:, 1], d[2] * e2[:, 0] - d[0] * e2[:, 2],
-                       d[0] * e2[:, 1] - d[1] * e2[:, 0]]
-            det = np.einsum("ij,ij->i", e1, pv)
+        for i, (ox, oy, oz, dx, dy, dz) in enumerate(rays.tolist()):
+            # pv = d x e2, tv = o - a, qv = tv x e1
+            px, py, pz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
+            det = e1x * px + e1y * py + e1z * pz
             ok = np.abs(det) > 1e-14
-            inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-            tv = o - a
-            bu = np.einsum("ij,ij->i", tv, pv) * inv
-            qv = np.c_[tv[:, 1] * e1[:, 2] - tv[:, 2] * e1[:, 1],
-                       tv[:, 2] * e1[:, 0] - tv[:, 0] * e1[:, 2],
-                       tv[:, 0] * e1[:, 1] - tv[:, 1] * e1[:, 0]]
-            bv = (qv @ d) * inv
-            t = np.einsum("ij,ij->i", e2, qv) * inv
+            inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
+            tx, ty, tz = ox - ax, oy - ay, oz - az
+            bu = (tx * px + ty * py + tz * pz) * inv
+            qx, qy, qz = ty * e1z - tz * e1y, tz * e1x - tx * e1z, tx * e1y - ty * e1x
+            bv = (qx * dx + qy * dy + qz * dz) * inv
+            t = (e2x * qx + e2y * qy + e2z * qz) * inv
             hit = ok & (bu >= -1e-12) & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12) & (t > 0)
             if hit.any():
-                k = np.flatnonzero(hit)[np.argmin(t[hit])]
+                t = np.where(hit, t, np.inf)
+                k = int(np.argmin(t))
                 th[i], tri[i] = t[k], k
         return th, tri
 
@@ -363,11 +376,27 @@ class SpatialProblem:
 
     def generators(self, uv) -> np.ndarray:
         """True scaled generators of contacts at ``uv`` (n, 2), flattened (n*G, 6); a
-        contact whose ray misses contributes nothing."""
-        h = self.surface(uv)
-        if not h.valid.any():
-            return np.zeros((0, 6))
-        return self.contact_wrenches(h.points[h.valid], h.normals[h.valid]).reshape(-1, 6)
+        contact whose ray misses contributes nothing.
+
+        Cached per coordinate pair beside the surface hits: the planners judge the grasp
+        after every step, and a step moves one contact.
+        """
+        uv = self.wrap(uv)
+        keys = [tuple(r) for r in uv.tolist()]
+        cache = self._gen_cache
+        miss = [i for i, k in enumerate(keys) if k not in cache]
+        if miss:
+            h = self.surface(uv[miss])
+            w = np.zeros((len(miss), self.contact.n_generators, 6))
+            if h.valid.any():
+                w[h.valid] = self.contact_wrenches(h.points[h.valid], h.normals[h.valid])
+            if len(cache) > 200_000:
+                cache.clear()
+            for m, i in enumerate(miss):
+                cache[keys[i]] = w[m] if h.valid[m] else None
+        out = [cache[k] for k in keys]
+        out = [w for w in out if w is not None]
+        return np.concatenate(out) if out else np.zeros((0, 6))
 
     def goal(self, uv) -> bool:
         """Covered and sufficient on the true geometry (the LP runs only when covered)."""

@@ -5,9 +5,16 @@ import pytest
 
 from modeling.contacts3d import ContactModel3D
 from modeling.meshes import box_mesh
-from planning.behaviours3d import _summed_error, contact_geometry_3d
+from planning.behaviours3d import contact_geometry_3d
 from planning.spatial import SpatialProblem
 from planning.tasks import hypercube
+from planning.wrench import task_errors
+
+
+def _summed_error(gens, task):
+    """S = sum of the 2N error vectors, from scratch (the loop keeps it incrementally)."""
+    ep, em = task_errors(gens.reshape(-1, gens.shape[-1]), task)
+    return (ep + em) @ task.directions
 
 
 @pytest.fixture(scope="module")
@@ -27,6 +34,15 @@ def test_never_raises_the_model_objective_and_stays_accessible(cube, rule, k):
         res = contact_geometry_3d(cube, uv, series, rule=rule, max_steps=200)
         after = _summed_error(cube.model_wrench(series, res.uv), cube.task)
         assert after @ after <= before @ before + 1e-12
+        # every accepted step, judged from scratch, kept |S|^2 from growing: the loop's
+        # incremental S (changed by -M dW_j per step) follows the true one
+        cur, last = uv.copy(), before @ before
+        for j, u, v in res.path:
+            cur[j] = (u, v)
+            s = _summed_error(cube.model_wrench(series, cur), cube.task)
+            assert s @ s <= last + 1e-12
+            last = s @ s
+        assert last == pytest.approx(after @ after, abs=1e-12)
         assert cube.accessible(res.uv).all()
         assert all(cube.accessible([[u, v]], [j])[0] for j, u, v in res.path)
         assert res.steps == len(res.path)
