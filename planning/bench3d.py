@@ -16,7 +16,9 @@ at least a fingertip radius from any crease):
   planning never imports sim, the caller passes it); an unreachable grasp is not sent
   and counts as a failure.
 
-Figures are medians and rates; nothing here asserts a timing.
+Each timed method starts from empty ray-hit caches (none runs on another's casts), after
+one untimed warm-up run of each. Figures are medians and rates; nothing here asserts a
+timing.
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
         raise ValueError(f"starts must be uniform or clustered, got '{starts}'")
     hand = HandSpec()
     rows = []
+    warm = False
     for obj in objects:
         P = SpatialProblem(triangles(obj), ContactModel3D("friction", mu=0.5), hypercube(6),
                            param=default_param(obj), edge_margin=hand.tip_radius)
@@ -79,8 +82,17 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
                 first = P.sample(rng, 0)
                 start = np.array([first] + [P.sample(rng, j, u=first[0], v=first[1],
                                                      jitter=0.4) for j in (1, 2)])
+            if not warm:
+                # warm-up: imports and first-call costs must not land on the first timed run
+                plan_grasp_3d(P, Planner3DConfig(seed=s, use_pregrasp=False), init=start)
+                astar_plan_3d(P, start, time_limit=min(astar_time_limit, 1.0))
+                warm = True
+            # each timed method starts without the others' cached ray hits
+            P.clear_caches()
             b = plan_grasp_3d(P, Planner3DConfig(seed=s, use_pregrasp=False), init=start)
+            P.clear_caches()
             a = astar_plan_3d(P, start, time_limit=astar_time_limit)
+            P.clear_caches()
             smp = sample_grasp(P, 3, samples=samples, seed=s)
             row = {"object": obj, "seed": s, "planning": {
                 "behaviours": {"goal": b.goal, "time_s": b.time_to_goal_s or b.time_s,

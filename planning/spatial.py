@@ -212,11 +212,16 @@ class SpatialProblem:
         self.ids = np.concatenate([self.ids[keep], added_ids])
         self.creases = crease_edges(t)
         self._set_edges()
-        self._hit_cache.clear()
-        self._gen_cache.clear()
+        self.clear_caches()
         return self.force_model.update(removed=removed, added_ids=added_ids,
                                        added_tris=add if len(add) else None,
                                        added_normals=add_out if len(add) else None)
+
+    def clear_caches(self) -> None:
+        """Forget the cached surface hits and generators (a benchmark clears them before
+        each timed method, so that no method runs on another's ray casts)."""
+        self._hit_cache.clear()
+        self._gen_cache.clear()
 
     def _set_edges(self):
         """The triangles' first corners and edge vectors, component by component (nine

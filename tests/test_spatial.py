@@ -79,6 +79,27 @@ def test_generators_are_the_contact_model_with_moments_over_rho():
     assert P.rho == pytest.approx(np.sqrt(3) * 0.03)
 
 
+def test_cached_generators_and_hits_equal_fresh_ones():
+    # the caches must be invisible: a second call, a call after clear_caches and a call
+    # mixing cached and new coordinates all equal
+    # the contact wrenches of fresh ray casts
+    P = _cube()
+    rng = np.random.default_rng(3)
+    uv = np.c_[rng.uniform(0, 2 * np.pi, 5), rng.uniform(0.25, 0.75, 5)]
+    first = P.generators(uv)
+    h = P.surface(uv)
+    np.testing.assert_array_equal(first, P.contact_wrenches(h.points, h.normals)
+                                  .reshape(-1, 6))
+    np.testing.assert_array_equal(P.generators(uv), first)
+    P.clear_caches()
+    assert not P._hit_cache and not P._gen_cache
+    np.testing.assert_array_equal(P.generators(uv), first)
+    more = np.r_[uv[:2], [[0.3, 0.5]], uv[3:]]
+    h = P.surface(more)
+    np.testing.assert_array_equal(P.generators(more), P.contact_wrenches(
+        h.points, h.normals).reshape(-1, 6))
+
+
 def test_textbook_spatial_grasps():
     def q(P, pts):
         return P.evaluate(_uv_of(P, pts))
