@@ -18,6 +18,7 @@ frame ``t1, t2``:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -85,18 +86,36 @@ class ContactModel3D:
         -------
         ndarray, shape (m, G, 6)
         """
-        m = len(r)
+        # every generator is a fixed combination of four wrenches per contact:
+        # (n, r x n), (t1, r x t1), (t2, r x t2) and the pure torsion (0, n)
+        basis = np.empty((len(r), 4, 6))
+        for k, x in enumerate((n, t1, t2)):
+            basis[:, k, :3] = x
+            basis[:, k, 3:] = _cross(r, x)
+        basis[:, 3, :3] = 0.0
+        basis[:, 3, 3:] = n
+        return np.einsum("gk,mkd->mgd", self.combination, basis)
+
+    @cached_property
+    def combination(self) -> np.ndarray:
+        """Coefficients (G, 4) of the generators on the basis ``(n, r x n)``,
+        ``(t1, r x t1)``, ``(t2, r x t2)``, ``(0, n)`` (see the module doc)."""
         if self.kind == "frictionless":
-            f = n[:, None, :]
-        else:
-            a = 2 * np.pi * np.arange(self.edges) / self.edges
-            d = (np.cos(a)[None, :, None] * t1[:, None, :]
-                 + np.sin(a)[None, :, None] * t2[:, None, :])
-            f = (n[:, None, :] + self.mu * d) / np.sqrt(1 + self.mu**2)
-        tau = np.cross(np.broadcast_to(r[:, None, :], f.shape), f)
-        w = np.concatenate([f, tau], axis=2)
+            return np.array([[1.0, 0.0, 0.0, 0.0]])
+        a = 2 * np.pi * np.arange(self.edges) / self.edges
+        s = 1 / np.sqrt(1 + self.mu**2)
+        c = np.c_[np.full(self.edges, s), s * self.mu * np.cos(a), s * self.mu * np.sin(a),
+                  np.zeros(self.edges)]
         if self.kind == "soft":
-            base = np.concatenate([n, np.cross(r, n)], axis=1)  # (m, 6)
-            twist = np.concatenate([np.zeros((m, 3)), self.gamma * n], axis=1)
-            w = np.concatenate([w, (base + twist)[:, None], (base - twist)[:, None]], axis=1)
-        return w
+            c = np.r_[c, [[1.0, 0.0, 0.0, self.gamma], [1.0, 0.0, 0.0, -self.gamma]]]
+        return c
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (m, 3) arrays, by components (np.cross's axis handling
+    costs more than the arithmetic on the planners' few rows)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out

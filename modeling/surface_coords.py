@@ -131,9 +131,10 @@ def tangent_frame(points: np.ndarray, normals: np.ndarray, center: np.ndarray):
     the tangent plane (the x axis where that vanishes, as at the poles); ``t2 = n x t1``.
     """
     d = points - center
-    az = np.stack([-d[:, 1], d[:, 0], np.zeros(len(d))], 1)
-    t1 = az - np.sum(az * normals, axis=1, keepdims=True) * normals
-    norm = np.linalg.norm(t1, axis=1)
+    az = np.zeros_like(d)
+    az[:, 0], az[:, 1] = -d[:, 1], d[:, 0]
+    t1 = az - (az * normals).sum(axis=1)[:, None] * normals
+    norm = np.sqrt((t1 * t1).sum(axis=1))
     bad = norm < 1e-9 * max(1.0, float(np.max(np.abs(d)))) if len(d) else norm < 0
     if np.any(bad):
         ex = np.array([1.0, 0.0, 0.0])
@@ -144,4 +145,8 @@ def tangent_frame(points: np.ndarray, normals: np.ndarray, center: np.ndarray):
         t1[bad] = alt
         norm = np.linalg.norm(t1, axis=1)
     t1 = t1 / norm[:, None]
-    return t1, np.cross(normals, t1)
+    t2 = np.empty_like(t1)
+    t2[:, 0] = normals[:, 1] * t1[:, 2] - normals[:, 2] * t1[:, 1]
+    t2[:, 1] = normals[:, 2] * t1[:, 0] - normals[:, 0] * t1[:, 2]
+    t2[:, 2] = normals[:, 0] * t1[:, 1] - normals[:, 1] * t1[:, 0]
+    return t1, t2

@@ -51,13 +51,25 @@ def default_param(object_spec: str) -> str:
     return "prism" if str(object_spec).startswith(PRISM_OBJECTS) else "spherical"
 
 
-def _segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
-    """Distance (n,) of points (n, 3) to the nearest of segments (k, 2, 3)."""
+def _segment_columns(segs: np.ndarray) -> tuple:
+    """Segments (k, 2, 3) as their start and direction components and squared lengths:
+    seven (k,) arrays for :func:`_nearest_segment`."""
+    segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 3)
     a, d = segs[:, 0], segs[:, 1] - segs[:, 0]
-    dd = np.maximum(np.einsum("kd,kd->k", d, d), 1e-300)
-    t = np.clip(np.einsum("nkd,kd->nk", p[:, None] - a[None], d) / dd, 0.0, 1.0)
-    q = a[None] + t[..., None] * d[None]
-    return np.min(np.linalg.norm(p[:, None] - q, axis=2), axis=1)
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    return (*(np.ascontiguousarray(a[:, k]) for k in range(3)),
+            *(np.ascontiguousarray(d[:, k]) for k in range(3)), dd)
+
+
+def _nearest_segment(p: np.ndarray, cols: tuple) -> np.ndarray:
+    """Distance (n,) of points (n, 3) to the nearest segment given by its columns."""
+    ax, ay, az, dx, dy, dz, dd = cols
+    if len(ax) == 0:
+        return np.full(len(p), np.inf)
+    rx, ry, rz = (p[:, k, None] - c for k, c in enumerate((ax, ay, az)))  # (n, k) each
+    t = np.clip((rx * dx + ry * dy + rz * dz) / dd, 0.0, 1.0)
+    ex, ey, ez = rx - t * dx, ry - t * dy, rz - t * dz
+    return np.sqrt((ex * ex + ey * ey + ez * ez).min(axis=1))
 
 
 def axis_rotation(axis: int, angle: float) -> np.ndarray:
@@ -225,11 +237,13 @@ class SpatialProblem:
 
     def _set_edges(self):
         """The triangles' first corners and edge vectors, component by component (nine
-        contiguous (n,) arrays) for :meth:`cast_rays`."""
+        contiguous (n,) arrays) for :meth:`cast_rays`, and the creases' for the edge
+        margin."""
         t = self.triangles
         a, e1, e2 = t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
         self._edge_cols = tuple(np.ascontiguousarray(x[:, k]) for x in (a, e1, e2)
                                 for k in range(3))
+        self._crease_cols = _segment_columns(self.creases)
 
     # -- geometry -------------------------------------------------------------------------
     @property
@@ -299,53 +313,60 @@ class SpatialProblem:
                 th[i], tri[i] = t[k], k
         return th, tri
 
-    def surface(self, uv) -> SurfaceHits:
-        """Cast the coordinates onto the surface (see the module doc); cached per pair."""
-        uv = self.wrap(uv)
+    def _hits(self, uv: np.ndarray) -> list:
+        """The cached hit of each wrapped coordinate pair (rows of ``uv`` (n, 2)): ``None``
+        on a miss, else ``(point (3,), inward normal (3,), triangle, distance to the
+        nearest crease)``; misses of the cache are cast together."""
+        cache = self._hit_cache
         keys = [tuple(r) for r in uv.tolist()]
-        miss = [i for i, k in enumerate(keys) if k not in self._hit_cache]
+        miss = [i for i, k in enumerate(keys) if k not in cache]
         if miss:
             rays = self._rays(uv[miss])
             th, tri = self.cast_rays(rays)
-            if len(self._hit_cache) > 200_000:
-                self._hit_cache.clear()
+            hit = tri >= 0
+            pts = rays[:, :3] + np.where(hit, th, 0.0)[:, None] * rays[:, 3:]
+            dist = _nearest_segment(pts, self._crease_cols).tolist()
+            if len(cache) > 200_000:
+                cache.clear()
             for k, i in enumerate(miss):
-                if tri[k] >= 0:
-                    p = rays[k, :3] + th[k] * rays[k, 3:]
-                    self._hit_cache[keys[i]] = (p, -self.outward[tri[k]], int(tri[k]))
-                else:
-                    self._hit_cache[keys[i]] = None
+                cache[keys[i]] = (pts[k], -self.outward[tri[k]], int(tri[k]), dist[k]) \
+                    if hit[k] else None
+        return [cache[k] for k in keys]
+
+    def surface(self, uv) -> SurfaceHits:
+        """Cast the coordinates onto the surface (see the module doc); cached per pair."""
+        uv = self.wrap(uv)
         pts = np.full((len(uv), 3), np.nan)
         nrm = np.full((len(uv), 3), np.nan)
         tri = np.full(len(uv), -1, dtype=np.int64)
-        for i, k in enumerate(keys):
-            h = self._hit_cache[k]
+        for i, h in enumerate(self._hits(uv)):
             if h is not None:
-                pts[i], nrm[i], tri[i] = h
+                pts[i], nrm[i], tri[i] = h[0], h[1], h[2]
         return SurfaceHits(pts, nrm, tri >= 0, tri)
 
     def accessible(self, uv, contacts=None) -> np.ndarray:
         """Whether each contact (n,) may sit at its coordinates (module doc); ``contacts``
         names the contact each row belongs to, for the ranges (default 0, 1, ...)."""
         uv = self.wrap(uv)
-        h = self.surface(uv)
-        ok = h.valid.copy()
-        ok[ok] &= h.points[ok, 2] >= self.base_z + self.min_height
-        idx = np.arange(len(uv)) if contacts is None else np.asarray(contacts)
-        if self.v_range is not None:
-            ok &= (uv[:, 1] >= self.v_range[0]) & (uv[:, 1] <= self.v_range[1])
-        if self.edge_margin > 0 and len(self.creases) and ok.any():
-            ok[ok] &= _segment_distance(h.points[ok], self.creases) >= self.edge_margin
-        if self.ranges is not None:
-            for i, j in enumerate(idx):
-                (u0, u1), (v0, v1) = self.ranges[j]
-                u = uv[i, 0]
+        idx = range(len(uv)) if contacts is None else [int(j) for j in contacts]
+        z_min = self.base_z + self.min_height
+        vr, ranges, reach, margin = self.v_range, self.ranges, self.reach, self.edge_margin
+        out = np.zeros(len(uv), dtype=bool)
+        for i, (h, (u, v), j) in enumerate(zip(self._hits(uv), uv.tolist(), idx,
+                                               strict=True)):
+            if h is None or h[0][2] < z_min or h[3] < margin:
+                continue
+            if vr is not None and not vr[0] <= v <= vr[1]:
+                continue
+            if ranges is not None:
+                (u0, u1), (v0, v1) = ranges[j]
                 in_u = (u0 <= u <= u1) if u0 <= u1 else (u >= u0 or u <= u1)
-                ok[i] &= in_u and v0 <= uv[i, 1] <= v1
-        if self.reach is not None:
-            for i in np.flatnonzero(ok):
-                ok[i] = bool(self.reach(int(idx[i]), h.points[i:i + 1], h.normals[i:i + 1])[0])
-        return ok
+                if not (in_u and v0 <= v <= v1):
+                    continue
+            if reach is not None and not reach(j, h[0][None], h[1][None])[0]:
+                continue
+            out[i] = True
+        return out
 
     def side_band(self) -> tuple[float, float]:
         """The ``v`` of the sides: between the caps of a prism, within 50 degrees of the

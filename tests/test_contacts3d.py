@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from modeling import ContactModel3D
 
@@ -36,6 +38,37 @@ def test_soft_finger_adds_torsion_about_the_normal():
     assert w.shape == (10, 6) and c.n_generators == 10
     np.testing.assert_allclose(w[8, 3:] - w[9, 3:], [0, 0, -0.02])
     np.testing.assert_allclose(c.normal_weights[-2:], 1.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(kind=st.sampled_from(["frictionless", "friction", "soft"]),
+       mu=st.floats(0.0, 1.5), edges=st.integers(3, 12), seed=st.integers(0, 2**31))
+def test_generators_follow_their_definition(kind, mu, edges, seed):
+    # the module doc's definition written out edge by edge: e_j = (n + mu (cos a_j t1 +
+    # sin a_j t2)) / sqrt(1 + mu^2) with moment r x e_j; soft adds (n, r x n +- gamma n)
+    rng = np.random.default_rng(seed)
+    r = rng.normal(size=(3, 3))
+    n = rng.normal(size=(3, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    t1 = np.cross(n, rng.normal(size=(3, 3)))
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    t2 = np.cross(n, t1)
+    c = ContactModel3D(kind, mu=mu, edges=edges, gamma=0.02)
+    w = c.wrenches(r, n, t1, t2)
+    assert w.shape == (3, c.n_generators, 6)
+    for i in range(3):
+        ref = []
+        if kind == "frictionless":
+            ref.append(np.r_[n[i], np.cross(r[i], n[i])])
+        else:
+            for j in range(edges):
+                a = 2 * np.pi * j / edges
+                e = (n[i] + mu * (np.cos(a) * t1[i] + np.sin(a) * t2[i])) / np.sqrt(1 + mu**2)
+                ref.append(np.r_[e, np.cross(r[i], e)])
+        if kind == "soft":
+            for sign in (1, -1):
+                ref.append(np.r_[n[i], np.cross(r[i], n[i]) + sign * 0.02 * n[i]])
+        np.testing.assert_allclose(w[i], ref, atol=1e-12)
 
 
 @pytest.mark.parametrize(

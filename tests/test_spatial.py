@@ -100,6 +100,19 @@ def test_cached_generators_and_hits_equal_fresh_ones():
         h.points, h.normals).reshape(-1, 6))
 
 
+def test_nearest_segment_by_hand():
+    from planning.spatial import _nearest_segment, _segment_columns
+
+    segs = np.array([[[-1, 0, 0], [1, 0, 0]], [[0, 0, 5], [0, 0, 5]]], float)  # a point too
+    p = np.array([[0, 0, 1.0],   # above the middle of the first: 1
+                  [3, 0, 0],     # beyond its end (1, 0, 0): 2
+                  [0, 1, 4.0],   # nearest the degenerate one at (0, 0, 5): sqrt(2)
+                  [0.5, 0, 0]])  # on it: 0
+    np.testing.assert_allclose(_nearest_segment(p, _segment_columns(segs)),
+                               [1, 2, np.sqrt(2), 0], atol=1e-15)
+    assert np.isinf(_nearest_segment(p, _segment_columns(np.zeros((0, 2, 3))))).all()
+
+
 def test_textbook_spatial_grasps():
     def q(P, pts):
         return P.evaluate(_uv_of(P, pts))

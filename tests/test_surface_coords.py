@@ -41,3 +41,7 @@ def test_tangent_frame_is_orthonormal_even_at_the_poles(rng):
         np.testing.assert_allclose(np.einsum("ij,ij->i", a, b), 0, atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(t1, axis=1), 1)
     np.testing.assert_allclose(np.linalg.norm(t2, axis=1), 1)
+    # right-handed (t2 = n x t1) and, off the poles, t1 points along increasing azimuth
+    np.testing.assert_allclose(t2, np.cross(n, t1), atol=1e-15)
+    az = np.c_[-pts[:50, 1], pts[:50, 0], np.zeros(50)]
+    assert (np.einsum("ij,ij->i", t1[:50], az) > 0).all()
