@@ -97,6 +97,7 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
     Jt = np.stack([du.sum(axis=1) @ P, dv.sum(axis=1) @ P], axis=1)  # (n, 2, D)
     A = (Jt @ Jt.transpose(0, 2, 1)).tolist()
     u_list = uv.tolist()
+    vb = [problem.v_bounds(j) for j in range(n)]
     steps = refused = 0
     path: list = []
     for _ in range(max_steps):
@@ -112,6 +113,16 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
             a00, a11 = a00 + lam, a11 + lam
             det = a00 * a11 - a01 * a10
             x0, x1 = (a11 * g0 - a01 * g1) / det, (a00 * g1 - a10 * g0) / det
+            # a step out of the contact's v bounds is cut back to the bound along its
+            # direction, or, from on the bound, slides along u alone (an active set)
+            v, (lo, hi) = u_list[k][1], vb[k]
+            if v + x1 > hi or v + x1 < lo:
+                bound = hi if x1 > 0 else lo
+                if abs(bound - v) <= 1e-12:
+                    x0, x1 = g0 / a00, 0.0
+                else:
+                    f = (bound - v) / x1
+                    x0, x1 = f * x0, f * x1
             size = max(abs(x0) / pu, abs(x1) / pv)
             if not (size > step_tol and trust[k] > step_tol and x0 * g0 + x1 * g1 > gain_tol):
                 continue

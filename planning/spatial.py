@@ -368,6 +368,33 @@ class SpatialProblem:
             out[i] = True
         return out
 
+    def v_bounds(self, j: int = 0) -> tuple[float, float]:
+        """An interval of ``v`` outside which contact ``j`` is never accessible: the
+        common part of ``[0, P_v]``, ``v_range`` and its contact range, and, on prism
+        coordinates the heights below ``min_height`` and, with an edge margin, the sides
+        shrunk by that margin where they meet the caps (the rims are creases on every
+        prism: a side point within the margin of its rim's height is within the margin of
+        the rim). A necessary condition only:
+        :meth:`accessible` stays the judge; the behaviours cut steps to it instead of
+        casting rays they would refuse."""
+        lo, hi = 0.0, self.periods[1]
+        if self.v_range is not None:
+            lo, hi = max(lo, self.v_range[0]), min(hi, self.v_range[1])
+        if self.ranges is not None:
+            (_, _), (v0, v1) = self.ranges[j]
+            lo, hi = max(lo, v0), min(hi, v1)
+        p = self.param
+        if p.name == "prism":
+            per_m = (1 - 2 * p.cap) / (p.z1 - p.z0)  # v per metre of height on the sides
+            if self.min_height > 0:  # the bottom cap and the sides below that height
+                lo = max(lo, p.cap + max(self.base_z + self.min_height - p.z0, 0.0) * per_m)
+            if self.edge_margin > 0:
+                if lo >= p.cap:
+                    lo = max(lo, p.cap + self.edge_margin * per_m)
+                if hi <= 1 - p.cap:
+                    hi = min(hi, 1 - p.cap - self.edge_margin * per_m)
+        return lo, hi
+
     def side_band(self) -> tuple[float, float]:
         """The ``v`` of the sides: between the caps of a prism, within 50 degrees of the
         equator for spherical coordinates."""

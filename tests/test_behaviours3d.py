@@ -62,6 +62,18 @@ def test_inaccessible_surface_is_refused(cube):
     uv = np.array([cube_v.sample(rng, j) for j in range(3)])
     res = contact_geometry_3d(cube_v, uv, max_steps=200)
     assert np.all((res.uv[:, 1] >= 0.45) & (res.uv[:, 1] <= 0.55))
+    # the band is a v bound: steps are cut to it, or slide along u from on it, so no
+    # trial is cast outside and refused; some contact ends on the bound and still moved
+    assert res.rejected_inaccessible == 0 and res.steps > 0
+    assert np.isclose(res.uv[:, 1], 0.45).any() or np.isclose(res.uv[:, 1], 0.55).any()
+    # a contact range's v interval bounds it the same way
+    cube_r = SpatialProblem(cube.triangles, cube.contact, cube.task,
+                            ranges=[((0.0, 6.3), (0.3, 0.5))] * 3)
+    lo, hi = cube_r.v_bounds(0)  # (0.32, 0.5): 12 mm of minimum height is 0.12 of v
+    start = np.c_[uv[:, 0], np.clip(uv[:, 1], lo, hi)]
+    res = contact_geometry_3d(cube_r, start, max_steps=200)
+    assert res.rejected_inaccessible == 0 and np.all(
+        (res.uv[:, 1] >= lo) & (res.uv[:, 1] <= hi))
 
 
 def test_unknown_rule(cube):

@@ -68,6 +68,29 @@ def test_an_edge_margin_keeps_contacts_off_the_creases():
     assert _cube().accessible(near)[0]  # without a margin it is fine
 
 
+def test_v_bounds_by_hand_and_never_cut_off_an_accessible_contact():
+    # the cube: side 6 cm, caps take v < 0.2 and v > 0.8, the sides 0.6 of v over 6 cm,
+    # so 1 cm of height is 0.1 of v
+    P = _cube(edge_margin=0.008, min_height=0.012)
+    assert P.v_bounds(0) == pytest.approx((0.2 + 0.12, 1.0))  # 12 mm up; the top cap open
+    P.v_range = P.side_band()
+    assert P.v_bounds(0) == pytest.approx((0.32, 0.8 - 0.08))  # and 8 mm below the rim
+    P.ranges = [((0.0, 1.0), (0.5, 0.9)), ((0.0, 1.0), (0.0, 0.4))]
+    assert P.v_bounds(0) == pytest.approx((0.5, 0.72))
+    assert P.v_bounds(1) == pytest.approx((0.32, 0.4))
+    # whatever is accessible lies within the bounds (a necessary condition)
+    P.ranges = None
+    for vr in (None, P.side_band()):
+        P.v_range = vr
+        uv = np.c_[np.linspace(0, 2 * np.pi, 4000, endpoint=False),
+                   np.random.default_rng(0).uniform(0, 1, 4000)]
+        ok = P.accessible(uv)
+        lo, hi = P.v_bounds(0)
+        assert ok.any() and (uv[ok, 1] >= lo - 1e-12).all() and (uv[ok, 1] <= hi + 1e-12).all()
+        # and the bounds are tight where the sides meet them: just inside is accessible
+        assert P.accessible([[0.0, lo + 1e-6]])[0]
+
+
 def test_generators_are_the_contact_model_with_moments_over_rho():
     P = _cube("frictionless")
     g = P.generators([[0.0, 0.5]])  # at (0.03, 0, 0.03), pushing along -x
