@@ -207,6 +207,32 @@ class Series2D:
         return du.real, dv.real
 
 
+    def at(self, u: float, v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Value, ``d/du`` and ``d/dv`` (C,) each at one point, from one set of phases:
+        the planners' one-contact step (the series is contracted over ``v`` first)."""
+        mm, nn = self.harmonics
+        m = np.arange(-mm, mm + 1)
+        n = np.arange(-nn, nn + 1)
+        eu = np.exp((2j * np.pi * u / self.period_u) * m)  # (2M+1,)
+        ev = np.exp((2j * np.pi * v / self.period_v) * n)  # (2N+1,)
+        Ft = self.F.transpose(0, 2, 1)  # (2M+1, C, 2N+1)
+        T = Ft @ ev  # (2M+1, C)
+        Tv = Ft @ (ev * (2j * np.pi / self.period_v * n))
+        return ((eu @ T).real, ((eu * (2j * np.pi / self.period_u * m)) @ T).real,
+                (eu @ Tv).real)
+
+    def summed(self, blocks: int) -> Series2D:
+        """The series of the sum of ``blocks`` consecutive channel blocks: channel ``c``
+        of the result is the sum of channels ``b C / blocks + c`` (the generators of a
+        contact summed, when the channels are its ``G x 6`` wrenches; the transform is
+        linear, so this is the series of the summed diagram)."""
+        c = self.F.shape[2]
+        if blocks < 1 or c % blocks:
+            raise ValueError(f"{c} channels do not split into {blocks} blocks")
+        F = self.F.reshape(self.F.shape[0], self.F.shape[1], blocks, c // blocks).sum(axis=2)
+        return Series2D(F, self.period_u, self.period_v)
+
+
 def series_from_grid(values: np.ndarray, harmonics, period_u, period_v) -> Series2D:
     """Batch transform of a grid diagram (U, V, C) into a truncated series."""
     nu, nv, _ = values.shape

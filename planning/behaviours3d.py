@@ -81,8 +81,11 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
     n = len(uv)
     pu, pv = problem.periods
     trust = [float(max_step)] * n
-    gens = problem.model_wrench(series, uv)  # (n, G, D)
-    du, dv = problem.model_gradient(series, uv)
+    # the loop needs each contact's generators only summed (W_j, D = 6), so it reads a
+    # 6-channel series of the summed scaled model wrenches; the least-registered rule
+    # also keeps the generators for each contact's own errors
+    ssum = problem.summed_model(series)
+    gens = problem.model_wrench(series, uv) if rule == "least" else None  # (n, G, D)
     P = task.projector
     # S = sum of the error vectors is linear in the summed generators W:
     # S = sum_i (alpha_i+ + alpha_i-) t_i - M W, M = sum_i t_i t_i^T (the clipped parts
@@ -90,11 +93,12 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
     dirs = task.directions
     a0 = (task.alpha_plus + task.alpha_minus) @ dirs
     M = dirs.T @ dirs
-    wsum = gens.sum(axis=1)  # (n, D)
+    wsum = ssum.evaluate(uv[:, 0], uv[:, 1])  # (n, D)
     s = a0 - M @ wsum.sum(axis=0)
     s2 = float(s @ s)
     # per contact the rows of J_j^T = [P dW_j/du; P dW_j/dv] (2, D) and J_j^T J_j (2, 2)
-    Jt = np.stack([du.sum(axis=1) @ P, dv.sum(axis=1) @ P], axis=1)  # (n, 2, D)
+    du, dv = ssum.gradient(uv[:, 0], uv[:, 1])
+    Jt = np.stack([du @ P, dv @ P], axis=1)  # (n, 2, D)
     A = (Jt @ Jt.transpose(0, 2, 1)).tolist()
     u_list = uv.tolist()
     vb = [problem.v_bounds(j) for j in range(n)]
@@ -139,18 +143,18 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
             trust[j] *= 0.5
             refused += 1
             continue
-        g_new = problem.model_wrench(series, trial)[0]
-        ws_new = g_new.sum(axis=0)
+        ws_new, dw_du, dw_dv = ssum.at(trial[0, 0], trial[0, 1])
         s_new = s - M @ (ws_new - wsum[j])
         s2_new = float(s_new @ s_new)
         if s2_new <= s2 + 1e-15:
             uv = uv.copy()
             uv[j] = trial[0]
             u_list[j] = trial[0].tolist()
-            gens[j], wsum[j] = g_new, ws_new
+            wsum[j] = ws_new
+            if gens is not None:
+                gens[j] = problem.model_wrench(series, trial)[0]
             s, s2 = s_new, s2_new
-            a, b = problem.model_gradient(series, trial)
-            Jt[j] = np.stack([a[0].sum(axis=0) @ P, b[0].sum(axis=0) @ P])
+            Jt[j, 0], Jt[j, 1] = dw_du @ P, dw_dv @ P
             A[j] = (Jt[j] @ Jt[j].T).tolist()
             steps += 1
             trust[j] = min(max_step, trust[j] * 1.5)

@@ -489,6 +489,15 @@ class SpatialProblem:
         m, n = min(int(harmonics[0]), mm), min(int(harmonics[1]), nn)
         return Series2D(s.F[mm - m:mm + m + 1, nn - n:nn + n + 1], s.period_u, s.period_v)
 
+    def summed_model(self, series):
+        """The 6-channel series of a contact's summed scaled model generators
+        (``sum_g w_g`` at every ``(u, v)``; the transform is linear, so it is the series
+        of the summed diagram)."""
+        from modeling.force_model3d import Series2D
+
+        s = series.summed(self.contact.n_generators)
+        return Series2D(s.F * self._scale, s.period_u, s.period_v)
+
     def model_wrench(self, series, uv) -> np.ndarray:
         """Scaled model wrenches (n, G, 6) at ``uv`` (n, 2)."""
         uv = np.asarray(uv, dtype=np.float64).reshape(-1, 2)

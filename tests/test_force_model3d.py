@@ -92,6 +92,36 @@ def test_gradient_matches_finite_differences(u, v):
                                atol=1e-5)
 
 
+@given(st.floats(0, 2 * np.pi), st.floats(0, np.pi), st.integers(0, 3), st.integers(0, 3))
+def test_one_point_value_and_slopes_equal_the_vectorised_ones(u, v, mm, nn):
+    rng = np.random.default_rng(mm * 4 + nn)
+    F = rng.normal(size=(2 * mm + 1, 2 * nn + 1, 6)) + 1j * rng.normal(
+        size=(2 * mm + 1, 2 * nn + 1, 6))
+    F = F + np.conj(F[::-1, ::-1])  # a real series
+    s = Series2D(F, 2 * np.pi, np.pi)
+    val, du, dv = s.at(u, v)
+    gu, gv = s.gradient([u], [v])
+    np.testing.assert_allclose(val, s.evaluate([u], [v])[0], atol=1e-12)
+    np.testing.assert_allclose(du, gu[0], atol=1e-12)
+    np.testing.assert_allclose(dv, gv[0], atol=1e-12)
+
+
+def test_summed_channel_blocks_are_the_series_of_the_summed_diagram():
+    # the transform is linear: the series of block sums evaluates to the sum of the
+    # blocks' values, here 3 blocks of 2 channels
+    rng = np.random.default_rng(0)
+    F = rng.normal(size=(5, 3, 6)) + 1j * rng.normal(size=(5, 3, 6))
+    s = Series2D(F + np.conj(F[::-1, ::-1]), 2 * np.pi, 1.0)
+    u, v = rng.uniform(0, 2 * np.pi, 7), rng.uniform(0, 1, 7)
+    np.testing.assert_allclose(s.summed(3).evaluate(u, v),
+                               s.evaluate(u, v).reshape(7, 3, 2).sum(axis=1), atol=1e-12)
+    assert s.summed(1).F.shape == (5, 3, 6)
+    with pytest.raises(ValueError, match="6 channels do not split into 4 blocks"):
+        s.summed(4)
+    with pytest.raises(ValueError, match="do not split into 0 blocks"):
+        s.summed(0)
+
+
 @settings(max_examples=4, deadline=None)
 @given(st.integers(0, 10_000))
 def test_incremental_updates_equal_a_batch_recompute(seed):

@@ -123,6 +123,15 @@ def test_cached_generators_and_hits_equal_fresh_ones():
         h.points, h.normals).reshape(-1, 6))
 
 
+def test_summed_model_is_the_sum_of_the_model_generators():
+    P = _cube()
+    uv = np.c_[np.linspace(0, 6, 9), np.linspace(0.1, 0.9, 9)]
+    for k in ((1, 1), (4, 4), None):
+        series = P.model(k)
+        np.testing.assert_allclose(P.summed_model(series).evaluate(uv[:, 0], uv[:, 1]),
+                                   P.model_wrench(series, uv).sum(axis=1), atol=1e-12)
+
+
 def test_nearest_segment_by_hand():
     from planning.spatial import _nearest_segment, _segment_columns
 
