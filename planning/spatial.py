@@ -236,13 +236,21 @@ class SpatialProblem:
         self._gen_cache.clear()
 
     def _set_edges(self):
-        """The triangles' first corners and edge vectors, component by component (nine
-        contiguous (n,) arrays) for :meth:`cast_rays`, and the creases' for the edge
-        margin."""
+        """Per triangle the plane and the dual basis of its edges, stacked for
+        :meth:`cast_rays`, and the creases' columns for the edge margin.
+
+        With corner ``a``, edges ``e1, e2`` and ``N = e1 x e2``: ``U = (e2 x N) / |N|^2``
+        and ``V = (N x e1) / |N|^2`` satisfy ``U.e1 = V.e2 = 1``, ``U.e2 = V.e1 = 0``, so a
+        point ``p`` of the plane has barycentric coordinates ``U.(p - a)``, ``V.(p - a)``.
+        """
         t = self.triangles
         a, e1, e2 = t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-        self._edge_cols = tuple(np.ascontiguousarray(x[:, k]) for x in (a, e1, e2)
-                                for k in range(3))
+        N = np.cross(e1, e2)
+        nn = (N * N).sum(axis=1)
+        inv = np.divide(1.0, nn, out=np.zeros_like(nn), where=nn > 0)[:, None]
+        U, V = np.cross(e2, N) * inv, np.cross(N, e1) * inv  # zero for a degenerate one
+        self._ray_Q = np.concatenate([N, U, V])  # (3T, 3)
+        self._ray_q0 = np.concatenate([(x * a).sum(axis=1) for x in (N, U, V)])[:, None]
         self._crease_cols = _segment_columns(self.creases)
 
     # -- geometry -------------------------------------------------------------------------
@@ -287,30 +295,48 @@ class SpatialProblem:
         return rays
 
     def cast_rays(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6):
-        Moeller-Trumbore over every triangle, vectorised over the triangles with each
-        vector's components as separate arrays (the planners cast one ray at a time,
-        where a raycasting library's call overhead, or numpy's stacking of rows,
-        dominates)."""
-        ax, ay, az, e1x, e1y, e1z, e2x, e2y, e2z = self._edge_cols
+        """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6).
+
+        Every ray against every triangle, vectorised over both: the distance to each
+        triangle's plane, ``t = N.(a - o) / N.d``, and the barycentric coordinates of
+        ``o + t d`` from the dual edge basis (:meth:`_set_edges`), all from two matrix
+        products per chunk of rays (the planners cast one ray at a time, A* hundreds).
+        A ray parallel to a plane (``|N.d| <= 1e-14``) misses it.
+        """
+        rays = np.asarray(rays, dtype=np.float64).reshape(-1, 6)
+        nt = len(self.triangles)
+        if len(rays) == 1:  # the planners' case: the same arithmetic on flat arrays
+            qo = self._ray_Q @ rays[0, :3] - self._ray_q0[:, 0]
+            qd = self._ray_Q @ rays[0, 3:]
+            with np.errstate(all="ignore"):  # parallel planes: inf or nan, never a hit
+                t = -qo[:nt] / qd[:nt]
+                bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
+                bv = qo[2 * nt:] + t * qd[2 * nt:]
+                hit = ((np.abs(qd[:nt]) > 1e-14) & (t > 0) & (bu >= -1e-12)
+                       & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12))
+            if not hit.any():
+                return np.array([np.inf]), np.array([-1])
+            k = int(np.argmin(np.where(hit, t, np.inf)))
+            return np.array([t[k]]), np.array([k])
         th = np.full(len(rays), np.inf)
         tri = np.full(len(rays), -1, dtype=np.int64)
-        for i, (ox, oy, oz, dx, dy, dz) in enumerate(rays.tolist()):
-            # pv = d x e2, tv = o - a, qv = tv x e1
-            px, py, pz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
-            det = e1x * px + e1y * py + e1z * pz
-            ok = np.abs(det) > 1e-14
-            inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
-            tx, ty, tz = ox - ax, oy - ay, oz - az
-            bu = (tx * px + ty * py + tz * pz) * inv
-            qx, qy, qz = ty * e1z - tz * e1y, tz * e1x - tx * e1z, tx * e1y - ty * e1x
-            bv = (qx * dx + qy * dy + qz * dz) * inv
-            t = (e2x * qx + e2y * qy + e2z * qz) * inv
+        chunk = max(1, 2_000_000 // (3 * nt))
+        for c0 in range(0, len(rays), chunk):
+            r = rays[c0:c0 + chunk]
+            qo = self._ray_Q @ r[:, :3].T - self._ray_q0  # (3T, c): N.(o-a), U.(o-a), V.(o-a)
+            qd = self._ray_Q @ r[:, 3:].T  # (3T, c): N.d, U.d, V.d
+            nd = qd[:nt]
+            ok = np.abs(nd) > 1e-14
+            t = np.divide(-qo[:nt], nd, out=np.zeros_like(nd), where=ok)
+            bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
+            bv = qo[2 * nt:] + t * qd[2 * nt:]
             hit = ok & (bu >= -1e-12) & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12) & (t > 0)
-            if hit.any():
-                t = np.where(hit, t, np.inf)
-                k = int(np.argmin(t))
-                th[i], tri[i] = t[k], k
+            t = np.where(hit, t, np.inf)
+            k = np.argmin(t, axis=0)
+            tk = t[k, np.arange(len(r))]
+            found = np.isfinite(tk)
+            th[c0:c0 + chunk] = tk
+            tri[c0:c0 + chunk] = np.where(found, k, -1)
         return th, tri
 
     def _hits(self, uv: np.ndarray) -> list:

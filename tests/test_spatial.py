@@ -132,6 +132,49 @@ def test_summed_model_is_the_sum_of_the_model_generators():
                                    P.model_wrench(series, uv).sum(axis=1), atol=1e-12)
 
 
+def _moller_trumbore(tris, o, d):
+    """Reference first hit (t, triangle) of one ray, triangle by triangle."""
+    best = (np.inf, -1)
+    for k, (a, b, c) in enumerate(tris):
+        e1, e2 = b - a, c - a
+        p = np.cross(d, e2)
+        det = e1 @ p
+        if abs(det) < 1e-14:
+            continue
+        tv = o - a
+        u = tv @ p / det
+        q = np.cross(tv, e1)
+        v = d @ q / det
+        t = e2 @ q / det
+        if u >= -1e-12 and v >= -1e-12 and u + v <= 1 + 1e-12 and 0 < t < best[0]:
+            best = (t, k)
+    return best
+
+
+@pytest.mark.parametrize("mesh", ["sphere", "lshape"])
+def test_ray_casts_equal_moller_trumbore_one_ray_and_many(mesh):
+    from modeling.fixtures import object_mesh
+
+    tris = sphere_mesh(0.05, 2) if mesh == "sphere" else object_mesh("lshape")
+    P = SpatialProblem(tris, ContactModel3D(), hypercube(6))
+    rng = np.random.default_rng(4)
+    # rays from outside toward random points near the middle, some missing entirely
+    o = rng.normal(size=(60, 3))
+    o = 0.3 * o / np.linalg.norm(o, axis=1, keepdims=True) + P.origin
+    d = P.origin + rng.normal(0, 0.04, (60, 3)) - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d[:5] *= -1  # and a few pointing away: certain misses
+    rays = np.c_[o, d]
+    ref = [_moller_trumbore(P.triangles, r[:3], r[3:]) for r in rays]
+    th, tri = P.cast_rays(rays)
+    one = [P.cast_rays(r[None]) for r in rays]
+    assert sum(k >= 0 for _, k in ref) > 25 and all(k == -1 for _, k in ref[:5])
+    np.testing.assert_array_equal(tri, [k for _, k in ref])
+    np.testing.assert_allclose(th, [t for t, _ in ref], rtol=1e-12)
+    np.testing.assert_array_equal([k[0] for _, k in one], tri)
+    np.testing.assert_allclose([t[0] for t, _ in one], th, rtol=1e-12)
+
+
 def test_nearest_segment_by_hand():
     from planning.spatial import _nearest_segment, _segment_columns
 
