@@ -16,6 +16,11 @@ at least a fingertip radius from any crease):
   planning never imports sim, the caller passes it); an unreachable grasp is not sent
   and counts as a failure.
 
+Times are to the first sufficient grasp; a run that never reached one counts as longer
+than any that did (its medians and ratios are ``None`` where more than half never did),
+and the per-run ``time_s`` of such a run is the time it spent before giving up. The
+speed-up is given both as the median of the per-run ratios (A* over behaviours, same
+start; runs where neither reached one left out) and as the ratio of the two medians.
 Each timed method starts from empty ray-hit caches (none runs on another's casts), after
 one untimed warm-up run of each. Figures are medians and rates; nothing here asserts a
 timing.
@@ -27,7 +32,7 @@ import time
 
 import numpy as np
 
-__all__ = ["bench_grasp", "GRASP_OBJECTS"]
+__all__ = ["bench_grasp", "summary", "GRASP_OBJECTS"]
 
 #: The catalogue objects of the issue: box, cube, hexagonal prism, cylinder, L-prism and
 #: a pybullet_data mesh.
@@ -37,6 +42,43 @@ GRASP_OBJECTS = ("box:0.1,0.06,0.04", "cube", "ngon:6", "cylinder", "lshape", "d
 def _median(x):
     x = [v for v in x if v is not None and np.isfinite(v)]
     return float(np.median(x)) if x else None
+
+
+def _finite(x):
+    """``x``, or None where it is not finite (JSON has no infinity): a median over runs
+    of which more than half never reached a sufficient grasp."""
+    return float(x) if np.isfinite(x) else None
+
+
+def _reached(p: dict) -> float:
+    """A run's time to its first sufficient grasp (s); inf when it never found one."""
+    return p["time_s"] if p["goal"] else np.inf
+
+
+def summary(sel: list) -> dict:
+    """Rates and medians over benchmark rows (module doc): per method the goal rate,
+    the median time to a first sufficient grasp and the median epsilon (and with physics
+    the success and reachable rates); the speed-ups of A* over the behaviours."""
+    out = {"runs": len(sel)}
+    med = {}
+    for m in ("behaviours", "astar", "sampling"):
+        pl = [r["planning"][m] for r in sel]
+        med[m] = float(np.median([_reached(p) for p in pl]))
+        out[m] = {"goal_rate": float(np.mean([p["goal"] for p in pl])),
+                  "median_time_to_first_sufficient_s": _finite(med[m]),
+                  "median_epsilon": _median([p["epsilon"] for p in pl])}
+        if all("physics" in r for r in sel) and sel:
+            ph = [r["physics"][m] for r in sel]
+            out[m]["success_rate"] = float(np.mean([p["held"] for p in ph]))
+            out[m]["reachable_rate"] = float(np.mean([p["reachable"] for p in ph]))
+    pairs = [(_reached(r["planning"]["astar"]), _reached(r["planning"]["behaviours"]))
+             for r in sel]
+    ratios = [a / b for a, b in pairs if np.isfinite(a) or np.isfinite(b)]
+    out["median_ratio_astar_over_behaviours"] = _finite(float(np.median(ratios))) \
+        if ratios else None
+    out["ratio_of_medians_astar_over_behaviours"] = _finite(
+        med["astar"] / med["behaviours"])
+    return out
 
 
 def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=None,
@@ -133,22 +175,6 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
                     msg += " | held: " + ", ".join(
                         f"{k} {'yes' if v['held'] else 'no'}" for k, v in row["physics"].items())
                 progress(msg)
-
-    def summary(sel):
-        out = {"runs": len(sel)}
-        for m in ("behaviours", "astar", "sampling"):
-            pl = [r["planning"][m] for r in sel]
-            out[m] = {"goal_rate": float(np.mean([p["goal"] for p in pl])),
-                      "median_time_to_first_sufficient_s": _median([p["time_s"] for p in pl]),
-                      "median_epsilon": _median([p["epsilon"] for p in pl])}
-            if all("physics" in r for r in sel) and sel:
-                ph = [r["physics"][m] for r in sel]
-                out[m]["success_rate"] = float(np.mean([p["held"] for p in ph]))
-                out[m]["reachable_rate"] = float(np.mean([p["reachable"] for p in ph]))
-        ratios = [r["planning"]["astar"]["time_s"] / r["planning"]["behaviours"]["time_s"]
-                  for r in sel if r["planning"]["behaviours"]["time_s"]]
-        out["median_ratio_astar_over_behaviours"] = _median(ratios)
-        return out
 
     per_object = [{"object": o, **summary([r for r in rows if r["object"] == o])}
                   for o in objects]

@@ -2,7 +2,7 @@
 
 import pytest
 
-from planning.bench3d import bench_grasp
+from planning.bench3d import bench_grasp, summary
 
 
 def _tris(obj):
@@ -47,3 +47,36 @@ def test_planning_only_and_validation():
     c = bench_grasp(objects=("cube",), seeds=1, triangles=_tris, samples=10,
                     starts="clustered")
     assert c["starts"] == "clustered" and c["runs"][0]["planning"]["astar"]["time_s"] > 0
+
+
+def _row(b, a, s=(True, 0.01), eps=(0.05, 0.02, 0.09)):
+    # one benchmark row: (goal, time) per method
+    names = ("behaviours", "astar", "sampling")
+    return {"planning": {m: {"goal": g, "time_s": t, "epsilon": e}
+                         for m, (g, t), e in zip(names, (b, a, s), eps, strict=True)}}
+
+
+def test_summary_counts_a_run_without_a_grasp_as_slower_than_any():
+    # by hand: behaviours 1, 2, 4 ms; A* 30 ms, gave up after 50 ms, gave up after 5 ms.
+    # A*'s times to a first grasp are 30, inf, inf: median inf (None); the per-run
+    # ratios 30, inf, inf have median inf too; with A* reaching in the last run
+    # (5 ms) they are 30, inf, 1.25 (median 30) and its median time is 30 ms
+    rows = [_row((True, 0.001), (True, 0.030)), _row((True, 0.002), (False, 0.050)),
+            _row((True, 0.004), (False, 0.005))]
+    out = summary(rows)
+    assert out["astar"]["median_time_to_first_sufficient_s"] is None
+    assert out["astar"]["goal_rate"] == pytest.approx(1 / 3)
+    assert out["median_ratio_astar_over_behaviours"] is None
+    assert out["ratio_of_medians_astar_over_behaviours"] is None
+    assert out["behaviours"]["median_time_to_first_sufficient_s"] == pytest.approx(0.002)
+    rows[2] = _row((True, 0.004), (True, 0.005))
+    out = summary(rows)
+    assert out["astar"]["median_time_to_first_sufficient_s"] == pytest.approx(0.030)
+    assert out["median_ratio_astar_over_behaviours"] == pytest.approx(30.0)
+    assert out["ratio_of_medians_astar_over_behaviours"] == pytest.approx(15.0)
+    # a run neither reached is left out of the ratios; epsilon medians are plain
+    rows.append(_row((False, 0.5), (False, 0.9)))
+    out = summary(rows)
+    assert out["median_ratio_astar_over_behaviours"] == pytest.approx(30.0)
+    assert out["behaviours"]["median_epsilon"] == pytest.approx(0.05)
+    assert "success_rate" not in out["astar"]
