@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
 import time
@@ -1209,5 +1210,18 @@ def main(argv=None) -> int:
     return 0
 
 
+def run() -> None:  # pragma: no cover - the console script
+    """The ``graspsense`` command: :func:`main`, its return value the exit status. After
+    Ctrl-C (130, the run directory already cleaned up) the process leaves at once: a
+    native library's teardown at interpreter exit turned that status into 1 about one
+    time in three when the interrupt landed in the model build."""
+    code = main()
+    if code == 130:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)
+    sys.exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()
