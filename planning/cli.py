@@ -1212,9 +1212,10 @@ def main(argv=None) -> int:
 
 def run() -> None:  # pragma: no cover - the console script
     """The ``graspsense`` command: :func:`main`, its return value the exit status. After
-    Ctrl-C (130, the run directory already cleaned up) the process leaves at once: a
-    native library's teardown at interpreter exit turned that status into 1 about one
-    time in three when the interrupt landed in the model build."""
+    Ctrl-C (130, the run directory already cleaned up) the process leaves at once:
+    something in the interpreter's teardown (not pinned down; native libraries are
+    loaded by then) turned that status into 1 about one time in three when the
+    interrupt landed in the model build."""
     code = main()
     if code == 130:
         sys.stdout.flush()
