@@ -22,7 +22,7 @@ from functools import cached_property
 
 import numpy as np
 
-__all__ = ["ContactModel3D", "CONTACT_KINDS_3D"]
+__all__ = ["ContactModel3D", "CONTACT_KINDS_3D", "cross_rows"]
 
 CONTACT_KINDS_3D = ("frictionless", "friction", "soft")
 
@@ -91,7 +91,7 @@ class ContactModel3D:
         basis = np.empty((len(r), 4, 6))
         for k, x in enumerate((n, t1, t2)):
             basis[:, k, :3] = x
-            basis[:, k, 3:] = _cross(r, x)
+            basis[:, k, 3:] = cross_rows(r, x)
         basis[:, 3, :3] = 0.0
         basis[:, 3, 3:] = n
         return np.einsum("gk,mkd->mgd", self.combination, basis)
@@ -111,7 +111,7 @@ class ContactModel3D:
         return c
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross product of (m, 3) arrays, by components (np.cross's axis handling
     costs more than the arithmetic on the planners' few rows)."""
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))

@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .contacts3d import cross_rows
+
 __all__ = ["SphericalParam", "PrismParam", "make_param", "tangent_frame"]
 
 
@@ -145,8 +147,4 @@ def tangent_frame(points: np.ndarray, normals: np.ndarray, center: np.ndarray):
         t1[bad] = alt
         norm = np.linalg.norm(t1, axis=1)
     t1 = t1 / norm[:, None]
-    t2 = np.empty_like(t1)
-    t2[:, 0] = normals[:, 1] * t1[:, 2] - normals[:, 2] * t1[:, 1]
-    t2[:, 1] = normals[:, 2] * t1[:, 0] - normals[:, 0] * t1[:, 2]
-    t2[:, 2] = normals[:, 0] * t1[:, 1] - normals[:, 1] * t1[:, 0]
-    return t1, t2
+    return t1, cross_rows(normals, t1)

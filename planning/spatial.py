@@ -305,19 +305,6 @@ class SpatialProblem:
         """
         rays = np.asarray(rays, dtype=np.float64).reshape(-1, 6)
         nt = len(self.triangles)
-        if len(rays) == 1:  # the planners' case: the same arithmetic on flat arrays
-            qo = self._ray_Q @ rays[0, :3] - self._ray_q0[:, 0]
-            qd = self._ray_Q @ rays[0, 3:]
-            with np.errstate(all="ignore"):  # parallel planes: inf or nan, never a hit
-                t = -qo[:nt] / qd[:nt]
-                bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
-                bv = qo[2 * nt:] + t * qd[2 * nt:]
-                hit = ((np.abs(qd[:nt]) > 1e-14) & (t > 0) & (bu >= -1e-12)
-                       & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12))
-            if not hit.any():
-                return np.array([np.inf]), np.array([-1])
-            k = int(np.argmin(np.where(hit, t, np.inf)))
-            return np.array([t[k]]), np.array([k])
         th = np.full(len(rays), np.inf)
         tri = np.full(len(rays), -1, dtype=np.int64)
         chunk = max(1, 2_000_000 // (3 * nt))
@@ -325,18 +312,17 @@ class SpatialProblem:
             r = rays[c0:c0 + chunk]
             qo = self._ray_Q @ r[:, :3].T - self._ray_q0  # (3T, c): N.(o-a), U.(o-a), V.(o-a)
             qd = self._ray_Q @ r[:, 3:].T  # (3T, c): N.d, U.d, V.d
-            nd = qd[:nt]
-            ok = np.abs(nd) > 1e-14
-            t = np.divide(-qo[:nt], nd, out=np.zeros_like(nd), where=ok)
-            bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
-            bv = qo[2 * nt:] + t * qd[2 * nt:]
-            hit = ok & (bu >= -1e-12) & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12) & (t > 0)
+            with np.errstate(all="ignore"):  # parallel planes: inf or nan, never a hit
+                t = -qo[:nt] / qd[:nt]
+                bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
+                bv = qo[2 * nt:] + t * qd[2 * nt:]
+                hit = ((np.abs(qd[:nt]) > 1e-14) & (t > 0) & (bu >= -1e-12)
+                       & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12))
             t = np.where(hit, t, np.inf)
-            k = np.argmin(t, axis=0)
+            k = t.argmin(axis=0)
             tk = t[k, np.arange(len(r))]
-            found = np.isfinite(tk)
             th[c0:c0 + chunk] = tk
-            tri[c0:c0 + chunk] = np.where(found, k, -1)
+            tri[c0:c0 + chunk] = np.where(np.isfinite(tk), k, -1)
         return th, tri
 
     def _hits(self, uv: np.ndarray) -> list:

@@ -8,13 +8,12 @@ from modeling.meshes import box_mesh
 from planning.behaviours3d import contact_geometry_3d
 from planning.spatial import SpatialProblem
 from planning.tasks import hypercube
-from planning.wrench import task_errors
+from planning.wrench import error_sum
 
 
 def _summed_error(gens, task):
     """S = sum of the 2N error vectors, from scratch (the loop keeps it incrementally)."""
-    ep, em = task_errors(gens.reshape(-1, gens.shape[-1]), task)
-    return (ep + em) @ task.directions
+    return error_sum(gens.reshape(-1, gens.shape[-1]), task)
 
 
 @pytest.fixture(scope="module")
