@@ -44,7 +44,7 @@ from .spatial import SpatialProblem, axis_rotation, pose_moves
 from .wrench import error2, task_errors
 
 __all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d", "pregrasp_3d",
-           "closing_contacts", "StateMachineError", "STATES_3D"]
+           "stage_step", "closing_contacts", "StateMachineError", "STATES_3D"]
 
 STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "MANIPULABILITY", "PKA", "RESTART",
              "DONE", "FAILED")
@@ -69,6 +69,11 @@ class Planner3DConfig:
     max_restarts : int
     max_steps : int
         Bound on Contact Geometry steps per stage.
+    stage_tol : float
+        Convergence tolerance (largest proposed step, in periods) of the stages below the
+        final one; the final stage converges to ``1e-4``. A low stage only has to bring
+        the contacts into the right basin for the next: converging it finely spends
+        steps on a model that the next stage replaces.
     use_pregrasp : bool
         Start from a Pregrasp hand pose (else seeded random contacts).
     hand : HandSpec or None
@@ -87,6 +92,7 @@ class Planner3DConfig:
     stop_at_goal: bool = True
     max_restarts: int = 10
     max_steps: int = 300
+    stage_tol: float = 2e-2
     use_pregrasp: bool = True
     hand: object = None
     refine: str = "manipulability"
@@ -193,6 +199,15 @@ def pregrasp_3d(problem: SpatialProblem, X_OH: np.ndarray, fingers: int,
         e = best[0]
         X, p, n = best[1]
     return X, p, n, e, it
+
+
+def stage_step(harmonics) -> float:
+    """Largest Contact Geometry step (in periods) on a model of ``harmonics`` (M, N): a
+    quarter of its shortest wavelength, ``1 / (4 min(M, N))``, and never below 1/16 (the
+    final stage's). The 1-harmonic model varies on the scale of the whole period, and its
+    first-order model holds over a quarter of it; capping its steps at the final stage's
+    1/16 made the first stage walk around the object in many small steps."""
+    return max(1 / 16, 1 / (4 * max(1, min(int(harmonics[0]), int(harmonics[1])))))
 
 
 class _Machine:
@@ -357,8 +372,9 @@ class _Machine:
         k = self.schedule[self.stage]
         final = self.stage + 1 == len(self.schedule)
         res = contact_geometry_3d(self.p, self.uv, self.p.model(k), rule=self.cfg.rule,
-                                  max_steps=self.cfg.max_steps,
-                                  step_tol=1e-4 if final else 1e-3, stop=self._stop)
+                                  max_steps=self.cfg.max_steps, max_step=stage_step(k),
+                                  step_tol=1e-4 if final else self.cfg.stage_tol,
+                                  stop=self._stop)
         self.steps += res.steps
         self.uv = res.uv
         for j, u, v in res.path:
@@ -440,11 +456,14 @@ def plan_grasp_3d(problem: SpatialProblem, config: Planner3DConfig | None = None
     Raises
     ------
     ValueError
-        Fewer than 2 contacts, or ``init`` of the wrong length or inaccessible.
+        Fewer than 2 contacts, a stage tolerance not above zero, or ``init`` of the wrong
+        length or inaccessible.
     """
     cfg = config or Planner3DConfig()
     if cfg.refine not in ("manipulability", "pka"):
         raise ValueError(f"refine must be manipulability or pka, got '{cfg.refine}'")
+    if not cfg.stage_tol > 0:
+        raise ValueError(f"stage_tol must be > 0, got {cfg.stage_tol}")
     if cfg.n_contacts < 2:
         raise ValueError(f"a spatial grasp needs at least 2 contacts, got {cfg.n_contacts}")
     if problem.ranges is not None and len(problem.ranges) != cfg.n_contacts:

@@ -14,6 +14,7 @@ from planning.state_machine3d import (
     closing_contacts,
     plan_grasp_3d,
     pregrasp_3d,
+    stage_step,
 )
 from planning.tasks import hypercube
 from planning.wrench import error2, task_errors
@@ -96,7 +97,35 @@ def test_an_impossible_task_fails_but_returns_the_best_grasp():
     assert np.isfinite(r.quality.residual2)
 
 
+def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
+    # by hand: 1 / (4 min(M, N)), floored at 1/16
+    assert stage_step((1, 1)) == 0.25
+    assert stage_step((2, 2)) == 0.125
+    assert stage_step((4, 4)) == 1 / 16
+    assert stage_step((8, 8)) == 1 / 16
+    assert stage_step((1, 8)) == 0.25
+
+
+def test_the_first_stage_takes_steps_longer_than_the_final_stages(cyl):
+    # from a one-sided start, the 1-harmonic stage may move a contact by up to a quarter
+    # period per step, the final stage by at most 1/16: some step of the paths is longer
+    # than 1/16 and none longer than 1/4 (in periods, u wrapping)
+    start = np.array([[0.0, 0.5], [0.3, 0.5], [0.6, 0.5]])
+    res = plan_grasp_3d(cyl, Planner3DConfig(use_pregrasp=False, stop_at_goal=False),
+                        init=start)
+    pu, pv = cyl.periods
+    sizes = []
+    for path in res.paths:
+        d = np.diff(np.array(path), axis=0)
+        du = (d[:, 0] + pu / 2) % pu - pu / 2
+        sizes += np.maximum(np.abs(du) / pu, np.abs(d[:, 1]) / pv).tolist()
+    assert 1 / 16 + 1e-9 < max(sizes) <= 0.25 + 1e-9
+    assert res.goal
+
+
 def test_validation(cyl):
+    with pytest.raises(ValueError, match="stage_tol must be > 0"):
+        plan_grasp_3d(cyl, Planner3DConfig(stage_tol=0.0))
     with pytest.raises(ValueError, match="at least 2 contacts"):
         plan_grasp_3d(cyl, Planner3DConfig(n_contacts=1))
     with pytest.raises(ValueError, match="expected 3"):
