@@ -87,14 +87,15 @@ class ContactModel3D:
         ndarray, shape (m, G, 6)
         """
         # every generator is a fixed combination of four wrenches per contact:
-        # (n, r x n), (t1, r x t1), (t2, r x t2) and the pure torsion (0, n)
+        # (n, r x n), (t1, r x t1), (t2, r x t2) and the pure torsion (0, n); the three
+        # moments are one cross product of r with the stacked directions, and the
+        # combination one matrix product broadcast over the contacts
         basis = np.empty((len(r), 4, 6))
-        for k, x in enumerate((n, t1, t2)):
-            basis[:, k, :3] = x
-            basis[:, k, 3:] = cross_rows(r, x)
+        basis[:, 0, :3], basis[:, 1, :3], basis[:, 2, :3] = n, t1, t2
+        cross_rows(r[:, None, :], basis[:, :3, :3], out=basis[:, :3, 3:])
         basis[:, 3, :3] = 0.0
         basis[:, 3, 3:] = n
-        return np.einsum("gk,mkd->mgd", self.combination, basis)
+        return self.combination @ basis
 
     @cached_property
     def combination(self) -> np.ndarray:
@@ -111,11 +112,13 @@ class ContactModel3D:
         return c
 
 
-def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (m, 3) arrays, by components (np.cross's axis handling
-    costs more than the arithmetic on the planners' few rows)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+def cross_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Cross product over the last axis (length 3) of broadcastable arrays, by components
+    (np.cross's axis handling costs more than the arithmetic on the planners' few rows);
+    written into ``out`` when given (it may be a view)."""
+    if out is None:
+        out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return out

@@ -451,14 +451,14 @@ class SpatialProblem:
         cache = self._gen_cache
         miss = [i for i, k in enumerate(keys) if k not in cache]
         if miss:
-            h = self.surface(uv[miss])
-            w = np.zeros((len(miss), self.contact.n_generators, 6))
-            if h.valid.any():
-                w[h.valid] = self.contact_wrenches(h.points[h.valid], h.normals[h.valid])
+            hits = self._hits(uv[miss])
+            got = [h for h in hits if h is not None]
+            w = iter(self.contact_wrenches(np.array([h[0] for h in got]),
+                                           np.array([h[1] for h in got]))) if got else None
             if len(cache) > 200_000:
                 cache.clear()
-            for m, i in enumerate(miss):
-                cache[keys[i]] = w[m] if h.valid[m] else None
+            for h, i in zip(hits, miss, strict=True):
+                cache[keys[i]] = None if h is None else next(w)
         out = [cache[k] for k in keys]
         out = [w for w in out if w is not None]
         return np.concatenate(out) if out else np.zeros((0, 6))

@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from modeling import ContactModel3D
+from modeling.contacts3d import cross_rows
 
 
 def _at_top():
@@ -69,6 +70,20 @@ def test_generators_follow_their_definition(kind, mu, edges, seed):
             for sign in (1, -1):
                 ref.append(np.r_[n[i], np.cross(r[i], n[i]) + sign * 0.02 * n[i]])
         np.testing.assert_allclose(w[i], ref, atol=1e-12)
+
+
+@given(st.integers(0, 10_000))
+@settings(max_examples=25, deadline=None)
+def test_cross_rows_is_the_cross_product_over_the_last_axis(seed):
+    rng = np.random.default_rng(seed)
+    a, b = rng.normal(size=(5, 3)), rng.normal(size=(5, 4, 3))
+    np.testing.assert_allclose(cross_rows(a[:2], b[:2, 0]), np.cross(a[:2], b[:2, 0]),
+                               atol=1e-15)
+    # broadcast (5, 1, 3) against (5, 4, 3), written into a view of a larger array
+    big = np.zeros((5, 4, 6))
+    cross_rows(a[:, None, :], b, out=big[:, :, 3:])
+    np.testing.assert_allclose(big[:, :, 3:], np.cross(a[:, None, :], b), atol=1e-15)
+    assert not big[:, :, :3].any()
 
 
 @pytest.mark.parametrize(
