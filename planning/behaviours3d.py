@@ -39,7 +39,7 @@ class CG3DResult:
         Accepted steps.
     converged, stopped : bool
     rejected_inaccessible : int
-        Trial positions refused because the surface there is inaccessible.
+        Trial positions the model accepted but the true surface refused (inaccessible).
     path : list of (int, float, float)
         ``(contact, u, v)`` after each accepted step.
     """
@@ -50,6 +50,12 @@ class CG3DResult:
     stopped: bool
     rejected_inaccessible: int
     path: list = field(default_factory=list)
+
+
+def _trial(x, x0, x1, f, pu, pv) -> np.ndarray:
+    """The position (1, 2) a fraction ``f`` of the step ``(x0, x1)`` from ``x`` (u wraps,
+    v is clamped to its period)."""
+    return np.array([[(x[0] + f * x0) % pu, min(max(x[1] + f * x1, 0.0), pv)]])
 
 
 def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | None = None,
@@ -136,16 +142,38 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
         if best is None:
             return CG3DResult(uv, steps, True, False, refused, path)
         _, j, x0, x1, size = best
-        if size > trust[j]:
-            x0, x1 = x0 * (trust[j] / size), x1 * (trust[j] / size)
-        trial = np.array([[(u_list[j][0] + x0) % pu, min(max(u_list[j][1] + x1, 0.0), pv)]])
-        if not problem.accessible(trial, [j])[0]:
-            trust[j] *= 0.5
-            refused += 1
-            continue
+        trial = _trial(u_list[j], x0, x1, min(1.0, trust[j] / size), pu, pv)
+        # the model judges a trial first (no ray cast), then the true surface: a trial
+        # fails when either refuses it, and either way the trust halves, so the order
+        # changes only what is counted as refused
         ws_new, dw_du, dw_dv = ssum.at(trial[0, 0], trial[0, 1])
         s_new = s - M @ (ws_new - wsum[j])
         s2_new = float(s_new @ s_new)
+        if s2_new <= s2 + 1e-15 and not problem.accessible(trial, [j])[0]:
+            # each refusal halves the trust, and the same contact comes next again (its
+            # key does not depend on the trust) until a shorter step is accessible or the
+            # trust falls below step_tol: the trials of those halvings, cast at once
+            halved, tr, m = [], trust[j], 0
+            while True:
+                tr, m = tr * 0.5, m + 1
+                if tr <= step_tol:
+                    break
+                if tr < size:  # shorter than the refused trial (else the same one)
+                    halved.append((m, tr, _trial(u_list[j], x0, x1, tr / size, pu, pv)[0]))
+            ok = problem.accessible(np.array([t for _, _, t in halved]).reshape(-1, 2),
+                                    [j] * len(halved)) if halved else []
+            first = next((i for i, a in enumerate(ok) if a), None)
+            if first is None:  # refused at every trust above step_tol
+                refused += m
+                trust[j] = tr
+                continue
+            m, tr, t = halved[first]
+            refused += m
+            trust[j] = tr
+            trial = t[None]
+            ws_new, dw_du, dw_dv = ssum.at(trial[0, 0], trial[0, 1])
+            s_new = s - M @ (ws_new - wsum[j])
+            s2_new = float(s_new @ s_new)
         if s2_new <= s2 + 1e-15:
             uv = uv.copy()
             uv[j] = trial[0]

@@ -75,6 +75,24 @@ def test_inaccessible_surface_is_refused(cube):
         (res.uv[:, 1] >= lo) & (res.uv[:, 1] <= hi))
 
 
+def test_the_halvings_of_a_refused_trial_are_cast_together(cube):
+    # near the cube's vertical creases (an 8 mm edge margin) trials are refused; one at a
+    # time each refusal of a new trial would cast a ray (steps + refusals casts at
+    # least), cast together a refused trial's halvings cost one cast between them
+    margin = SpatialProblem(cube.triangles, cube.contact, cube.task, edge_margin=0.008)
+    rows = []
+    cast = margin.cast_rays
+    margin.cast_rays = lambda r: rows.append(len(np.reshape(r, (-1, 6)))) or cast(r)
+    rng = np.random.default_rng(3)
+    uv = np.array([margin.sample(rng, j) for j in range(3)])
+    margin.clear_caches()
+    rows.clear()
+    res = contact_geometry_3d(margin, uv, max_steps=200)
+    assert res.rejected_inaccessible > 0
+    assert max(rows) > 1 and len(rows) < res.steps + res.rejected_inaccessible
+    assert all(margin.accessible([[u, v]], [j])[0] for j, u, v in res.path)
+
+
 def test_unknown_rule(cube):
     with pytest.raises(ValueError, match="contact-selection rule"):
         contact_geometry_3d(cube, [[0, 0.5], [2, 0.5]], rule="random")
