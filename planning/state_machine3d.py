@@ -224,6 +224,7 @@ class _Machine:
         self.hand_index = None
         self.hand_index_trace: list = []
         self.pka_trace: list = []
+        self._last = None
         self.schedule = problem.schedule() if cfg.graduated else [problem.harmonics]
         self.stage = 0
         self.reach = None
@@ -263,8 +264,17 @@ class _Machine:
                 continue  # that height is not accessible all round: another
         return np.array([self.p.sample(self.rng, j) for j in range(n)])
 
+    def _quality(self, uv):
+        """The grasp quality at ``uv``, remembered for the last coordinates asked: the
+        machine asks again for the same contacts (the stop test and the stage's end, the
+        last stage and the run's end)."""
+        key = uv.tobytes()
+        if self._last is None or self._last[0] != key:
+            self._last = (key, self.p.evaluate(uv, with_efficiency=False))
+        return self._last[1]
+
     def _consider(self, uv):
-        q = self.p.evaluate(uv, with_efficiency=False)
+        q = self._quality(uv)
         key = (q.goal, q.sufficient, -q.residual2)
         if self.cfg.hand is not None and self.reach is None:
             key = (False, False, -np.inf)  # not yet a hand's grasp
