@@ -3,13 +3,16 @@ section 7).
 
 The coordinates are cut into ``bins = (U, V)`` cells; cell ``(a, b)`` stands for the
 coordinates of its centre, cast onto the true surface. A state is the tuple of every
-contact's cell; a successor moves exactly one contact to an adjacent accessible cell
-(``u`` wraps, ``v`` does not: up to 4 x contacts successors). The path cost is the total
-surface displacement from the start (the distance between the cells' surface points),
-the heuristic the total squared task error ``E^2`` exactly as in the plane, and the goal a
-covered and sufficient grasp. Every cell's generators and accessibility (per contact,
-including a hand reach when the problem has one) are computed first: A* needs the
-complete model, and that is part of its time. Expansions and wall time are bounded.
+contact's cell; a successor moves exactly one contact to the adjacent cell along ``u``
+or ``v`` that it may sit in, passing over the cells it may not (a crease's margin is
+about a cell wide on the catalogue's prisms: without passing over them, a contact could
+never leave its face); ``u`` wraps, ``v`` does not: up to 4 x contacts successors. The
+path cost is the total surface displacement from the start (the distance between the
+cells' surface points), the heuristic the total squared task error ``E^2`` exactly as in
+the plane, and the goal a covered and sufficient grasp. Every cell's generators and
+accessibility (per contact, including a hand reach when the problem has one) are
+computed first: A* needs the complete model, and that is part of its time. Expansions
+and wall time are bounded.
 """
 
 from __future__ import annotations
@@ -51,6 +54,26 @@ class AStar3DResult:
     time_s: float
     cost: float
     reason: str
+
+
+def _next_allowed(allowed: np.ndarray, nu: int, nv: int) -> np.ndarray:
+    """Per contact and cell, the nearest cell the contact may sit in along u+, u-, v+ and
+    v- (u wraps, v does not): ``(n, nu * nv, 4)`` cell indices, ``-1`` where there is
+    none. Cells a contact may not sit in (a crease's margin, say) are passed over, so a
+    contact can go from one face to the next as the behaviours' steps do."""
+    n = len(allowed)
+    ok = allowed.reshape(n, nu, nv)
+    a, b = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
+    out = np.full((n, nu, nv, 4), -1, dtype=np.int64)
+    for d, (da, db, reach) in enumerate(((1, 0, nu - 1), (-1, 0, nu - 1),
+                                        (0, 1, nv - 1), (0, -1, nv - 1))):
+        for k in range(reach, 0, -1):  # nearest last, so it wins
+            aa, bb = (a + k * da) % nu, b + k * db
+            inside = (bb >= 0) & (bb < nv)
+            bb = np.clip(bb, 0, nv - 1)
+            hit = inside[None] & ok[:, aa, bb]
+            out[..., d] = np.where(hit, (aa * nv + bb)[None], out[..., d])
+    return out.reshape(n, nu * nv, 4)
 
 
 def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: int = 200_000,
@@ -115,10 +138,7 @@ def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: 
             return False
         return sufficiency(gens[list(state)].reshape(-1, 6), task).sufficient
 
-    # neighbours of every cell: u +- 1 (wrapping), v +- 1 (clamped away)
-    a, b = np.divmod(np.arange(nu * nv), nv)
-    nbr = np.stack([((a + 1) % nu) * nv + b, ((a - 1) % nu) * nv + b,
-                    a * nv + np.minimum(b + 1, nv - 1), a * nv + np.maximum(b - 1, 0)], 1)
+    nbr = _next_allowed(allowed, nu, nv)  # (n, cells, 4)
     sb = np.array(start)
     bp0, bm0 = pos[sb].sum(0), neg[sb].sum(0)
     h0 = float(np.sum((ap - bp0) ** 2) + np.sum((am - bm0) ** 2))
@@ -148,8 +168,8 @@ def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: 
             break
         js = np.repeat(np.arange(n), 4)
         cur = s[js]
-        nb = nbr[cur, np.tile(np.arange(4), n)]
-        ok = (nb != cur) & allowed[js, nb]
+        nb = nbr[js, cur, np.tile(np.arange(4), n)]
+        ok = nb >= 0
         nbp = bp - pos[cur] + pos[nb]
         nbm = bm - neg[cur] + neg[nb]
         hs = ((ap - nbp) ** 2).sum(1) + ((am - nbm) ** 2).sum(1)
