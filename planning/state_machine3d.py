@@ -379,6 +379,10 @@ class _Machine:
         if self.cfg.hand is not None and self.reach is None and not self._fix_reach():
             self._out_of_reach()
             return
+        q = self._consider(self.uv)
+        if q.goal and self.cfg.stop_at_goal:  # a start (or restart) already sufficient
+            self._record("GOAL_REACHED", self._after_goal(), q)
+            return
         k = self.schedule[self.stage]
         final = self.stage + 1 == len(self.schedule)
         res = contact_geometry_3d(self.p, self.uv, self.p.model(k), rule=self.cfg.rule,

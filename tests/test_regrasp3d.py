@@ -8,7 +8,7 @@ from modeling.meshes import box_mesh
 from planning.regrasp3d import regrasp_3d
 from planning.spatial import SpatialProblem
 from planning.state_machine3d import Planner3DConfig
-from planning.tasks import hypercube, parse_task
+from planning.tasks import Task, hypercube, parse_task
 
 
 def _maker(kind):
@@ -34,8 +34,12 @@ def test_three_point_contacts_cannot_lift_one_in_six_d():
 
 def test_four_soft_contacts_migrate_one_at_a_time_while_the_rest_hold():
     make = _maker("soft")
-    st = regrasp_3d(make, [hypercube(6), parse_task("+fz", dim=6)],
-                    Planner3DConfig(seed=1, n_contacts=4))
+    # the hypercube grasp of this seed reaches 3.5 along +mz (and serves +fz as it is, so
+    # that would move nothing): a +mz task of 4 needs a change of grasp
+    mz4 = Task(np.eye(6)[[5]], [4.0], [0.0], name="+mz x4")
+    first = regrasp_3d(make, [hypercube(6)], Planner3DConfig(seed=1, n_contacts=4))[0]
+    assert not make(mz4).evaluate(first.final, with_efficiency=False).covered
+    st = regrasp_3d(make, [hypercube(6), mz4], Planner3DConfig(seed=1, n_contacts=4))
     hold = make(hypercube(6))
     assert len(st[1].moves) >= 1 and st[1].blocked == [] and st[1].quality.covered
     cur = st[1].start.copy()

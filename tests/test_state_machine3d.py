@@ -123,6 +123,17 @@ def test_the_first_stage_takes_steps_longer_than_the_final_stages(cyl):
     assert res.goal
 
 
+def test_a_start_already_sufficient_is_returned_as_it_is(cyl):
+    # three contacts 120 degrees apart at mid-height on a cylinder with friction 0.8 are
+    # force closure already: the machine stops at once, without moving a contact
+    start = np.c_[np.radians([0.0, 120.0, 240.0]), np.full(3, 0.5)]
+    assert cyl.goal(start)
+    res = plan_grasp_3d(cyl, Planner3DConfig(use_pregrasp=False), init=start)
+    assert res.goal and res.steps == 0
+    np.testing.assert_allclose(res.uv, cyl.wrap(start))
+    assert [t["event"] for t in res.trace] == ["START", "GOAL_REACHED"]
+
+
 def test_validation(cyl):
     with pytest.raises(ValueError, match="stage_tol must be > 0"):
         plan_grasp_3d(cyl, Planner3DConfig(stage_tol=0.0))
