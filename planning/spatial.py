@@ -164,6 +164,7 @@ class SpatialProblem:
         self.task = task
         self.param = make_param(param, t)
         self.origin = np.asarray(self.param.center, dtype=np.float64)
+        self._origin_list = self.origin.tolist()
         v = t.reshape(-1, 3)
         self.base_z = float(v[:, 2].min())
         self.rho = float(np.max(np.linalg.norm(v - self.origin, axis=1)))
@@ -436,8 +437,35 @@ class SpatialProblem:
     # -- wrenches -------------------------------------------------------------------------
     def contact_wrenches(self, points, normals_in) -> np.ndarray:
         """Scaled generator wrenches (n, G, 6) of contacts at points with inward normals."""
+        if len(points) == 1:
+            w = self._one_contact_wrenches(points[0].tolist(), normals_in[0].tolist())
+            if w is not None:
+                return w[None]
         t1, t2 = tangent_frame(points, normals_in, self.origin)
         return self.contact.wrenches(points - self.origin, normals_in, t1, t2) * self._scale
+
+    def _one_contact_wrenches(self, p, n):
+        """:meth:`contact_wrenches` of one contact (point and inward normal as 3 floats):
+        the tangent frame and the four basis wrenches in plain floats, then one matrix
+        product (the planners add one contact per step; numpy's per-call cost dominated
+        the vectorised path there). None where the azimuthal direction degenerates (on
+        the axis, or a normal along z): the vectorised path's fallback handles it."""
+        cx, cy, cz = self._origin_list
+        rx, ry, rz = p[0] - cx, p[1] - cy, p[2] - cz
+        nx, ny, nz = n
+        ax, ay = -ry, rx  # the azimuthal direction about z through the centre
+        dot = ax * nx + ay * ny
+        ux, uy, uz = ax - dot * nx, ay - dot * ny, -dot * nz
+        norm = (ux * ux + uy * uy + uz * uz) ** 0.5
+        if norm < 1e-9 * max(1.0, abs(rx), abs(ry), abs(rz)):
+            return None
+        ux, uy, uz = ux / norm, uy / norm, uz / norm
+        vx, vy, vz = ny * uz - nz * uy, nz * ux - nx * uz, nx * uy - ny * ux  # t2 = n x t1
+        basis = np.array([
+            [x, y, z, ry * z - rz * y, rz * x - rx * z, rx * y - ry * x]
+            for x, y, z in ((nx, ny, nz), (ux, uy, uz), (vx, vy, vz))] +
+            [[0.0, 0.0, 0.0, nx, ny, nz]])
+        return (self.contact.combination @ basis) * self._scale
 
     def generators(self, uv) -> np.ndarray:
         """True scaled generators of contacts at ``uv`` (n, 2), flattened (n*G, 6); a

@@ -3,6 +3,8 @@ sufficiency LP on textbook spatial grasps."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from modeling.contacts3d import ContactModel3D
 from modeling.meshes import box_mesh, sphere_mesh
@@ -100,6 +102,26 @@ def test_generators_are_the_contact_model_with_moments_over_rho():
     # r = (0, 0.03, 0.02), f = (0, -1, 0): r x f = (0.02, 0, 0), over rho
     np.testing.assert_allclose(g[0], [0, -1, 0, 0.02 / P.rho, 0, 0], atol=1e-12)
     assert P.rho == pytest.approx(np.sqrt(3) * 0.03)
+
+
+@pytest.mark.parametrize("kind", ["friction", "soft", "frictionless"])
+@given(st.integers(0, 10_000))
+@settings(max_examples=30, deadline=None)
+def test_one_contacts_wrenches_in_floats_equal_the_vectorised_path(kind, seed):
+    # one contact takes the plain-float path, two the vectorised one: the same numbers,
+    # also where the azimuthal direction degenerates (on the axis, a normal along z)
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D(kind, mu=0.6),
+                       hypercube(6))
+    rng = np.random.default_rng(seed)
+    p = P.origin + rng.normal(size=(4, 3)) * 0.03
+    n = rng.normal(size=(4, 3))
+    p[2, :2] = P.origin[:2]  # on the axis
+    n[3] = (0.0, 0.0, -1.0)  # along z
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    many = P.contact_wrenches(p, n)
+    for i in range(4):
+        np.testing.assert_allclose(P.contact_wrenches(p[i:i + 1], n[i:i + 1])[0], many[i],
+                                   rtol=0, atol=1e-15)
 
 
 def test_cached_generators_and_hits_equal_fresh_ones():
