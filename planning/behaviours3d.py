@@ -99,11 +99,12 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
     dirs = task.directions
     a0 = (task.alpha_plus + task.alpha_minus) @ dirs
     M = dirs.T @ dirs
-    wsum = ssum.evaluate(uv[:, 0], uv[:, 1])  # (n, D)
+    # per contact W_j and its slopes, from one set of phases each
+    wsum, du, dv = (np.array(x) for x in zip(*(ssum.at(a, b) for a, b in uv.tolist()),
+                                               strict=True))  # (n, D) each
     s = a0 - M @ wsum.sum(axis=0)
     s2 = float(s @ s)
     # per contact the rows of J_j^T = [P dW_j/du; P dW_j/dv] (2, D) and J_j^T J_j (2, 2)
-    du, dv = ssum.gradient(uv[:, 0], uv[:, 1])
     Jt = np.stack([du @ P, dv @ P], axis=1)  # (n, 2, D)
     A = (Jt @ Jt.transpose(0, 2, 1)).tolist()
     u_list = uv.tolist()

@@ -506,7 +506,9 @@ class SpatialProblem:
         """Every quality measure of the grasp on the true geometry (GraspQuality); epsilon
         on the scaled generators (so its moment scale is 1)."""
         g = self.generators(uv)
-        w = np.tile(self.contact.normal_weights, len(g) // max(self.contact.n_generators, 1))
+        # the normal weights serve only the efficiency LPs
+        w = np.tile(self.contact.normal_weights, len(g) // max(self.contact.n_generators, 1)) \
+            if with_efficiency else None
         return evaluate_grasp(g if len(g) else np.zeros((0, 6)), w, self.task, 1.0,
                               with_efficiency)
 

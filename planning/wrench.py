@@ -307,7 +307,8 @@ def evaluate_grasp(gens, normal_weights, task: Task, moment_scale: float,
     """Evaluate generator wrenches (M, D) against a task: every quantity of this module.
 
     With ``with_efficiency=False`` the efficiency LPs and the epsilon hull are skipped
-    (NaN), for the planner's inner loop.
+    (NaN), for the planner's inner loop, and ``normal_weights`` (M,) is not used (it may
+    be None).
     """
     g = _check_gens(gens, task)
     bp, bm = extents(g, task)
