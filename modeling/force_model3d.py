@@ -209,17 +209,27 @@ class Series2D:
 
     def at(self, u: float, v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Value, ``d/du`` and ``d/dv`` (C,) each at one point, from one set of phases:
-        the planners' one-contact step (the series is contracted over ``v`` first)."""
+        the planners' one-contact step (the series is contracted over ``v`` first). For
+        many single points of one series, :meth:`reader` sets the tables up once."""
+        return self.reader()(u, v)
+
+    def reader(self):
+        """A function ``(u, v) -> (value, d/du, d/dv)`` (C,) each, as :meth:`at`, with the
+        harmonic tables and the coefficients laid out for it once. It reads the series
+        as it is now (a copy): a later change of ``F`` is not seen."""
         mm, nn = self.harmonics
-        m = np.arange(-mm, mm + 1)
-        n = np.arange(-nn, nn + 1)
-        eu = np.exp((2j * np.pi * u / self.period_u) * m)  # (2M+1,)
-        ev = np.exp((2j * np.pi * v / self.period_v) * n)  # (2N+1,)
-        Ft = self.F.transpose(0, 2, 1)  # (2M+1, C, 2N+1)
-        T = Ft @ ev  # (2M+1, C)
-        Tv = Ft @ (ev * (2j * np.pi / self.period_v * n))
-        return ((eu @ T).real, ((eu * (2j * np.pi / self.period_u * m)) @ T).real,
-                (eu @ Tv).real)
+        m, n = np.arange(-mm, mm + 1), np.arange(-nn, nn + 1)
+        ku, kv = 2j * np.pi / self.period_u, 2j * np.pi / self.period_v
+        dm, dn = ku * m, kv * n
+        Ft = np.ascontiguousarray(self.F.transpose(0, 2, 1))  # (2M+1, C, 2N+1)
+
+        def read(u: float, v: float):
+            eu = np.exp((ku * u) * m)  # (2M+1,)
+            ev = np.exp((kv * v) * n)  # (2N+1,)
+            T = Ft @ ev  # (2M+1, C)
+            return (eu @ T).real, ((eu * dm) @ T).real, (eu @ (Ft @ (ev * dn))).real
+
+        return read
 
     def summed(self, blocks: int) -> Series2D:
         """The series of the sum of ``blocks`` consecutive channel blocks: channel ``c``

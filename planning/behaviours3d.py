@@ -99,8 +99,9 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
     dirs = task.directions
     a0 = (task.alpha_plus + task.alpha_minus) @ dirs
     M = dirs.T @ dirs
-    # per contact W_j and its slopes, from one set of phases each
-    wsum, du, dv = (np.array(x) for x in zip(*(ssum.at(a, b) for a, b in uv.tolist()),
+    read = ssum.reader()  # (u, v) -> W_j and its slopes, from one set of phases
+    # per contact W_j and its slopes
+    wsum, du, dv = (np.array(x) for x in zip(*(read(a, b) for a, b in uv.tolist()),
                                                strict=True))  # (n, D) each
     s = a0 - M @ wsum.sum(axis=0)
     s2 = float(s @ s)
@@ -147,7 +148,7 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
         # the model judges a trial first (no ray cast), then the true surface: a trial
         # fails when either refuses it, and either way the trust halves, so the order
         # changes only what is counted as refused
-        ws_new, dw_du, dw_dv = ssum.at(trial[0, 0], trial[0, 1])
+        ws_new, dw_du, dw_dv = read(trial[0, 0], trial[0, 1])
         s_new = s - M @ (ws_new - wsum[j])
         s2_new = float(s_new @ s_new)
         if s2_new <= s2 + 1e-15 and not problem.accessible(trial, [j])[0]:
@@ -172,7 +173,7 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
             refused += m
             trust[j] = tr
             trial = t[None]
-            ws_new, dw_du, dw_dv = ssum.at(trial[0, 0], trial[0, 1])
+            ws_new, dw_du, dw_dv = read(trial[0, 0], trial[0, 1])
             s_new = s - M @ (ws_new - wsum[j])
             s2_new = float(s_new @ s_new)
         if s2_new <= s2 + 1e-15:

@@ -67,7 +67,8 @@ def _nearest_segment(p: np.ndarray, cols: tuple) -> np.ndarray:
     if len(ax) == 0:
         return np.full(len(p), np.inf)
     rx, ry, rz = (p[:, k, None] - c for k, c in enumerate((ax, ay, az)))  # (n, k) each
-    t = np.clip((rx * dx + ry * dy + rz * dz) / dd, 0.0, 1.0)
+    # np.minimum/maximum: np.clip's dispatch costs more than the work on few rows
+    t = np.minimum(np.maximum((rx * dx + ry * dy + rz * dz) / dd, 0.0), 1.0)
     ex, ey, ez = rx - t * dx, ry - t * dy, rz - t * dz
     return np.sqrt((ex * ex + ey * ey + ez * ez).min(axis=1))
 
@@ -264,7 +265,7 @@ class SpatialProblem:
         ``[0, P_v]`` (v is not periodic on the surface: it runs pole to pole)."""
         uv = np.array(uv, dtype=np.float64).reshape(-1, 2)
         uv[:, 0] = np.mod(uv[:, 0], self.param.period_u)
-        uv[:, 1] = np.clip(uv[:, 1], 0.0, self.param.period_v)
+        uv[:, 1] = np.minimum(np.maximum(uv[:, 1], 0.0), self.param.period_v)
         return uv
 
     def _rays(self, uv: np.ndarray) -> np.ndarray:
@@ -284,7 +285,7 @@ class SpatialProblem:
         h = p.z1 - p.z0
         rays[:, 0] = c[0] + far * cu
         rays[:, 1] = c[1] + far * su
-        rays[:, 2] = p.z0 + np.clip((v - cap) / (1 - 2 * cap), 0, 1) * h
+        rays[:, 2] = p.z0 + np.minimum(np.maximum((v - cap) / (1 - 2 * cap), 0.0), 1.0) * h
         rays[:, 3], rays[:, 4], rays[:, 5] = -cu, -su, 0.0
         bottom, top = v < cap, v > 1 - cap
         if bottom.any() or top.any():

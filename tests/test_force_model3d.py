@@ -106,6 +106,20 @@ def test_one_point_value_and_slopes_equal_the_vectorised_ones(u, v, mm, nn):
     np.testing.assert_allclose(dv, gv[0], atol=1e-12)
 
 
+def test_a_reader_reads_the_series_as_it_was_made():
+    rng = np.random.default_rng(1)
+    F = rng.normal(size=(5, 3, 6)) + 1j * rng.normal(size=(5, 3, 6))
+    s = Series2D(F + np.conj(F[::-1, ::-1]), 2 * np.pi, np.pi)
+    read = s.reader()
+    before = [x.copy() for x in s.at(0.7, 1.1)]
+    for x, y in zip(read(0.7, 1.1), before, strict=True):
+        np.testing.assert_array_equal(x, y)
+    s.F *= 2.0  # an in-place update (as ForceModel3D.update makes): a copy is not told
+    for x, y in zip(read(0.7, 1.1), before, strict=True):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_allclose(s.at(0.7, 1.1)[0], 2 * before[0], rtol=1e-12)
+
+
 def test_summed_channel_blocks_are_the_series_of_the_summed_diagram():
     # the transform is linear: the series of block sums evaluates to the sum of the
     # blocks' values, here 3 blocks of 2 channels
