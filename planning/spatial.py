@@ -28,6 +28,7 @@ inside its ``(u, v)`` box, and when a hand reach is set
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -296,6 +297,25 @@ class SpatialProblem:
                 rays[sel, 3], rays[sel, 4], rays[sel, 5] = 0.0, 0.0, dz
         return rays
 
+    def _one_ray(self, u: float, v: float) -> list:
+        """:meth:`_rays` of one coordinate pair, in plain floats (6,): a planner's trial
+        casts one ray, where numpy's per-call cost outweighed the arithmetic."""
+        far = 4.0 * self.rho + 1.0
+        cx, cy, cz = self._origin_list
+        cu, su = math.cos(u), math.sin(u)
+        if self.param.name == "spherical":
+            sv = math.sin(v)
+            dx, dy, dz = -sv * cu, -sv * su, -math.cos(v)
+            return [cx - far * dx, cy - far * dy, cz - far * dz, dx, dy, dz]
+        p = self.param
+        cap = p.cap
+        if v < cap or v > 1 - cap:
+            rho = (v / cap if v < cap else (1 - v) / cap) * p.rim
+            z, dz = (p.z0 - far, 1.0) if v < cap else (p.z1 + far, -1.0)
+            return [cx + rho * cu, cy + rho * su, z, 0.0, 0.0, dz]
+        z = p.z0 + min(max((v - cap) / (1 - 2 * cap), 0.0), 1.0) * (p.z1 - p.z0)
+        return [cx + far * cu, cy + far * su, z, -cu, -su, 0.0]
+
     def cast_rays(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6).
 
@@ -335,7 +355,8 @@ class SpatialProblem:
         keys = [tuple(r) for r in uv.tolist()]
         miss = [i for i, k in enumerate(keys) if k not in cache]
         if miss:
-            rays = self._rays(uv[miss])
+            rays = self._rays(uv[miss]) if len(miss) > 1 else np.array(
+                [self._one_ray(*uv[miss[0]].tolist())])
             th, tri = self.cast_rays(rays)
             hit = tri >= 0
             pts = rays[:, :3] + np.where(hit, th, 0.0)[:, None] * rays[:, 3:]

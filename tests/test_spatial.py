@@ -124,6 +124,20 @@ def test_one_contacts_wrenches_in_floats_equal_the_vectorised_path(kind, seed):
                                    rtol=0, atol=1e-15)
 
 
+@pytest.mark.parametrize("param", ["prism", "spherical"])
+@given(st.integers(0, 10_000))
+@settings(max_examples=20, deadline=None)
+def test_one_ray_in_floats_equals_the_vectorised_rays(param, seed):
+    mesh = box_mesh((0.06, 0.06, 0.06)) if param == "prism" else sphere_mesh(0.05)
+    P = SpatialProblem(mesh, ContactModel3D("friction", mu=0.5), hypercube(6), param=param)
+    pu, pv = P.periods
+    rng = np.random.default_rng(seed)
+    uv = np.c_[rng.uniform(0, pu, 50), rng.uniform(0, pv, 50)]
+    uv[:5, 1] = [0.0, pv, 0.2 * pv, 0.8 * pv, 0.5 * pv]  # poles, the caps' edges, equator
+    np.testing.assert_array_equal(np.array([P._one_ray(u, v) for u, v in uv.tolist()]),
+                                  P._rays(uv))
+
+
 def test_cached_generators_and_hits_equal_fresh_ones():
     # the caches must be invisible: a second call, a call after clear_caches and a call
     # mixing cached and new coordinates all equal
