@@ -334,12 +334,13 @@ class SpatialProblem:
             r = rays[c0:c0 + chunk]
             qo = self._ray_Q @ r[:, :3].T - self._ray_q0  # (3T, c): N.(o-a), U.(o-a), V.(o-a)
             qd = self._ray_Q @ r[:, 3:].T  # (3T, c): N.d, U.d, V.d
-            with np.errstate(all="ignore"):  # parallel planes: inf or nan, never a hit
-                t = -qo[:nt] / qd[:nt]
-                bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
-                bv = qo[2 * nt:] + t * qd[2 * nt:]
-                hit = ((np.abs(qd[:nt]) > 1e-14) & (t > 0) & (bu >= -1e-12)
-                       & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12))
+            # a plane parallel to the ray never hits: dividing by 1 there keeps every
+            # number finite (no floating-point state to set per call)
+            front = np.abs(qd[:nt]) > 1e-14
+            t = -qo[:nt] / np.where(front, qd[:nt], 1.0)
+            bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
+            bv = qo[2 * nt:] + t * qd[2 * nt:]
+            hit = front & (t > 0) & (bu >= -1e-12) & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12)
             t = np.where(hit, t, np.inf)
             k = t.argmin(axis=0)
             tk = t[k, np.arange(len(r))]
