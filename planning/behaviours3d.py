@@ -110,6 +110,14 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
     A = (Jt @ Jt.transpose(0, 2, 1)).tolist()
     u_list = uv.tolist()
     vb = [problem.v_bounds(j) for j in range(n)]
+
+    def judge(x, j, s):
+        """The model at contact j's trial position x (2,): its summed generators and
+        slopes, and S and |S|^2 if it moved there."""
+        ws, w_du, w_dv = read(x[0], x[1])
+        s_new = s - M @ (ws - wsum[j])
+        return ws, w_du, w_dv, s_new, float(s_new @ s_new)
+
     steps = refused = 0
     path: list = []
     for _ in range(max_steps):
@@ -148,9 +156,7 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
         # the model judges a trial first (no ray cast), then the true surface: a trial
         # fails when either refuses it, and either way the trust halves, so the order
         # changes only what is counted as refused
-        ws_new, dw_du, dw_dv = read(trial[0, 0], trial[0, 1])
-        s_new = s - M @ (ws_new - wsum[j])
-        s2_new = float(s_new @ s_new)
+        ws_new, dw_du, dw_dv, s_new, s2_new = judge(trial[0], j, s)
         if s2_new <= s2 + 1e-15 and not problem.accessible(trial, [j])[0]:
             # each refusal halves the trust, and the same contact comes next again (its
             # key does not depend on the trust) until a shorter step is accessible or the
@@ -173,9 +179,7 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
             refused += m
             trust[j] = tr
             trial = t[None]
-            ws_new, dw_du, dw_dv = read(trial[0, 0], trial[0, 1])
-            s_new = s - M @ (ws_new - wsum[j])
-            s2_new = float(s_new @ s_new)
+            ws_new, dw_du, dw_dv, s_new, s2_new = judge(t, j, s)
         if s2_new <= s2 + 1e-15:
             uv = uv.copy()
             uv[j] = trial[0]
