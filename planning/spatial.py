@@ -188,6 +188,8 @@ class SpatialProblem:
         self._set_edges()
         self._hit_cache: dict = {}
         self._gen_cache: dict = {}
+        self._ext_cache: dict = {}  # per coordinate pair: its generators' extents ...
+        self._ext_task = None  # ... for this task
         #: Optional hand reach ``(j, points, normals) -> bool``: see planning.reach.
         self.reach = None
 
@@ -237,6 +239,7 @@ class SpatialProblem:
         each timed method, so that no method runs on another's ray casts)."""
         self._hit_cache.clear()
         self._gen_cache.clear()
+        self._ext_cache.clear()
 
     def _set_edges(self):
         """Per triangle the plane and the dual basis of its edges, stacked for
@@ -498,7 +501,12 @@ class SpatialProblem:
         after every step, and a step moves one contact.
         """
         uv = self.wrap(uv)
-        keys = [tuple(r) for r in uv.tolist()]
+        out = [w for w in self._generators_of(uv, [tuple(r) for r in uv.tolist()])
+               if w is not None]
+        return np.concatenate(out) if out else np.zeros((0, 6))
+
+    def _generators_of(self, uv: np.ndarray, keys: list) -> list:
+        """Each wrapped coordinate pair's cached generators (G, 6), None on a miss."""
         cache = self._gen_cache
         miss = [i for i, k in enumerate(keys) if k not in cache]
         if miss:
@@ -510,13 +518,38 @@ class SpatialProblem:
                 cache.clear()
             for h, i in zip(hits, miss, strict=True):
                 cache[keys[i]] = None if h is None else next(w)
-        out = [cache[k] for k in keys]
-        out = [w for w in out if w is not None]
-        return np.concatenate(out) if out else np.zeros((0, 6))
+        return [cache[k] for k in keys]
 
     def goal(self, uv) -> bool:
-        """Covered and sufficient on the true geometry (the LP runs only when covered)."""
-        return self.goal_of(self.generators(uv))
+        """Covered and sufficient on the true geometry. Coverage adds up each contact's
+        extents (``beta+`` and ``beta-`` are sums over generators), kept per coordinate
+        pair for the task at hand, so a step that moves one contact costs one contact's
+        projections; the sufficiency test runs only when covered."""
+        uv = self.wrap(uv)
+        keys = [tuple(r) for r in uv.tolist()]
+        gens = self._generators_of(uv, keys)
+        if all(w is None for w in gens):
+            return False
+        task = self.task
+        if self._ext_task is not task:
+            self._ext_cache.clear()
+            self._ext_task = task
+        ext = self._ext_cache
+        if len(ext) > 200_000:
+            ext.clear()
+        bp = bm = 0.0
+        for k, w in zip(keys, gens, strict=True):
+            if w is None:
+                continue
+            e = ext.get(k)
+            if e is None:
+                p = w @ task.directions.T  # (G, N)
+                e = ext[k] = (np.maximum(p, 0.0).sum(axis=0), np.minimum(p, 0.0).sum(axis=0))
+            bp, bm = bp + e[0], bm + e[1]
+        if not is_covered(task.alpha_plus - bp, task.alpha_minus - bm):
+            return False
+        return sufficiency(np.concatenate([w for w in gens if w is not None]),
+                           task).sufficient
 
     def goal_of(self, g: np.ndarray) -> bool:
         """:meth:`goal` of generators (M, 6) already at hand."""

@@ -159,6 +159,29 @@ def test_cached_generators_and_hits_equal_fresh_ones():
         h.points, h.normals).reshape(-1, 6))
 
 
+def test_the_goal_from_cached_extents_is_the_goal_of_the_stacked_generators():
+    # goal() adds up each contact's cached extents; goal_of() projects the stacked
+    # generators at once: the same verdict over random three-contact grasps, before and
+    # after the task changes (the extents of the old task must not be reused)
+    from planning.tasks import parse_task
+
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.5),
+                       hypercube(6), edge_margin=0.005)
+    P.v_range = P.side_band()
+    rng = np.random.default_rng(4)
+    grasps = [np.array([P.sample(rng, j) for j in range(3)]) for _ in range(60)]
+    verdicts = []
+    for task in (hypercube(6), parse_task("+fz", dim=6), hypercube(6)):
+        P.task = task
+        for uv in grasps:
+            assert P.goal(uv) == P.goal_of(P.generators(uv))
+        verdicts.append([P.goal(uv) for uv in grasps])
+    assert any(verdicts[0]) and not all(verdicts[0])  # both verdicts occur
+    assert verdicts[0] == verdicts[2] and verdicts[0] != verdicts[1]
+    P.clear_caches()
+    assert not P._ext_cache
+
+
 def test_summed_model_is_the_sum_of_the_model_generators():
     P = _cube()
     uv = np.c_[np.linspace(0, 6, 9), np.linspace(0.1, 0.9, 9)]
