@@ -206,7 +206,6 @@ class Series2D:
         dv = np.einsum("pm,pn,mnc->pc", eu, ev * (1j * n * 2 * np.pi / self.period_v), self.F)
         return du.real, dv.real
 
-
     def at(self, u: float, v: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Value, ``d/du`` and ``d/dv`` (C,) each at one point, from one set of phases:
         the planners' one-contact step (the series is contracted over ``v`` first). For
