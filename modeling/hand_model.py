@@ -21,10 +21,11 @@ workcell (URDF, execution) share one model without planning importing the simula
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["HandSpec", "IKResult", "finger_base", "fk", "jacobian", "ik_finger",
+__all__ = ["HandSpec", "IKResult", "finger_base", "fk", "jacobian", "ik_finger", "ik_batch",
            "solve_hand", "palm_pose_for"]
 
 
@@ -113,51 +114,184 @@ class IKResult:
     reachable: bool
 
 
-def _fk_full(lengths: np.ndarray, q: np.ndarray):
-    """Tip centre, last-link direction and their Jacobians (3, J) in the base frame, in
-    one pass (the closed forms of :func:`fk` and :func:`jacobian`, and for the direction
-    ``d = Rz(q0) (cos s_n, 0, -sin s_n)``: ``dd/dq0 = Rz'(q0) (...)`` and ``dd/dq_k =
-    Rz(q0) (-sin s_n, 0, -cos s_n)`` for every flexion joint)."""
-    s = np.cumsum(q[1:])
+def _fk_batch(lengths: np.ndarray, q: np.ndarray, direction: bool = True):
+    """Tip centres, last-link directions and their Jacobians of many postures at once.
+
+    Parameters
+    ----------
+    lengths : ndarray, shape (J - 1,)
+        Link lengths (m).
+    q : ndarray, shape (B, J)
+        Joint angles (rad): abduction, then the flexions.
+    direction : bool
+        Also the direction and its Jacobian (else those two are None).
+
+    Returns
+    -------
+    p, d : ndarray, shape (B, 3)
+        Tip centre (m) and unit last-link direction, in the finger base frame.
+    Jp, Jd : ndarray, shape (B, 3, J)
+        Their derivatives by the joints: the closed forms of :func:`fk` and
+        :func:`jacobian`, and for the direction ``d = Rz(q0) (cos s_n, 0, -sin s_n)``:
+        ``dd/dq0 = Rz'(q0) (...)`` and ``dd/dq_k = Rz(q0) (-sin s_n, 0, -cos s_n)`` for
+        every flexion joint.
+    """
+    B, J = q.shape
+    s = np.cumsum(q[:, 1:], axis=1)  # (B, n): s_k = q1 + ... + qk
     cs, sn = np.cos(s), np.sin(s)
     lc, ls = lengths * cs, lengths * sn
-    x, z = lc.sum(), -ls.sum()
-    c0, s0 = np.cos(q[0]), np.sin(q[0])
-    n = len(q)
-    p = np.array([c0 * x, s0 * x, z])
-    d = np.array([c0 * cs[-1], s0 * cs[-1], -sn[-1]])
-    dx = -np.cumsum(ls[::-1])[::-1]  # d x / d q_k, k = 1..n-1
-    dz = -np.cumsum(lc[::-1])[::-1]
-    Jp = np.empty((3, n))
-    Jp[:, 0] = (-s0 * x, c0 * x, 0.0)
-    Jp[0, 1:], Jp[1, 1:], Jp[2, 1:] = c0 * dx, s0 * dx, dz
-    Jd = np.empty((3, n))
-    Jd[:, 0] = (-s0 * cs[-1], c0 * cs[-1], 0.0)
-    Jd[:, 1:] = np.array([-c0 * sn[-1], -s0 * sn[-1], -cs[-1]])[:, None]
-    return p, d, Jp, Jd
+    c0, s0 = np.cos(q[:, :1]), np.sin(q[:, :1])  # (B, 1)
+    # every column is Rz(q0) (radial, tangential, vertical): the tip (x, 0, z),
+    # dp/dq0 = (0, x, 0), dp/dq_k = (dx_k, 0, dz_k); with the direction also
+    # d = (cos s_n, 0, -sin s_n), dd/dq0 = (0, cos s_n, 0), dd/dq_k = (-sin s_n, 0, -cos s_n)
+    K = 2 + 2 * J if direction else 1 + J
+    rad, tan, ver = np.zeros((3, B, K))
+    rad[:, 0] = tan[:, 1] = lc.sum(axis=1)
+    ver[:, 0] = -ls.sum(axis=1)
+    rad[:, 2:1 + J] = -np.cumsum(ls[:, ::-1], axis=1)[:, ::-1]
+    ver[:, 2:1 + J] = -np.cumsum(lc[:, ::-1], axis=1)[:, ::-1]
+    if direction:
+        rad[:, 1 + J] = tan[:, 2 + J] = cs[:, -1]
+        ver[:, 1 + J] = -sn[:, -1]
+        rad[:, 3 + J:] = ver[:, 1 + J:2 + J]
+        ver[:, 3 + J:] = -cs[:, -1:]
+    out = np.stack([c0 * rad - s0 * tan, s0 * rad + c0 * tan, ver], axis=1)  # (B, 3, K)
+    if not direction:
+        return out[:, :, 0], None, out[:, :, 1:], None
+    return out[:, :, 0], out[:, :, 1 + J], out[:, :, 1:1 + J], out[:, :, 2 + J:]
+
+
+@lru_cache(maxsize=8)
+def _arrays(spec: HandSpec):
+    """The hand's link lengths (J - 1,), joint limits (J,) and the IK's damping (J, J),
+    built once per hand (read only: the IK's inner loop asks for them on every call)."""
+    out = (np.asarray(spec.link_lengths, dtype=np.float64), spec.lower, spec.upper,
+           1e-4 * np.eye(spec.joints_per_finger))
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def _dls(spec, q, target_B, approach_B, weight, iters):
-    lo, hi = spec.lower, spec.upper
-    lengths = np.asarray(spec.link_lengths, dtype=np.float64)
-    lam = 1e-4
-    eye = np.eye(len(q))
+    """Damped least squares for many IK problems at once: joints (B, J) from ``q``
+    (B, J) toward tip targets (B, 3) and, with ``approach_B`` (B, 3) and ``weight > 0``,
+    last-link directions. Each problem stops on its own (position within 1e-8 m when the
+    direction is not asked for, or a step below 1e-10 rad) and keeps its joints from
+    then on, as if solved alone."""
+    lengths, lo, hi, damp = _arrays(spec)
+    q = np.array(q, dtype=np.float64)
     use_d = approach_B is not None and weight > 0
-    for _ in range(iters):
-        p, d, Jp, Jd = _fk_full(lengths, q)
-        e = target_B - p
-        if use_d:
-            A = np.vstack([Jp, weight * Jd])
-            b = np.concatenate([e, weight * (approach_B - d)])
-        else:
-            if e @ e < 1e-16:  # within 1e-8 m: done
+    if len(q) == 1:  # one problem: the same iteration without the batch's bookkeeping
+        t = target_B[0]
+        for _ in range(iters):
+            p, d, Jp, Jd = _fk_batch(lengths, q, use_d)
+            e = t - p[0]
+            if use_d:
+                A = np.concatenate([Jp[0], weight * Jd[0]])
+                b = np.concatenate([e, weight * (approach_B[0] - d[0])])
+            else:
+                if e @ e < 1e-16:
+                    break
+                A, b = Jp[0], e
+            dq = np.linalg.solve(A.T @ A + damp, A.T @ b)
+            q[0] = np.minimum(np.maximum(q[0] + dq, lo), hi)
+            if dq @ dq < 1e-20:
                 break
+        return q
+    live = None  # every problem still going (a slice, no copies) ...
+    for _ in range(iters):
+        # ... or the indices of those still going
+        qs, ts = (q, target_B) if live is None else (q[live], target_B[live])
+        p, d, Jp, Jd = _fk_batch(lengths, qs, use_d)
+        e = ts - p
+        if use_d:
+            A = np.concatenate([Jp, weight * Jd], axis=1)  # (b, 6, J)
+            aim = approach_B if live is None else approach_B[live]
+            b = np.concatenate([e, weight * (aim - d)], axis=1)
+        else:
+            going = (e * e).sum(axis=1) >= 1e-16  # within 1e-8 m: done
+            if not going.all():
+                live = np.flatnonzero(going) if live is None else live[going]
+                if len(live) == 0:
+                    break
+                qs, Jp, e = q[live], Jp[going], e[going]
             A, b = Jp, e
-        dq = np.linalg.solve(A.T @ A + lam * eye, A.T @ b)
-        q = np.clip(q + dq, lo, hi)
-        if dq @ dq < 1e-20:
-            break
+        At = A.transpose(0, 2, 1)
+        dq = np.linalg.solve(At @ A + damp, At @ b[:, :, None])[:, :, 0]
+        moved = np.minimum(np.maximum(qs + dq, lo), hi)
+        if live is None:
+            q[:] = moved
+        else:
+            q[live] = moved
+        going = (dq * dq).sum(axis=1) >= 1e-20
+        if not going.all():
+            live = np.flatnonzero(going) if live is None else live[going]
+            if len(live) == 0:
+                break
     return q
+
+
+def _starts(spec: HandSpec, starts: int) -> np.ndarray:
+    """The starting postures (S, J) of a search without a warm start."""
+    inits = [spec.nominal.copy()]
+    if spec.joints_per_finger == 4:
+        inits += [np.r_[0.0, 0.8, 0.4, 0.2], np.r_[0.0, 0.2, 0.8, 0.8]]
+    return np.array(inits[:max(1, starts)])
+
+
+def ik_batch(spec: HandSpec, targets_B, approaches_B=None, q0=None, iters: int = 40,
+             tol: float = 1e-3, approach_weight: float = 0.05, starts: int = 3) -> list:
+    """:func:`ik_finger` for many targets at once (one array computation per iteration
+    for all of them and all their starting postures).
+
+    Parameters
+    ----------
+    targets_B : array_like, shape (m, 3)
+        Tip centres (m), each in its finger's base frame.
+    approaches_B : array_like, shape (m, 3), optional
+        Unit last-link directions, same frames.
+    q0 : array_like, shape (m, J), optional
+        Warm starts (one posture each; ``starts`` is then 1).
+
+    Returns
+    -------
+    list of IKResult
+        One per target, in order.
+    """
+    t = np.asarray(targets_B, dtype=np.float64).reshape(-1, 3)
+    m = len(t)
+    a = None if approaches_B is None else np.asarray(approaches_B, dtype=np.float64)
+    if a is not None and a.shape != (m, 3):
+        raise ValueError(f"approaches must have shape ({m}, 3), got {a.shape}")
+    J = spec.joints_per_finger
+    if q0 is None:
+        inits = _starts(spec, starts)
+    else:
+        inits = np.asarray(q0, dtype=np.float64)
+        if inits.shape != (m, J):
+            raise ValueError(f"q0 must have shape ({m}, {J}), got {inits.shape}")
+    S = 1 if q0 is not None else len(inits)
+    if m == 0:
+        return []
+    # rows i * S + k: target i from starting posture k
+    Q = np.array(inits) if q0 is not None else np.tile(inits, (m, 1))
+    T = np.repeat(t, S, axis=0)
+    A = None if a is None else np.repeat(a, S, axis=0)
+    Q = _dls(spec, Q, T, A, approach_weight, max(iters // 3, 1))
+    Q = _dls(spec, Q, T, None, 0.0, iters)
+    p, d, _, _ = _fk_batch(_arrays(spec)[0], Q)
+    res = np.linalg.norm(T - p, axis=1).tolist()
+    mis = [0.0] * len(Q) if A is None else \
+        np.arccos(np.clip((d * A).sum(axis=1), -1, 1)).tolist()
+    out = []
+    for i in range(m):
+        best = None
+        for r in range(i * S, (i + 1) * S):
+            key = (res[r] > tol, mis[r], res[r])
+            if best is None or key < best[0]:
+                best = (key, IKResult(Q[r].copy(), res[r], mis[r], res[r] < tol))
+        out.append(best[1])
+    return out
 
 
 def ik_finger(spec: HandSpec, target_B: np.ndarray, approach_B: np.ndarray | None = None,
@@ -169,22 +303,12 @@ def ik_finger(spec: HandSpec, target_B: np.ndarray, approach_B: np.ndarray | Non
     Damped least squares from a few starting postures: first position and approach
     together for a third of ``iters`` (the approach weighted by ``approach_weight`` m per
     unit direction error), then position alone from there until it converges, so the
-    approach is met as well as the position allows.
+    approach is met as well as the position allows. (:func:`ik_batch` of one target.)
     """
-    inits = [spec.nominal.copy()] if q0 is None else [np.array(q0, dtype=np.float64)]
-    if q0 is None and spec.joints_per_finger == 4:
-        inits += [np.r_[0.0, 0.8, 0.4, 0.2], np.r_[0.0, 0.2, 0.8, 0.8]]
-    best = None
-    for q in inits[:starts]:
-        q = _dls(spec, q, target_B, approach_B, approach_weight, max(iters // 3, 1))
-        q = _dls(spec, q, target_B, None, 0.0, iters)
-        p, d = fk(spec, q)
-        res = float(np.linalg.norm(target_B - p))
-        mis = 0.0 if approach_B is None else float(np.arccos(np.clip(d @ approach_B, -1, 1)))
-        key = (res > tol, mis, res)
-        if best is None or key < best[0]:
-            best = (key, IKResult(q, res, mis, res < tol))
-    return best[1]
+    return ik_batch(spec, np.reshape(target_B, (1, 3)),
+                    None if approach_B is None else np.reshape(approach_B, (1, 3)),
+                    None if q0 is None else np.reshape(q0, (1, -1)), iters, tol,
+                    approach_weight, starts)[0]
 
 
 def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
@@ -211,41 +335,73 @@ def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
     if len(points_W) == spec.fingers:
         slots = 2 * np.pi * np.arange(spec.fingers) / spec.fingers
         cands.append(float(np.angle(np.mean(np.exp(1j * (ang[order] - slots))))))
-    best = None
+    X_all = []
     for h in heights:
         for yaw in cands:
             X = np.eye(4)
             X[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
             X[:3, 3] = [c[0], c[1], top + h]
-            sols, assign = _solve_assignment(spec, X, points_W, normals_W, order, starts=1)
-            live = [s for s in sols if s is not None]
-            key = (max(s.residual for s in live) > 1e-3,
-                   float(np.mean([s.misalignment for s in live])),
-                   max(s.residual for s in live))
-            if best is None or key < best[0]:
-                best = (key, X, assign)
+            X_all.append(X)
+    # every pose with every assignment, one IK batch (one starting posture each)
+    shifts = _assignments(spec, len(points_W), order)
+    sols = _solve_many(spec, [(X, a) for X in X_all for a in shifts], points_W, normals_W,
+                       starts=1)
+    best = None
+    for i, X in enumerate(X_all):
+        # the assignment whose worst finger residual is smallest (the first on a tie)
+        pick = None
+        for k, assign in enumerate(shifts):
+            s = sols[i * len(shifts) + k]
+            worst = max(x.residual for x in s if x is not None)
+            if pick is None or worst < pick[0]:
+                pick = (worst, s, assign)
+        live = [x for x in pick[1] if x is not None]
+        key = (max(x.residual for x in live) > 1e-3,
+               float(np.mean([x.misalignment for x in live])),
+               max(x.residual for x in live))
+        if best is None or key < best[0]:
+            best = (key, X, pick[2])
     # the chosen pose, solved with every starting posture
     sols = solve_hand(spec, best[1], points_W, normals_W, best[2])
     return best[1], best[2], sols
 
 
-def _solve_assignment(spec, X_WH, p, n, order, starts=3):
+def _assignments(spec: HandSpec, m: int, order) -> list:
+    """The candidate finger assignments (F,) of ``m`` contacts in angular ``order``:
+    fingers in angular order around the palm take the contacts in angular order, at each
+    of the F rotations."""
     F = spec.fingers
-    m = len(p)
-    # fingers in angular order around the palm take the contacts in angular order
-    cand = []
+    out = []
     for shift in range(F):
         assign = -np.ones(F, dtype=int)
         for i, ci in enumerate(order):
             assign[(i * F // m + shift) % F] = ci
-        cand.append(assign)
-    best = None
-    for assign in cand:
-        sols = solve_hand(spec, X_WH, p, n, assign, starts=starts)
-        worst = max(s.residual for s in sols if s is not None)
-        if best is None or worst < best[0]:
-            best = (worst, sols, assign)
-    return best[1], best[2]
+        out.append(assign)
+    return out
+
+
+def _solve_many(spec: HandSpec, poses, points_W, normals_W, standoff: float = 0.0,
+                starts: int = 3) -> list:
+    """:func:`solve_hand` of many ``(X_WH, assign)`` pairs in one IK batch: per pair the
+    list of per-finger IKResult (None for an idle finger)."""
+    targets, approaches, slots = [], [], []
+    for i, (X_WH, assign) in enumerate(poses):
+        H_inv = np.linalg.inv(X_WH)
+        for f in range(spec.fingers):
+            ci = assign[f]
+            if ci < 0:
+                continue
+            T = np.linalg.inv(finger_base(spec, f)) @ H_inv
+            target_W = points_W[ci] + (spec.tip_radius + standoff) * normals_W[ci]
+            targets.append(T[:3, :3] @ target_W + T[:3, 3])
+            approaches.append(T[:3, :3] @ (-normals_W[ci]))
+            slots.append((i, f))
+    out = [[None] * spec.fingers for _ in poses]
+    if targets:
+        for (i, f), s in zip(slots, ik_batch(spec, np.array(targets), np.array(approaches),
+                                             starts=starts), strict=True):
+            out[i][f] = s
+    return out
 
 
 def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff: float = 0.0,
@@ -254,17 +410,4 @@ def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff: floa
 
     ``standoff`` (m) backs the target off along the outward normal (approach poses).
     """
-    out = []
-    H_inv = np.linalg.inv(X_WH)
-    for f in range(spec.fingers):
-        ci = assign[f]
-        if ci < 0:
-            out.append(None)
-            continue
-        XB = finger_base(spec, f)
-        T = np.linalg.inv(XB) @ H_inv
-        target_W = points_W[ci] + (spec.tip_radius + standoff) * normals_W[ci]
-        tB = T[:3, :3] @ target_W + T[:3, 3]
-        aB = T[:3, :3] @ (-normals_W[ci])
-        out.append(ik_finger(spec, tB, aB, starts=starts))
-    return out
+    return _solve_many(spec, [(X_WH, assign)], points_W, normals_W, standoff, starts)[0]

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from modeling.hand_model import HandSpec, finger_base, fk, ik_finger, jacobian
+from modeling.hand_model import HandSpec, finger_base, fk, ik_batch, jacobian
 
 from .spatial import pose_moves
 
@@ -167,34 +167,52 @@ def load_field(spec: HandSpec, cache_dir=None, bin_size: float = 0.00635, steps:
 def hold_contacts(spec: HandSpec, X_OH, points, normals_in, assign, q0):
     """Joints per finger (None for idle ones) holding every assigned fingertip on its
     contact from the palm pose ``X_OH``, warm-started from ``q0``; None if any fails."""
-    X_HO = np.linalg.inv(X_OH)
-    qs = []
-    for f, c in enumerate(assign):
-        if c < 0:
-            qs.append(None)
+    return hold_contacts_many(spec, [X_OH], points, normals_in, assign, q0)[0]
+
+
+def hold_contacts_many(spec: HandSpec, poses, points, normals_in, assign, q0) -> list:
+    """:func:`hold_contacts` from each palm pose (4, 4) of ``poses``, the fingers of all
+    of them in one IK batch (:func:`modeling.hand_model.ik_batch`)."""
+    fingers = [f for f, c in enumerate(assign) if c >= 0]
+    if not fingers:
+        return [[None] * len(assign) for _ in poses]
+    targets = []
+    for X in poses:
+        X_HO = np.linalg.inv(X)
+        for f in fingers:
+            c = assign[f]
+            T = np.linalg.inv(finger_base(spec, f)) @ X_HO
+            targets.append(T[:3, :3] @ (points[c] - spec.tip_radius * normals_in[c]) + T[:3, 3])
+    sols = ik_batch(spec, np.array(targets), None,
+                    q0=np.array([q0[f] for _ in poses for f in fingers]), starts=1)
+    out = []
+    for i in range(len(poses)):
+        mine = sols[i * len(fingers):(i + 1) * len(fingers)]
+        if not all(s.reachable for s in mine):
+            out.append(None)
             continue
-        T = np.linalg.inv(finger_base(spec, f)) @ X_HO
-        target = T[:3, :3] @ (points[c] - spec.tip_radius * normals_in[c]) + T[:3, 3]
-        s = ik_finger(spec, target, None, q0=q0[f], starts=1)
-        if not s.reachable:
-            return None
-        qs.append(s.q)
-    return qs
+        qs = [None] * len(assign)
+        for f, s in zip(fingers, mine, strict=True):
+            qs[f] = s.q
+        out.append(qs)
+    return out
 
 
 def palm_search(spec: HandSpec, X_OH, points, normals_in, assign, joints, score,
                 step_m: float = 0.005, step_rad: float = 0.08, max_iters: int = 20):
     """Hill-climb the palm pose with fingertips held: a step along and about each palm
     axis, the move with the best ``score(X_OH, joints)`` (higher is better) while every
-    finger reaches, until none improves. Returns ``(X_OH, joints, score, trace)``."""
+    finger reaches, until none improves. Returns ``(X_OH, joints, score, trace)``. The
+    twelve moves' fingers are solved together, one IK batch per step."""
     X = np.array(X_OH, dtype=np.float64)
     q = hold_contacts(spec, X, points, normals_in, assign, list(joints)) or list(joints)
     m = score(X, q)
     trace = [m]
     for _ in range(max_iters):
         best = (m, None)
-        for Y in pose_moves(X, step_m, step_rad):
-            qy = hold_contacts(spec, Y, points, normals_in, assign, q)
+        moves = list(pose_moves(X, step_m, step_rad))
+        for Y, qy in zip(moves, hold_contacts_many(spec, moves, points, normals_in, assign,
+                                                   q), strict=True):
             if qy is None:
                 continue
             my = score(Y, qy)

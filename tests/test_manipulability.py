@@ -82,3 +82,28 @@ def test_the_behaviour_never_lowers_the_hand_index():
                                        max_iters=5)
     assert trace[-1] == m and np.all(np.diff(trace) >= -1e-15)
     assert m > 0 and all(x is not None for x in q)
+
+
+def test_holding_contacts_from_many_poses_is_holding_from_each():
+    # one IK batch over several palm poses gives each pose's own answer, None where a
+    # finger cannot hold its contact (a pose moved far from the contacts)
+    from modeling.hand_model import HandSpec, palm_pose_for
+    from planning.manipulability import hold_contacts, hold_contacts_many
+
+    spec = HandSpec()
+    p = np.array([[0.03, 0, 0.03], [-0.03, 0.012, 0.03], [-0.03, -0.012, 0.03]])
+    n_in = -np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    X, assign, sols = palm_pose_for(spec, p, -n_in)
+    q0 = [None if s is None else s.q for s in sols]
+    far = X.copy()
+    far[2, 3] += 0.5
+    poses = [X, X @ np.diag([1.0, 1.0, 1.0, 1.0]), far]
+    poses[1][:3, 3] += [0.004, -0.003, 0.002]
+    many = hold_contacts_many(spec, poses, p, n_in, assign, q0)
+    assert many[2] is None
+    for Y, got in zip(poses, many, strict=True):
+        one = hold_contacts(spec, Y, p, n_in, assign, q0)
+        assert (got is None) == (one is None)
+        if got is not None:
+            for a, b in zip(got, one, strict=True):
+                np.testing.assert_allclose(a, b, atol=1e-12)
