@@ -161,6 +161,30 @@ def _fk_batch(lengths: np.ndarray, q: np.ndarray, direction: bool = True):
     return out[:, :, 0], out[:, :, 1 + J], out[:, :, 1:1 + J], out[:, :, 2 + J:]
 
 
+def _fk_full(lengths: np.ndarray, q: np.ndarray):
+    """:func:`_fk_batch` of one posture ``q`` (J,): tip centre (3,), last-link direction
+    (3,) and their Jacobians (3, J) in the base frame, in one pass. The IK of a single
+    target (a finger's warm start, many times per plan) runs on this: on one row the
+    batch's bookkeeping cost more than the arithmetic (the tests hold the two equal)."""
+    s = np.cumsum(q[1:])
+    cs, sn = np.cos(s), np.sin(s)
+    lc, ls = lengths * cs, lengths * sn
+    x, z = lc.sum(), -ls.sum()
+    c0, s0 = np.cos(q[0]), np.sin(q[0])
+    n = len(q)
+    p = np.array([c0 * x, s0 * x, z])
+    d = np.array([c0 * cs[-1], s0 * cs[-1], -sn[-1]])
+    dx = -np.cumsum(ls[::-1])[::-1]  # d x / d q_k, k = 1..n-1
+    dz = -np.cumsum(lc[::-1])[::-1]
+    Jp = np.empty((3, n))
+    Jp[:, 0] = (-s0 * x, c0 * x, 0.0)
+    Jp[0, 1:], Jp[1, 1:], Jp[2, 1:] = c0 * dx, s0 * dx, dz
+    Jd = np.empty((3, n))
+    Jd[:, 0] = (-s0 * cs[-1], c0 * cs[-1], 0.0)
+    Jd[:, 1:] = np.array([-c0 * sn[-1], -s0 * sn[-1], -cs[-1]])[:, None]
+    return p, d, Jp, Jd
+
+
 @lru_cache(maxsize=8)
 def _arrays(spec: HandSpec):
     """The hand's link lengths (J - 1,), joint limits (J,) and the IK's damping (J, J),
@@ -184,15 +208,15 @@ def _dls(spec, q, target_B, approach_B, weight, iters):
     if len(q) == 1:  # one problem: the same iteration without the batch's bookkeeping
         t = target_B[0]
         for _ in range(iters):
-            p, d, Jp, Jd = _fk_batch(lengths, q, use_d)
-            e = t - p[0]
+            p, d, Jp, Jd = _fk_full(lengths, q[0])
+            e = t - p
             if use_d:
-                A = np.concatenate([Jp[0], weight * Jd[0]])
-                b = np.concatenate([e, weight * (approach_B[0] - d[0])])
+                A = np.concatenate([Jp, weight * Jd])
+                b = np.concatenate([e, weight * (approach_B[0] - d)])
             else:
                 if e @ e < 1e-16:
                     break
-                A, b = Jp[0], e
+                A, b = Jp, e
             dq = np.linalg.solve(A.T @ A + damp, A.T @ b)
             q[0] = np.minimum(np.maximum(q[0] + dq, lo), hi)
             if dq @ dq < 1e-20:

@@ -54,8 +54,9 @@ def test_hand_validation():
 
 def test_batched_kinematics_match_fk_jacobian_and_finite_differences(rng):
     # the tip and direction of many postures at once against the closed forms of fk and
-    # jacobian; the direction's Jacobian against central differences of fk's direction
-    from modeling.hand_model import _fk_batch
+    # jacobian; the direction's Jacobian against central differences of fk's direction;
+    # the one-posture twin (the single-target IK's) against the batch
+    from modeling.hand_model import _fk_batch, _fk_full
 
     spec = HandSpec()
     q = rng.uniform(spec.lower, spec.upper, size=(7, 4))
@@ -69,6 +70,9 @@ def test_batched_kinematics_match_fk_jacobian_and_finite_differences(rng):
         fd = np.stack([(fk(spec, q[i] + h * e)[1] - fk(spec, q[i] - h * e)[1]) / (2 * h)
                        for e in np.eye(4)], 1)
         np.testing.assert_allclose(Jd[i], fd, atol=1e-7)
+        for a, b in zip(_fk_full(np.asarray(spec.link_lengths), q[i]),
+                        (p[i], d[i], Jp[i], Jd[i]), strict=True):
+            np.testing.assert_allclose(a, b, atol=1e-15)
     p1, d1, Jp1, Jd1 = _fk_batch(np.asarray(spec.link_lengths), q, direction=False)
     assert d1 is None and Jd1 is None
     np.testing.assert_array_equal(p1, p)
