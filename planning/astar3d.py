@@ -42,6 +42,9 @@ class AStar3DResult:
     found : bool
     expansions : int
     time_s : float
+    setup_s : float
+        Of ``time_s``, the part spent building the complete model (every cell's hit,
+        generators, extents and accessibility, and the successor tables) before the search.
     cost : float
         Surface displacement from the start (m).
     reason : str
@@ -52,6 +55,7 @@ class AStar3DResult:
     found: bool
     expansions: int
     time_s: float
+    setup_s: float
     cost: float
     reason: str
 
@@ -142,6 +146,7 @@ def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: 
     sb = np.array(start)
     bp0, bm0 = pos[sb].sum(0), neg[sb].sum(0)
     h0 = float(np.sum((ap - bp0) ** 2) + np.sum((am - bm0) ** 2))
+    setup_s = time.perf_counter() - t0  # the complete model is built: the search starts
     frontier = [(h0, 0.0, start)]
     best_g = {start: 0.0}
     best_state, best_h = start, h0
@@ -184,4 +189,4 @@ def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: 
                 heapq.heappush(frontier, (g2 + float(hs[k]), g2, succ))
     end = found if found is not None else best_state
     return AStar3DResult(cells_uv[list(end)], found is not None, expansions,
-                         time.perf_counter() - t0, best_g[end], reason)
+                         time.perf_counter() - t0, setup_s, best_g[end], reason)

@@ -16,6 +16,10 @@ at least a fingertip radius from any crease):
   planning never imports sim, the caller passes it); an unreachable grasp is not sent
   and counts as a failure.
 
+A*'s rows also carry its set-up time (building every cell's hit, generators and
+accessibility before the search: DESIGN.md's "needs the complete model"), and the
+summaries its median and median share of A*'s time.
+
 Times are to the first sufficient grasp; a run that never reached one counts as longer
 than any that did (its medians and ratios are ``None`` where more than half never did),
 and the per-run ``time_s`` of such a run is the time it spent before giving up. The
@@ -67,6 +71,11 @@ def summary(sel: list) -> dict:
         out[m] = {"goal_rate": float(np.mean([p["goal"] for p in pl])),
                   "median_time_to_first_sufficient_s": _finite(med[m]),
                   "median_epsilon": _median([p["epsilon"] for p in pl])}
+        if m == "astar" and pl and all("setup_s" in p for p in pl):
+            # how much of A*'s time is building the complete model before it searches
+            out[m]["median_setup_s"] = float(np.median([p["setup_s"] for p in pl]))
+            out[m]["median_setup_share"] = float(np.median([p["setup_s"] / p["time_s"]
+                                                            for p in pl]))
         if all("physics" in r for r in sel) and sel:
             ph = [r["physics"][m] for r in sel]
             out[m]["success_rate"] = float(np.mean([p["held"] for p in ph]))
@@ -139,7 +148,8 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
             row = {"object": obj, "seed": s, "planning": {
                 "behaviours": {"goal": b.goal, "time_s": b.time_to_goal_s or b.time_s,
                                "epsilon": P.evaluate(b.uv).epsilon},
-                "astar": {"goal": a.found, "time_s": a.time_s, "reason": a.reason,
+                "astar": {"goal": a.found, "time_s": a.time_s, "setup_s": a.setup_s,
+                          "reason": a.reason,
                           "epsilon": P.evaluate(a.uv).epsilon},
                 "sampling": {"goal": smp.uv is not None, "time_s": smp.time_to_first_s,
                              "epsilon": smp.epsilon}}}

@@ -19,6 +19,7 @@ def test_from_one_face_it_walks_to_a_sufficient_grasp(cube):
     a = astar_plan_3d(cube, start, bins=(24, 8), time_limit=60)
     assert a.found and a.reason == "goal" and a.expansions > 0 and a.cost > 0
     assert cube.goal(a.uv) and cube.accessible(a.uv).all()
+    assert 0 < a.setup_s < a.time_s  # building the model, then searching it
 
 
 def test_successors_pass_over_cells_a_contact_may_not_sit_in():

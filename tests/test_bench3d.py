@@ -46,14 +46,19 @@ def test_planning_only_and_validation():
         bench_grasp(objects=("cube",), seeds=1, triangles=_tris, starts="ring")
     c = bench_grasp(objects=("cube",), seeds=1, triangles=_tris, samples=10,
                     starts="clustered")
-    assert c["starts"] == "clustered" and c["runs"][0]["planning"]["astar"]["time_s"] > 0
+    a = c["runs"][0]["planning"]["astar"]
+    assert c["starts"] == "clustered" and 0 < a["setup_s"] <= a["time_s"]
+    assert 0 < c["overall"]["astar"]["median_setup_share"] <= 1
 
 
-def _row(b, a, s=(True, 0.01), eps=(0.05, 0.02, 0.09)):
-    # one benchmark row: (goal, time) per method
+def _row(b, a, s=(True, 0.01), eps=(0.05, 0.02, 0.09), setup=None):
+    # one benchmark row: (goal, time) per method, and A*'s set-up time if given
     names = ("behaviours", "astar", "sampling")
-    return {"planning": {m: {"goal": g, "time_s": t, "epsilon": e}
-                         for m, (g, t), e in zip(names, (b, a, s), eps, strict=True)}}
+    row = {"planning": {m: {"goal": g, "time_s": t, "epsilon": e}
+                        for m, (g, t), e in zip(names, (b, a, s), eps, strict=True)}}
+    if setup is not None:
+        row["planning"]["astar"]["setup_s"] = setup
+    return row
 
 
 def test_summary_counts_a_run_without_a_grasp_as_slower_than_any():
@@ -80,3 +85,15 @@ def test_summary_counts_a_run_without_a_grasp_as_slower_than_any():
     assert out["median_ratio_astar_over_behaviours"] == pytest.approx(30.0)
     assert out["behaviours"]["median_epsilon"] == pytest.approx(0.05)
     assert "success_rate" not in out["astar"]
+
+
+def test_summary_reports_how_much_of_astars_time_is_its_set_up():
+    # by hand: A* 30, 50 and 5 ms, of which 6, 6 and 4 ms building the model: shares
+    # 0.2, 0.12 and 0.8 (median 0.2), set-up median 6 ms; without set-up times, no figure
+    rows = [_row((True, 0.001), (True, 0.030), setup=0.006),
+            _row((True, 0.002), (True, 0.050), setup=0.006),
+            _row((True, 0.004), (True, 0.005), setup=0.004)]
+    out = summary(rows)
+    assert out["astar"]["median_setup_s"] == pytest.approx(0.006)
+    assert out["astar"]["median_setup_share"] == pytest.approx(0.2)
+    assert "median_setup_s" not in summary([_row((True, 0.001), (True, 0.03))])["astar"]
