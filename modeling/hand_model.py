@@ -282,7 +282,9 @@ def ik_batch(spec: HandSpec, targets_B, approaches_B=None, q0=None, iters: int =
     list of IKResult
         One per target, in order.
     """
-    t = np.asarray(targets_B, dtype=np.float64).reshape(-1, 3)
+    t = np.asarray(targets_B, dtype=np.float64)
+    if t.ndim != 2 or t.shape[1] != 3:
+        raise ValueError(f"targets must have shape (m, 3), got {t.shape}")
     m = len(t)
     a = None if approaches_B is None else np.asarray(approaches_B, dtype=np.float64)
     if a is not None and a.shape != (m, 3):

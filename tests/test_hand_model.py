@@ -109,6 +109,8 @@ def test_ik_batch_validation():
     from modeling.hand_model import ik_batch
 
     spec = HandSpec()
+    with pytest.raises(ValueError, match=r"targets must have shape \(m, 3\), got \(2, 4\)"):
+        ik_batch(spec, np.zeros((2, 4)))
     with pytest.raises(ValueError, match=r"approaches must have shape \(2, 3\)"):
         ik_batch(spec, np.zeros((2, 3)), np.zeros((3, 3)))
     with pytest.raises(ValueError, match=r"q0 must have shape \(2, 4\)"):
