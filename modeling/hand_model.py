@@ -411,13 +411,14 @@ def _solve_many(spec: HandSpec, poses, points_W, normals_W, standoff: float = 0.
     """:func:`solve_hand` of many ``(X_WH, assign)`` pairs in one IK batch: per pair the
     list of per-finger IKResult (None for an idle finger)."""
     targets, approaches, slots = [], [], []
+    B_inv = [np.linalg.inv(finger_base(spec, f)) for f in range(spec.fingers)]  # X_BH
     for i, (X_WH, assign) in enumerate(poses):
         H_inv = np.linalg.inv(X_WH)
         for f in range(spec.fingers):
             ci = assign[f]
             if ci < 0:
                 continue
-            T = np.linalg.inv(finger_base(spec, f)) @ H_inv
+            T = B_inv[f] @ H_inv
             target_W = points_W[ci] + (spec.tip_radius + standoff) * normals_W[ci]
             targets.append(T[:3, :3] @ target_W + T[:3, 3])
             approaches.append(T[:3, :3] @ (-normals_W[ci]))

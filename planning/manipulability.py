@@ -177,11 +177,12 @@ def hold_contacts_many(spec: HandSpec, poses, points, normals_in, assign, q0) ->
     if not fingers:
         return [[None] * len(assign) for _ in poses]
     targets = []
+    B_inv = {f: np.linalg.inv(finger_base(spec, f)) for f in fingers}  # X_BH per finger
     for X in poses:
         X_HO = np.linalg.inv(X)
         for f in fingers:
             c = assign[f]
-            T = np.linalg.inv(finger_base(spec, f)) @ X_HO
+            T = B_inv[f] @ X_HO
             targets.append(T[:3, :3] @ (points[c] - spec.tip_radius * normals_in[c]) + T[:3, 3])
     sols = ik_batch(spec, np.array(targets), None,
                     q0=np.array([q0[f] for _ in poses for f in fingers]), starts=1)
