@@ -6,63 +6,58 @@ incremental and weighted-least-squares updates (DESIGN.md sections 6 and 8).
 modeling never imports perception internals: it takes patches, points and normals.
 """
 
-from .contacts import CONTACT_KINDS, ContactModel, cross2
-from .contacts3d import CONTACT_KINDS_3D, ContactModel3D
-from .contours import (
-    SHAPE_NAMES,
-    Contour,
-    ContourPoints,
-    EllipseContour,
-    PolygonContour,
-    load_polygon_file,
-    make_contour,
-)
-from .force_model3d import ForceModel3D, PatchSamples, Series2D, sample_patches, wls_fit
-from .force_models import (
-    ExactForceModel,
-    FourierForceModel,
-    build_force_model,
-    channel_names,
-    fourier_coefficients,
-    max_harmonics,
-)
-from .patches import PatchModel
-from .refine import RefineResult, build_force_model3d, refine
-from .surface_coords import PrismParam, SphericalParam, make_param
-from .touch import TouchUpdate, VisualCones, integrate_touch
+from __future__ import annotations
 
-__all__ = [
-    "CONTACT_KINDS",
-    "ContactModel",
-    "cross2",
-    "SHAPE_NAMES",
-    "Contour",
-    "ContourPoints",
-    "EllipseContour",
-    "PolygonContour",
-    "load_polygon_file",
-    "make_contour",
-    "ExactForceModel",
-    "FourierForceModel",
-    "build_force_model",
-    "channel_names",
-    "fourier_coefficients",
-    "max_harmonics",
-    "CONTACT_KINDS_3D",
-    "ContactModel3D",
-    "ForceModel3D",
-    "PatchSamples",
-    "Series2D",
-    "sample_patches",
-    "wls_fit",
-    "PatchModel",
-    "RefineResult",
-    "build_force_model3d",
-    "refine",
-    "PrismParam",
-    "SphericalParam",
-    "make_param",
-    "TouchUpdate",
-    "VisualCones",
-    "integrate_touch",
-]
+import importlib
+
+#: Public names and the module that defines each; imported on first use, so that
+#: importing one sub-package (the floor, say) does not import the whole package.
+_EXPORTS = {
+    "CONTACT_KINDS": "graspsense.modeling.planar.contacts",
+    "ContactModel": "graspsense.modeling.planar.contacts",
+    "cross2": "graspsense.modeling.planar.contacts",
+    "CONTACT_KINDS_3D": "graspsense.modeling.spatial.contacts",
+    "ContactModel3D": "graspsense.modeling.spatial.contacts",
+    "SHAPE_NAMES": "graspsense.modeling.planar.contours",
+    "Contour": "graspsense.modeling.planar.contours",
+    "ContourPoints": "graspsense.modeling.planar.contours",
+    "EllipseContour": "graspsense.modeling.planar.contours",
+    "PolygonContour": "graspsense.modeling.planar.contours",
+    "load_polygon_file": "graspsense.modeling.planar.contours",
+    "make_contour": "graspsense.modeling.planar.contours",
+    "ForceModel3D": "graspsense.modeling.spatial.force_model",
+    "PatchSamples": "graspsense.modeling.spatial.force_model",
+    "Series2D": "graspsense.modeling.spatial.force_model",
+    "sample_patches": "graspsense.modeling.spatial.force_model",
+    "wls_fit": "graspsense.modeling.spatial.force_model",
+    "ExactForceModel": "graspsense.modeling.planar.force_model",
+    "FourierForceModel": "graspsense.modeling.planar.force_model",
+    "build_force_model": "graspsense.modeling.planar.force_model",
+    "channel_names": "graspsense.modeling.planar.force_model",
+    "fourier_coefficients": "graspsense.modeling.planar.force_model",
+    "max_harmonics": "graspsense.modeling.planar.force_model",
+    "PatchModel": "graspsense.modeling.spatial.patches",
+    "RefineResult": "graspsense.modeling.spatial.refine",
+    "build_force_model3d": "graspsense.modeling.spatial.refine",
+    "refine": "graspsense.modeling.spatial.refine",
+    "PrismParam": "graspsense.modeling.spatial.surface_coords",
+    "SphericalParam": "graspsense.modeling.spatial.surface_coords",
+    "make_param": "graspsense.modeling.spatial.surface_coords",
+    "TouchUpdate": "graspsense.modeling.spatial.touch",
+    "VisualCones": "graspsense.modeling.spatial.touch",
+    "integrate_touch": "graspsense.modeling.spatial.touch",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -14,7 +14,7 @@ Objects (metres, footprint centred at the origin, base at z = 0):
 ==============  ====================================================================
 name            object
 ==============  ====================================================================
-``lshape``      the planar L (``modeling.contours``) at 5 cm per unit: 10 cm outer
+``lshape``      the planar L (``modeling.planar.contours``) at 5 cm per unit: 10 cm outer
                 sides, 5 cm arms, 6 cm tall; its inner corner is a concavity
 ``square``      a 10 cm square prism, 6 cm tall
 ``hexprism``    a regular hexagonal prism, circumradius 5 cm, 6 cm tall
@@ -27,10 +27,9 @@ name            object
 from __future__ import annotations
 
 import numpy as np
-
-from .contours import make_contour
-from .meshes import box_mesh, prism_mesh, sphere_mesh, triangle_normals
-from .patches import PatchModel
+from graspsense.modeling.meshes import box_mesh, prism_mesh, sphere_mesh, triangle_normals
+from graspsense.modeling.planar.contours import make_contour
+from graspsense.modeling.spatial.patches import PatchModel
 
 __all__ = ["OBJECTS", "object_mesh", "vision_like_model", "synthetic_touches", "in_notch"]
 
@@ -113,7 +112,7 @@ def synthetic_touches(truth: np.ndarray, n: int, seed: int = 0, noise: float = 2
         if not np.any(keep):
             raise ValueError("the touch region contains no surface")
         truth, nrm = truth[keep], nrm[keep]
-    from .meshes import triangle_areas
+    from graspsense.modeling.meshes import triangle_areas
 
     a = triangle_areas(truth)
     k = rng.choice(len(truth), size=n, p=a / a.sum())

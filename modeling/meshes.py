@@ -3,7 +3,7 @@
 Objects are built in metres, in their own frame with the centroid of the footprint at the
 origin and the base at ``z = 0``:
 
-- :func:`prism_mesh`: a planar contour of ``modeling.contours`` scaled by ``size`` and
+- :func:`prism_mesh`: a planar contour of ``modeling.planar.contours`` scaled by ``size`` and
   extruded to ``height`` (caps triangulated by ear clipping, so concave outlines such as
   the L-shape work);
 - :func:`box_mesh`: an axis-aligned box;
@@ -125,7 +125,7 @@ def box_mesh(dims=(0.1, 0.1, 0.1)) -> np.ndarray:
     dx, dy, dz = (float(d) for d in dims)
     if min(dx, dy, dz) <= 0:
         raise ValueError(f"box dimensions must be positive, got {dims}")
-    from .contours import PolygonContour
+    from graspsense.modeling.planar.contours import PolygonContour
 
     sq = PolygonContour([[dx / 2, -dy / 2], [dx / 2, dy / 2], [-dx / 2, dy / 2],
                          [-dx / 2, -dy / 2]])

@@ -1,47 +1,64 @@
-"""Perception: sensor-stream types and their on-disk format, line extraction, epipolar
-matching, 3-D lines, contour reconstruction (Giblin-Weiss) and triangle-patch building.
+"""Perception: from an image sequence with known camera poses to a triangle-patch model.
 
-It holds the sensor-stream records and the run directory format (camera models, frames,
-manifests, NeRF transforms, ground truth: :mod:`perception.runs`; touches:
-:mod:`perception.streams`) and the first stages of the vision pipeline: line segments
-(:mod:`perception.lines`), epipolar matching (:mod:`perception.matching`) and 3-D lines
-from consistent tracks (:mod:`perception.lines3d`), silhouettes from the known
-background and the visual hull (:mod:`perception.silhouettes`), a first fixed/extremal
-classification and the pipeline over a run (:mod:`perception.pipeline`), evaluation
-against ground truth with the TSDF baseline (:mod:`perception.evaluation`, the only
-reader of ground truth) and figures (:mod:`perception.drawings`). Crease/marking
-labels, triangle patches and closing unseen faces are still to come. perception never
-imports sim (DESIGN.md section 2).
+- :mod:`~graspsense.perception.dataset`: the sensor streams on disk (camera models,
+  frames, touches, NeRF transforms, ground truth, the run directory).
+- :mod:`~graspsense.perception.lines`: line segments, epipolar matching, 3-D lines.
+- :mod:`~graspsense.perception.hull`: silhouettes, the visual hull and its surface.
+- :mod:`~graspsense.perception.faces`: planar faces, strips and caps as triangle patches.
+- :mod:`~graspsense.perception.pipeline`: all of it over a run.
+- :mod:`~graspsense.perception.evaluation`: against ground truth (its only reader).
+
+perception never imports sim or planning: it reads files and hands arrays on.
 """
 
-from .lines import LineParams, Segments, detect_lines
-from .lines3d import Line3D, chain_tracks, fit_line, grow_tracks, triangulate_pair
-from .matching import MatchParams, fundamental, match_segments
-from .runs import (
-    CameraModel,
-    Frame,
-    RunManifest,
-    RunWriter,
-    check_pose,
-    read_background,
-    read_frames,
-    read_ground_truth,
-    read_manifest,
-    read_transforms,
-)
-from .silhouettes import (
-    VoxelHull,
-    hull_surface_points,
-    silhouette,
-    silhouette_polygons,
-    visual_hull,
-)
-from .streams import Touch, read_touches, write_touches
+from __future__ import annotations
 
-__all__ = ["LineParams", "Segments", "detect_lines", "Line3D", "chain_tracks", "fit_line",
-           "grow_tracks", "triangulate_pair", "MatchParams", "fundamental", "match_segments",
-           "VoxelHull", "hull_surface_points", "silhouette", "silhouette_polygons",
-           "visual_hull", "read_background",
-           "CameraModel", "Frame", "RunManifest", "RunWriter", "check_pose", "read_frames",
-           "read_ground_truth", "read_manifest", "read_transforms", "Touch", "read_touches",
-           "write_touches"]
+import importlib
+
+#: Public names and the module that defines each; imported on first use, so that
+#: importing one sub-package (the floor, say) does not import the whole package.
+_EXPORTS = {
+    "LineParams": "graspsense.perception.lines.segments",
+    "Segments": "graspsense.perception.lines.segments",
+    "detect_lines": "graspsense.perception.lines.segments",
+    "Line3D": "graspsense.perception.lines.lines3d",
+    "chain_tracks": "graspsense.perception.lines.lines3d",
+    "fit_line": "graspsense.perception.lines.lines3d",
+    "grow_tracks": "graspsense.perception.lines.lines3d",
+    "triangulate_pair": "graspsense.perception.lines.lines3d",
+    "MatchParams": "graspsense.perception.lines.matching",
+    "fundamental": "graspsense.perception.lines.matching",
+    "match_segments": "graspsense.perception.lines.matching",
+    "CameraModel": "graspsense.perception.dataset.runs",
+    "Frame": "graspsense.perception.dataset.runs",
+    "RunManifest": "graspsense.perception.dataset.runs",
+    "RunWriter": "graspsense.perception.dataset.runs",
+    "check_pose": "graspsense.perception.dataset.runs",
+    "read_background": "graspsense.perception.dataset.runs",
+    "read_frames": "graspsense.perception.dataset.runs",
+    "read_ground_truth": "graspsense.perception.dataset.runs",
+    "read_manifest": "graspsense.perception.dataset.runs",
+    "read_transforms": "graspsense.perception.dataset.runs",
+    "VoxelHull": "graspsense.perception.hull.silhouettes",
+    "hull_surface_points": "graspsense.perception.hull.silhouettes",
+    "silhouette": "graspsense.perception.hull.silhouettes",
+    "silhouette_polygons": "graspsense.perception.hull.silhouettes",
+    "visual_hull": "graspsense.perception.hull.silhouettes",
+    "Touch": "graspsense.perception.dataset.touches",
+    "read_touches": "graspsense.perception.dataset.touches",
+    "write_touches": "graspsense.perception.dataset.touches",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -23,8 +23,7 @@ defaults to 2% of it), so that the metrics do not change with the object's yaw.
 from __future__ import annotations
 
 import numpy as np
-
-from .faces import sample_triangles
+from graspsense.perception.faces import sample_triangles
 
 __all__ = ["mesh_edges", "true_creases", "true_edges", "object_diagonal",
            "point_segment_distance", "mesh_distance", "line_metrics", "recovered_edges",

@@ -56,9 +56,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-
-from . import tolerances as tol
-from .lines3d import perpendicular_basis as _basis
+from graspsense.perception import tolerances as tol
+from graspsense.perception.lines.lines3d import perpendicular_basis as _basis
 
 __all__ = ["Face", "PatchMesh", "find_faces", "triangulate_polygon", "build_patches",
            "label_fixed", "sample_triangles", "SOURCES"]
@@ -842,9 +841,8 @@ def build_patches(lines, hull=None, support_plane=(0.0, 0.0, 1.0, 0.0)) -> Patch
     voxel = 2e-3
     centroid = np.zeros(3)
     if hull is not None and hull.occupied.any():
+        from graspsense.perception.hull.silhouettes import VoxelHull
         from scipy import ndimage
-
-        from .silhouettes import VoxelHull
 
         voxel = hull.voxel
         contains = hull.contains

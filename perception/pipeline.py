@@ -6,7 +6,7 @@ hull and the triangle patches:
 
 - tracks that triangulate consistently are fitted as 3-D lines; the rest of the matched
   observations are grown as sliding contours and fitted as envelopes
-  (:func:`perception.lines3d.fit_envelope`), which carry surface points and a radius;
+  (:func:`perception.lines.segments.lines3d.fit_envelope`), which carry surface points and a radius;
 - lines are clipped to the support plane (nothing is below the table) and those off the
   visual hull (the table's own edges) dropped;
 - :func:`classify` labels a line ``fixed`` when its pairwise triangulations agree
@@ -24,13 +24,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from .faces import build_patches
-from .lines import LineParams, detect_lines
-from .lines3d import grow_tracks
-from .matching import MatchParams, fundamental, match_segments
-from .runs import read_background, read_frames, read_transforms
-from .silhouettes import hull_surface_points, silhouette, visual_hull
+from graspsense.perception.dataset.runs import read_background, read_frames, read_transforms
+from graspsense.perception.faces import build_patches
+from graspsense.perception.hull.silhouettes import hull_surface_points, silhouette, visual_hull
+from graspsense.perception.lines.lines3d import grow_tracks
+from graspsense.perception.lines.matching import MatchParams, fundamental, match_segments
+from graspsense.perception.lines.segments import LineParams, detect_lines
 
 __all__ = ["PerceptionResult", "perceive", "classify", "clip_to_support"]
 

@@ -1,7 +1,7 @@
 """The geometric tolerances of perception, in one place (metres and degrees).
 
 Perception may not import ``modeling`` (DESIGN.md section 2), so its thresholds live
-here rather than in :mod:`modeling.tolerances`; the stages import these names.
+here rather than in :mod:`modeling.base.tolerances`; the stages import these names.
 """
 
 #: A line lies in a plane when its ends and midpoint are this close to it (m).
@@ -50,7 +50,7 @@ MARKING_INSET = 3e-3
 MIN_PRISM = 5e-4
 UNSEEN_PRISM = 1e-2
 
-#: Hole filling from the visual hull (perception.hull_mesh): a hull triangle farther than
+#: Hole filling from the visual hull (perception.hull.mesh): a hull triangle farther than
 #: HOLE_GAP (m) from every patch fills a hole, with prism height HULL_PRISM (m): the hull
 #: over-estimates the object by a few voxels where the views are sparse.
 HOLE_GAP = 4e-3

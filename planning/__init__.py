@@ -6,47 +6,70 @@ and 7).
 planning takes models, never pixels.
 """
 
-from .astar import AStarResult, astar_plan
-from .behaviours import (
-    SELECTION_RULES,
-    CGResult,
-    PlanarHand,
-    PregraspResult,
-    Subtask,
-    assign_subtasks,
-    contact_geometry,
-    migration_field,
-    pregrasp,
-)
-from .policy import Policy, migration_policy
-from .problem import Constraints, PlanarProblem, parse_arcs
-from .regrasp import Move, RegraspStage, regrasp
-from .state_machine import EVENTS, STATES, PlannerConfig, PlanResult, StateMachineError, plan_grasp
-from .tasks import AXES_2D, AXES_3D, Task, deemphasise, hypercube, parse_task
-from .wrench import (
-    GraspQuality,
-    Sufficiency,
-    error2,
-    error_sum,
-    error_vectors,
-    evaluate_grasp,
-    extents,
-    ferrari_canny,
-    grip_transform_2d,
-    is_covered,
-    min_normal_force,
-    residual2,
-    sufficiency,
-    task_errors,
-)
+from __future__ import annotations
 
-__all__ = [
-    "AStarResult", "astar_plan", "SELECTION_RULES", "CGResult", "PlanarHand", "PregraspResult",
-    "Subtask", "assign_subtasks", "contact_geometry", "migration_field", "pregrasp", "Policy",
-    "migration_policy", "Constraints", "PlanarProblem", "parse_arcs", "Move", "RegraspStage",
-    "regrasp", "EVENTS", "STATES", "PlannerConfig", "PlanResult", "StateMachineError",
-    "plan_grasp", "AXES_2D", "AXES_3D", "Task", "deemphasise", "hypercube", "parse_task",
-    "GraspQuality", "Sufficiency", "error2", "error_sum", "error_vectors", "evaluate_grasp",
-    "extents", "ferrari_canny", "grip_transform_2d", "is_covered", "min_normal_force",
-    "residual2", "sufficiency", "task_errors",
-]
+import importlib
+
+#: Public names and the module that defines each; imported on first use, so that
+#: importing one sub-package (the floor, say) does not import the whole package.
+_EXPORTS = {
+    "AStarResult": "graspsense.planning.planar.astar",
+    "astar_plan": "graspsense.planning.planar.astar",
+    "SELECTION_RULES": "graspsense.planning.planar.behaviours",
+    "CGResult": "graspsense.planning.planar.behaviours",
+    "PlanarHand": "graspsense.planning.planar.behaviours",
+    "PregraspResult": "graspsense.planning.planar.behaviours",
+    "Subtask": "graspsense.planning.planar.behaviours",
+    "assign_subtasks": "graspsense.planning.planar.behaviours",
+    "contact_geometry": "graspsense.planning.planar.behaviours",
+    "migration_field": "graspsense.planning.planar.behaviours",
+    "pregrasp": "graspsense.planning.planar.behaviours",
+    "Policy": "graspsense.planning.planar.policy",
+    "migration_policy": "graspsense.planning.planar.policy",
+    "Constraints": "graspsense.planning.planar.problem",
+    "PlanarProblem": "graspsense.planning.planar.problem",
+    "parse_arcs": "graspsense.planning.planar.problem",
+    "Move": "graspsense.planning.planar.regrasp",
+    "RegraspStage": "graspsense.planning.planar.regrasp",
+    "regrasp": "graspsense.planning.planar.regrasp",
+    "EVENTS": "graspsense.planning.planar.state_machine",
+    "STATES": "graspsense.planning.planar.state_machine",
+    "PlannerConfig": "graspsense.planning.planar.state_machine",
+    "PlanResult": "graspsense.planning.planar.state_machine",
+    "StateMachineError": "graspsense.planning.planar.state_machine",
+    "plan_grasp": "graspsense.planning.planar.state_machine",
+    "AXES_2D": "graspsense.planning.tasks",
+    "AXES_3D": "graspsense.planning.tasks",
+    "Task": "graspsense.planning.tasks",
+    "deemphasise": "graspsense.planning.tasks",
+    "hypercube": "graspsense.planning.tasks",
+    "parse_task": "graspsense.planning.tasks",
+    "GraspQuality": "graspsense.planning.wrench",
+    "Sufficiency": "graspsense.planning.wrench",
+    "error2": "graspsense.planning.wrench",
+    "error_sum": "graspsense.planning.wrench",
+    "error_vectors": "graspsense.planning.wrench",
+    "evaluate_grasp": "graspsense.planning.wrench",
+    "extents": "graspsense.planning.wrench",
+    "ferrari_canny": "graspsense.planning.wrench",
+    "grip_transform_2d": "graspsense.planning.wrench",
+    "is_covered": "graspsense.planning.wrench",
+    "min_normal_force": "graspsense.planning.wrench",
+    "residual2": "graspsense.planning.wrench",
+    "sufficiency": "graspsense.planning.wrench",
+    "task_errors": "graspsense.planning.wrench",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

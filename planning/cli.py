@@ -73,7 +73,7 @@ def _floats(text, what):
 
 
 def _contour(args):
-    from modeling import make_contour
+    from graspsense.modeling.planar.contours import make_contour
 
     if args.vertices and args.shape.lower() != "polygon":
         raise UsageError("--vertices goes with --shape polygon")
@@ -81,14 +81,14 @@ def _contour(args):
 
 
 def _contact(args):
-    from modeling import ContactModel
+    from graspsense.modeling.planar.contacts import ContactModel
 
     return ContactModel(args.contact, args.mu, args.gamma)
 
 
 def _problem(args, task_spec, contour=None, ranges=None):
-    from .problem import Constraints, PlanarProblem, parse_arcs
-    from .tasks import parse_task
+    from graspsense.planning.planar.problem import Constraints, PlanarProblem, parse_arcs
+    from graspsense.planning.tasks import parse_task
 
     contour = contour or _contour(args)
     task = parse_task(task_spec)
@@ -129,7 +129,12 @@ def _clean(v):
 
 # -- commands -----------------------------------------------------------------------------
 def cmd_force_model(args):
-    from modeling import ExactForceModel, build_force_model, channel_names, max_harmonics
+    from graspsense.modeling.planar.force_model import (
+        ExactForceModel,
+        build_force_model,
+        channel_names,
+        max_harmonics,
+    )
 
     contour = _contour(args)
     exact = ExactForceModel(contour, _contact(args))
@@ -147,7 +152,7 @@ def cmd_force_model(args):
     text = (f"{contour.name}: L = {contour.length:.6g}, N = {args.samples}, K = {k}, "
             f"{args.contact}\n" + head + "\n" + "\n".join(rows))
     if args.plot:
-        from .figures import force_model_figure
+        from graspsense.planning.planar.figures import force_model_figure
 
         force_model_figure(exact, series, args.samples, args.plot,
                            f"{contour.name}, {args.contact}: N = {args.samples}, K = {k}")
@@ -156,7 +161,7 @@ def cmd_force_model(args):
 
 
 def cmd_policy(args):
-    from .policy import migration_policy
+    from graspsense.planning.planar.policy import migration_policy
 
     prob = _problem(args, args.task)
     pol = migration_policy(prob, args.fixed, points=args.points)
@@ -169,7 +174,7 @@ def cmd_policy(args):
         tag = "attractor" if z["kind"] == "stable" else "repeller"
         lines.append(f"  u = {z['u']:.4f}  {tag}{' (jump)' if z['jump'] else ''}")
     if args.plot:
-        from .figures import policy_figure
+        from graspsense.planning.planar.figures import policy_figure
 
         policy_figure(pol.u, pol.du, pol.zeros, args.plot,
                       f"{prob.contour.name}: migration, harmonics {prob.harmonics}", args.fixed)
@@ -205,8 +210,8 @@ def _plan_payload(prob, us, quality, extra):
 
 
 def cmd_plan(args):
-    from .astar import astar_plan
-    from .state_machine import PlannerConfig, plan_grasp
+    from graspsense.planning.planar.astar import astar_plan
+    from graspsense.planning.planar.state_machine import PlannerConfig, plan_grasp
 
     if args.contacts < 1:
         raise UsageError(f"--contacts must be >= 1, got {args.contacts}")
@@ -246,7 +251,7 @@ def cmd_plan(args):
             f"epsilon = {q.epsilon:.4f}\n"
             f"  {extra['steps']} steps in {extra['time_s'] * 1e3:.1f} ms")
     if args.plot:
-        from .figures import plan_figure
+        from graspsense.planning.planar.figures import plan_figure
 
         plan_figure(prob, us, q, args.plot, paths,
                     f"{prob.contour.name}: {args.method}, task {prob.task.name}")
@@ -255,16 +260,16 @@ def cmd_plan(args):
 
 
 def _regrasp_run(args, specs, contour=None):
-    from .regrasp import regrasp
-    from .state_machine import PlannerConfig
-    from .tasks import parse_task
+    from graspsense.planning.planar.regrasp import regrasp
+    from graspsense.planning.planar.state_machine import PlannerConfig
+    from graspsense.planning.tasks import parse_task
 
     contour = contour or _contour(args)
     tasks = [parse_task(s) for s in specs]
     base = _problem(args, tasks[0], contour)
 
     def make(task):
-        from .problem import PlanarProblem
+        from graspsense.planning.planar.problem import PlanarProblem
 
         return PlanarProblem(contour, base.contact, task, base.samples, base.harmonics,
                              base.constraints)
@@ -308,7 +313,7 @@ def cmd_regrasp(args):
                "stages": _regrasp_payload(make, stages)}
     text = "regrasp sequence:\n" + _regrasp_text(stages)
     if args.plot:
-        from .figures import regrasp_figure
+        from graspsense.planning.planar.figures import regrasp_figure
 
         regrasp_figure(make, stages, args.plot)
         text += f"\nfigure: {args.plot}"
@@ -324,7 +329,7 @@ def cmd_bench(args):
         print(msg, file=sys.stderr, flush=True)
 
     if args.what == "planar":
-        from .bench import bench_planar
+        from graspsense.planning.planar.bench import bench_planar
 
         result = bench_planar(seeds=args.seeds, bins=args.bins, time_limit=args.time_limit,
                               repeats=args.repeats,
@@ -332,10 +337,9 @@ def cmd_bench(args):
     elif args.what == "sim":
         result = cmd_bench_sim(args)
     elif args.what == "grasp":
-        from sim.objects import make_object
-        from sim.trial import UnreachableGrasp, run_trial
-
-        from .bench3d import bench_grasp
+        from graspsense.planning.spatial.bench import bench_grasp
+        from graspsense.sim.objects import make_object
+        from graspsense.sim.trial import UnreachableGrasp, run_trial
 
         def trial(obj, points, normals, palm):
             try:
@@ -347,20 +351,20 @@ def cmd_bench(args):
                              trial=None if args.no_trial else trial, starts=args.starts,
                              progress=None if args.quiet else progress)
     elif args.what == "loop":
-        from .bench_loop import bench_loop
+        from graspsense.planning.loop.bench import bench_loop
 
         result = bench_loop(seeds=args.seeds, workers=args.workers, out=args.runs,
                             progress=None if args.quiet else progress)
     elif args.what == "perception":
-        from perception.perception_bench import bench_perception
-        from sim.record import render_run
+        from graspsense.perception.bench import bench_perception
+        from graspsense.sim.record import render_run
 
         def render(obj, d, views, size, markings):
             render_run(obj, d, views=views, size=size, seed=0, markings=markings)
 
         result = bench_perception(render=render, progress=None if args.quiet else progress)
     else:
-        from modeling.benchmarks import bench_model
+        from graspsense.modeling.bench import bench_model
 
         result = bench_model(progress=None if args.quiet else progress)
     if args.plot and args.what != "planar":
@@ -369,7 +373,7 @@ def cmd_bench(args):
     if args.out:
         _write_text(Path(args.out), text + "\n")
     if args.plot and args.what == "planar":
-        from .figures import bench_figure
+        from graspsense.planning.planar.figures import bench_figure
 
         bench_figure(result, args.plot)
         progress(f"figure: {args.plot}")
@@ -377,17 +381,17 @@ def cmd_bench(args):
 
 
 def _write_text(path: Path, text: str):
-    from modeling.jsonio import write_text
+    from graspsense.modeling.base.files import write_text
 
     write_text(path, text)
 
 
 def cmd_demo(args):
     """The planar demo: a regrasp sequence on the square, with its figures."""
-    from modeling import ExactForceModel, build_force_model, make_contour
-
-    from .figures import force_model_figure, policy_figure, regrasp_figure
-    from .policy import migration_policy
+    from graspsense.modeling.planar.contours import make_contour
+    from graspsense.modeling.planar.force_model import ExactForceModel, build_force_model
+    from graspsense.planning.planar.figures import force_model_figure, policy_figure, regrasp_figure
+    from graspsense.planning.planar.policy import migration_policy
 
     t0 = time.perf_counter()
     out = Path(args.out)
@@ -395,7 +399,7 @@ def cmd_demo(args):
     contour = make_contour("square")
     args.shape, args.vertices, args.inaccessible = "square", None, None
     specs = ["hypercube", "deemphasise_fx", "+mz"]
-    from .tasks import deemphasise, parse_task
+    from graspsense.planning.tasks import deemphasise, parse_task
 
     tasks = [parse_task("hypercube"), deemphasise("fx", 0.2), parse_task("+mz")]
     make, stages = _regrasp_run(args, tasks, contour)
@@ -423,9 +427,14 @@ def cmd_demo(args):
 
 def cmd_fixture(args):
     """A vision-like patch model and synthetic touches from a ground-truth object."""
-    from modeling.fixtures import in_notch, object_mesh, synthetic_touches, vision_like_model
-    from modeling.meshes import write_obj
-    from perception.streams import Touch, write_touches
+    from graspsense.modeling.fixtures import (
+        in_notch,
+        object_mesh,
+        synthetic_touches,
+        vision_like_model,
+    )
+    from graspsense.modeling.meshes import write_obj
+    from graspsense.perception.dataset.touches import Touch, write_touches
 
     truth = object_mesh(args.object)
     model = vision_like_model(truth, perturb=args.perturb * 1e-3, seed=args.seed)
@@ -460,12 +469,12 @@ def _load_obj(path):
 
 def cmd_model(args):
     """Integrate touches one by one with the 3-D force model kept current."""
-    from modeling.contacts3d import ContactModel3D
-    from modeling.meshes import chamfer, fscore, sample_surface
-    from modeling.patches import PatchModel
-    from modeling.plots import diagram_figure, patches_figure, spectrum_figure
-    from modeling.refine import build_force_model3d, parse_pair, refine
-    from perception.streams import read_touches
+    from graspsense.modeling.figures import diagram_figure, patches_figure, spectrum_figure
+    from graspsense.modeling.meshes import chamfer, fscore, sample_surface
+    from graspsense.modeling.spatial.contacts import ContactModel3D
+    from graspsense.modeling.spatial.patches import PatchModel
+    from graspsense.modeling.spatial.refine import build_force_model3d, parse_pair, refine
+    from graspsense.perception.dataset.touches import read_touches
 
     harm = parse_pair(args.harmonics, "--harmonics")
     grid = parse_pair(args.grid, "--grid")
@@ -530,13 +539,13 @@ def cmd_model(args):
 
 
 def _save_npz(path: Path, **arrays):
-    from modeling.jsonio import save_npz
+    from graspsense.modeling.base.files import save_npz
 
     save_npz(path, **arrays)
 
 
 def cmd_objects(args):
-    from sim.objects import catalogue
+    from graspsense.sim.objects import catalogue
 
     cat = catalogue()
     _emit(args, {"objects": cat}, "\n".join(f"  {k:<20} {v}" for k, v in cat.items()))
@@ -550,8 +559,8 @@ def _triple(text, what):
 
 
 def cmd_sim_render(args):
-    from sim.camera import poses_from_file
-    from sim.record import render_run
+    from graspsense.sim.camera import poses_from_file
+    from graspsense.sim.record import render_run
 
     size = parse_size(args.size)
     elev = _floats(args.elevation, "--elevation")
@@ -584,9 +593,9 @@ def parse_size(text):
 
 
 def cmd_sim_probe(args):
-    from sim.engine import Session
-    from sim.objects import make_object, spawn
-    from sim.probe import ProbeNoise, probe
+    from graspsense.sim.engine import Session
+    from graspsense.sim.objects import make_object, spawn
+    from graspsense.sim.probe import ProbeNoise, probe
 
     origin = _triple(args.origin, "--origin")
     toward = _triple(args.toward, "--toward")
@@ -599,7 +608,7 @@ def cmd_sim_probe(args):
 
 
 def cmd_sim_trial(args):
-    from sim.trial import read_grasp, run_trial, trial_figure
+    from graspsense.sim.trial import read_grasp, run_trial, trial_figure
 
     pts, nrm = read_grasp(args.grasp)
     res = run_trial(args.object, pts, nrm)
@@ -614,13 +623,8 @@ def cmd_sim_trial(args):
 
 def _perception_outputs(run, res, out: Path) -> dict:
     """Write what perceive produced; returns the metrics (when ground truth exists)."""
-    from perception.drawings import (
-        lines3d_figure,
-        lines_figure,
-        matches_figure,
-        patches_figure,
-    )
-    from perception.evaluation import (
+    from graspsense.perception.dataset.runs import read_ground_truth
+    from graspsense.perception.evaluation import (
         edge_metrics,
         line_metrics,
         object_diagonal,
@@ -628,8 +632,13 @@ def _perception_outputs(run, res, out: Path) -> dict:
         surface_metrics,
         true_creases,
     )
-    from perception.matching import fundamental
-    from perception.runs import read_ground_truth
+    from graspsense.perception.figures import (
+        lines3d_figure,
+        lines_figure,
+        matches_figure,
+        patches_figure,
+    )
+    from graspsense.perception.lines.matching import fundamental
 
     def line_json(L):
         d = {"endpoints": L.endpoints.tolist(), "label": L.label, "views": L.views,
@@ -678,13 +687,13 @@ def _perception_outputs(run, res, out: Path) -> dict:
 
 def _grasp_model(args):
     """The object spec, the planning surface (object frame) and its parameterisation."""
-    from sim.objects import make_object
+    from graspsense.sim.objects import make_object
 
     spec = make_object(args.object)
     if args.model == "ground-truth":
         tris = spec.triangles
     else:
-        from modeling.patches import PatchModel
+        from graspsense.modeling.spatial.patches import PatchModel
 
         pm = PatchModel.load(args.model)
         pose = Path(args.model).resolve().parent.parent / "ground_truth" / "pose.json"
@@ -694,21 +703,25 @@ def _grasp_model(args):
             X_WO = np.asarray(json.loads(pose.read_text())["X_WO"], dtype=np.float64)
             X_OW = np.linalg.inv(X_WO)
             tris = tris @ X_OW[:3, :3].T + X_OW[:3, 3]
-    from .spatial import default_param
+    from graspsense.planning.spatial.problem import default_param
 
     param = default_param(args.object) if args.param == "auto" else args.param
     return spec, tris, param
 
 
 def cmd_grasp(args):
-    from modeling.contacts3d import ContactModel3D
-    from modeling.hand_model import HandSpec
-
-    from .figures3d import contacts_figure, hand_figure, hand_index_figure, wrench_figure
-    from .reach import reach
-    from .spatial import SpatialProblem
-    from .state_machine3d import Planner3DConfig, plan_grasp_3d
-    from .tasks import parse_task
+    from graspsense.modeling.hand import HandSpec
+    from graspsense.modeling.spatial.contacts import ContactModel3D
+    from graspsense.planning.spatial.figures import (
+        contacts_figure,
+        hand_figure,
+        hand_index_figure,
+        wrench_figure,
+    )
+    from graspsense.planning.spatial.problem import SpatialProblem
+    from graspsense.planning.spatial.reach import reach
+    from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
+    from graspsense.planning.tasks import parse_task
 
     out = Path(args.out)
     spec, tris, param = _grasp_model(args)
@@ -726,7 +739,7 @@ def cmd_grasp(args):
         trace, paths = plan.trace, plan.paths
         hidx, htrace = plan.hand_index, plan.hand_index_trace
     else:
-        from .astar3d import astar_plan_3d
+        from graspsense.planning.spatial.astar import astar_plan_3d
 
         rng = np.random.default_rng(args.seed)
         start = np.array([P.sample(rng, j) for j in range(args.fingers)])
@@ -758,7 +771,7 @@ def cmd_grasp(args):
         hand_index_figure(htrace, out / "figures" / "hand_index.png")
     trial = None
     if not args.no_trial:
-        from sim.trial import UnreachableGrasp, run_trial, trial_figure
+        from graspsense.sim.trial import UnreachableGrasp, run_trial, trial_figure
 
         if r is None or not r.reachable:
             trial = {"held": False, "sent": False,
@@ -794,7 +807,7 @@ def cmd_grasp(args):
 
 
 def _agent_config(args):
-    from .agent import AgentConfig
+    from graspsense.planning.loop.agent import AgentConfig
 
     return AgentConfig(touches=args.touches, policy=args.policy, trust=args.trust_mm * 1e-3,
                        trials=args.trials, fingers=args.fingers, task=args.task,
@@ -814,7 +827,7 @@ def _stderr_progress(args):
 
 
 def cmd_explore(args):
-    from .explore import DEFAULT_OBJECT, explore
+    from graspsense.planning.loop.explore import DEFAULT_OBJECT, explore
 
     obj = args.object or DEFAULT_OBJECT
     s = explore(obj, out=args.out, views=args.views, seed=args.seed,
@@ -843,8 +856,8 @@ def cmd_explore(args):
 
 
 def cmd_replay(args):
-    from .agent import Divergence
-    from .explore import replay
+    from graspsense.planning.loop.agent import Divergence
+    from graspsense.planning.loop.explore import replay
 
     try:
         s = replay(args.run, out=args.out, progress=_stderr_progress(args))
@@ -878,7 +891,7 @@ def _object_list(text: str) -> list:
 
 
 def cmd_sweep(args):
-    from .sweep import sweep
+    from graspsense.planning.loop.sweep import sweep
 
     objects = _object_list(args.objects)
     policies = [p.strip() for p in args.policy.split(",") if p.strip()]
@@ -899,7 +912,7 @@ def cmd_sweep(args):
 
 
 def cmd_perceive(args):
-    from perception.pipeline import perceive
+    from graspsense.perception.pipeline import perceive
 
     out = Path(args.out or args.run)
 
@@ -947,7 +960,7 @@ def cmd_perceive(args):
 
 
 def cmd_bench_sim(args):
-    from sim.sim_bench import bench_sim
+    from graspsense.sim.bench import bench_sim
 
     def progress(msg):
         if not args.quiet:

@@ -27,9 +27,8 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-
-from modeling.jsonio import read_json
-from modeling.tolerances import MIN_NORM, RANK_TOL
+from graspsense.modeling.base.files import read_json
+from graspsense.modeling.base.tolerances import MIN_NORM, RANK_TOL
 
 __all__ = ["Task", "parse_task", "hypercube", "AXES_2D", "AXES_3D", "deemphasise"]
 

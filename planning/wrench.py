@@ -21,10 +21,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-
-from modeling.tolerances import COVER_TOL, HULL_TOL, LP_TOL, RANK_TOL
-
-from .tasks import Task
+from graspsense.modeling.base.tolerances import COVER_TOL, HULL_TOL, LP_TOL, RANK_TOL
+from graspsense.planning.tasks import Task
 
 __all__ = [
     "grip_transform_2d",

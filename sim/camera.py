@@ -13,9 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from modeling.jsonio import read_json
-from perception.runs import CameraModel, check_pose
+from graspsense.modeling.base.files import read_json
+from graspsense.perception.dataset.runs import CameraModel, check_pose
 
 __all__ = ["look_at", "orbit", "poses_from_file", "Render", "render", "NEAR", "FAR"]
 

@@ -1,7 +1,7 @@
 """The multifingered hand in the workcell: generated as URDF and loaded into pybullet.
 
 The kinematic model (:class:`HandSpec`, forward kinematics, Jacobians, IK, palm poses) is
-:mod:`modeling.hand_model`, shared with the planner; it is re-exported here.
+:mod:`modeling.hand`, shared with the planner; it is re-exported here.
 """
 
 from __future__ import annotations
@@ -11,8 +11,7 @@ import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from modeling.hand_model import (
+from graspsense.modeling.hand import (
     HandSpec,
     IKResult,
     finger_base,

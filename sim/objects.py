@@ -5,7 +5,7 @@ An object spec is a string:
 ========================  ===============================================================
 spec                      object (metres; footprint centred, base at z = 0 of its frame)
 ========================  ===============================================================
-``square`` ``lshape``     a prism extruded from that planar contour of modeling.contours,
+``square`` ``lshape``     a prism extruded from that planar contour of modeling.planar.contours,
 ``triangle`` ``ngon:N``   ``@SIZE,HEIGHT`` optional: metres per contour unit (default
 ``polygon:FILE.json``     0.05) and height (default 0.06), e.g. ``lshape@0.04,0.05``
 ``cylinder[:R,H]``        radius R (0.04) and height H (0.08), 48 sides
@@ -102,7 +102,7 @@ def _floats(text: str, n: int, what: str) -> list[float]:
 
 
 def _prism_pieces(contour, size, height):
-    from modeling.meshes import triangulate_polygon
+    from graspsense.modeling.meshes import triangulate_polygon
 
     v = (contour.vertices - contour.centroid) * size
     pieces = []
@@ -146,8 +146,8 @@ def make_object(spec: str) -> ObjectSpec:
     ValueError
         Unknown name, bad parameters, or an unreadable/broken mesh file.
     """
-    from modeling import make_contour
-    from modeling.meshes import box_mesh, prism_mesh
+    from graspsense.modeling.meshes import box_mesh, prism_mesh
+    from graspsense.modeling.planar.contours import make_contour
 
     s = spec.strip()
     low = s.lower()
@@ -173,7 +173,7 @@ def make_object(spec: str) -> ObjectSpec:
                           _prism_pieces(contour, size, height))
     if name.startswith("cylinder"):
         r, h = _floats(name.partition(":")[2], 2, s) if ":" in name else (0.04, 0.08)
-        from modeling.contours import PolygonContour
+        from graspsense.modeling.planar.contours import PolygonContour
 
         ang = 2 * np.pi * np.arange(48) / 48
         c = PolygonContour(np.c_[np.cos(ang), np.sin(ang)] * r)
@@ -215,10 +215,10 @@ def _collision_shape(session, obj: ObjectSpec) -> int:
             return session.call("createCollisionShape", p.GEOM_MESH, fileName=path)
     with tempfile.TemporaryDirectory() as d:
         src, dst = os.path.join(d, "in.obj"), os.path.join(d, "out.obj")
-        from modeling.meshes import write_obj
+        from graspsense.modeling.meshes import write_obj
 
         write_obj(src, obj.triangles)
-        from .engine import quiet_stdout
+        from graspsense.sim.engine import quiet_stdout
 
         with quiet_stdout():  # V-HACD reports its progress on stdout
             session.call("vhacd", src, dst, os.path.join(d, "log.txt"), resolution=50000)
@@ -276,7 +276,7 @@ def spawn(session, obj: ObjectSpec, X_WO=None, fixed: bool = False, texture=None
 def _visual_triangles(tris: np.ndarray, max_edge: float = 0.01) -> np.ndarray:
     """Split large triangles for the renderer: TinyRenderer interpolates depth affinely
     in screen space, which bends the depth of a large triangle by millimetres."""
-    from modeling.meshes import subdivide
+    from graspsense.modeling.meshes import subdivide
 
     e = np.max(np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2), axis=1)
     levels = np.clip(np.ceil(np.log2(np.maximum(e / max_edge, 1.0))), 0, 5).astype(int)

@@ -22,9 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from modeling.touch import normal_frame
-from perception.streams import Touch
+from graspsense.modeling.spatial.touch import normal_frame
+from graspsense.perception.dataset.touches import Touch
 
 __all__ = ["ProbeNoise", "probe", "PROBE_RADIUS"]
 

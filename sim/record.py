@@ -4,7 +4,7 @@
 turned about z by a seeded yaw), renders every view with the CPU renderer, and writes
 frames, ``frames.json``, ``transforms.json``, the ground truth (mesh, pose, metric depth,
 masks), ``run.json`` and a contact sheet of the frames with the camera path, through the
-atomic :class:`perception.runs.RunWriter`. Optional surface markings paint stripes on the
+atomic :class:`perception.dataset.runs.RunWriter`. Optional surface markings paint stripes on the
 object (a texture), so that perception meets markings beside creases.
 """
 
@@ -15,12 +15,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-
-from perception.runs import CameraModel, Frame, RunManifest, RunWriter
-
-from .camera import orbit, render
-from .engine import SETTINGS, Session
-from .objects import make_object, spawn, spawn_table
+from graspsense.perception.dataset.runs import CameraModel, Frame, RunManifest, RunWriter
+from graspsense.sim.camera import orbit, render
+from graspsense.sim.engine import SETTINGS, Session
+from graspsense.sim.objects import make_object, spawn, spawn_table
 
 __all__ = ["render_run", "stripe_texture", "contact_sheet"]
 
@@ -39,7 +37,7 @@ def stripe_texture(session, path: Path, stripes: int = 6) -> int:
 
 def contact_sheet(frames, poses, center, path, cols: int = 6) -> Path:
     """Thumbnails of the frames and a top view of the camera path, as one PNG."""
-    from modeling.plots import pyplot, save_png
+    from graspsense.modeling.figures import pyplot, save_png
 
     plt = pyplot()
     n = len(frames)
@@ -111,7 +109,7 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
             if progress:
                 progress(f"render: frame {k + 1}/{len(X_all)}")
         if touches:
-            from .probe import probe
+            from graspsense.sim.probe import probe
 
             verts = spec.triangles.reshape(-1, 3) @ X_WO[:3, :3].T
             recorded = []

@@ -30,10 +30,9 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from .engine import SETTINGS, Session
-from .hand import HandSpec, load_hand, palm_pose_for, solve_hand
-from .objects import make_object, spawn, spawn_table
+from graspsense.sim.engine import SETTINGS, Session
+from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
+from graspsense.sim.objects import make_object, spawn, spawn_table
 
 __all__ = ["TrialConfig", "TrialResult", "run_trial", "UnreachableGrasp", "read_grasp",
            "trial_figure"]
@@ -81,7 +80,7 @@ def read_grasp(path) -> tuple[np.ndarray, np.ndarray]:
     """Read ``{"contacts": [{"p_O": [..], "n_O": [..]}, ...]}``; returns points, normals."""
     from pathlib import Path
 
-    from modeling.jsonio import read_json
+    from graspsense.modeling.base.files import read_json
 
     path = Path(path)
     d = read_json(path, "grasp")
@@ -285,7 +284,7 @@ def _floor(session) -> int:
 def trial_figure(result: TrialResult, path, title: str = ""):
     """Displacement (mm) and rotation (deg) of the object in the hand frame over the trial,
     phases shaded, thresholds dashed; saved as PNG atomically."""
-    from modeling.plots import pyplot, save_png
+    from graspsense.modeling.figures import pyplot, save_png
 
     plt = pyplot()
     tr = result.trace

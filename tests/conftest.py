@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from hypothesis import settings
+from loop_settings import LOOP_OBJECTS, LOOP_SETTINGS
 
 settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True)
 settings.register_profile("dev", max_examples=40, deadline=None)
@@ -16,7 +17,7 @@ def rng():
 
 @pytest.fixture
 def square():
-    from modeling import make_contour
+    from graspsense.modeling.planar.contours import make_contour
 
     return make_contour("square")
 
@@ -25,10 +26,10 @@ def square():
 def side_cube():
     """A 6 cm cube as a spatial problem: friction 0.5, the hypercube task, contacts on the
     sides (between the caps)."""
-    from modeling.contacts3d import ContactModel3D
-    from modeling.meshes import box_mesh
-    from planning.spatial import SpatialProblem
-    from planning.tasks import hypercube
+    from graspsense.modeling.meshes import box_mesh
+    from graspsense.modeling.spatial.contacts import ContactModel3D
+    from graspsense.planning.spatial.problem import SpatialProblem
+    from graspsense.planning.tasks import hypercube
 
     P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.5),
                        hypercube(6))
@@ -36,17 +37,13 @@ def side_cube():
     return P
 
 
-#: The small exploration settings of the end-to-end tests (8 views at 480 x 360, a budget
-#: of 3 probes): the closed loop in seconds per run.
-LOOP_SETTINGS = {"touches": 3, "views": 8, "size": [480, 360], "report": True}
-LOOP_OBJECTS = ("cube", "box:0.1,0.06,0.04")
 
 
 @pytest.fixture(scope="session")
 def loop_runs(tmp_path_factory):
     """Explorations of LOOP_OBJECTS with seeds 0 and 1, run one by one (the reference the
     sweeps must reproduce): ``(root, rows)``; the run directories are under root/runs."""
-    from planning.sweep import run_one
+    from graspsense.planning.loop.sweep import run_one
 
     root = tmp_path_factory.mktemp("one_by_one")
     rows = [run_one(o, s, "task", str(root), LOOP_SETTINGS) for o in LOOP_OBJECTS

@@ -1,4 +1,4 @@
-"""The project's layout rules (DESIGN.md sections 2 and 3) and the two-command set-up."""
+"""The project's layout rules (docs/design.md, "Layout") and the two-command set-up."""
 
 import ast
 import re
@@ -8,57 +8,113 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("perception", "modeling", "planning", "sim")
-# who may import whom: data flows one way (DESIGN.md section 2). The command line is the
-# one place that wires the stages together (it reads sensor files and hands arrays on),
-# so planning/cli.py and the closed loop's composition root planning/explore.py (the live
-# workcell and the recorded run as the agent's worlds) alone may import perception and sim.
+#: The floor: geometry and files, which every package may import and which imports nothing
+#: of graspsense itself.
+FLOOR = "modeling.base"
+# who may import whom: data flows one way (docs/design.md, "The data flow"). The command
+# line and the closed loop's composition root (the live workcell and the recorded run as
+# the agent's worlds) are the places that wire the stages together, so they alone of
+# planning may import perception and sim.
 FORBIDDEN = {
     "perception": {"sim", "planning", "modeling"},
     "modeling": {"sim", "planning", "perception"},
     "planning": {"perception", "sim"},
     "sim": {"planning"},
 }
-ORCHESTRATION = {"cli.py", "explore.py"}
+ORCHESTRATION = ("planning/cli", "planning/loop/explore.py", "planning/loop/worlds.py")
+
+
+def _modules(pkg: str):
+    """Every module of a package, sub-packages included."""
+    return sorted((ROOT / pkg).rglob("*.py"))
+
+
+def _rel(path: Path) -> str:
+    return path.relative_to(ROOT).as_posix()
 
 
 def _imports(path: Path) -> set[str]:
+    """The graspsense modules a file imports, as dotted paths without ``graspsense.``."""
     tree = ast.parse(path.read_text())
     out = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
-            out |= {a.name.split(".")[0] for a in node.names}
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            out.add(node.module.split(".")[0])
-    return out
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            if node.level:
+                raise AssertionError(f"{_rel(path)}: relative import (use graspsense.*)")
+            out.add(node.module)
+    return {m.removeprefix("graspsense.") for m in out if m.startswith("graspsense.")}
+
+
+def _package_of(module: str) -> str:
+    return module.split(".")[0]
+
+
+def test_nothing_imports_the_bare_top_level_names():
+    """The four packages install under graspsense.*: nobody imports ``perception`` &c."""
+    for pkg in PACKAGES:
+        for f in _modules(pkg) + sorted((ROOT / "tests").rglob("*.py")):
+            tree = ast.parse(f.read_text())
+            for node in ast.walk(tree):
+                names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                         [node.module] if isinstance(node, ast.ImportFrom) and node.module
+                         else [])
+                bad = [n for n in names if n.split(".")[0] in PACKAGES]
+                assert not bad, f"{_rel(f)} imports {bad} (use graspsense.{bad[0]})"
 
 
 @pytest.mark.parametrize("pkg", PACKAGES)
 def test_data_flows_one_way(pkg):
-    for f in (ROOT / pkg).glob("*.py"):
-        if pkg == "planning" and f.name in ORCHESTRATION:
+    for f in _modules(pkg):
+        if _rel(f).startswith(ORCHESTRATION):
             continue
-        bad = _imports(f) & FORBIDDEN[pkg]
-        assert not bad, f"{f.relative_to(ROOT)} imports {bad}"
+        mods = {m for m in _imports(f) if not m.startswith(FLOOR)}
+        bad = {m for m in mods if _package_of(m) in FORBIDDEN[pkg]}
+        assert not bad, f"{_rel(f)} imports {sorted(bad)}"
+
+
+def test_the_floor_imports_nothing_of_graspsense():
+    floor = ROOT / FLOOR.replace(".", "/")
+    assert (floor / "__init__.py").exists()
+    for f in sorted(floor.rglob("*.py")):
+        bad = {m for m in _imports(f) if not m.startswith(FLOOR)}
+        assert not bad, f"{_rel(f)} is in the floor and imports {sorted(bad)}"
 
 
 def test_every_module_has_its_test_file():
+    """tests/ mirrors the package tree: modeling/spatial/touch.py is tested in
+    tests/modeling/spatial/test_touch.py."""
     for pkg in PACKAGES:
-        for f in (ROOT / pkg).glob("*.py"):
+        for f in _modules(pkg):
             if f.name in ("__init__.py", "tolerances.py"):
                 continue
-            assert (ROOT / "tests" / f"test_{f.stem}.py").exists(), f"no tests for {f}"
+            rel = f.relative_to(ROOT)
+            want = ROOT / "tests" / rel.parent / f"test_{rel.name}"
+            assert want.exists(), f"no tests for {_rel(f)} (expected {_rel(want)})"
+
+
+def test_every_package_is_installed():
+    """pyproject.toml lists each sub-package (a folder with __init__.py) under graspsense."""
+    import tomllib
+
+    conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    found = {"graspsense." + ".".join(d.parent.relative_to(ROOT).parts)
+             for pkg in PACKAGES for d in (ROOT / pkg).rglob("__init__.py")}
+    assert set(conf["packages"]) == found
+    assert conf["package-dir"] == {f"graspsense.{p}": p for p in PACKAGES}
 
 
 def test_no_print_or_assert_in_library_code():
     for pkg in PACKAGES:
-        for f in (ROOT / pkg).glob("*.py"):
-            if f.name == "cli.py":
+        for f in _modules(pkg):
+            if _rel(f).startswith("planning/cli"):
                 continue
             tree = ast.parse(f.read_text())
             for node in ast.walk(tree):
-                assert not isinstance(node, ast.Assert), f"assert in {f.name}:{node.lineno}"
+                assert not isinstance(node, ast.Assert), f"assert in {_rel(f)}:{node.lineno}"
                 if isinstance(node, ast.Call) and getattr(node.func, "id", "") == "print":
-                    raise AssertionError(f"print in {f.name}:{node.lineno}")
+                    raise AssertionError(f"print in {_rel(f)}:{node.lineno}")
 
 
 def test_readme_has_the_two_commands_and_ci_runs_the_test_one():

@@ -1,0 +1,3 @@
+"""Planar object models: contours, contact models and their force diagrams as Fourier
+series over the surface coordinate.
+"""

@@ -1,0 +1,275 @@
+"""Touch integration into the patch model, and visual cones (DESIGN.md section 8).
+
+A touch datum is a surface point ``p`` and the measured outward normal ``n`` there (and a
+force, kept for the record). :func:`integrate_touch` applies the rules:
+
+1. ``p`` inside a patch's uncertainty volume and the normals agree within
+   ``agree_deg``: the patch is *repositioned*: translated along its normal so that its
+   plane passes through ``p``, and its prism height shrinks to the probe's noise.
+2. ``p`` inside a patch's volume but the normals disagree: the patch is *subdivided* at
+   ``p`` into three triangles that share ``p`` as a corner (an edge or a crease runs there).
+3. ``p`` outside every volume: a new small equilateral triangle perpendicular to ``n`` is
+   centred at ``p``, with a truncated-tetrahedron uncertainty (``noise`` along the normal,
+   ``tilt`` in orientation) and provenance ``touch``.
+
+The way a probe went is evidence too: the segment it swept before it met anything is free
+space, so :func:`integrate_miss` removes every patch that segment crosses (``carve``):
+along the whole travel of a probe that met nothing, and up to the touched point (less
+each patch's own uncertainty) for one that met the surface. A phantom patch (the visual
+hull's over-estimate beside a corner or across a concavity, say) goes, and a planner can
+no longer put a contact on it.
+
+When visual cones are given, every datum is also checked against them: a point outside
+any cone contradicts the images. Such a touch is flagged ``consistent = False`` and still
+integrated: a probe that touched there is evidence too, and nothing is silently dropped.
+Every integration reports the ids it removed, added and modified, which is what the
+force model's incremental update needs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from graspsense.modeling.spatial.patches import PatchModel
+
+__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "normal_frame",
+           "touch_triangle", "segment_crosses"]
+
+
+@dataclass
+class TouchUpdate:
+    """What one touch did to the patch model.
+
+    Attributes
+    ----------
+    kind : str
+        ``reposition``, ``subdivide``, ``new``, or ``carve`` (a miss).
+    removed, added, modified : list of int
+        Patch ids.
+    consistent : bool or None
+        Against the visual cones (None when there are none).
+    row : int or None
+        The patch the touch fell in (before the change), if any.
+    carved : list of int
+        Ids removed because the probe's path crossed them (a subset of ``removed``).
+    """
+
+    kind: str
+    removed: list = field(default_factory=list)
+    added: list = field(default_factory=list)
+    modified: list = field(default_factory=list)
+    consistent: bool | None = None
+    row: int | None = None
+    carved: list = field(default_factory=list)
+
+
+def _unit(v):
+    v = np.asarray(v, dtype=np.float64).reshape(3)
+    n = np.linalg.norm(v)
+    if not np.isfinite(n) or n < 1e-12:
+        raise ValueError("touch normal must be a finite non-zero vector")
+    return v / n
+
+
+def normal_frame(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents ``t1, t2`` (3,) with ``(t1, t2, n)`` right-handed, for a unit n."""
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(n, a)
+    t1 /= np.linalg.norm(t1)
+    return t1, np.cross(n, t1)
+
+
+def touch_triangle(point: np.ndarray, normal: np.ndarray, size: float) -> np.ndarray:
+    """The equilateral triangle (3, 3) of circumradius ``size`` centred at ``point``,
+    perpendicular to the unit ``normal`` and counterclockwise about it."""
+    t1, t2 = normal_frame(normal)
+    ang = 2 * np.pi * np.arange(3) / 3
+    return point + size * (np.cos(ang)[:, None] * t1 + np.sin(ang)[:, None] * t2)
+
+
+def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
+                    agree_deg: float = 20.0, new_size: float = 4e-3,
+                    new_tilt_deg: float = 10.0, cones=None) -> TouchUpdate:
+    """Fold one touch into ``model`` (in place).
+
+    Parameters
+    ----------
+    model : PatchModel
+    point : array_like, shape (3,)
+        Touched surface point (m).
+    normal : array_like, shape (3,)
+        Measured outward surface normal there.
+    noise : float
+        Probe position noise (m): the prism height a touched patch keeps.
+    agree_deg : float
+        Normals within this angle agree.
+    new_size : float
+        Circumradius (m) of a touch-born triangle.
+    new_tilt_deg : float
+        Orientation uncertainty of a touch-born triangle.
+    cones : VisualCones, optional
+
+    Raises
+    ------
+    ValueError
+        Non-finite point or zero normal.
+    """
+    p = np.asarray(point, dtype=np.float64).reshape(3)
+    if not np.all(np.isfinite(p)):
+        raise ValueError("touch point must be finite")
+    n = _unit(normal)
+    consistent = None if cones is None else bool(cones.contains(p[None])[0])
+    rows = model.prisms_containing(p) if len(model) else np.zeros(0, int)
+    if len(rows):
+        # the patch whose plane is closest to the touch
+        d = np.abs(np.einsum("ij,j->i", model.normals[rows], p) -
+                   np.einsum("ij,ij->i", model.normals[rows], model.triangles[rows, 0]))
+        row = int(rows[np.argmin(d)])
+        pid = int(model.ids[row])
+        cosang = float(model.normals[row] @ n)
+        if cosang >= np.cos(np.radians(agree_deg)):
+            nr = model.normals[row]
+            shift = float((p - model.triangles[row, 0]) @ nr)
+            model.replace(row, model.triangles[row] + shift * nr, max(noise, 0.0))
+            return TouchUpdate("reposition", modified=[pid], consistent=consistent, row=row)
+        a, b, c = model.triangles[row]
+        h, tilt, prov = model.uncertainty[row], model.tilt[row], model.provenance[row]
+        pieces = np.array([[a, b, p], [b, c, p], [c, a, p]])
+        nrm = np.cross(pieces[:, 1] - pieces[:, 0], pieces[:, 2] - pieces[:, 0])
+        ok = np.linalg.norm(nrm, axis=1) > 1e-14
+        model.remove(row)
+        added = model.add(pieces[ok], h, tilt, prov).tolist()
+        return TouchUpdate("subdivide", removed=[pid], added=added, consistent=consistent,
+                           row=row)
+    tri = touch_triangle(p, n, new_size)
+    added = model.add(tri[None], noise, np.radians(new_tilt_deg), 1).tolist()
+    return TouchUpdate("new", added=added, consistent=consistent)
+
+
+def _crossings(origin, end, tris: np.ndarray):
+    """Moeller-Trumbore of the segment ``origin -> end`` against every triangle (n, 3, 3):
+    (crosses (n,) bool, segment parameter s (n,) in [0, 1] where it crosses)."""
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    d = np.asarray(end, dtype=np.float64).reshape(3) - o
+    t = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    pv = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, pv)
+    ok = np.abs(det) > 1e-18
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    tv = o - t[:, 0]
+    bu = np.einsum("ij,ij->i", tv, pv) * inv
+    qv = np.cross(tv, e1)
+    bv = (qv @ d) * inv
+    s = np.einsum("ij,ij->i", e2, qv) * inv
+    return ok & (bu >= 0) & (bv >= 0) & (bu + bv <= 1) & (s >= 0) & (s <= 1), s
+
+
+def segment_crosses(origin, end, tris: np.ndarray) -> np.ndarray:
+    """Whether the segment ``origin -> end`` (each (3,), m) crosses each triangle of
+    (n, 3, 3): (n,) bool (Moeller-Trumbore, vectorised over the triangles)."""
+    return _crossings(origin, end, tris)[0]
+
+
+def integrate_miss(model: PatchModel, origin, direction, reach: float,
+                   hit_point=None, slack: float = 1e-3) -> TouchUpdate:
+    """Fold the free space a probe swept into ``model`` (in place): it went ``reach`` (m)
+    from ``origin`` (3,) along the unit ``direction`` (3,) and met nothing, so the patches
+    that segment crosses are not there and are removed (``carve``). With ``hit_point``
+    (3,) the probe met the surface there: the segment runs to it, and a patch it crosses
+    is removed only when the crossing lies farther before the point than the patch's own
+    uncertainty (prism reach) plus ``slack`` (m), so that the patch the probe landed on
+    stays for the touch rules.
+
+    Raises
+    ------
+    ValueError
+        Non-finite origin, zero direction or a non-positive reach.
+    """
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    if not np.all(np.isfinite(o)):
+        raise ValueError("probe origin must be finite")
+    d = _unit(direction)
+    if hit_point is not None:
+        reach = float(np.linalg.norm(np.asarray(hit_point, dtype=np.float64) - o))
+    if not reach > 0:
+        raise ValueError(f"probe reach must be positive, got {reach}")
+    if len(model) == 0:
+        return TouchUpdate("carve")
+    cross, s = _crossings(o, o + reach * d, model.triangles)
+    if hit_point is not None:
+        before = (1.0 - s) * reach  # how far before the touched point each crossing is
+        cross &= before > model.reach() + slack
+    rows = np.flatnonzero(cross)
+    removed = sorted(model.remove(int(r)) for r in sorted(rows.tolist(), reverse=True))
+    return TouchUpdate("carve", removed=removed, carved=list(removed))
+
+
+class VisualCones:
+    """The cones from camera centres through each view's silhouette (the visual hull).
+
+    Parameters
+    ----------
+    K : ndarray, shape (3, 3)
+        Intrinsics (OpenCV convention: x right, y down, z forward).
+    X_WC : ndarray, shape (k, 4, 4)
+        Camera poses (camera in world).
+    silhouettes : list of ndarray, each (s_i, 2)
+        Silhouette outline polygons in pixels, one per view.
+    tol_px : float
+        A point within this many pixels of an outline counts as inside (a touch on the
+        occluding contour projects onto the outline itself).
+    """
+
+    def __init__(self, K, X_WC, silhouettes, tol_px: float = 1.5):
+        self.K = np.asarray(K, dtype=np.float64)
+        self.X_WC = np.asarray(X_WC, dtype=np.float64)
+        if self.K.shape != (3, 3):
+            raise ValueError(f"K must be (3, 3), got {self.K.shape}")
+        if self.X_WC.ndim != 3 or self.X_WC.shape[1:] != (4, 4):
+            raise ValueError(f"X_WC must be (k, 4, 4), got {self.X_WC.shape}")
+        if len(silhouettes) != len(self.X_WC):
+            raise ValueError(f"{len(silhouettes)} silhouettes for {len(self.X_WC)} views")
+        self.silhouettes = [np.asarray(s, dtype=np.float64) for s in silhouettes]
+        self.tol = float(tol_px)
+
+    def project(self, points: np.ndarray, view: int):
+        """Pixels (m, 2) and depths (m,) of world points in one view."""
+        X = self.X_WC[view]
+        pc = (points - X[:3, 3]) @ X[:3, :3]
+        z = pc[:, 2]
+        uvw = pc @ self.K.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            px = uvw[:, :2] / uvw[:, 2:3]
+        return px, z
+
+    def contains(self, points) -> np.ndarray:
+        """Whether each point (m, 3) lies inside every cone: (m,) bool."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        ok = np.ones(len(pts), dtype=bool)
+        for v, poly in enumerate(self.silhouettes):
+            px, z = self.project(pts, v)
+            inside = (z > 0) & (_in_polygon(px, poly) | (_edge_distance(px, poly) <= self.tol))
+            ok &= inside
+        return ok
+
+
+def _in_polygon(px: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Even-odd rule, vectorised over points (m, 2) against one polygon (s, 2)."""
+    x, y = px[:, 0:1], px[:, 1:2]
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    cond = (a[None, :, 1] > y) != (b[None, :, 1] > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xc = a[None, :, 0] + (y - a[None, :, 1]) * (b[None, :, 0] - a[None, :, 0]) / (
+            b[None, :, 1] - a[None, :, 1])
+    return (np.sum(cond & (x < xc), axis=1) % 2) == 1
+
+
+def _edge_distance(px: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    a = poly[None]
+    e = np.roll(poly, -1, axis=0)[None] - a
+    d = px[:, None, :] - a
+    t = np.clip(np.sum(d * e, axis=2) / np.maximum(np.sum(e * e, axis=2), 1e-300), 0, 1)
+    return np.min(np.linalg.norm(d - t[..., None] * e, axis=2), axis=1)

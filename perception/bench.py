@@ -1,0 +1,104 @@
+"""``graspsense bench perception``: the vision stages against the visual hull and TSDF.
+
+On renders of the square prism, the L-shape prism, the hexagonal prism and a box, and
+for the labels a cylinder and the box painted with stripes (24 views, 640 x 480, one
+orbit at 25 degrees), side by side in one process: per-stage time (line extraction per
+frame, matching, 3-D lines, silhouettes and hull, patches, whole run), the 3-D line
+metrics and label confusion of perception, the envelope radii, the surface metrics of the
+patch mesh, of the visual hull of the same views and of Open3D TSDF fusion of the
+ground-truth depth (a privileged upper bound), and how many true edges were recovered.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["bench_perception", "BENCH_OBJECTS"]
+
+#: (object spec, painted stripes): the four polyhedra of the geometric targets, then the
+#: cylinder (extremal contours, radius) and the striped box (markings).
+BENCH_OBJECTS = (("square", False), ("lshape", False), ("ngon:6", False),
+                 ("box:0.1,0.06,0.04", False), ("cylinder", False),
+                 ("box:0.1,0.06,0.04", True))
+
+
+def bench_perception(objects=BENCH_OBJECTS, views: int = 24, size=(640, 480),
+                     render=None, progress=None) -> dict:
+    """Render, perceive and evaluate every object.
+
+    Parameters
+    ----------
+    objects : sequence of (str, bool)
+        Object spec and whether its surface is painted with stripes.
+    render : callable
+        ``render(obj, directory, views, size, markings)`` makes the run (the workcell's
+        recorder: perception never imports sim, the caller passes it).
+    """
+    from graspsense.perception.dataset.runs import read_frames, read_ground_truth
+    from graspsense.perception.evaluation import (
+        edge_metrics,
+        line_metrics,
+        object_diagonal,
+        recovered_edges,
+        surface_metrics,
+        tsdf_points,
+    )
+    from graspsense.perception.pipeline import perceive
+
+    if render is None:
+        raise ValueError("bench_perception needs a render(obj, directory, views, size, "
+                         "markings) function")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k, (obj, markings) in enumerate(objects):
+            d = Path(tmp) / f"{k}"
+            t0 = time.perf_counter()
+            render(obj, d, views, size, markings)
+            render_s = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            res = perceive(d)
+            wall = time.perf_counter() - t0
+            gt = read_ground_truth(d)
+            tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
+            diag = object_diagonal(gt["triangles"])
+            cam, frames = read_frames(d, load_images=False)
+            t0 = time.perf_counter()
+            depths = [np.where(gt["mask"](f.index), gt["depth"](f.index), 0.0) for f in frames]
+            tsdf = tsdf_points(cam.K, cam.width, cam.height, [f.X_WC for f in frames], depths)
+            tsdf_s = time.perf_counter() - t0
+            P = res.patches
+            row = {"object": obj, "markings": markings, "frames": len(frames),
+                   "render_s": render_s, "perceive_s": wall, "stages": res.timings,
+                   "stages_per_frame_s": {
+                       k.removesuffix("_s"): v / max(len(frames), 1)
+                       for k, v in res.timings.items() if k.endswith("_s")}
+                   | {"lines": res.timings["lines_s_per_frame"]},
+                   "perception_lines": line_metrics(res.lines, tris, diagonal=diag),
+                   "envelope_radii_m": [L.radius for L in res.lines
+                                        if L.generators is not None],
+                   "patches": dict(surface_metrics(P.triangles, tris, diagonal=diag),
+                                   faces=len(P.faces), triangles=len(P),
+                                   unseen=int((~P.seen).sum()))
+                   if P is not None and len(P) else None,
+                   "edges": edge_metrics(tris, recovered_edges(
+                       res.lines, res.patches.faces if P is not None else ()), diagonal=diag),
+                   "visual_hull": surface_metrics(res.hull_points, tris, diagonal=diag)
+                   if res.hull_points is not None else None,
+                   "tsdf_ground_truth_depth": dict(surface_metrics(tsdf, tris, diagonal=diag),
+                                                   time_s=tsdf_s)}
+            rows.append(row)
+            if progress:
+                m, p = row["perception_lines"], row["patches"] or {}
+                progress(f"bench perception: {obj}{' (stripes)' if markings else ''}: "
+                         f"{wall:.2f} s, lines precision {m['precision']:.2f} recall "
+                         f"{m['recall']:.2f} labels {m['classification_accuracy']:.2f}, "
+                         f"patch Chamfer {p.get('chamfer_m', float('nan')) * 1e3:.2f} mm")
+    return {"benchmark": "perception", "views": views, "size": list(size), "objects": rows,
+            "lines_s_per_frame_median": float(np.median(
+                [r["stages"]["lines_s_per_frame"] for r in rows])),
+            "perceive_s_median": float(np.median([r["perceive_s"] for r in rows])),
+            "perceive_s_max": float(np.max([r["perceive_s"] for r in rows]))}

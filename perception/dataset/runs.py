@@ -1,0 +1,446 @@
+"""Camera models, frames and the run directory on disk (DESIGN.md section 10).
+
+A run directory holds::
+
+    run.json              manifest: {"format": "graspsense.run/1", "object", "seed",
+                          "config", "versions", "metrics"}
+    frames.json           {"format": "graspsense.frames/1", "width", "height", "K",
+                          "frames": [{"index", "file", "X_WC", "t"}]}
+    frames/NNNN.png       RGB images
+    background/NNNN.png   the same views of the empty workcell (known background)
+    transforms.json       the same cameras in the NeRF convention (OpenGL camera axes:
+                          x right, y up, z backward; "camera_angle_x", "fl_x", "fl_y",
+                          "cx", "cy", "w", "h", "frames": [{"file_path",
+                          "transform_matrix"}])
+    touches.jsonl         see perception.dataset.touches
+    ground_truth/         object.obj (object frame), pose.json {"X_WO"},
+                          depth/NNNN.npy (metric z-depth, m), masks/NNNN.png (object mask)
+
+Poses are 4 x 4 ``X_WC`` (camera C in world W, OpenCV camera axes: x right, y down, z
+forward). Writers are atomic: :class:`RunWriter` builds the directory under a temporary
+name and renames it when complete, so an interrupted run leaves nothing half-written.
+Readers validate and name the file and field that is wrong.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "CameraModel",
+    "Frame",
+    "RunManifest",
+    "RunWriter",
+    "check_pose",
+    "read_frames",
+    "read_transforms",
+    "read_manifest",
+    "read_ground_truth",
+    "read_background",
+    "read_png",
+    "FRAMES_FORMAT",
+    "RUN_FORMAT",
+    "OPENGL_FROM_OPENCV",
+]
+
+FRAMES_FORMAT = "graspsense.frames/1"
+RUN_FORMAT = "graspsense.run/1"
+#: Right-multiplying X_WC by this turns OpenCV camera axes into OpenGL/NeRF ones.
+OPENGL_FROM_OPENCV = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def check_pose(X, where: str = "pose") -> np.ndarray:
+    """Validate a rigid 4 x 4 pose and return it as float64.
+
+    Raises
+    ------
+    ValueError
+        Wrong shape, non-finite entries, a last row other than (0, 0, 0, 1), or a rotation
+        block that is not orthonormal with determinant +1 (to 1e-6).
+    """
+    try:
+        X = np.asarray(X, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: must be a 4x4 array of numbers") from exc
+    if X.shape != (4, 4):
+        raise ValueError(f"{where}: expected shape (4, 4), got {X.shape}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"{where}: non-finite entries")
+    if not np.allclose(X[3], [0, 0, 0, 1], atol=1e-9):
+        raise ValueError(f"{where}: last row must be (0, 0, 0, 1)")
+    R = X[:3, :3]
+    if not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+        raise ValueError(f"{where}: rotation is not rigid (orthonormal, det +1)")
+    return X
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """A pinhole camera.
+
+    Attributes
+    ----------
+    K : ndarray, shape (3, 3)
+        Intrinsics (pixels).
+    width, height : int
+        Image size (pixels).
+    """
+
+    K: np.ndarray
+    width: int
+    height: int
+
+    def __post_init__(self):
+        K = np.asarray(self.K, dtype=np.float64)
+        if K.shape != (3, 3) or not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0:
+            raise ValueError(f"K must be a finite 3x3 with positive focal lengths, got {K}")
+        if int(self.width) < 1 or int(self.height) < 1:
+            raise ValueError(f"image size must be positive, got {self.width}x{self.height}")
+        object.__setattr__(self, "K", K)
+
+    @classmethod
+    def from_fov(cls, fov_y_deg: float, width: int, height: int) -> CameraModel:
+        """Square pixels, principal point at the image centre, vertical field of view."""
+        if not 1.0 < fov_y_deg < 179.0:
+            raise ValueError(f"field of view must be between 1 and 179 degrees, got {fov_y_deg}")
+        f = 0.5 * height / np.tan(np.radians(fov_y_deg) / 2)
+        return cls(np.array([[f, 0, width / 2], [0, f, height / 2], [0, 0, 1.0]]), width, height)
+
+    def project(self, p_C: np.ndarray) -> np.ndarray:
+        """Pixels (n, 2) of camera-frame points (n, 3) (OpenCV axes, z > 0)."""
+        uvw = p_C @ self.K.T
+        return uvw[:, :2] / uvw[:, 2:3]
+
+
+@dataclass
+class Frame:
+    """One image with its pose.
+
+    Attributes
+    ----------
+    index : int
+    image : ndarray, shape (H, W, 3), uint8
+    X_WC : ndarray, shape (4, 4)
+    t : float
+        Time (s).
+    """
+
+    index: int
+    image: np.ndarray
+    X_WC: np.ndarray
+    t: float = 0.0
+
+
+@dataclass
+class RunManifest:
+    """The manifest ``run.json``."""
+
+    object: str
+    seed: int
+    config: dict = field(default_factory=dict)
+    versions: dict = field(default_factory=dict)
+    metrics: dict = field(default_factory=dict)
+    format: str = RUN_FORMAT
+
+
+def _write_png(path: Path, img: np.ndarray) -> None:
+    import cv2
+
+    a = np.asarray(img)
+    if a.dtype == bool:
+        a = a.astype(np.uint8) * 255
+    if a.ndim == 3:
+        a = a[..., ::-1]  # RGB -> BGR for OpenCV
+    if not cv2.imwrite(str(path), np.ascontiguousarray(a)):
+        raise OSError(f"could not write image {path}")
+
+
+def read_png(path, where: str | None = None) -> np.ndarray:
+    """Read a PNG as RGB (H, W, 3) uint8, or (H, W) for single-channel files."""
+    import cv2
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{where or path}: missing image file {path}")
+    img = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
+    if img is None:
+        raise ValueError(f"{where or path}: corrupt or unreadable image {path}")
+    if img.ndim == 3:
+        img = img[..., :3][..., ::-1]
+    return np.ascontiguousarray(img)
+
+
+def _write_json(path: Path, data) -> None:
+    path.write_text(json.dumps(data, indent=1) + "\n")
+
+
+def replace_dir(tmp, final) -> None:
+    """Move the finished directory ``tmp`` to ``final``, replacing an older one there only
+    once the new one is in place (the old one is renamed aside first, then removed)."""
+    tmp, final = Path(tmp), Path(final)
+    final.parent.mkdir(parents=True, exist_ok=True)
+    if final.exists():
+        old = final.with_name(f".{final.name}.old-{os.getpid()}")
+        os.replace(final, old)
+        os.replace(tmp, final)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, final)
+
+
+class RunWriter:
+    """Write a run directory atomically.
+
+    Use as a context manager: files go to ``<dir>.tmp-<pid>``; on a clean exit the
+    directory is renamed to ``dir`` (replacing an older run there), on an exception the
+    temporary directory is removed and nothing already at ``dir`` is touched.
+    """
+
+    def __init__(self, directory):
+        self.final = Path(directory)
+        self.tmp = self.final.with_name(f".{self.final.name}.tmp-{os.getpid()}")
+        self.camera: CameraModel | None = None
+        self._frames: list = []
+
+    def __enter__(self) -> RunWriter:
+        if self.tmp.exists():
+            shutil.rmtree(self.tmp)
+        (self.tmp / "frames").mkdir(parents=True)
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return False
+        self._finish_frames()
+        replace_dir(self.tmp, self.final)
+        return False
+
+    @property
+    def path(self) -> Path:
+        """Where files are being written (the temporary directory until the end)."""
+        return self.tmp
+
+    def add_frame(self, camera: CameraModel, frame: Frame, depth=None, mask=None) -> None:
+        """Write one frame's image (and its ground-truth depth and mask if given)."""
+        if self.camera is None:
+            self.camera = camera
+        elif not (np.allclose(camera.K, self.camera.K) and camera.width == self.camera.width
+                  and camera.height == self.camera.height):
+            raise ValueError("every frame of a run must share one camera model")
+        img = np.asarray(frame.image)
+        if img.shape != (camera.height, camera.width, 3) or img.dtype != np.uint8:
+            raise ValueError(f"frame {frame.index}: image must be ({camera.height}, "
+                             f"{camera.width}, 3) uint8, got {img.shape} {img.dtype}")
+        X = check_pose(frame.X_WC, f"frame {frame.index} X_WC")
+        name = f"{frame.index:04d}"
+        _write_png(self.tmp / "frames" / f"{name}.png", img)
+        self._frames.append({"index": int(frame.index), "file": f"frames/{name}.png",
+                             "X_WC": X.tolist(), "t": float(frame.t)})
+        gt = self.tmp / "ground_truth"
+        if depth is not None:
+            (gt / "depth").mkdir(parents=True, exist_ok=True)
+            np.save(gt / "depth" / f"{name}.npy", np.asarray(depth, dtype=np.float32))
+        if mask is not None:
+            (gt / "masks").mkdir(parents=True, exist_ok=True)
+            _write_png(gt / "masks" / f"{name}.png", np.asarray(mask, dtype=bool))
+
+    def _finish_frames(self) -> None:
+        if self.camera is None:
+            return
+        cam = self.camera
+        _write_json(self.tmp / "frames.json", {
+            "format": FRAMES_FORMAT, "width": cam.width, "height": cam.height,
+            "K": cam.K.tolist(), "frames": self._frames})
+        K = cam.K
+        _write_json(self.tmp / "transforms.json", {
+            "camera_angle_x": float(2 * np.arctan(cam.width / (2 * K[0, 0]))),
+            "camera_angle_y": float(2 * np.arctan(cam.height / (2 * K[1, 1]))),
+            "fl_x": float(K[0, 0]), "fl_y": float(K[1, 1]), "cx": float(K[0, 2]),
+            "cy": float(K[1, 2]), "w": cam.width, "h": cam.height,
+            "frames": [{"file_path": "./" + f["file"],
+                        "transform_matrix": (np.array(f["X_WC"]) @ OPENGL_FROM_OPENCV).tolist()}
+                       for f in self._frames]})
+
+    def write_ground_truth(self, object_tris: np.ndarray, X_WO: np.ndarray) -> None:
+        """The object mesh in its own frame and its pose in the world."""
+        t = np.asarray(object_tris, dtype=np.float64)
+        if t.ndim != 3 or t.shape[1:] != (3, 3):
+            raise ValueError(f"object triangles must be (n, 3, 3), got {t.shape}")
+        gt = self.tmp / "ground_truth"
+        gt.mkdir(parents=True, exist_ok=True)
+        lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in t.reshape(-1, 3)]
+        lines += [f"f {3 * i + 1} {3 * i + 2} {3 * i + 3}" for i in range(len(t))]
+        (gt / "object.obj").write_text("\n".join(lines) + "\n")
+        _write_json(gt / "pose.json", {"X_WO": check_pose(X_WO, "X_WO").tolist()})
+
+    def write_manifest(self, manifest: RunManifest) -> None:
+        _write_json(self.tmp / "run.json", {
+            "format": manifest.format, "object": manifest.object, "seed": manifest.seed,
+            "config": manifest.config, "versions": manifest.versions,
+            "metrics": manifest.metrics})
+
+    def write_json(self, name: str, data) -> None:
+        _write_json(self.tmp / name, data)
+
+    def add_background(self, index: int, image: np.ndarray) -> None:
+        """The view ``index`` of the empty workcell (``background/NNNN.png``)."""
+        (self.tmp / "background").mkdir(exist_ok=True)
+        _write_png(self.tmp / "background" / f"{index:04d}.png", np.asarray(image))
+
+    def write_touches(self, touches) -> None:
+        """``touches.jsonl`` (see perception.dataset.touches)."""
+        from graspsense.perception.dataset.touches import write_touches
+
+        write_touches(self.tmp / "touches.jsonl", touches)
+
+
+def _load_json(path: Path):
+    if not path.is_file():
+        raise ValueError(f"missing file {path}")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON ({exc.msg})") from exc
+
+
+def read_frames(run_dir, load_images: bool = True) -> tuple[CameraModel, list[Frame]]:
+    """Read ``frames.json`` and the images of a run directory."""
+    run = Path(run_dir)
+    path = run / "frames.json"
+    d = _load_json(path)
+    if not isinstance(d, dict):
+        raise ValueError(f"{path}: must hold a JSON object")
+    if d.get("format") != FRAMES_FORMAT:
+        raise ValueError(f"{path}: unknown format version {d.get('format')!r}, expected "
+                         f"{FRAMES_FORMAT!r}")
+    for key in ("width", "height", "K", "frames"):
+        if key not in d:
+            raise ValueError(f"{path}: missing field '{key}'")
+    try:
+        cam = CameraModel(np.asarray(d["K"], dtype=np.float64), int(d["width"]),
+                          int(d["height"]))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: field 'K'/'width'/'height': {exc}") from exc
+    frames = []
+    for k, f in enumerate(d["frames"]):
+        where = f"{path}: frames[{k}]"
+        for key in ("index", "file", "X_WC"):
+            if key not in f:
+                raise ValueError(f"{where}: missing field '{key}'")
+        X = check_pose(f["X_WC"], f"{where}.X_WC")
+        img = None
+        if load_images:
+            img = read_png(run / f["file"], where)
+            if img.shape != (cam.height, cam.width, 3):
+                raise ValueError(f"{where}: image {f['file']} is {img.shape}, expected "
+                                 f"({cam.height}, {cam.width}, 3): inconsistent intrinsics")
+        frames.append(Frame(int(f["index"]), img, X, float(f.get("t", 0.0))))
+    return cam, frames
+
+
+def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[Frame]]:
+    """Read a NeRF-style ``transforms.json`` (ours or another tool's).
+
+    Intrinsics come from ``fl_x``/``fl_y``/``cx``/``cy`` when present, else from
+    ``camera_angle_x`` (and ``camera_angle_y``) with the principal point at the centre;
+    the size from ``w``/``h`` or the first image. ``file_path`` may omit ``.png``.
+    """
+    path = Path(path)
+    d = _load_json(path)
+    if not isinstance(d, dict) or not isinstance(d.get("frames"), list) or not d["frames"]:
+        raise ValueError(f"{path}: needs a non-empty 'frames' list")
+    if "camera_angle_x" not in d and "fl_x" not in d:
+        raise ValueError(f"{path}: missing field 'camera_angle_x' (or 'fl_x')")
+    base = path.parent
+
+    def image_path(fp: str) -> Path:
+        p = base / fp
+        return p if p.suffix else p.with_suffix(".png")
+
+    w, h = d.get("w"), d.get("h")
+    first = None
+    if w is None or h is None:
+        first = read_png(image_path(d["frames"][0]["file_path"]), f"{path}: frames[0]")
+        h, w = first.shape[:2]
+    w, h = int(w), int(h)
+    fx = float(d["fl_x"]) if "fl_x" in d else 0.5 * w / np.tan(0.5 * float(d["camera_angle_x"]))
+    if "fl_y" in d:
+        fy = float(d["fl_y"])
+    elif "camera_angle_y" in d:
+        fy = 0.5 * h / np.tan(0.5 * float(d["camera_angle_y"]))
+    else:
+        fy = fx
+    K = np.array([[fx, 0, float(d.get("cx", w / 2))], [0, fy, float(d.get("cy", h / 2))],
+                  [0, 0, 1.0]])
+    cam = CameraModel(K, w, h)
+    frames = []
+    for k, f in enumerate(d["frames"]):
+        where = f"{path}: frames[{k}]"
+        if "file_path" not in f or "transform_matrix" not in f:
+            raise ValueError(f"{where}: needs 'file_path' and 'transform_matrix'")
+        X_gl = check_pose(f["transform_matrix"], f"{where}.transform_matrix")
+        X = X_gl @ OPENGL_FROM_OPENCV  # the diagonal is its own inverse
+        img = None
+        if load_images:
+            img = first if (k == 0 and first is not None) else read_png(
+                image_path(f["file_path"]), where)
+            if img.ndim == 2:
+                img = np.repeat(img[..., None], 3, axis=2)
+        frames.append(Frame(k, img, X, float(f.get("time", k))))
+    return cam, frames
+
+
+def read_background(run_dir, index: int) -> np.ndarray:
+    """The background plate of view ``index`` (H, W, 3) uint8."""
+    return read_png(Path(run_dir) / "background" / f"{index:04d}.png")
+
+
+def read_manifest(run_dir) -> RunManifest:
+    path = Path(run_dir) / "run.json"
+    d = _load_json(path)
+    if not isinstance(d, dict) or d.get("format") != RUN_FORMAT:
+        raise ValueError(f"{path}: unknown format version "
+                         f"{d.get('format') if isinstance(d, dict) else None!r}, expected "
+                         f"{RUN_FORMAT!r}")
+    for key in ("object", "seed"):
+        if key not in d:
+            raise ValueError(f"{path}: missing field '{key}'")
+    return RunManifest(d["object"], int(d["seed"]), d.get("config", {}), d.get("versions", {}),
+                       d.get("metrics", {}))
+
+
+def read_ground_truth(run_dir) -> dict:
+    """Object triangles (n, 3, 3), X_WO, and per-frame depth and mask readers."""
+    gt = Path(run_dir) / "ground_truth"
+    pose = _load_json(gt / "pose.json")
+    if "X_WO" not in pose:
+        raise ValueError(f"{gt / 'pose.json'}: missing field 'X_WO'")
+    X_WO = check_pose(pose["X_WO"], f"{gt / 'pose.json'}: X_WO")
+    obj = gt / "object.obj"
+    if not obj.is_file():
+        raise ValueError(f"missing file {obj}")
+    verts, faces = [], []
+    for line in obj.read_text().splitlines():
+        if line.startswith("v "):
+            verts.append([float(x) for x in line.split()[1:4]])
+        elif line.startswith("f "):
+            faces.append([int(x.split("/")[0]) - 1 for x in line.split()[1:4]])
+    tris = np.asarray(verts)[np.asarray(faces)]
+
+    def depth(i: int) -> np.ndarray:
+        p = gt / "depth" / f"{i:04d}.npy"
+        if not p.is_file():
+            raise ValueError(f"missing file {p}")
+        return np.load(p)
+
+    def mask(i: int) -> np.ndarray:
+        return read_png(gt / "masks" / f"{i:04d}.png") > 0
+
+    return {"triangles": tris, "X_WO": X_WO, "depth": depth, "mask": mask}

@@ -1,0 +1,3 @@
+"""Lines: segments in each image, epipolar matching between views, and 3-D lines from
+consistent tracks.
+"""

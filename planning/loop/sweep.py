@@ -1,0 +1,243 @@
+"""Many exploration runs in parallel: a local process pool, or a Ray cluster.
+
+:func:`sweep` runs :func:`planning.loop.explore.explore` for every (object, seed, policy) into
+``OUT/runs/<object>-<seed>-<policy>/``. It is resumable: a finished run (its directory
+exists; runs are written atomically) is kept and read, not run again; a run that fails
+is recorded with its error in ``OUT/failed/<name>.json`` and the sweep goes on (a later
+sweep tries it again). The summary is one row per run in ``OUT/summary.csv`` and
+``OUT/summary.json``, with ``OUT/figures/success_vs_touches.png`` and
+``OUT/figures/error_vs_touches.png`` (per policy: the share of its runs that held within
+so many probes, and each run's Chamfer error near the contacts against its probes).
+
+Workers: ``workers`` processes (spawned, so each has its own pybullet and Open3D); with
+``ray`` set, Ray tasks on the cluster at that address, or on a local Ray instance started
+for the sweep when it is ``"local"`` (Ray is the optional extra ``graspsense[ray]``).
+Runs are deterministic given (object, seed, policy, settings), so the pool, Ray and one
+by one give the same rows (timings aside).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+from graspsense.modeling.base.files import write_text
+
+__all__ = ["sweep", "run_one", "ROW_KEYS"]
+
+ROW_KEYS = ("name", "object", "seed", "policy", "status", "held", "trusted", "touches_used",
+            "touches_to_hold", "grasp_contacts", "epsilon", "chamfer_before_m",
+            "chamfer_after_m", "near_chamfer_before_m", "near_chamfer_after_m", "wall_s",
+            "error")
+
+
+def _name(obj, seed, policy) -> str:
+    from graspsense.planning.loop.explore import run_name
+
+    return f"{run_name(obj, seed)}-{policy}"
+
+
+def _row(name, obj, seed, policy, summary=None, error=None) -> dict:
+    s = summary or {}
+    r = {"name": name, "object": obj, "seed": seed, "policy": policy,
+         "status": "failed" if error else "done", "error": error}
+    for k in ROW_KEYS:
+        if k not in r:
+            r[k] = s.get(k)
+    r["wall_s"] = s.get("timings_s", {}).get("wall_s")
+    return r
+
+
+def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
+    """One sweep run (in a worker): explore into ``out/runs/<name>``; a failure becomes
+    a row with its error (and ``out/failed/<name>.json``), not an exception."""
+    from graspsense.planning.loop.agent import AgentConfig
+    from graspsense.planning.loop.explore import explore
+
+    name = _name(obj, seed, policy)
+    root = Path(out)
+    run_dir = root / "runs" / name
+    failed = root / "failed" / f"{name}.json"
+    if (run_dir / "run.json").exists():
+        return _row(name, obj, seed, policy, json.loads((run_dir / "run.json").read_text())
+                    ["metrics"])
+    try:
+        cfg = AgentConfig(policy=policy, seed=seed, touches=settings.get("touches", 8),
+                          task=settings.get("task", "hypercube"),
+                          trust=settings.get("trust", 1e-3))
+        summary = explore(obj, out=run_dir, views=settings.get("views", 12), seed=seed,
+                          config=cfg, size=tuple(settings.get("size", (640, 480))),
+                          report=settings.get("report", True))
+        if failed.exists():
+            failed.unlink()
+        return _row(name, obj, seed, policy, summary)
+    except Exception as exc:  # recorded, and the sweep goes on
+        msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        write_text(failed, json.dumps({"name": name, "object": obj, "seed": seed,
+                                       "policy": policy, "error": msg}) + "\n")
+        return _row(name, obj, seed, policy, error=msg)
+
+
+def sweep(objects, seeds: int, policies=("task",), out="runs/sweep", workers: int = 2,
+          ray: str | None = None, settings: dict | None = None, progress=None) -> dict:
+    """Run the sweep (module doc); returns ``{"rows": [...], "by_policy": {...}}``.
+
+    Raises
+    ------
+    ValueError
+        Empty object list, seeds or workers below 1, an unknown policy, or ``ray`` given
+        without Ray installed.
+    """
+    from graspsense.planning.loop.agent import POLICIES
+
+    objects = [o for o in objects if o]
+    if not objects:
+        raise ValueError("sweep needs at least one object")
+    if int(seeds) != seeds or seeds < 1:
+        raise ValueError(f"seeds must be a whole number >= 1, got {seeds}")
+    if int(workers) != workers or workers < 1:
+        raise ValueError(f"workers must be a whole number >= 1, got {workers}")
+    for p in policies:
+        if p not in POLICIES:
+            raise ValueError(f"unknown policy '{p}'; expected one of {', '.join(POLICIES)}")
+    settings = dict(settings or {})
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    jobs = [(o, s, p) for o in objects for s in range(int(seeds)) for p in policies]
+    say = progress or (lambda m: None)
+    done = sum((root / "runs" / _name(*j) / "run.json").exists() for j in jobs)
+    say(f"sweep: {len(jobs)} runs, {done} already finished, "
+        f"{'Ray at ' + ray if ray else f'{workers} worker processes'}")
+    if ray:
+        rows = _run_ray(jobs, root, settings, ray, workers, say)
+    else:
+        rows = _run_pool(jobs, root, settings, workers, say)
+    order = {j: k for k, j in enumerate(jobs)}
+    rows.sort(key=lambda r: order[(r["object"], r["seed"], r["policy"])])
+    result = {"rows": rows, "by_policy": _by_policy(rows), "settings": settings,
+              "backend": f"ray:{ray}" if ray else f"pool:{workers}"}
+    _write_summary(root, result)
+    _figures(root, rows)
+    return result
+
+
+def _run_pool(jobs, root, settings, workers, say):
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    rows = []
+    if workers == 1:
+        for k, j in enumerate(jobs):
+            rows.append(run_one(*j, str(root), settings))
+            say(f"sweep: {k + 1}/{len(jobs)} {rows[-1]['name']}: {rows[-1]['status']}")
+        return rows
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    try:
+        futs = [ex.submit(run_one, *j, str(root), settings) for j in jobs]
+        for k, f in enumerate(as_completed(futs)):
+            rows.append(f.result())
+            say(f"sweep: {k + 1}/{len(jobs)} {rows[-1]['name']}: {rows[-1]['status']}")
+    except BaseException:
+        ex.shutdown(wait=True, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)
+    return rows
+
+
+def _run_ray(jobs, root, settings, address, workers, say):
+    try:
+        import ray
+    except ImportError as exc:
+        raise ValueError("--ray needs Ray: pip install 'graspsense[ray]'") from exc
+    started = False
+    if not ray.is_initialized():
+        if address == "local":
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
+                     configure_logging=False)
+        else:
+            ray.init(address=address, log_to_driver=False, configure_logging=False)
+        started = True
+    try:
+        task = ray.remote(num_cpus=1)(run_one)
+        refs = [task.remote(*j, str(root.resolve()), settings) for j in jobs]
+        rows = []
+        pending = list(refs)
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            rows.append(ray.get(ready[0]))
+            say(f"sweep: {len(rows)}/{len(jobs)} {rows[-1]['name']}: {rows[-1]['status']}")
+        return rows
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _median(x):
+    x = [v for v in x if v is not None and np.isfinite(v)]
+    return float(np.median(x)) if x else None
+
+
+def _by_policy(rows) -> dict:
+    out = {}
+    for p in sorted({r["policy"] for r in rows}):
+        rs = [r for r in rows if r["policy"] == p and r["status"] == "done"]
+        if not rs:
+            continue
+        # touches to a holding grasp: a run that never held counts as more than any budget
+        tth = [r["touches_to_hold"] if r["held"] else np.inf for r in rs]
+        out[p] = {"runs": len(rs), "held": int(sum(bool(r["held"]) for r in rs)),
+                  "success_rate": float(np.mean([bool(r["held"]) for r in rs])),
+                  "median_touches_to_hold": float(np.median(tth)),
+                  "median_touches_used": _median([r["touches_used"] for r in rs]),
+                  "median_near_chamfer_after_m": _median([r["near_chamfer_after_m"]
+                                                          for r in rs]),
+                  "median_chamfer_after_m": _median([r["chamfer_after_m"] for r in rs])}
+    return out
+
+
+def _write_summary(root: Path, result) -> None:
+    from graspsense.planning.loop.explore import _write_json
+
+    _write_json(root / "summary.json", result)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(ROW_KEYS))
+    w.writeheader()
+    for r in result["rows"]:
+        w.writerow({k: r.get(k) for k in ROW_KEYS})
+    write_text(root / "summary.csv", buf.getvalue())
+
+
+def _figures(root: Path, rows) -> None:
+    from graspsense.modeling.figures import pyplot, save_png
+
+    plt = pyplot()
+    done = [r for r in rows if r["status"] == "done"]
+    pols = sorted({r["policy"] for r in done})
+    fig, ax = plt.subplots(figsize=(6, 4))
+    fig2, ax2 = plt.subplots(figsize=(6, 4))
+    for k, p in enumerate(pols):
+        rs = [r for r in done if r["policy"] == p]
+        t = np.array([r["touches_used"] for r in rs], dtype=float)
+        # the share of all this policy's runs that held within x probes
+        tth = np.array([r["touches_to_hold"] if r["held"] and r["touches_to_hold"] is not None
+                        else np.inf for r in rs], dtype=float)
+        xs = np.arange(0, int(np.nanmax(t)) + 1 if len(t) else 1)
+        ax.step(xs, [(tth <= x).mean() for x in xs], where="post", label=p, color=f"C{k}")
+        err = np.array([np.nan if r["near_chamfer_after_m"] is None else
+                        r["near_chamfer_after_m"] for r in rs], dtype=float)
+        ax2.scatter(t, err * 1e3, label=p, color=f"C{k}", s=20)
+    ax.set_xlabel("probes")
+    ax.set_ylabel("share of runs holding within that many probes")
+    ax.set_ylim(-0.05, 1.05)
+    if pols:
+        ax.legend(fontsize=8)
+        ax2.legend(fontsize=8)
+    ax.set_title("success rate against touches", fontsize=9)
+    save_png(fig, root / "figures" / "success_vs_touches.png", dpi=80)
+    ax2.set_xlabel("touches used")
+    ax2.set_ylabel("Chamfer near the contacts (mm)")
+    ax2.set_title("reconstruction error near the contacts against touches", fontsize=9)
+    save_png(fig2, root / "figures" / "error_vs_touches.png", dpi=80)

@@ -1,0 +1,160 @@
+"""``graspsense bench planar``: behaviours against A*, side by side, and series throughput.
+
+Both planners start from the same seeded grasps on the same shapes, tasks and contact
+models, in one process, and aim for the same goal (covered and sufficient on the true
+geometry). For the behaviours the time is the state machine's wall time until the goal
+first holds (``stop_at_goal``); for A* its wall time until it pops a goal state. A run
+that does not reach the goal within its budget is reported as such (and its time counted
+as the budget spent, which favours the one that failed, so the ratio is conservative).
+Each planner runs ``repeats`` times from every start (on a fresh problem, so no cache
+carries over) and its fastest time counts: on a shared 2-core machine single timings of a
+few milliseconds scatter by +-30%, and the minimum is the usual estimate of the cost
+itself (the plans are deterministic, so every repeat does the same work). Figures are
+medians over the runs; nothing here asserts a timing.
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+
+import numpy as np
+
+__all__ = ["bench_planar", "PLANAR_CONFIGS"]
+
+#: (shape, contact kind, contacts, task): 3 contacts with friction or 4 frictionless,
+#: the cases the issue names, on shapes with different numbers of sides.
+PLANAR_CONFIGS = (
+    ("square", "friction", 3, "hypercube"),
+    ("square", "frictionless", 4, "hypercube"),
+    ("lshape", "frictionless", 4, "hypercube"),
+    ("ngon:6", "friction", 3, "hypercube"),
+    ("triangle", "friction", 3, "hypercube"),
+)
+
+
+def _median(x):
+    x = [v for v in x if v is not None and np.isfinite(v)]
+    return float(np.median(x)) if x else None
+
+
+def _throughput(fn, u, repeats=5):
+    fn(u)
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn(u)
+        best = min(best, time.perf_counter() - t)
+    return len(u) / best
+
+
+def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
+                 configs=PLANAR_CONFIGS, repeats: int = 3, progress=None) -> dict:
+    """Run the planar benchmark; returns a JSON-ready dict.
+
+    Parameters
+    ----------
+    seeds : int
+        Starting grasps per configuration.
+    bins : int
+        A*'s discretisation.
+    time_limit : float
+        A*'s budget per run, seconds.
+    repeats : int
+        Timed repeats of each planner from each start; the fastest counts.
+    progress : callable(str), optional
+        Receives one line per run.
+    """
+    from graspsense.modeling.planar.contacts import ContactModel
+    from graspsense.modeling.planar.contours import make_contour
+    from graspsense.modeling.planar.force_model import build_force_model
+    from graspsense.planning.planar.astar import astar_plan
+    from graspsense.planning.planar.problem import PlanarProblem
+    from graspsense.planning.planar.state_machine import PlannerConfig, plan_grasp
+    from graspsense.planning.tasks import parse_task
+
+    if seeds < 1:
+        raise ValueError(f"seeds must be >= 1, got {seeds}")
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    # warm-up: imports and first-call costs must not land on the first timed run
+    warm = PlanarProblem(make_contour("square"), ContactModel("friction"), parse_task("hypercube"))
+    plan_grasp(warm, PlannerConfig(n_contacts=3))
+    astar_plan(warm, [0.0, 2.5, 5.0], bins=16, max_expansions=50)
+
+    rows = []
+    for shape, kind, n, task in configs:
+        def fresh(shape=shape, kind=kind, task=task):
+            return PlanarProblem(make_contour(shape), ContactModel(kind), parse_task(task))
+
+        prob = fresh()
+        for s in range(seeds):
+            rng = np.random.default_rng(1000 + s)
+            init = [prob.constraints.sample(rng, j) for j in range(n)]
+            tb = ta = np.inf
+            for _ in range(repeats):
+                r = plan_grasp(fresh(), PlannerConfig(n_contacts=n, seed=s), init=init)
+                tb = min(tb, r.time_to_goal_s if r.goal else r.time_s)
+                a = astar_plan(fresh(), init, bins=bins, time_limit=time_limit)
+                ta = min(ta, a.time_s)
+            qb = prob.evaluate(r.us, with_efficiency=False)
+            qa = prob.evaluate(a.us, with_efficiency=False)
+            row = {
+                "shape": shape, "contact": kind, "contacts": n, "task": task, "seed": s,
+                "init": [float(u) for u in init],
+                "behaviours": {"goal": bool(r.goal), "time_s": tb, "steps": r.steps,
+                               "restarts": r.restarts, "error2": qb.error2,
+                               "residual2": qb.residual2},
+                "astar": {"goal": bool(a.found), "time_s": ta, "expansions": a.expansions,
+                          "reason": a.reason, "error2": qa.error2, "residual2": qa.residual2,
+                          "displacement": a.cost},
+                "ratio": ta / tb if tb > 0 else None,
+            }
+            rows.append(row)
+            if progress:
+                progress(f"bench planar: {shape} {kind} x{n} seed {s}: behaviours "
+                         f"{tb * 1e3:.1f} ms ({'goal' if r.goal else 'no goal'}), A* "
+                         f"{ta * 1e3:.0f} ms ({a.reason})")
+
+    def summary(sel):
+        tb = [r["behaviours"]["time_s"] for r in sel]
+        ta = [r["astar"]["time_s"] for r in sel]
+        return {
+            "runs": len(sel),
+            "behaviours_goal_rate": float(np.mean([r["behaviours"]["goal"] for r in sel])),
+            "astar_goal_rate": float(np.mean([r["astar"]["goal"] for r in sel])),
+            "behaviours_median_time_s": _median(tb),
+            "astar_median_time_s": _median(ta),
+            "ratio_of_medians": (_median(ta) / _median(tb)) if _median(tb) else None,
+            "median_ratio": _median([r["ratio"] for r in sel]),
+            "behaviours_median_residual2": _median([r["behaviours"]["residual2"] for r in sel]),
+            "astar_median_residual2": _median([r["astar"]["residual2"] for r in sel]),
+            "behaviours_median_error2": _median([r["behaviours"]["error2"] for r in sel]),
+            "astar_median_error2": _median([r["astar"]["error2"] for r in sel]),
+        }
+
+    per_config = []
+    for shape, kind, n, task in configs:
+        sel = [r for r in rows if (r["shape"], r["contact"], r["contacts"]) == (shape, kind, n)]
+        per_config.append({"shape": shape, "contact": kind, "contacts": n, "task": task,
+                           **summary(sel)})
+
+    # series evaluation throughput against the exact piecewise diagram
+    sq = PlanarProblem(make_contour("square"), ContactModel("frictionless"),
+                       parse_task("hypercube"))
+    u = np.random.default_rng(0).uniform(0, sq.length, 100_000)
+    series = build_force_model(sq.exact, 64, 31)
+    thr = {
+        "points": len(u), "harmonics": 31,
+        "series_evals_per_s": _throughput(series.evaluate, u),
+        "series_derivative_evals_per_s": _throughput(series.derivative, u),
+        "exact_evals_per_s": _throughput(sq.exact.wrench, u),
+        "exact_derivative_evals_per_s": _throughput(sq.exact.dwrench, u),
+    }
+    return {
+        "benchmark": "planar", "bins": bins, "seeds": seeds, "astar_time_limit_s": time_limit,
+        "repeats": repeats,
+        "machine": {"python": platform.python_version(), "processor": platform.machine()},
+        "overall": summary(rows), "per_config": per_config, "series_throughput": thr,
+        "runs": rows,
+    }

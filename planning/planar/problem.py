@@ -1,0 +1,328 @@
+"""The planar grasp problem: shape, contact model, task, force model and constraints.
+
+:class:`PlanarProblem` bundles what every planar planner needs and answers the questions
+they ask: the generator wrenches of a set of contacts on the *behaviour's model* (exact or
+a truncated Fourier series) and the evaluation of a grasp on the *true geometry* (the
+exact diagram), which is how results are judged and compared.
+
+:class:`Constraints` holds surface accessibility (arcs marked inaccessible, as a support
+or a mating part makes them) and per-contact ranges (from the hand's kinematics), and
+moves a contact along the surface without entering a forbidden arc.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from graspsense.modeling.base.tolerances import COVER_TOL
+from graspsense.modeling.planar.contacts import ContactModel
+from graspsense.modeling.planar.contours import Contour
+from graspsense.modeling.planar.force_model import ExactForceModel, build_force_model, max_harmonics
+from graspsense.planning.tasks import Task
+from graspsense.planning.wrench import GraspQuality, error_sum, evaluate_grasp, sufficiency
+
+__all__ = ["Constraints", "Judgement", "PlanarProblem", "parse_arcs"]
+
+
+def parse_arcs(text: str, length: float) -> list[tuple[float, float]]:
+    """Parse ``A:B,C:D`` into arcs of surface coordinate (counterclockwise from A to B).
+
+    Raises
+    ------
+    ValueError
+        A malformed pair, a non-number, or an empty arc.
+    """
+    arcs = []
+    for part in [p for p in text.split(",") if p.strip()]:
+        bits = part.split(":")
+        if len(bits) != 2:
+            raise ValueError(f"arc '{part}' must be written A:B")
+        try:
+            a, b = float(bits[0]), float(bits[1])
+        except ValueError as exc:
+            raise ValueError(f"arc '{part}' must be two numbers A:B") from exc
+        if not (np.isfinite(a) and np.isfinite(b)):
+            raise ValueError(f"arc '{part}' must be finite")
+        if np.isclose(np.mod(b - a, length), 0.0):
+            raise ValueError(f"arc '{part}' is empty or covers the whole contour")
+        arcs.append((float(np.mod(a, length)), float(np.mod(b, length))))
+    return arcs
+
+
+def _arc_contains(a: float, b: float, u: np.ndarray, length: float) -> np.ndarray:
+    """Open arc (a, b) counterclockwise: strictly inside."""
+    span = np.mod(b - a, length)
+    d = np.mod(u - a, length)
+    return (d > 0) & (d < span)
+
+
+@dataclass
+class Constraints:
+    """Where contacts may go.
+
+    Attributes
+    ----------
+    length : float
+        Contour length L.
+    inaccessible : list of (float, float)
+        Open arcs ``(a, b)`` (counterclockwise from a to b) no contact may enter.
+    ranges : list of (float, float) or None
+        Per contact, the closed arc ``[lo, hi]`` it must stay in (None: anywhere).
+    """
+
+    length: float
+    inaccessible: list[tuple[float, float]] = field(default_factory=list)
+    ranges: list[tuple[float, float]] | None = None
+
+    def forbidden_arcs(self, j: int) -> list[tuple[float, float]]:
+        arcs = list(self.inaccessible)
+        if self.ranges is not None:
+            lo, hi = self.ranges[j]
+            arcs.append((hi, lo))  # the complement of [lo, hi]
+        return arcs
+
+    def allowed(self, u, j: int) -> np.ndarray:
+        """Whether contact j may sit at each ``u``, (m,) bool."""
+        u = np.atleast_1d(np.asarray(u, dtype=np.float64))
+        ok = np.ones(u.shape, dtype=bool)
+        for a, b in self.forbidden_arcs(j):
+            ok &= ~_arc_contains(a, b, u, self.length)
+        return ok
+
+    def allows(self, u: float, j: int) -> bool:
+        """:meth:`allowed` for one coordinate, in plain floats (the planners' per-step check)."""
+        u = float(u)
+        for a, b in self.forbidden_arcs(j):
+            d = (u - a) % self.length
+            if 0.0 < d < (b - a) % self.length:
+                return False
+        return True
+
+    def move(self, u: float, du: float, j: int) -> tuple[float, bool]:
+        """Move contact j from ``u`` by ``du`` along the surface, stopping at a forbidden arc.
+
+        Returns
+        -------
+        (float, bool)
+            The new coordinate (wrapped) and whether a constraint stopped the move.
+        """
+        u, du = float(u), float(du)
+        limit = abs(du)
+        hit = False
+        for a, b in self.forbidden_arcs(j):
+            dist = (a - u) % self.length if du > 0 else (u - b) % self.length
+            if dist < limit:
+                limit, hit = dist, True
+        sign = 1.0 if du > 0 else -1.0 if du < 0 else 0.0
+        return (u + sign * limit) % self.length, hit
+
+    def project(self, u: float, j: int) -> float:
+        """Nearest allowed coordinate to ``u`` for contact j."""
+        if self.allows(u, j):
+            return float(u)
+        best, dbest = float(u), np.inf
+        for a, b in self.forbidden_arcs(j):
+            for edge in (a, b):
+                d = min(np.mod(edge - u, self.length), np.mod(u - edge, self.length))
+                if d < dbest and self.allows(edge, j):
+                    best, dbest = edge, d
+        return float(best)
+
+    def sample(self, rng: np.random.Generator, j: int, tries: int = 1000) -> float:
+        """A uniformly random allowed coordinate for contact j."""
+        for _ in range(tries):
+            u = float(rng.uniform(0, self.length))
+            if self.allows(u, j):
+                return u
+        raise ValueError(f"contact {j} has no accessible surface left")
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """A grasp as the planners judge it: total and uncovered squared task error,
+    coverage and sufficiency (the fields of :class:`~planning.wrench.GraspQuality`
+    they share)."""
+
+    error2: float
+    residual2: float
+    covered: bool
+    sufficient: bool
+
+    @property
+    def goal(self) -> bool:
+        """Covered and sufficient."""
+        return self.covered and self.sufficient
+
+
+class PlanarProblem:
+    """A planar grasp problem.
+
+    Parameters
+    ----------
+    contour : Contour
+    contact : ContactModel
+    task : Task (D = 3)
+    samples : int
+        N, samples of the force diagram for the Fourier model.
+    harmonics : int or "exact"
+        Resolution of the behaviour's final model (default ``"exact"``: the graduated
+        schedule climbs 1, 2, 4, ..., ``(N-1)//2`` and ends on the exact diagram).
+    constraints : Constraints, optional
+    """
+
+    def __init__(self, contour: Contour, contact: ContactModel, task: Task, samples: int = 64,
+                 harmonics: int | str | None = None, constraints: Constraints | None = None):
+        if task.dim != 3:
+            raise ValueError(f"a planar problem needs a planar task (dimension 3), got {task.dim}")
+        self.contour = contour
+        self.contact = contact
+        self.task = task
+        self.exact = ExactForceModel(contour, contact, task.origin)
+        self.samples = int(samples)
+        self.k_full = max_harmonics(self.samples)
+        if harmonics is None:
+            harmonics = "exact"
+        if harmonics != "exact":
+            harmonics = int(harmonics)
+            if harmonics < 1 or harmonics > self.k_full:
+                raise ValueError(
+                    f"harmonics must be between 1 and {self.k_full} for {self.samples} samples "
+                    f"(or 'exact'), got {harmonics}"
+                )
+        self.harmonics = harmonics
+        self._series = build_force_model(self.exact, self.samples, self.k_full)
+        self.constraints = constraints or Constraints(contour.length)
+        self.moment_scale = contour.max_radius(self.exact.origin)
+        self.normal_weights = contact.normal_weights
+        self._exact_cache: dict = {}
+        self._truncated: dict = {}
+        self._alpha = (task.alpha_plus.tolist(), task.alpha_minus.tolist())
+        self._dirs_t = np.ascontiguousarray(task.directions.T)
+
+    @property
+    def length(self) -> float:
+        return self.contour.length
+
+    def model(self, harmonics: int | str | None = None):
+        """The behaviour's force model at a resolution (``exact`` or K harmonics)."""
+        k = self.harmonics if harmonics is None else harmonics
+        if k == "exact":
+            return self.exact
+        k = int(k)
+        m = self._truncated.get(k)
+        if m is None:  # the schedule asks for each resolution again at every restart
+            m = self._truncated[k] = self._series.truncated(k)
+        return m
+
+    def schedule(self) -> list:
+        """Graduated-optimality schedule: 1, 2, 4, 8 (those below the final model), then
+        the final model itself (K or ``"exact"``), as DESIGN.md's "1, 2, 4, 8, full"."""
+        final = self.harmonics
+        top = self.k_full if final == "exact" else final
+        out = [k for k in (1, 2, 4, 8) if k < top]
+        out.append(final)
+        return out
+
+    # -- the true grasp -------------------------------------------------------------------
+    #: Entries of the exact-wrench cache before it is emptied.
+    CACHE_SIZE = 4096
+
+    def generators(self, us) -> np.ndarray:
+        """True generator wrenches of contacts at ``us``, flattened (n*G, 3).
+
+        The planners judge the true grasp after every step, and a step moves one contact:
+        the exact wrenches are cached per surface coordinate, so only the moved contact is
+        evaluated (the exact model is a pure function of ``u``).
+        """
+        return np.concatenate([e[0] for e in self._entries(us)]).reshape(-1, 3)
+
+    def _entries(self, us) -> list:
+        """Per contact: its exact generators (G, 3), and the extents they add to the task's
+        ``beta+`` and ``beta-`` (two lists of N floats), cached per surface coordinate."""
+        keys = np.atleast_1d(np.asarray(us, dtype=np.float64)).tolist()
+        cache = self._exact_cache
+        if len(cache) + len(keys) > self.CACHE_SIZE:
+            cache.clear()
+        out = []
+        for k in keys:
+            e = cache.get(k)
+            if e is None:
+                w = self.exact.wrench_and_derivative(k)[0]  # (G, 3)
+                p = (w @ self._dirs_t).tolist()  # G lists of N projections
+                if len(p) == 1:
+                    e = (w, [x if x > 0.0 else 0.0 for x in p[0]],
+                         [x if x < 0.0 else 0.0 for x in p[0]])
+                else:
+                    cols = list(zip(*p, strict=True))
+                    e = (w, [sum([x for x in c if x > 0.0]) for c in cols],
+                         [sum([x for x in c if x < 0.0]) for c in cols])
+                cache[k] = e
+            out.append(e)
+        return out
+
+    def _covered(self, entries) -> bool:
+        """:func:`is_covered` of the grasp whose cached entries these are, in plain floats."""
+        ap, am = self._alpha
+        for i, (a, b) in enumerate(zip(ap, am, strict=True)):
+            if a - sum([e[1][i] for e in entries]) > COVER_TOL:
+                return False
+            if b - sum([e[2][i] for e in entries]) < -COVER_TOL:
+                return False
+        return True
+
+    def covered(self, us) -> bool:
+        return self._covered(self._entries(us))
+
+    def goal(self, us) -> bool:
+        """Covered and sufficient on the true geometry (the LP runs only when covered).
+
+        Asked after every behaviour step: the coverage test adds cached per-contact
+        extents, and only a covered grasp is assembled for the sufficiency test.
+        """
+        entries = self._entries(us)
+        if not self._covered(entries):
+            return False
+        g = np.concatenate([e[0] for e in entries]).reshape(-1, 3)
+        return sufficiency(g, self.task).sufficient
+
+    def sufficient(self, us) -> bool:
+        return sufficiency(self.generators(us), self.task).sufficient
+
+    def judge(self, us) -> Judgement:
+        """What a planner asks of a grasp on the true geometry after each behaviour: the
+        errors, coverage and sufficiency of :meth:`evaluate` without the rest (extents
+        added from the cached per-contact entries in plain floats)."""
+        entries = self._entries(us)
+        ap, am = self._alpha
+        e2 = r2 = 0.0
+        covered = True
+        for i, (a, b) in enumerate(zip(ap, am, strict=True)):
+            ep = a - sum([e[1][i] for e in entries])
+            em = b - sum([e[2][i] for e in entries])
+            e2 += ep * ep + em * em
+            if ep > 0.0:
+                r2 += ep * ep
+            if em < 0.0:
+                r2 += em * em
+            covered = covered and ep <= COVER_TOL and em >= -COVER_TOL
+        g = np.concatenate([e[0] for e in entries]).reshape(-1, 3)
+        return Judgement(e2, r2, covered, sufficiency(g, self.task).sufficient)
+
+    def evaluate(self, us, task: Task | None = None, with_efficiency: bool = True) -> GraspQuality:
+        """Every quality measure of the grasp on the true geometry."""
+        t = self.task if task is None else task
+        w = np.tile(self.normal_weights, len(np.atleast_1d(us)))
+        return evaluate_grasp(self.generators(us), w, t, self.moment_scale, with_efficiency)
+
+    # -- the behaviour's view -------------------------------------------------------------
+    def objective(self, model, us, task: Task | None = None) -> float:
+        """``|sum of error vectors|^2`` on a model: what Contact Geometry descends."""
+        t = self.task if task is None else task
+        s = error_sum(model.wrench(us).reshape(-1, 3), t)
+        return float(s @ s)
+
+    def points(self, us) -> tuple[np.ndarray, np.ndarray]:
+        """Contact points (n, 2) and inward normals (n, 2)."""
+        g = self.contour.evaluate(us)
+        return g.points, g.normals

@@ -1,0 +1,341 @@
+"""The finite state machine that composes the planar behaviours (DESIGN.md section 7).
+
+States and what they run:
+
+==================  ===========================================================================
+state               behaviour
+==================  ===========================================================================
+``PREGRASP``        hand-frame moves on the coarsest model (skipped when contacts are given)
+``CONTACT_GEOMETRY`` one stage of graduated optimality: Contact Geometry on the model with the
+                    stage's harmonics; ``HARMONICS_RAISED`` moves to the next stage
+``CHECK``           judge the grasp on the true geometry: covered and sufficient?
+``SUBTASK``         one-sided subtasks on the deficient axes (the rule's blind spot)
+``RESTART``         a fresh, seeded random start (bounded number of restarts)
+``DONE`` / ``FAILED`` terminal; FAILED still returns the best grasp seen (anytime)
+==================  ===========================================================================
+
+Transitions fire on events (``START``, ``CONVERGED``, ``HARMONICS_RAISED``,
+``GOAL_REACHED``, ``DEFICIENT``, ``STALLED``, ``CONSTRAINT_HIT``, ``RESTARTED``,
+``BUDGET_SPENT``); every transition is appended to the trace with the contacts, errors
+and harmonics at that moment. Each state has a precondition checked on entry and a
+postcondition checked on exit; a violation is a planner bug and raises
+:class:`StateMachineError`. A balanced grasp of deficient rank is never reported as
+sufficient: DONE requires the goal on the true geometry.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from graspsense.modeling.base.tolerances import COARSE_GAIN_TOL, COARSE_STEP_TOL
+from graspsense.planning.planar.behaviours import (
+    PlanarHand,
+    assign_subtasks,
+    contact_geometry,
+    pregrasp,
+)
+from graspsense.planning.planar.problem import PlanarProblem
+
+__all__ = ["PlannerConfig", "PlanResult", "StateMachineError", "plan_grasp", "STATES", "EVENTS"]
+
+STATES = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "SUBTASK", "RESTART", "DONE", "FAILED")
+EVENTS = ("START", "CONVERGED", "HARMONICS_RAISED", "GOAL_REACHED", "DEFICIENT", "STALLED",
+          "CONSTRAINT_HIT", "RESTARTED", "BUDGET_SPENT")
+
+
+class StateMachineError(RuntimeError):
+    """A pre- or postcondition of a state failed: a bug in the planner, not bad input."""
+
+
+@dataclass
+class PlannerConfig:
+    """Settings of the planar state machine.
+
+    Attributes
+    ----------
+    n_contacts : int
+    rule : {"steepest", "least"}
+        Nested-optimality contact selection.
+    graduated : bool
+        Run the harmonic schedule 1, 2, 4, ... (else only the final model).
+    stop_at_goal : bool
+        End as soon as the grasp is covered and sufficient (anytime: the first goal).
+    max_restarts : int
+    max_subtask_rounds : int
+        Subtask rounds before a restart.
+    max_steps : int
+        Bound on Contact Geometry steps in the final stage and in subtasks.
+    coarse_max_steps : int
+        Bound on steps in each intermediate (coarser) stage of graduated optimality.
+    use_pregrasp : bool
+        Start with Pregrasp when no initial contacts are given.
+    seed : int
+    """
+
+    n_contacts: int = 4
+    rule: str = "steepest"
+    graduated: bool = True
+    stop_at_goal: bool = True
+    max_restarts: int = 8
+    max_subtask_rounds: int = 3
+    max_steps: int = 2000
+    coarse_max_steps: int = 200
+    use_pregrasp: bool = True
+    seed: int = 0
+
+
+@dataclass
+class PlanResult:
+    """What the planner returns.
+
+    Attributes
+    ----------
+    us : ndarray, shape (n,)
+        The best grasp's surface coordinates.
+    goal : bool
+        Covered and sufficient on the true geometry.
+    steps : int
+        Behaviour steps taken in total.
+    time_s : float
+        Wall time of planning.
+    time_to_goal_s : float or None
+        Wall time until the goal was first reached.
+    trace : list of dict
+        Every state transition.
+    paths : list of list of float
+        Per contact, its surface coordinates along the run (migration paths).
+    restarts : int
+    """
+
+    us: np.ndarray
+    goal: bool
+    steps: int
+    time_s: float
+    time_to_goal_s: float | None
+    trace: list
+    paths: list
+    restarts: int = 0
+    hand_poses: list = field(default_factory=list)
+
+
+class _Machine:
+    def __init__(self, problem: PlanarProblem, config: PlannerConfig, init):
+        self.p = problem
+        self.cfg = config
+        self._rng = None  # made on first use: a start from given contacts needs none
+        self.t0 = time.perf_counter()
+        self.trace: list = []
+        self.steps = 0
+        self.time_to_goal = None
+        self.restarts = 0
+        self.subtask_rounds = 0
+        self.hand_poses: list = []
+        self._qcache: dict = {}
+        n = config.n_contacts
+        if init is not None:
+            us = np.asarray(init, dtype=np.float64).reshape(-1)
+            if len(us) != n:
+                raise ValueError(f"--init gives {len(us)} contacts, expected {n}")
+            bad = [j for j in range(n) if not problem.constraints.allows(us[j], j)]
+            if bad:
+                raise ValueError(f"initial contact {bad[0]} (u={us[bad[0]]:g}) is inaccessible")
+            self.us = problem.contour.wrap(us)
+            self.state = "CONTACT_GEOMETRY"
+        else:
+            self.us = self._random_start()
+            self.state = "PREGRASP" if config.use_pregrasp else "CONTACT_GEOMETRY"
+        self.paths = [[float(u)] for u in self.us]
+        self.schedule = problem.schedule() if config.graduated else [problem.harmonics]
+        self.stage = 0
+        self.best = None
+        self._consider(self.us)
+
+    # -- helpers ----------------------------------------------------------------------
+    @property
+    def rng(self) -> np.random.Generator:
+        if self._rng is None:
+            self._rng = np.random.default_rng(self.cfg.seed)
+        return self._rng
+
+    def _random_start(self):
+        c = self.p.constraints
+        return np.array([c.sample(self.rng, j) for j in range(self.cfg.n_contacts)])
+
+    def _quality(self, us):
+        key = tuple(np.round(np.asarray(us, dtype=np.float64), 12))
+        q = self._qcache.get(key)
+        if q is None:
+            q = self.p.judge(us)
+            self._qcache[key] = q
+        return q
+
+    def _consider(self, us):
+        q = self._quality(us)
+        key = (q.goal, q.sufficient, -q.residual2)
+        if self.best is None or key > self.best[0]:
+            self.best = (key, np.array(us, dtype=np.float64), q)
+        if q.goal and self.time_to_goal is None:
+            self.time_to_goal = time.perf_counter() - self.t0
+        return q
+
+    def _record(self, event: str, nxt: str, q=None):
+        q = self._quality(self.us) if q is None else q
+        h = self.schedule[min(self.stage, len(self.schedule) - 1)]
+        self.trace.append({
+            "step": self.steps, "state": self.state, "event": event, "next": nxt,
+            "contacts": [float(u) for u in self.us], "error2": q.error2,
+            "residual2": q.residual2, "covered": q.covered, "sufficient": q.sufficient,
+            "harmonics": h, "t": time.perf_counter() - self.t0,
+        })
+        self._post(self.state)
+        self.state = nxt
+        self._pre(nxt)
+
+    def _append_paths(self, path):
+        for j, u in path:
+            self.paths[j].append(u)
+
+    def _pre(self, state):
+        if state in ("CONTACT_GEOMETRY", "SUBTASK", "CHECK"):
+            for j, u in enumerate(self.us):
+                if not self.p.constraints.allows(u, j):
+                    raise StateMachineError(f"{state}: contact {j} starts inaccessible")
+        if state == "CONTACT_GEOMETRY" and not 0 <= self.stage < len(self.schedule):
+            raise StateMachineError("CONTACT_GEOMETRY entered past the harmonic schedule")
+
+    def _post(self, state):
+        if state in ("CONTACT_GEOMETRY", "SUBTASK", "PREGRASP"):
+            for j, u in enumerate(self.us):
+                if not self.p.constraints.allows(u, j):
+                    raise StateMachineError(f"{state}: left contact {j} on inaccessible surface")
+
+    def _stop(self, us):
+        if self.cfg.stop_at_goal and self.p.goal(us):
+            self._consider(us)
+            return True
+        return False
+
+    # -- states -----------------------------------------------------------------------
+    def run(self) -> PlanResult:
+        self._record("START", self.state)
+        while self.state not in ("DONE", "FAILED"):
+            getattr(self, "_" + self.state.lower())()
+        if self.state == "DONE":  # the converged grasp: it met the goal
+            us, q = self.us.copy(), self._quality(self.us)
+        else:  # anytime: the best grasp seen on the way
+            _, us, q = self.best
+        return PlanResult(
+            us=us, goal=q.goal, steps=self.steps, time_s=time.perf_counter() - self.t0,
+            time_to_goal_s=self.time_to_goal, trace=self.trace, paths=self.paths,
+            restarts=self.restarts, hand_poses=self.hand_poses,
+        )
+
+    def _pregrasp(self):
+        hand = PlanarHand(self.cfg.n_contacts, reach=3.0 * self.p.moment_scale)
+        c = self.p.contour.centroid
+        pose = np.array([c[0], c[1], self.rng.uniform(0, 2 * np.pi)])
+        res = pregrasp(self.p, hand, pose, model=self.p.model(self.schedule[0]))
+        self.steps += res.steps
+        self.hand_poses = [p.tolist() for p in res.poses]
+        us = np.array([self.p.constraints.project(u, j) for j, u in enumerate(res.us)])
+        self.us = us
+        for j, u in enumerate(us):
+            self.paths[j] = [float(u)]
+        self._consider(us)
+        self._record("CONVERGED" if res.converged else "BUDGET_SPENT", "CONTACT_GEOMETRY")
+
+    def _contact_geometry(self):
+        k = self.schedule[self.stage]
+        final = self.stage + 1 == len(self.schedule)
+        tols = {} if final else {"step_tol": COARSE_STEP_TOL, "gain_tol": COARSE_GAIN_TOL,
+                                 "max_steps": self.cfg.coarse_max_steps}
+        res = contact_geometry(self.p, self.us, model=self.p.model(k), rule=self.cfg.rule,
+                               **{"max_steps": self.cfg.max_steps, **tols}, stop=self._stop)
+        self.steps += res.steps
+        self.us = res.us
+        self._append_paths(res.path)
+        q = self._consider(self.us)
+        if res.stopped:
+            self._record("GOAL_REACHED", "DONE", q)
+        elif self.stage + 1 < len(self.schedule):
+            self._record("HARMONICS_RAISED", "CONTACT_GEOMETRY", q)
+            self.stage += 1
+        else:
+            self._record("CONSTRAINT_HIT" if res.constraint_hits else "CONVERGED", "CHECK", q)
+
+    def _check(self):
+        q = self._consider(self.us)
+        if q.goal:
+            self._record("GOAL_REACHED", "DONE", q)
+            return
+        if self.best[2].goal:  # converged past a goal grasp: anytime, keep the goal
+            self.us = self.best[1].copy()
+            self._record("GOAL_REACHED", "DONE", self.best[2])
+            return
+        subtasks = assign_subtasks(self.p, self.us)
+        if subtasks and self.subtask_rounds < self.cfg.max_subtask_rounds:
+            self._subtasks = subtasks
+            self._record("DEFICIENT", "SUBTASK", q)
+        elif self.restarts < self.cfg.max_restarts:
+            self._record("STALLED", "RESTART", q)
+        else:
+            self._record("BUDGET_SPENT", "FAILED", q)
+
+    def _subtask(self):
+        self.subtask_rounds += 1
+        res = contact_geometry(self.p, self.us, model=self.p.model(self.schedule[-1]),
+                               rule=self.cfg.rule, subtasks=self._subtasks,
+                               max_steps=self.cfg.max_steps, stop=self._stop)
+        self.steps += res.steps
+        self.us = res.us
+        self._append_paths(res.path)
+        q = self._consider(self.us)
+        if res.stopped:
+            self._record("GOAL_REACHED", "DONE", q)
+            return
+        if res.steps == 0:  # the subtasks have no drive here either: start afresh
+            self._record("STALLED", "RESTART" if self.restarts < self.cfg.max_restarts
+                         else "FAILED", q)
+            return
+        # rebalance on the full task at the final resolution, then judge again
+        self.stage = len(self.schedule) - 1
+        self._record("CONVERGED", "CONTACT_GEOMETRY", q)
+
+    def _restart(self):
+        self.restarts += 1
+        self.subtask_rounds = 0
+        self.stage = 0
+        self.us = self._random_start()
+        for j, u in enumerate(self.us):
+            self.paths[j].append(float("nan"))  # a break in the drawn path
+            self.paths[j].append(float(u))
+        nxt = "PREGRASP" if self.cfg.use_pregrasp else "CONTACT_GEOMETRY"
+        self._record("RESTARTED", nxt)
+
+
+def plan_grasp(problem: PlanarProblem, config: PlannerConfig | None = None,
+               init=None) -> PlanResult:
+    """Synthesise a grasp with the behaviours composed by the state machine.
+
+    Parameters
+    ----------
+    problem : PlanarProblem
+    config : PlannerConfig, optional
+    init : array_like, shape (n_contacts,), optional
+        Starting surface coordinates; seeded random ones (then Pregrasp) otherwise.
+
+    Raises
+    ------
+    ValueError
+        If ``init`` has the wrong length or puts a contact on inaccessible surface.
+    """
+    cfg = config or PlannerConfig()
+    if cfg.n_contacts < 1:
+        raise ValueError(f"need at least one contact, got {cfg.n_contacts}")
+    if problem.constraints.ranges is not None and len(problem.constraints.ranges) != cfg.n_contacts:
+        raise ValueError(
+            f"{len(problem.constraints.ranges)} contact ranges given for {cfg.n_contacts} contacts"
+        )
+    return _Machine(problem, cfg, init).run()

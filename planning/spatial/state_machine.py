@@ -1,0 +1,485 @@
+"""The spatial state machine: Pregrasp, then graduated Contact Geometry, then the check
+(DESIGN.md section 7, in 3-D).
+
+States: ``PREGRASP`` (the hand frame, 6 DOFs, fingers closing onto the surface),
+``CONTACT_GEOMETRY`` (one stage of the harmonic schedule per entry), ``CHECK`` (the goal
+on the true geometry), ``RESTART`` (a fresh seeded start), ``DONE``/``FAILED``
+(terminal; FAILED returns the best grasp seen: anytime). Events: ``START``,
+``CONVERGED``, ``HARMONICS_RAISED``, ``GOAL_REACHED``, ``STALLED``, ``BUDGET_SPENT``,
+``RESTARTED`` and ``CONSTRAINT_HIT`` (with a hand: the start is out of its reach). With a
+hand, a goal leads to ``MANIPULABILITY`` (contacts held, the palm moved to the best hand
+index, :func:`planning.spatial.manipulability.improve_hand_pose`), or with ``refine="pka"`` to
+``PKA`` (the palm moved until the fingers' force axes best serve the task,
+:func:`planning.spatial.pka.align_pka`), before ``DONE``. Every
+transition is traced with the contacts, errors and harmonics; pre- and postconditions
+(contacts accessible on entry to and exit from a behaviour) raise
+:class:`StateMachineError` when broken.
+
+**Pregrasp.** The hand frame ``H`` (origin ``c``, axes ``R``) closes ``F`` fingers in its
+xy-plane: finger ``f`` approaches along ``-(cos psi_f, sin psi_f, 0)`` in ``H``,
+``psi_f = 2 pi f / F``, from outside the object, and touches where that ray first meets
+the surface. The behaviour moves one of the six DOFs (translation along the three axes,
+rotation about them) at a time by a step, keeping the move with the largest predicted
+reduction of the task error ``E^2`` on the true surface, halving the steps when none
+helps. Its contacts, mapped to ``(u, v)``, start Contact Geometry.
+
+**The hand.** Given a hand (``Planner3DConfig.hand``), starts are shaped like it
+(contacts ``2 pi / F`` apart in azimuth, at one height); Pregrasp's contacts are kept
+only if the hand reaches them (else the start's own, if it reaches those), and a start
+of which the hand reaches neither restarts the machine. Otherwise the palm pose and
+finger assignment found (:func:`planning.spatial.reach.reach`) become the contact ranges of
+Contact Geometry (:class:`planning.spatial.reach.FingerReach`): a contact only moves where its
+finger reaches.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from graspsense.planning.spatial.behaviours import contact_geometry_3d
+from graspsense.planning.spatial.problem import SpatialProblem, axis_rotation, pose_moves
+from graspsense.planning.wrench import error2, task_errors
+
+__all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d", "pregrasp_3d",
+           "stage_step", "closing_contacts", "StateMachineError", "STATES_3D"]
+
+STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "MANIPULABILITY", "PKA", "RESTART",
+             "DONE", "FAILED")
+
+
+class StateMachineError(RuntimeError):
+    """A pre- or postcondition failed: a planner bug, not bad input."""
+
+
+@dataclass
+class Planner3DConfig:
+    """Settings of the spatial state machine.
+
+    Attributes
+    ----------
+    n_contacts : int
+        Fingers (contacts).
+    rule : {"steepest", "least"}
+    graduated : bool
+        Climb the harmonic schedule (else only the final model).
+    stop_at_goal : bool
+    max_restarts : int
+    max_steps : int
+        Bound on Contact Geometry steps per stage.
+    stage_tol : float
+        Convergence tolerance (largest proposed step, in periods) of the stages below the
+        final one; the final stage converges to ``1e-4``. A low stage only has to bring
+        the contacts into the right basin for the next: converging it finely spends
+        steps on a model that the next stage replaces.
+    use_pregrasp : bool
+        Start from a Pregrasp hand pose (else seeded random contacts).
+    hand : HandSpec or None
+        With a hand, each start's contacts must be reachable (:func:`planning.spatial.reach.reach`)
+        or the machine restarts; Contact Geometry then keeps every contact where its
+        finger reaches from that palm pose.
+    refine : {"manipulability", "pka"}
+        With a hand, the palm refinement after a goal: the best hand index, or the PKA
+        wrenches best aligned with the task (:func:`planning.spatial.pka.align_pka`).
+    seed : int
+    """
+
+    n_contacts: int = 3
+    rule: str = "steepest"
+    graduated: bool = True
+    stop_at_goal: bool = True
+    max_restarts: int = 10
+    max_steps: int = 300
+    stage_tol: float = 2e-2
+    use_pregrasp: bool = True
+    hand: object = None
+    refine: str = "manipulability"
+    seed: int = 0
+
+
+@dataclass
+class Plan3DResult:
+    """A spatial plan.
+
+    Attributes
+    ----------
+    uv : ndarray, shape (n, 2)
+    points, normals : ndarray, shape (n, 3)
+        Contacts on the true surface (object frame, m) and inward normals.
+    quality : GraspQuality
+    goal : bool
+    steps, restarts : int
+    time_s, time_to_goal_s : float, float or None
+    trace : list of dict
+    paths : list of list of (u, v)
+    hand_pose : ndarray, shape (4, 4) or None
+        The last Pregrasp frame ``X_OH``.
+    reach : Reach or None
+        With a hand: the palm pose and finger assignment the contacts were kept
+        reachable from (after the Manipulability behaviour).
+    hand_index : float or None
+        With a hand: the parallel-resistance hand index of the final palm pose.
+    hand_index_trace : list of float
+        The hand index after each Manipulability move.
+    """
+
+    uv: np.ndarray
+    points: np.ndarray
+    normals: np.ndarray
+    quality: object
+    goal: bool
+    steps: int
+    restarts: int
+    time_s: float
+    time_to_goal_s: float | None
+    trace: list = field(default_factory=list)
+    paths: list = field(default_factory=list)
+    hand_pose: np.ndarray | None = None
+    reach: object = None
+    hand_index: float | None = None
+    hand_index_trace: list = field(default_factory=list)
+
+
+def closing_contacts(problem: SpatialProblem, X_OH: np.ndarray, fingers: int):
+    """Where ``fingers`` fingers closing in the hand frame's xy-plane touch the surface.
+
+    Returns
+    -------
+    (points (F, 3), inward normals (F, 3), ok (F,) bool)
+    """
+    R, c = X_OH[:3, :3], X_OH[:3, 3]
+    psi = 2 * np.pi * np.arange(fingers) / fingers
+    radial = np.c_[np.cos(psi), np.sin(psi), np.zeros(fingers)] @ R.T
+    far = 4.0 * problem.rho + 1.0
+    rays = np.c_[c + far * radial, -radial]
+    th, tri = problem.cast_rays(rays)
+    ok = tri >= 0
+    pts = np.where(ok[:, None], rays[:, :3] + np.where(ok, th, 0.0)[:, None] * rays[:, 3:],
+                   np.nan)
+    nrm = np.where(ok[:, None], -problem.outward[np.maximum(tri, 0)], np.nan)
+    ok &= np.nan_to_num(pts[:, 2], nan=-np.inf) >= problem.base_z + problem.min_height
+    return pts, nrm, ok
+
+
+def _pose_error(problem, X, fingers):
+    p, n, ok = closing_contacts(problem, X, fingers)
+    if not ok.all():
+        return np.inf, p, n
+    g = problem.contact_wrenches(p, n).reshape(-1, 6)
+    ep, em = task_errors(g, problem.task)
+    return error2(ep, em), p, n
+
+
+def pregrasp_3d(problem: SpatialProblem, X_OH: np.ndarray, fingers: int,
+                max_iters: int = 60, step_m: float | None = None, step_rad: float = 0.2,
+                min_step: float = 1e-3):
+    """Pregrasp over the six hand-frame DOFs (module doc).
+
+    Returns
+    -------
+    (X_OH (4, 4), points (F, 3), normals (F, 3), E^2, iterations)
+    """
+    step_m = 0.25 * problem.rho if step_m is None else step_m
+    X = np.array(X_OH, dtype=np.float64)
+    e, p, n = _pose_error(problem, X, fingers)
+    it = 0
+    scale = 1.0
+    while it < max_iters and scale * max(step_m / problem.rho, step_rad) > min_step:
+        it += 1
+        best = (e, None)
+        for Y in pose_moves(X, scale * step_m, scale * step_rad):
+            ey, py, ny = _pose_error(problem, Y, fingers)
+            if ey < best[0] - 1e-12:
+                best = (ey, (Y, py, ny))
+        if best[1] is None:
+            scale *= 0.5
+            continue
+        e = best[0]
+        X, p, n = best[1]
+    return X, p, n, e, it
+
+
+def stage_step(harmonics) -> float:
+    """Largest Contact Geometry step (in periods) on a model of ``harmonics`` (M, N): a
+    quarter of its shortest wavelength, ``1 / (4 min(M, N))``, and never below 1/16 (the
+    final stage's). The 1-harmonic model varies on the scale of the whole period, and its
+    first-order model holds over a quarter of it; capping its steps at the final stage's
+    1/16 made the first stage walk around the object in many small steps."""
+    return max(1 / 16, 1 / (4 * max(1, min(int(harmonics[0]), int(harmonics[1])))))
+
+
+class _Machine:
+    def __init__(self, problem: SpatialProblem, cfg: Planner3DConfig, init):
+        self.p, self.cfg = problem, cfg
+        self.rng = np.random.default_rng(cfg.seed)
+        self.t0 = time.perf_counter()
+        self.trace: list = []
+        self.steps = self.restarts = 0
+        self.time_to_goal = None
+        self.best = None
+        self.best_reach = None
+        self.hand_pose = None
+        self.hand_index = None
+        self.hand_index_trace: list = []
+        self.pka_trace: list = []
+        self._last = None
+        self.schedule = problem.schedule() if cfg.graduated else [problem.harmonics]
+        self.stage = 0
+        self.reach = None
+        problem.reach = None
+        n = cfg.n_contacts
+        if init is not None:
+            uv = problem.wrap(init)
+            if len(uv) != n:
+                raise ValueError(f"init gives {len(uv)} contacts, expected {n}")
+            bad = np.flatnonzero(~problem.accessible(uv))
+            if len(bad):
+                raise ValueError(f"initial contact {bad[0]} is inaccessible")
+            self.uv = uv
+            self.state = "CONTACT_GEOMETRY"
+        else:
+            self.uv = self._random_start()
+            self.state = "PREGRASP" if cfg.use_pregrasp else "CONTACT_GEOMETRY"
+        self.paths = [[tuple(x)] for x in self.uv.tolist()]
+        self._consider(self.uv)
+
+    def _random_start(self):
+        n = self.cfg.n_contacts
+        if self.cfg.hand is None:
+            return np.array([self.p.sample(self.rng, j) for j in range(n)])
+        # shaped like the hand: its fingers close from 2 pi / F apart, at one height
+        pv = self.p.periods[1]
+        v0, v1 = self.p.v_range if self.p.v_range is not None else (0.0, pv)
+        f = self.cfg.hand.fingers
+        for _ in range(100):
+            u0 = self.rng.uniform(0, 2 * np.pi)
+            v = self.rng.uniform(v0 + 0.02 * pv, v1 - 0.02 * pv)
+            try:
+                return np.array([self.p.sample(self.rng, j, tries=40,
+                                               u=u0 + 2 * np.pi * j / f, v=v)
+                                 for j in range(n)])
+            except ValueError:
+                continue  # that height is not accessible all round: another
+        return np.array([self.p.sample(self.rng, j) for j in range(n)])
+
+    def _quality(self, uv):
+        """The grasp quality at ``uv``, remembered for the last coordinates asked: the
+        machine asks again for the same contacts (the stop test and the stage's end, the
+        last stage and the run's end)."""
+        key = uv.tobytes()
+        if self._last is None or self._last[0] != key:
+            self._last = (key, self.p.evaluate(uv, with_efficiency=False))
+        return self._last[1]
+
+    def _consider(self, uv):
+        q = self._quality(uv)
+        key = (q.goal, q.sufficient, -q.residual2)
+        if self.cfg.hand is not None and self.reach is None:
+            key = (False, False, -np.inf)  # not yet a hand's grasp
+        if self.best is None or key > self.best[0]:
+            self.best = (key, uv.copy(), q)
+            self.best_reach = self.reach
+        if q.goal and self.time_to_goal is None:
+            self.time_to_goal = time.perf_counter() - self.t0
+        return q
+
+    def _record(self, event, nxt, q):
+        self.trace.append({
+            "step": self.steps, "state": self.state, "event": event, "next": nxt,
+            "contacts": self.uv.tolist(), "error2": q.error2, "residual2": q.residual2,
+            "covered": q.covered, "sufficient": q.sufficient,
+            "harmonics": list(self.schedule[min(self.stage, len(self.schedule) - 1)]),
+            "restarts": self.restarts, "hand_index": self.hand_index,
+            "t": time.perf_counter() - self.t0})
+        self._check_contacts(self.state, "exit")
+        self.state = nxt
+        self._check_contacts(nxt, "entry")
+
+    def _check_contacts(self, state, when):
+        if state in ("CONTACT_GEOMETRY", "CHECK") and not self.p.accessible(self.uv).all():
+            raise StateMachineError(f"{state} {when}: a contact is inaccessible")
+
+    def _stop(self, uv):
+        if self.cfg.stop_at_goal and self.p.goal(uv):
+            self._consider(uv)
+            return True
+        return False
+
+    def run(self) -> Plan3DResult:
+        self._record("START", self.state, self._consider(self.uv))
+        while self.state not in ("DONE", "FAILED"):
+            getattr(self, "_" + self.state.lower())()
+        _, uv, q = (None, self.uv.copy(), self._consider(self.uv)) if self.state == "DONE" \
+            else self.best
+        h = self.p.surface(uv)
+        reach_used = self.reach if self.state == "DONE" else self.best_reach
+        self.p.reach = None
+        return Plan3DResult(uv, h.points, h.normals, q, bool(q.goal), self.steps,
+                            self.restarts, time.perf_counter() - self.t0, self.time_to_goal,
+                            self.trace, self.paths, self.hand_pose, reach_used,
+                            self.hand_index, self.hand_index_trace)
+
+    def _pregrasp(self):
+        p = self.p
+        c = p.origin.copy()
+        X = np.eye(4)
+        X[:3, :3] = axis_rotation(2, self.rng.uniform(0, 2 * np.pi))
+        X[:3, 3] = c + self.rng.normal(0, 0.1 * p.rho, 3)
+        X, pts, nrm, e, it = pregrasp_3d(p, X, self.cfg.n_contacts)
+        self.steps += it
+        self.hand_pose = X
+        start = self.uv.copy()
+        moved = False
+        if np.isfinite(e):
+            u, v = p.param.uv(pts)
+            uv = p.wrap(np.c_[u, v])
+            if p.accessible(uv).all():
+                self.uv, moved = uv, True
+        ok = self._fix_reach()
+        if not ok and moved:  # the hand cannot take Pregrasp's contacts: try the start's
+            self.uv, moved = start, False
+            ok = self._fix_reach()
+        if moved:
+            for j, x in enumerate(self.uv.tolist()):
+                self.paths[j].append(tuple(x))
+        if not ok:
+            self._out_of_reach()
+            return
+        q = self._consider(self.uv)
+        if q.goal and self.cfg.stop_at_goal:
+            self._record("GOAL_REACHED", self._after_goal(), q)
+        else:
+            self._record("CONVERGED", "CONTACT_GEOMETRY", q)
+
+    def _out_of_reach(self):
+        """The hand reaches neither start: restart while the budget lasts."""
+        nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
+        self._record("CONSTRAINT_HIT", nxt, self._consider(self.uv))
+
+    def _fix_reach(self) -> bool:
+        """With a hand: solve the palm for the current contacts and, if every finger
+        reaches, keep Contact Geometry within that reach."""
+        if self.cfg.hand is None:
+            return True
+        from graspsense.planning.spatial.reach import FingerReach, reach
+
+        h = self.p.surface(self.uv)
+        if not h.valid.all():
+            return False
+        r = reach(h.points, h.normals, self.cfg.hand)
+        if not r.reachable:
+            return False
+        self.reach = r
+        self.p.reach = FingerReach(self.cfg.hand, r)
+        return True
+
+    def _contact_geometry(self):
+        if self.cfg.hand is not None and self.reach is None and not self._fix_reach():
+            self._out_of_reach()
+            return
+        q = self._consider(self.uv)
+        if q.goal and self.cfg.stop_at_goal:  # a start (or restart) already sufficient
+            self._record("GOAL_REACHED", self._after_goal(), q)
+            return
+        k = self.schedule[self.stage]
+        final = self.stage + 1 == len(self.schedule)
+        res = contact_geometry_3d(self.p, self.uv, self.p.model(k), rule=self.cfg.rule,
+                                  max_steps=self.cfg.max_steps, max_step=stage_step(k),
+                                  step_tol=1e-4 if final else self.cfg.stage_tol,
+                                  stop=self._stop)
+        self.steps += res.steps
+        self.uv = res.uv
+        for j, u, v in res.path:
+            self.paths[j].append((u, v))
+        q = self._consider(self.uv)
+        if res.stopped or (q.goal and self.cfg.stop_at_goal):
+            self._record("GOAL_REACHED", self._after_goal(), q)
+        elif not final:
+            self._record("HARMONICS_RAISED", "CONTACT_GEOMETRY", q)
+            self.stage += 1
+        else:
+            self._record("CONVERGED", "CHECK", q)
+
+    def _check(self):
+        q = self._consider(self.uv)
+        if q.goal:
+            self._record("GOAL_REACHED", self._after_goal(), q)
+        elif self.best[2].goal:
+            self.uv = self.best[1].copy()
+            self.reach = self.best_reach
+            self._record("GOAL_REACHED", self._after_goal(), self.best[2])
+        elif self.restarts < self.cfg.max_restarts:
+            self._record("STALLED", "RESTART", q)
+        else:
+            self._record("BUDGET_SPENT", "FAILED", q)
+
+    def _after_goal(self) -> str:
+        if self.cfg.hand is None or self.reach is None:
+            return "DONE"
+        return "PKA" if self.cfg.refine == "pka" else "MANIPULABILITY"
+
+    def _pka(self):
+        """Contacts held, the palm moves so the fingers' force axes serve the task."""
+        from graspsense.planning.spatial.manipulability import pose_hand_index
+        from graspsense.planning.spatial.pka import align_pka
+        from graspsense.planning.spatial.reach import Reach
+
+        h = self.p.surface(self.uv)
+        r = self.reach
+        X, q, e, trace = align_pka(self.cfg.hand, self.p.task, r.X_OH, h.points, h.normals,
+                                   r.assignment, r.joints, self.p.origin, self.p.rho)
+        self.pka_trace = trace
+        self.reach = Reach(True, X, r.assignment, r.residuals, q)
+        self.hand_index = pose_hand_index(self.cfg.hand, q)
+        self._record("CONVERGED", "DONE", self._consider(self.uv))
+
+    def _manipulability(self):
+        """Contacts held, the palm moves to the best hand index (module
+        :mod:`~graspsense.planning.spatial.manipulability`)."""
+        from graspsense.planning.spatial.manipulability import improve_hand_pose
+        from graspsense.planning.spatial.reach import Reach
+
+        h = self.p.surface(self.uv)
+        r = self.reach
+        X, q, m, trace = improve_hand_pose(self.cfg.hand, r.X_OH, h.points, h.normals,
+                                           r.assignment, r.joints)
+        self.hand_index_trace = trace
+        if all(x is not None for x, c in zip(q, r.assignment, strict=True) if c >= 0):
+            self.reach = Reach(True, X, r.assignment, r.residuals, q)
+        self.hand_index = m
+        self._record("CONVERGED", "DONE", self._consider(self.uv))
+
+    def _restart(self):
+        self.restarts += 1
+        self.stage = 0
+        self.reach = None
+        self.p.reach = None
+        self.uv = self._random_start()
+        for j, x in enumerate(self.uv.tolist()):
+            self.paths[j].append((float("nan"), float("nan")))
+            self.paths[j].append(tuple(x))
+        nxt = "PREGRASP" if self.cfg.use_pregrasp else "CONTACT_GEOMETRY"
+        self._record("RESTARTED", nxt, self._consider(self.uv))
+
+
+def plan_grasp_3d(problem: SpatialProblem, config: Planner3DConfig | None = None,
+                  init=None) -> Plan3DResult:
+    """Synthesise a spatial grasp with the behaviours composed by the state machine.
+
+    Raises
+    ------
+    ValueError
+        Fewer than 2 contacts, a stage tolerance not above zero, or ``init`` of the wrong
+        length or inaccessible.
+    """
+    cfg = config or Planner3DConfig()
+    if cfg.refine not in ("manipulability", "pka"):
+        raise ValueError(f"refine must be manipulability or pka, got '{cfg.refine}'")
+    if not cfg.stage_tol > 0:
+        raise ValueError(f"stage_tol must be > 0, got {cfg.stage_tol}")
+    if cfg.n_contacts < 2:
+        raise ValueError(f"a spatial grasp needs at least 2 contacts, got {cfg.n_contacts}")
+    if problem.ranges is not None and len(problem.ranges) != cfg.n_contacts:
+        raise ValueError(f"{len(problem.ranges)} contact ranges for {cfg.n_contacts} contacts")
+    return _Machine(problem, cfg, init).run()

@@ -1,0 +1,61 @@
+"""modeling.spatial.refine: touches folded in one by one, coefficients current after each."""
+
+import numpy as np
+import pytest
+from graspsense.modeling.fixtures import in_notch, object_mesh, synthetic_touches, vision_like_model
+from graspsense.modeling.meshes import chamfer, sample_surface
+from graspsense.modeling.spatial.force_model import ForceModel3D
+from graspsense.modeling.spatial.refine import build_force_model3d, parse_pair, refine
+
+
+def _chamfer(m, truth_pts):
+    return chamfer(sample_surface(m.triangles, 8000, np.random.default_rng(1)), truth_pts)
+
+
+def test_touches_reduce_chamfer_and_the_force_model_stays_current():
+    truth = object_mesh("lshape")
+    tp = sample_surface(truth, 8000, np.random.default_rng(0))
+    m = vision_like_model(truth, seed=0)
+    before = _chamfer(m, tp)
+    fm = build_force_model3d(m, "prism", (48, 24), (6, 6))
+    pts, nrm = synthetic_touches(truth, 20, seed=7)
+    res = refine(m, pts, nrm, fm)
+    assert len(res.steps) == 20 and len(res.coefficients) == 21
+    assert _chamfer(m, tp) < 0.85 * before
+    # incremental coefficients equal a fresh batch build of the refined model (with the
+    # same parameterisation: the refined patches would give a slightly different rim)
+    fresh = ForceModel3D(fm.param, (48, 24), (6, 6))
+    fresh.build(m.ids, m.triangles, m.normals)
+    np.testing.assert_allclose(fm.F, fresh.F, atol=1e-13)
+    assert not np.allclose(res.coefficients[0], res.coefficients[-1])
+
+
+def test_directed_touches_fill_the_inner_corner():
+    from scipy.spatial import cKDTree
+
+    truth = object_mesh("lshape")
+    notch = sample_surface(truth[in_notch(truth.mean(axis=1))], 3000, np.random.default_rng(2))
+    m = vision_like_model(truth, seed=0)
+
+    def gap(model):
+        pts = sample_surface(model.triangles, 20000, np.random.default_rng(3))
+        return cKDTree(pts).query(notch)[0].mean()
+
+    g0 = gap(m)
+    pts, nrm = synthetic_touches(truth, 20, seed=5, region=in_notch)
+    res = refine(m, pts, nrm, build_force_model3d(m, "prism", (48, 24), (6, 6)),
+                 keep_history=False)
+    assert sum(s.kind == "new" for s in res.steps) >= 10
+    assert gap(m) < 0.8 * g0
+
+
+def test_parse_pair_and_validation():
+    assert parse_pair("8x4", "--harmonics") == (8, 4)
+    with pytest.raises(ValueError, match="AxB"):
+        parse_pair("8", "--harmonics")
+    with pytest.raises(ValueError, match="non-negative"):
+        parse_pair("-1x2", "--grid")
+    truth = object_mesh("cube")
+    m = vision_like_model(truth)
+    with pytest.raises(ValueError, match="2 touch points but 1 normals"):
+        refine(m, np.zeros((2, 3)), np.ones((1, 3)), build_force_model3d(m))

@@ -1,0 +1,135 @@
+"""modeling.spatial.touch: the three touch rules, the miss (carve), and the visual-cone check, on
+hand-built cases."""
+
+import numpy as np
+import pytest
+from graspsense.modeling.spatial.patches import PatchModel
+from graspsense.modeling.spatial.touch import (
+    VisualCones,
+    integrate_miss,
+    integrate_touch,
+    segment_crosses,
+)
+
+TRI = np.array([[[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]], dtype=float)  # normal +z
+
+
+def test_agreeing_touch_repositions_the_patch():
+    m = PatchModel(TRI, 3e-3)
+    up = integrate_touch(m, [0.02, 0.02, 0.002], [0, 0, 1], noise=5e-4)
+    assert up.kind == "reposition" and up.modified == [0] and not up.added
+    np.testing.assert_allclose(m.triangles[0, :, 2], 0.002)  # plane through the touch
+    np.testing.assert_allclose(m.triangles[0, :, :2], TRI[0, :, :2])
+    assert m.uncertainty[0] == 5e-4 and m.ids.tolist() == [0]
+
+
+def test_disagreeing_touch_subdivides_at_the_point():
+    m = PatchModel(TRI, 3e-3)
+    p = np.array([0.03, 0.03, 0.001])
+    up = integrate_touch(m, p, [1.0, 0, 0.2])  # ~79 degrees away: a crease runs here
+    assert up.kind == "subdivide" and up.removed == [0] and up.added == [1, 2, 3]
+    assert len(m) == 3
+    # every piece has the touched point as a corner and the area is conserved (in plan)
+    assert all(np.any(np.all(np.isclose(t, p), axis=1)) for t in m.triangles)
+    assert m.areas.sum() == pytest.approx(0.005, rel=1e-3)
+
+
+def test_touch_outside_every_prism_starts_a_small_triangle():
+    m = PatchModel(TRI, 3e-3)
+    p = np.array([0.02, 0.02, 0.05])
+    n = np.array([0.0, 1.0, 1.0]) / np.sqrt(2)
+    up = integrate_touch(m, p, n, new_size=4e-3, new_tilt_deg=10, noise=5e-4)
+    assert up.kind == "new" and up.added == [1]
+    row = m.index_of(1)
+    np.testing.assert_allclose(m.normals[row], n, atol=1e-12)  # perpendicular to the normal
+    np.testing.assert_allclose(m.centroids[row], p, atol=1e-12)
+    assert m.provenance[row] == 1 and m.tilt[row] == pytest.approx(np.radians(10))
+    # circumradius 4 mm: an equilateral triangle of side 4 sqrt(3) mm
+    assert m.areas[row] == pytest.approx(np.sqrt(3) / 4 * (4e-3 * np.sqrt(3)) ** 2)
+
+
+def test_empty_model_and_bad_input():
+    m = PatchModel(np.zeros((0, 3, 3)), np.zeros(0))
+    assert integrate_touch(m, [0, 0, 0], [0, 0, 1]).kind == "new"
+    with pytest.raises(ValueError, match="non-zero"):
+        integrate_touch(m, [0, 0, 0], [0, 0, 0])
+    with pytest.raises(ValueError, match="finite"):
+        integrate_touch(m, [np.nan, 0, 0], [0, 0, 1])
+
+
+def _cones():
+    # one camera 1 m above the origin looking down (OpenCV: z forward = world -z)
+    K = np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]])
+    X = np.eye(4)
+    X[:3, :3] = np.diag([1.0, -1.0, -1.0])
+    X[:3, 3] = [0, 0, 1.0]
+    # silhouette of a 10 cm square at the origin: +-0.05 m at 1 m -> +-25 px
+    sil = np.array([[295, 215], [345, 215], [345, 265], [295, 265]], float)
+    return VisualCones(K, X[None], [sil])
+
+
+def test_visual_cones():
+    c = _cones()
+    inside = c.contains(np.array([[0, 0, 0], [0.04, -0.04, 0.0], [0.2, 0, 0], [0, 0, 2.0]]))
+    assert inside.tolist() == [True, True, False, False]  # the last is behind the camera
+
+
+def test_touch_outside_the_cones_is_flagged_and_kept():
+    m = PatchModel(TRI, 3e-3)
+    up = integrate_touch(m, [0.2, 0.2, 0.0], [0, 0, 1], cones=_cones())
+    assert up.consistent is False and up.kind == "new" and len(m) == 2
+    up = integrate_touch(m, [0.02, 0.02, 0.0], [0, 0, 1], cones=_cones())
+    assert up.consistent is True
+
+
+def test_cone_validation():
+    with pytest.raises(ValueError, match=r"K must be \(3, 3\)"):
+        VisualCones(np.eye(2), np.eye(4)[None], [np.zeros((3, 2))])
+    with pytest.raises(ValueError, match="1 silhouettes for 2 views"):
+        VisualCones(np.eye(3), np.stack([np.eye(4)] * 2), [np.zeros((3, 2))])
+
+
+def test_segment_crosses_by_hand():
+    # the segment from (0.02, 0.02, 1) down to (0.02, 0.02, -1) pierces TRI at z = 0;
+    # stopping at z = 0.5 it does not; passing beside the triangle (x + y > 0.1) neither
+    assert segment_crosses([0.02, 0.02, 1], [0.02, 0.02, -1], TRI).tolist() == [True]
+    assert segment_crosses([0.02, 0.02, 1], [0.02, 0.02, 0.5], TRI).tolist() == [False]
+    assert segment_crosses([0.08, 0.08, 1], [0.08, 0.08, -1], TRI).tolist() == [False]
+
+
+def test_a_miss_carves_the_patches_its_path_crosses():
+    # two stacked triangles (z = 0 and z = 0.01) and one beside them: a probe from above
+    # that met nothing within 0.5 m removes both stacked ones and leaves the other
+    beside = TRI + [0.3, 0.0, 0.0]
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01], beside]), 5e-3)
+    up = integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.5)
+    assert up.kind == "carve" and up.removed == [0, 1] and not up.added
+    assert m.ids.tolist() == [2]
+    # a shorter travel (0.195 m: it ends above z = 0.005) only removes what it crossed
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01]]), 5e-3)
+    assert integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.195).removed == [1]
+    assert integrate_miss(PatchModel(np.zeros((0, 3, 3)), 0.0), [0, 0, 1], [0, 0, -1],
+                          1.0).removed == []
+
+
+def test_miss_validation():
+    m = PatchModel(TRI, 5e-3)
+    with pytest.raises(ValueError, match="origin must be finite"):
+        integrate_miss(m, [np.nan, 0, 0], [0, 0, -1], 0.5)
+    with pytest.raises(ValueError, match="finite non-zero vector"):
+        integrate_miss(m, [0, 0, 1], [0, 0, 0], 0.5)
+    with pytest.raises(ValueError, match="reach must be positive"):
+        integrate_miss(m, [0, 0, 1], [0, 0, -1], 0.0)
+
+
+def test_the_way_to_a_touched_point_carves_what_lies_well_before_it():
+    # a phantom 2 cm above TRI (prism 5 mm) and TRI itself (prism 3 mm): a probe from
+    # z = 0.1 that touched TRI at z = 0 passed through the phantom 20 mm before the point
+    # (> 5 mm + 1 mm): gone; TRI, crossed at the point itself, stays for the touch rules
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.02]]), np.array([3e-3, 5e-3]))
+    up = integrate_miss(m, [0.02, 0.02, 0.1], [0, 0, -1], 1.0, hit_point=[0.02, 0.02, 0.0])
+    assert up.removed == [1] and up.carved == [1] and m.ids.tolist() == [0]
+    # a patch only 4 mm before the point is within its own 5 mm uncertainty: it stays
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.004]]), np.array([3e-3, 5e-3]))
+    up = integrate_miss(m, [0.02, 0.02, 0.1], [0, 0, -1], 1.0, hit_point=[0.02, 0.02, 0.0])
+    assert up.removed == []

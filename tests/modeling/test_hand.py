@@ -1,0 +1,117 @@
+"""modeling.hand: the hand's kinematics (finite differences), IK and palm poses."""
+
+import numpy as np
+import pytest
+from graspsense.modeling.hand import HandSpec, finger_base, fk, ik_finger, jacobian, palm_pose_for
+
+
+def _world_tip(spec, X_WH, f, q):
+    XB = X_WH @ finger_base(spec, f)
+    p, _ = fk(spec, q)
+    return XB[:3, :3] @ p + XB[:3, 3], XB
+
+
+def test_jacobian_matches_finite_differences(rng):
+    spec = HandSpec()
+    q = rng.uniform(spec.lower, spec.upper)
+    h = 1e-7
+    fd = np.stack([(fk(spec, q + h * e)[0] - fk(spec, q - h * e)[0]) / (2 * h)
+                   for e in np.eye(4)], 1)
+    np.testing.assert_allclose(jacobian(spec, q), fd, atol=1e-8)
+
+
+def test_ik_reaches_and_says_when_it_cannot():
+    spec = HandSpec()
+    q = np.array([0.2, 0.6, 0.5, 0.4])
+    target, _ = fk(spec, q)
+    r = ik_finger(spec, target)
+    assert r.reachable and r.residual < 1e-6
+    assert np.all(r.q >= spec.lower - 1e-12) and np.all(r.q <= spec.upper + 1e-12)
+    far = ik_finger(spec, np.array([0.3, 0.0, 0.0]))  # beyond 12 cm of finger
+    assert not far.reachable and far.residual > 0.1
+
+
+def test_palm_pose_reaches_side_contacts_of_a_cube():
+    spec = HandSpec()
+    p = np.array([[0.03, 0, 0.03], [-0.03, 0.012, 0.03], [-0.03, -0.012, 0.03]])
+    n_out = np.array([[1.0, 0, 0], [-1, 0, 0], [-1, 0, 0]])
+    X, assign, sols = palm_pose_for(spec, p, n_out)
+    assert sorted(assign.tolist()) == [0, 1, 2]
+    assert all(s.reachable for s in sols)
+    for f, s in enumerate(sols):
+        tip, _ = _world_tip(spec, X, f, s.q)
+        np.testing.assert_allclose(tip, p[assign[f]] + spec.tip_radius * n_out[assign[f]],
+                                   atol=1e-3)
+
+
+def test_hand_validation():
+    with pytest.raises(ValueError, match="at least 2 fingers"):
+        HandSpec(fingers=1)
+    with pytest.raises(ValueError, match="positive"):
+        HandSpec(link_lengths=(0.05, -0.01))
+
+
+def test_batched_kinematics_match_fk_jacobian_and_finite_differences(rng):
+    # the tip and direction of many postures at once against the closed forms of fk and
+    # jacobian; the direction's Jacobian against central differences of fk's direction;
+    # the one-posture twin (the single-target IK's) against the batch
+    from graspsense.modeling.hand import _fk_batch, _fk_full
+
+    spec = HandSpec()
+    q = rng.uniform(spec.lower, spec.upper, size=(7, 4))
+    p, d, Jp, Jd = _fk_batch(np.asarray(spec.link_lengths), q)
+    h = 1e-7
+    for i in range(len(q)):
+        p0, d0 = fk(spec, q[i])
+        np.testing.assert_allclose(p[i], p0, atol=1e-15)
+        np.testing.assert_allclose(d[i], d0, atol=1e-15)
+        np.testing.assert_allclose(Jp[i], jacobian(spec, q[i]), atol=1e-15)
+        fd = np.stack([(fk(spec, q[i] + h * e)[1] - fk(spec, q[i] - h * e)[1]) / (2 * h)
+                       for e in np.eye(4)], 1)
+        np.testing.assert_allclose(Jd[i], fd, atol=1e-7)
+        for a, b in zip(_fk_full(np.asarray(spec.link_lengths), q[i]),
+                        (p[i], d[i], Jp[i], Jd[i]), strict=True):
+            np.testing.assert_allclose(a, b, atol=1e-15)
+    p1, d1, Jp1, Jd1 = _fk_batch(np.asarray(spec.link_lengths), q, direction=False)
+    assert d1 is None and Jd1 is None
+    np.testing.assert_array_equal(p1, p)
+    np.testing.assert_array_equal(Jp1, Jp)
+
+
+@pytest.mark.parametrize("with_approach", [False, True])
+@pytest.mark.parametrize("warm", [False, True])
+def test_ik_batch_solves_each_target_as_if_alone(rng, with_approach, warm):
+    # reachable targets (fk of random postures) and unreachable ones, solved together and
+    # one at a time: the same joints and verdicts (each problem stops on its own)
+    from graspsense.modeling.hand import ik_batch
+
+    spec = HandSpec()
+    q = rng.uniform(spec.lower, spec.upper, size=(6, 4))
+    targets = np.array([fk(spec, x)[0] for x in q] + [[0.3, 0.0, 0.0], [0.0, 0.2, -0.1]])
+    aims = rng.normal(size=(len(targets), 3))
+    aims /= np.linalg.norm(aims, axis=1, keepdims=True)
+    aims = aims if with_approach else None
+    q0 = np.clip(np.r_[q, q[:2]] + 0.1, spec.lower, spec.upper) if warm else None
+    many = ik_batch(spec, targets, aims, q0=q0)
+    for i, s in enumerate(many):
+        one = ik_finger(spec, targets[i], None if aims is None else aims[i],
+                        q0=None if q0 is None else q0[i])
+        np.testing.assert_allclose(s.q, one.q, atol=1e-9)
+        assert s.reachable == one.reachable
+        assert s.residual == pytest.approx(one.residual, abs=1e-9)
+    assert not many[-2].reachable and not many[-1].reachable
+    if not warm and not with_approach:
+        assert all(s.reachable for s in many[:6])
+
+
+def test_ik_batch_validation():
+    from graspsense.modeling.hand import ik_batch
+
+    spec = HandSpec()
+    with pytest.raises(ValueError, match=r"targets must have shape \(m, 3\), got \(2, 4\)"):
+        ik_batch(spec, np.zeros((2, 4)))
+    with pytest.raises(ValueError, match=r"approaches must have shape \(2, 3\)"):
+        ik_batch(spec, np.zeros((2, 3)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r"q0 must have shape \(2, 4\)"):
+        ik_batch(spec, np.zeros((2, 3)), q0=np.zeros((2, 3)))
+    assert ik_batch(spec, np.zeros((0, 3))) == []

@@ -1,0 +1,184 @@
+"""perception.dataset.runs: camera models, poses, the run directory and NeRF transforms."""
+
+import json
+
+import numpy as np
+import pytest
+from graspsense.perception.dataset.runs import (
+    OPENGL_FROM_OPENCV,
+    CameraModel,
+    Frame,
+    RunManifest,
+    RunWriter,
+    check_pose,
+    read_frames,
+    read_ground_truth,
+    read_manifest,
+    read_transforms,
+)
+
+
+def _pose(k):
+    a = 0.3 * k
+    X = np.eye(4)
+    X[:3, :3] = [[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]]
+    X[:3, 3] = [0.1 * k, -0.2, 0.3]
+    return X
+
+
+def _write_run(path, n=3, rng=None):
+    rng = rng or np.random.default_rng(0)
+    cam = CameraModel.from_fov(50, 32, 24)
+    imgs = [rng.integers(0, 255, (24, 32, 3), dtype=np.uint8) for _ in range(n)]
+    with RunWriter(path) as w:
+        for k in range(n):
+            w.add_frame(cam, Frame(k, imgs[k], _pose(k), 0.5 * k),
+                        depth=rng.random((24, 32)), mask=rng.random((24, 32)) > 0.5)
+        tri = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]], float)
+        w.write_ground_truth(tri, _pose(1))
+        w.write_manifest(RunManifest("cube", 7, {"views": n}))
+    return cam, imgs
+
+
+def test_check_pose():
+    assert check_pose(np.eye(4)).shape == (4, 4)
+    with pytest.raises(ValueError, match=r"expected shape \(4, 4\)"):
+        check_pose(np.eye(3))
+    with pytest.raises(ValueError, match="non-finite"):
+        check_pose(np.full((4, 4), np.nan))
+    bad = np.eye(4)
+    bad[0, 0] = 2
+    with pytest.raises(ValueError, match="not rigid"):
+        check_pose(bad)
+    mirror = np.diag([1.0, 1.0, -1.0, 1.0])
+    with pytest.raises(ValueError, match="not rigid"):
+        check_pose(mirror)
+    last = np.eye(4)
+    last[3, 0] = 1
+    with pytest.raises(ValueError, match="last row"):
+        check_pose(last)
+
+
+def test_camera_model():
+    cam = CameraModel.from_fov(90, 200, 100)
+    # vertical fov 90 degrees: f = (H/2) / tan(45) = 50
+    np.testing.assert_allclose(cam.K, [[50, 0, 100], [0, 50, 50], [0, 0, 1]])
+    np.testing.assert_allclose(cam.project(np.array([[1.0, -0.5, 2.0]])), [[125, 37.5]])
+    with pytest.raises(ValueError, match="field of view"):
+        CameraModel.from_fov(180, 10, 10)
+    with pytest.raises(ValueError, match="positive focal"):
+        CameraModel(np.zeros((3, 3)), 10, 10)
+
+
+def test_round_trip_is_lossless(tmp_path):
+    cam, imgs = _write_run(tmp_path / "run")
+    cam2, frames = read_frames(tmp_path / "run")
+    np.testing.assert_array_equal(cam2.K, cam.K)
+    for k, f in enumerate(frames):
+        np.testing.assert_array_equal(f.image, imgs[k])
+        np.testing.assert_array_equal(f.X_WC, _pose(k))
+        assert f.t == 0.5 * k
+    gt = read_ground_truth(tmp_path / "run")
+    np.testing.assert_array_equal(gt["X_WO"], _pose(1))
+    assert gt["triangles"].shape == (1, 3, 3) and gt["depth"](2).dtype == np.float32
+    assert gt["mask"](0).dtype == bool
+    m = read_manifest(tmp_path / "run")
+    assert (m.object, m.seed, m.config) == ("cube", 7, {"views": 3})
+    assert not list(tmp_path.glob(".*"))
+
+
+def test_nerf_transforms_round_trip_and_foreign_files(tmp_path):
+    cam, imgs = _write_run(tmp_path / "run")
+    cam2, frames = read_transforms(tmp_path / "run" / "transforms.json")
+    np.testing.assert_allclose(cam2.K, cam.K)
+    for k, f in enumerate(frames):
+        np.testing.assert_allclose(f.X_WC, _pose(k), atol=1e-12)
+        np.testing.assert_array_equal(f.image, imgs[k])
+    # a Blender-style file: camera_angle_x only, file paths without extension
+    (tmp_path / "nerf" / "train").mkdir(parents=True)
+    import cv2
+
+    cv2.imwrite(str(tmp_path / "nerf" / "train" / "r_0.png"), imgs[0])
+    X_gl = _pose(2) @ OPENGL_FROM_OPENCV
+    (tmp_path / "nerf" / "transforms_train.json").write_text(json.dumps({
+        "camera_angle_x": 2 * np.arctan(16 / cam.K[0, 0]),
+        "frames": [{"file_path": "./train/r_0", "transform_matrix": X_gl.tolist()}]}))
+    cam3, fr = read_transforms(tmp_path / "nerf" / "transforms_train.json")
+    assert (cam3.width, cam3.height) == (32, 24)
+    np.testing.assert_allclose(cam3.K[0, 0], cam.K[0, 0])
+    np.testing.assert_allclose(fr[0].X_WC, _pose(2), atol=1e-12)
+
+
+def test_interrupted_writer_leaves_nothing(tmp_path):
+    _write_run(tmp_path / "run")
+    before = sorted(p.name for p in (tmp_path / "run").rglob("*"))
+    with pytest.raises(RuntimeError), RunWriter(tmp_path / "run") as w:
+        w.add_frame(CameraModel.from_fov(50, 32, 24),
+                    Frame(0, np.zeros((24, 32, 3), np.uint8), np.eye(4)))
+        raise RuntimeError("interrupted")
+    assert sorted(p.name for p in (tmp_path / "run").rglob("*")) == before
+    assert not list(tmp_path.glob(".*"))
+
+
+def test_reader_errors_name_file_and_field(tmp_path):
+    _write_run(tmp_path / "run")
+    fj = tmp_path / "run" / "frames.json"
+    d = json.loads(fj.read_text())
+    fj.write_text(json.dumps({**d, "format": "graspsense.frames/9"}))
+    with pytest.raises(ValueError, match="unknown format version"):
+        read_frames(tmp_path / "run")
+    bad = json.loads(json.dumps(d))
+    bad["frames"][1]["X_WC"][0][0] = 3.0
+    fj.write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match=r"frames\[1\].X_WC: rotation is not rigid"):
+        read_frames(tmp_path / "run")
+    bad = json.loads(json.dumps(d))
+    bad["frames"][0]["X_WC"][0][3] = float("nan")
+    fj.write_text(json.dumps(bad).replace("NaN", "NaN"))
+    with pytest.raises(ValueError, match="non-finite"):
+        read_frames(tmp_path / "run")
+    bad = json.loads(json.dumps(d))
+    del bad["K"]
+    fj.write_text(json.dumps(bad))
+    with pytest.raises(ValueError, match="missing field 'K'"):
+        read_frames(tmp_path / "run")
+    fj.write_text(json.dumps({**d, "width": 64}))
+    with pytest.raises(ValueError, match="inconsistent intrinsics"):
+        read_frames(tmp_path / "run")
+    fj.write_text(json.dumps(d))
+    (tmp_path / "run" / "frames" / "0001.png").write_bytes(b"not a png")
+    with pytest.raises(ValueError, match="corrupt or unreadable image"):
+        read_frames(tmp_path / "run")
+    (tmp_path / "run" / "frames" / "0002.png").unlink()
+    with pytest.raises(ValueError, match=r"frames\[1\]: corrupt|missing image"):
+        read_frames(tmp_path / "run")
+    with pytest.raises(ValueError, match="missing file"):
+        read_frames(tmp_path / "nothing")
+    (tmp_path / "run" / "run.json").write_text('{"format": "x"}')
+    with pytest.raises(ValueError, match="unknown format version"):
+        read_manifest(tmp_path / "run")
+
+
+def test_writer_validation(tmp_path):
+    cam = CameraModel.from_fov(50, 32, 24)
+    with pytest.raises(ValueError, match=r"image must be \(24, 32, 3\) uint8"), \
+            RunWriter(tmp_path / "r") as w:
+        w.add_frame(cam, Frame(0, np.zeros((24, 32), np.uint8), np.eye(4)))
+    with pytest.raises(ValueError, match="share one camera model"), RunWriter(tmp_path / "r") as w:
+        w.add_frame(cam, Frame(0, np.zeros((24, 32, 3), np.uint8), np.eye(4)))
+        w.add_frame(CameraModel.from_fov(40, 32, 24),
+                    Frame(1, np.zeros((24, 32, 3), np.uint8), np.eye(4)))
+    assert not (tmp_path / "r").exists()
+
+
+def test_replace_dir_swaps_in_the_new_directory(tmp_path):
+    from graspsense.perception.dataset.runs import replace_dir
+
+    final = tmp_path / "run"
+    for k in (1, 2):
+        new = tmp_path / f".new{k}"
+        new.mkdir()
+        (new / "v.txt").write_text(str(k))
+        replace_dir(new, final)
+        assert (final / "v.txt").read_text() == str(k) and not new.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # the old one is gone

@@ -1,0 +1,220 @@
+"""planning.loop.agent: the exploration loop and its touch policies, against a fake world
+(the true box as the surface a probe meets, a trial that records the grasp)."""
+
+import numpy as np
+import pytest
+from graspsense.modeling.meshes import box_mesh
+from graspsense.modeling.spatial.contacts import ContactModel3D
+from graspsense.modeling.spatial.patches import PatchModel
+from graspsense.perception.dataset.touches import Touch
+from graspsense.planning.loop.agent import (
+    AgentConfig,
+    Observation,
+    _Tried,
+    contact_uncertainty,
+    explore_loop,
+    select_touch,
+)
+from graspsense.planning.spatial.problem import SpatialProblem
+from graspsense.planning.tasks import parse_task
+
+BOX = box_mesh((0.1, 0.06, 0.04))  # base at z = 0
+
+
+class FakeWorld:
+    """The true box; probes cast exactly onto it; every trial holds."""
+
+    def __init__(self, uncertainty=5e-3, model=None):
+        self.model = model if model is not None else PatchModel(BOX, uncertainty)
+        self.truth = SpatialProblem(BOX, ContactModel3D(), parse_task("hypercube", dim=6),
+                                    grid=(8, 4), harmonics=(1, 1))
+        self.probes, self.grasps = [], []
+
+    def sense(self):
+        return Observation(self.model.copy() if self.model is not None else None)
+
+    def probe(self, k, origin, toward, reason):
+        d = (toward - origin) / np.linalg.norm(toward - origin)
+        th, tri = self.truth.cast_rays(np.r_[origin, d][None])
+        self.probes.append((origin, toward, reason))
+        if tri[0] < 0:
+            return Touch(float(k), origin, d, False, None, None, 0.0, reason)
+        return Touch(float(k), origin, d, True, origin + th[0] * d,
+                     self.truth.outward[tri[0]], 1.0, reason)
+
+    def execute(self, k, points, normals_in, X_WH, assignment, next_touch=0):
+        self.grasps.append(points)
+        return {"held": True, "sent": True}, []
+
+
+class ListRecorder:
+    def __init__(self):
+        self.models, self.touches, self.plans, self.trials, self.steps = [], [], [], [], []
+
+    def model(self, k, patches, force):
+        self.models.append((k, patches.uncertainty.copy(), force.F.copy()))
+
+    def touch(self, k, touch, update):
+        self.touches.append((k, touch, update))
+
+    def plan(self, r, plan, summary):
+        self.plans.append(summary)
+
+    def trial(self, k, trial):
+        self.trials.append(trial)
+
+    def step(self, entry):
+        self.steps.append(entry)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"policy": "nearest"}, "unknown policy"),
+    ({"touches": -1}, "touches must be a whole number"),
+    ({"trials": 0}, "trials must be a whole number"),
+    ({"trust": 0.0}, "trust must be a positive"),
+    ({"fingers": 1}, "at least 2 fingers"),
+    ({"param": "cylindrical"}, "param must be prism or spherical"),
+])
+def test_config_validation(kw, match):
+    with pytest.raises(ValueError, match=match):
+        AgentConfig(**kw).check()
+
+
+def test_contact_uncertainty_is_prism_plus_tilt_times_distance():
+    # a touch-born triangle: h = 0.5 mm, tilt 10 degrees; 3 mm from its centroid the
+    # plane may be off by 0.5 + 3 tan(10 deg) = 1.029 mm
+    tri = np.array([[[0, 0, 0], [0.01, 0, 0], [0, 0.01, 0]]], float)
+    m = PatchModel(tri, 5e-4, tilt=np.radians(10), provenance="touch")
+    c = tri[0].mean(0)
+    u = contact_uncertainty(m, np.array([0, -1]), np.array([c + [0.003, 0, 0], c]))
+    assert u[0] == pytest.approx(5e-4 + 0.003 * np.tan(np.radians(10)))
+    assert u[1] == np.inf  # no patch under the contact
+
+
+def test_a_certain_model_is_trusted_without_touch():
+    w = FakeWorld(uncertainty=5e-4)
+    rec = ListRecorder()
+    r = explore_loop(w, AgentConfig(touches=5), rec)
+    assert r.trusted and r.held and r.probes_used == 0 and r.touches_to_hold == 0
+    assert [s["kind"] for s in r.steps] == ["sense", "plan", "trial"]
+    assert len(w.grasps) == 1 and rec.models[0][0] == 0
+    assert r.plan.goal
+
+
+def test_task_policy_touches_the_planned_contacts_until_trusted():
+    w = FakeWorld(uncertainty=5e-3)
+    rec = ListRecorder()
+    r = explore_loop(w, AgentConfig(touches=8, policy="task"), rec)
+    assert r.trusted and r.held
+    assert 1 <= r.probes_used <= 8
+    first_plan = rec.plans[0]
+    # the first touch goes to a planned contact of the first plan, along its normal
+    origin, target, reason = w.probes[0]
+    assert reason.startswith("task: contact")
+    assert min(np.linalg.norm(np.asarray(first_plan["points"]) - target, axis=1)) < 1e-12
+    # the model after each touch: one more step each, and the touched patches shrank to
+    # the probe's noise; the trusted contacts sit on them
+    assert [k for k, _, _ in rec.models] == list(range(r.probes_used + 1))
+    assert all(u <= 1e-3 for u in rec.plans[-1]["uncertainty_m"])
+    assert all(t[2].kind == "reposition" for t in rec.touches)
+
+
+def test_no_budget_executes_the_untrusted_best_plan():
+    w = FakeWorld(uncertainty=5e-3)
+    r = explore_loop(w, AgentConfig(touches=0))
+    assert not r.trusted and r.probes_used == 0 and r.held
+    assert len(w.grasps) == 1
+
+
+def test_a_world_with_no_surface_is_an_error():
+    w = FakeWorld()
+    w.model = None
+    with pytest.raises(ValueError, match="no surface to plan on"):
+        explore_loop(w, AgentConfig())
+
+
+def _setup(unc):
+    m = PatchModel(BOX, unc)
+    P = SpatialProblem(m.triangles, ContactModel3D("friction"), parse_task("hypercube", 6),
+                       ids=m.ids)
+    plan = type("Plan", (), {"uv": np.array([[0.0, 0.5], [np.pi, 0.5]])})()
+    return m, P, plan
+
+
+def test_uncertainty_policy_takes_the_largest_prism_it_can_reach():
+    unc = np.full(12, 1e-3)
+    n = np.cross(BOX[:, 1] - BOX[:, 0], BOX[:, 2] - BOX[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    bottom = np.flatnonzero(n[:, 2] < 0)
+    unc[bottom] = 0.02  # the base: a probe cannot come at it from below the table
+    want = int(np.flatnonzero(n[:, 0] > 0.9)[0])
+    unc[want] = 0.009  # the largest a probe can reach: a triangle of the +x side
+    m, P, plan = _setup(unc)
+    req = select_touch("uncertainty", m, P, plan, AgentConfig(), _Tried(),
+                       np.random.default_rng(0))
+    np.testing.assert_allclose(req.target, m.centroids[want])
+    assert req.reason.startswith("uncertainty")
+    # the approach starts `standoff` outside along the outward normal
+    np.testing.assert_allclose(req.origin - req.target, 0.05 * m.normals[want], atol=1e-15)
+
+
+def test_random_and_even_policies():
+    m, P, plan = _setup(5e-3)
+    cfg = AgentConfig()
+    tried = _Tried()
+    rng = np.random.default_rng(3)
+    a = select_touch("random", m, P, plan, cfg, tried, rng)
+    b = select_touch("random", m, P, plan, cfg, tried, rng)
+    assert a.reason == "random" and np.linalg.norm(a.target - b.target) > 0
+    # even: each next target is the sample farthest from every earlier one, so the
+    # second is farther from the first than any other sample of the same draw would be
+    tried = _Tried()
+    e1 = select_touch("even", m, P, plan, cfg, tried, np.random.default_rng(5))
+    tried.add(e1.target)
+    e2 = select_touch("even", m, P, plan, cfg, tried, np.random.default_rng(5))
+    assert e2.reason.startswith("even")
+    assert np.linalg.norm(e2.target - e1.target) > 0.06  # across a 10 x 6 x 4 cm box
+    with pytest.raises(ValueError, match="unknown policy"):
+        select_touch("nearest", m, P, plan, cfg, _Tried(), np.random.default_rng(0))
+
+
+def test_a_tried_target_is_not_asked_again():
+    m, P, plan = _setup(5e-3)
+    tried = _Tried()
+    cfg = AgentConfig()
+    seen = []
+    for _ in range(3):
+        req = select_touch("uncertainty", m, P, plan, cfg, tried, np.random.default_rng(0))
+        tried.add(req.target)
+        seen.append(req.target)
+    assert min(np.linalg.norm(seen[i] - seen[j]) for i in range(3) for j in range(i)) > 2e-3
+
+
+class MissWorld(FakeWorld):
+    """Every probe reports a miss after ``travel`` m of free space."""
+
+    def __init__(self, travel):
+        super().__init__(uncertainty=5e-3)
+        self.travel = travel
+
+    def probe(self, k, origin, toward, reason):
+        d = (toward - origin) / np.linalg.norm(toward - origin)
+        self.probes.append((origin, toward, reason))
+        return Touch(float(k), origin, d, False, None, None, 0.0, reason, self.travel)
+
+
+@pytest.mark.parametrize("travel, carved", [(0.06, True), (0.03, False), (None, False)])
+def test_a_miss_carves_what_the_probe_passed_through(travel, carved):
+    # the probe starts 5 cm out along the normal: 6 cm of free travel passes the target
+    # patch (carve it), 3 cm stops short of it, an unknown travel carves nothing
+    w = MissWorld(travel)
+    rec = ListRecorder()
+    explore_loop(w, AgentConfig(touches=1), rec)
+    _, touch, upd = rec.touches[0]
+    assert upd.kind == "carve" and not touch.hit
+    first_plan = rec.plans[0]
+    target = w.probes[0][1]
+    j = int(np.argmin(np.linalg.norm(np.asarray(first_plan["points"]) - target, axis=1)))
+    pid = first_plan["patch_ids"][j]
+    assert (pid in upd.removed) == carved
+    assert (len(upd.removed) > 0) == carved

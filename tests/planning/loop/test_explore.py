@@ -1,0 +1,182 @@
+"""planning.loop.explore: the live loop end to end, the run directory, replay (and its
+divergence on a tampered run), NeRF-style datasets, and interrupts."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from graspsense.planning.cli import main
+from graspsense.planning.loop.agent import Divergence
+from graspsense.planning.loop.explore import RUN_FORMAT, replay, run_name
+
+pytestmark = pytest.mark.slow
+
+
+def test_run_name():
+    assert run_name("cube", 3) == "cube-3"
+    assert run_name("box:0.1,0.06,0.04", 0) == "box-0.1-0.06-0.04-0"
+    assert run_name("/data/meshes/part.obj", 1) == "part-1"
+
+
+def _run(root, obj, seed):
+    return Path(root) / "runs" / f"{run_name(obj, seed)}-task"
+
+
+def test_explore_holds_on_two_objects_and_writes_the_run(loop_runs):
+    root, rows = loop_runs
+    held = {r["object"] for r in rows if r["held"]}
+    assert held == {"cube", "box:0.1,0.06,0.04"}, rows
+    d = _run(root, "cube", 1)
+    for f in ("run.json", "frames.json", "transforms.json", "touches.jsonl", "steps.jsonl",
+              "plan.jsonl", "trial.json", "metrics.json", "report.html",
+              "ground_truth/pose.json", "model/step_000.npz", "model/patches_vision.npz",
+              "figures/contact_sheet.png", "figures/patches_touch.png", "figures/spectra.png",
+              "figures/trace.png", "figures/contacts.png", "figures/wrench.png"):
+        assert (d / f).exists(), f
+    manifest = json.loads((d / "run.json").read_text())
+    assert manifest["format"] == RUN_FORMAT and manifest["config"]["views"] == 8
+    m = manifest["metrics"]
+    touches = [json.loads(x) for x in (d / "touches.jsonl").read_text().splitlines()]
+    # every probe and every grasp contact, in order, each with why it was asked for
+    assert len(touches) == m["touches_used"] + m["grasp_contacts"]
+    assert all(t["reason"] for t in touches)
+    assert [t["index"] for t in touches] == list(range(len(touches)))
+    # one model per update: vision, then after each touch
+    assert len(list((d / "model").glob("step_*.npz"))) == len(touches) + 1
+    # the report shows figures that exist, by relative path
+    html = (d / "report.html").read_text()
+    for src in ("figures/contact_sheet.png", "figures/patches_touch.png"):
+        assert f"src='{src}'" in html
+    assert m["timings_s"]["wall_s"] > 0 and abs(sum(m["time_share"].values()) - 1) < 0.05
+    assert m["chamfer_before_m"] is not None and m["near_chamfer_after_m"] is not None
+    assert not list(Path(root, "runs").glob(".*"))  # nothing temporary left
+
+
+def test_replay_reproduces_the_run(loop_runs, tmp_path):
+    root, _ = loop_runs
+    d = _run(root, "cube", 1)
+    s = replay(d, out=tmp_path / "replayed")
+    assert s["reproduced"]
+    steps = (d / "steps.jsonl").read_text().splitlines()
+    assert s["steps"] == len(steps)
+    last_plan = [json.loads(x) for x in steps if '"kind": "plan"' in x][-1]
+    np.testing.assert_allclose(s["plan_uv"], last_plan["uv"], atol=1e-9)
+    # the replay wrote the same models as the run
+    for k in (0, len(list((d / "model").glob("step_*.npz"))) - 1):
+        a = np.load(d / "model" / f"step_{k:03d}.npz")
+        b = np.load(tmp_path / "replayed" / "model" / f"step_{k:03d}.npz")
+        np.testing.assert_allclose(a["triangles"], b["triangles"], atol=1e-12)
+        np.testing.assert_allclose(a["F"], b["F"], atol=1e-12)
+
+
+def _tampered(loop_runs, tmp_path, edit, which):
+    """A copy of the cube-1 run with the last touch that ``which`` accepts edited;
+    returns (the copy, that touch's index)."""
+    root, _ = loop_runs
+    src = _run(root, "cube", 1)
+    dst = tmp_path / "tampered"
+    shutil.copytree(src, dst)
+    p = dst / "touches.jsonl"
+    lines = [json.loads(x) for x in p.read_text().splitlines()]
+    k = max(i for i, t in enumerate(lines) if which(t))
+    edit(lines[k])
+    p.write_text("".join(json.dumps(x) + "\n" for x in lines))
+    return dst, k
+
+
+def test_replay_of_a_tampered_touch_fails_at_that_touch(loop_runs, tmp_path):
+    def move(t):
+        t["point"][2] += 0.002  # the datum of a touch, 2 mm off
+
+    d, k = _tampered(loop_runs, tmp_path, move, lambda t: t["hit"])  # a probe or a finger
+    with pytest.raises(Divergence, match=rf"model step {k + 1} \(after touch {k}\)"):
+        replay(d, out=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_replay_of_a_tampered_request_names_the_touch(loop_runs, tmp_path, capsys):
+    def turn(t):
+        t["origin"][0] += 0.01  # the run "asked" for the touch from elsewhere
+
+    d, k = _tampered(loop_runs, tmp_path, turn, lambda t: not t["reason"].startswith("grasp"))
+    code = None
+    try:
+        main(["replay", str(d), "--out", str(tmp_path / "out"), "--json"])
+    except SystemExit as exc:
+        code = exc.code
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 1 and err.startswith(f"graspsense: replay diverges: touch {k}:")
+
+
+def test_replay_of_a_nerf_dataset_runs_perception_and_modeling(loop_runs, tmp_path):
+    root, _ = loop_runs
+    src = _run(root, "box:0.1,0.06,0.04", 0)
+    ds = tmp_path / "nerf"
+    shutil.copytree(src / "frames", ds / "frames")
+    shutil.copy(src / "transforms.json", ds / "transforms.json")
+    shutil.copytree(src / "background", ds / "background")  # plates for silhouettes
+    s = replay(ds, out=tmp_path / "out")
+    assert s["frames"] == 8 and s["patches"] > 0 and s["vision_patches"] > 0
+    for f in ("model/patches.npz", "model/force_model.npz", "replay.json",
+              "figures/lines.png"):
+        assert (tmp_path / "out" / f).exists(), f
+    # without plates: no silhouettes, still lines and faces
+    shutil.rmtree(ds / "background")
+    s = replay(ds, out=tmp_path / "out2")
+    assert any("silhouettes" in w for w in s["warnings"]) and s["hull_patches"] == 0
+
+
+def test_replay_validation(tmp_path):
+    with pytest.raises(ValueError, match="no run directory"):
+        replay(tmp_path / "missing")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="neither a recorded run"):
+        replay(tmp_path / "empty")
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "steps.jsonl").write_text("")
+    with pytest.raises(ValueError, match="cannot read run manifest file"):
+        replay(bad)
+    for manifest, match in ((["x"], "format None"), ({"format": "old"}, "format 'old'"),
+                            ({"format": RUN_FORMAT}, "missing the agent's configuration"),
+                            ({"format": RUN_FORMAT, "config": {"agent": {"speed": 1}}},
+                             "bad agent configuration")):
+        (bad / "run.json").write_text(json.dumps(manifest))
+        with pytest.raises(ValueError, match=match):
+            replay(bad, out=tmp_path / "out")
+    assert not (tmp_path / "out").exists()
+
+
+def test_explore_cli_errors_are_one_line(capsys, tmp_path):
+    code = main(["explore", "--touches", "-1", "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err
+    assert code == 2 and "touches must be a whole number" in err and err.count("\n") == 1
+    code = main(["explore", "--views", "2", "--out", str(tmp_path / "x")])
+    assert code == 2 and "views must be" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
+
+
+def test_interrupting_explore_leaves_no_run_directory(tmp_path):
+    out = tmp_path / "runs" / "cube-0"
+    exe = Path(sys.executable).with_name("graspsense")
+    proc = subprocess.Popen([str(exe), "explore", "--out", str(out), "--views", "8",
+                             "--size", "480x360"], stderr=subprocess.PIPE,
+                            stdout=subprocess.PIPE, text=True)
+    # wait until it is well inside the loop (rendering is done), then Ctrl-C
+    t0 = time.time()
+    while time.time() - t0 < 60 and not list(tmp_path.glob("runs/.cube-0.partial-*/frames")):
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    assert not out.exists()
+    assert os.listdir(tmp_path / "runs") == []  # no partial directory either

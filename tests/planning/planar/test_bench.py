@@ -1,0 +1,33 @@
+"""planning.planar.bench: the side-by-side benchmark's bookkeeping (no timing is asserted)."""
+
+import numpy as np
+import pytest
+from graspsense.planning.planar.bench import bench_planar
+
+
+@pytest.mark.slow
+def test_bench_runs_both_methods_on_the_same_starts():
+    out = bench_planar(seeds=2, time_limit=20.0,
+                       configs=(("square", "friction", 3, "hypercube"),))
+    assert out["benchmark"] == "planar" and len(out["runs"]) == 2
+    for row in out["runs"]:
+        assert row["behaviours"]["goal"] and row["astar"]["goal"]
+        assert row["ratio"] == pytest.approx(row["astar"]["time_s"] / row["behaviours"]["time_s"])
+        assert row["behaviours"]["residual2"] == 0.0 and row["astar"]["residual2"] == 0.0
+    ov = out["overall"]
+    tb = [r["behaviours"]["time_s"] for r in out["runs"]]
+    assert ov["behaviours_median_time_s"] == pytest.approx(float(np.median(tb)))
+    # the two runs started from different seeded grasps
+    assert out["runs"][0]["init"] != out["runs"][1]["init"]
+    thr = out["series_throughput"]
+    assert thr["series_evals_per_s"] > 0 and thr["exact_evals_per_s"] > 0
+
+
+def test_bench_rejects_no_seeds():
+    with pytest.raises(ValueError, match="seeds must be >= 1"):
+        bench_planar(seeds=0)
+
+
+def test_bench_rejects_no_repeats():
+    with pytest.raises(ValueError, match="repeats must be >= 1"):
+        bench_planar(seeds=1, repeats=0)

@@ -1,0 +1,137 @@
+"""planning.planar.state_machine: composition, events, trace, restarts, anytime results."""
+
+import numpy as np
+import pytest
+from graspsense.modeling.planar.contacts import ContactModel
+from graspsense.modeling.planar.contours import PolygonContour, make_contour
+from graspsense.planning.planar.problem import Constraints, PlanarProblem
+from graspsense.planning.planar.state_machine import EVENTS, STATES, PlannerConfig, plan_grasp
+from graspsense.planning.tasks import hypercube, parse_task
+from graspsense.planning.wrench import sufficiency
+from hypothesis import given
+from hypothesis import strategies as st
+
+
+def _problem(shape="square", kind="frictionless", task="hypercube", constraints=None):
+    return PlanarProblem(make_contour(shape), ContactModel(kind), parse_task(task),
+                         constraints=constraints)
+
+
+def _check_trace(trace):
+    for a, b in zip(trace, trace[1:], strict=False):
+        assert a["next"] == b["state"]
+    for t in trace:
+        assert t["state"] in STATES and t["next"] in STATES and t["event"] in EVENTS
+
+
+def test_blind_spot_is_caught_and_resolved_by_subtasks():
+    p = _problem()
+    r = plan_grasp(p, PlannerConfig(n_contacts=4), init=[0.0, 2.0, 4.0, 6.0])
+    events = [t["event"] for t in r.trace]
+    assert "DEFICIENT" in events and r.trace[-1]["next"] == "DONE"
+    assert r.goal and r.restarts == 0
+    # checked independently of the planner's own flags
+    assert sufficiency(p.generators(r.us), p.task).sufficient and p.covered(r.us)
+    _check_trace(r.trace)
+
+
+def test_a_deficient_grasp_is_never_reported_sufficient():
+    # on the exact model alone, with neither subtasks nor restarts, nothing moves the
+    # balanced midpoint grasp: the machine must end FAILED, not DONE
+    p = _problem()
+    cfg = PlannerConfig(n_contacts=4, max_restarts=0, max_subtask_rounds=0, graduated=False)
+    r = plan_grasp(p, cfg, init=[0.0, 2.0, 4.0, 6.0])
+    assert not r.goal
+    assert r.trace[-1]["next"] == "FAILED"
+    assert not p.sufficient(r.us)
+    # and every sufficiency flag in the trace agrees with the LP run independently
+    for t in plan_grasp(p, PlannerConfig(n_contacts=4, seed=3)).trace:
+        s = sufficiency(p.generators(t["contacts"]), p.task, method="lp").sufficient
+        assert t["sufficient"] == s
+
+
+@pytest.mark.parametrize(
+    "shape, kind, n",
+    [("square", "friction", 3), ("square", "frictionless", 4), ("lshape", "frictionless", 4),
+     ("ngon:6", "friction", 3), ("triangle", "friction", 3), ("ellipse:2,1", "soft", 3)],
+)
+@pytest.mark.parametrize("rule", ["steepest", "least"])
+def test_planner_reaches_the_goal_from_seeded_random_starts(shape, kind, n, rule):
+    p = _problem(shape, kind)
+    for seed in range(3):
+        r = plan_grasp(p, PlannerConfig(n_contacts=n, seed=seed, rule=rule))
+        assert r.goal, (shape, kind, seed)
+        q = p.evaluate(r.us)
+        assert q.covered and q.sufficient
+        assert r.time_to_goal_s is not None and r.time_to_goal_s <= r.time_s
+        _check_trace(r.trace)
+
+
+def test_circle_three_frictionless_for_translation_is_sufficient():
+    # fx,fy with unit magnitudes cannot be covered by three unit normals at 120 degrees
+    # (the best is sqrt(3)/2 on one axis), but the grasp is sufficient: anytime result.
+    p = _problem("circle", "frictionless", "fx,fy")
+    r = plan_grasp(p, PlannerConfig(n_contacts=3, max_restarts=2))
+    assert p.sufficient(r.us)
+
+
+def test_same_seed_same_plan():
+    p = _problem("lshape")
+    a = plan_grasp(p, PlannerConfig(n_contacts=4, seed=7))
+    b = plan_grasp(p, PlannerConfig(n_contacts=4, seed=7))
+    np.testing.assert_array_equal(a.us, b.us)
+    assert [t["event"] for t in a.trace] == [t["event"] for t in b.trace]
+
+
+def test_graduated_schedule_is_climbed_in_order():
+    p = _problem("square", "friction")
+    r = plan_grasp(p, PlannerConfig(n_contacts=3, stop_at_goal=False), init=[0.3, 3.1, 5.9])
+    stages = [t["harmonics"] for t in r.trace if t["event"] == "HARMONICS_RAISED"]
+    assert stages[:4] == [1, 2, 4, 8]
+    assert r.trace[5]["harmonics"] == "exact"  # the last stage: the exact diagram
+    assert r.goal
+
+
+def test_inaccessible_surface_is_respected():
+    cons = Constraints(8.0, [(5.0, 7.0)])  # the -y edge, as a support table would make it
+    p = _problem("square", "friction", constraints=cons)
+    r = plan_grasp(p, PlannerConfig(n_contacts=3, seed=1))
+    assert all(cons.allowed(u, j)[0] for j, u in enumerate(r.us))
+    for path in r.paths:
+        assert all(np.isnan(u) or cons.allowed(u, 0)[0] for u in path)
+    assert r.goal
+
+
+def test_init_validation():
+    p = _problem(constraints=Constraints(8.0, [(1.0, 2.0)]))
+    with pytest.raises(ValueError, match="--init gives 2 contacts, expected 4"):
+        plan_grasp(p, PlannerConfig(n_contacts=4), init=[0.0, 1.0])
+    with pytest.raises(ValueError, match="is inaccessible"):
+        plan_grasp(p, PlannerConfig(n_contacts=2), init=[0.0, 1.5])
+    with pytest.raises(ValueError, match="at least one contact"):
+        plan_grasp(p, PlannerConfig(n_contacts=0))
+    ranged = _problem(constraints=Constraints(8.0, [], ranges=[(0, 1)]))
+    with pytest.raises(ValueError, match="1 contact ranges given for 2 contacts"):
+        plan_grasp(ranged, PlannerConfig(n_contacts=2))
+
+
+@given(st.integers(0, 1000), st.floats(0, 2 * np.pi), st.floats(-5, 5), st.floats(-5, 5))
+def test_rigid_motion_leaves_sufficiency_and_epsilon_unchanged(seed, angle, tx, ty):
+    # a random convex polygon, random contacts, and the same polygon rotated and moved:
+    # u is intrinsic (arc length from the first vertex) and moments are about the
+    # centroid, so the generators turn with the object. Sufficiency for the full space and
+    # the epsilon ball are invariant; coverage is not (the task axes stay in the world).
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, 7))
+    if np.min(np.diff(np.r_[ang, ang[0] + 2 * np.pi])) < 0.05:
+        return
+    v = np.c_[np.cos(ang), np.sin(ang)] * rng.uniform(0.5, 2.0)
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    a = PolygonContour(v)
+    b = PolygonContour(v @ rot.T + [tx, ty])
+    kind = ["frictionless", "friction"][seed % 2]
+    us = rng.uniform(0, a.length, 4)
+    qa = PlanarProblem(a, ContactModel(kind), hypercube()).evaluate(us)
+    qb = PlanarProblem(b, ContactModel(kind), hypercube()).evaluate(us)
+    assert qa.sufficient == qb.sufficient and qa.rank == qb.rank
+    assert qa.epsilon == pytest.approx(qb.epsilon, abs=1e-9)

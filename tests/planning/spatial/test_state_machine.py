@@ -1,0 +1,142 @@
+"""planning.spatial.state_machine: Pregrasp, graduated Contact Geometry, the check, restarts."""
+
+import numpy as np
+import pytest
+from graspsense.modeling.hand import HandSpec
+from graspsense.modeling.meshes import box_mesh, prism_mesh
+from graspsense.modeling.spatial.contacts import ContactModel3D
+from graspsense.planning.spatial.problem import SpatialProblem
+from graspsense.planning.spatial.reach import reach
+from graspsense.planning.spatial.state_machine import (
+    STATES_3D,
+    Planner3DConfig,
+    closing_contacts,
+    plan_grasp_3d,
+    pregrasp_3d,
+    stage_step,
+)
+from graspsense.planning.tasks import hypercube
+from graspsense.planning.wrench import error2, task_errors
+
+
+def _cylinder():
+    from graspsense.modeling.planar.contours import make_contour
+
+    return prism_mesh(make_contour("ngon:48"), size=0.04, height=0.08)  # the catalogue's
+
+
+@pytest.fixture(scope="module")
+def cyl():
+    return SpatialProblem(_cylinder(), ContactModel3D("friction", mu=0.8), hypercube(6))
+
+
+def test_closing_contacts_of_a_centred_hand_on_a_box():
+    P = SpatialProblem(box_mesh((0.1, 0.06, 0.04)), ContactModel3D(), hypercube(6))
+    X = np.eye(4)
+    X[:3, 3] = [0, 0, 0.02]
+    p, n, ok = closing_contacts(P, X, 4)  # fingers along +x, +y, -x, -y
+    assert ok.all()
+    np.testing.assert_allclose(p, [[0.05, 0, 0.02], [0, 0.03, 0.02], [-0.05, 0, 0.02],
+                                   [0, -0.03, 0.02]], atol=1e-12)
+    np.testing.assert_allclose(n, [[-1, 0, 0], [0, -1, 0], [1, 0, 0], [0, 1, 0]], atol=1e-12)
+
+
+def test_pregrasp_never_raises_the_error(cyl):
+    X = np.eye(4)
+    X[:3, 3] = cyl.origin + [0.02, -0.01, 0.02]
+    p, n, _ = closing_contacts(cyl, X, 3)
+    ep, em = task_errors(cyl.contact_wrenches(p, n).reshape(-1, 6), cyl.task)
+    _, p2, n2, e, it = pregrasp_3d(cyl, X, 3)
+    assert e <= error2(ep, em) + 1e-12 and it >= 1
+
+
+def test_plans_a_sufficient_grasp_on_a_cylinder(cyl):
+    r = plan_grasp_3d(cyl, Planner3DConfig(seed=0))
+    assert r.goal and r.quality.sufficient and r.quality.covered
+    assert r.time_to_goal_s is not None and r.time_to_goal_s <= r.time_s
+    assert all(t["state"] in STATES_3D and t["next"] in STATES_3D for t in r.trace)
+    assert r.trace[0]["event"] == "START" and r.trace[-1]["next"] == "DONE"
+    assert cyl.accessible(r.uv).all() and cyl.reach is None
+
+
+def test_with_the_hand_the_plan_is_reachable_from_its_palm(cyl):
+    cyl.v_range = cyl.side_band()
+    try:
+        r = plan_grasp_3d(cyl, Planner3DConfig(seed=1, hand=HandSpec()))
+    finally:
+        cyl.v_range = None
+    assert r.goal and r.reach is not None and r.reach.reachable
+    again = reach(r.points, r.normals)  # a fresh palm search agrees it is reachable
+    assert again.reachable
+    # the Manipulability behaviour ran last, never lowering the hand index
+    assert [t["state"] for t in r.trace][-1] == "MANIPULABILITY"
+    assert r.hand_index is not None and r.hand_index > 0
+    ht = r.hand_index_trace
+    assert ht[-1] == r.hand_index and np.all(np.diff(ht) >= 0)
+
+
+def test_the_pka_refinement_runs_last_when_asked(cyl):
+    cyl.v_range = cyl.side_band()
+    try:
+        r = plan_grasp_3d(cyl, Planner3DConfig(seed=1, hand=HandSpec(), refine="pka"))
+    finally:
+        cyl.v_range = None
+    assert r.goal and r.trace[-1]["state"] == "PKA" and r.reach.reachable
+    with pytest.raises(ValueError, match="refine must be"):
+        plan_grasp_3d(cyl, Planner3DConfig(refine="both"))
+
+
+def test_an_impossible_task_fails_but_returns_the_best_grasp():
+    # three frictionless contacts can never be sufficient in 6-D (rank 3 at most)
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("frictionless"),
+                       hypercube(6))
+    r = plan_grasp_3d(P, Planner3DConfig(seed=0, max_restarts=1))
+    assert not r.goal and r.restarts == 1
+    assert r.trace[-1]["event"] == "BUDGET_SPENT" and r.trace[-1]["next"] == "FAILED"
+    assert np.isfinite(r.quality.residual2)
+
+
+def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
+    # by hand: 1 / (4 min(M, N)), floored at 1/16
+    assert stage_step((1, 1)) == 0.25
+    assert stage_step((2, 2)) == 0.125
+    assert stage_step((4, 4)) == 1 / 16
+    assert stage_step((8, 8)) == 1 / 16
+    assert stage_step((1, 8)) == 0.25
+
+
+def test_the_first_stage_takes_steps_longer_than_the_final_stages(cyl):
+    # from a one-sided start, the 1-harmonic stage may move a contact by up to a quarter
+    # period per step, the final stage by at most 1/16: some step of the paths is longer
+    # than 1/16 and none longer than 1/4 (in periods, u wrapping)
+    start = np.array([[0.0, 0.5], [0.3, 0.5], [0.6, 0.5]])
+    res = plan_grasp_3d(cyl, Planner3DConfig(use_pregrasp=False, stop_at_goal=False),
+                        init=start)
+    pu, pv = cyl.periods
+    sizes = []
+    for path in res.paths:
+        d = np.diff(np.array(path), axis=0)
+        du = (d[:, 0] + pu / 2) % pu - pu / 2
+        sizes += np.maximum(np.abs(du) / pu, np.abs(d[:, 1]) / pv).tolist()
+    assert 1 / 16 + 1e-9 < max(sizes) <= 0.25 + 1e-9
+    assert res.goal
+
+
+def test_a_start_already_sufficient_is_returned_as_it_is(cyl):
+    # three contacts 120 degrees apart at mid-height on a cylinder with friction 0.8 are
+    # force closure already: the machine stops at once, without moving a contact
+    start = np.c_[np.radians([0.0, 120.0, 240.0]), np.full(3, 0.5)]
+    assert cyl.goal(start)
+    res = plan_grasp_3d(cyl, Planner3DConfig(use_pregrasp=False), init=start)
+    assert res.goal and res.steps == 0
+    np.testing.assert_allclose(res.uv, cyl.wrap(start))
+    assert [t["event"] for t in res.trace] == ["START", "GOAL_REACHED"]
+
+
+def test_validation(cyl):
+    with pytest.raises(ValueError, match="stage_tol must be > 0"):
+        plan_grasp_3d(cyl, Planner3DConfig(stage_tol=0.0))
+    with pytest.raises(ValueError, match="at least 2 contacts"):
+        plan_grasp_3d(cyl, Planner3DConfig(n_contacts=1))
+    with pytest.raises(ValueError, match="expected 3"):
+        plan_grasp_3d(cyl, Planner3DConfig(), init=[[0, 0.5]])

@@ -1,0 +1,102 @@
+"""planning.tasks: task specs, normalisation, subspaces and their validation."""
+
+import json
+
+import numpy as np
+import pytest
+from graspsense.planning.tasks import Task, deemphasise, hypercube, parse_task
+
+
+def test_hypercube_and_signed_axes():
+    t = parse_task("hypercube")
+    np.testing.assert_allclose(t.directions, np.eye(3))
+    np.testing.assert_allclose(t.alpha_plus, 1)
+    np.testing.assert_allclose(t.alpha_minus, -1)
+    mz = parse_task("+MZ")
+    np.testing.assert_allclose(mz.directions, [[0, 0, 1]])
+    assert (mz.alpha_plus[0], mz.alpha_minus[0]) == (1, 0)
+    fx = parse_task("-fx")
+    assert (fx.alpha_plus[0], fx.alpha_minus[0]) == (0, -1)
+    assert parse_task("+tz").name == "+mz"  # alias
+
+
+def test_axis_subsets_span_a_subspace():
+    t = parse_task("fx,fy")
+    assert t.n == 2 and t.rank == 2
+    np.testing.assert_allclose(t.project(np.array([1.0, 2.0, 3.0])), [1, 2, 0])
+
+
+def test_deemphasise():
+    t = deemphasise("fx", 0.2)
+    np.testing.assert_allclose(t.alpha_plus, [0.2, 1, 1])
+    np.testing.assert_allclose(t.alpha_minus, [-0.2, -1, -1])
+
+
+def test_json_task_normalises_basis(tmp_path):
+    p = tmp_path / "task.json"
+    p.write_text(json.dumps({"dimension": 3, "name": "tilted", "origin": [0.5, 0],
+                             "directions": [{"basis": [2, 0, 0], "alpha_plus": 0.2,
+                                             "alpha_minus": -0.2},
+                                            {"basis": [0, 3, 4]}]}))
+    t = parse_task(str(p))
+    np.testing.assert_allclose(t.directions, [[1, 0, 0], [0, 0.6, 0.8]])
+    np.testing.assert_allclose(t.alpha_plus, [0.2, 1.0])
+    np.testing.assert_allclose(t.origin, [0.5, 0])
+    assert t.name == "tilted" and t.rank == 2
+
+
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        ({"directions": [{"basis": [0, 0, 0]}]}, "zero vector"),
+        ({"directions": [{"basis": [1, 0, 0], "alpha_plus": -1}]}, "alpha_plus must be >= 0"),
+        ({"directions": [{"basis": [1, 0, 0], "alpha_minus": 0.5}]}, "alpha_minus must be <= 0"),
+        ({"directions": [{"basis": [1, 0]}]}, "2 components, expected 3"),
+        ({"dimension": 6, "directions": []}, "dimension 6 does not match 3"),
+        ({"directions": []}, "no directions"),
+        ({"directions": [{"basis": "x"}]}, "numeric 'basis'"),
+        ({"nothing": 1}, '"directions" list'),
+        ({"directions": [{"basis": [1, 0, 0]}], "origin": [1, 2, 3]}, "origin must be"),
+    ],
+)
+def test_invalid_json_tasks(tmp_path, content, match):
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(content))
+    with pytest.raises(ValueError, match=match):
+        parse_task(str(p))
+
+
+def test_unreadable_and_malformed_task_files(tmp_path):
+    with pytest.raises(ValueError, match="cannot read task file"):
+        parse_task(str(tmp_path / "none.json"))
+    p = tmp_path / "broken.json"
+    p.write_text("{")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        parse_task(str(p))
+
+
+@pytest.mark.parametrize(
+    "spec, match",
+    [("+qq", "unknown task axis"), ("fx,zz", "unknown task"), ("fx,fx", "given twice"),
+     ("", "empty task spec")],
+)
+def test_invalid_specs(spec, match):
+    with pytest.raises(ValueError, match=match):
+        parse_task(spec)
+
+
+def test_task_constructor_validation():
+    with pytest.raises(ValueError, match=r"shape \(N, 3\) or \(N, 6\)"):
+        Task(np.eye(2), [1, 1], [-1, -1])
+    with pytest.raises(ValueError, match="expected 3 magnitudes"):
+        Task(np.eye(3), [1, 1], [-1, -1, -1])
+    with pytest.raises(ValueError, match="finite"):
+        Task(np.eye(3), [1, np.inf, 1], [-1, -1, -1])
+    with pytest.raises(ValueError, match="wrench dimension must be 3"):
+        hypercube(4)
+
+
+def test_spatial_hypercube_for_later_stages():
+    t = hypercube(6)
+    assert t.dim == 6 and t.rank == 6
+    assert parse_task("+mz", dim=6).directions[0, 5] == 1.0

@@ -1,0 +1,87 @@
+"""sim.probe: contact and ray probes on analytic shapes, misses, noise."""
+
+import numpy as np
+import pytest
+from graspsense.sim.engine import Session
+from graspsense.sim.objects import COLLISION_MARGIN, make_object, spawn
+from graspsense.sim.probe import ProbeNoise, probe
+
+
+@pytest.fixture(scope="module")
+def box_session():
+    with Session() as s:
+        b = spawn(s, make_object("box:0.1,0.06,0.04"), fixed=True)
+        yield s, b
+
+
+@pytest.mark.parametrize("mode", ["ray", "contact"])
+@pytest.mark.parametrize("origin, toward, point, normal", [
+    ([0.2, 0.01, 0.02], [0, 0.01, 0.02], [0.05, 0.01, 0.02], [1, 0, 0]),
+    ([0.01, -0.2, 0.015], [0.01, 0, 0.015], [0.01, -0.03, 0.015], [0, -1, 0]),
+    ([0.02, 0.01, 0.3], [0.02, 0.01, 0], [0.02, 0.01, 0.04], [0, 0, 1]),
+])
+def test_box_faces(box_session, mode, origin, toward, point, normal):
+    s, b = box_session
+    t = probe(s, b, origin, toward, mode=mode)
+    assert t.hit
+    np.testing.assert_allclose(t.point, point, atol=COLLISION_MARGIN + 5e-5)
+    np.testing.assert_allclose(t.normal, normal, atol=1e-6)
+    if mode == "contact":
+        assert t.force == pytest.approx(2.0, rel=0.05)
+
+
+def test_miss_is_reported(box_session):
+    s, b = box_session
+    for mode in ("contact", "ray"):
+        t = probe(s, b, [0.2, 0.3, 0.02], [0, 0.3, 0.02], mode=mode)
+        assert not t.hit and t.travel == 0.5  # nothing in the way: its whole reach
+
+
+def test_a_miss_stopped_by_something_else_reports_how_far_it_went():
+    # a wall 10 cm along the ray (not the probed body): free space only up to it
+    with Session() as s:
+        b = spawn(s, make_object("box:0.1,0.06,0.04"), fixed=True)
+        wall = s.call("createMultiBody", baseMass=0, basePosition=[0.1, 0.3, 0.02],
+                      baseCollisionShapeIndex=s.call("createCollisionShape",
+                                                     s.p.GEOM_BOX,
+                                                     halfExtents=[0.01, 0.05, 0.05]))
+        assert wall >= 0
+        for mode in ("contact", "ray"):
+            t = probe(s, b, [0.2, 0.3, 0.02], [0, 0.3, 0.02], mode=mode)
+            # the wall's face is at x = 0.11: 0.09 m from the origin
+            assert not t.hit and t.travel == pytest.approx(0.09, abs=1e-3)
+
+
+def test_cylinder_side():
+    with Session() as s:
+        b = spawn(s, make_object("cylinder:0.04,0.08"), fixed=True)
+        a = np.radians(30)
+        o = [0.2 * np.cos(a), 0.2 * np.sin(a), 0.04]
+        for mode in ("ray", "contact"):
+            t = probe(s, b, o, [0, 0, 0.04], mode=mode)
+            r = np.linalg.norm(t.point[:2])
+            # the 48-gon lies between its inradius and circumradius
+            assert 0.04 * np.cos(np.pi / 48) - 1e-4 < r < 0.04 + 2e-4
+            assert np.degrees(np.arccos(t.normal[:2] @ [np.cos(a), np.sin(a)])) < 4.0
+
+
+def test_noise_is_seeded_and_has_the_set_size(box_session):
+    s, b = box_session
+    noise = ProbeNoise(sigma_p=1e-3, sigma_n=np.radians(2))
+    pts = [probe(s, b, [0.2, 0, 0.02], [0, 0, 0.02], mode="ray", noise=noise,
+                 rng=np.random.default_rng(k)).point for k in range(60)]
+    spread = np.std(np.array(pts), axis=0)
+    assert np.all((spread > 5e-4) & (spread < 2e-3))
+    a = probe(s, b, [0.2, 0, 0.02], [0, 0, 0.02], noise=noise, rng=np.random.default_rng(3))
+    c = probe(s, b, [0.2, 0, 0.02], [0, 0, 0.02], noise=noise, rng=np.random.default_rng(3))
+    np.testing.assert_array_equal(a.point, c.point)
+
+
+def test_validation(box_session):
+    s, b = box_session
+    with pytest.raises(ValueError, match="unknown probe mode"):
+        probe(s, b, [0, 0, 1], [0, 0, 0], mode="laser")
+    with pytest.raises(ValueError, match="non-zero"):
+        probe(s, b, [0, 0, 1], [0, 0, 1])
+    with pytest.raises(ValueError, match=">= 0"):
+        ProbeNoise(sigma_p=-1)

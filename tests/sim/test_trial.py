@@ -1,0 +1,95 @@
+"""sim.trial: the physics trial tells force-closure grasps from bad ones.
+
+The hand-derived grasps of ``sim.bench.HAND_GRASPS`` (object frame, base at z = 0;
+n_O inward): good grasps oppose a contact on one side by two on the opposite side, or
+take three faces at 120 degrees (force closure with friction); bad ones put every finger
+on one side, or two fingers on one face and the third on the adjacent face.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from graspsense.sim.bench import HAND_GRASPS
+from graspsense.sim.trial import UnreachableGrasp, read_grasp, run_trial
+
+GOOD = {f"{o} #{k}": (o, p, n) for k, (o, kind, p, n) in enumerate(HAND_GRASPS)
+        if kind == "good" and o in ("cube", "box:0.1,0.06,0.04", "square", "cylinder")}
+BAD = {f"{o} #{k}": (o, p, n) for k, (o, kind, p, n) in enumerate(HAND_GRASPS)
+       if kind == "bad" and o in ("cube", "cylinder")}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(GOOD))
+def test_force_closure_grasps_hold(name):
+    obj, p, n = GOOD[name]
+    r = run_trial(obj, p, n)
+    assert r.held, (name, r.max_displacement_m, r.max_rotation_deg)
+    assert [ph["phase"] for ph in r.phases][:2] == ["close", "hold"]
+    assert len(r.phases) == 8 and r.phases[-1]["tip_contacts_mean"] >= 2
+    # the grasp's own touch: each touching fingertip reports a contact on the object's
+    # surface (object frame) with the outward normal of the face it touches (the tips
+    # may slide while squeezing: where they end up is what is reported)
+    from graspsense.modeling.spatial.patches import point_triangle_distance
+    from graspsense.sim.objects import make_object
+
+    assert len(r.contacts) >= 2 and max(c["force_N"] for c in r.contacts) > 0
+    tris = make_object(obj).triangles
+    nrm = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    for c in r.contacts:
+        d = point_triangle_distance(np.asarray(c["point_O"]), tris)
+        assert d.min() < 1.5e-3, (name, d.min())
+        near = d < d.min() + 1e-3  # the faces at the contact (an edge has two)
+        assert max(nrm[near] @ np.asarray(c["normal_O"])) > 0.9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(BAD))
+def test_bad_grasps_do_not_hold(name):
+    obj, p, n = BAD[name]
+    r = run_trial(obj, p, n)
+    assert not r.held and r.max_displacement_m > 0.02
+
+
+def test_unreachable_grasps_are_refused():
+    p = np.array([[0.0, 0.0, 0.5], [0.3, 0, 0.0]])
+    n = np.array([[0, 0, -1.0], [-1.0, 0, 0]])
+    with pytest.raises(UnreachableGrasp, match="cannot reach contact"):
+        run_trial("cube", p, n)
+    with pytest.raises(ValueError, match="4 contacts but the hand has 3 fingers"):
+        run_trial("cube", np.zeros((4, 3)), np.tile([0, 0, -1.0], (4, 1)))
+
+
+def test_grasp_file(tmp_path):
+    f = tmp_path / "g.json"
+    f.write_text(json.dumps({"contacts": [{"p_O": [0.03, 0, 0.03], "n_O": [-2, 0, 0]}]}))
+    p, n = read_grasp(f)
+    np.testing.assert_allclose(n, [[-1, 0, 0]])
+    for content, match in [({"contacts": []}, "non-empty"),
+                           ({"contacts": [{"p_O": [0, 0]}]}, "numeric 'p_O' and 'n_O'"),
+                           ({"contacts": [{"p_O": [0, 0], "n_O": [0, 0, 1]}]}, "3 finite"),
+                           ({"contacts": [{"p_O": [0, 0, 0], "n_O": [0, 0, 0]}]}, "zero vector")]:
+        f.write_text(json.dumps(content))
+        with pytest.raises(ValueError, match=match):
+            read_grasp(f)
+    f.write_text("{")
+    with pytest.raises(ValueError, match="not valid JSON"):
+        read_grasp(f)
+
+
+def test_a_given_palm_pose_is_used_and_checked():
+    from graspsense.modeling.hand import palm_pose_for
+
+    obj, p, n = next(iter(GOOD.values()))
+    from graspsense.sim.hand import HandSpec
+
+    X, assign, _ = palm_pose_for(HandSpec(), np.asarray(p), -np.asarray(n))
+    res = run_trial(obj, p, n, palm=(X, assign))
+    assert res.held
+    with pytest.raises(ValueError, match="one entry per finger"):
+        run_trial(obj, p, n, palm=(X, assign[:2]))
+    far = X.copy()
+    far[:3, 3] += [0, 0, 0.5]  # the palm half a metre up: no finger reaches
+    with pytest.raises(UnreachableGrasp, match="cannot reach"):
+        run_trial(obj, p, n, palm=(far, assign))
