@@ -1,17 +1,15 @@
 """Modeling: planar contours, contact models, force diagrams and their Fourier force
 models; the 3-D triangle-patch model with uncertainty, touch integration and visual
 cones; surface coordinates, spatial contact models and the 3-D force model with its
-incremental and weighted-least-squares updates (DESIGN.md sections 6 and 8).
+incremental and weighted-least-squares updates (docs/design.md sections 6 and 8).
 
 modeling never imports perception internals: it takes patches, points and normals.
 """
 
 from __future__ import annotations
 
-import importlib
+from graspsense.modeling.base.exports import lazy_exports
 
-#: Public names and the module that defines each; imported on first use, so that
-#: importing one sub-package (the floor, say) does not import the whole package.
 _EXPORTS = {
     "CONTACT_KINDS": "graspsense.modeling.planar.contacts",
     "ContactModel": "graspsense.modeling.planar.contacts",
@@ -48,16 +46,4 @@ _EXPORTS = {
     "integrate_touch": "graspsense.modeling.spatial.touch",
 }
 
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _EXPORTS)

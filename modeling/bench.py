@@ -24,6 +24,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.force_model import ForceModel3D, sample_patches, wls_fit
 from graspsense.modeling.spatial.surface_coords import SphericalParam
@@ -172,17 +173,17 @@ def bench_estimators(grid=(64, 32), harmonics=(6, 6)) -> dict:
 
 def refinement_experiment(counts=(0, 5, 10, 20), seed: int = 0, samples: int = 20_000) -> dict:
     """Chamfer distance of the vision-like L prism after touches (see the module doc)."""
+    from graspsense.modeling.base.geometry import sample_surface
+    from graspsense.modeling.base.metrics import surface_metrics
     from graspsense.modeling.fixtures import (
         in_notch,
         object_mesh,
         synthetic_touches,
         vision_like_model,
     )
-    from graspsense.modeling.meshes import chamfer, sample_surface
     from graspsense.modeling.spatial.refine import build_force_model3d, refine
 
     truth = object_mesh("lshape")
-    truth_pts = sample_surface(truth, samples, np.random.default_rng(seed + 1))
     notch_faces = truth[in_notch(truth.mean(axis=1))]
     notch_pts = sample_surface(notch_faces, samples // 4, np.random.default_rng(seed + 2))
     diag = float(np.linalg.norm(np.ptp(truth.reshape(-1, 3), axis=0)))
@@ -192,7 +193,8 @@ def refinement_experiment(counts=(0, 5, 10, 20), seed: int = 0, samples: int = 2
 
         pts = sample_surface(m.triangles, samples, np.random.default_rng(seed + 3))
         d_notch, _ = cKDTree(pts).query(notch_pts)
-        return chamfer(pts, truth_pts), float(d_notch.mean())
+        chamfer = surface_metrics(m.triangles, truth, n=samples, seed=seed + 3)["chamfer_m"]
+        return chamfer, float(d_notch.mean())
 
     out = {"object": "lshape", "diagonal_m": diag, "uniform": [], "inner_corner": []}
     for policy, region in (("uniform", None), ("inner_corner", in_notch)):

@@ -27,7 +27,9 @@ name            object
 from __future__ import annotations
 
 import numpy as np
-from graspsense.modeling.meshes import box_mesh, prism_mesh, sphere_mesh, triangle_normals
+
+from graspsense.modeling.base.geometry import sample_surface, triangle_normals
+from graspsense.modeling.meshes import box_mesh, prism_mesh, sphere_mesh
 from graspsense.modeling.planar.contours import make_contour
 from graspsense.modeling.spatial.patches import PatchModel
 
@@ -112,13 +114,6 @@ def synthetic_touches(truth: np.ndarray, n: int, seed: int = 0, noise: float = 2
         if not np.any(keep):
             raise ValueError("the touch region contains no surface")
         truth, nrm = truth[keep], nrm[keep]
-    from graspsense.modeling.meshes import triangle_areas
-
-    a = triangle_areas(truth)
-    k = rng.choice(len(truth), size=n, p=a / a.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    s = np.sqrt(r1)
-    w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
-    pts = np.einsum("nk,nkd->nd", w, truth[k]) + rng.normal(0, noise, (n, 3))
-    return pts, nrm[k]
+    pts, k = sample_surface(truth, n, rng, return_index=True)
+    return pts + rng.normal(0, noise, (n, 3)), nrm[k]
 

@@ -13,10 +13,8 @@ perception never imports sim or planning: it reads files and hands arrays on.
 
 from __future__ import annotations
 
-import importlib
+from graspsense.modeling.base.exports import lazy_exports
 
-#: Public names and the module that defines each; imported on first use, so that
-#: importing one sub-package (the floor, say) does not import the whole package.
 _EXPORTS = {
     "LineParams": "graspsense.perception.lines.segments",
     "Segments": "graspsense.perception.lines.segments",
@@ -49,16 +47,4 @@ _EXPORTS = {
     "write_touches": "graspsense.perception.dataset.touches",
 }
 
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _EXPORTS)

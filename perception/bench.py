@@ -38,13 +38,12 @@ def bench_perception(objects=BENCH_OBJECTS, views: int = 24, size=(640, 480),
         ``render(obj, directory, views, size, markings)`` makes the run (the workcell's
         recorder: perception never imports sim, the caller passes it).
     """
+    from graspsense.modeling.base.metrics import object_diagonal, surface_metrics
     from graspsense.perception.dataset.runs import read_frames, read_ground_truth
     from graspsense.perception.evaluation import (
         edge_metrics,
         line_metrics,
-        object_diagonal,
         recovered_edges,
-        surface_metrics,
         tsdf_points,
     )
     from graspsense.perception.pipeline import perceive

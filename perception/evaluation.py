@@ -23,12 +23,14 @@ defaults to 2% of it), so that the metrics do not change with the object's yaw.
 from __future__ import annotations
 
 import numpy as np
-from graspsense.perception.faces import sample_triangles
+
+from graspsense.modeling.base.geometry import sample_surface
+from graspsense.modeling.base.metrics import mesh_distance, object_diagonal
 
 __all__ = ["mesh_edges", "true_creases", "true_edges", "object_diagonal",
            "point_segment_distance", "mesh_distance", "line_metrics", "recovered_edges",
            "edge_metrics",
-           "surface_metrics", "tsdf_points"]
+           "tsdf_points", "near_metrics"]
 
 
 def mesh_edges(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -80,11 +82,6 @@ def true_edges(creases: np.ndarray, tol: float = 1e-6) -> list:
     return pieces
 
 
-def object_diagonal(tris_object: np.ndarray) -> float:
-    """Bounding-box diagonal (m) of a mesh (n, 3, 3) in its own frame."""
-    return float(np.linalg.norm(np.ptp(np.asarray(tris_object).reshape(-1, 3), axis=0)))
-
-
 def point_segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
     """Distance of points (n, 3) to their nearest segment (k, 2, 3): (n,)."""
     if len(segs) == 0:
@@ -99,23 +96,6 @@ def point_segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:
         r = a[None] + t[..., None] * d[None]
         out[s:s + 2048] = np.min(np.linalg.norm(q[:, None] - r, axis=2), axis=1)
     return out
-
-
-def mesh_distance(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Exact distance (n,) of points (n, 3) to a triangle mesh (k, 3, 3), m."""
-    import open3d as o3d
-
-    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-    if len(tris) == 0:
-        return np.full(len(points), np.inf)
-    v = np.asarray(tris, dtype=np.float32).reshape(-1, 3)
-    f = np.arange(len(v), dtype=np.uint32).reshape(-1, 3)
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(f))
-    if len(points) == 0:
-        return np.zeros(0)
-    q = o3d.core.Tensor(points.astype(np.float32))
-    return scene.compute_distance(q).numpy().astype(np.float64)
 
 
 def _probes(lines) -> np.ndarray:
@@ -207,43 +187,6 @@ def edge_metrics(tris: np.ndarray, segments: np.ndarray, tau: float | None = Non
             "tau_m": tau}
 
 
-def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: int = 0,
-                    diagonal: float | None = None) -> dict:
-    """Chamfer (m) and F-score at 1% and 2% of the diagonal, reconstruction vs truth.
-
-    Parameters
-    ----------
-    recon : ndarray, shape (k, 3) or (k, 3, 3)
-        Reconstructed points, or a reconstructed triangle mesh (sampled with ``n`` points,
-        and reached exactly from the true samples).
-    tris : ndarray, shape (m, 3, 3)
-        The true surface.
-    """
-    rng = np.random.default_rng(seed)
-    recon = np.asarray(recon, dtype=np.float64)
-    truth = sample_triangles(tris, n, rng)
-    if recon.ndim == 3:
-        pts = sample_triangles(recon, n, rng) if len(recon) else np.zeros((0, 3))
-        d2 = mesh_distance(truth, recon)
-    else:
-        from scipy.spatial import cKDTree
-
-        pts = recon.reshape(-1, 3)
-        d2 = cKDTree(pts).query(truth)[0] if len(pts) else np.full(n, np.inf)
-    d1 = mesh_distance(pts, tris)
-    diag = object_diagonal(tris) if diagonal is None else float(diagonal)
-    if len(pts) == 0:
-        return {"chamfer_m": float("inf"), "diagonal_m": diag, "fscore_1pct": 0.0,
-                "fscore_2pct": 0.0}
-    out = {"chamfer_m": float(d1.mean() + d2.mean()), "diagonal_m": diag,
-           "accuracy_m": float(d1.mean()), "completeness_m": float(d2.mean())}
-    for pct in (1, 2):
-        tau = pct / 100 * diag
-        p, r = float(np.mean(d1 < tau)), float(np.mean(d2 < tau))
-        out[f"fscore_{pct}pct"] = 0.0 if p + r == 0 else 2 * p * r / (p + r)
-    return out
-
-
 def tsdf_points(K, width, height, poses, depths, origin=(-0.15, -0.15, -0.05),
                 length: float = 0.3, voxel: float = 0.002, trunc: float = 0.008,
                 max_depth: float = 1.0) -> np.ndarray:
@@ -294,8 +237,8 @@ def near_metrics(recon: np.ndarray, tris: np.ndarray, centers: np.ndarray,
         d = np.min(np.linalg.norm(p[:, None] - c[None], axis=2), axis=1)
         return p[d <= radius]
 
-    truth = near(sample_triangles(tris, n, rng))
-    pts = near(sample_triangles(recon, n, rng))
+    truth = near(sample_surface(tris, n, rng))
+    pts = near(sample_surface(recon, n, rng))
     if len(truth) == 0:
         return {"chamfer_m": float("inf"), "radius_m": float(radius), "samples": 0}
     comp = mesh_distance(truth, recon)

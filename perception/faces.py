@@ -1,4 +1,4 @@
-"""Triangle patches from the 3-D lines (stages 4, 5 and 7 of DESIGN.md section 8).
+"""Triangle patches from the 3-D lines (stages 4, 5 and 7 of docs/design.md section 8).
 
 **Faces.** Fixed lines are grouped into planar faces. Every pair of fixed lines that are
 coplanar (two crossing lines that meet, or two parallel lines at a distance) proposes a
@@ -51,16 +51,18 @@ standard error and the chord's sagitta.
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from graspsense.perception import tolerances as tol
-from graspsense.perception.lines.lines3d import perpendicular_basis as _basis
+
+from graspsense.modeling.base import tolerances as tol
+from graspsense.modeling.base.files import save_npz, write_obj
+from graspsense.modeling.base.geometry import sample_surface, triangulate_polygon
+from graspsense.modeling.base.geometry import tangent_basis as _basis
 
 __all__ = ["Face", "PatchMesh", "find_faces", "triangulate_polygon", "build_patches",
-           "label_fixed", "sample_triangles", "SOURCES"]
+           "label_fixed", "sample_surface", "SOURCES"]
 
 #: Where a patch came from, as stored in ``source``.
 SOURCES = ("face", "strip", "closed", "cap")
@@ -127,47 +129,22 @@ class PatchMesh:
         """Area-weighted random surface points (n, 3), m; empty for an empty mesh."""
         if len(self.triangles) == 0:
             return np.zeros((0, 3))
-        return sample_triangles(self.triangles, n, np.random.default_rng(seed))
+        return sample_surface(self.triangles, n, np.random.default_rng(seed))
 
     def save(self, path) -> Path:
         """Write ``model/patches_vision.npz`` (the modeling format, plus ``seen`` and
         ``source``), atomically."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
-        np.savez(tmp, triangles=self.triangles, normals=self.normals,
-                 uncertainty=self.uncertainty, seen=self.seen, source=self.source,
-                 provenance=np.zeros(len(self), np.int8))
-        os.replace(tmp, path)
-        return path
+        return save_npz(path, triangles=self.triangles, normals=self.normals,
+                        uncertainty=self.uncertainty, seen=self.seen, source=self.source,
+                        provenance=np.zeros(len(self), np.int8))
 
     def save_obj(self, path) -> Path:
         """Write the triangles as a Wavefront OBJ mesh (shared corners merged), atomically."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        v, idx = np.unique(np.round(self.triangles.reshape(-1, 3), 9), axis=0,
-                           return_inverse=True)
-        idx = idx.reshape(-1, 3) + 1
-        lines = ["# graspsense perception patches"]
-        lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in v]
-        lines += [f"f {a} {b} {c}" for a, b, c in idx]
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-        tmp.write_text("\n".join(lines) + "\n")
-        os.replace(tmp, path)
-        return path
+        return write_obj(path, self.triangles, merge=True,
+                         header="graspsense perception patches")
 
 
 # -- small geometry -------------------------------------------------------------------
-
-def sample_triangles(tris: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
-    """``n`` area-weighted uniform random points (n, 3) on triangles (k, 3, 3)."""
-    a = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
-    k = rng.choice(len(tris), n, p=a / a.sum())
-    r1, r2 = rng.random(n), rng.random(n)
-    s = np.sqrt(r1)
-    w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
-    return np.einsum("nk,nkd->nd", w, tris[k])
-
 
 def _probes(L) -> np.ndarray:
     e = L.endpoints
@@ -300,49 +277,6 @@ def find_faces(lines, contains, voxel: float) -> list:
             if len(m) >= 2:
                 faces.append(Face(plane, np.zeros((0, 3)), [fixed[k] for k in m], rms))
     return faces
-
-
-def triangulate_polygon(poly: np.ndarray) -> np.ndarray:
-    """Ear-clipping triangulation of a simple polygon (k, 2): vertex indices (k - 2, 3),
-    counterclockwise (the polygon may be given either way round)."""
-    poly = np.asarray(poly, dtype=np.float64)
-    k = len(poly)
-    if k < 3:
-        return np.zeros((0, 3), int)
-    x, y = poly[:, 0], poly[:, 1]
-    area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
-    idx = list(range(k)) if area > 0 else list(range(k))[::-1]
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    out = []
-    guard = 0
-    while len(idx) > 3 and guard < 10 * k * k:
-        guard += 1
-        n = len(idx)
-        for m in range(n):
-            i0, i1, i2 = idx[m - 1], idx[m], idx[(m + 1) % n]
-            a, b, c = poly[i0], poly[i1], poly[i2]
-            if cross(a, b, c) <= 1e-15:
-                continue  # reflex or flat
-            inside = False
-            for j in idx:
-                if j in (i0, i1, i2):
-                    continue
-                p = poly[j]
-                if cross(a, b, p) >= 0 and cross(b, c, p) >= 0 and cross(c, a, p) >= 0:
-                    inside = True
-                    break
-            if not inside:
-                out.append((i0, i1, i2))
-                idx.pop(m)
-                break
-        else:
-            break  # no ear: degenerate polygon
-    if len(idx) == 3:
-        out.append(tuple(idx))
-    return np.array(out, dtype=int).reshape(-1, 3)
 
 
 # -- bounding faces --------------------------------------------------------------------
@@ -603,7 +537,7 @@ def _face_triangles(face: Face) -> np.ndarray:
     n = face.plane[:3]
     e1, e2 = _basis(n)
     p = face.polygon
-    tri = triangulate_polygon(np.c_[p @ e1, p @ e2])
+    tri = triangulate_polygon(np.c_[p @ e1, p @ e2], strict=False)
     t = p[tri]
     if len(t):
         wrong = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) @ n < 0
@@ -841,8 +775,9 @@ def build_patches(lines, hull=None, support_plane=(0.0, 0.0, 1.0, 0.0)) -> Patch
     voxel = 2e-3
     centroid = np.zeros(3)
     if hull is not None and hull.occupied.any():
-        from graspsense.perception.hull.silhouettes import VoxelHull
         from scipy import ndimage
+
+        from graspsense.perception.hull.silhouettes import VoxelHull
 
         voxel = hull.voxel
         contains = hull.contains

@@ -7,33 +7,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["lines_figure", "matches_figure", "lines3d_figure", "patches_figure"]
+__all__ = ["lines_figure", "matches_figure", "lines3d_figure"]
 
 
 def _plt_save():
-    # perception may not import modeling: a local Agg pyplot and atomic save
-    import os
-    from pathlib import Path
+    """The floor's Agg pyplot and atomic PNG save."""
+    from graspsense.modeling.base.plots import pyplot, save_png
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    def save(fig, path):
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-        try:
-            fig.savefig(tmp, format="png", dpi=100, bbox_inches="tight")
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
-            plt.close(fig)
-        return path
-
-    return plt, save
+    return pyplot(), save_png
 
 
 def lines_figure(image, segments, path, title=""):
@@ -95,45 +76,3 @@ def lines3d_figure(lines, hull_points, path, truth_edges=None, title=""):
     return save(fig, path)
 
 
-def _equal_axes(ax, pts):
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    c, r = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 1e-3)
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
-
-
-def patches_figure(patches, path, truth_tris=None, title=""):
-    """The patch mesh coloured by prism height (mm; unseen patches grey), and beside it
-    the true mesh when given."""
-    plt, save = _plt_save()
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    n = 2 if truth_tris is not None else 1
-    fig = plt.figure(figsize=(6.5 * n, 6))
-    ax = fig.add_subplot(1, n, 1, projection="3d")
-    T = patches.triangles
-    if len(T):
-        h = patches.uncertainty * 1e3
-        seen = patches.seen
-        cmap = plt.get_cmap("viridis")
-        vmax = max(float(h[seen].max()) if seen.any() else 1.0, 1e-3)
-        colors = [cmap(min(v / vmax, 1.0)) if s else (0.6, 0.6, 0.6, 0.5)
-                  for v, s in zip(h, seen, strict=True)]
-        ax.add_collection3d(Poly3DCollection(T, facecolors=colors, edgecolors="k",
-                                             linewidths=0.3))
-        sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, vmax))
-        fig.colorbar(sm, ax=ax, shrink=0.6, label="prism height (mm); grey: not seen")
-        _equal_axes(ax, T.reshape(-1, 3))
-    ax.set_title(title or f"patches: {len(patches.faces)} faces, {len(T)} triangles",
-                 fontsize=10)
-    if truth_tris is not None:
-        ax2 = fig.add_subplot(1, 2, 2, projection="3d")
-        ax2.add_collection3d(Poly3DCollection(truth_tris, facecolors=(0.85, 0.5, 0.3, 0.6),
-                                              edgecolors="k", linewidths=0.2))
-        _equal_axes(ax2, truth_tris.reshape(-1, 3) if not len(T) else
-                    np.r_[truth_tris.reshape(-1, 3), T.reshape(-1, 3)])
-        if len(T):
-            _equal_axes(ax, np.r_[truth_tris.reshape(-1, 3), T.reshape(-1, 3)])
-        ax2.set_title("true mesh", fontsize=10)
-    return save(fig, path)

@@ -1,4 +1,4 @@
-"""The vision pipeline over a run directory (DESIGN.md section 8, stages 1 to 7).
+"""The vision pipeline over a run directory (docs/design.md section 8, stages 1 to 7).
 
 :func:`perceive` reads only frames, poses and the background plates (never the ground
 truth) and returns per-frame segments, successive-frame matches, 3-D lines, the visual
@@ -24,6 +24,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.perception.dataset.runs import read_background, read_frames, read_transforms
 from graspsense.perception.faces import build_patches
 from graspsense.perception.hull.silhouettes import hull_surface_points, silhouette, visual_hull

@@ -1,6 +1,6 @@
 """Planning: wrench-space tasks, the grip transform, grasp errors and quality, the planar
 behaviours (Contact Geometry, Pregrasp), their state machine, A* as the baseline,
-regrasp, figures, benchmarks and the ``graspsense`` command line (DESIGN.md sections 5
+regrasp, figures, benchmarks and the ``graspsense`` command line (docs/design.md sections 5
 and 7).
 
 planning takes models, never pixels.
@@ -8,10 +8,8 @@ planning takes models, never pixels.
 
 from __future__ import annotations
 
-import importlib
+from graspsense.modeling.base.exports import lazy_exports
 
-#: Public names and the module that defines each; imported on first use, so that
-#: importing one sub-package (the floor, say) does not import the whole package.
 _EXPORTS = {
     "AStarResult": "graspsense.planning.planar.astar",
     "astar_plan": "graspsense.planning.planar.astar",
@@ -60,16 +58,4 @@ _EXPORTS = {
     "task_errors": "graspsense.planning.wrench",
 }
 
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _EXPORTS)

@@ -1,4 +1,4 @@
-"""Tasks in wrench space (DESIGN.md section 5).
+"""Tasks in wrench space (docs/design.md section 5).
 
 A task is a set of unit basis directions ``t_i`` in wrench space, each with a positive
 and a negative magnitude ``alpha_i+ >= 0 >= alpha_i-``. Planar wrenches are
@@ -27,6 +27,7 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+
 from graspsense.modeling.base.files import read_json
 from graspsense.modeling.base.tolerances import MIN_NORM, RANK_TOL
 

@@ -1,6 +1,6 @@
 """Grip transform, task errors, coverage, sufficiency, efficiency and epsilon.
 
-DESIGN.md section 5. Everything works on generator wrenches ``(M, D)`` (rows: one
+docs/design.md section 5. Everything works on generator wrenches ``(M, D)`` (rows: one
 generator of one contact, D = 3 planar or 6 spatial) and a :class:`~planning.tasks.Task`.
 
 - extents ``beta_i+ = sum_j max(0, <g_j, t_i>)``, ``beta_i- = sum_j min(0, <g_j, t_i>)``;
@@ -8,7 +8,7 @@ generator of one contact, D = 3 planar or 6 spatial) and a :class:`~planning.tas
   vectors ``e_i+ t_i``, ``e_i- t_i`` and ``E^2 = sum_i e_i+^2 + e_i-^2``;
 - covered: ``e_i+ <= tol`` and ``e_i- >= -tol`` for every ``i``;
 - sufficient: a strictly positive combination of all generators sums to zero in the task
-  subspace (for frictionless contacts exactly the DESIGN's ``lambda_j >= 1`` on the
+  subspace (for frictionless contacts exactly the design's ``lambda_j >= 1`` on the
   normal wrenches; for frictional ones the classical positive-span test of force
   closure), and the generators have full rank in the task subspace;
 - efficiency: the least total normal force that produces each task wrench ``alpha t_i``;
@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
 from graspsense.modeling.base.tolerances import COVER_TOL, HULL_TOL, LP_TOL, RANK_TOL
 from graspsense.planning.tasks import Task
 
@@ -106,7 +107,7 @@ def error_sum(gens, task: Task) -> np.ndarray:
 
 
 def error2(e_plus, e_minus) -> float:
-    """Total squared error ``E^2 = sum e+^2 + e-^2`` (DESIGN.md)."""
+    """Total squared error ``E^2 = sum e+^2 + e-^2`` (docs/design.md)."""
     return float(e_plus @ e_plus + e_minus @ e_minus)
 
 
@@ -153,7 +154,7 @@ def _rank(a: np.ndarray) -> int:
 
 
 def sufficiency(gens, task: Task, method: str = "nnls") -> Sufficiency:
-    """Sufficiency (DESIGN.md section 5), judged in the subspace the task spans.
+    """Sufficiency (docs/design.md section 5), judged in the subspace the task spans.
 
     Parameters
     ----------

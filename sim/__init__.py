@@ -8,10 +8,8 @@ never planning.
 
 from __future__ import annotations
 
-import importlib
+from graspsense.modeling.base.exports import lazy_exports
 
-#: Public names and the module that defines each; imported on first use, so that
-#: importing one sub-package (the floor, say) does not import the whole package.
 _EXPORTS = {
     "look_at": "graspsense.sim.camera",
     "orbit": "graspsense.sim.camera",
@@ -41,16 +39,4 @@ _EXPORTS = {
     "run_trial": "graspsense.sim.trial",
 }
 
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_EXPORTS))
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _EXPORTS)

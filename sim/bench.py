@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
 from graspsense.perception.dataset.runs import CameraModel
 from graspsense.sim.camera import orbit, render
 from graspsense.sim.engine import Session

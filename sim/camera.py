@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
 from graspsense.modeling.base.files import read_json
 from graspsense.perception.dataset.runs import CameraModel, check_pose
 

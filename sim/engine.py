@@ -1,6 +1,6 @@
 """The pybullet boundary: a quiet import and a DIRECT-mode session with contact settings.
 
-Settings (chosen for stable contact, DESIGN.md section 9): time step 1/480 s, 150 solver
+Settings (chosen for stable contact, docs/design.md section 9): time step 1/480 s, 150 solver
 iterations, split impulse on, contact ERP 0.2, gravity -9.81 m/s^2 along z. Everything
 pybullet returns (tuples) is converted to float64 numpy arrays here and in the modules
 that call it; the rest of the project never sees a pybullet tuple.

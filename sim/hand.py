@@ -11,6 +11,7 @@ import tempfile
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.modeling.hand import (
     HandSpec,
     IKResult,

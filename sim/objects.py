@@ -102,7 +102,7 @@ def _floats(text: str, n: int, what: str) -> list[float]:
 
 
 def _prism_pieces(contour, size, height):
-    from graspsense.modeling.meshes import triangulate_polygon
+    from graspsense.modeling.base.geometry import triangulate_polygon
 
     v = (contour.vertices - contour.centroid) * size
     pieces = []
@@ -215,7 +215,7 @@ def _collision_shape(session, obj: ObjectSpec) -> int:
             return session.call("createCollisionShape", p.GEOM_MESH, fileName=path)
     with tempfile.TemporaryDirectory() as d:
         src, dst = os.path.join(d, "in.obj"), os.path.join(d, "out.obj")
-        from graspsense.modeling.meshes import write_obj
+        from graspsense.modeling.base.files import write_obj
 
         write_obj(src, obj.triangles)
         from graspsense.sim.engine import quiet_stdout

@@ -22,7 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from graspsense.modeling.spatial.touch import normal_frame
+
+from graspsense.modeling.base.geometry import tangent_basis
 from graspsense.perception.dataset.touches import Touch
 
 __all__ = ["ProbeNoise", "probe", "PROBE_RADIUS"]
@@ -54,7 +55,7 @@ def _unit(v, what):
 def _tilt(n, sigma, rng):
     if sigma == 0:
         return n
-    t1, t2 = normal_frame(n)
+    t1, t2 = tangent_basis(n)
     dx, dy = rng.normal(0, sigma, 2)
     m = n + dx * t1 + dy * t2
     return m / np.linalg.norm(m)

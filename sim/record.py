@@ -15,6 +15,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+
 from graspsense.perception.dataset.runs import CameraModel, Frame, RunManifest, RunWriter
 from graspsense.sim.camera import orbit, render
 from graspsense.sim.engine import SETTINGS, Session
@@ -37,7 +38,7 @@ def stripe_texture(session, path: Path, stripes: int = 6) -> int:
 
 def contact_sheet(frames, poses, center, path, cols: int = 6) -> Path:
     """Thumbnails of the frames and a top view of the camera path, as one PNG."""
-    from graspsense.modeling.figures import pyplot, save_png
+    from graspsense.modeling.base.plots import pyplot, save_png
 
     plt = pyplot()
     n = len(frames)

@@ -1,4 +1,4 @@
-"""Grasp execution and the physics trial (DESIGN.md section 9).
+"""Grasp execution and the physics trial (docs/design.md section 9).
 
 A grasp is a list of fingertip contacts in the object frame: points ``p_O`` (m) and the
 inward surface normals ``n_O`` there. The trial:
@@ -30,6 +30,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.sim.engine import SETTINGS, Session
 from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
 from graspsense.sim.objects import make_object, spawn, spawn_table
@@ -284,7 +285,7 @@ def _floor(session) -> int:
 def trial_figure(result: TrialResult, path, title: str = ""):
     """Displacement (mm) and rotation (deg) of the object in the hand frame over the trial,
     phases shaded, thresholds dashed; saved as PNG atomically."""
-    from graspsense.modeling.figures import pyplot, save_png
+    from graspsense.modeling.base.plots import pyplot, save_png
 
     plt = pyplot()
     tr = result.trace

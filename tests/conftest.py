@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 from hypothesis import settings
-from loop_settings import LOOP_OBJECTS, LOOP_SETTINGS
+from support import LOOP_OBJECTS, LOOP_SETTINGS
 
 settings.register_profile("ci", max_examples=40, deadline=None, derandomize=True)
 settings.register_profile("dev", max_examples=40, deadline=None)

@@ -128,3 +128,36 @@ def test_readme_has_the_two_commands_and_ci_runs_the_test_one():
     assert re.search(r"^make test$", ci, re.M)
     makefile = (ROOT / "Makefile").read_text()
     assert "scripts/setup.sh" in makefile and "libusb" in (ROOT / "scripts/setup.sh").read_text()
+
+
+def test_nothing_points_outside_the_repository():
+    """The design is docs/design.md; no file refers to one outside the clone."""
+    for f in [ROOT / "README.md", ROOT / "datasets" / "README.md",
+              *(p for pkg in (*PACKAGES, "tests") for p in (ROOT / pkg).rglob("*.py"))]:
+        text = f.read_text()
+        outside = ("../" + "shared", "DESIGN" + ".md")  # spelt so, this file passes too
+        assert not any(o in text for o in outside), _rel(f)
+
+
+def test_every_name_the_design_cites_exists():
+    """docs/design.md names the module (and function) behind each stage: each dotted
+    name in backticks that starts with a package resolves to a module or an attribute."""
+    import importlib
+
+    text = (ROOT / "docs" / "design.md").read_text()
+    names = set(re.findall(r"`((?:graspsense\.)?(?:modeling|perception|planning|sim)"
+                           r"(?:\.\w+)+)`", text))
+    assert len(names) > 40
+    for name in sorted(names):
+        parts = name.removeprefix("graspsense.").split(".")
+        for k in range(len(parts), 0, -1):
+            try:
+                obj = importlib.import_module("graspsense." + ".".join(parts[:k]))
+            except ImportError:
+                continue
+            for attr in parts[k:]:
+                obj = getattr(obj, attr, None)
+                assert obj is not None, f"docs/design.md cites {name}, which does not exist"
+            break
+        else:
+            raise AssertionError(f"docs/design.md cites {name}, which does not exist")

@@ -1,41 +1,153 @@
-"""Reading small JSON input files with one-line errors that name the file, and writing
-files atomically.
+"""Files: every write goes through here, to a temporary name beside the target and then
+renamed, so that an interrupted write never leaves a half-written file; JSON is strict.
 
-:func:`read_json` is shared by every reader of a user-written JSON file (polygon
-vertices, tasks, camera poses, grasps); each caller checks its own structure after it.
-:func:`write_text` and :func:`save_npz` write to a temporary name beside the target and
-rename, so that an interrupted write never leaves a half-written file.
+- :func:`atomic_path`: the one temporary-name-then-rename writer (a context manager that
+  yields the temporary path; the rename happens when the block ends cleanly, and on any
+  error the temporary file goes and the target is untouched);
+- :func:`write_text`, :func:`write_json`, :func:`save_npz`, :func:`write_obj`: text,
+  strict JSON, ``.npz``, a Wavefront OBJ (a figure's PNG:
+  :func:`graspsense.modeling.base.plots.save_png`);
+- :func:`append_jsonl`, :func:`read_jsonl`: JSON lines;
+- :func:`clean_json`: numbers and arrays as strict JSON (``inf``/``nan`` as ``null``);
+- :func:`read_json`: a small user-written JSON file, with one-line errors naming the
+  file (polygon vertices, tasks, camera poses, grasps); each caller checks its own
+  structure after it.
 """
 
 from __future__ import annotations
 
 import json
 import os
+from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["read_json", "write_text", "save_npz"]
+__all__ = ["atomic_path", "read_json", "write_text", "write_json", "save_npz",
+           "write_obj", "append_jsonl", "read_jsonl", "clean_json"]
+
+
+@contextmanager
+def atomic_path(path, suffix: str = ""):
+    """A temporary path beside ``path`` (parents created) that becomes ``path`` when the
+    block ends cleanly.
+
+    Parameters
+    ----------
+    path : str or Path
+        The target.
+    suffix : str
+        Ending the temporary name needs (``".npz"``: numpy adds it otherwise).
+
+    Yields
+    ------
+    Path
+        ``.NAME.tmp-PID`` (plus ``suffix``) in the target's folder.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    stem = path.stem if suffix else path.name
+    tmp = path.with_name(f".{stem}.tmp-{os.getpid()}{suffix}")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
 
 
 def write_text(path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically (parents created); returns the path."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+def clean_json(v):
+    """``v`` with numpy scalars and arrays as Python numbers and lists, and non-finite
+    floats as ``None``: what strict JSON can hold."""
+    import numpy as np
+
+    if isinstance(v, bool | np.bool_):
+        return bool(v)
+    if isinstance(v, float | np.floating):
+        return float(v) if np.isfinite(v) else None
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, list | tuple | np.ndarray):
+        return [clean_json(x) for x in v]
+    if isinstance(v, dict):
+        return {k: clean_json(x) for k, x in v.items()}
+    return v
+
+
+def write_json(path, data, indent: int | None = None) -> Path:
+    """Write ``data`` as strict JSON (:func:`clean_json`) plus a newline, atomically."""
+    return write_text(path, json.dumps(clean_json(data), indent=indent,
+                                       allow_nan=False) + "\n")
+
+
+def append_jsonl(path, entry) -> None:
+    """Append one strict JSON line to ``path`` (parents created). A log grows a line at a
+    time; the file it belongs to is itself built under a temporary name."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-    return path
+    with open(path, "a") as fh:
+        fh.write(json.dumps(clean_json(entry), allow_nan=False) + "\n")
+
+
+def read_jsonl(path) -> list:
+    """The JSON values of a JSON-lines file (blank lines skipped); ``[]`` when the file
+    does not exist.
+
+    Raises
+    ------
+    ValueError
+        ``{path}:{line}: not valid JSON (...)``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        return []
+    out = []
+    for k, line in enumerate(path.read_text().splitlines(), 1):
+        if line.strip():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError as exc:
+                raise ValueError(f"{path}:{k}: not valid JSON ({exc.msg})") from exc
+    return out
 
 
 def save_npz(path, **arrays) -> Path:
     """``numpy.savez`` to ``path`` atomically (parents created); returns the path."""
     import numpy as np
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
-    return path
+    with atomic_path(path, ".npz") as tmp:
+        np.savez(tmp, **arrays)
+    return Path(path)
+
+
+def write_obj(path, tris, merge: bool = False, header: str | None = None) -> Path:
+    """Write triangles (n, 3, 3) as a Wavefront OBJ, atomically.
+
+    Parameters
+    ----------
+    merge : bool
+        Merge corners equal to 1e-9 m into shared vertices (otherwise each triangle has
+        its own three).
+    header : str, optional
+        A comment line at the top.
+    """
+    import numpy as np
+
+    tris = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+    if merge:
+        v, idx = np.unique(np.round(tris.reshape(-1, 3), 9), axis=0, return_inverse=True)
+        idx = idx.reshape(-1, 3) + 1
+    else:
+        v, idx = tris.reshape(-1, 3), np.arange(1, 3 * len(tris) + 1).reshape(-1, 3)
+    lines = [f"# {header}"] if header else []
+    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in v]
+    lines += [f"f {a} {b} {c}" for a, b, c in idx]
+    return write_text(path, "\n".join(lines) + "\n")
 
 
 def read_json(path, what: str):

@@ -2,12 +2,13 @@
 
 Lengths are in metres (or the contour's own length unit in the planar core), angles in
 radians, wrenches in newtons and newton-metres. Modules import these names instead of
-writing literals, so that a tolerance is changed once and documented once.
+writing literals, so that a tolerance is changed once and documented once. The first
+part is the planners' and the force models'; the second, perception's geometry.
 """
 
 #: Relative snap of a surface coordinate onto a corner: a sample within
 #: ``CORNER_SNAP * L`` of a corner counts as lying on it (and so on the edge that begins
-#: there, DESIGN.md section 6).
+#: there, docs/design.md section 6).
 CORNER_SNAP = 1e-9
 
 #: Smallest polygon edge length, relative to the perimeter; shorter edges are degenerate.
@@ -43,3 +44,58 @@ GAIN_TOL = 1e-12
 #: only has to bring the contacts into the right basin (step fraction of L, gain).
 COARSE_STEP_TOL = 1e-3
 COARSE_GAIN_TOL = 1e-6
+
+
+# -- perception's geometry (metres and degrees) ----------------------------------------
+
+#: A line lies in a plane when its ends and midpoint are this close to it (m).
+COPLANAR_TOL = 1.5e-3
+
+#: ... and its direction is within this angle of the plane (degrees).
+IN_PLANE_DEG = 5.0
+
+#: Two lines are parallel below this angle, and cross (can bound a corner) above
+#: ``CROSS_DEG`` (degrees).
+PARALLEL_DEG = 5.0
+CROSS_DEG = 20.0
+
+#: Two lines meet at a corner when their intersection is this close to an end of each (m).
+CORNER_REACH = 8e-3
+
+#: Two fitted planes are the same face below this angle (degrees) and offset (m).
+SAME_FACE_DEG = 5.0
+SAME_FACE_OFFSET = 3e-3
+
+#: A plane proposed by two lines must have the object on exactly one side: a point
+#: ``HULL_SIDE_VOXELS`` voxels off the plane is inside the visual hull on one side only,
+#: over ``PAIR_SIDE_SHARE`` of the region between the lines. A bounded face must have
+#: ``FACE_INSIDE_SHARE`` of its convex bound in the (dilated) hull, and the hull on both
+#: sides over at most ``FACE_BOTH_SHARE`` of it.
+PAIR_SIDE_SHARE = 0.3
+FACE_INSIDE_SHARE = 0.6
+FACE_BOTH_SHARE = 0.75
+HULL_SIDE_VOXELS = 2.0
+
+#: Rasters of a face's plane, for bounding it against the visual hull (m).
+FACE_RASTER = 1e-3
+
+#: Polygon simplification of a concave face outline and the snap of its vertices onto
+#: corners and line ends (m).
+OUTLINE_EPS = 2e-3
+VERTEX_SNAP = 6e-3
+
+#: A fixed line is a crease when the faces on either side meet at more than this dihedral
+#: angle (degrees); a line this far inside a single face (m) is a marking on it.
+CREASE_DEG = 20.0
+MARKING_INSET = 3e-3
+
+#: Prism heights (m): a floor for every patch, and the height of a patch closed from the
+#: support plane and the visual cones (nothing saw it).
+MIN_PRISM = 5e-4
+UNSEEN_PRISM = 1e-2
+
+#: Hole filling from the visual hull (perception.hull.mesh): a hull triangle farther than
+#: HOLE_GAP (m) from every patch fills a hole, with prism height HULL_PRISM (m): the hull
+#: over-estimates the object by a few voxels where the views are sparse.
+HOLE_GAP = 4e-3
+HULL_PRISM = 5e-3

@@ -1,4 +1,4 @@
-"""Planar contact models and the wrenches their generators transmit (DESIGN.md section 5).
+"""Planar contact models and the wrenches their generators transmit (docs/design.md section 5).
 
 A planar wrench is ``(fx, fy, mz)``, force first, the moment about a task-frame origin.
 Each contact model turns the local surface frame (inward normal ``n``, tangent ``t``)
@@ -8,7 +8,7 @@ at a contact point ``r`` into ``G`` generator wrenches:
     one generator, the unit inward normal ``n``.
 ``friction``
     the two edges of the friction cone, ``(n +- mu t) / sqrt(1 + mu^2)`` (unit forces,
-    as DESIGN.md writes them; each carries a normal force of ``1 / sqrt(1 + mu^2)``).
+    as docs/design.md writes them; each carries a normal force of ``1 / sqrt(1 + mu^2)``).
 ``soft``
     in the plane a normal's torsion axis lies in the plane, out of reach of ``mz``; what
     a soft finger adds in 2-D is a contact *patch*: the fingertip flattens over a width

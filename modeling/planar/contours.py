@@ -1,4 +1,4 @@
-"""Closed planar contours with an arc-length surface coordinate (DESIGN.md section 6).
+"""Closed planar contours with an arc-length surface coordinate (docs/design.md section 6).
 
 A contour is parameterised by arc length ``u`` in ``[0, L)``, counterclockwise. Every
 contour states where ``u = 0`` lies:
@@ -33,7 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
 from graspsense.modeling.base.files import read_json
+from graspsense.modeling.base.geometry import polygon_signed_area
 from graspsense.modeling.base.tolerances import CORNER_SNAP, MIN_AREA_FRACTION, MIN_EDGE_FRACTION
 
 __all__ = [
@@ -342,12 +344,6 @@ class EllipseContour(Contour):
         if origin is None:
             return max(self.a, self.b)
         return super().max_radius(origin)
-
-
-def polygon_signed_area(v: np.ndarray) -> float:
-    """Shoelace signed area of vertices (n, 2); positive when counterclockwise."""
-    x, y = v[:, 0], v[:, 1]
-    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
 
 
 def polygon_centroid(v: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Planar force-domain object models: force diagrams and their Fourier series.
 
-A force diagram (DESIGN.md section 6) is the wrench ``w(u)`` that each generator of a
+A force diagram (docs/design.md section 6) is the wrench ``w(u)`` that each generator of a
 contact model transmits at surface coordinate ``u``, per unit normal force: ``G``
 generators x 3 channels ``(fx, fy, mz)``. Two models implement the same interface
 (``length``, ``n_generators``, ``wrench(u)``, ``dwrench(u)``):
@@ -24,6 +24,7 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.modeling.base.tolerances import CORNER_SNAP
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import Contour, PolygonContour

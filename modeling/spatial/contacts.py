@@ -1,4 +1,4 @@
-"""Spatial contact models and their generator wrenches (DESIGN.md section 5).
+"""Spatial contact models and their generator wrenches (docs/design.md section 5).
 
 A spatial wrench is ``(fx, fy, fz, tx, ty, tz)``, moments about a task-frame origin. At a
 contact point ``r`` (relative to that origin) with inward unit normal ``n`` and tangent

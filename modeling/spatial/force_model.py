@@ -1,5 +1,5 @@
 """The 3-D force-domain model: a (u, v) grid diagram, its 2-D Fourier series, incremental
-updates, and the weighted least-squares alternative (DESIGN.md section 6).
+updates, and the weighted least-squares alternative (docs/design.md section 6).
 
 **Diagram.** The surface coordinate grid has ``U x V`` cells (cell ``(i, k)`` centred at
 ``u_i = (i + 1/2) P_u / U``, ``v_k = (k + 1/2) P_v / V``). Every patch is sampled at the
@@ -31,6 +31,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.surface_coords import tangent_frame
 

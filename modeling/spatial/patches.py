@@ -1,4 +1,4 @@
-"""The triangle-patch model with uncertainty (DESIGN.md section 8).
+"""The triangle-patch model with uncertainty (docs/design.md section 8).
 
 Each patch is a triangle (m) with its outward unit normal, area, an uncertainty along its
 normal (the height ``h`` of its uncertainty *prism*: the true surface lies within ``+-h``
@@ -25,34 +25,15 @@ key                 shape, dtype                meaning
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
+from graspsense.modeling.base.geometry import point_triangle_distance
+
 __all__ = ["PatchModel", "PROVENANCE", "point_triangle_distance"]
 
 PROVENANCE = ("vision", "touch", "hull")
-
-
-def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Euclidean distance from one point (3,) to each triangle (n, 3, 3): (n,)."""
-    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
-    nrm = np.cross(b - a, c - a)
-    nn = np.linalg.norm(nrm, axis=1)
-    nhat = nrm / np.where(nn > 0, nn, 1.0)[:, None]
-    d_plane = np.einsum("ij,ij->i", p - a, nhat)
-    q = p - d_plane[:, None] * nhat
-    inside = np.ones(len(tris), dtype=bool)
-    for x, y in ((a, b), (b, c), (c, a)):
-        inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), nhat) >= 0
-    best = np.where(inside, np.abs(d_plane), np.inf)
-    for x, y in ((a, b), (b, c), (c, a)):
-        e = y - x
-        t = np.clip(np.einsum("ij,ij->i", p - x, e) / np.maximum(np.einsum("ij,ij->i", e, e),
-                                                                  1e-300), 0, 1)
-        best = np.minimum(best, np.linalg.norm(p - (x + t[:, None] * e), axis=1))
-    return best
 
 
 class PatchModel:
@@ -221,14 +202,11 @@ class PatchModel:
     # -- files ----------------------------------------------------------------------------
     def save(self, path) -> Path:
         """Write the ``.npz`` format above, atomically."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
-        np.savez(tmp, triangles=self.triangles, normals=self.normals,
-                 uncertainty=self.uncertainty, tilt=self.tilt, provenance=self.provenance,
-                 ids=self.ids)
-        os.replace(tmp, path)
-        return path
+        from graspsense.modeling.base.files import save_npz
+
+        return save_npz(path, triangles=self.triangles, normals=self.normals,
+                        uncertainty=self.uncertainty, tilt=self.tilt,
+                        provenance=self.provenance, ids=self.ids)
 
     @classmethod
     def load(cls, path) -> PatchModel:
@@ -249,7 +227,7 @@ class PatchModel:
 
     def export_obj(self, path) -> Path:
         """Write the patches as a Wavefront OBJ mesh, atomically."""
-        from graspsense.modeling.meshes import write_obj
+        from graspsense.modeling.base.files import write_obj
 
         write_obj(path, self.triangles)
         return Path(path)

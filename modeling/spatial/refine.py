@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.force_model import ForceModel3D
 from graspsense.modeling.spatial.patches import PatchModel

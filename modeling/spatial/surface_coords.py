@@ -1,4 +1,4 @@
-"""Surface coordinates ``(u, v)`` of a closed 3-D surface (DESIGN.md section 6).
+"""Surface coordinates ``(u, v)`` of a closed 3-D surface (docs/design.md section 6).
 
 Two parameterisations map surface points to a periodic grid:
 
@@ -21,6 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.modeling.spatial.contacts import cross_rows
 
 __all__ = ["SphericalParam", "PrismParam", "make_param", "tangent_frame"]
@@ -110,7 +111,7 @@ def make_param(kind: str, tris: np.ndarray, center=None):
     center : array_like, shape (3,), optional
         Default: the area-weighted centroid of the surface.
     """
-    from graspsense.modeling.meshes import triangle_areas
+    from graspsense.modeling.base.geometry import triangle_areas
 
     t = np.asarray(tris, dtype=np.float64)
     a = triangle_areas(t)

@@ -1,4 +1,4 @@
-"""Touch integration into the patch model, and visual cones (DESIGN.md section 8).
+"""Touch integration into the patch model, and visual cones (docs/design.md section 8).
 
 A touch datum is a surface point ``p`` and the measured outward normal ``n`` there (and a
 force, kept for the record). :func:`integrate_touch` applies the rules:
@@ -31,10 +31,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from graspsense.modeling.base.geometry import tangent_basis
+from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.modeling.spatial.patches import PatchModel
 
-__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "normal_frame",
-           "touch_triangle", "segment_crosses"]
+__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "tangent_basis",
+           "touch_triangle"]
 
 
 @dataclass
@@ -72,18 +75,10 @@ def _unit(v):
     return v / n
 
 
-def normal_frame(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit tangents ``t1, t2`` (3,) with ``(t1, t2, n)`` right-handed, for a unit n."""
-    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    t1 = np.cross(n, a)
-    t1 /= np.linalg.norm(t1)
-    return t1, np.cross(n, t1)
-
-
 def touch_triangle(point: np.ndarray, normal: np.ndarray, size: float) -> np.ndarray:
     """The equilateral triangle (3, 3) of circumradius ``size`` centred at ``point``,
     perpendicular to the unit ``normal`` and counterclockwise about it."""
-    t1, t2 = normal_frame(normal)
+    t1, t2 = tangent_basis(normal)
     ang = 2 * np.pi * np.arange(3) / 3
     return point + size * (np.cos(ang)[:, None] * t1 + np.sin(ang)[:, None] * t2)
 
@@ -147,31 +142,6 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     return TouchUpdate("new", added=added, consistent=consistent)
 
 
-def _crossings(origin, end, tris: np.ndarray):
-    """Moeller-Trumbore of the segment ``origin -> end`` against every triangle (n, 3, 3):
-    (crosses (n,) bool, segment parameter s (n,) in [0, 1] where it crosses)."""
-    o = np.asarray(origin, dtype=np.float64).reshape(3)
-    d = np.asarray(end, dtype=np.float64).reshape(3) - o
-    t = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
-    e1, e2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-    pv = np.cross(d, e2)
-    det = np.einsum("ij,ij->i", e1, pv)
-    ok = np.abs(det) > 1e-18
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    tv = o - t[:, 0]
-    bu = np.einsum("ij,ij->i", tv, pv) * inv
-    qv = np.cross(tv, e1)
-    bv = (qv @ d) * inv
-    s = np.einsum("ij,ij->i", e2, qv) * inv
-    return ok & (bu >= 0) & (bv >= 0) & (bu + bv <= 1) & (s >= 0) & (s <= 1), s
-
-
-def segment_crosses(origin, end, tris: np.ndarray) -> np.ndarray:
-    """Whether the segment ``origin -> end`` (each (3,), m) crosses each triangle of
-    (n, 3, 3): (n,) bool (Moeller-Trumbore, vectorised over the triangles)."""
-    return _crossings(origin, end, tris)[0]
-
-
 def integrate_miss(model: PatchModel, origin, direction, reach: float,
                    hit_point=None, slack: float = 1e-3) -> TouchUpdate:
     """Fold the free space a probe swept into ``model`` (in place): it went ``reach`` (m)
@@ -197,7 +167,8 @@ def integrate_miss(model: PatchModel, origin, direction, reach: float,
         raise ValueError(f"probe reach must be positive, got {reach}")
     if len(model) == 0:
         return TouchUpdate("carve")
-    cross, s = _crossings(o, o + reach * d, model.triangles)
+    cross, s = (a[0] for a in TrianglePlanes(model.triangles).crossings(o, o + reach * d,
+                                                                       eps=0.0))
     if hit_point is not None:
         before = (1.0 - s) * reach  # how far before the touched point each crossing is
         cross &= before > model.reach() + slack

@@ -1,4 +1,4 @@
-"""Camera models, frames and the run directory on disk (DESIGN.md section 10).
+"""Camera models, frames and the run directory on disk (docs/design.md section 10).
 
 A run directory holds::
 

@@ -1,4 +1,4 @@
-"""Sensor-stream records: touches, and their ``touches.jsonl`` file (DESIGN.md section 10).
+"""Sensor-stream records: touches, and their ``touches.jsonl`` file (docs/design.md section 10).
 
 Perception owns what a sensor stream is. This module holds the touch record that the
 tactile probe writes and every later stage reads; the camera frames and the run
@@ -17,7 +17,6 @@ One JSON object per line of ``touches.jsonl``::
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -132,9 +131,6 @@ def read_touches(path) -> list[Touch]:
 
 def write_touches(path, touches) -> Path:
     """Write touches as JSON lines, atomically (temporary name, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text("".join(json.dumps(t.to_json()) + "\n" for t in touches))
-    os.replace(tmp, path)
-    return path
+    from graspsense.modeling.base.files import write_text
+
+    return write_text(path, "".join(json.dumps(t.to_json()) + "\n" for t in touches))

@@ -1,4 +1,4 @@
-"""The visual hull as triangles, and the holes of a patch model it fills (DESIGN.md
+"""The visual hull as triangles, and the holes of a patch model it fills (docs/design.md
 section 8, stage 6).
 
 Perception's faces and strips cover what the lines saw; a face no line bounded (a side
@@ -23,7 +23,10 @@ visual hull is there everywhere: the surface lies inside every silhouette cone. 
 from __future__ import annotations
 
 import numpy as np
-from graspsense.perception import tolerances as tol
+
+from graspsense.modeling.base import tolerances as tol
+from graspsense.modeling.base.geometry import triangle_areas
+from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.perception.hull.silhouettes import VoxelHull
 
 __all__ = ["hull_triangles", "fill_holes"]
@@ -71,7 +74,7 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> n
         mesh.remove_degenerate_triangles()
         mesh.remove_unreferenced_vertices()
         tris = np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]
-    tris = tris[_area(tris) > 1e-10]
+    tris = tris[triangle_areas(tris) > 1e-10]
     # orient outward: the occupancy gradient points in, the normal must point out
     c = tris.mean(1)
     n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
@@ -82,11 +85,6 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> n
     return tris
 
 
-def _area(tris: np.ndarray) -> np.ndarray:
-    return 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]),
-                                axis=1)
-
-
 def _distance_to_triangles(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """Distance (m,) of each point (m, 3) to the nearest triangle of (k, 3, 3)."""
     from scipy.spatial import cKDTree
@@ -94,33 +92,14 @@ def _distance_to_triangles(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     if len(tris) == 0:
         return np.full(len(points), np.inf)
     # dense samples of the patches; the gap tested is several times their spacing
-    from graspsense.perception.faces import sample_triangles
+    from graspsense.modeling.base.geometry import sample_surface
 
-    area = float(_area(tris).sum())
+    area = float(triangle_areas(tris).sum())
     n = int(np.clip(area / (1e-3) ** 2, 2000, 200_000))
-    samples = np.concatenate([sample_triangles(tris, n, np.random.default_rng(0)),
+    samples = np.concatenate([sample_surface(tris, n, np.random.default_rng(0)),
                               tris.reshape(-1, 3)])
     d, _ = cKDTree(samples).query(points)
     return d
-
-
-def _segments_cross(a: np.ndarray, b: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Whether each segment ``a -> b[i]`` (a (3,), b (m, 3)) crosses any triangle of
-    (k, 3, 3) before its last 1%: (m,) bool (Moeller-Trumbore over every pair)."""
-    d = b - a
-    e1 = tris[:, 1] - tris[:, 0]
-    e2 = tris[:, 2] - tris[:, 0]
-    pv = np.cross(d[:, None, :], e2[None])
-    det = np.einsum("kd,mkd->mk", e1, pv)
-    ok = np.abs(det) > 1e-18
-    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    tv = a - tris[:, 0]
-    bu = np.einsum("kd,mkd->mk", tv, pv) * inv
-    qv = np.cross(tv, e1)
-    bv = np.einsum("md,kd->mk", d, qv) * inv
-    t = np.einsum("kd,kd->k", e2, qv)[None] * inv
-    hit = ok & (bu >= 0) & (bv >= 0) & (bu + bv <= 1) & (t > 0) & (t < 0.99)
-    return hit.any(axis=1)
 
 
 def fill_holes(patch_triangles: np.ndarray, hull_tris: np.ndarray,
@@ -146,5 +125,8 @@ def fill_holes(patch_triangles: np.ndarray, hull_tris: np.ndarray,
     if len(P) and keep.any():
         c = P.reshape(-1, 3).mean(0) if center is None else np.asarray(center, float)
         idx = np.flatnonzero(keep)
-        keep[idx] = ~_segments_cross(c, h[idx].mean(1), P)
+        # the segment from the centre to each centroid, short of its last 1%
+        cross, _ = TrianglePlanes(P).crossings(c, h[idx].mean(1), 0.0, 0.99, closed=False,
+                                               eps=0.0)
+        keep[idx] = ~cross.any(axis=1)
     return keep

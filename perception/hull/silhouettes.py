@@ -1,4 +1,4 @@
-"""Silhouettes from the images and the visual hull (stage 6 of DESIGN.md section 8).
+"""Silhouettes from the images and the visual hull (stage 6 of docs/design.md section 8).
 
 The workcell's background is known and plain: a run records, per view, the same view of
 the empty workcell (``background/NNNN.png``). A pixel belongs to the object where the

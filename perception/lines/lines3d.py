@@ -1,4 +1,4 @@
-"""3-D lines from matched segments and tracks (stage 3 of DESIGN.md section 8).
+"""3-D lines from matched segments and tracks (stage 3 of docs/design.md section 8).
 
 A segment in a view with projection ``P = K [R | t]`` (world to pixels) back-projects to
 the plane ``pi = P^T l`` through the camera centre (``l`` the segment's image line). Two
@@ -28,8 +28,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.geometry import tangent_basis
+
 __all__ = ["projection", "backproject_plane", "triangulate_pair", "Line3D", "fit_line",
-           "fit_envelope", "chain_tracks", "grow_tracks", "perpendicular_basis"]
+           "fit_envelope", "chain_tracks", "grow_tracks", "tangent_basis"]
 
 
 def projection(K: np.ndarray, X_WC: np.ndarray) -> np.ndarray:
@@ -176,15 +178,6 @@ def fit_line(K, poses, segs_p: list, lines: list, views: list,
     return Line3D(ends, direction, list(views), float(np.sqrt(np.mean(res**2))), spread)
 
 
-def perpendicular_basis(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit vectors ``e1, e2`` (3,) completing the unit ``a`` (3,) to a right-handed frame."""
-    e1 = np.cross(a, [1.0, 0.0, 0.0])
-    if np.linalg.norm(e1) < 0.3:
-        e1 = np.cross(a, [0.0, 1.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(a, e1)
-
-
 def fit_envelope(K, poses, segs_p: list, lines: list, views: list,
                  max_direction_sine: float = 0.02) -> Line3D | None:
     """Envelope of a sliding contour's tangent planes (see the module doc).
@@ -222,7 +215,7 @@ def fit_envelope(K, poses, segs_p: list, lines: list, views: list,
     if sv[-1] > max_direction_sine * np.sqrt(k):
         return None
     a = vt[-1]
-    e1, e2 = perpendicular_basis(a)
+    e1, e2 = tangent_basis(a)
     m = np.c_[N @ e1, N @ e2]
     nm = np.linalg.norm(m, axis=1)
     m /= nm[:, None]

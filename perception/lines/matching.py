@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.perception.lines.segments import Segments
 
 __all__ = ["fundamental", "MatchParams", "epipolar_overlap", "match_segments"]

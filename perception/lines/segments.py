@@ -1,4 +1,4 @@
-"""Straight line segments in images (stage 1 of DESIGN.md section 8): OpenCV's LSD.
+"""Straight line segments in images (stage 1 of docs/design.md section 8): OpenCV's LSD.
 
 :func:`detect_lines` runs the line segment detector with exposed parameters, drops
 segments shorter than ``min_length`` pixels or weaker than ``min_contrast`` (the mean

@@ -1,5 +1,5 @@
 """The exploration agent: sense, model, plan, and touch where the plan needs it, until a
-grasp is trusted; then execute it (DESIGN.md sections 2 and 8).
+grasp is trusted; then execute it (docs/design.md sections 2 and 8).
 
 The agent sees the world through three calls, so that a live workcell and a recorded run
 are the same to it (planning never imports the simulator or perception; the composition
@@ -53,6 +53,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from graspsense.modeling.base.geometry import sample_surface
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
 
@@ -304,17 +306,14 @@ def select_touch(policy: str, patches, problem: SpatialProblem, plan, cfg: Agent
 
 
 def _surface_samples(patches, ok, rng, n):
+    """``n`` area-weighted points (n, 3) on the patches ``ok`` (bool rows) and the
+    patches' outward normals (n, 3) there."""
     rows = np.flatnonzero(ok)
     if len(rows) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
-    a = patches.areas[rows]
-    pick = rows[rng.choice(len(rows), size=n, p=a / a.sum())]
-    r1, r2 = rng.random(n), rng.random(n)
-    s = np.sqrt(r1)
-    t = patches.triangles[pick]
-    p = (1 - s)[:, None] * t[:, 0] + (s * (1 - r2))[:, None] * t[:, 1] + \
-        (s * r2)[:, None] * t[:, 2]
-    return p, patches.normals[pick]
+    p, k = sample_surface(patches.triangles[rows], n, rng, areas=patches.areas[rows],
+                          return_index=True)
+    return p, patches.normals[rows[k]]
 
 
 def _patch_rows(patches, problem: SpatialProblem, tri_rows) -> np.ndarray:

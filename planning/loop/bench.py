@@ -11,6 +11,7 @@ against ``random`` and ``even``. Per run the rows carry each stage's time.
 from __future__ import annotations
 
 import numpy as np
+
 from graspsense.planning.loop.sweep import sweep
 
 __all__ = ["bench_loop", "OBJECTS", "POLICIES_COMPARED"]

@@ -24,6 +24,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+
 from graspsense.modeling.base.files import write_text
 
 __all__ = ["sweep", "run_one", "ROW_KEYS"]
@@ -199,9 +200,9 @@ def _by_policy(rows) -> dict:
 
 
 def _write_summary(root: Path, result) -> None:
-    from graspsense.planning.loop.explore import _write_json
+    from graspsense.modeling.base.files import write_json
 
-    _write_json(root / "summary.json", result)
+    write_json(root / "summary.json", result)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(ROW_KEYS))
     w.writeheader()
@@ -211,7 +212,7 @@ def _write_summary(root: Path, result) -> None:
 
 
 def _figures(root: Path, rows) -> None:
-    from graspsense.modeling.figures import pyplot, save_png
+    from graspsense.modeling.base.plots import pyplot, save_png
 
     plt = pyplot()
     done = [r for r in rows if r["status"] == "done"]

@@ -1,10 +1,10 @@
 """A* over discretised contact positions: the baseline the behaviours are measured against.
 
-DESIGN.md section 7. The surface is cut into ``bins`` equal arcs; bin ``b`` stands for
+docs/design.md section 7. The surface is cut into ``bins`` equal arcs; bin ``b`` stands for
 ``u_b = b L / bins``. A state is the tuple of every contact's bin; a successor moves exactly
 one contact to an adjacent accessible bin (branching factor 2 x contacts). The path cost is
 the total surface displacement from the start (``L / bins`` per move), the heuristic the
-total squared task error ``E^2 = sum_i e_i+^2 + e_i-^2`` exactly as DESIGN.md defines it
+total squared task error ``E^2 = sum_i e_i+^2 + e_i-^2`` exactly as docs/design.md defines it
 (it is neither admissible nor zero on the goal: A* is the baseline as specified, not a
 tuned search), and the goal is a covered and sufficient grasp.
 
@@ -19,6 +19,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.modeling.base.tolerances import COVER_TOL
 from graspsense.planning.planar.problem import PlanarProblem
 from graspsense.planning.wrench import sufficiency

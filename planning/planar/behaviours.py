@@ -1,4 +1,4 @@
-"""Planar grasp behaviours: Contact Geometry (with subtasks) and Pregrasp (DESIGN.md 7).
+"""Planar grasp behaviours: Contact Geometry (with subtasks) and Pregrasp (docs/design.md 7).
 
 Every behaviour controls one descriptor with one subset of the degrees of freedom, using
 the first-order model of how the summed error vector ``S = sum_k e_k`` changes:
@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.modeling.base.tolerances import GAIN_TOL, STEP_TOL
 from graspsense.planning.planar.problem import PlanarProblem
 from graspsense.planning.tasks import Task

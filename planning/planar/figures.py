@@ -16,8 +16,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from graspsense.modeling.figures import pyplot as _plt
-from graspsense.modeling.figures import save_png
+
+from graspsense.modeling.base.plots import pyplot as _plt
+from graspsense.modeling.base.plots import save_png
 
 __all__ = ["force_model_figure", "policy_figure", "plan_figure", "regrasp_figure",
            "bench_figure", "save"]

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.planning.planar.behaviours import migration_field
 from graspsense.planning.planar.problem import PlanarProblem
 

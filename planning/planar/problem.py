@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.modeling.base.tolerances import COVER_TOL
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import Contour
@@ -217,7 +218,7 @@ class PlanarProblem:
 
     def schedule(self) -> list:
         """Graduated-optimality schedule: 1, 2, 4, 8 (those below the final model), then
-        the final model itself (K or ``"exact"``), as DESIGN.md's "1, 2, 4, 8, full"."""
+        the final model itself (K or ``"exact"``), as docs/design.md's "1, 2, 4, 8, full"."""
         final = self.harmonics
         top = self.k_full if final == "exact" else final
         out = [k for k in (1, 2, 4, 8) if k < top]

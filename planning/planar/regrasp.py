@@ -1,6 +1,6 @@
 """Regrasp: serve a sequence of tasks by migrating contacts while the grasp stays stable.
 
-DESIGN.md section 7. For each new task the state machine re-enters with the current
+docs/design.md section 7. For each new task the state machine re-enters with the current
 contacts as its start and plans the grasp the new task wants (the target). Contacts then
 migrate to their targets one at a time, and a contact may lift only when the contacts
 left behind are still sufficient for the task being held (the previous one). When no
@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.planning.planar.problem import PlanarProblem
 from graspsense.planning.planar.state_machine import PlannerConfig, PlanResult, plan_grasp
 from graspsense.planning.tasks import Task

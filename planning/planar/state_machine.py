@@ -1,4 +1,4 @@
-"""The finite state machine that composes the planar behaviours (DESIGN.md section 7).
+"""The finite state machine that composes the planar behaviours (docs/design.md section 7).
 
 States and what they run:
 
@@ -29,6 +29,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.modeling.base.tolerances import COARSE_GAIN_TOL, COARSE_STEP_TOL
 from graspsense.planning.planar.behaviours import (
     PlanarHand,

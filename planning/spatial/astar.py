@@ -1,4 +1,4 @@
-"""A* over discretised ``(u, v)`` contact positions: the baseline in 3-D (DESIGN.md
+"""A* over discretised ``(u, v)`` contact positions: the baseline in 3-D (docs/design.md
 section 7).
 
 The coordinates are cut into ``bins = (U, V)`` cells; cell ``(a, b)`` stands for the
@@ -22,6 +22,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.modeling.base.tolerances import COVER_TOL
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.wrench import sufficiency

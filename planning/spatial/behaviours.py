@@ -1,10 +1,10 @@
-"""Contact Geometry in 3-D: migrating contacts over ``(u, v)`` (DESIGN.md section 7).
+"""Contact Geometry in 3-D: migrating contacts over ``(u, v)`` (docs/design.md section 7).
 
 For contact ``j`` the force model gives its generators' derivatives along both surface
 coordinates; summed over the generators and projected on the task subspace they form the
 ``D x 2`` matrix ``J_j = [P dW_j/du, P dW_j/dv]``. With ``S`` the sum of the ``2N`` error
 vectors, the first-order model of the error after a move ``dx = (du, dv)`` is
-``|S - J_j dx|^2``; its minimiser is the optimal step of DESIGN.md generalised to two
+``|S - J_j dx|^2``; its minimiser is the optimal step of docs/design.md generalised to two
 coordinates, ``dx = (J_j^T J_j)^-1 J_j^T S`` (the planar rule ``<dw/du, S> / |dw/du|^2``
 along each coordinate alone), damped where ``J_j`` is near singular. Steps are bounded by
 a per-contact trust region in units of the coordinates' periods, which grows after an
@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.tasks import Task
 from graspsense.planning.wrench import task_errors

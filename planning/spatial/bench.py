@@ -17,7 +17,7 @@ at least a fingertip radius from any crease):
   and counts as a failure.
 
 A*'s rows also carry its set-up time (building every cell's hit, generators and
-accessibility before the search: DESIGN.md's "needs the complete model"), and the
+accessibility before the search: docs/design.md's "needs the complete model"), and the
 summaries its median and median share of A*'s time.
 
 Times are to the first sufficient grasp; a run that never reached one counts as longer

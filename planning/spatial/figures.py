@@ -7,7 +7,8 @@ hand index along the Manipulability behaviour's moves."""
 from __future__ import annotations
 
 import numpy as np
-from graspsense.modeling.figures import pyplot, save_png
+
+from graspsense.modeling.base.plots import pyplot, save_png
 
 __all__ = ["contacts_figure", "hand_figure", "wrench_figure", "hand_index_figure"]
 

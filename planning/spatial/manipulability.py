@@ -1,4 +1,4 @@
-"""Manipulability of the hand (DESIGN.md section 7).
+"""Manipulability of the hand (docs/design.md section 7).
 
 - *Principal kinematic axes*: the SVD ``J = U S V^T`` of a finger's tip Jacobian (3 x
   joints); the axes are ``sigma_i u_i``. The *finger index* is ``prod sigma_i`` (for a
@@ -26,6 +26,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+
 from graspsense.modeling.hand import HandSpec, finger_base, fk, ik_batch, jacobian
 from graspsense.planning.spatial.problem import pose_moves
 

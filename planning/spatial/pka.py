@@ -1,4 +1,4 @@
-"""Principal kinematic axes as wrenches: what the fingers can push with (DESIGN.md
+"""Principal kinematic axes as wrenches: what the fingers can push with (docs/design.md
 section 7, the PKA behaviour).
 
 A finger with tip Jacobian ``J = U S V^T`` (base frame) moves its tip fastest along
@@ -17,6 +17,7 @@ up with what the task asks for.
 from __future__ import annotations
 
 import numpy as np
+
 from graspsense.modeling.hand import HandSpec, finger_base, jacobian
 from graspsense.planning.spatial.manipulability import palm_search
 from graspsense.planning.tasks import Task

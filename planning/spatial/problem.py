@@ -1,5 +1,5 @@
 """The spatial grasp problem: a surface with ``(u, v)`` coordinates, its force model and
-the true grasp geometry (DESIGN.md sections 5 to 7, in 3-D).
+the true grasp geometry (docs/design.md sections 5 to 7, in 3-D).
 
 A contact is a surface coordinate pair ``(u, v)`` of a parameterisation
 (:mod:`modeling.spatial.surface_coords`). Where it lies is found by casting the coordinate's ray
@@ -32,6 +32,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.surface_coords import make_param, tangent_frame
 from graspsense.planning.tasks import Task
@@ -156,7 +158,7 @@ class SpatialProblem:
     def __init__(self, triangles, contact: ContactModel3D, task: Task, param: str = "prism",
                  grid=(64, 32), harmonics=(8, 8), min_height: float = 0.012, ranges=None,
                  v_range=None, edge_margin: float = 0.0, ids=None):
-        from graspsense.modeling.meshes import triangle_normals
+        from graspsense.modeling.base.geometry import triangle_normals
         from graspsense.modeling.spatial.force_model import ForceModel3D
 
         t = np.asarray(triangles, dtype=np.float64)
@@ -210,7 +212,8 @@ class SpatialProblem:
         dict
             The force model's ``cells`` and ``delta``.
         """
-        from graspsense.modeling.meshes import crease_edges, triangle_normals
+        from graspsense.modeling.base.geometry import triangle_normals
+        from graspsense.modeling.meshes import crease_edges
 
         removed = [int(x) for x in removed]
         added_ids = np.asarray(list(added_ids), dtype=np.int64)
@@ -246,21 +249,9 @@ class SpatialProblem:
         self._ext_cache.clear()
 
     def _set_edges(self):
-        """Per triangle the plane and the dual basis of its edges, stacked for
-        :meth:`cast_rays`, and the creases' columns for the edge margin.
-
-        With corner ``a``, edges ``e1, e2`` and ``N = e1 x e2``: ``U = (e2 x N) / |N|^2``
-        and ``V = (N x e1) / |N|^2`` satisfy ``U.e1 = V.e2 = 1``, ``U.e2 = V.e1 = 0``, so a
-        point ``p`` of the plane has barycentric coordinates ``U.(p - a)``, ``V.(p - a)``.
-        """
-        t = self.triangles
-        a, e1, e2 = t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
-        N = np.cross(e1, e2)
-        nn = (N * N).sum(axis=1)
-        inv = np.divide(1.0, nn, out=np.zeros_like(nn), where=nn > 0)[:, None]
-        U, V = np.cross(e2, N) * inv, np.cross(N, e1) * inv  # zero for a degenerate one
-        self._ray_Q = np.concatenate([N, U, V])  # (3T, 3)
-        self._ray_q0 = np.concatenate([(x * a).sum(axis=1) for x in (N, U, V)])[:, None]
+        """The triangles' planes for casting (:class:`TrianglePlanes`) and the creases'
+        columns for the edge margin."""
+        self._planes = TrianglePlanes(self.triangles)
         self._crease_cols = _segment_columns(self.creases)
 
     # -- geometry -------------------------------------------------------------------------
@@ -324,36 +315,11 @@ class SpatialProblem:
         return [cx + far * cu, cy + far * su, z, -cu, -su, 0.0]
 
     def cast_rays(self, rays: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6).
-
-        Every ray against every triangle, vectorised over both: the distance to each
-        triangle's plane, ``t = N.(a - o) / N.d``, and the barycentric coordinates of
-        ``o + t d`` from the dual edge basis (:meth:`_set_edges`), all from two matrix
-        products per chunk of rays (the planners cast one ray at a time, A* hundreds).
-        A ray parallel to a plane (``|N.d| <= 1e-14``) misses it.
-        """
-        rays = np.asarray(rays, dtype=np.float64).reshape(-1, 6)
-        nt = len(self.triangles)
-        th = np.full(len(rays), np.inf)
-        tri = np.full(len(rays), -1, dtype=np.int64)
-        chunk = max(1, 2_000_000 // (3 * nt))
-        for c0 in range(0, len(rays), chunk):
-            r = rays[c0:c0 + chunk]
-            qo = self._ray_Q @ r[:, :3].T - self._ray_q0  # (3T, c): N.(o-a), U.(o-a), V.(o-a)
-            qd = self._ray_Q @ r[:, 3:].T  # (3T, c): N.d, U.d, V.d
-            # a plane parallel to the ray never hits: dividing by 1 there keeps every
-            # number finite (no floating-point state to set per call)
-            front = np.abs(qd[:nt]) > 1e-14
-            t = -qo[:nt] / np.where(front, qd[:nt], 1.0)
-            bu = qo[nt:2 * nt] + t * qd[nt:2 * nt]
-            bv = qo[2 * nt:] + t * qd[2 * nt:]
-            hit = front & (t > 0) & (bu >= -1e-12) & (bv >= -1e-12) & (bu + bv <= 1 + 1e-12)
-            t = np.where(hit, t, np.inf)
-            k = t.argmin(axis=0)
-            tk = t[k, np.arange(len(r))]
-            th[c0:c0 + chunk] = tk
-            tri[c0:c0 + chunk] = np.where(np.isfinite(tk), k, -1)
-        return th, tri
+        """First hit distance (k,) (inf on a miss) and triangle (k,) of rays (k, 6)
+        (origin and unit direction): every ray against every triangle at once
+        (:meth:`TrianglePlanes.first_hits`; the planners cast one ray at a time, A*
+        hundreds)."""
+        return self._planes.first_hits(rays)
 
     def _hits(self, uv: np.ndarray) -> list:
         """The cached hit of each wrapped coordinate pair (rows of ``uv`` (n, 2)): ``None``

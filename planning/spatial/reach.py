@@ -1,4 +1,4 @@
-"""What the hand can reach: contact ranges from its kinematics (DESIGN.md section 7).
+"""What the hand can reach: contact ranges from its kinematics (docs/design.md section 7).
 
 The planner keeps the hand in the loop through its kinematic model
 (:mod:`modeling.hand`). :func:`reach` places the palm above a contact set and
@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.modeling.hand import HandSpec, finger_base, ik_finger, palm_pose_for
 
 __all__ = ["Reach", "reach", "FingerReach"]

@@ -1,5 +1,5 @@
 """Regrasp in 3-D: serve a sequence of spatial tasks by migrating contacts while the grasp
-stays stable (DESIGN.md section 7).
+stays stable (docs/design.md section 7).
 
 For each new task the spatial state machine re-enters with the current contacts as its
 start (no Pregrasp, the final harmonics: the contacts already sit where the last task
@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.planning.planar.regrasp import migrate
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.spatial.state_machine import Plan3DResult, Planner3DConfig, plan_grasp_3d

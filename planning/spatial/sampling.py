@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+
 from graspsense.planning.spatial.problem import SpatialProblem
 
 __all__ = ["SampledGrasp", "sample_grasp"]

@@ -1,5 +1,5 @@
 """The spatial state machine: Pregrasp, then graduated Contact Geometry, then the check
-(DESIGN.md section 7, in 3-D).
+(docs/design.md section 7, in 3-D).
 
 States: ``PREGRASP`` (the hand frame, 6 DOFs, fingers closing onto the surface),
 ``CONTACT_GEOMETRY`` (one stage of the harmonic schedule per entry), ``CHECK`` (the goal
@@ -38,6 +38,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from graspsense.planning.spatial.behaviours import contact_geometry_3d
 from graspsense.planning.spatial.problem import SpatialProblem, axis_rotation, pose_moves
 from graspsense.planning.wrench import error2, task_errors

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.bench import (
     bench_estimators,
     bench_update,

@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+
+from graspsense.modeling.base.geometry import point_triangle_distance, triangle_areas
 from graspsense.modeling.fixtures import (
     OBJECTS,
     in_notch,
@@ -9,8 +11,6 @@ from graspsense.modeling.fixtures import (
     synthetic_touches,
     vision_like_model,
 )
-from graspsense.modeling.meshes import triangle_areas
-from graspsense.modeling.spatial.patches import point_triangle_distance
 
 
 @pytest.mark.parametrize("name", OBJECTS)

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.hand import HandSpec, finger_base, fk, ik_finger, jacobian, palm_pose_for
 
 

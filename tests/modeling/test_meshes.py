@@ -2,18 +2,14 @@
 
 import numpy as np
 import pytest
-from graspsense.modeling.meshes import (
-    box_mesh,
-    chamfer,
-    fscore,
-    prism_mesh,
+
+from graspsense.modeling.base.geometry import (
     sample_surface,
-    sphere_mesh,
-    subdivide,
     triangle_areas,
     triangle_normals,
     triangulate_polygon,
 )
+from graspsense.modeling.meshes import box_mesh, prism_mesh, sphere_mesh, subdivide
 from graspsense.modeling.planar.contours import make_contour
 
 
@@ -62,15 +58,6 @@ def test_subdivide_keeps_area_and_shape():
     assert len(s) == 16 * len(b)
     assert triangle_areas(s).sum() == pytest.approx(triangle_areas(b).sum())
     assert _volume(s) == pytest.approx(_volume(b))
-
-
-def test_chamfer_and_fscore_on_known_offsets(rng):
-    # two parallel unit squares 1 cm apart, densely sampled: Chamfer ~ 2 x 1 cm
-    a = np.c_[rng.random((4000, 2)), np.zeros(4000)]
-    b = a + [0, 0, 0.01]
-    assert chamfer(a, b) == pytest.approx(0.02, rel=1e-9)
-    assert fscore(a, b, 0.02) == 1.0 and fscore(a, b, 0.005) == 0.0
-    assert chamfer(a, a) == 0.0
 
 
 def test_sampling_is_uniform_by_area(rng):

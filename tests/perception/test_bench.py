@@ -1,6 +1,7 @@
 """perception.bench: bookkeeping (no timing asserted)."""
 
 import pytest
+
 from graspsense.perception.bench import bench_perception
 
 

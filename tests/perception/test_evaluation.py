@@ -2,15 +2,15 @@
 
 import numpy as np
 import pytest
-from graspsense.modeling.meshes import box_mesh, sample_surface
+
+from graspsense.modeling.base.geometry import sample_surface
+from graspsense.modeling.base.metrics import mesh_distance, object_diagonal, surface_metrics
+from graspsense.modeling.meshes import box_mesh
 from graspsense.perception.evaluation import (
     edge_metrics,
     line_metrics,
-    mesh_distance,
     near_metrics,
-    object_diagonal,
     recovered_edges,
-    surface_metrics,
     true_creases,
     true_edges,
     tsdf_points,

@@ -7,16 +7,13 @@ half a voxel of the solid), so every reference value is the solid's own geometry
 
 import numpy as np
 import pytest
-from graspsense.modeling.meshes import box_mesh, sample_surface
-from graspsense.perception import tolerances as tol
-from graspsense.perception.evaluation import mesh_distance, true_creases, true_edges
-from graspsense.perception.faces import (
-    _sagitta,
-    _strips,
-    build_patches,
-    label_fixed,
-    triangulate_polygon,
-)
+
+from graspsense.modeling.base import tolerances as tol
+from graspsense.modeling.base.geometry import sample_surface
+from graspsense.modeling.base.metrics import mesh_distance
+from graspsense.modeling.meshes import box_mesh
+from graspsense.perception.evaluation import true_creases, true_edges
+from graspsense.perception.faces import _sagitta, _strips, build_patches, label_fixed
 from graspsense.perception.hull.silhouettes import VoxelHull
 from graspsense.perception.lines.lines3d import Line3D
 
@@ -51,16 +48,6 @@ def _box():
 def _polygon_area(p2):
     x, y = p2[:, 0], p2[:, 1]
     return 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
-
-
-def test_triangulating_a_concave_polygon_either_way_round():
-    for poly in (L_POLY, L_POLY[::-1]):
-        t = triangulate_polygon(poly)
-        assert t.shape == (4, 3)
-        areas = [_polygon_area(poly[k]) for k in t]
-        assert min(areas) > 0  # counterclockwise
-        assert sum(areas) == pytest.approx(0.0075)  # the L: 0.1^2 - 0.05^2
-    assert triangulate_polygon(L_POLY[:2]).shape == (0, 3)
 
 
 def test_a_box_from_its_edges_is_the_box():

@@ -7,14 +7,10 @@ contours and their radius) and the striped box (markings) in the slow ones.
 
 import numpy as np
 import pytest
+
+from graspsense.modeling.base.metrics import object_diagonal, surface_metrics
 from graspsense.perception.dataset.runs import read_ground_truth
-from graspsense.perception.evaluation import (
-    edge_metrics,
-    line_metrics,
-    object_diagonal,
-    recovered_edges,
-    surface_metrics,
-)
+from graspsense.perception.evaluation import edge_metrics, line_metrics, recovered_edges
 from graspsense.perception.lines.lines3d import Line3D
 from graspsense.perception.pipeline import classify, clip_to_support, perceive
 from graspsense.sim.record import render_run

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+
 from graspsense.planning.tasks import Task, deemphasise, hypercube, parse_task
 
 

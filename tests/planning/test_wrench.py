@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import make_contour
 from graspsense.modeling.planar.force_model import ExactForceModel
@@ -17,8 +20,6 @@ from graspsense.planning.wrench import (
     sufficiency,
     task_errors,
 )
-from hypothesis import given
-from hypothesis import strategies as st
 
 SQ = ExactForceModel(make_contour("square"), ContactModel())
 SQF = ExactForceModel(make_contour("square"), ContactModel("friction", mu=0.5))
@@ -56,7 +57,7 @@ def test_extents_errors_and_error_sum_on_a_hand_built_grasp():
 
 
 def test_balanced_midpoint_grasp_has_null_space_but_deficient_rank():
-    # DESIGN.md's blind spot: four frictionless contacts at the edge midpoints cancel but
+    # docs/design.md's blind spot: four frictionless contacts at the edge midpoints cancel but
     # none resists mz, so the grasp is not sufficient for the hypercube.
     g = SQ.wrench([0, 2, 4, 6]).reshape(-1, 3)
     s = sufficiency(g, hypercube())

@@ -14,6 +14,7 @@ def test_bench_sim_reports_both_sizes_and_modes():
 
 def test_hand_grasp_set_is_well_formed():
     import numpy as np
+
     from graspsense.sim.bench import HAND_GRASPS
 
     for _obj, kind, p, n in HAND_GRASPS:

@@ -3,6 +3,7 @@
 import cv2
 import numpy as np
 import pytest
+
 from graspsense.perception.dataset.runs import CameraModel
 from graspsense.sim.camera import look_at, orbit, poses_from_file, render
 from graspsense.sim.engine import Session

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+
 from graspsense.sim.engine import SETTINGS, Session
 
 

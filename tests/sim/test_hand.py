@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.sim.engine import Session
 from graspsense.sim.hand import HandSpec, finger_base, fk, jacobian, load_hand
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.sim.engine import Session
 from graspsense.sim.objects import catalogue, make_object, spawn
 
@@ -21,7 +22,8 @@ def test_pybullet_data_models_and_mesh_files(tmp_path):
     duck = make_object("duck")
     ext = np.ptp(duck.triangles.reshape(-1, 3), axis=0)
     assert max(ext) == pytest.approx(0.10) and duck.triangles[..., 2].min() == pytest.approx(0)
-    from graspsense.modeling.meshes import box_mesh, write_obj
+    from graspsense.modeling.base.files import write_obj
+    from graspsense.modeling.meshes import box_mesh
 
     write_obj(tmp_path / "b.obj", box_mesh((0.02, 0.03, 0.04)))
     m = make_object(str(tmp_path / "b.obj"))

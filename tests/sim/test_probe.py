@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.sim.engine import Session
 from graspsense.sim.objects import COLLISION_MARGIN, make_object, spawn
 from graspsense.sim.probe import ProbeNoise, probe

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.perception.dataset.runs import read_frames, read_ground_truth, read_manifest
 from graspsense.sim.record import render_run
 

@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 import pytest
+
 from graspsense.sim.bench import HAND_GRASPS
 from graspsense.sim.trial import UnreachableGrasp, read_grasp, run_trial
 
@@ -30,7 +31,7 @@ def test_force_closure_grasps_hold(name):
     # the grasp's own touch: each touching fingertip reports a contact on the object's
     # surface (object frame) with the outward normal of the face it touches (the tips
     # may slide while squeezing: where they end up is what is reported)
-    from graspsense.modeling.spatial.patches import point_triangle_distance
+    from graspsense.modeling.base.geometry import point_triangle_distance
     from graspsense.sim.objects import make_object
 
     assert len(r.contacts) >= 2 and max(c["force_N"] for c in r.contacts) > 0

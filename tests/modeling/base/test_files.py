@@ -1,6 +1,7 @@
 """modeling.base.files: one-line errors naming the file."""
 
 import pytest
+
 from graspsense.modeling.base.files import read_json
 
 
@@ -20,6 +21,7 @@ def test_read_json(tmp_path):
 
 def test_atomic_writers_replace_whole_files(tmp_path):
     import numpy as np
+
     from graspsense.modeling.base.files import save_npz, write_text
 
     p = write_text(tmp_path / "a" / "b.txt", "one\n")
@@ -29,3 +31,39 @@ def test_atomic_writers_replace_whole_files(tmp_path):
     with np.load(z) as d:
         assert d["x"].tolist() == [0, 1, 2]
     assert sorted(x.name for x in tmp_path.rglob("*")) == ["a", "b.txt", "c.npz"]
+
+
+def test_strict_json_jsonl_and_obj(tmp_path):
+    import json
+
+    import numpy as np
+
+    from graspsense.modeling.base.files import (
+        append_jsonl,
+        atomic_path,
+        read_jsonl,
+        write_json,
+        write_obj,
+    )
+
+    p = write_json(tmp_path / "m.json", {"x": np.float64(np.inf), "y": np.arange(2),
+                                          "z": np.int64(3), "b": np.bool_(True)})
+    assert json.loads(p.read_text()) == {"x": None, "y": [0, 1], "z": 3, "b": True}
+    for e in ({"a": 1}, {"a": float("nan")}):
+        append_jsonl(tmp_path / "log.jsonl", e)
+    assert read_jsonl(tmp_path / "log.jsonl") == [{"a": 1}, {"a": None}]
+    assert read_jsonl(tmp_path / "none.jsonl") == []
+    (tmp_path / "bad.jsonl").write_text('{"a": 1}\n{oops\n')
+    with pytest.raises(ValueError, match=r"bad.jsonl:2: not valid JSON"):
+        read_jsonl(tmp_path / "bad.jsonl")
+    tri = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[1, 0, 0], [1, 1, 0], [0, 1, 0]]], float)
+    merged = write_obj(tmp_path / "m.obj", tri, merge=True, header="two").read_text()
+    assert merged.startswith("# two\n") and merged.count("\nv ") == 4
+    assert write_obj(tmp_path / "s.obj", tri).read_text().count("v ") == 6
+    # an error inside the block leaves the target as it was and no temporary behind
+    keep = tmp_path / "keep.txt"
+    keep.write_text("old")
+    with pytest.raises(RuntimeError), atomic_path(keep) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("interrupted")
+    assert keep.read_text() == "old" and not list(tmp_path.glob(".*"))

@@ -2,10 +2,11 @@
 
 import numpy as np
 import pytest
-from graspsense.modeling.planar.contacts import ContactModel
-from graspsense.modeling.planar.contours import make_contour
 from hypothesis import given
 from hypothesis import strategies as st
+
+from graspsense.modeling.planar.contacts import ContactModel
+from graspsense.modeling.planar.contours import make_contour
 
 
 def _frame():

@@ -4,20 +4,21 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from graspsense.modeling.base.geometry import polygon_signed_area
 from graspsense.modeling.planar.contours import (
     EllipseContour,
     PolygonContour,
     check_polygon,
     load_polygon_file,
     make_contour,
-    polygon_signed_area,
 )
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def test_square_reference_point_normals_and_corners(square):
-    # DESIGN.md: side 2, centred, u = 0 at (1, 0), counterclockwise, L = 8.
+    # docs/design.md: side 2, centred, u = 0 at (1, 0), counterclockwise, L = 8.
     assert square.length == 8.0
     g = square.evaluate([0.0, 2.0, 4.0, 6.0])
     np.testing.assert_allclose(g.points, [[1, 0], [0, 1], [-1, 0], [0, -1]], atol=1e-15)

@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import make_contour
 from graspsense.modeling.planar.force_model import (
@@ -12,8 +15,6 @@ from graspsense.modeling.planar.force_model import (
     fourier_coefficients,
     max_harmonics,
 )
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def _square_model(samples, harmonics, kind="frictionless"):

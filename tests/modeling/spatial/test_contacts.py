@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-from graspsense.modeling.spatial.contacts import ContactModel3D, cross_rows
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
+from graspsense.modeling.spatial.contacts import ContactModel3D, cross_rows
 
 
 def _at_top():

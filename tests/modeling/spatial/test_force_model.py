@@ -2,8 +2,12 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from graspsense.modeling.base.geometry import triangle_normals
 from graspsense.modeling.fixtures import object_mesh
-from graspsense.modeling.meshes import sphere_mesh, triangle_normals
+from graspsense.modeling.meshes import sphere_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.force_model import (
     ForceModel3D,
@@ -15,8 +19,6 @@ from graspsense.modeling.spatial.force_model import (
 from graspsense.modeling.spatial.patches import PatchModel
 from graspsense.modeling.spatial.surface_coords import SphericalParam
 from graspsense.modeling.spatial.touch import integrate_touch
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 
 @pytest.fixture(scope="module")

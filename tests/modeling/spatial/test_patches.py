@@ -2,8 +2,10 @@
 
 import numpy as np
 import pytest
+
+from graspsense.modeling.base.geometry import point_triangle_distance
 from graspsense.modeling.meshes import box_mesh
-from graspsense.modeling.spatial.patches import PatchModel, point_triangle_distance
+from graspsense.modeling.spatial.patches import PatchModel
 
 TRI = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]], dtype=float)  # normal +z
 

@@ -2,26 +2,27 @@
 
 import numpy as np
 import pytest
+
+from graspsense.modeling.base.geometry import sample_surface
+from graspsense.modeling.base.metrics import surface_metrics
 from graspsense.modeling.fixtures import in_notch, object_mesh, synthetic_touches, vision_like_model
-from graspsense.modeling.meshes import chamfer, sample_surface
 from graspsense.modeling.spatial.force_model import ForceModel3D
 from graspsense.modeling.spatial.refine import build_force_model3d, parse_pair, refine
 
 
-def _chamfer(m, truth_pts):
-    return chamfer(sample_surface(m.triangles, 8000, np.random.default_rng(1)), truth_pts)
+def _chamfer(m, truth):
+    return surface_metrics(m.triangles, truth, n=8000, seed=1)["chamfer_m"]
 
 
 def test_touches_reduce_chamfer_and_the_force_model_stays_current():
     truth = object_mesh("lshape")
-    tp = sample_surface(truth, 8000, np.random.default_rng(0))
     m = vision_like_model(truth, seed=0)
-    before = _chamfer(m, tp)
+    before = _chamfer(m, truth)
     fm = build_force_model3d(m, "prism", (48, 24), (6, 6))
     pts, nrm = synthetic_touches(truth, 20, seed=7)
     res = refine(m, pts, nrm, fm)
     assert len(res.steps) == 20 and len(res.coefficients) == 21
-    assert _chamfer(m, tp) < 0.85 * before
+    assert _chamfer(m, truth) < 0.85 * before
     # incremental coefficients equal a fresh batch build of the refined model (with the
     # same parameterisation: the refined patches would give a slightly different rim)
     fresh = ForceModel3D(fm.param, (48, 24), (6, 6))

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.fixtures import object_mesh
 from graspsense.modeling.spatial.surface_coords import (
     PrismParam,

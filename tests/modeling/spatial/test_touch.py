@@ -3,12 +3,12 @@ hand-built cases."""
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.spatial.patches import PatchModel
 from graspsense.modeling.spatial.touch import (
     VisualCones,
     integrate_miss,
     integrate_touch,
-    segment_crosses,
 )
 
 TRI = np.array([[[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]], dtype=float)  # normal +z
@@ -87,14 +87,6 @@ def test_cone_validation():
         VisualCones(np.eye(2), np.eye(4)[None], [np.zeros((3, 2))])
     with pytest.raises(ValueError, match="1 silhouettes for 2 views"):
         VisualCones(np.eye(3), np.stack([np.eye(4)] * 2), [np.zeros((3, 2))])
-
-
-def test_segment_crosses_by_hand():
-    # the segment from (0.02, 0.02, 1) down to (0.02, 0.02, -1) pierces TRI at z = 0;
-    # stopping at z = 0.5 it does not; passing beside the triangle (x + y > 0.1) neither
-    assert segment_crosses([0.02, 0.02, 1], [0.02, 0.02, -1], TRI).tolist() == [True]
-    assert segment_crosses([0.02, 0.02, 1], [0.02, 0.02, 0.5], TRI).tolist() == [False]
-    assert segment_crosses([0.08, 0.08, 1], [0.08, 0.08, -1], TRI).tolist() == [False]
 
 
 def test_a_miss_carves_the_patches_its_path_crosses():

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+
 from graspsense.perception.dataset.runs import (
     OPENGL_FROM_OPENCV,
     CameraModel,

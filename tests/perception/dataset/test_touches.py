@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+
 from graspsense.perception.dataset.touches import Touch, read_touches, write_touches
 
 

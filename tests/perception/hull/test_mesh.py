@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.perception.hull.mesh import fill_holes, hull_triangles
 from graspsense.perception.hull.silhouettes import VoxelHull
 from graspsense.sim.objects import make_object

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.perception.hull.silhouettes import (
     hull_surface_points,
     silhouette,
@@ -68,10 +69,11 @@ def test_visual_hull_of_a_cube_from_its_six_sides():
 
 
 def test_on_a_rendered_run(tmp_path):
-    from graspsense.modeling.meshes import sample_surface
+    from scipy.spatial import cKDTree
+
+    from graspsense.modeling.base.geometry import sample_surface
     from graspsense.perception.dataset.runs import read_background, read_frames, read_ground_truth
     from graspsense.sim.record import render_run
-    from scipy.spatial import cKDTree
 
     render_run("lshape", tmp_path / "r", views=12, size=(320, 240), seed=1)
     cam, frames = read_frames(tmp_path / "r")

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.perception.dataset.runs import CameraModel
 from graspsense.perception.lines.lines3d import (
     backproject_plane,

@@ -1,6 +1,7 @@
 """perception.lines.matching: the fundamental matrix and one-to-one epipolar matching."""
 
 import numpy as np
+
 from graspsense.perception.dataset.runs import CameraModel
 from graspsense.perception.lines.matching import epipolar_overlap, fundamental, match_segments
 from graspsense.perception.lines.segments import Segments

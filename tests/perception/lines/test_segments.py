@@ -3,6 +3,7 @@
 import cv2
 import numpy as np
 import pytest
+
 from graspsense.perception.lines.segments import LineParams, Segments, detect_lines, to_gray
 
 

@@ -3,6 +3,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.meshes import box_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.patches import PatchModel

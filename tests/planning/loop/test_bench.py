@@ -3,8 +3,9 @@
 
 import numpy as np
 import pytest
+from support import LOOP_SETTINGS
+
 from graspsense.planning.loop.bench import bench_loop
-from loop_settings import LOOP_SETTINGS
 
 pytestmark = pytest.mark.slow
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from graspsense.planning.cli import main
 from graspsense.planning.loop.agent import Divergence
 from graspsense.planning.loop.explore import RUN_FORMAT, replay, run_name

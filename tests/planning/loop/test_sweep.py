@@ -11,9 +11,9 @@ import time
 from pathlib import Path
 
 import pytest
-from graspsense.planning.cli import _object_list
+from support import LOOP_OBJECTS, LOOP_SETTINGS
+
 from graspsense.planning.loop.sweep import ROW_KEYS, run_one, sweep
-from loop_settings import LOOP_OBJECTS, LOOP_SETTINGS
 
 pytestmark = pytest.mark.slow
 
@@ -82,13 +82,6 @@ def test_sweep_validation(kw, match, tmp_path):
     with pytest.raises(ValueError, match=match):
         sweep(args["objects"], args["seeds"], args["policies"], out=tmp_path,
               workers=args["workers"])
-
-
-def test_object_lists_keep_the_numbers_of_a_spec():
-    assert _object_list("cube,ngon:6") == ["cube", "ngon:6"]
-    assert _object_list("box:0.1,0.06,0.04,cube") == ["box:0.1,0.06,0.04", "cube"]
-    assert _object_list("box:0.1,0.06,0.04;cylinder:0.03,0.08") == [
-        "box:0.1,0.06,0.04", "cylinder:0.03,0.08"]
 
 
 def test_interrupting_a_sweep_leaves_no_half_written_run(tmp_path):

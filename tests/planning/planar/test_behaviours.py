@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from graspsense.modeling.base.tolerances import GAIN_TOL, STEP_TOL
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import make_contour
@@ -17,8 +20,6 @@ from graspsense.planning.planar.behaviours import (
 )
 from graspsense.planning.planar.problem import Constraints, PlanarProblem
 from graspsense.planning.tasks import hypercube
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def square_problem(harmonics="exact", kind="frictionless", constraints=None):
@@ -47,7 +48,7 @@ def test_exact_field_points_at_the_edge_midpoints():
 
 
 def test_balanced_midpoints_have_no_drive():
-    # DESIGN.md's blind spot: frictionless contacts at every edge midpoint sum to zero,
+    # docs/design.md's blind spot: frictionless contacts at every edge midpoint sum to zero,
     # so the rule sees nothing to do although the grasp cannot resist mz.
     p = square_problem()
     r = contact_geometry(p, [0.0, 2.0, 4.0, 6.0])

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.planning.planar.bench import bench_planar
 
 

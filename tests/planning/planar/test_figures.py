@@ -1,6 +1,7 @@
 """planning.planar.figures: every figure is a real PNG, written atomically."""
 
 import numpy as np
+
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import make_contour
 from graspsense.modeling.planar.force_model import ExactForceModel, build_force_model

@@ -2,12 +2,13 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import make_contour
 from graspsense.planning.planar.problem import Constraints, PlanarProblem, parse_arcs
 from graspsense.planning.tasks import hypercube, parse_task
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def test_parse_arcs():

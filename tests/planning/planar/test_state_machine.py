@@ -2,14 +2,15 @@
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import PolygonContour, make_contour
 from graspsense.planning.planar.problem import Constraints, PlanarProblem
 from graspsense.planning.planar.state_machine import EVENTS, STATES, PlannerConfig, plan_grasp
 from graspsense.planning.tasks import hypercube, parse_task
 from graspsense.planning.wrench import sufficiency
-from hypothesis import given
-from hypothesis import strategies as st
 
 
 def _problem(shape="square", kind="frictionless", task="hypercube", constraints=None):

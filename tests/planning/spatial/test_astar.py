@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.planning.spatial.astar import _next_allowed, astar_plan_3d
 from graspsense.planning.spatial.problem import SpatialProblem
 

@@ -1,6 +1,7 @@
 """planning.spatial.bench: the 3-D grasp benchmark's bookkeeping (no timing is asserted)."""
 
 import pytest
+
 from graspsense.planning.spatial.bench import bench_grasp, summary
 
 

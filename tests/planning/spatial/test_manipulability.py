@@ -3,6 +3,7 @@ behaviour."""
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.hand import HandSpec
 from graspsense.planning.spatial.manipulability import (
     build_field,

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.hand import HandSpec, finger_base, jacobian
 from graspsense.planning.spatial.pka import align_pka, pka_error2, pka_wrenches
 from graspsense.planning.spatial.reach import reach

@@ -3,12 +3,13 @@ sufficiency LP on textbook spatial grasps."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from graspsense.modeling.meshes import box_mesh, sphere_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.tasks import hypercube
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 CUBE = box_mesh((0.06, 0.06, 0.06))  # base at z = 0, centre (0, 0, 0.03)
 

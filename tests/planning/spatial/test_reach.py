@@ -1,6 +1,7 @@
 """planning.spatial.reach: the hand's reach as contact ranges."""
 
 import numpy as np
+
 from graspsense.modeling.hand import HandSpec
 from graspsense.planning.spatial.reach import FingerReach, reach
 

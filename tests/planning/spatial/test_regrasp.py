@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.meshes import box_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.planning.spatial.problem import SpatialProblem

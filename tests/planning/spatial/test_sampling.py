@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.hand import HandSpec
 from graspsense.planning.spatial.sampling import sample_grasp
 from graspsense.planning.wrench import ferrari_canny

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from graspsense.modeling.hand import HandSpec
 from graspsense.modeling.meshes import box_mesh, prism_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D

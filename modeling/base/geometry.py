@@ -1,0 +1,192 @@
+"""Triangles, polygons, frames and surface sampling: the geometry every stage shares.
+
+Triangles are ``(n, 3, 3)`` float64 arrays (triangle, corner, xyz) in metres,
+counterclockwise seen from outside, so ``cross(b - a, c - a)`` points outward. Polygons
+are ``(k, 2)`` rows. Nothing here knows what the triangles stand for.
+
+- :func:`triangle_normals`, :func:`triangle_areas`: per-triangle outward unit normals and
+  areas;
+- :func:`sample_surface`: area-weighted uniform points on a triangle set. A triangle is
+  picked with probability ``area / total`` and a point inside it from two uniforms
+  ``r1, r2`` as ``(1 - sqrt r1) a + sqrt r1 (1 - r2) b + sqrt r1 r2 c`` (uniform over the
+  triangle);
+- :func:`point_triangle_distance`: exact Euclidean distance of a point to each triangle
+  (the plane when the foot falls inside, else the nearest edge);
+- :func:`tangent_basis`: two unit tangents completing a unit normal to a right-handed
+  frame ``(t1, t2, n)``;
+- :func:`triangulate_polygon`: ear clipping of a simple polygon (convex or not, either
+  orientation);
+- :func:`polygon_signed_area`: the shoelace formula, positive counterclockwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "triangle_normals",
+    "triangle_areas",
+    "sample_surface",
+    "point_triangle_distance",
+    "tangent_basis",
+    "triangulate_polygon",
+    "polygon_signed_area",
+]
+
+
+def triangle_normals(tris: np.ndarray) -> np.ndarray:
+    """Outward unit normals of triangles (n, 3, 3): (n, 3)."""
+    c = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    return c / np.linalg.norm(c, axis=1, keepdims=True)
+
+
+def triangle_areas(tris: np.ndarray) -> np.ndarray:
+    """Areas of triangles (n, 3, 3): (n,), m^2."""
+    return 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]),
+                                axis=1)
+
+
+def sample_surface(tris: np.ndarray, n: int, rng: np.random.Generator,
+                   areas: np.ndarray | None = None, return_index: bool = False):
+    """``n`` points uniformly distributed by area over triangles (k, 3, 3).
+
+    Parameters
+    ----------
+    tris : ndarray, shape (k, 3, 3)
+    n : int
+        How many points.
+    rng : numpy.random.Generator
+    areas : ndarray, shape (k,), optional
+        The triangles' areas (m^2) when the caller keeps them already.
+    return_index : bool
+        Also return the triangle each point lies on.
+
+    Returns
+    -------
+    points : ndarray, shape (n, 3)
+        m.
+    index : ndarray, shape (n,), int
+        Only with ``return_index``.
+
+    Raises
+    ------
+    ValueError
+        When the triangles have no area to sample.
+    """
+    a = triangle_areas(tris) if areas is None else np.asarray(areas, dtype=np.float64)
+    if not a.sum() > 0:
+        raise ValueError("cannot sample a surface of zero area")
+    k = rng.choice(len(tris), size=n, p=a / a.sum())
+    r1, r2 = rng.random(n), rng.random(n)
+    s = np.sqrt(r1)
+    w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
+    pts = np.einsum("nk,nkd->nd", w, tris[k])
+    return (pts, k) if return_index else pts
+
+
+def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Euclidean distance from one point (3,) to each triangle of (n, 3, 3): (n,), m."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    nrm = np.cross(b - a, c - a)
+    nn = np.linalg.norm(nrm, axis=1)
+    nhat = nrm / np.where(nn > 0, nn, 1.0)[:, None]
+    d_plane = np.einsum("ij,ij->i", p - a, nhat)
+    q = p - d_plane[:, None] * nhat
+    inside = np.ones(len(tris), dtype=bool)
+    for x, y in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), nhat) >= 0
+    best = np.where(inside, np.abs(d_plane), np.inf)
+    for x, y in ((a, b), (b, c), (c, a)):
+        e = y - x
+        t = np.clip(np.einsum("ij,ij->i", p - x, e) / np.maximum(np.einsum("ij,ij->i", e, e),
+                                                                  1e-300), 0, 1)
+        best = np.minimum(best, np.linalg.norm(p - (x + t[:, None] * e), axis=1))
+    return best
+
+
+def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit tangents ``t1, t2`` (3,) with ``(t1, t2, n)`` right-handed, for a unit
+    ``n`` (3,). ``t1 = n x a / |n x a|`` with ``a`` the x axis, or the y axis when ``n``
+    is within about 25 degrees of x; ``t2 = n x t1``."""
+    a = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    t1 = np.cross(n, a)
+    t1 /= np.linalg.norm(t1)
+    return t1, np.cross(n, t1)
+
+
+def polygon_signed_area(v: np.ndarray) -> float:
+    """Signed area of a polygon (k, 2): positive when counterclockwise (shoelace)."""
+    x, y = v[:, 0], v[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _cross(o, a, b) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _ear(v, idx, k) -> tuple | None:
+    """The ear at position ``k`` of the remaining corners ``idx``, or None."""
+    m = len(idx)
+    i0, i1, i2 = idx[k - 1], idx[k], idx[(k + 1) % m]
+    a, b, c = v[i0], v[i1], v[i2]
+    if _cross(a, b, c) <= 1e-12:
+        return None  # reflex or flat corner: not an ear
+    for j in idx:
+        if j in (i0, i1, i2):
+            continue
+        p = v[j]
+        if _cross(a, b, p) >= 0 and _cross(b, c, p) >= 0 and _cross(c, a, p) >= 0:
+            return None
+    return i0, i1, i2
+
+
+def triangulate_polygon(poly: np.ndarray, strict: bool = True) -> np.ndarray:
+    """Ear-clipping triangulation of a simple polygon.
+
+    The corners are scaled to a unit box first, so the test for a flat corner
+    (``cross <= 1e-12``) does not depend on the units.
+
+    Parameters
+    ----------
+    poly : ndarray, shape (k, 2)
+        Corners in order, counterclockwise or clockwise.
+    strict : bool
+        Raise when no complete triangulation exists (a self-intersecting or degenerate
+        outline); otherwise return the triangles found until then.
+
+    Returns
+    -------
+    ndarray, shape (k - 2, 3), int
+        Corner indices of counterclockwise triangles (fewer when not ``strict`` and the
+        polygon is degenerate).
+
+    Raises
+    ------
+    ValueError
+        With ``strict``, when the polygon could not be triangulated.
+    """
+    v = np.asarray(poly, dtype=np.float64)
+    k = len(v)
+    if k < 3:
+        if strict:
+            raise ValueError(f"a polygon needs at least 3 corners, got {k}")
+        return np.zeros((0, 3), int)
+    v = (v - v.min(0)) / max(float(np.max(np.ptp(v, axis=0))), 1e-300)
+    idx = list(range(k)) if polygon_signed_area(v) > 0 else list(range(k))[::-1]
+    out = []
+    guard = 0
+    while len(idx) > 3 and guard < 10 * k * k:
+        guard += 1
+        for m in range(len(idx)):
+            ear = _ear(v, idx, m)
+            if ear is not None:
+                out.append(ear)
+                idx.pop(m)
+                break
+        else:
+            break  # no ear: a degenerate polygon
+    if len(idx) == 3:
+        out.append(tuple(idx))
+    if strict and len(out) != k - 2:
+        raise ValueError("polygon could not be triangulated (is it simple?)")
+    return np.array(out, dtype=int).reshape(-1, 3)

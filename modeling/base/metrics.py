@@ -1,0 +1,102 @@
+"""Reconstruction against the truth: one Chamfer distance and one F-score for every stage.
+
+With points ``P`` sampled (by area) from the reconstruction and ``T`` from the true
+surface, the *accuracy* is ``mean_{p in P} d(p, truth)``, the *completeness*
+``mean_{t in T} d(t, recon)``, and
+
+    chamfer = accuracy + completeness                                    (metres)
+    F@tau   = 2 precision recall / (precision + recall),
+    precision = share of P within tau of the truth, recall = share of T within tau of
+    the reconstruction,
+
+with ``tau`` 1% and 2% of the object's bounding-box diagonal. Distances to a mesh are
+exact point-to-triangle distances (:func:`mesh_distance`, Open3D's raycasting scene); a
+reconstruction given as bare points (a baseline's point cloud) is reached by its nearest
+point. The key is ``chamfer_m`` wherever it is reported.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from graspsense.modeling.base.geometry import sample_surface
+
+__all__ = ["mesh_distance", "object_diagonal", "surface_metrics", "fscore"]
+
+
+def mesh_distance(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Exact distance (n,) of points (n, 3) to a triangle mesh (k, 3, 3), m (``inf``
+    for an empty mesh)."""
+    import open3d as o3d
+
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    if len(tris) == 0:
+        return np.full(len(points), np.inf)
+    v = np.asarray(tris, dtype=np.float32).reshape(-1, 3)
+    f = np.arange(len(v), dtype=np.uint32).reshape(-1, 3)
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(f))
+    if len(points) == 0:
+        return np.zeros(0)
+    q = o3d.core.Tensor(points.astype(np.float32))
+    return scene.compute_distance(q).numpy().astype(np.float64)
+
+
+def object_diagonal(tris_object: np.ndarray) -> float:
+    """Bounding-box diagonal (m) of a mesh (n, 3, 3) in its own frame."""
+    return float(np.linalg.norm(np.ptp(np.asarray(tris_object).reshape(-1, 3), axis=0)))
+
+
+def fscore(d_recon: np.ndarray, d_truth: np.ndarray, tau: float) -> float:
+    """F-score at ``tau`` (m) from the reconstruction's distances to the truth (n,) and
+    the truth's distances to the reconstruction (m,)."""
+    p, r = float(np.mean(d_recon < tau)), float(np.mean(d_truth < tau))
+    return 0.0 if p + r == 0 else 2 * p * r / (p + r)
+
+
+def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: int = 0,
+                    diagonal: float | None = None) -> dict:
+    """Chamfer (m) and F-score at 1% and 2% of the diagonal, reconstruction vs truth.
+
+    Parameters
+    ----------
+    recon : ndarray, shape (k, 3) or (k, 3, 3)
+        Reconstructed points, or a reconstructed triangle mesh (sampled with ``n`` points,
+        and reached exactly from the true samples).
+    tris : ndarray, shape (m, 3, 3)
+        The true surface.
+    n : int
+        Points sampled from each surface.
+    seed : int
+        Seed of the sampling.
+    diagonal : float, optional
+        The object's bounding-box diagonal (m) in its own frame; from ``tris`` otherwise.
+
+    Returns
+    -------
+    dict
+        ``chamfer_m``, ``accuracy_m``, ``completeness_m``, ``diagonal_m``,
+        ``fscore_1pct``, ``fscore_2pct`` (``chamfer_m`` is ``inf`` for an empty
+        reconstruction).
+    """
+    rng = np.random.default_rng(seed)
+    recon = np.asarray(recon, dtype=np.float64)
+    truth = sample_surface(tris, n, rng)
+    if recon.ndim == 3:
+        pts = sample_surface(recon, n, rng) if len(recon) else np.zeros((0, 3))
+        d2 = mesh_distance(truth, recon)
+    else:
+        from scipy.spatial import cKDTree
+
+        pts = recon.reshape(-1, 3)
+        d2 = cKDTree(pts).query(truth)[0] if len(pts) else np.full(n, np.inf)
+    d1 = mesh_distance(pts, tris)
+    diag = object_diagonal(tris) if diagonal is None else float(diagonal)
+    if len(pts) == 0:
+        return {"chamfer_m": float("inf"), "diagonal_m": diag, "fscore_1pct": 0.0,
+                "fscore_2pct": 0.0}
+    out = {"chamfer_m": float(d1.mean() + d2.mean()), "diagonal_m": diag,
+           "accuracy_m": float(d1.mean()), "completeness_m": float(d2.mean())}
+    for pct in (1, 2):
+        out[f"fscore_{pct}pct"] = fscore(d1, d2, pct / 100 * diag)
+    return out

@@ -1,0 +1,151 @@
+"""The closed loop's commands: explore, replay and sweep."""
+
+from __future__ import annotations
+
+import re
+import sys
+
+from graspsense.modeling.base.files import clean_json as _clean
+from graspsense.planning.cli.common import (
+    _emit,
+    _stderr_progress,
+    parse_size,
+)
+
+
+def _agent_config(args):
+    from graspsense.planning.loop.agent import AgentConfig
+
+    return AgentConfig(touches=args.touches, policy=args.policy, trust=args.trust_mm * 1e-3,
+                       trials=args.trials, fingers=args.fingers, task=args.task,
+                       seed=args.seed)
+
+
+def cmd_explore(args):
+    from graspsense.planning.loop.explore import DEFAULT_OBJECT, explore
+
+    obj = args.object or DEFAULT_OBJECT
+    s = explore(obj, out=args.out, views=args.views, seed=args.seed,
+                config=_agent_config(args), size=parse_size(args.size),
+                progress=_stderr_progress(args))
+    tm = s["timings_s"]
+
+    def mm(x):
+        return "-" if x is None else f"{x * 1e3:.2f} mm"
+
+    shares = ", ".join(f"{k} {v * 100:.0f}%" for k, v in s["time_share"].items())
+    text = (f"explore {obj} (seed {args.seed}, policy {args.policy}):\n"
+            f"  reconstruction Chamfer: {mm(s['chamfer_before_m'])} before touch, "
+            f"{mm(s['chamfer_after_m'])} after; near the contacts "
+            f"{mm(s['near_chamfer_before_m'])} -> {mm(s['near_chamfer_after_m'])}\n"
+            f"  touches: {s['touches_used']} of {s['touch_budget']} probes, "
+            f"{s['grasp_contacts']} grasp contacts; plan "
+            f"{'trusted' if s['trusted'] else 'not trusted'}\n"
+            f"  grasp: {'covered' if s['covered'] else 'not covered'}, "
+            f"{'sufficient' if s['sufficient'] else 'not sufficient'}, epsilon "
+            f"{s['epsilon'] if s['epsilon'] is None else round(s['epsilon'], 4)}\n"
+            f"  trial: {'held' if s['held'] else 'not held'} after {s['trials']} trial(s)\n"
+            f"  wall time {tm['wall_s']:.1f} s ({shares})\n"
+            f"  report: {s['report']}")
+    _emit(args, _clean(s), text)
+
+
+def cmd_replay(args):
+    from graspsense.planning.loop.agent import Divergence
+    from graspsense.planning.loop.explore import replay
+
+    try:
+        s = replay(args.run, out=args.out, progress=_stderr_progress(args))
+    except Divergence as exc:
+        print(f"graspsense: replay diverges: {str(exc).splitlines()[0]}", file=sys.stderr)
+        raise SystemExit(1) from exc
+    if "steps" in s:
+        text = (f"replay of {args.run}: reproduced {s['steps']} steps, {s['touches']} "
+                f"touches, the plan and the trial record ({'held' if s['held'] else 'not held'})"
+                f"\n  written to {s['out']}/")
+    else:
+        text = (f"replay of the dataset {args.run}: {s['frames']} frames, {s['patches']} "
+                f"patches ({s['hull_patches']} from the hull)\n  written to {s['out']}/")
+    _emit(args, _clean(s), text)
+
+
+def _object_list(text: str) -> list:
+    """Objects of ``--objects``: split on ';' when there is one, else on ',' with the
+    numbers of a spec (``box:0.1,0.06,0.04``) kept with their object."""
+    if ";" in text:
+        return [o.strip() for o in text.split(";") if o.strip()]
+    out: list = []
+    for piece in (x.strip() for x in text.split(",")):
+        if not piece:
+            continue
+        if out and re.match(r"^[-+.\d]", piece) and ":" in out[-1]:
+            out[-1] += "," + piece
+        else:
+            out.append(piece)
+    return out
+
+
+def cmd_sweep(args):
+    from graspsense.planning.loop.sweep import sweep
+
+    objects = _object_list(args.objects)
+    policies = [p.strip() for p in args.policy.split(",") if p.strip()]
+    settings = {"touches": args.touches, "views": args.views, "size": list(parse_size(args.size)),
+                "trust": args.trust_mm * 1e-3, "task": args.task}
+    r = sweep(objects, args.seeds, policies, out=args.out, workers=args.workers, ray=args.ray,
+              settings=settings, progress=_stderr_progress(args))
+    lines = [f"sweep: {len(r['rows'])} runs ({r['backend']}) in {args.out}/"]
+    for p, b in r["by_policy"].items():
+        near = b["median_near_chamfer_after_m"]
+        lines.append(f"  {p:12s} held {b['held']}/{b['runs']}, median touches to hold "
+                     f"{b['median_touches_to_hold']}, median near-contact Chamfer "
+                     f"{'-' if near is None else round(near * 1e3, 3)} mm")
+    failed = [x for x in r["rows"] if x["status"] == "failed"]
+    for x in failed:
+        lines.append(f"  failed: {x['name']}: {x['error']}")
+    _emit(args, _clean(r), "\n".join(lines))
+
+
+def add_parsers(sub) -> None:
+    def loop_options(x, touches=8):
+        x.add_argument("--task", default="hypercube", help="6-D task")
+        x.add_argument("--views", type=int, default=12, help="camera views (one orbit)")
+        x.add_argument("--touches", type=int, default=touches, help="probe budget")
+        x.add_argument("--size", default="640x480", help="image WxH")
+        x.add_argument("--trust-mm", type=float, default=1.0,
+                       help="model uncertainty at the contacts under which a plan is "
+                            "trusted (mm)")
+
+    ex = sub.add_parser("explore", help="the main job: sense, model, plan and touch until a "
+                                        "grasp holds, into a run directory")
+    ex.add_argument("--object", help="catalogue name or mesh file (default: cube)")
+    loop_options(ex)
+    ex.add_argument("--policy", choices=["task", "uncertainty", "random", "even"],
+                    default="task", help="where to touch")
+    ex.add_argument("--trials", type=int, default=2,
+                    help="physics trials (a failed one is re-planned with the grasp's "
+                         "contacts integrated)")
+    ex.add_argument("--fingers", type=int, default=3)
+    ex.add_argument("--seed", type=int, default=0)
+    ex.add_argument("--out", help="run directory (default runs/<object>-<seed>)")
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(func=cmd_explore)
+    rp = sub.add_parser("replay", help="re-run a recorded run without pybullet and check it "
+                                       "(or perceive a NeRF-style dataset)")
+    rp.add_argument("run", help="run directory, or a folder with transforms.json and images")
+    rp.add_argument("--out", help="where to write (default RUN-replay)")
+    rp.add_argument("--json", action="store_true")
+    rp.set_defaults(func=cmd_replay)
+    sw = sub.add_parser("sweep", help="many exploration runs in parallel (process pool or Ray)")
+    sw.add_argument("--objects", required=True,
+                    help="comma list of objects (use ';' between objects whose names have "
+                         "commas, e.g. 'box:0.1,0.06,0.04;cube')")
+    sw.add_argument("--seeds", type=int, required=True, help="seeds 0..N-1 per object")
+    sw.add_argument("--policy", default="task", help="comma list of touch policies")
+    loop_options(sw)
+    sw.add_argument("--workers", type=int, default=2, help="local worker processes")
+    sw.add_argument("--ray", metavar="ADDRESS",
+                    help="run on Ray: a cluster address, or 'local' to start one")
+    sw.add_argument("--out", required=True, help="sweep directory (resumable)")
+    sw.add_argument("--json", action="store_true")
+    sw.set_defaults(func=cmd_sweep)

@@ -1,0 +1,149 @@
+"""The modeling commands: fixture (vision-like patches and synthetic touches) and model
+(touches into a patch model, the force model kept current)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from graspsense.modeling.base.files import clean_json as _clean
+from graspsense.modeling.base.files import save_npz as _save_npz
+from graspsense.modeling.base.files import write_text as _write_text
+from graspsense.planning.cli.common import (
+    UsageError,
+    _emit,
+    _load_obj,
+)
+
+
+def cmd_fixture(args):
+    """A vision-like patch model and synthetic touches from a ground-truth object."""
+    from graspsense.modeling.base.files import write_obj
+    from graspsense.modeling.fixtures import (
+        in_notch,
+        object_mesh,
+        synthetic_touches,
+        vision_like_model,
+    )
+    from graspsense.perception.dataset.touches import Touch, write_touches
+
+    truth = object_mesh(args.object)
+    model = vision_like_model(truth, perturb=args.perturb * 1e-3, seed=args.seed)
+    region = in_notch if args.region == "inner-corner" else None
+    if region is not None and args.object != "lshape":
+        raise UsageError("--region inner-corner goes with --object lshape")
+    out = Path(args.out)
+    pts, nrm = synthetic_touches(truth, args.touches, seed=args.seed + 1, region=region)
+    touches = [Touch(float(k), p + 0.05 * n, -n, True, p, n, 1.0, "synthetic")
+               for k, (p, n) in enumerate(zip(pts, nrm, strict=True))]
+    model.save(out / "patches.npz")
+    write_touches(out / "touches.jsonl", touches)
+    write_obj(out / "ground_truth.obj", truth)
+    payload = {"object": args.object, "patches": len(model), "touches": len(touches),
+               "files": [str(out / f) for f in ("patches.npz", "touches.jsonl",
+                                                "ground_truth.obj")]}
+    _emit(args, payload, f"fixture {args.object}: {len(model)} vision-like patches, "
+                         f"{len(touches)} touches, in {out}/")
+
+
+def cmd_model(args):
+    """Integrate touches one by one with the 3-D force model kept current."""
+    from graspsense.modeling.base.metrics import surface_metrics
+    from graspsense.modeling.base.plots import patches_figure
+    from graspsense.modeling.figures import diagram_figure, spectrum_figure
+    from graspsense.modeling.spatial.contacts import ContactModel3D
+    from graspsense.modeling.spatial.patches import PatchModel
+    from graspsense.modeling.spatial.refine import build_force_model3d, parse_pair, refine
+    from graspsense.perception.dataset.touches import read_touches
+
+    harm = parse_pair(args.harmonics, "--harmonics")
+    grid = parse_pair(args.grid, "--grid")
+    patches = PatchModel.load(args.patches)
+    if len(patches) == 0:
+        raise UsageError(f"patch file {args.patches} holds no patches")
+    touches = read_touches(args.touches) if args.touches else []
+    hits = [t for t in touches if t.hit]
+    truth = _load_obj(args.truth) if args.truth else None
+    out = Path(args.out)
+    contact = ContactModel3D(args.contact, args.mu, args.edges)
+    t0 = time.perf_counter()
+    force = build_force_model3d(patches, args.param, grid, harm, contact)
+    build_s = time.perf_counter() - t0
+    start = patches.copy()
+    pts = np.array([t.point for t in hits]).reshape(-1, 3)
+    nrm = np.array([t.normal for t in hits]).reshape(-1, 3)
+    res = refine(patches, pts, nrm, force)
+    model_dir = out / "model"
+    patches.save(model_dir / "patches_refined.npz")
+    patches.export_obj(model_dir / "patches_refined.obj")
+    _save_npz(model_dir / "coefficients.npz", F=np.array(res.coefficients),
+              grid=np.array(grid), harmonics=np.array(harm))
+    steps = [{"index": s.index, "kind": s.kind, "consistent": s.consistent,
+              "removed": s.removed, "added": s.added, "modified": s.modified,
+              "cells": s.cells, "update_s": s.update_s} for s in res.steps]
+    _write_text(model_dir / "steps.jsonl", "".join(json.dumps(s) + "\n" for s in steps))
+    metrics = {}
+    if truth is not None:
+        for name, m in (("before", start), ("after", patches)):
+            metrics[name] = surface_metrics(m.triangles, truth, n=20000, seed=0)
+    figs = out / "figures"
+    written = [diagram_figure(force, figs / "diagram.png"),
+               spectrum_figure(force, figs / "spectrum.png"),
+               patches_figure(start.triangles, start.uncertainty,
+                              figs / "patches_before.png", truth=truth,
+                              title=f"before touch: {len(start)} patches"),
+               patches_figure(patches.triangles, patches.uncertainty,
+                              figs / "patches_after.png", truth=truth, points=pts,
+                              title=f"after {len(hits)} touches: {len(patches)} patches")]
+    kinds = {k: sum(s.kind == k for s in res.steps) for k in ("reposition", "subdivide", "new")}
+    payload = {"patches_before": len(start), "patches_after": len(patches),
+               "touches": len(hits), "misses": len(touches) - len(hits), "kinds": kinds,
+               "param": args.param, "grid": list(grid), "harmonics": list(harm),
+               "build_s": build_s,
+               "update_median_s": float(np.median([s.update_s for s in res.steps]))
+               if res.steps else None,
+               "metrics": metrics, "out": str(out), "figures": [str(p) for p in written]}
+    _write_text(out / "model.json", json.dumps(_clean(payload)) + "\n")
+    lines = [f"model: {len(start)} -> {len(patches)} patches after {len(hits)} touches "
+             f"({kinds['reposition']} repositioned, {kinds['subdivide']} subdivided, "
+             f"{kinds['new']} new); force model {grid[0]}x{grid[1]} grid, "
+             f"{harm[0]}x{harm[1]} harmonics"]
+    if metrics:
+        lines.append(f"  Chamfer {metrics['before']['chamfer_m'] * 1e3:.2f} mm -> "
+                     f"{metrics['after']['chamfer_m'] * 1e3:.2f} mm")
+    lines.append(f"  written to {out}/ (model/, figures/)")
+    _emit(args, _clean(payload), "\n".join(lines))
+
+
+def add_parsers(sub) -> None:
+    fx = sub.add_parser("fixture", help="vision-like patches and synthetic touches from a "
+                                        "ground-truth object")
+    fx.add_argument("--object", default="lshape",
+                    choices=["lshape", "square", "hexprism", "box", "cube", "sphere"])
+    fx.add_argument("--touches", type=int, default=20)
+    fx.add_argument("--perturb", type=float, default=3.0, help="patch offsets up to this (mm)")
+    fx.add_argument("--region", choices=["all", "inner-corner"], default="all",
+                    help="where the synthetic touches land")
+    fx.add_argument("--seed", type=int, default=0)
+    fx.add_argument("--out", required=True)
+    fx.add_argument("--json", action="store_true")
+    fx.set_defaults(func=cmd_fixture)
+
+    mo = sub.add_parser("model", help="integrate touches into a patch model, force model "
+                                      "kept current")
+    mo.add_argument("--patches", required=True, help="patches .npz")
+    mo.add_argument("--touches", help="touches.jsonl")
+    mo.add_argument("--harmonics", default="8x8", help="MxN (default 8x8)")
+    mo.add_argument("--grid", default="64x32", help="UxV cells (default 64x32)")
+    mo.add_argument("--param", default="spherical", choices=["spherical", "prism"])
+    mo.add_argument("--contact", default="frictionless",
+                    choices=["frictionless", "friction", "soft"])
+    mo.add_argument("--mu", type=float, default=0.5)
+    mo.add_argument("--edges", type=int, default=8, help="friction cone edges")
+    mo.add_argument("--truth", help="ground-truth mesh (OBJ/STL) for Chamfer and F-score")
+    mo.add_argument("--out", required=True)
+    mo.add_argument("--json", action="store_true")
+    mo.set_defaults(func=cmd_model)

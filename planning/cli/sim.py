@@ -1,0 +1,121 @@
+"""The workcell's commands: objects, and sim render, probe and trial."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from graspsense.modeling.base.files import write_text as _write_text
+from graspsense.planning.cli.common import (
+    UsageError,
+    _emit,
+    _floats,
+    _Parser,
+    _triple,
+    parse_size,
+)
+
+
+def cmd_objects(args):
+    from graspsense.sim.objects import catalogue
+
+    cat = catalogue()
+    _emit(args, {"objects": cat}, "\n".join(f"  {k:<20} {v}" for k, v in cat.items()))
+
+
+def cmd_sim_render(args):
+    from graspsense.sim.camera import poses_from_file
+    from graspsense.sim.record import render_run
+
+    size = parse_size(args.size)
+    elev = _floats(args.elevation, "--elevation")
+    poses = poses_from_file(args.poses) if args.poses else None
+    if args.views < 1:
+        raise UsageError(f"--views must be >= 1, got {args.views}")
+
+    def progress(msg):
+        if not args.json:
+            print(msg, file=sys.stderr, flush=True)
+
+    summary = render_run(args.object, args.out, views=args.views, radius=args.radius,
+                         elevations=elev, size=size, fov=args.fov, markings=args.markings,
+                         seed=args.seed, poses=poses, progress=progress,
+                         touches=args.touches)
+    _emit(args, summary, f"rendered {summary['frames']} frames of {args.object} "
+                         f"({size[0]}x{size[1]}, {summary['render_s_per_frame'] * 1e3:.0f} "
+                         f"ms/frame) into {args.out}/; contact sheet "
+                         f"{Path(args.out) / 'figures' / 'contact_sheet.png'}")
+
+
+def cmd_sim_probe(args):
+    from graspsense.sim.engine import Session
+    from graspsense.sim.objects import make_object, spawn
+    from graspsense.sim.probe import ProbeNoise, probe
+
+    origin = _triple(args.origin, "--origin")
+    toward = _triple(args.toward, "--toward")
+    noise = ProbeNoise(args.sigma_p, np.radians(args.sigma_n_deg), args.sigma_f)
+    with Session() as s:
+        body = spawn(s, make_object(args.object), fixed=True)
+        t = probe(s, body, origin, toward, mode=args.mode, reach=args.reach, force=args.force,
+                  noise=noise, rng=np.random.default_rng(args.seed), reason="cli")
+    print(json.dumps(t.to_json()))
+
+
+def cmd_sim_trial(args):
+    from graspsense.sim.trial import read_grasp, run_trial, trial_figure
+
+    pts, nrm = read_grasp(args.grasp)
+    res = run_trial(args.object, pts, nrm)
+    payload = res.to_json()
+    if args.out:
+        out = Path(args.out)
+        _write_text(out / "trial.json", json.dumps(payload) + "\n")
+        trial_figure(res, out / "figures" / "trial.png",
+                     f"{args.object}: {'held' if res.held else 'not held'}")
+    print(json.dumps({k: v for k, v in payload.items() if k != "trace"}))
+
+
+def add_parsers(sub) -> None:
+    ob = sub.add_parser("objects", help="the workcell's object catalogue")
+    ob.add_argument("--json", action="store_true")
+    ob.set_defaults(func=cmd_objects)
+
+    si = sub.add_parser("sim", help="the simulated workcell")
+    ssub = si.add_subparsers(dest="sim_command", required=True, parser_class=_Parser)
+    sr = ssub.add_parser("render", help="render an object from a camera path into a run")
+    sr.add_argument("--object", required=True, help="catalogue name or mesh file")
+    sr.add_argument("--views", type=int, default=12, help="views per elevation")
+    sr.add_argument("--radius", type=float, default=0.35, help="orbit radius (m)")
+    sr.add_argument("--elevation", default="25", help="elevations in degrees, DEG,...")
+    sr.add_argument("--poses", help="camera poses JSON instead of an orbit")
+    sr.add_argument("--size", default="640x480", help="WxH pixels")
+    sr.add_argument("--fov", type=float, default=45.0, help="vertical field of view (deg)")
+    sr.add_argument("--markings", action="store_true", help="paint stripes on the object")
+    sr.add_argument("--seed", type=int, default=0)
+    sr.add_argument("--touches", type=int, default=0,
+                    help="also record this many seeded probe touches")
+    sr.add_argument("--out", required=True)
+    sr.add_argument("--json", action="store_true")
+    sr.set_defaults(func=cmd_sim_render)
+    sp = ssub.add_parser("probe", help="touch the object along a ray (JSON out)")
+    sp.add_argument("--object", required=True)
+    sp.add_argument("--origin", required=True, help="X,Y,Z (m)")
+    sp.add_argument("--toward", required=True, help="X,Y,Z (m), a point on the ray")
+    sp.add_argument("--mode", choices=["contact", "ray"], default="contact")
+    sp.add_argument("--reach", type=float, default=0.5)
+    sp.add_argument("--force", type=float, default=2.0, help="probe push (N)")
+    sp.add_argument("--sigma-p", type=float, default=0.0, help="position noise (m)")
+    sp.add_argument("--sigma-n-deg", type=float, default=0.0, help="normal noise (deg)")
+    sp.add_argument("--sigma-f", type=float, default=0.0, help="relative force noise")
+    sp.add_argument("--seed", type=int, default=0)
+    sp.set_defaults(func=cmd_sim_probe)
+    st = ssub.add_parser("trial", help="execute a grasp with the hand and test that it holds")
+    st.add_argument("--object", required=True)
+    st.add_argument("--grasp", required=True,
+                    help='JSON {"contacts": [{"p_O": [x,y,z], "n_O": [nx,ny,nz]}, ...]}')
+    st.add_argument("--out", help="folder for trial.json and figures/trial.png")
+    st.set_defaults(func=cmd_sim_trial)

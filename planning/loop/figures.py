@@ -1,0 +1,120 @@
+"""The closed loop's figures: the patch model before and after touch with the touches,
+the force model's spectra, the behaviour trace over planning rounds, and the final
+grasp (contacts, wrench space, palm pose).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from graspsense.modeling.base.files import read_jsonl
+
+__all__ = ['loop_figures', 'grasp_figures']
+
+
+def loop_figures(run_dir: Path, result, before) -> list:
+    from graspsense.modeling.base.plots import pyplot, save_png
+
+    fig_dir = run_dir / "figures"
+    made = []
+    plt = pyplot()
+    # patch model before and after touch, with the touches
+    fig = plt.figure(figsize=(11, 5))
+    for k, (m, title) in enumerate(((before, "before touch"), (result.patches,
+                                                                "after touch"))):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        _patch_axes(ax, m)
+        if k == 1:
+            hits = [t for t in result.touches if t.hit]
+            for t in hits:
+                c = "C3" if t.reason.startswith("grasp") else "C0"
+                ax.scatter(*t.point, color=c, s=18)
+        ax.set_title(f"patch model {title} ({len(m)} patches)", fontsize=9)
+    made.append(save_png(fig, fig_dir / "patches_touch.png", dpi=80))
+    # force-model spectra before and after
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, (name, F) in zip(axes, _spectra(run_dir), strict=False):
+        im = ax.imshow(np.log10(1e-9 + np.abs(F).sum(-1)), cmap="viridis")
+        ax.set_title(f"log10 |F_mn| summed over channels: {name}", fontsize=8)
+        ax.set_xlabel("n (v harmonic)")
+        ax.set_ylabel("m (u harmonic)")
+        fig.colorbar(im, ax=ax)
+    made.append(save_png(fig, fig_dir / "spectra.png", dpi=80))
+    # behaviour trace: error over the steps of every round
+    trace = read_jsonl(run_dir / "plan.jsonl")
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    if trace:
+        x = np.arange(len(trace))
+        ax.semilogy(x, [max(e["error2"], 1e-12) for e in trace], "-o", ms=3)
+        for i, e in enumerate(trace):
+            if i == 0 or e["round"] != trace[i - 1]["round"]:
+                ax.axvline(i, color="0.8", lw=0.8)
+        ax.set_xlabel("transition (rounds separated by grey lines)")
+        ax.set_ylabel("task error E^2")
+    ax.set_title("behaviour trace over planning rounds", fontsize=9)
+    made.append(save_png(fig, fig_dir / "trace.png", dpi=80))
+    return made
+
+
+def _patch_axes(ax, m):
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    if m is None or len(m) == 0:
+        return
+    h = np.clip(m.uncertainty / 5e-3, 0, 1)
+    cols = [(0.2 + 0.8 * x, 0.6 * (1 - x), 0.9 * (1 - x), 0.6) for x in h]
+    ax.add_collection3d(Poly3DCollection(list(m.triangles), facecolors=cols,
+                                         edgecolors=(0, 0, 0, 0.2), linewidths=0.3))
+    v = m.triangles.reshape(-1, 3)
+    lo, hi = v.min(0), v.max(0)
+    c, r = (lo + hi) / 2, max(np.max(hi - lo) / 2, 1e-3)
+    ax.set_xlim(c[0] - r, c[0] + r)
+    ax.set_ylim(c[1] - r, c[1] + r)
+    ax.set_zlim(c[2] - r, c[2] + r)
+    ax.set_xlabel("x (m)", fontsize=7)
+    ax.set_ylabel("y (m)", fontsize=7)
+
+
+def _spectra(run_dir: Path):
+    steps = sorted((run_dir / "model").glob("step_*.npz"))
+    out = []
+    for name, p in (("vision", steps[0] if steps else None),
+                    ("final", steps[-1] if steps else None)):
+        if p is not None:
+            with np.load(p) as d:
+                out.append((f"{name} ({p.stem})", d["F"]))
+    return out
+
+
+def grasp_figures(run_dir: Path, result, cfg) -> list:
+    from graspsense.modeling.hand import HandSpec
+    from graspsense.modeling.spatial.contacts import ContactModel3D
+    from graspsense.planning.spatial.figures import contacts_figure, hand_figure, wrench_figure
+    from graspsense.planning.spatial.problem import SpatialProblem
+    from graspsense.planning.tasks import parse_task
+
+    made = []
+    task = parse_task(cfg.task, dim=6)
+    m = result.patches
+    P = SpatialProblem(m.triangles, ContactModel3D(cfg.contact, mu=cfg.mu), task,
+                       param=cfg.param, harmonics=(1, 1), grid=(8, 4))
+    plan = result.plan
+    q = plan.quality
+    view = type("View", (), {})()
+    view.points, view.normals, view.quality = plan.points, plan.normals, q
+    view.paths = plan.paths
+    fig_dir = run_dir / "figures"
+    try:
+        made.append(contacts_figure(P, view, fig_dir / "contacts.png",
+                                    f"final grasp: {'sufficient' if q.sufficient else 'not'}"))
+    except ValueError:
+        pass
+    made.append(wrench_figure(q, task, fig_dir / "wrench.png"))
+    r = plan.reach
+    if r is not None and r.reachable:
+        made.append(hand_figure(P, plan.points, plan.normals, r.X_OH,
+                                HandSpec(fingers=cfg.fingers), r.joints,
+                                fig_dir / "hand.png", "palm pose"))
+    return made

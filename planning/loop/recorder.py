@@ -1,0 +1,94 @@
+"""The run recorder: the agent's steps, touches, plans and models written into a run
+directory, or, replaying, compared with a recorded run's step by step (the first step
+that differs raises :class:`~graspsense.planning.loop.agent.Divergence`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from graspsense.modeling.base.files import append_jsonl, clean_json, read_jsonl
+from graspsense.planning.loop.agent import Divergence
+from graspsense.planning.loop.worlds import _close
+
+__all__ = ['RunRecorder']
+
+
+class RunRecorder:
+    """Writes the agent's steps into a run directory; with ``check`` (a recorded run), it
+    compares each step with that run's instead and raises :class:`Divergence` at the
+    first that differs."""
+
+    def __init__(self, run_dir: Path, check: Path | None = None):
+        self.dir = Path(run_dir)
+        self.check = None if check is None else Path(check)
+        self._rec_steps = None if check is None else read_jsonl(self.check / "steps.jsonl")
+        self.plans: list = []
+        self.touch_log: list = []
+        self.trials: list = []
+        self.models: dict = {}
+
+    # model after each update
+    def model(self, k, patches, force):
+        path = self.dir / "model" / f"step_{k:03d}.npz"
+        arrays = {"triangles": patches.triangles, "normals": patches.normals,
+                  "uncertainty": patches.uncertainty, "tilt": patches.tilt,
+                  "provenance": patches.provenance, "ids": patches.ids, "F": force.F}
+        self.models[k] = patches.copy()
+        if self.check is not None:
+            ref = self.check / "model" / f"step_{k:03d}.npz"
+            if not ref.exists():
+                raise Divergence(f"model step {k}: the run has no recorded model there")
+            with np.load(ref) as r:
+                for name, a in arrays.items():
+                    if not _close(r[name], a):
+                        what = "vision" if k == 0 else f"touch {k - 1}"
+                        diff = "shape" if np.shape(r[name]) != np.shape(a) else \
+                            f"{float(np.max(np.abs(np.asarray(r[name]) - a))):.3g}"
+                        raise Divergence(f"model step {k} (after {what}): '{name}' differs "
+                                         f"from the recorded model ({diff})")
+        from graspsense.modeling.base.files import save_npz
+
+        save_npz(path, **arrays)
+
+    def touch(self, k, touch, update):
+        d = touch.to_json()
+        d["index"] = k
+        d["frame"] = "world"
+        if update is not None:
+            d.update(rule=update.kind, consistent=update.consistent, removed=update.removed,
+                     added=update.added, modified=update.modified, carved=update.carved)
+        self.touch_log.append(d)
+        append_jsonl(self.dir / "touches.jsonl", d)
+
+    def plan(self, r, plan, summary):
+        self.plans.append(summary)
+        for e in plan.trace:
+            append_jsonl(self.dir / "plan.jsonl", dict(e, round=r))
+
+    def trial(self, k, trial):
+        self.trials.append(trial)
+
+    def step(self, entry):
+        entry = clean_json(entry)
+        if self._rec_steps is not None:
+            i = entry["step"]
+            if i >= len(self._rec_steps):
+                raise Divergence(f"step {i} ({entry['kind']}): the run recorded only "
+                                 f"{len(self._rec_steps)} steps")
+            ref = self._rec_steps[i]
+            for key in ("kind", "touch", "reason", "hit", "rule", "round", "uv", "goal",
+                        "patch_ids", "trial", "held"):
+                if key in ref or key in entry:
+                    a, b = ref.get(key), entry.get(key)
+                    same = _close(a, b, 1e-6) if key == "uv" and a is not None and \
+                        b is not None else a == b
+                    if not same:
+                        what = entry["kind"] + (f" {entry['touch']}" if "touch" in entry
+                                                else "")
+                        raise Divergence(f"step {i} ({what}): '{key}' is {b!r} in the replay "
+                                         f"but {a!r} in the run")
+        # timings are not part of the comparison (they are the machine's, not the run's)
+        append_jsonl(self.dir / "steps.jsonl", entry)

@@ -1,0 +1,214 @@
+"""The agent's worlds: the live pybullet workcell and a recorded run (replay), and
+perception of a run into the agent's observation (the patch model and visual cones).
+
+This module and :mod:`graspsense.planning.loop.explore` are where the closed loop imports
+the simulator and perception; the agent itself sees patch models, touches and trial
+results only.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from graspsense.planning.loop.agent import Divergence, Observation
+
+__all__ = ['perceive_model', 'LiveWorld', 'RecordedWorld', 'REPLAY_TOL']
+
+#: Relative and absolute tolerance of a replay's numbers against the recorded ones.
+REPLAY_TOL = 1e-7
+
+
+def perceive_model(run_dir, progress=None, hole_fill: bool = True):
+    """Perceive a run (:func:`perception.pipeline.perceive`), close its holes from the
+    visual hull (:mod:`perception.hull.mesh`) and return ``(Observation, result)``: the
+    patch model (world frame) with the visual cones, and perception's full result."""
+    from graspsense.modeling.base import tolerances as ptol
+    from graspsense.modeling.spatial.patches import PatchModel
+    from graspsense.modeling.spatial.touch import VisualCones
+    from graspsense.perception.hull.mesh import fill_holes, hull_triangles
+    from graspsense.perception.hull.silhouettes import silhouette_polygons
+    from graspsense.perception.pipeline import perceive
+
+    t0 = time.perf_counter()
+    res = perceive(run_dir, progress=progress)
+    mesh = res.patches
+    if mesh is None or len(mesh) == 0:
+        tris, unc, nrm = np.zeros((0, 3, 3)), np.zeros(0), np.zeros((0, 3))
+    else:
+        tris, unc, nrm = mesh.triangles, mesh.uncertainty, mesh.normals
+    model = PatchModel(tris, unc, nrm) if len(tris) else None
+    filled = 0
+    t1 = time.perf_counter()
+    if hole_fill and res.hull is not None and res.hull.occupied.any():
+        H = hull_triangles(res.hull)
+        keep = fill_holes(tris, H)
+        filled = int(keep.sum())
+        if filled:
+            if model is None:
+                model = PatchModel(H[keep], ptol.HULL_PRISM, provenance="hull")
+            else:
+                model.add(H[keep], ptol.HULL_PRISM, provenance=2)
+    hole_s = time.perf_counter() - t1
+    cones = None
+    if res.masks:
+        polys = [silhouette_polygons(m) for m in res.masks]
+        if all(len(p) >= 3 for p in polys):
+            cones = VisualCones(res.camera.K, np.array([f.X_WC for f in res.frames]), polys)
+    info = {"frames": len(res.frames), "lines3d": len(res.lines),
+            "faces": 0 if mesh is None else len(mesh.faces),
+            "vision_patches": 0 if mesh is None else len(mesh), "hull_patches": filled,
+            "warnings": res.warnings, "timings": dict(res.timings, hole_fill_s=hole_s,
+                                                      total_s=time.perf_counter() - t0)}
+    if progress:
+        progress(f"model: {info['vision_patches']} vision patches, {filled} from the hull")
+    return Observation(model, cones, info), res
+
+
+class LiveWorld:
+    """The pybullet workcell as the agent's world: renders the camera path into
+    ``run_dir``, probes the (fixed) object with the tactile probe, runs the physics trial
+    (module :mod:`sim.trial`) at the pose the object was rendered in."""
+
+    def __init__(self, obj: str, run_dir: Path, views: int = 12, seed: int = 0,
+                 size=(640, 480), probe_mode: str = "contact", probe_noise=None,
+                 progress=None, probe_reach: float = 0.5):
+        from graspsense.sim.objects import make_object
+
+        self.obj, self.spec = obj, make_object(obj)
+        self.run_dir, self.views, self.seed, self.size = Path(run_dir), views, seed, size
+        self.probe_mode, self.reach = probe_mode, float(probe_reach)
+        from graspsense.sim.probe import ProbeNoise
+
+        self.noise = probe_noise or ProbeNoise(2e-4, np.radians(1.0), 0.02)
+        self.rng = np.random.default_rng(seed + 104729)
+        self.progress = progress
+        self._session = None
+        self.X_WO = None
+        self.render_s = 0.0
+        self.last_trial = None  # sim.trial.TrialResult of the last trial, for its figure
+
+    def sense(self) -> Observation:
+        from graspsense.sim.record import render_run
+
+        t0 = time.perf_counter()
+        render_run(self.obj, self.run_dir, views=self.views, size=self.size, seed=self.seed,
+                   progress=self.progress)
+        self.render_s = time.perf_counter() - t0
+        self.X_WO = np.asarray(json.loads((self.run_dir / "ground_truth" /
+                                           "pose.json").read_text())["X_WO"])
+        obs, self.perception = perceive_model(self.run_dir, self.progress)
+        obs.info["render_s"] = self.render_s
+        return obs
+
+    def _open(self):
+        if self._session is None:
+            from graspsense.sim.engine import Session
+            from graspsense.sim.objects import spawn, spawn_table
+
+            self._session = Session()
+            spawn_table(self._session)
+            self._body = spawn(self._session, self.spec, self.X_WO, fixed=True)
+        return self._session
+
+    def probe(self, k, origin, toward, reason):
+        from graspsense.sim.probe import probe
+
+        s = self._open()
+        return probe(s, self._body, origin, toward, mode=self.probe_mode, reach=self.reach,
+                     noise=self.noise, rng=self.rng, t=float(k), reason=reason)
+
+    def execute(self, k, points_W, normals_in_W, X_WH, assignment, next_touch=0):
+        from graspsense.perception.dataset.touches import Touch
+        from graspsense.sim.trial import UnreachableGrasp, run_trial
+
+        X_OW = np.linalg.inv(self.X_WO)
+        p_O = points_W @ X_OW[:3, :3].T + X_OW[:3, 3]
+        n_O = normals_in_W @ X_OW[:3, :3].T
+        try:
+            res = run_trial(self.spec, p_O, n_O, X_WO=self.X_WO,
+                            palm=(X_OW @ np.asarray(X_WH), assignment))
+        except UnreachableGrasp as exc:
+            return {"held": False, "sent": False, "reason": str(exc)}, []
+        self.last_trial = res
+        trial = dict(res.to_json(), sent=True)
+        touches = []
+        for c in res.contacts:
+            # where the finger touched the object, at the pose the model has it in (the
+            # squeeze may have shifted the object; the workcell tracks its pose)
+            p = self.X_WO[:3, :3] @ np.asarray(c["point_O"]) + self.X_WO[:3, 3]
+            n = self.X_WO[:3, :3] @ np.asarray(c["normal_O"])
+            touches.append(Touch(float(k), p + 0.02 * n, -n, True, p, n, c["force_N"],
+                                 f"grasp: finger {c['finger']} (trial {k})"))
+        return trial, touches
+
+    def close(self):
+        if self._session is not None:
+            self._session.close()
+            self._session = None
+
+
+def _close(a, b, tol=REPLAY_TOL) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype == object or b.dtype == object:
+        return bool(np.array_equal(a, b))
+    return a.shape == b.shape and bool(np.allclose(a, b, rtol=tol, atol=tol))
+
+
+class RecordedWorld:
+    """A recorded run as the agent's world, without pybullet: the frames are perceived
+    again, each touch the agent asks for is checked against the recorded request and
+    answered with the recorded datum, each trial with the recorded result."""
+
+    def __init__(self, run_dir: Path, progress=None):
+        from graspsense.perception.dataset.touches import read_touches
+
+        self.run_dir = Path(run_dir)
+        self.progress = progress
+        path = self.run_dir / "touches.jsonl"
+        self.touches = read_touches(path) if path.exists() else []
+        trial = self.run_dir / "trial.json"
+        self.trials = json.loads(trial.read_text()).get("trials", []) if trial.exists() else []
+
+    def sense(self) -> Observation:
+        obs, self.perception = perceive_model(self.run_dir, self.progress)
+        return obs
+
+    def probe(self, k, origin, toward, reason):
+        if k >= len(self.touches):
+            raise Divergence(f"touch {k}: the replay asks for a touch ({reason}) but the "
+                             f"run recorded only {len(self.touches)}")
+        rec = self.touches[k]
+        d = np.asarray(toward, float) - np.asarray(origin, float)
+        d /= np.linalg.norm(d)
+        if rec.reason.startswith("grasp") or not (_close(rec.origin, origin, 1e-6) and
+                                                   _close(rec.direction, d, 1e-6)):
+            raise Divergence(
+                f"touch {k}: the replay asks for a probe from {np.round(origin, 4).tolist()} "
+                f"along {np.round(d, 4).tolist()} ({reason}); the run recorded "
+                f"{'a grasp contact' if rec.reason.startswith('grasp') else 'one from'} "
+                f"{np.round(rec.origin, 4).tolist()} along "
+                f"{np.round(rec.direction, 4).tolist()} ({rec.reason})")
+        return rec
+
+    def execute(self, k, points_W, normals_in_W, X_WH, assignment, next_touch=0):
+        if k >= len(self.trials):
+            raise Divergence(f"trial {k}: the replay executes a grasp the run never tried")
+        trial = {kk: v for kk, v in self.trials[k].items()
+                 if kk not in ("grasp_points_W", "grasp_contacts", "index")}
+        rec_pts = self.trials[k].get("grasp_points_W")
+        if rec_pts is not None and not _close(rec_pts, points_W, 1e-6):
+            raise Divergence(f"trial {k}: the replay's grasp {np.round(points_W, 4).tolist()}"
+                             f" differs from the recorded {np.round(rec_pts, 4).tolist()}")
+        n = int(self.trials[k].get("grasp_contacts", 0))
+        got = self.touches[next_touch:next_touch + n]
+        if len(got) != n or not all(t.reason.startswith("grasp") for t in got):
+            raise Divergence(f"trial {k}: touches {next_touch}..{next_touch + n - 1} are "
+                             "not the recorded grasp contacts")
+        return trial, got
+
+    def close(self):
+        pass

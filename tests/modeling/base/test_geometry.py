@@ -1,0 +1,81 @@
+"""modeling.base.geometry: triangles, sampling, distances, frames and ear clipping.
+
+Reference values by hand: a right triangle with legs 1 has area 1/2 and normal +z; a
+point 2 above its interior is 2 from it, a point beside a corner is as far as that
+corner; an L with arms 2 x 1 and 1 x 1 has area 3.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from graspsense.modeling.base.geometry import (
+    point_triangle_distance,
+    polygon_signed_area,
+    sample_surface,
+    tangent_basis,
+    triangle_areas,
+    triangle_normals,
+    triangulate_polygon,
+)
+
+TRI = np.array([[[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]])
+L_POLY = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], dtype=float)
+
+
+def test_normals_and_areas_by_hand():
+    assert triangle_normals(TRI).tolist() == [[0.0, 0.0, 1.0]]
+    assert triangle_areas(TRI).tolist() == [0.5]
+
+
+def test_point_triangle_distance_by_hand():
+    assert point_triangle_distance(np.array([0.25, 0.25, 2.0]), TRI)[0] == pytest.approx(2.0)
+    assert point_triangle_distance(np.array([-1.0, 0, 0]), TRI)[0] == pytest.approx(1.0)
+    # beside the hypotenuse: the foot on the edge x + y = 1 at (0.5, 0.5)
+    d = point_triangle_distance(np.array([1.0, 1.0, 0.0]), TRI)[0]
+    assert d == pytest.approx(np.sqrt(0.5))
+
+
+def test_sampling_is_seeded_uniform_and_on_the_surface(rng):
+    big = np.array([[[0.0, 0, 0], [3, 0, 0], [0, 1, 0]], [[0.0, 0, 1], [1, 0, 1], [0, 1, 1]]])
+    p, k = sample_surface(big, 20000, rng, return_index=True)
+    assert p.shape == (20000, 3) and k.shape == (20000,)
+    # three quarters of the area (1.5 of 2) is the first triangle
+    assert np.mean(k == 0) == pytest.approx(0.75, abs=0.02)
+    assert np.allclose(p[:, 2], np.where(k == 0, 0.0, 1.0), atol=1e-12)
+    again = sample_surface(big, 20000, np.random.default_rng(12345))
+    assert np.array_equal(p, again)
+    with pytest.raises(ValueError, match="zero area"):
+        sample_surface(np.zeros((1, 3, 3)), 5, rng)
+
+
+@given(st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
+    lambda v: np.linalg.norm(v) > 1e-3))
+def test_tangent_basis_is_right_handed(v):
+    n = np.asarray(v) / np.linalg.norm(v)
+    t1, t2 = tangent_basis(n)
+    frame = np.stack([t1, t2, n])
+    assert np.allclose(frame @ frame.T, np.eye(3), atol=1e-12)
+    assert np.linalg.det(frame) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("flip", [False, True])
+def test_ear_clipping_of_a_concave_outline_either_way_round(flip):
+    poly = L_POLY[::-1] if flip else L_POLY
+    t = triangulate_polygon(poly)
+    assert t.shape == (4, 3)
+    areas = [polygon_signed_area(poly[k]) for k in t]
+    assert all(a > 0 for a in areas)  # counterclockwise, whichever way it came
+    assert sum(areas) == pytest.approx(3.0)
+    assert polygon_signed_area(L_POLY) == pytest.approx(3.0)
+
+
+def test_ear_clipping_refuses_or_returns_what_it_found():
+    with pytest.raises(ValueError, match="at least 3 corners"):
+        triangulate_polygon(L_POLY[:2])
+    assert triangulate_polygon(L_POLY[:2], strict=False).shape == (0, 3)
+    flat = np.array([[0, 0], [1, 0], [2, 0], [3, 0]], dtype=float)  # no corner is an ear
+    with pytest.raises(ValueError, match="could not be triangulated"):
+        triangulate_polygon(flat)
+    assert triangulate_polygon(flat, strict=False).shape == (0, 3)

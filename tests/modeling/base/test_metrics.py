@@ -1,0 +1,42 @@
+"""modeling.base.metrics: the one Chamfer distance and F-score, against exact values.
+
+Two unit squares 1 cm apart: every sample of one is exactly 1 cm from the other (its
+foot lies inside it), so the Chamfer distance is 2 cm and the F-score is 1 at any
+threshold above 1 cm and 0 below (thresholds 0.8 and 1.6 cm: 1% and 2% of 0.8 m).
+"""
+
+import numpy as np
+import pytest
+
+from graspsense.modeling.base.metrics import (
+    fscore,
+    mesh_distance,
+    object_diagonal,
+    surface_metrics,
+)
+
+SQUARE = np.array([[[0.0, 0, 0], [1, 0, 0], [1, 1, 0]], [[0.0, 0, 0], [1, 1, 0], [0, 1, 0]]])
+
+
+def test_two_parallel_squares():
+    m = surface_metrics(SQUARE + [0, 0, 0.01], SQUARE, n=4000, seed=0, diagonal=0.8)
+    assert m["chamfer_m"] == pytest.approx(0.02, abs=1e-6)
+    assert m["accuracy_m"] == pytest.approx(0.01, abs=1e-6)
+    assert m["fscore_2pct"] == 1.0 and m["fscore_1pct"] == 0.0
+    same = surface_metrics(SQUARE, SQUARE, n=2000, seed=1)
+    assert same["chamfer_m"] < 1e-6 and same["fscore_1pct"] == 1.0
+
+
+def test_points_are_reached_by_their_nearest_point_and_empty_is_infinite():
+    pts = np.c_[np.random.default_rng(2).random((3000, 2)), np.zeros(3000)]
+    m = surface_metrics(pts, SQUARE, n=3000)
+    assert m["accuracy_m"] < 1e-6 and m["completeness_m"] < 0.02
+    assert surface_metrics(np.zeros((0, 3)), SQUARE)["chamfer_m"] == np.inf
+
+
+def test_distances_and_diagonal_by_hand():
+    d = mesh_distance(np.array([[0.5, 0.5, 2.0], [2.0, 0.5, 0.0]]), SQUARE)
+    assert d == pytest.approx([2.0, 1.0], abs=1e-6)
+    assert np.isinf(mesh_distance(np.zeros((1, 3)), np.zeros((0, 3, 3)))).all()
+    assert object_diagonal(SQUARE) == pytest.approx(np.sqrt(2))
+    assert fscore(np.array([0.0, 1.0]), np.array([0.0]), 0.5) == pytest.approx(2 / 3)

@@ -1,0 +1,24 @@
+"""planning.cli.loop: the closed loop's options (the runs themselves are in
+tests/planning/loop/)."""
+
+import pytest
+from support import run
+
+from graspsense.planning.cli.loop import _object_list
+
+
+def test_object_lists_keep_the_numbers_of_a_spec():
+    assert _object_list("cube,ngon:6") == ["cube", "ngon:6"]
+    assert _object_list("box:0.1,0.06,0.04,cube") == ["box:0.1,0.06,0.04", "cube"]
+    assert _object_list("box:0.1,0.06,0.04;cylinder:0.03,0.08") == [
+        "box:0.1,0.06,0.04", "cylinder:0.03,0.08"]
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["explore", "--views", "2"], "views must be a whole number >= 3"),
+    (["explore", "--size", "64"], "--size must be WxH"),
+    (["replay", "/nonexistent-run"], "no run directory"),
+])
+def test_loop_usage_errors_are_one_line(capsys, argv, match):
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and err.count("\n") == 1 and match in err
