@@ -1,24 +1,19 @@
 """Perception figures, each saved as a PNG: detected lines over a frame, matches between two
-frames with the epipolar lines of the first frame's segment ends, the 3-D lines coloured
-by label over the visual hull's surface points, and the patch mesh (coloured by prism
-height, unseen patches hatched grey) beside the true mesh."""
+frames with the epipolar lines of the first frame's segment ends, and the 3-D lines
+coloured by label over the visual hull's surface points (the patch mesh is drawn by the
+floor's :func:`graspsense.modeling.base.plots.patches_figure`)."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from graspsense.modeling.base.plots import pyplot, save_png
+
 __all__ = ["lines_figure", "matches_figure", "lines3d_figure"]
 
 
-def _plt_save():
-    """The floor's Agg pyplot and atomic PNG save."""
-    from graspsense.modeling.base.plots import pyplot, save_png
-
-    return pyplot(), save_png
-
-
 def lines_figure(image, segments, path, title=""):
-    plt, save = _plt_save()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 6))
     ax.imshow(image)
     for a, b in zip(segments.p0, segments.p1, strict=True):
@@ -26,11 +21,11 @@ def lines_figure(image, segments, path, title=""):
         ax.plot(*a, "o", color="yellow", ms=2)
     ax.set_title(title or f"{len(segments)} line segments", fontsize=10)
     ax.axis("off")
-    return save(fig, path)
+    return save_png(fig, path)
 
 
 def matches_figure(img1, img2, s1, s2, matches, F, path, title=""):
-    plt, save = _plt_save()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
     axes[0].imshow(img1)
     axes[1].imshow(img2)
@@ -50,11 +45,11 @@ def matches_figure(img1, img2, s1, s2, matches, F, path, title=""):
         ax.set_ylim(h, 0)
         ax.axis("off")
     fig.suptitle(title or f"{len(matches)} matches with epipolar lines", fontsize=10)
-    return save(fig, path)
+    return save_png(fig, path)
 
 
 def lines3d_figure(lines, hull_points, path, truth_edges=None, title=""):
-    plt, save = _plt_save()
+    plt = pyplot()
     fig = plt.figure(figsize=(7, 6))
     ax = fig.add_subplot(projection="3d")
     if hull_points is not None and len(hull_points):
@@ -73,6 +68,6 @@ def lines3d_figure(lines, hull_points, path, truth_edges=None, title=""):
     if lines:
         ax.legend(fontsize=8)
     ax.set_title(title or f"{len(lines)} 3-D lines", fontsize=10)
-    return save(fig, path)
+    return save_png(fig, path)
 
 

@@ -38,13 +38,14 @@ def save_png(fig, path, dpi: int = 100) -> Path:
     return Path(path)
 
 
-def equal_axes_3d(ax, points: np.ndarray) -> None:
-    """Limits of a 3-D axes: a cube around points (n, 3), so that lengths read alike."""
+def equal_axes_3d(ax, points: np.ndarray, min_half: float = 1e-6) -> None:
+    """Limits of a 3-D axes: a cube around points (n, 3), so that lengths read alike;
+    its half side at least ``min_half`` (m)."""
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(pts) == 0:
         return
     lo, hi = pts.min(0), pts.max(0)
-    mid, span = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 1e-6)
+    mid, span = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, min_half)
     for setter, m in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), mid, strict=True):
         setter(m - span, m + span)
 

@@ -5,10 +5,12 @@ the dual edge basis ``U = (e2 x N) / |N|^2``, ``V = (N x e1) / |N|^2`` satisfies
 ``U.e1 = V.e2 = 1`` and ``U.e2 = V.e1 = 0``, so a point ``p`` of the triangle's plane has
 barycentric coordinates ``(U.(p - a), V.(p - a))``. A ray ``o + t d`` meets the plane at
 ``t = -N.(o - a) / N.d``; it hits the triangle when ``t > 0`` and both coordinates and
-their sum lie in ``[0, 1]`` (to ``1e-12``). The three projections of every ray on every
-triangle are two matrix products (:class:`TrianglePlanes`), so hundreds of rays cost
-little more than one. A ray parallel to a plane (``|N.d| <= 1e-14``) misses it; a
-degenerate triangle (no area) is never hit.
+their sum lie in ``[0, 1]`` (to ``1e-12`` for a ray's first hit, so that a ray through a
+shared edge hits one of the two triangles; exactly for a segment's crossings). The
+three projections of every ray on every triangle are two matrix products
+(:class:`TrianglePlanes`), so hundreds of rays cost little more than one. A ray
+parallel to a plane (``|N.d| <= 1e-14``) misses it; a degenerate triangle (no area) is
+never hit.
 
 Used for the planners' surface coordinates (the first hit of a ray,
 :meth:`TrianglePlanes.first_hits`), for carving a probe's free path through the patch
@@ -103,7 +105,7 @@ class TrianglePlanes:
 
     def crossings(self, starts: np.ndarray, ends: np.ndarray, s_min: float = 0.0,
                   s_max: float = 1.0, closed: bool = True,
-                  eps: float = EDGE_EPS) -> tuple[np.ndarray, np.ndarray]:
+                  eps: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """Where segments ``starts -> ends`` cross the triangles.
 
         Parameters
@@ -115,9 +117,9 @@ class TrianglePlanes:
             at ``s`` counts when ``s_min <= s <= s_max`` (``closed``), or when
             ``s_min < s < s_max``.
         eps : float
-            Barycentric slack: 0 counts a crossing only strictly inside or on a
-            triangle's edges as computed, so that a segment through a shared edge may
-            pass between its two triangles.
+            Barycentric slack. The default 0 counts a crossing only inside a triangle or
+            on its edges as computed, so that a segment through a shared edge may pass
+            between its two triangles (carving and hole filling were tuned so).
 
         Returns
         -------

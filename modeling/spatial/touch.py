@@ -36,8 +36,7 @@ from graspsense.modeling.base.geometry import tangent_basis
 from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.modeling.spatial.patches import PatchModel
 
-__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "tangent_basis",
-           "touch_triangle"]
+__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "touch_triangle"]
 
 
 @dataclass
@@ -167,8 +166,8 @@ def integrate_miss(model: PatchModel, origin, direction, reach: float,
         raise ValueError(f"probe reach must be positive, got {reach}")
     if len(model) == 0:
         return TouchUpdate("carve")
-    cross, s = (a[0] for a in TrianglePlanes(model.triangles).crossings(o, o + reach * d,
-                                                                       eps=0.0))
+    cross, s = TrianglePlanes(model.triangles).crossings(o, o + reach * d)
+    cross, s = cross[0], s[0]
     if hit_point is not None:
         before = (1.0 - s) * reach  # how far before the touched point each crossing is
         cross &= before > model.reach() + slack

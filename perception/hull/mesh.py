@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from graspsense.modeling.base import tolerances as tol
-from graspsense.modeling.base.geometry import triangle_areas
+from graspsense.modeling.base.geometry import sample_surface, triangle_areas
 from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.perception.hull.silhouettes import VoxelHull
 
@@ -92,8 +92,6 @@ def _distance_to_triangles(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     if len(tris) == 0:
         return np.full(len(points), np.inf)
     # dense samples of the patches; the gap tested is several times their spacing
-    from graspsense.modeling.base.geometry import sample_surface
-
     area = float(triangle_areas(tris).sum())
     n = int(np.clip(area / (1e-3) ** 2, 2000, 200_000))
     samples = np.concatenate([sample_surface(tris, n, np.random.default_rng(0)),
@@ -126,7 +124,6 @@ def fill_holes(patch_triangles: np.ndarray, hull_tris: np.ndarray,
         c = P.reshape(-1, 3).mean(0) if center is None else np.asarray(center, float)
         idx = np.flatnonzero(keep)
         # the segment from the centre to each centroid, short of its last 1%
-        cross, _ = TrianglePlanes(P).crossings(c, h[idx].mean(1), 0.0, 0.99, closed=False,
-                                               eps=0.0)
+        cross, _ = TrianglePlanes(P).crossings(c, h[idx].mean(1), 0.0, 0.99, closed=False)
         keep[idx] = ~cross.any(axis=1)
     return keep

@@ -6,8 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from graspsense.modeling.base.files import clean_json as _clean
-from graspsense.modeling.base.files import write_text as _write_text
+from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
     UsageError,
 )
@@ -62,9 +61,9 @@ def cmd_bench(args):
         result = bench_model(progress=None if args.quiet else progress)
     if args.plot and args.what != "planar":
         raise UsageError(f"bench {args.what} has no --plot; its figures are in the JSON")
-    text = json.dumps(_clean(result), indent=2)
+    text = json.dumps(clean_json(result), indent=2)
     if args.out:
-        _write_text(Path(args.out), text + "\n")
+        write_text(Path(args.out), text + "\n")
     if args.plot and args.what == "planar":
         from graspsense.planning.planar.figures import bench_figure
 

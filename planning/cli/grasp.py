@@ -9,8 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspsense.modeling.base.files import clean_json as _clean
-from graspsense.modeling.base.files import write_text as _write_text
+from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
     _emit,
 )
@@ -86,7 +85,7 @@ def cmd_grasp(args):
     if r is None and h.valid.all():
         r = reach(h.points, h.normals, hand)
     q = P.evaluate(uv)
-    _write_text(out / "plan.jsonl", "".join(json.dumps(_clean(e)) + "\n" for e in trace))
+    write_text(out / "plan.jsonl", "".join(json.dumps(clean_json(e)) + "\n" for e in trace))
     from types import SimpleNamespace
 
     view = SimpleNamespace(points=h.points, normals=h.normals, paths=paths, quality=q)
@@ -115,7 +114,7 @@ def cmd_grasp(args):
                              f"{args.object}: {'held' if res.held else 'not held'}")
             except UnreachableGrasp as exc:
                 trial = {"held": False, "sent": False, "reason": str(exc)}
-        _write_text(out / "trial.json", json.dumps(_clean(trial)) + "\n")
+        write_text(out / "trial.json", json.dumps(clean_json(trial)) + "\n")
     payload = {
         "object": args.object, "method": args.method, "model": args.model,
         "contacts": [{"p_O": p.tolist(), "n_O": n.tolist()} for p, n in
@@ -134,7 +133,7 @@ def cmd_grasp(args):
         text += f"\n  trial: {'held' if trial['held'] else 'not held'}"
         if not trial.get("sent", True):
             text += f" ({trial['reason']})"
-    _emit(args, _clean(payload), text + f"\n  written to {out}/")
+    _emit(args, clean_json(payload), text + f"\n  written to {out}/")
 
 
 def add_parsers(sub) -> None:

@@ -9,9 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspsense.modeling.base.files import clean_json as _clean
-from graspsense.modeling.base.files import save_npz as _save_npz
-from graspsense.modeling.base.files import write_text as _write_text
+from graspsense.modeling.base.files import clean_json, save_npz, write_text
 from graspsense.planning.cli.common import (
     UsageError,
     _emit,
@@ -79,12 +77,12 @@ def cmd_model(args):
     model_dir = out / "model"
     patches.save(model_dir / "patches_refined.npz")
     patches.export_obj(model_dir / "patches_refined.obj")
-    _save_npz(model_dir / "coefficients.npz", F=np.array(res.coefficients),
+    save_npz(model_dir / "coefficients.npz", F=np.array(res.coefficients),
               grid=np.array(grid), harmonics=np.array(harm))
     steps = [{"index": s.index, "kind": s.kind, "consistent": s.consistent,
               "removed": s.removed, "added": s.added, "modified": s.modified,
               "cells": s.cells, "update_s": s.update_s} for s in res.steps]
-    _write_text(model_dir / "steps.jsonl", "".join(json.dumps(s) + "\n" for s in steps))
+    write_text(model_dir / "steps.jsonl", "".join(json.dumps(s) + "\n" for s in steps))
     metrics = {}
     if truth is not None:
         for name, m in (("before", start), ("after", patches)):
@@ -106,7 +104,7 @@ def cmd_model(args):
                "update_median_s": float(np.median([s.update_s for s in res.steps]))
                if res.steps else None,
                "metrics": metrics, "out": str(out), "figures": [str(p) for p in written]}
-    _write_text(out / "model.json", json.dumps(_clean(payload)) + "\n")
+    write_text(out / "model.json", json.dumps(clean_json(payload)) + "\n")
     lines = [f"model: {len(start)} -> {len(patches)} patches after {len(hits)} touches "
              f"({kinds['reposition']} repositioned, {kinds['subdivide']} subdivided, "
              f"{kinds['new']} new); force model {grid[0]}x{grid[1]} grid, "
@@ -115,7 +113,7 @@ def cmd_model(args):
         lines.append(f"  Chamfer {metrics['before']['chamfer_m'] * 1e3:.2f} mm -> "
                      f"{metrics['after']['chamfer_m'] * 1e3:.2f} mm")
     lines.append(f"  written to {out}/ (model/, figures/)")
-    _emit(args, _clean(payload), "\n".join(lines))
+    _emit(args, clean_json(payload), "\n".join(lines))
 
 
 def add_parsers(sub) -> None:

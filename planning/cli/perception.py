@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from graspsense.modeling.base.files import clean_json as _clean
+from graspsense.modeling.base.files import clean_json
 from graspsense.perception.outputs import write_outputs
 from graspsense.planning.cli.common import (
     _emit,
@@ -57,7 +57,7 @@ def cmd_perceive(args):
     if metrics.get("edges"):
         e = metrics["edges"]
         text += f"\n  true edges recovered: {e['edges_recovered']}/{e['edges']}"
-    _emit(args, _clean(payload), text + f"\n  written to {out}/")
+    _emit(args, clean_json(payload), text + f"\n  written to {out}/")
 
 
 def add_parsers(sub) -> None:

@@ -9,8 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspsense.modeling.base.files import clean_json as _clean
-from graspsense.modeling.base.files import write_text as _write_text
+from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
     UsageError,
     _add_contact,
@@ -101,7 +100,7 @@ def _plan_payload(prob, us, quality, extra):
            "points": pts.tolist(), "normals": nrm.tolist(), "covered": quality.covered,
            "sufficient": quality.sufficient, "error2": quality.error2,
            "residual2": quality.residual2, "epsilon": quality.epsilon,
-           "efficiency": _clean(quality.efficiency.tolist()), "rank": quality.rank}
+           "efficiency": clean_json(quality.efficiency.tolist()), "rank": quality.rank}
     out.update(extra)
     return out
 
@@ -248,12 +247,12 @@ def cmd_demo(args):
     summary = {"shape": "square", "contact": args.contact, "contacts": args.contacts,
                "tasks": specs, "stages": _regrasp_payload(make, stages),
                "figures": [str(p) for p in written], "time_s": time.perf_counter() - t0}
-    _write_text(out / "demo.json", json.dumps(_clean(summary), default=_jsonable) + "\n")
+    write_text(out / "demo.json", json.dumps(clean_json(summary), default=_jsonable) + "\n")
     text = (f"planar demo: square, {args.contacts} {args.contact} contacts, regrasp "
             f"hypercube -> de-emphasised fx -> +Mz\n" + _regrasp_text(stages) +
             f"\nfigures in {figs}/ ({', '.join(p.name for p in written)}); summary "
             f"{out / 'demo.json'}; {summary['time_s']:.2f} s")
-    _emit(args, _clean(summary), text)
+    _emit(args, clean_json(summary), text)
 
 
 def add_parsers(sub) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspsense.modeling.base.files import write_text as _write_text
+from graspsense.modeling.base.files import write_text
 from graspsense.planning.cli.common import (
     UsageError,
     _emit,
@@ -73,7 +73,7 @@ def cmd_sim_trial(args):
     payload = res.to_json()
     if args.out:
         out = Path(args.out)
-        _write_text(out / "trial.json", json.dumps(payload) + "\n")
+        write_text(out / "trial.json", json.dumps(payload) + "\n")
         trial_figure(res, out / "figures" / "trial.png",
                      f"{args.object}: {'held' if res.held else 'not held'}")
     print(json.dumps({k: v for k, v in payload.items() if k != "trace"}))

@@ -10,13 +10,14 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.modeling.base.files import read_jsonl
+from graspsense.modeling.base.plots import equal_axes_3d, pyplot, save_png
 
-__all__ = ['loop_figures', 'grasp_figures']
+__all__ = ["loop_figures", "grasp_figures"]
 
 
 def loop_figures(run_dir: Path, result, before) -> list:
-    from graspsense.modeling.base.plots import pyplot, save_png
-
+    """The run's patch model before and after touch, force spectra and behaviour trace,
+    as PNGs in ``run_dir/figures``; returns their paths."""
     fig_dir = run_dir / "figures"
     made = []
     plt = pyplot()
@@ -67,12 +68,7 @@ def _patch_axes(ax, m):
     cols = [(0.2 + 0.8 * x, 0.6 * (1 - x), 0.9 * (1 - x), 0.6) for x in h]
     ax.add_collection3d(Poly3DCollection(list(m.triangles), facecolors=cols,
                                          edgecolors=(0, 0, 0, 0.2), linewidths=0.3))
-    v = m.triangles.reshape(-1, 3)
-    lo, hi = v.min(0), v.max(0)
-    c, r = (lo + hi) / 2, max(np.max(hi - lo) / 2, 1e-3)
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
+    equal_axes_3d(ax, m.triangles, min_half=1e-3)
     ax.set_xlabel("x (m)", fontsize=7)
     ax.set_ylabel("y (m)", fontsize=7)
 

@@ -11,9 +11,21 @@ import numpy as np
 
 from graspsense.modeling.base.files import append_jsonl, clean_json, read_jsonl
 from graspsense.planning.loop.agent import Divergence
-from graspsense.planning.loop.worlds import _close
 
-__all__ = ['RunRecorder']
+__all__ = ["RunRecorder", "same_numbers", "REPLAY_TOL"]
+
+
+#: Relative and absolute tolerance of a replay's numbers against the recorded ones.
+REPLAY_TOL = 1e-7
+
+
+def same_numbers(a, b, tol=REPLAY_TOL) -> bool:
+    """Whether a replayed value equals the recorded one: arrays of the same shape within
+    ``tol`` (relative and absolute), anything else exactly."""
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype == object or b.dtype == object:
+        return bool(np.array_equal(a, b))
+    return a.shape == b.shape and bool(np.allclose(a, b, rtol=tol, atol=tol))
 
 
 class RunRecorder:
@@ -43,7 +55,7 @@ class RunRecorder:
                 raise Divergence(f"model step {k}: the run has no recorded model there")
             with np.load(ref) as r:
                 for name, a in arrays.items():
-                    if not _close(r[name], a):
+                    if not same_numbers(r[name], a):
                         what = "vision" if k == 0 else f"touch {k - 1}"
                         diff = "shape" if np.shape(r[name]) != np.shape(a) else \
                             f"{float(np.max(np.abs(np.asarray(r[name]) - a))):.3g}"
@@ -83,7 +95,7 @@ class RunRecorder:
                         "patch_ids", "trial", "held"):
                 if key in ref or key in entry:
                     a, b = ref.get(key), entry.get(key)
-                    same = _close(a, b, 1e-6) if key == "uv" and a is not None and \
+                    same = same_numbers(a, b, 1e-6) if key == "uv" and a is not None and \
                         b is not None else a == b
                     if not same:
                         what = entry["kind"] + (f" {entry['touch']}" if "touch" in entry

@@ -15,12 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.planning.loop.agent import Divergence, Observation
+from graspsense.planning.loop.recorder import same_numbers
 
-__all__ = ['perceive_model', 'LiveWorld', 'RecordedWorld', 'REPLAY_TOL']
-
-#: Relative and absolute tolerance of a replay's numbers against the recorded ones.
-REPLAY_TOL = 1e-7
-
+__all__ = ["perceive_model", "LiveWorld", "RecordedWorld"]
 
 def perceive_model(run_dir, progress=None, hole_fill: bool = True):
     """Perceive a run (:func:`perception.pipeline.perceive`), close its holes from the
@@ -151,13 +148,6 @@ class LiveWorld:
             self._session = None
 
 
-def _close(a, b, tol=REPLAY_TOL) -> bool:
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype == object or b.dtype == object:
-        return bool(np.array_equal(a, b))
-    return a.shape == b.shape and bool(np.allclose(a, b, rtol=tol, atol=tol))
-
-
 class RecordedWorld:
     """A recorded run as the agent's world, without pybullet: the frames are perceived
     again, each touch the agent asks for is checked against the recorded request and
@@ -184,8 +174,8 @@ class RecordedWorld:
         rec = self.touches[k]
         d = np.asarray(toward, float) - np.asarray(origin, float)
         d /= np.linalg.norm(d)
-        if rec.reason.startswith("grasp") or not (_close(rec.origin, origin, 1e-6) and
-                                                   _close(rec.direction, d, 1e-6)):
+        if rec.reason.startswith("grasp") or not (same_numbers(rec.origin, origin, 1e-6) and
+                                                   same_numbers(rec.direction, d, 1e-6)):
             raise Divergence(
                 f"touch {k}: the replay asks for a probe from {np.round(origin, 4).tolist()} "
                 f"along {np.round(d, 4).tolist()} ({reason}); the run recorded "
@@ -200,7 +190,7 @@ class RecordedWorld:
         trial = {kk: v for kk, v in self.trials[k].items()
                  if kk not in ("grasp_points_W", "grasp_contacts", "index")}
         rec_pts = self.trials[k].get("grasp_points_W")
-        if rec_pts is not None and not _close(rec_pts, points_W, 1e-6):
+        if rec_pts is not None and not same_numbers(rec_pts, points_W, 1e-6):
             raise Divergence(f"trial {k}: the replay's grasp {np.round(points_W, 4).tolist()}"
                              f" differs from the recorded {np.round(rec_pts, 4).tolist()}")
         n = int(self.trials[k].get("grasp_contacts", 0))
