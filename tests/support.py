@@ -14,3 +14,18 @@ def run(capsys, *argv):
     code = main(list(argv))
     out, err = capsys.readouterr()
     return code, out, err
+
+
+def cylinder_envelope(r=0.03, centre=(0.01, 0.0), k=10, step_deg=20.0, height=0.05):
+    """An extremal 3-D line fitted to a cylinder of radius ``r`` about a vertical axis
+    through ``centre``: ``k`` contour generators ``step_deg`` apart, ``height`` tall."""
+    import numpy as np
+
+    from graspsense.perception.lines.lines3d import Line3D
+
+    th = np.radians(step_deg) * np.arange(k)
+    c = np.r_[centre, 0.0]
+    feet = c + r * np.c_[np.cos(th), np.sin(th), np.zeros(k)]
+    gens = np.stack([feet, feet + [0, 0, height]], axis=1)
+    return Line3D(gens[k // 2].copy(), np.array([0.0, 0, 1]), radius=r, generators=gens,
+                  centre=c, label="extremal")

@@ -1,9 +1,13 @@
 """Refinement: fold touches into a patch model one by one, the force model kept current.
 
-:func:`refine` is the loop behind ``graspsense model``: each touch goes through the touch
-rules (:mod:`modeling.spatial.touch`) and the patches it changed go through the force model's
-incremental update (:class:`modeling.spatial.force_model.ForceModel3D`), so the coefficients are
-current after every step at a cost that depends on the change, not on the model.
+:func:`fold_touch` is the one touch update, used by ``graspsense model`` (through
+:func:`refine`) and by the exploration agent: a touch that met the surface first carves
+the free path to it (optionally) and then goes through the touch rules
+(:mod:`graspsense.modeling.spatial.touch`); a probe that met nothing carves the free
+space it swept. :func:`force_change` says what the change means to a force model (ids
+removed, ids and triangles added), which its owner then applies incrementally
+(:meth:`graspsense.modeling.spatial.force_model.ForceModel3D.update`), so the coefficients
+are current after every step at a cost that depends on the change, not on the model.
 """
 
 from __future__ import annotations
@@ -17,9 +21,10 @@ from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.force_model import ForceModel3D
 from graspsense.modeling.spatial.patches import PatchModel
 from graspsense.modeling.spatial.surface_coords import make_param
-from graspsense.modeling.spatial.touch import integrate_touch
+from graspsense.modeling.spatial.touch import TouchUpdate, integrate_miss, integrate_touch
 
-__all__ = ["RefineStep", "RefineResult", "build_force_model3d", "refine", "parse_pair"]
+__all__ = ["RefineStep", "RefineResult", "TouchDatum", "build_force_model3d", "fold_touch",
+           "force_change", "refine", "parse_pair"]
 
 
 def parse_pair(text: str, what: str) -> tuple[int, int]:
@@ -54,6 +59,98 @@ class RefineResult:
     force: ForceModel3D
     steps: list = field(default_factory=list)
     coefficients: list = field(default_factory=list)  # F after each step, step 0 = start
+
+
+@dataclass(frozen=True)
+class TouchDatum:
+    """A touch as the model sees it (a sensor stream's touch record has these fields too).
+
+    Attributes
+    ----------
+    point, normal : ndarray, shape (3,)
+        The touched point (m) and the measured outward normal (unit).
+    hit : bool
+        The probe met the surface (otherwise ``point`` and ``normal`` are not used).
+    origin, direction : ndarray, shape (3,), optional
+        Where the probe started and its unit direction (for carving its free path).
+    travel : float, optional
+        How far a probe that met nothing went (m).
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    hit: bool = True
+    origin: np.ndarray | None = None
+    direction: np.ndarray | None = None
+    travel: float | None = None
+
+
+def fold_touch(patches: PatchModel, touch, carve: bool = True, reach: float = 0.5,
+               floor_z: float | None = None, cones=None, **touch_options) -> TouchUpdate:
+    """Fold one touch into ``patches`` (in place).
+
+    Parameters
+    ----------
+    patches : PatchModel
+    touch : TouchDatum or a touch record with the same fields
+    carve : bool
+        For a hit: first remove the patches the probe's path to the point crossed well
+        before it (:func:`~graspsense.modeling.spatial.touch.integrate_miss` with the hit
+        point). A fingertip's contact has no path worth carving.
+    reach : float
+        For a miss: the probe's travel (m), cut to the touch's own ``travel``.
+    floor_z : float, optional
+        For a miss: the support's height; free space is never carved below it.
+    cones : VisualCones, optional
+    touch_options
+        For :func:`~graspsense.modeling.spatial.touch.integrate_touch`.
+
+    Returns
+    -------
+    TouchUpdate
+        With ``removed`` including what the path carved (``carved``). A miss never
+        reports the whole model removed.
+
+    Raises
+    ------
+    ValueError
+        When carving the path would leave no patch to touch.
+    """
+    if touch.hit:
+        cut = integrate_miss(patches, touch.origin, touch.direction, 1.0,
+                             hit_point=touch.point).removed if carve else []
+        if len(patches) == 0:
+            raise ValueError("a touch carved the whole model away")
+        upd = integrate_touch(patches, touch.point, touch.normal, cones=cones,
+                              **touch_options)
+        upd.removed = sorted(cut + upd.removed)
+        upd.carved = list(cut)
+        return upd
+    # the probe swept free space: what the model has across it is not there (as far as
+    # the probe went freely, and never below the support)
+    d = np.asarray(touch.direction, dtype=np.float64)
+    free = getattr(touch, "travel", None)
+    reach = min(reach, 0.0 if free is None else float(free))
+    if floor_z is not None and d[2] < -1e-9:
+        reach = min(reach, (touch.origin[2] - floor_z) / -d[2])
+    before = len(patches)
+    upd = integrate_miss(patches, touch.origin, d, reach) if reach > 1e-6 \
+        else TouchUpdate("carve")
+    if len(upd.removed) == before:
+        upd.removed = []  # never carve the whole model away
+    return upd
+
+
+def force_change(patches: PatchModel, upd: TouchUpdate) -> dict:
+    """A touch's change as a force model's incremental update takes it: the ids that
+    leave (``removed``: removed and modified patches), and the ids, triangles (k, 3, 3)
+    and normals (k, 3) that join (added and modified ones, as they are now); ``None``
+    for the arrays when nothing joins."""
+    changed = upd.added + upd.modified
+    rows = [patches.index_of(pid) for pid in changed]
+    return {"removed": upd.removed + upd.modified, "added_ids": changed,
+            "added_tris": patches.triangles[rows] if rows else None,
+            "added_normals": patches.normals[rows] if rows else None}
 
 
 def build_force_model3d(patches: PatchModel, param: str = "spherical", grid=(64, 32),
@@ -93,13 +190,11 @@ def refine(patches: PatchModel, points: np.ndarray, normals: np.ndarray,
     if keep_history:
         res.coefficients.append(force.F.copy())
     for k, (p, n) in enumerate(zip(pts, nrm, strict=True)):
-        upd = integrate_touch(patches, p, n, cones=cones, **touch_options)
-        changed = upd.added + upd.modified
-        rows = [patches.index_of(pid) for pid in changed]
+        upd = fold_touch(patches, TouchDatum(p, n), carve=False, cones=cones,
+                         **touch_options)
+        change = force_change(patches, upd)
         t0 = time.perf_counter()
-        out = force.update(removed=upd.removed + upd.modified, added_ids=changed,
-                           added_tris=patches.triangles[rows] if rows else None,
-                           added_normals=patches.normals[rows] if rows else None)
+        out = force.update(**change)
         dt = time.perf_counter() - t0
         res.steps.append(RefineStep(k, upd.kind, upd.consistent, upd.removed, upd.added,
                                     upd.modified, int(len(out["cells"])), dt))

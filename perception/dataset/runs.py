@@ -1,9 +1,13 @@
-"""Camera models, frames and the run directory on disk (docs/design.md section 10).
+"""Camera models, frames and the run directory on disk (docs/design.md section 10): the
+one module that owns the run directory's format, its file names, its versions, and the
+readers and writers of its manifest, frames and ground truth.
 
 A run directory holds::
 
-    run.json              manifest: {"format": "graspsense.run/1", "object", "seed",
-                          "config", "versions", "metrics"}
+    run.json              manifest: {"format": "graspsense.run/2", "kind", "object",
+                          "seed", "config", "versions", "metrics"}; kind "render" (what
+                          ``graspsense sim render`` wrote) or "explore" (a closed-loop
+                          run, whose config holds the agent's)
     frames.json           {"format": "graspsense.frames/1", "width", "height", "K",
                           "frames": [{"index", "file", "X_WC", "t"}]}
     frames/NNNN.png       RGB images
@@ -13,8 +17,15 @@ A run directory holds::
                           "cx", "cy", "w", "h", "frames": [{"file_path",
                           "transform_matrix"}])
     touches.jsonl         see perception.dataset.touches
+    steps.jsonl, plan.jsonl, trial.json, model/, metrics.json, figures/, report.html
+                          a closed-loop run's record (planning.loop)
     ground_truth/         object.obj (object frame), pose.json {"X_WO"},
                           depth/NNNN.npy (metric z-depth, m), masks/NNNN.png (object mask)
+
+Versions read: ``graspsense.run/2``; ``graspsense-run-2`` (the same manifest, as closed-
+loop runs spelt it before); ``graspsense.run/1`` (a render's manifest, before ``kind``:
+read as kind "render"). Anything else is refused with a message naming the version found
+and those read.
 
 Poses are 4 x 4 ``X_WC`` (camera C in world W, OpenCV camera axes: x right, y down, z
 forward). Writers are atomic: :class:`RunWriter` builds the directory under a temporary
@@ -46,11 +57,27 @@ __all__ = [
     "read_png",
     "FRAMES_FORMAT",
     "RUN_FORMAT",
+    "RUN_FILES",
     "OPENGL_FROM_OPENCV",
+    "read_pose",
+    "write_manifest",
+    "manifest_version",
 ]
 
 FRAMES_FORMAT = "graspsense.frames/1"
-RUN_FORMAT = "graspsense.run/1"
+RUN_FORMAT = "graspsense.run/2"
+#: Manifest versions a reader accepts, and the kind a manifest without one has.
+_RUN_FORMATS_READ = {"graspsense.run/2": None, "graspsense-run-2": "explore",
+                     "graspsense.run/1": "render"}
+#: The names of a run directory's files and folders.
+RUN_FILES = {
+    "manifest": "run.json", "frames": "frames.json", "frames_dir": "frames",
+    "transforms": "transforms.json", "background": "background",
+    "touches": "touches.jsonl", "steps": "steps.jsonl", "plan": "plan.jsonl",
+    "trial": "trial.json", "model": "model", "metrics": "metrics.json",
+    "figures": "figures", "report": "report.html", "ground_truth": "ground_truth",
+    "pose": "ground_truth/pose.json",
+}
 #: Right-multiplying X_WC by this turns OpenCV camera axes into OpenGL/NeRF ones.
 OPENGL_FROM_OPENCV = np.diag([1.0, -1.0, -1.0, 1.0])
 
@@ -147,6 +174,7 @@ class RunManifest:
     versions: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
     format: str = RUN_FORMAT
+    kind: str = "render"
 
 
 def _write_png(path: Path, img: np.ndarray) -> None:
@@ -281,10 +309,7 @@ class RunWriter:
         _write_json(gt / "pose.json", {"X_WO": check_pose(X_WO, "X_WO").tolist()})
 
     def write_manifest(self, manifest: RunManifest) -> None:
-        _write_json(self.tmp / "run.json", {
-            "format": manifest.format, "object": manifest.object, "seed": manifest.seed,
-            "config": manifest.config, "versions": manifest.versions,
-            "metrics": manifest.metrics})
+        write_manifest(self.tmp, manifest)
 
     def write_json(self, name: str, data) -> None:
         _write_json(self.tmp / name, data)
@@ -402,27 +427,77 @@ def read_background(run_dir, index: int) -> np.ndarray:
     return read_png(Path(run_dir) / "background" / f"{index:04d}.png")
 
 
+def write_manifest(run_dir, manifest: RunManifest) -> Path:
+    """Write ``run.json`` (always the current version, :data:`RUN_FORMAT`), atomically."""
+    from graspsense.modeling.base.files import write_json
+
+    return write_json(Path(run_dir) / RUN_FILES["manifest"], {
+        "format": RUN_FORMAT, "kind": manifest.kind, "object": manifest.object,
+        "seed": manifest.seed, "config": manifest.config, "versions": manifest.versions,
+        "metrics": manifest.metrics}, indent=1)
+
+
+def manifest_version(d, path) -> tuple[str, str]:
+    """The format and the kind of a parsed ``run.json`` ``d`` (read from ``path``).
+
+    Raises
+    ------
+    ValueError
+        ``{path}: unknown format version: format X is not one ...``, or a
+        kind that is neither ``render`` nor ``explore``.
+    """
+    got = d.get("format") if isinstance(d, dict) else None
+    if got not in _RUN_FORMATS_READ:
+        raise ValueError(f"{path}: unknown format version: format {got!r} is not one this "
+                         f"version of graspsense reads "
+                         f"({', '.join(map(repr, _RUN_FORMATS_READ))})")
+    kind = d.get("kind", _RUN_FORMATS_READ[got])
+    if kind is None:
+        raise ValueError(f"{path}: missing field 'kind'")
+    if kind not in ("render", "explore"):
+        raise ValueError(f"{path}: field 'kind' must be 'render' or 'explore', got {kind!r}")
+    return got, kind
+
+
 def read_manifest(run_dir) -> RunManifest:
-    path = Path(run_dir) / "run.json"
+    """Read ``run.json`` of any version this module reads (module doc).
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the version found against the versions read, or the field
+        that is missing or of the wrong type.
+    """
+    path = Path(run_dir) / RUN_FILES["manifest"]
     d = _load_json(path)
-    if not isinstance(d, dict) or d.get("format") != RUN_FORMAT:
-        raise ValueError(f"{path}: unknown format version "
-                         f"{d.get('format') if isinstance(d, dict) else None!r}, expected "
-                         f"{RUN_FORMAT!r}")
+    got, kind = manifest_version(d, path)
     for key in ("object", "seed"):
         if key not in d:
             raise ValueError(f"{path}: missing field '{key}'")
-    return RunManifest(d["object"], int(d["seed"]), d.get("config", {}), d.get("versions", {}),
-                       d.get("metrics", {}))
+    fields = {k: d.get(k, {}) for k in ("config", "versions", "metrics")}
+    for k, v in fields.items():
+        if not isinstance(v, dict):
+            raise ValueError(f"{path}: field '{k}' must be a JSON object")
+    try:
+        seed = int(d["seed"])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: field 'seed' must be a whole number") from exc
+    return RunManifest(str(d["object"]), seed, **fields, format=got, kind=kind)
+
+
+def read_pose(run_dir) -> np.ndarray:
+    """The object's pose ``X_WO`` (4, 4) from ``ground_truth/pose.json``."""
+    path = Path(run_dir) / RUN_FILES["pose"]
+    pose = _load_json(path)
+    if not isinstance(pose, dict) or "X_WO" not in pose:
+        raise ValueError(f"{path}: missing field 'X_WO'")
+    return check_pose(pose["X_WO"], f"{path}: X_WO")
 
 
 def read_ground_truth(run_dir) -> dict:
     """Object triangles (n, 3, 3), X_WO, and per-frame depth and mask readers."""
-    gt = Path(run_dir) / "ground_truth"
-    pose = _load_json(gt / "pose.json")
-    if "X_WO" not in pose:
-        raise ValueError(f"{gt / 'pose.json'}: missing field 'X_WO'")
-    X_WO = check_pose(pose["X_WO"], f"{gt / 'pose.json'}: X_WO")
+    gt = Path(run_dir) / RUN_FILES["ground_truth"]
+    X_WO = read_pose(run_dir)
     obj = gt / "object.obj"
     if not obj.is_file():
         raise ValueError(f"missing file {obj}")

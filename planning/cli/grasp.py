@@ -4,7 +4,6 @@ trial."""
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,12 +25,13 @@ def _grasp_model(args):
         from graspsense.modeling.spatial.patches import PatchModel
 
         pm = PatchModel.load(args.model)
-        pose = Path(args.model).resolve().parent.parent / "ground_truth" / "pose.json"
+        from graspsense.perception.dataset.runs import RUN_FILES, read_pose
+
+        run = Path(args.model).resolve().parent.parent
         tris = pm.triangles
-        if args.model_frame == "run" and pose.exists():
+        if args.model_frame == "run" and (run / RUN_FILES["pose"]).exists():
             # perception writes patches in its run's world frame: back to the object frame
-            X_WO = np.asarray(json.loads(pose.read_text())["X_WO"], dtype=np.float64)
-            X_OW = np.linalg.inv(X_WO)
+            X_OW = np.linalg.inv(read_pose(run))
             tris = tris @ X_OW[:3, :3].T + X_OW[:3, 3]
     from graspsense.planning.spatial.problem import default_param
 
@@ -39,96 +39,57 @@ def _grasp_model(args):
     return spec, tris, param
 
 
+def _trial(spec, g, out: Path, name: str):
+    """The physics trial of a planned grasp (``trial.json`` and its figure); a grasp the
+    hand cannot reach is not sent."""
+    from graspsense.sim.trial import UnreachableGrasp, run_trial, trial_figure
+
+    r = g.reach
+    if r is None or not r.reachable:
+        trial = {"held": False, "sent": False,
+                 "reason": "the hand cannot reach the plan (not sent)"}
+    else:
+        try:
+            res = run_trial(spec, g.points, g.normals, palm=(r.X_OH, r.assignment))
+            trial = dict(res.to_json(), sent=True)
+            trial_figure(res, out / "figures" / "trial.png",
+                         f"{name}: {'held' if res.held else 'not held'}")
+        except UnreachableGrasp as exc:
+            trial = {"held": False, "sent": False, "reason": str(exc)}
+    write_text(out / "trial.json", json.dumps(clean_json(trial)) + "\n")
+    return trial
+
+
 def cmd_grasp(args):
     from graspsense.modeling.hand import HandSpec
-    from graspsense.modeling.spatial.contacts import ContactModel3D
-    from graspsense.planning.spatial.figures import (
-        contacts_figure,
-        hand_figure,
-        hand_index_figure,
-        wrench_figure,
-    )
-    from graspsense.planning.spatial.problem import SpatialProblem
-    from graspsense.planning.spatial.reach import reach
-    from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
-    from graspsense.planning.tasks import parse_task
+    from graspsense.planning.spatial.grasp import grasp_figures, plan_spatial_grasp
+    from graspsense.planning.spatial.scenario import SpatialScenario
 
     out = Path(args.out)
     spec, tris, param = _grasp_model(args)
     hand = HandSpec(fingers=args.fingers)
-    task = parse_task(args.task, dim=6)
-    P = SpatialProblem(tris, ContactModel3D(args.contact, mu=args.mu), task, param=param,
-                       edge_margin=hand.tip_radius)
-    P.v_range = P.side_band()
-    cfg = Planner3DConfig(n_contacts=args.fingers, seed=args.seed, hand=hand,
-                          refine=args.refine)
-    t0 = time.perf_counter()
-    if args.method == "behaviours":
-        plan = plan_grasp_3d(P, cfg)
-        uv, r = plan.uv, plan.reach
-        trace, paths = plan.trace, plan.paths
-        hidx, htrace = plan.hand_index, plan.hand_index_trace
-    else:
-        from graspsense.planning.spatial.astar import astar_plan_3d
-
-        rng = np.random.default_rng(args.seed)
-        start = np.array([P.sample(rng, j) for j in range(args.fingers)])
-        a = astar_plan_3d(P, start, time_limit=args.time_limit)
-        uv, r = a.uv, None
-        trace = [{"method": "astar", "found": a.found, "reason": a.reason,
-                  "expansions": a.expansions, "cost_m": a.cost, "t": a.time_s}]
-        paths = [[tuple(x), tuple(y)] for x, y in zip(start.tolist(), uv.tolist(),
-                                                       strict=True)]
-        hidx, htrace = None, []
-    plan_s = time.perf_counter() - t0
-    h = P.surface(uv)
-    if r is None and h.valid.all():
-        r = reach(h.points, h.normals, hand)
-    q = P.evaluate(uv)
-    write_text(out / "plan.jsonl", "".join(json.dumps(clean_json(e)) + "\n" for e in trace))
-    from types import SimpleNamespace
-
-    view = SimpleNamespace(points=h.points, normals=h.normals, paths=paths, quality=q)
-    contacts_figure(P, view, out / "figures" / "contacts.png",
-                    f"{args.object}, {args.method}: "
-                    f"{'sufficient' if q.sufficient else 'not sufficient'}")
-    wrench_figure(q, task, out / "figures" / "wrench.png")
-    if r is not None:
-        hand_figure(P, h.points, h.normals, r.X_OH, hand, r.joints,
-                    out / "figures" / "hand.png",
-                    f"palm pose ({'reachable' if r.reachable else 'unreachable'})")
-    if htrace:
-        hand_index_figure(htrace, out / "figures" / "hand_index.png")
-    trial = None
-    if not args.no_trial:
-        from graspsense.sim.trial import UnreachableGrasp, run_trial, trial_figure
-
-        if r is None or not r.reachable:
-            trial = {"held": False, "sent": False,
-                     "reason": "the hand cannot reach the plan (not sent)"}
-        else:
-            try:
-                res = run_trial(spec, h.points, h.normals, palm=(r.X_OH, r.assignment))
-                trial = dict(res.to_json(), sent=True)
-                trial_figure(res, out / "figures" / "trial.png",
-                             f"{args.object}: {'held' if res.held else 'not held'}")
-            except UnreachableGrasp as exc:
-                trial = {"held": False, "sent": False, "reason": str(exc)}
-        write_text(out / "trial.json", json.dumps(clean_json(trial)) + "\n")
+    P = SpatialScenario(contact=args.contact, mu=args.mu, task=args.task, param=param,
+                        edge_margin=hand.tip_radius).problem(tris)
+    g = plan_spatial_grasp(P, hand, args.method, seed=args.seed, refine=args.refine,
+                           time_limit=args.time_limit)
+    q, r = g.quality, g.reach
+    write_text(out / "plan.jsonl", "".join(json.dumps(clean_json(e)) + "\n" for e in g.trace))
+    grasp_figures(P, g, hand, out / "figures", f"{args.object}, {args.method}")
+    trial = None if args.no_trial else _trial(spec, g, out, args.object)
     payload = {
         "object": args.object, "method": args.method, "model": args.model,
         "contacts": [{"p_O": p.tolist(), "n_O": n.tolist()} for p, n in
-                     zip(h.points, h.normals, strict=True)],
-        "uv": uv.tolist(), "covered": q.covered, "sufficient": q.sufficient,
-        "error2": q.error2, "epsilon": q.epsilon, "hand_index": hidx,
+                     zip(g.points, g.normals, strict=True)],
+        "uv": g.uv.tolist(), "covered": q.covered, "sufficient": q.sufficient,
+        "error2": q.error2, "epsilon": q.epsilon, "hand_index": g.hand_index,
         "reachable": None if r is None else r.reachable,
-        "planning_time_s": plan_s,
+        "planning_time_s": g.plan_s,
         "trial": None if trial is None else {k: v for k, v in trial.items() if k != "trace"},
         "out": str(out)}
     text = (f"grasp {args.object} ({args.method}): "
             f"{'covered' if q.covered else 'not covered'}, "
             f"{'sufficient' if q.sufficient else 'not sufficient'}, epsilon {q.epsilon:.3f}, "
-            f"planned in {plan_s:.2f} s")
+            f"planned in {g.plan_s:.2f} s")
     if trial is not None:
         text += f"\n  trial: {'held' if trial['held'] else 'not held'}"
         if not trial.get("sent", True):

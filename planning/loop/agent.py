@@ -186,6 +186,8 @@ class ExploreResult:
         The recorded step log.
     timings : dict
         Seconds per stage.
+    problem : SpatialProblem
+        The problem the last plan was made on (kept current with the model).
     """
 
     patches: object
@@ -198,6 +200,7 @@ class ExploreResult:
     touches_to_hold: int | None
     steps: list
     timings: dict
+    problem: object = None
 
 
 def contact_uncertainty(patches, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -343,154 +346,165 @@ def _plan_summary(plan, problem, patches) -> dict:
             "hand_index": plan.hand_index}
 
 
+class _Exploration:
+    """One run of the agent: the state the loop's stages share (the model, the problem,
+    the plan, the touches, the log) and the stages as methods."""
+
+    def __init__(self, world, cfg: AgentConfig, recorder, progress):
+        self.world, self.cfg, self.rec = world, cfg, recorder
+        self.say = progress or (lambda msg: None)
+        self.timings = {"sense_s": 0.0, "model_s": 0.0, "plan_s": 0.0, "touch_s": 0.0,
+                        "update_s": 0.0, "trial_s": 0.0}
+        self.steps: list = []
+        self.touches: list = []
+        self.trials: list = []
+        self.rounds = 0
+        self.probes = 0
+
+    def log(self, entry) -> None:
+        entry = dict(entry, step=len(self.steps))
+        self.steps.append(entry)
+        if self.rec is not None:
+            self.rec.step(entry)
+
+    def sense(self) -> None:
+        """The world's first observation, and the problem on its patch model."""
+        from graspsense.modeling.hand import HandSpec
+        from graspsense.planning.spatial.scenario import SpatialScenario
+
+        cfg = self.cfg
+        t0 = time.perf_counter()
+        self.obs = self.world.sense()
+        self.timings["sense_s"] += time.perf_counter() - t0
+        self.patches = self.obs.patches
+        if self.patches is None or len(self.patches) == 0:
+            raise ValueError("perception gave no surface to plan on (no patches)")
+        self.say(f"model: {len(self.patches)} patches")
+        t0 = time.perf_counter()
+        self.hand = HandSpec(fingers=cfg.fingers)
+        scenario = SpatialScenario(contact=cfg.contact, mu=cfg.mu, task=cfg.task,
+                                   param=cfg.param, edge_margin=self.hand.tip_radius)
+        self.P = scenario.problem(self.patches.triangles, ids=self.patches.ids)
+        self.timings["model_s"] += time.perf_counter() - t0
+        if self.rec is not None:
+            self.rec.model(0, self.patches, self.P.force_model)
+        self.log({"kind": "sense", "patches": len(self.patches), "info": self.obs.info})
+
+    def plan(self, init=None, why: str = "start") -> None:
+        """A planning round, resumed from ``init`` (k, 2) when its contacts still lie on
+        the surface."""
+        cfg, P = self.cfg, self.P
+        t = time.perf_counter()
+        pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
+                             seed=cfg.seed + self.rounds, max_restarts=cfg.max_restarts)
+        if init is not None and not P.accessible(init).all():
+            init = None  # a contact fell off the surface: start afresh
+        self.result = plan_grasp_3d(P, pc, init=init)
+        self.timings["plan_s"] += time.perf_counter() - t
+        self.summ = _plan_summary(self.result, P, self.patches)
+        if self.rec is not None:
+            self.rec.plan(self.rounds, self.result, self.summ)
+        self.log({"kind": "plan", "round": self.rounds, "why": why,
+                  "resumed": init is not None, **self.summ})
+        self.rounds += 1
+
+    def trusted(self) -> bool:
+        s = self.summ
+        return s["goal"] and s["reachable"] and \
+            all(u <= self.cfg.trust for u in s["uncertainty_m"])
+
+    def integrate(self, touch, reason: str, carve_path: bool = True) -> None:
+        """Fold touch ``len(self.touches)`` into the model and the problem."""
+        from graspsense.modeling.spatial.refine import fold_touch, force_change
+
+        k, P, patches = len(self.touches), self.P, self.patches
+        t = time.perf_counter()
+        upd = fold_touch(patches, touch, carve=carve_path, reach=self.cfg.probe_reach,
+                         floor_z=P.base_z, cones=self.obs.cones, noise=self.cfg.touch_noise)
+        if upd.removed or upd.added or upd.modified:
+            change = force_change(patches, upd)
+            P.update_surface(removed=change["removed"], added_ids=change["added_ids"],
+                             added_triangles=change["added_tris"])
+        self.timings["update_s"] += time.perf_counter() - t
+        if self.rec is not None:
+            self.rec.touch(k, touch, upd)
+            self.rec.model(k + 1, patches, P.force_model)
+        self.log({"kind": "touch", "touch": k, "reason": reason, "hit": bool(touch.hit),
+                  "rule": upd.kind, "consistent": upd.consistent, "removed": upd.removed,
+                  "carved": upd.carved, "patches": len(patches)})
+        self.touches.append(touch)
+
+    def probe_until_trusted(self) -> None:
+        """Touch where the policy asks while the plan is not trusted and the budget lasts,
+        re-planning after each touch."""
+        cfg = self.cfg
+        tried = _Tried()
+        rng = np.random.default_rng(cfg.seed + 7919)
+        while not self.trusted() and self.probes < cfg.touches:
+            req = select_touch(cfg.policy, self.patches, self.P, self.result, cfg, tried, rng,
+                               self.obs.cones)
+            if req is None:
+                self.log({"kind": "no_touch", "policy": cfg.policy})
+                break
+            tried.add(req.target)
+            t = time.perf_counter()
+            touch = self.world.probe(len(self.touches), req.origin, req.target, req.reason)
+            self.timings["touch_s"] += time.perf_counter() - t
+            self.say(f"touch {self.probes + 1}/{cfg.touches}: {req.reason}"
+                     f"{'' if touch.hit else ' (missed)'}")
+            self.integrate(touch, req.reason)
+            self.probes += 1
+            self.plan(self.result.uv, why=f"after touch {len(self.touches) - 1}")
+
+    def trial(self, k: int) -> bool:
+        """Physics trial ``k`` of the current plan; the fingers' contacts are folded in.
+        Returns whether the grasp held."""
+        summ, result = self.summ, self.result
+        t = time.perf_counter()
+        pts = np.asarray(summ["points"])
+        nin = np.asarray(summ["normals_in"])
+        trial, contacts = self.world.execute(k, pts, nin, result.reach.X_OH,
+                                             result.reach.assignment,
+                                             next_touch=len(self.touches))
+        self.timings["trial_s"] += time.perf_counter() - t
+        trial = dict(trial, grasp_points_W=pts.tolist(), grasp_contacts=len(contacts))
+        self.trials.append(trial)
+        if self.rec is not None:
+            self.rec.trial(k, trial)
+        self.log({"kind": "trial", "trial": k, "held": bool(trial.get("held")),
+                  "sent": bool(trial.get("sent", True)), "contacts": len(contacts)})
+        self.say(f"trial {k + 1}: {'held' if trial.get('held') else 'not held'}")
+        for c in contacts:
+            # a fingertip's contact: its "ray" is only the last 2 cm of the closing
+            self.integrate(c, c.reason, carve_path=False)
+        return bool(trial.get("held"))
+
+    def execute(self) -> tuple[bool, int | None]:
+        """Trials while they last, re-planning after one that did not hold: (held,
+        probes used before the trial that held)."""
+        for k in range(self.cfg.trials):
+            if not (self.summ["goal"] and self.summ["reachable"]):
+                self.trials.append({"held": False, "sent": False,
+                                    "reason": "no reachable sufficient grasp on the model"})
+                self.log({"kind": "trial", "trial": k, "held": False, "sent": False})
+                break
+            if self.trial(k):
+                return True, self.probes
+            if k + 1 < self.cfg.trials:
+                self.plan(self.result.uv, why=f"after trial {k}")
+        return False, None
+
+
 def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> ExploreResult:
     """Run the agent (module doc) against ``world``; ``recorder`` (optional) gets every
     step (``model(step, patches, force_model)``, ``touch(k, request, touch, update)``,
     ``plan(round, plan, summary)``, ``trial(k, trial)``, ``step(entry)``)."""
-    from graspsense.modeling.hand import HandSpec
-    from graspsense.modeling.spatial.contacts import ContactModel3D
-    from graspsense.modeling.spatial.touch import TouchUpdate, integrate_miss, integrate_touch
-    from graspsense.planning.tasks import parse_task
-
     cfg.check()
-    say = progress or (lambda msg: None)
-    rec = recorder
-    timings = {"sense_s": 0.0, "model_s": 0.0, "plan_s": 0.0, "touch_s": 0.0,
-               "update_s": 0.0, "trial_s": 0.0}
-    steps: list = []
-
-    def log(entry):
-        entry = dict(entry, step=len(steps))
-        steps.append(entry)
-        if rec is not None:
-            rec.step(entry)
-
-    t0 = time.perf_counter()
-    obs = world.sense()
-    timings["sense_s"] += time.perf_counter() - t0
-    patches = obs.patches
-    if patches is None or len(patches) == 0:
-        raise ValueError("perception gave no surface to plan on (no patches)")
-    say(f"model: {len(patches)} patches")
-    t0 = time.perf_counter()
-    hand = HandSpec(fingers=cfg.fingers)
-    task = parse_task(cfg.task, dim=6)
-    P = SpatialProblem(patches.triangles, ContactModel3D(cfg.contact, mu=cfg.mu), task,
-                       param=cfg.param, edge_margin=hand.tip_radius, ids=patches.ids)
-    P.v_range = P.side_band()
-    timings["model_s"] += time.perf_counter() - t0
-    if rec is not None:
-        rec.model(0, patches, P.force_model)
-    log({"kind": "sense", "patches": len(patches), "info": obs.info})
-    rounds = [0]
-
-    def plan(init=None, why="start"):
-        t = time.perf_counter()
-        pc = Planner3DConfig(n_contacts=cfg.fingers, hand=hand, seed=cfg.seed + rounds[0],
-                             max_restarts=cfg.max_restarts)
-        if init is not None and not P.accessible(init).all():
-            init = None  # a contact fell off the surface: start afresh
-        result = plan_grasp_3d(P, pc, init=init)
-        timings["plan_s"] += time.perf_counter() - t
-        summ = _plan_summary(result, P, patches)
-        if rec is not None:
-            rec.plan(rounds[0], result, summ)
-        log({"kind": "plan", "round": rounds[0], "why": why,
-             "resumed": init is not None, **summ})
-        rounds[0] += 1
-        return result, summ
-
-    def trusted(summ) -> bool:
-        return summ["goal"] and summ["reachable"] and \
-            all(u <= cfg.trust for u in summ["uncertainty_m"])
-
-    def integrate(k, touch, request_reason, carve_path=True):
-        t = time.perf_counter()
-        if touch.hit:
-            # the way to the touched point was free: patches well before it go first
-            cut = integrate_miss(patches, touch.origin, touch.direction, 1.0,
-                                 hit_point=touch.point).removed if carve_path else []
-            if len(patches) == 0:
-                raise ValueError("a touch carved the whole model away")
-            upd = integrate_touch(patches, touch.point, touch.normal, noise=cfg.touch_noise,
-                                  cones=obs.cones)
-            upd.removed = sorted(cut + upd.removed)
-            upd.carved = list(cut)
-        else:  # the probe swept free space: what the model has across it is not there
-            # (as far as the probe went freely, and never below the support)
-            d = np.asarray(touch.direction, dtype=np.float64)
-            free = getattr(touch, "travel", None)
-            reach = min(cfg.probe_reach, 0.0 if free is None else float(free))
-            if d[2] < -1e-9:
-                reach = min(reach, (touch.origin[2] - P.base_z) / -d[2])
-            upd = integrate_miss(patches, touch.origin, d, reach) if reach > 1e-6 \
-                else TouchUpdate("carve")
-            if len(upd.removed) == len(P.ids):
-                upd.removed = []  # never carve the whole model away
-        if upd.removed or upd.added or upd.modified:
-            changed = upd.added + upd.modified
-            rows = [patches.index_of(pid) for pid in changed]
-            P.update_surface(removed=upd.removed + upd.modified, added_ids=changed,
-                             added_triangles=patches.triangles[rows] if rows else None)
-        timings["update_s"] += time.perf_counter() - t
-        if rec is not None:
-            rec.touch(k, touch, upd)
-            rec.model(k + 1, patches, P.force_model)
-        log({"kind": "touch", "touch": k, "reason": request_reason, "hit": bool(touch.hit),
-             "rule": upd.kind, "consistent": upd.consistent, "removed": upd.removed,
-             "carved": upd.carved,
-             "patches": len(patches)})
-
-    result, summ = plan()
-    touches: list = []
-    tried = _Tried()
-    rng = np.random.default_rng(cfg.seed + 7919)
-    probes = 0
-    while not trusted(summ) and probes < cfg.touches:
-        req = select_touch(cfg.policy, patches, P, result, cfg, tried, rng, obs.cones)
-        if req is None:
-            log({"kind": "no_touch", "policy": cfg.policy})
-            break
-        tried.add(req.target)
-        t = time.perf_counter()
-        touch = world.probe(len(touches), req.origin, req.target, req.reason)
-        timings["touch_s"] += time.perf_counter() - t
-        say(f"touch {probes + 1}/{cfg.touches}: {req.reason}"
-            f"{'' if touch.hit else ' (missed)'}")
-        integrate(len(touches), touch, req.reason)
-        touches.append(touch)
-        probes += 1
-        result, summ = plan(result.uv, why=f"after touch {len(touches) - 1}")
-    is_trusted = trusted(summ)
-    trials: list = []
-    held, to_hold = False, None
-    for k in range(cfg.trials):
-        if not (summ["goal"] and summ["reachable"]):
-            trials.append({"held": False, "sent": False,
-                           "reason": "no reachable sufficient grasp on the model"})
-            log({"kind": "trial", "trial": k, "held": False, "sent": False})
-            break
-        t = time.perf_counter()
-        pts = np.asarray(summ["points"])
-        nin = np.asarray(summ["normals_in"])
-        trial, contacts = world.execute(k, pts, nin, result.reach.X_OH,
-                                        result.reach.assignment, next_touch=len(touches))
-        timings["trial_s"] += time.perf_counter() - t
-        trial = dict(trial, grasp_points_W=pts.tolist(), grasp_contacts=len(contacts))
-        trials.append(trial)
-        if rec is not None:
-            rec.trial(k, trial)
-        log({"kind": "trial", "trial": k, "held": bool(trial.get("held")),
-             "sent": bool(trial.get("sent", True)), "contacts": len(contacts)})
-        say(f"trial {k + 1}: {'held' if trial.get('held') else 'not held'}")
-        for c in contacts:
-            # a fingertip's contact: its "ray" is only the last 2 cm of the closing
-            integrate(len(touches), c, c.reason, carve_path=False)
-            touches.append(c)
-        if trial.get("held"):
-            held, to_hold = True, probes
-            break
-        if k + 1 < cfg.trials:
-            result, summ = plan(result.uv, why=f"after trial {k}")
-    return ExploreResult(patches, result, is_trusted, touches, probes, trials, held, to_hold,
-                         steps, timings)
+    run = _Exploration(world, cfg, recorder, progress)
+    run.sense()
+    run.plan()
+    run.probe_until_trusted()
+    is_trusted = run.trusted()
+    held, to_hold = run.execute()
+    return ExploreResult(run.patches, run.result, is_trusted, run.touches, run.probes,
+                         run.trials, held, to_hold, run.steps, run.timings, run.P)

@@ -44,14 +44,18 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.modeling.base.files import read_jsonl, write_json
+from graspsense.perception.dataset.runs import (
+    RunManifest,
+    manifest_version,
+    write_manifest,
+)
 from graspsense.planning.loop.agent import AgentConfig, Divergence, explore_loop
 from graspsense.planning.loop.figures import grasp_figures, loop_figures
 from graspsense.planning.loop.recorder import RunRecorder
 from graspsense.planning.loop.worlds import LiveWorld, RecordedWorld, perceive_model
 
-__all__ = ["explore", "replay", "run_name", "RUN_FORMAT", "DEFAULT_OBJECT"]
+__all__ = ["explore", "replay", "run_name", "DEFAULT_OBJECT"]
 
-RUN_FORMAT = "graspsense-run-2"
 DEFAULT_OBJECT = "cube"
 
 
@@ -243,12 +247,10 @@ def _finish(tmp, world, result, cfg, rec, summary, obj, seed, views, size, wall,
                         "trial_s", "report_s")},
     }
     write_json(tmp / "metrics.json", dict(metrics, summary=m))
-    write_json(tmp / "run.json", {
-        "format": RUN_FORMAT, "kind": "explore", "object": obj, "seed": seed,
-        "config": {"agent": cfg.to_json(), "views": views, "size": list(size)},
-        "versions": {"numpy": np.__version__, "pybullet": version("pybullet"),
-                     "graspsense": version("graspsense")},
-        "metrics": m})
+    write_manifest(tmp, RunManifest(
+        obj, seed, {"agent": cfg.to_json(), "views": views, "size": list(size)},
+        {"numpy": np.__version__, "pybullet": version("pybullet"),
+         "graspsense": version("graspsense")}, m, kind="explore"))
     if report:
         from graspsense.planning.loop.report import write_report
 
@@ -279,9 +281,10 @@ def replay(run_dir, out=None, progress=None) -> dict:
     from graspsense.modeling.base.files import read_json
 
     manifest = read_json(run / "run.json", "run manifest")
-    if not isinstance(manifest, dict) or manifest.get("format") != RUN_FORMAT:
-        got = manifest.get("format") if isinstance(manifest, dict) else None
-        raise ValueError(f"{run}/run.json: format {got!r}, expected {RUN_FORMAT!r}")
+    if manifest_version(manifest, run / "run.json")[1] != "explore":
+        raise ValueError(f"{run}/run.json: a render's manifest, not a closed-loop run's "
+                         "(nothing to replay but its frames: give the folder without "
+                         "steps.jsonl)")
     config = manifest.get("config")
     agent = config.get("agent") if isinstance(config, dict) else None
     if not isinstance(agent, dict):

@@ -85,25 +85,18 @@ def _spectra(run_dir: Path):
 
 
 def grasp_figures(run_dir: Path, result, cfg) -> list:
+    """The final grasp on the problem it was planned on (contacts and their paths, wrench
+    space, the palm pose when reachable), as PNGs in ``run_dir/figures``."""
     from graspsense.modeling.hand import HandSpec
-    from graspsense.modeling.spatial.contacts import ContactModel3D
     from graspsense.planning.spatial.figures import contacts_figure, hand_figure, wrench_figure
-    from graspsense.planning.spatial.problem import SpatialProblem
-    from graspsense.planning.tasks import parse_task
 
     made = []
-    task = parse_task(cfg.task, dim=6)
-    m = result.patches
-    P = SpatialProblem(m.triangles, ContactModel3D(cfg.contact, mu=cfg.mu), task,
-                       param=cfg.param, harmonics=(1, 1), grid=(8, 4))
+    P, task = result.problem, result.problem.task
     plan = result.plan
     q = plan.quality
-    view = type("View", (), {})()
-    view.points, view.normals, view.quality = plan.points, plan.normals, q
-    view.paths = plan.paths
     fig_dir = run_dir / "figures"
     try:
-        made.append(contacts_figure(P, view, fig_dir / "contacts.png",
+        made.append(contacts_figure(P, plan, fig_dir / "contacts.png",
                                     f"final grasp: {'sufficient' if q.sufficient else 'not'}"))
     except ValueError:
         pass

@@ -95,8 +95,9 @@ class LiveWorld:
         render_run(self.obj, self.run_dir, views=self.views, size=self.size, seed=self.seed,
                    progress=self.progress)
         self.render_s = time.perf_counter() - t0
-        self.X_WO = np.asarray(json.loads((self.run_dir / "ground_truth" /
-                                           "pose.json").read_text())["X_WO"])
+        from graspsense.perception.dataset.runs import read_pose
+
+        self.X_WO = read_pose(self.run_dir)
         obs, self.perception = perceive_model(self.run_dir, self.progress)
         obs.info["render_s"] = self.render_s
         return obs

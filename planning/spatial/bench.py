@@ -103,13 +103,12 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
         Executes a grasp; without it the physics part is skipped.
     """
     from graspsense.modeling.hand import HandSpec
-    from graspsense.modeling.spatial.contacts import ContactModel3D
     from graspsense.planning.spatial.astar import astar_plan_3d
-    from graspsense.planning.spatial.problem import SpatialProblem, default_param
+    from graspsense.planning.spatial.problem import default_param
     from graspsense.planning.spatial.reach import reach
     from graspsense.planning.spatial.sampling import sample_grasp
+    from graspsense.planning.spatial.scenario import SpatialScenario
     from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
-    from graspsense.planning.tasks import hypercube
 
     if triangles is None:
         raise ValueError("bench_grasp needs a triangles(obj) function")
@@ -121,9 +120,9 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
     rows = []
     warm = False
     for obj in objects:
-        P = SpatialProblem(triangles(obj), ContactModel3D("friction", mu=0.5), hypercube(6),
-                           param=default_param(obj), edge_margin=hand.tip_radius)
-        P.v_range = P.side_band()
+        P = SpatialScenario(contact="friction", mu=0.5, task="hypercube",
+                            param=default_param(obj),
+                            edge_margin=hand.tip_radius).problem(triangles(obj))
         for s in range(seeds):
             rng = np.random.default_rng(2000 + s)
             if starts == "uniform":

@@ -60,3 +60,45 @@ def test_parse_pair_and_validation():
     m = vision_like_model(truth)
     with pytest.raises(ValueError, match="2 touch points but 1 normals"):
         refine(m, np.zeros((2, 3)), np.ones((1, 3)), build_force_model3d(m))
+
+
+def test_fold_touch_carves_the_path_then_applies_the_rules():
+    """A probe down onto the top of a 2 cm cube, through a phantom patch 1 cm above it:
+    the phantom is carved, the top is repositioned to the touched height (by hand)."""
+    from graspsense.modeling.meshes import box_mesh
+    from graspsense.modeling.spatial.patches import PatchModel
+    from graspsense.modeling.spatial.refine import TouchDatum, fold_touch, force_change
+
+    cube = box_mesh((0.02, 0.02, 0.02))
+    top = cube[(cube[:, :, 2] > 0.0199).all(axis=1)]
+    phantom = top + [0, 0, 0.01]
+    m = PatchModel(np.concatenate([top, phantom]), 1e-3)
+    ids = m.ids.tolist()
+    t = TouchDatum(np.array([0.0, 0.0, 0.0205]), np.array([0.0, 0, 1]), True,
+                   np.array([0.0, 0, 0.1]), np.array([0.0, 0, -1]))
+    upd = fold_touch(m, t, noise=5e-4)
+    assert upd.kind == "reposition" and sorted(upd.carved) == ids[2:]
+    assert set(upd.removed) == set(ids[2:]) and len(m) == 2
+    row = m.index_of(upd.modified[0])
+    assert m.triangles[row, :, 2] == pytest.approx(0.0205)
+    change = force_change(m, upd)
+    assert change["removed"] == upd.removed + upd.modified
+    assert change["added_ids"] == upd.modified and change["added_tris"].shape == (1, 3, 3)
+    # without carving the phantom stays (the command line's refine does not carve)
+    m2 = PatchModel(np.concatenate([top, phantom]), 1e-3)
+    assert fold_touch(m2, t, carve=False).carved == [] and len(m2) == 4
+
+
+def test_a_miss_carves_what_it_swept_but_never_below_the_support_or_everything():
+    from graspsense.modeling.spatial.patches import PatchModel
+    from graspsense.modeling.spatial.refine import TouchDatum, fold_touch
+
+    tri = np.array([[[-0.01, -0.01, 0.0], [0.01, -0.01, 0.0], [0.0, 0.01, 0.0]]])
+    high = tri + [0, 0, 0.05]
+    miss = TouchDatum(np.zeros(3), np.array([0.0, 0, 1]), False, np.array([0.0, 0, 0.1]),
+                      np.array([0.0, 0, -1]), travel=0.3)
+    m = PatchModel(np.concatenate([high, tri]), 1e-3)
+    upd = fold_touch(m, miss, floor_z=0.02)  # stops at the support, 2 cm up
+    assert upd.kind == "carve" and len(upd.removed) == 1 and len(m) == 1
+    only = PatchModel(high, 1e-3)
+    assert fold_touch(only, miss).removed == []  # the whole model: reported as nothing

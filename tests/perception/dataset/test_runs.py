@@ -183,3 +183,51 @@ def test_replace_dir_swaps_in_the_new_directory(tmp_path):
         replace_dir(new, final)
         assert (final / "v.txt").read_text() == str(k) and not new.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # the old one is gone
+
+
+def test_every_manifest_version_read_and_an_unknown_one_named(tmp_path):
+    """The current manifest, the closed loop's older spelling and a render's first
+    version are read (the older ones with the kind they stood for); others are refused
+    with the version found and the versions read."""
+    import json
+
+    from graspsense.perception.dataset.runs import (
+        RUN_FORMAT,
+        RunManifest,
+        read_manifest,
+        read_pose,
+        write_manifest,
+    )
+
+    run = tmp_path / "r"
+    write_manifest(run, RunManifest("cube", 3, {"agent": {}}, kind="explore"))
+    m = read_manifest(run)
+    assert (m.format, m.kind, m.seed) == (RUN_FORMAT, "explore", 3)
+    for fmt, kind in (("graspsense-run-2", "explore"), ("graspsense.run/1", "render")):
+        (run / "run.json").write_text(json.dumps({"format": fmt, "object": "cube", "seed": 1}))
+        assert read_manifest(run).kind == kind
+    (run / "run.json").write_text(json.dumps({"format": "graspsense.run/7", "object": "c",
+                                              "seed": 0}))
+    with pytest.raises(ValueError, match=r"format 'graspsense.run/7' is not one .*"
+                                         r"'graspsense.run/2'"):
+        read_manifest(run)
+    (run / "run.json").write_text(json.dumps({"format": RUN_FORMAT, "kind": "draw",
+                                              "object": "c", "seed": 0}))
+    with pytest.raises(ValueError, match="field 'kind' must be"):
+        read_manifest(run)
+    (run / "run.json").write_text(json.dumps({"format": RUN_FORMAT, "object": "c",
+                                              "seed": 0}))
+    with pytest.raises(ValueError, match="missing field 'kind'"):
+        read_manifest(run)
+    (run / "run.json").write_text(json.dumps({"format": RUN_FORMAT, "kind": "render",
+                                              "object": "c", "seed": "x"}))
+    with pytest.raises(ValueError, match="field 'seed' must be a whole number"):
+        read_manifest(run)
+    (run / "run.json").write_text(json.dumps({"format": RUN_FORMAT, "kind": "render",
+                                              "object": "c", "seed": 0, "config": [1]}))
+    with pytest.raises(ValueError, match="field 'config' must be a JSON object"):
+        read_manifest(run)
+    (run / "ground_truth").mkdir()
+    (run / "ground_truth" / "pose.json").write_text("{}")
+    with pytest.raises(ValueError, match="pose.json: missing field 'X_WO'"):
+        read_pose(run)

@@ -13,9 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from graspsense.perception.dataset.runs import RUN_FORMAT
 from graspsense.planning.cli import main
 from graspsense.planning.loop.agent import Divergence
-from graspsense.planning.loop.explore import RUN_FORMAT, replay, run_name
+from graspsense.planning.loop.explore import replay, run_name
 
 pytestmark = pytest.mark.slow
 
@@ -146,8 +147,14 @@ def test_replay_validation(tmp_path):
     with pytest.raises(ValueError, match="cannot read run manifest file"):
         replay(bad)
     for manifest, match in ((["x"], "format None"), ({"format": "old"}, "format 'old'"),
-                            ({"format": RUN_FORMAT}, "missing the agent's configuration"),
-                            ({"format": RUN_FORMAT, "config": {"agent": {"speed": 1}}},
+                            ({"format": RUN_FORMAT}, "missing field 'kind'"),
+                            ({"format": RUN_FORMAT, "kind": "render"}, "a render's manifest"),
+                            ({"format": RUN_FORMAT, "kind": "explore"},
+                             "missing the agent's configuration"),
+                            ({"format": "graspsense-run-2"},
+                             "missing the agent's configuration"),
+                            ({"format": RUN_FORMAT, "kind": "explore",
+                              "config": {"agent": {"speed": 1}}},
                              "bad agent configuration")):
         (bad / "run.json").write_text(json.dumps(manifest))
         with pytest.raises(ValueError, match=match):

@@ -1,4 +1,5 @@
-"""perception.faces: faces, bounds, strips, caps, the closed support face and labels.
+"""perception.faces.patches: faces, bounds, caps, the closed support face and labels, as
+build_patches puts them together.
 
 The inputs are exact: the true edges of a box and of an L-prism as fixed 3-D lines, and a
 voxel hull carved exactly from the solid (a voxel is occupied when its centre is within
@@ -7,13 +8,14 @@ half a voxel of the solid), so every reference value is the solid's own geometry
 
 import numpy as np
 import pytest
+from support import cylinder_envelope as _envelope
 
 from graspsense.modeling.base import tolerances as tol
 from graspsense.modeling.base.geometry import sample_surface
 from graspsense.modeling.base.metrics import mesh_distance
 from graspsense.modeling.meshes import box_mesh
 from graspsense.perception.evaluation import true_creases, true_edges
-from graspsense.perception.faces import _sagitta, _strips, build_patches, label_fixed
+from graspsense.perception.faces import build_patches, label_fixed
 from graspsense.perception.hull.silhouettes import VoxelHull
 from graspsense.perception.lines.lines3d import Line3D
 
@@ -108,27 +110,6 @@ def test_an_l_prism_has_a_concave_top_and_a_concave_closed_bottom():
         assert len(f.polygon) == 6
         assert abs(_polygon_area(f.polygon[:, :2])) == pytest.approx(0.0075, rel=1e-6)
     assert not any(L.label == "fixed" for L in lines)
-
-
-def _envelope(r=0.03, centre=(0.01, 0.0), k=10, step_deg=20.0, height=0.05):
-    th = np.radians(step_deg) * np.arange(k)
-    c = np.r_[centre, 0.0]
-    feet = c + r * np.c_[np.cos(th), np.sin(th), np.zeros(k)]
-    gens = np.stack([feet, feet + [0, 0, height]], axis=1)
-    return Line3D(gens[k // 2].copy(), np.array([0.0, 0, 1]), radius=r, generators=gens,
-                  centre=c, label="extremal")
-
-
-def test_strips_lie_on_the_cylinder_with_outward_normals():
-    L = _envelope()
-    t, n = _strips(L, np.array([0, 0, 1.0, 0]))
-    assert t.shape == (18, 3, 3)
-    rad = np.linalg.norm(t[..., :2] - [0.01, 0.0], axis=2)
-    np.testing.assert_allclose(rad, 0.03, atol=1e-12)  # chords: corners on the circle
-    out = t.mean(axis=1)[:, :2] - [0.01, 0.0]
-    assert np.all(np.einsum("kd,kd->k", out, n[:, :2]) > 0)
-    # the chord of a 20 degree step leaves the circle by r (1 - cos 10 degrees)
-    assert _sagitta(L) == pytest.approx(0.03 * (1 - np.cos(np.radians(10))))
 
 
 def test_envelopes_get_a_cap_on_their_coplanar_free_ends():
