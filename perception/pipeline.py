@@ -101,6 +101,54 @@ def classify(lines, fixed_spread: float = 2e-3, max_residual: float = 1e-3) -> N
             L.evidence = {"spread_m": L.spread, "plane_rms_m": L.plane_residual}
 
 
+def _read(run_dir):
+    """The camera and frames of a run (``frames.json``), or of a NeRF-style dataset
+    (``transforms.json`` and no ``frames.json``)."""
+    from pathlib import Path
+
+    run = Path(run_dir)
+    if not (run / "frames.json").exists() and (run / "transforms.json").exists():
+        return read_transforms(run / "transforms.json")
+    return read_frames(run_dir)
+
+
+def _lines3d(cam, frames, segs, match_params, neighbours, support_plane, t):
+    """Matches of each frame with its next ``neighbours`` frames, and the 3-D lines of
+    their tracks, clipped to the support and classified."""
+    t0 = time.perf_counter()
+    matches = {}
+    for i in range(len(frames) - 1):
+        for j in range(i + 1, min(i + 1 + neighbours, len(frames))):
+            F = fundamental(cam.K, frames[i].X_WC, frames[j].X_WC)
+            matches[(i, j)] = match_segments(F, segs[i], segs[j], match_params)
+    t["matching_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    lines = grow_tracks(cam.K, [f.X_WC for f in frames], segs, matches)
+    if support_plane is not None:
+        lines = clip_to_support(lines, support_plane)
+    classify(lines)
+    t["lines3d_s"] = time.perf_counter() - t0
+    return matches, lines
+
+
+def _hull(run_dir, cam, frames, work_box, voxel, warnings, t):
+    """Silhouettes against the background plates and the visual hull: ``(masks, hull,
+    hull surface points)`` (no hull without plates; a warning says why)."""
+    hull = hull_pts = None
+    masks = []
+    t0 = time.perf_counter()
+    try:
+        masks = [silhouette(f.image, read_background(run_dir, f.index)) for f in frames]
+    except ValueError as exc:
+        warnings.append(f"no silhouettes: {exc}")
+    if masks:
+        hull = visual_hull(cam.K, [f.X_WC for f in frames], masks, work_box[0], work_box[1],
+                           voxel)
+        hull_pts = hull_surface_points(hull)
+    t["silhouettes_s"] = time.perf_counter() - t0
+    return masks, hull, hull_pts
+
+
 def perceive(run_dir, line_params: LineParams | None = None,
              match_params: MatchParams | None = None, voxel: float = 0.002,
              work_box=((-0.15, -0.15, 0.0), (0.15, 0.15, 0.2)),
@@ -128,52 +176,20 @@ def perceive(run_dir, line_params: LineParams | None = None,
     """
     if int(neighbours) != neighbours or neighbours < 1:
         raise ValueError(f"neighbours must be a whole number >= 1, got {neighbours}")
-    t = {}
+    say = progress or (lambda msg: None)
+    t, warnings = {}, []
     t0 = time.perf_counter()
-    from pathlib import Path
-
-    run = Path(run_dir)
-    if not (run / "frames.json").exists() and (run / "transforms.json").exists():
-        cam, frames = read_transforms(run / "transforms.json")  # a NeRF-style dataset
-    else:
-        cam, frames = read_frames(run_dir)
+    cam, frames = _read(run_dir)
     t["read_s"] = time.perf_counter() - t0
-    warnings = []
     t0 = time.perf_counter()
     segs = [detect_lines(f.image, line_params) for f in frames]
     t["lines_s_per_frame"] = (time.perf_counter() - t0) / max(len(frames), 1)
-    for f, s in zip(frames, segs, strict=True):
-        if len(s) == 0:
-            warnings.append(f"frame {f.index}: no line segments")
-    if progress:
-        progress(f"perceive: lines in {len(frames)} frames")
-    t0 = time.perf_counter()
-    matches = {}
-    for i in range(len(frames) - 1):
-        for j in range(i + 1, min(i + 1 + neighbours, len(frames))):
-            F = fundamental(cam.K, frames[i].X_WC, frames[j].X_WC)
-            matches[(i, j)] = match_segments(F, segs[i], segs[j], match_params)
-    t["matching_s"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    lines = grow_tracks(cam.K, [f.X_WC for f in frames], segs, matches)
-    if support_plane is not None:
-        lines = clip_to_support(lines, support_plane)
-    classify(lines)
-    t["lines3d_s"] = time.perf_counter() - t0
-    if progress:
-        progress(f"perceive: {len(lines)} 3-D lines")
-    hull = hull_pts = None
-    masks = []
-    t0 = time.perf_counter()
-    try:
-        masks = [silhouette(f.image, read_background(run_dir, f.index)) for f in frames]
-    except ValueError as exc:
-        warnings.append(f"no silhouettes: {exc}")
-    if masks:
-        hull = visual_hull(cam.K, [f.X_WC for f in frames], masks, work_box[0], work_box[1],
-                           voxel)
-        hull_pts = hull_surface_points(hull)
-    t["silhouettes_s"] = time.perf_counter() - t0
+    warnings += [f"frame {f.index}: no line segments"
+                 for f, s in zip(frames, segs, strict=True) if len(s) == 0]
+    say(f"perceive: lines in {len(frames)} frames")
+    matches, lines = _lines3d(cam, frames, segs, match_params, neighbours, support_plane, t)
+    say(f"perceive: {len(lines)} 3-D lines")
+    masks, hull, hull_pts = _hull(run_dir, cam, frames, work_box, voxel, warnings, t)
     if hull is not None and hull.occupied.any():
         # lines of the scene off the object (the table's edges) are not the object's
         from scipy.spatial import cKDTree
@@ -186,8 +202,7 @@ def perceive(run_dir, line_params: LineParams | None = None,
     t0 = time.perf_counter()
     patches = build_patches(lines, hull, support_plane)
     t["patches_s"] = time.perf_counter() - t0
-    if progress:
-        progress(f"perceive: {len(patches.faces)} faces, {len(patches)} triangle patches")
+    say(f"perceive: {len(patches.faces)} faces, {len(patches)} triangle patches")
     t["total_s"] = sum(v for k, v in t.items() if k != "lines_s_per_frame") + \
         t["lines_s_per_frame"] * len(frames)
     return PerceptionResult(cam, frames, segs, matches, lines, hull, hull_pts, masks=masks,

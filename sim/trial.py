@@ -45,6 +45,23 @@ class UnreachableGrasp(ValueError):
 
 @dataclass(frozen=True)
 class TrialConfig:
+    """The trial's settings.
+
+    Attributes
+    ----------
+    squeeze : float
+        How far (m) past each contact the fingertips are driven, scaled by the contact's
+        weight in the grasp's null space.
+    close_s, hold_s, push_s : float
+        Durations (s): closing on the support, holding once the support is gone, and each
+        of the six pushes.
+    push_force : float or None
+        The push (N); None: the object's weight.
+    max_displacement, max_rotation_deg : float
+        The grasp holds while the object stays within this distance (m) and angle (deg)
+        of its pose in the closed hand.
+    """
+
     squeeze: float = 0.008
     close_s: float = 0.6
     hold_s: float = 1.0
@@ -56,6 +73,11 @@ class TrialConfig:
 
 @dataclass
 class TrialResult:
+    """A trial's outcome: whether it held, the worst displacement (m) and rotation (deg),
+    per phase its contacts and forces, the palm pose ``X_WH`` and finger assignment, the
+    IK residual (m), simulated and wall time (s), the motion trace, and the fingertips'
+    contacts at the end of the closing (:func:`_tip_contacts`)."""
+
     held: bool
     max_displacement_m: float
     max_rotation_deg: float
@@ -120,6 +142,110 @@ def _rotation_deg(R: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))))
 
 
+def _palm(hand: HandSpec, palm, X_WO, p_W, out_W):
+    """The palm pose (world), the contact per finger and the fingers' IK solutions: the
+    planner's palm when given (``(X_OH, assignment)``), else placed here.
+
+    Raises
+    ------
+    UnreachableGrasp, ValueError
+    """
+    if palm is None:
+        X_WH, assign, sols = palm_pose_for(hand, p_W, out_W)
+    else:
+        X_WH = X_WO @ np.asarray(palm[0], dtype=np.float64)
+        assign = np.asarray(palm[1], dtype=int)
+        if assign.shape != (hand.fingers,):
+            raise ValueError(f"palm assignment needs one entry per finger ({hand.fingers}), "
+                             f"got {assign.shape}")
+        sols = solve_hand(hand, X_WH, p_W, out_W, assign)
+    for f, sol in enumerate(sols):
+        if sol is not None and not sol.reachable:
+            raise UnreachableGrasp(f"finger {f} cannot reach contact {assign[f]} "
+                                   f"(IK residual {sol.residual * 1e3:.1f} mm)")
+    return X_WH, assign, sols
+
+
+def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, squeeze_m: float) -> None:
+    """Fingers at a 2 cm standoff, then position control toward the contacts pushed
+    ``squeeze_m`` (scaled by each contact's null-space weight) into the object; idle
+    fingers open. Only the fingertips collide with the object (a fingertip grasp: the
+    trial judges the planned contact set and nothing else)."""
+    for link in range(-1, s.call("getNumJoints", h.body)):
+        if link not in h.tips:
+            s.call("setCollisionFilterPair", h.body, body, link, -1, 0)
+    w = _squeeze_weights(-out_W)
+    pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=0.02)
+    for f in range(hand.fingers):
+        ci = assign[f]
+        if ci < 0:
+            target = np.r_[0.0, hand.flexion_limits[0], np.zeros(hand.joints_per_finger - 2)]
+            start = target
+        else:
+            start = pre[f].q
+            target = solve_hand(hand, X_WH, p_W, out_W, assign,
+                                standoff=-squeeze_m * float(w[ci]))[f].q
+        for j, qj in zip(h.joints[f], start, strict=True):
+            s.call("resetJointState", h.body, j, float(qj))
+        s.call("setJointMotorControlArray", h.body, h.joints[f], s.p.POSITION_CONTROL,
+               targetPositions=[float(x) for x in target],
+               forces=[hand.max_torque] * hand.joints_per_finger,
+               positionGains=[0.3] * hand.joints_per_finger)
+
+
+def _phases(cfg: TrialConfig) -> list:
+    """``(name, duration_s, push direction or None)``: close, hold (the support goes), and
+    a push along +-x, +-y, +-z."""
+    plan = [("close", cfg.close_s, None), ("hold", cfg.hold_s, None)]
+    for axis, name in ((0, "x"), (1, "y"), (2, "z")):
+        for sign in (1.0, -1.0):
+            e = np.zeros(3)
+            e[axis] = sign
+            plan.append((f"push {'+' if sign > 0 else '-'}{name}", cfg.push_s, e))
+    return plan
+
+
+class _Watch:
+    """The object's motion against its pose in the closed hand: the worst displacement
+    and rotation, and a trace sampled at 48 Hz."""
+
+    def __init__(self):
+        self.X_ref = None
+        self.worst_d = self.worst_r = 0.0
+        self.trace = {"t": [], "displacement_m": [], "rotation_deg": [], "phase": []}
+
+    def see(self, X, t_sim: float, phase: str) -> None:
+        dpos = float(np.linalg.norm(X[:3, 3] - self.X_ref[:3, 3]))
+        drot = _rotation_deg(self.X_ref[:3, :3].T @ X[:3, :3])
+        self.worst_d, self.worst_r = max(self.worst_d, dpos), max(self.worst_r, drot)
+        tr = self.trace
+        if len(tr["t"]) == 0 or t_sim - tr["t"][-1] >= 1 / 48 - 1e-9:
+            tr["t"].append(t_sim)
+            tr["displacement_m"].append(dpos)
+            tr["rotation_deg"].append(drot)
+            tr["phase"].append(phase)
+
+
+def _run_phase(s, h, body, name, dur, direction, push, watch: _Watch, t_sim: float):
+    """Step one phase; returns the phase's record inputs ``(counts, forces)`` and the
+    simulated time at its end."""
+    steps = int(round(dur / SETTINGS["time_step"]))
+    counts, forces = [], []
+    for _ in range(steps):
+        if direction is not None:
+            com = s.call("getBasePositionAndOrientation", body)[0]
+            s.call("applyExternalForce", body, -1, (push * direction).tolist(), com,
+                   s.p.WORLD_FRAME)
+        s.step()
+        t_sim += SETTINGS["time_step"]
+        if name != "close":
+            watch.see(s.pose(body), t_sim, name)
+        cps = [c for c in s.call("getContactPoints", h.body, body) if c[3] in h.tips]
+        counts.append(len({c[3] for c in cps}))
+        forces.append(sum(c[9] for c in cps))
+    return counts, forces, t_sim
+
+
 def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = None,
               config: TrialConfig | None = None, palm=None) -> TrialResult:
     """Execute a grasp on ``obj`` (spec string or ObjectSpec) and run the physics trial.
@@ -146,109 +272,42 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
     X_WO = np.eye(4) if X_WO is None else np.asarray(X_WO, dtype=np.float64)
     p_W = p_O @ X_WO[:3, :3].T + X_WO[:3, 3]
     out_W = -(n_in_O @ X_WO[:3, :3].T)
-    if palm is None:
-        X_WH, assign, sols = palm_pose_for(hand, p_W, out_W)
-    else:
-        X_WH = X_WO @ np.asarray(palm[0], dtype=np.float64)
-        assign = np.asarray(palm[1], dtype=int)
-        if assign.shape != (hand.fingers,):
-            raise ValueError(f"palm assignment needs one entry per finger ({hand.fingers}), "
-                             f"got {assign.shape}")
-        sols = solve_hand(hand, X_WH, p_W, out_W, assign)
-    for f, s in enumerate(sols):
-        if s is not None and not s.reachable:
-            raise UnreachableGrasp(f"finger {f} cannot reach contact {assign[f]} "
-                                   f"(IK residual {s.residual * 1e3:.1f} mm)")
-    dt = SETTINGS["time_step"]
-    w = _squeeze_weights(-out_W)
-    trace = {"t": [], "displacement_m": [], "rotation_deg": [], "phase": []}
+    X_WH, assign, sols = _palm(hand, palm, X_WO, p_W, out_W)
+    watch = _Watch()
     with Session() as s:
         table = spawn_table(s, 0.3)
         _floor(s)
         body = spawn(s, spec, X_WO)
         X_start = s.pose(body)  # pybullet's base frame (it may sit off the object frame)
         h = load_hand(s, hand, X_WH)
-        # a fingertip grasp: only the fingertips touch the object (links and palm pass
-        # through it), so the trial judges the planned contact set and nothing else
-        for link in range(-1, s.call("getNumJoints", h.body)):
-            if link not in h.tips:
-                s.call("setCollisionFilterPair", h.body, body, link, -1, 0)
-        pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=0.02)
-        squeeze = []
-        for f in range(hand.fingers):
-            ci = assign[f]
-            if ci < 0:
-                q_open = np.r_[0.0, hand.flexion_limits[0], np.zeros(hand.joints_per_finger - 2)]
-                for j, qj in zip(h.joints[f], q_open, strict=True):
-                    s.call("resetJointState", h.body, j, float(qj))
-                squeeze.append(q_open)
-                continue
-            for j, qj in zip(h.joints[f], pre[f].q, strict=True):
-                s.call("resetJointState", h.body, j, float(qj))
-            sol = solve_hand(hand, X_WH, p_W, out_W, assign,
-                             standoff=-cfg.squeeze * float(w[ci]))[f]
-            squeeze.append(sol.q)
-        for f in range(hand.fingers):
-            s.call("setJointMotorControlArray", h.body, h.joints[f], s.p.POSITION_CONTROL,
-                   targetPositions=[float(x) for x in squeeze[f]],
-                   forces=[hand.max_torque] * hand.joints_per_finger,
-                   positionGains=[0.3] * hand.joints_per_finger)
-        phases = []
+        _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, cfg.squeeze)
         weight = spec.mass * abs(SETTINGS["gravity"])
         push = cfg.push_force if cfg.push_force is not None else weight
-        X_ref = None
-        worst_d, worst_r = 0.0, 0.0
-        plan = [("close", cfg.close_s, None)]
-        plan += [("hold", cfg.hold_s, None)]
-        for axis, name in ((0, "x"), (1, "y"), (2, "z")):
-            for sign in (1.0, -1.0):
-                e = np.zeros(3)
-                e[axis] = sign
-                plan.append((f"push {'+' if sign > 0 else '-'}{name}", cfg.push_s, e))
-        t_sim = 0.0
-        for name, dur, direction in plan:
+        phases, t_sim = [], 0.0
+        for name, dur, direction in _phases(cfg):
             if name == "hold":
                 s.call("removeBody", table)  # release the support
-            steps = int(round(dur / dt))
-            counts, forces = [], []
-            for _ in range(steps):
-                if direction is not None:
-                    com = s.call("getBasePositionAndOrientation", body)[0]
-                    s.call("applyExternalForce", body, -1, (push * direction).tolist(), com,
-                           s.p.WORLD_FRAME)
-                s.step()
-                t_sim += dt
-                if name != "close":
-                    X = s.pose(body)
-                    dpos = float(np.linalg.norm(X[:3, 3] - X_ref[:3, 3]))
-                    drot = _rotation_deg(X_ref[:3, :3].T @ X[:3, :3])
-                    worst_d, worst_r = max(worst_d, dpos), max(worst_r, drot)
-                    if len(trace["t"]) == 0 or t_sim - trace["t"][-1] >= 1 / 48 - 1e-9:
-                        trace["t"].append(t_sim)
-                        trace["displacement_m"].append(dpos)
-                        trace["rotation_deg"].append(drot)
-                        trace["phase"].append(name)
-                cps = [c for c in s.call("getContactPoints", h.body, body) if c[3] in h.tips]
-                counts.append(len({c[3] for c in cps}))
-                forces.append(sum(c[9] for c in cps))
+            counts, forces, t_sim = _run_phase(s, h, body, name, dur, direction, push,
+                                               watch, t_sim)
             X_end = s.pose(body)
             if name == "close":
-                X_ref = X_end
+                watch.X_ref = X_end
                 # the object frame now: the base frame's motion applied to X_WO
                 grasp_contacts = _tip_contacts(s, h, body,
                                                X_end @ np.linalg.inv(X_start) @ X_WO)
+            X_ref = watch.X_ref
             phases.append({
                 "phase": name, "duration_s": dur,
                 "tip_contacts_mean": float(np.mean(counts)), "tip_contacts_min": int(min(counts)),
                 "normal_force_mean_N": float(np.mean(forces)),
                 "displacement_m": float(np.linalg.norm(X_end[:3, 3] - X_ref[:3, 3])),
                 "rotation_deg": _rotation_deg(X_ref[:3, :3].T @ X_end[:3, :3])})
-    held = worst_d < cfg.max_displacement and worst_r < cfg.max_rotation_deg
+    held = watch.worst_d < cfg.max_displacement and watch.worst_r < cfg.max_rotation_deg
     return TrialResult(
-        held=bool(held), max_displacement_m=worst_d, max_rotation_deg=worst_r, phases=phases,
-        X_WH=X_WH.tolist(), assignment=[int(a) for a in assign],
+        held=bool(held), max_displacement_m=watch.worst_d, max_rotation_deg=watch.worst_r,
+        phases=phases, X_WH=X_WH.tolist(), assignment=[int(a) for a in assign],
         ik_residual_m=float(max(x.residual for x in sols if x is not None)), sim_time_s=t_sim,
-        wall_time_s=time.perf_counter() - t_wall, trace=trace, contacts=grasp_contacts)
+        wall_time_s=time.perf_counter() - t_wall, trace=watch.trace, contacts=grasp_contacts)
 
 
 def _tip_contacts(session, h, body, X_WO_now) -> list:
@@ -282,20 +341,23 @@ def _floor(session) -> int:
                         basePosition=[0, 0, -0.3])
 
 
-def trial_figure(result: TrialResult, path, title: str = ""):
+def trial_figure(result: TrialResult, path, title: str = "",
+                 config: TrialConfig | None = None):
     """Displacement (mm) and rotation (deg) of the object in the hand frame over the trial,
-    phases shaded, thresholds dashed; saved as PNG atomically."""
+    phases shaded, the thresholds of the trial's ``config`` dashed; saved as PNG
+    atomically."""
     from graspsense.modeling.base.plots import pyplot, save_png
 
+    cfg = config or TrialConfig()
     plt = pyplot()
     tr = result.trace
     t = np.asarray(tr["t"])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
     a1.plot(t, 1e3 * np.asarray(tr["displacement_m"]), color="C0")
-    a1.axhline(20, color="C3", ls="--", lw=1)
+    a1.axhline(1e3 * cfg.max_displacement, color="C3", ls="--", lw=1)
     a1.set_ylabel("displacement (mm)")
     a2.plot(t, tr["rotation_deg"], color="C1")
-    a2.axhline(15, color="C3", ls="--", lw=1)
+    a2.axhline(cfg.max_rotation_deg, color="C3", ls="--", lw=1)
     a2.set_ylabel("rotation (deg)")
     a2.set_xlabel("time (s)")
     phases = tr["phase"]

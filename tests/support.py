@@ -29,3 +29,14 @@ def cylinder_envelope(r=0.03, centre=(0.01, 0.0), k=10, step_deg=20.0, height=0.
     gens = np.stack([feet, feet + [0, 0, height]], axis=1)
     return Line3D(gens[k // 2].copy(), np.array([0.0, 0, 1]), radius=r, generators=gens,
                   centre=c, label="extremal")
+
+
+def square_problem(harmonics="exact", kind="frictionless", constraints=None):
+    """The planar square (side 2) with the hypercube task, 64 samples."""
+    from graspsense.modeling.planar.contacts import ContactModel
+    from graspsense.modeling.planar.contours import make_contour
+    from graspsense.planning.planar.problem import PlanarProblem
+    from graspsense.planning.tasks import hypercube
+
+    return PlanarProblem(make_contour("square"), ContactModel(kind), hypercube(), 64,
+                         harmonics, constraints)

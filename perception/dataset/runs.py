@@ -166,7 +166,20 @@ class Frame:
 
 @dataclass
 class RunManifest:
-    """The manifest ``run.json``."""
+    """The manifest ``run.json``.
+
+    Attributes
+    ----------
+    object, seed : str, int
+        The object spec and the run's seed.
+    config : dict
+        Everything the run was made with (a closed-loop run's holds ``agent``).
+    versions, metrics : dict
+        Package versions; the summary metrics.
+    format, kind : str
+        The version read (written: always :data:`RUN_FORMAT`) and ``render`` or
+        ``explore``.
+    """
 
     object: str
     seed: int

@@ -289,6 +289,84 @@ def chain_tracks(pair_matches: dict, min_views: int = 2) -> list:
     return tracks
 
 
+class _Views:
+    """Every frame's segments as the fits take them: pose, end points, image line."""
+
+    def __init__(self, K, poses, segments):
+        self.K, self.poses, self.segments = K, poses, segments
+        self.lines_px = [s.homogeneous_lines() for s in segments]
+
+    def fit(self, track, fn=None):
+        fn = fit_line if fn is None else fn
+        X, sp, ln = zip(*((self.poses[f], np.stack([self.segments[f].p0[s],
+                                                    self.segments[f].p1[s]]),
+                           self.lines_px[f][s]) for f, s in track), strict=True)
+        return fn(self.K, list(X), list(sp), list(ln), list(track))
+
+    def off(self, line, view, max_residual: float) -> bool:
+        """Whether ``view``'s back-projected plane misses the fitted ``line`` (or the
+        distance is not a number)."""
+        f, s = view
+        plane = backproject_plane(self.K, self.poses[f], self.lines_px[f][s][None])[0]
+        return not float(np.max(np.abs(line.endpoints @ plane[:3] + plane[3]))) <= max_residual
+
+
+def _fixed_lines(chains, views: _Views, max_residual, min_views) -> list:
+    """Tracks grown along the chains while each new view's plane passes near the line so
+    far; a view that does not ends the track and starts the next."""
+    out = []
+    for track in chains:
+        cur = track[:2]
+        for nxt in track[2:]:
+            line = views.fit(cur)
+            if line is not None and not views.off(line, nxt, max_residual):
+                cur.append(nxt)
+            else:
+                if len(cur) >= min_views and line is not None:
+                    out.append(line)
+                cur = [cur[-1], nxt] if line is None else [nxt]
+        if len(cur) >= min_views:
+            line = views.fit(cur)
+            if line is not None:
+                out.append(line)
+    return out
+
+
+def _free_runs(track, used) -> list:
+    """The runs of a chain's views that no fixed line took."""
+    runs, run = [], []
+    for v in track:
+        if v in used:
+            runs.append(run)
+            run = []
+        else:
+            run.append(v)
+    runs.append(run)
+    return runs
+
+
+def _envelopes(run, views: _Views, max_residual, envelope_views, keep) -> list:
+    """Envelopes grown along one run while they stay tangent; those ``keep`` accepts."""
+    out, i = [], 0
+    while i + envelope_views <= len(run):
+        cur = run[i:i + envelope_views]
+        best = views.fit(cur, fit_envelope)
+        if best is None or best.plane_residual > max_residual:
+            i += 1
+            continue
+        j = i + envelope_views
+        while j < len(run):
+            E = views.fit(cur + [run[j]], fit_envelope)
+            if E is None or E.plane_residual > max_residual:
+                break
+            cur, best = cur + [run[j]], E
+            j += 1
+        if keep(best):
+            out.append(best)
+        i = j
+    return out
+
+
 def grow_tracks(K, poses, segments, pair_matches: dict, max_residual: float = 1e-3,
                 min_views: int = 3, envelope_views: int = 4, min_radius: float = 2e-3,
                 max_radius: float = 0.5) -> list:
@@ -316,35 +394,9 @@ def grow_tracks(K, poses, segments, pair_matches: dict, max_residual: float = 1e
     list of Line3D
         Fixed-line fits first (``radius`` 0), then envelope fits (``generators`` set).
     """
-    lines_px = [s.homogeneous_lines() for s in segments]
-
-    def obs(f, s):
-        return (poses[f], np.stack([segments[f].p0[s], segments[f].p1[s]]), lines_px[f][s])
-
-    def fit(track, fn=fit_line):
-        X, sp, ln = zip(*(obs(f, s) for f, s in track), strict=True)
-        return fn(K, list(X), list(sp), list(ln), list(track))
-
-    out = []
+    views = _Views(K, poses, segments)
     chains = chain_tracks(pair_matches, min_views=2)
-    for track in chains:
-        cur = track[:2]
-        for nxt in track[2:]:
-            line = fit(cur)
-            ok = False
-            if line is not None:
-                plane = backproject_plane(K, poses[nxt[0]], lines_px[nxt[0]][nxt[1]][None])[0]
-                ok = float(np.max(np.abs(line.endpoints @ plane[:3] + plane[3]))) <= max_residual
-            if ok:
-                cur.append(nxt)
-            else:
-                if len(cur) >= min_views and line is not None:
-                    out.append(line)
-                cur = [cur[-1], nxt] if line is None else [nxt]
-        if len(cur) >= min_views:
-            line = fit(cur)
-            if line is not None:
-                out.append(line)
+    out = _fixed_lines(chains, views, max_residual, min_views)
     used = {v for L in out for v in L.views}
 
     def envelope_ok(E):
@@ -352,30 +404,6 @@ def grow_tracks(K, poses, segments, pair_matches: dict, max_residual: float = 1e
                 and min_radius < E.radius < max_radius and E.radius > 3 * E.radius_sigma)
 
     for track in chains:
-        runs, run = [], []
-        for v in track:
-            if v in used:
-                runs.append(run)
-                run = []
-            else:
-                run.append(v)
-        runs.append(run)
-        for run in runs:
-            i = 0
-            while i + envelope_views <= len(run):
-                cur = run[i:i + envelope_views]
-                best = fit(cur, fit_envelope)
-                if best is None or best.plane_residual > max_residual:
-                    i += 1
-                    continue
-                j = i + envelope_views
-                while j < len(run):
-                    E = fit(cur + [run[j]], fit_envelope)
-                    if E is None or E.plane_residual > max_residual:
-                        break
-                    cur, best = cur + [run[j]], E
-                    j += 1
-                if envelope_ok(best):
-                    out.append(best)
-                i = j
+        for run in _free_runs(track, used):
+            out += _envelopes(run, views, max_residual, envelope_views, envelope_ok)
     return out

@@ -83,6 +83,7 @@ def cmd_bench_sim(args):
 
 
 def add_parsers(sub) -> None:
+    """Add the subcommand bench to the subparsers ``sub``."""
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
     b.add_argument("what", help="which benchmark: planar, model, sim, perception or grasp")
     b.add_argument("--no-trial", action="store_true",

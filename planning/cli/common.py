@@ -9,6 +9,8 @@ import sys
 
 import numpy as np
 
+from graspsense.modeling.base.files import clean_json
+
 SHAPE_HELP = "square, lshape, triangle, circle, ngon:N, ellipse:A,B, or polygon with --vertices"
 
 
@@ -88,11 +90,15 @@ def _problem(args, task_spec, contour=None, ranges=None):
                          harmonics=_harmonics(getattr(args, "harmonics", None)), constraints=cons)
 
 
-def _emit(args, payload: dict, text: str):
+def _emit(args, payload: dict, text: str, out=None):
+    """Print the command's result: ``payload`` as strict JSON with ``--json`` (numpy
+    values as numbers and lists, non-finite numbers as null), else ``text`` (and where
+    the files went, when ``out`` is given)."""
     if args.json:
-        print(json.dumps(payload, indent=None, default=_jsonable))
+        print(json.dumps(clean_json(payload), indent=None, default=_jsonable,
+                         allow_nan=False))
     else:
-        print(text)
+        print(text if out is None else f"{text}\n  written to {out}/")
 
 
 def _jsonable(x):

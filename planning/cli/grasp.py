@@ -60,6 +60,14 @@ def _trial(spec, g, out: Path, name: str):
     return trial
 
 
+def _trial_line(trial) -> str:
+    """The trial's outcome for the text output ('' without a trial)."""
+    if trial is None:
+        return ""
+    line = f"\n  trial: {'held' if trial['held'] else 'not held'}"
+    return line if trial.get("sent", True) else f"{line} ({trial['reason']})"
+
+
 def cmd_grasp(args):
     from graspsense.modeling.hand import HandSpec
     from graspsense.planning.spatial.grasp import grasp_figures, plan_spatial_grasp
@@ -90,14 +98,11 @@ def cmd_grasp(args):
             f"{'covered' if q.covered else 'not covered'}, "
             f"{'sufficient' if q.sufficient else 'not sufficient'}, epsilon {q.epsilon:.3f}, "
             f"planned in {g.plan_s:.2f} s")
-    if trial is not None:
-        text += f"\n  trial: {'held' if trial['held'] else 'not held'}"
-        if not trial.get("sent", True):
-            text += f" ({trial['reason']})"
-    _emit(args, clean_json(payload), text + f"\n  written to {out}/")
+    _emit(args, payload, text + _trial_line(trial), out)
 
 
 def add_parsers(sub) -> None:
+    """Add the subcommand grasp to the subparsers ``sub``."""
     gp = sub.add_parser("grasp", help="plan a spatial grasp on a model of a catalogue "
                                       "object, execute it with the hand, run the trial")
     gp.add_argument("--object", default="box:0.1,0.06,0.04")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 import sys
 
-from graspsense.modeling.base.files import clean_json
 from graspsense.planning.cli.common import (
     _emit,
     _stderr_progress,
@@ -47,7 +46,7 @@ def cmd_explore(args):
             f"  trial: {'held' if s['held'] else 'not held'} after {s['trials']} trial(s)\n"
             f"  wall time {tm['wall_s']:.1f} s ({shares})\n"
             f"  report: {s['report']}")
-    _emit(args, clean_json(s), text)
+    _emit(args, s, text)
 
 
 def cmd_replay(args):
@@ -66,7 +65,7 @@ def cmd_replay(args):
     else:
         text = (f"replay of the dataset {args.run}: {s['frames']} frames, {s['patches']} "
                 f"patches ({s['hull_patches']} from the hull)\n  written to {s['out']}/")
-    _emit(args, clean_json(s), text)
+    _emit(args, s, text)
 
 
 def _object_list(text: str) -> list:
@@ -103,10 +102,11 @@ def cmd_sweep(args):
     failed = [x for x in r["rows"] if x["status"] == "failed"]
     for x in failed:
         lines.append(f"  failed: {x['name']}: {x['error']}")
-    _emit(args, clean_json(r), "\n".join(lines))
+    _emit(args, r, "\n".join(lines))
 
 
 def add_parsers(sub) -> None:
+    """Add the subcommands explore, replay and sweep to the subparsers ``sub``."""
     def loop_options(x, touches=8):
         x.add_argument("--task", default="hypercube", help="6-D task")
         x.add_argument("--views", type=int, default=12, help="camera views (one orbit)")

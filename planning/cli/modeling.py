@@ -113,10 +113,11 @@ def cmd_model(args):
         lines.append(f"  Chamfer {metrics['before']['chamfer_m'] * 1e3:.2f} mm -> "
                      f"{metrics['after']['chamfer_m'] * 1e3:.2f} mm")
     lines.append(f"  written to {out}/ (model/, figures/)")
-    _emit(args, clean_json(payload), "\n".join(lines))
+    _emit(args, payload, "\n".join(lines))
 
 
 def add_parsers(sub) -> None:
+    """Add the subcommands fixture and model to the subparsers ``sub``."""
     fx = sub.add_parser("fixture", help="vision-like patches and synthetic touches from a "
                                         "ground-truth object")
     fx.add_argument("--object", default="lshape",

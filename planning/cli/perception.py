@@ -5,7 +5,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from graspsense.modeling.base.files import clean_json
 from graspsense.perception.outputs import write_outputs
 from graspsense.planning.cli.common import (
     _emit,
@@ -57,10 +56,11 @@ def cmd_perceive(args):
     if metrics.get("edges"):
         e = metrics["edges"]
         text += f"\n  true edges recovered: {e['edges_recovered']}/{e['edges']}"
-    _emit(args, clean_json(payload), text + f"\n  written to {out}/")
+    _emit(args, payload, text, out)
 
 
 def add_parsers(sub) -> None:
+    """Add the subcommand perceive to the subparsers ``sub``."""
     pc = sub.add_parser("perceive", help="lines, matches, labelled 3-D lines, the visual "
                                          "hull and triangle patches of a run")
     pc.add_argument("run", help="run directory (frames, poses, background plates)")

@@ -181,7 +181,8 @@ def _regrasp_payload(make, stages):
         prob = make(st.task)
         d = _plan_payload(prob, st.final, st.quality, {
             "start": st.start.tolist(), "target": st.target.tolist(),
-            "moves": [{"contact": m.contact, "from": m.u_from, "to": m.u_to} for m in st.moves],
+            "moves": [{"contact": m.contact, "from": m.lifted_from, "to": m.placed_at}
+                      for m in st.moves],
             "blocked": st.blocked, "steps": st.plan.steps, "time_s": st.plan.time_s,
             "trace": st.plan.trace})
         out.append(d)
@@ -252,10 +253,11 @@ def cmd_demo(args):
             f"hypercube -> de-emphasised fx -> +Mz\n" + _regrasp_text(stages) +
             f"\nfigures in {figs}/ ({', '.join(p.name for p in written)}); summary "
             f"{out / 'demo.json'}; {summary['time_s']:.2f} s")
-    _emit(args, clean_json(summary), text)
+    _emit(args, summary, text)
 
 
 def add_parsers(sub) -> None:
+    """Add the subcommands force-model, policy, plan and regrasp to the subparsers ``sub``."""
     f = sub.add_parser("force-model", help="Fourier coefficients of a force diagram")
     _add_shape(f)
     _add_contact(f)
@@ -313,6 +315,7 @@ def add_parsers(sub) -> None:
 
 
 def add_demo(sub) -> None:
+    """The subcommand demo (the planar regrasp demo), on ``sub``."""
     d = sub.add_parser("demo", help="the planar regrasp demo (the first main job)")
     d.add_argument("--out", default="runs/demo", help="folder for figures and summary")
     d.add_argument("--contact", default="friction", choices=["frictionless", "friction", "soft"])

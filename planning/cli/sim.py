@@ -80,6 +80,7 @@ def cmd_sim_trial(args):
 
 
 def add_parsers(sub) -> None:
+    """Add the subcommands objects and sim (render, probe, trial) to the subparsers ``sub``."""
     ob = sub.add_parser("objects", help="the workcell's object catalogue")
     ob.add_argument("--json", action="store_true")
     ob.set_defaults(func=cmd_objects)

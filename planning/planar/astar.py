@@ -14,15 +14,13 @@ are bounded and a run that hits either bound says so.
 
 from __future__ import annotations
 
-import heapq
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from graspsense.modeling.base.tolerances import COVER_TOL
 from graspsense.planning.planar.problem import PlanarProblem
-from graspsense.planning.wrench import sufficiency
+from graspsense.planning.search import best_first
 
 __all__ = ["AStarResult", "astar_plan"]
 
@@ -89,70 +87,18 @@ def astar_plan(problem: PlanarProblem, init, bins: int = 64, max_expansions: int
     for j, b in enumerate(start):
         if not allowed[j, b]:
             raise ValueError(f"starting contact {j} lies in an inaccessible bin")
-    ap, am = task.alpha_plus, task.alpha_minus
     step = length / bins
+    steps = np.full(2 * n, step)
+    js = np.repeat(np.arange(n), 2)
+    shift = np.tile([1, -1], n)
 
-    def h_of(bp, bm):
-        return float(np.sum((ap - bp) ** 2) + np.sum((am - bm) ** 2))
+    def moves(s):  # all 2n neighbours at once
+        nb = np.mod(s[js] + shift, bins)
+        return js, nb, allowed[js, nb], steps
 
-    def goal(state, bp, bm):
-        if np.any(ap - bp > COVER_TOL) or np.any(am - bm < -COVER_TOL):
-            return False
-        return sufficiency(gens[list(state)].reshape(-1, gens.shape[2]), task).sufficient
-
-    sb = np.array(start)
-    bp0, bm0 = pos[sb].sum(0), neg[sb].sum(0)
-    h0 = h_of(bp0, bm0)
-    frontier = [(h0, 0.0, start)]
-    best_g = {start: 0.0}
-    parent: dict = {start: None}
-    best_state, best_h = start, h0
-    expansions = 0
-    reason = "exhausted"
-    found_state = None
-    while frontier:
-        f, g, state = heapq.heappop(frontier)
-        if g > best_g.get(state, np.inf):
-            continue
-        s = np.array(state)
-        bp, bm = pos[s].sum(0), neg[s].sum(0)
-        h = f - g
-        if goal(state, bp, bm):
-            found_state, reason = state, "goal"
-            break
-        if h < best_h:
-            best_state, best_h = state, h
-        expansions += 1
-        if expansions >= max_expansions:
-            reason = "max_expansions"
-            break
-        if expansions % 256 == 0 and time.perf_counter() - t0 > time_limit:
-            reason = "time_limit"
-            break
-        # all 2n successors at once
-        js = np.repeat(np.arange(n), 2)
-        nb = np.mod(s[js] + np.tile([1, -1], n), bins)
-        ok = allowed[js, nb]
-        nbp = bp - pos[s[js]] + pos[nb]
-        nbm = bm - neg[s[js]] + neg[nb]
-        hs = ((ap - nbp) ** 2).sum(1) + ((am - nbm) ** 2).sum(1)
-        g2 = g + step
-        for k in np.flatnonzero(ok):
-            succ = list(state)
-            succ[js[k]] = int(nb[k])
-            succ = tuple(succ)
-            if g2 < best_g.get(succ, np.inf):
-                best_g[succ] = g2
-                parent[succ] = state
-                heapq.heappush(frontier, (g2 + float(hs[k]), g2, succ))
-    end = found_state if found_state is not None else best_state
-    path = []
-    node = end
-    while node is not None:
-        path.append(node)
-        node = parent[node]
-    path.reverse()
+    out = best_first(start, gens, pos, neg, task, moves, max_expansions, time_limit, t0,
+                     check_every=256, parents=True)
     return AStarResult(
-        us=ub[list(end)], found=found_state is not None, expansions=expansions,
-        time_s=time.perf_counter() - t0, cost=best_g[end], path=path, reason=reason,
+        us=ub[list(out.end)], found=out.found, expansions=out.expansions,
+        time_s=time.perf_counter() - t0, cost=out.cost, path=out.path(), reason=out.reason,
     )

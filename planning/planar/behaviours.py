@@ -1,4 +1,5 @@
-"""Planar grasp behaviours: Contact Geometry (with subtasks) and Pregrasp (docs/design.md 7).
+"""Planar grasp behaviours: Contact Geometry (with subtasks) and the first-order model it
+shares with Pregrasp (:mod:`graspsense.planning.planar.pregrasp`; docs/design.md 7).
 
 Every behaviour controls one descriptor with one subset of the degrees of freedom, using
 the first-order model of how the summed error vector ``S = sum_k e_k`` changes:
@@ -18,9 +19,7 @@ deficient axis ``t_i`` each contact gets one side, ``(alpha_i+, 0)`` or ``(0, al
 and is driven by the uncovered part of that side only; a covered grasp of deficient rank
 gets the same along the direction its generators miss.
 
-*Pregrasp* moves the hand frame ``(x, y, phi)`` one DOF at a time, the fingers closing
-along fixed approach directions in the hand frame so that the contacts ride with it, and
-picks the DOF with the largest predicted reduction ``<P dW/dx, S>^2 / |P dW/dx|^2``.
+*Pregrasp* (its own module) moves the hand frame with the same model.
 """
 
 from __future__ import annotations
@@ -35,21 +34,19 @@ from graspsense.planning.tasks import Task
 from graspsense.planning.wrench import task_errors
 
 __all__ = [
+    "summed_errors",
     "CGResult",
     "contact_geometry",
     "migration_field",
     "assign_subtasks",
     "Subtask",
-    "PlanarHand",
-    "PregraspResult",
-    "pregrasp",
     "SELECTION_RULES",
 ]
 
 SELECTION_RULES = ("steepest", "least")
 
 
-def _summed_errors(task: Task, gens: np.ndarray, subtasks: list | None) -> np.ndarray:
+def summed_errors(task: Task, gens: np.ndarray, subtasks: list | None) -> np.ndarray:
     """Per-contact summed error vectors S_j, shape (n, D).
 
     Parameters
@@ -105,7 +102,7 @@ def _drives(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks,
     """
     gens = model.wrench(us) if gens is None else gens
     dws = model.dwrench(us) if dws is None else dws
-    s = _summed_errors(task, gens, subtasks) if s is None else s
+    s = summed_errors(task, gens, subtasks) if s is None else s
     dw = task.project(dws.sum(axis=1))  # (n, D)
     denom = np.einsum("ij,ij->i", dw, dw)
     drive = np.einsum("ij,ij->i", dw, s)
@@ -233,7 +230,7 @@ def _cg_general(problem: PlanarProblem, model, us: np.ndarray, task: Task, rule:
         before = float(s[j] @ s[j])
         trial_gens = gens.copy()
         trial_gens[j] = w_new
-        trial_s = _summed_errors(task, trial_gens, subtasks)
+        trial_s = summed_errors(task, trial_gens, subtasks)
         after_s = trial_s[j]
         if float(after_s @ after_s) <= before + 1e-15:
             us = trial
@@ -265,6 +262,54 @@ def _at(model, u: float) -> tuple[np.ndarray, np.ndarray]:
     return model.wrench([u])[0], model.dwrench([u])[0]
 
 
+def _own_s(subs, k, w, x, y, z):
+    """Contact k's S from the common S (x, y, z) and its summed generators w (3,): each
+    subtask replaces S's component along its direction by k's uncovered one-sided part."""
+    for e0, e1, e2, signs, targets in subs:
+        gap = targets[k] - (w[0] * e0 + w[1] * e1 + w[2] * e2)
+        own = (gap if gap > 0.0 else 0.0) if signs[k] > 0 else (gap if gap < 0.0 else 0.0)
+        c = own - (x * e0 + y * e1 + z * e2)
+        x, y, z = x + c * e0, y + c * e1, z + c * e2
+    return x, y, z
+
+
+def _steepest(s, pdw, denom, wsum, trust, subs, tol, gain_tol):
+    """The steepest rule: the contact whose predicted step has the largest drive
+    ``|<P dW_k/du, S_k>|`` and that step, ``(k, step)``; ``k = -1`` when none is left."""
+    s0, s1, s2 = s
+    j, best, step = -1, -1.0, 0.0
+    for k in range(len(pdw)):
+        if denom[k] <= 1e-18 or trust[k] <= tol:
+            continue
+        x, y, z = _own_s(subs, k, wsum[k], s0, s1, s2) if subs else s
+        p0, p1, p2 = pdw[k]
+        drive = p0 * x + p1 * y + p2 * z
+        st = drive / denom[k]
+        if abs(st) > tol and drive * st > gain_tol and abs(drive) > best:
+            j, best, step = k, abs(drive), st
+    return j, step
+
+
+def _judged(s, m, old, new, subs, j):
+    """S after contact j's summed generators go from ``old`` to ``new`` (3,), and the
+    squared errors before and after (contact j's own, with subtasks)."""
+    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m
+    s0, s1, s2 = s
+    d0, d1, d2 = new[0] - old[0], new[1] - old[1], new[2] - old[2]
+    t0 = s0 - (m00 * d0 + m01 * d1 + m02 * d2)
+    t1 = s1 - (m10 * d0 + m11 * d1 + m12 * d2)
+    t2 = s2 - (m20 * d0 + m21 * d1 + m22 * d2)
+    if subs:
+        x, y, z = _own_s(subs, j, old, s0, s1, s2)
+        before = x * x + y * y + z * z
+        x, y, z = _own_s(subs, j, new, t0, t1, t2)
+        after = x * x + y * y + z * z
+    else:
+        before = s0 * s0 + s1 * s1 + s2 * s2
+        after = t0 * t0 + t1 * t1 + t2 * t2
+    return (t0, t1, t2), before, after
+
+
 def _cg_floats(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtasks,
                max_steps: int, max_step: float, stop, tol: float, gain_tol: float) -> CGResult:
     """Contact Geometry with the steepest rule in plain floats: the planner's inner loop.
@@ -275,7 +320,7 @@ def _cg_floats(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtas
     contact j changes ``W`` by ``dw = W_j(new) - W_j`` and ``S`` by ``-M dw``. A subtask
     replaces, for contact k, the component of ``S`` along its direction ``d`` by the
     uncovered part of k's own one-sided target, which depends on ``<W_k, d>`` alone
-    (:func:`_summed_errors`). So each step costs one model evaluation and a few 3-vector
+    (:func:`summed_errors`). So each step costs one model evaluation and a few 3-vector
     products, written out here (numpy's per-call cost would dominate at D = 3); decisions
     are those of :func:`_cg_general`.
     """
@@ -283,45 +328,23 @@ def _cg_floats(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtas
     length = problem.length
     dirs = task.directions
     a0, a1, a2 = ((task.alpha_plus + task.alpha_minus) @ dirs).tolist()
-    (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (dirs.T @ dirs).tolist()
+    m = (dirs.T @ dirs).tolist()
     subs = [(*(float(x) for x in sub.direction), sub.signs.tolist(), sub.targets.tolist())
             for sub in subtasks or ()]
-
-    def own_s(k, w, x, y, z):
-        """Contact k's S from the common S (x, y, z) and its summed generators w."""
-        for e0, e1, e2, signs, targets in subs:
-            gap = targets[k] - (w[0] * e0 + w[1] * e1 + w[2] * e2)
-            own = (gap if gap > 0.0 else 0.0) if signs[k] > 0 else (gap if gap < 0.0 else 0.0)
-            c = own - (x * e0 + y * e1 + z * e2)
-            x, y, z = x + c * e0, y + c * e1, z + c * e2
-        return x, y, z
-
     proj = task.projector
     gens = model.wrench(us)
     wsum = gens.sum(axis=1).tolist()  # (n, 3): each contact's summed generators
     pdw = (model.dwrench(us).sum(axis=1) @ proj).tolist()  # (n, 3): P dW_j/du
     denom = [x * x + y * y + z * z for x, y, z in pdw]
-    w0 = sum(r[0] for r in wsum)
-    w1 = sum(r[1] for r in wsum)
-    w2 = sum(r[2] for r in wsum)
-    s0 = a0 - (m00 * w0 + m01 * w1 + m02 * w2)
-    s1 = a1 - (m10 * w0 + m11 * w1 + m12 * w2)
-    s2 = a2 - (m20 * w0 + m21 * w1 + m22 * w2)
+    w = [sum(r[i] for r in wsum) for i in range(3)]
+    s = tuple(a - (mi[0] * w[0] + mi[1] * w[1] + mi[2] * w[2])
+              for a, mi in zip((a0, a1, a2), m, strict=True))
     u = [float(x) for x in us]
     trust = [max_step] * n
     steps = hits = 0
     path: list = []
     for _ in range(max_steps):
-        j, best, step = -1, -1.0, 0.0
-        for k in range(n):
-            if denom[k] <= 1e-18 or trust[k] <= tol:
-                continue
-            x, y, z = own_s(k, wsum[k], s0, s1, s2) if subs else (s0, s1, s2)
-            p0, p1, p2 = pdw[k]
-            drive = p0 * x + p1 * y + p2 * z
-            st = drive / denom[k]
-            if abs(st) > tol and drive * st > gain_tol and abs(drive) > best:
-                j, best, step = k, abs(drive), st
+        j, step = _steepest(s, pdw, denom, wsum, trust, subs, tol, gain_tol)
         if j < 0:
             return CGResult(np.array(u), steps, True, False, hits, path)
         du = max(-trust[j], min(trust[j], step))
@@ -332,23 +355,11 @@ def _cg_floats(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtas
             continue
         w_new, dw_new = _at(model, u_new)
         ws_new = w_new.sum(axis=0).tolist()
-        old = wsum[j]
-        d0, d1, d2 = ws_new[0] - old[0], ws_new[1] - old[1], ws_new[2] - old[2]
-        t0 = s0 - (m00 * d0 + m01 * d1 + m02 * d2)
-        t1 = s1 - (m10 * d0 + m11 * d1 + m12 * d2)
-        t2 = s2 - (m20 * d0 + m21 * d1 + m22 * d2)
-        if subs:
-            x, y, z = own_s(j, old, s0, s1, s2)
-            before = x * x + y * y + z * z
-            x, y, z = own_s(j, ws_new, t0, t1, t2)
-            after = x * x + y * y + z * z
-        else:
-            before = s0 * s0 + s1 * s1 + s2 * s2
-            after = t0 * t0 + t1 * t1 + t2 * t2
+        t, before, after = _judged(s, m, wsum[j], ws_new, subs, j)
         if after <= before + 1e-15:
             u[j] = u_new
             wsum[j] = ws_new
-            s0, s1, s2 = t0, t1, t2
+            s = t
             x, y, z = pdw[j] = (dw_new.sum(axis=0) @ proj).tolist()
             denom[j] = x * x + y * y + z * z
             steps += 1
@@ -464,127 +475,3 @@ def assign_subtasks(problem: PlanarProblem, us, task: Task | None = None,
     return out
 
 
-@dataclass(frozen=True)
-class PlanarHand:
-    """A planar hand: fingers close along fixed approach directions in the hand frame.
-
-    Finger k starts at ``R (cos psi_k, sin psi_k)`` in the hand frame, ``psi_k = 2 pi k / n``,
-    and closes toward the hand origin; its contact is where that ray first meets the object.
-
-    Attributes
-    ----------
-    n_fingers : int
-    reach : float
-        Radius R of the finger bases, in contour units (must clear the object).
-    """
-
-    n_fingers: int
-    reach: float
-
-    def rays(self, pose) -> tuple[np.ndarray, np.ndarray]:
-        """Ray origins and directions in the object frame for hand pose ``(x, y, phi)``.
-
-        Returns
-        -------
-        origins, directions : ndarray, shape (n_fingers, 2)
-        """
-        x, y, phi = pose
-        psi = 2 * np.pi * np.arange(self.n_fingers) / self.n_fingers + phi
-        radial = np.stack([np.cos(psi), np.sin(psi)], 1)
-        return np.array([x, y]) + self.reach * radial, -radial
-
-    def contacts(self, problem: PlanarProblem, pose) -> np.ndarray | None:
-        """Surface coordinates where the fingers land, or None when a finger misses."""
-        o, d = self.rays(pose)
-        us = problem.contour.ray_hits(o, d)
-        return None if np.any(np.isnan(us)) else us
-
-    def contacts_at(self, problem: PlanarProblem, poses) -> np.ndarray:
-        """:meth:`contacts` of many hand poses (m, 3) with one ray cast: (m, n_fingers),
-        NaN where a finger misses."""
-        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-        psi = (2 * np.pi * np.arange(self.n_fingers) / self.n_fingers)[None, :] + poses[:, 2:3]
-        radial = np.stack([np.cos(psi), np.sin(psi)], axis=-1)  # (m, n, 2)
-        o = poses[:, None, :2] + self.reach * radial
-        us = problem.contour.ray_hits(o.reshape(-1, 2), -radial.reshape(-1, 2))
-        return us.reshape(len(poses), self.n_fingers)
-
-
-@dataclass
-class PregraspResult:
-    """Outcome of Pregrasp: hand pose ``(x, y, phi)``, contacts, steps, the pose trace."""
-
-    pose: np.ndarray
-    us: np.ndarray
-    steps: int
-    converged: bool
-    poses: list = field(default_factory=list)
-
-
-def pregrasp(problem: PlanarProblem, hand: PlanarHand, pose, model=None,
-             task: Task | None = None, max_steps: int = 300) -> PregraspResult:
-    """Move the hand frame one DOF at a time to lower ``|S|^2``.
-
-    Parameters
-    ----------
-    pose : array_like, shape (3,)
-        Starting hand pose ``(x, y, phi)`` in the object frame (contour units, radians).
-
-    Raises
-    ------
-    ValueError
-        If a finger misses the object at the starting pose.
-    """
-    model = problem.model() if model is None else model
-    task = problem.task if task is None else task
-    pose = np.array(pose, dtype=np.float64)
-    us = hand.contacts(problem, pose)
-    if us is None:
-        raise ValueError("a finger misses the object at the starting hand pose")
-    size = problem.moment_scale
-    max_move = np.array([0.1 * size, 0.1 * size, 0.1])
-    trust = max_move.copy()
-    fd = np.array([1e-5 * size, 1e-5 * size, 1e-5])
-    length = problem.length
-    poses = [pose.copy()]
-    steps = 0
-    for _ in range(max_steps):
-        gens = model.wrench(us)
-        s = _summed_errors(task, gens, None)[0]
-        dwu = task.project(model.dwrench(us).sum(axis=1))  # (n, D) per unit du
-        best = None
-        # the contacts at pose +- fd along each DOF, all six hand poses in one ray cast
-        probes = np.repeat(pose[None, :], 6, axis=0)
-        probes[0::2] += np.diag(fd)
-        probes[1::2] -= np.diag(fd)
-        hits = hand.contacts_at(problem, probes)  # (6, n)
-        for d in range(3):
-            if trust[d] < 1e-4 * max_move[d]:
-                continue
-            up, um = hits[2 * d], hits[2 * d + 1]
-            if np.isnan(up).any() or np.isnan(um).any():
-                continue
-            dudx = (np.mod(up - um + length / 2, length) - length / 2) / (2 * fd[d])
-            dwdx = dudx @ dwu  # (D,)
-            den = float(dwdx @ dwdx)
-            if den < 1e-18:
-                continue
-            gain = float(dwdx @ s) ** 2 / den
-            if best is None or gain > best[0]:
-                best = (gain, d, float(dwdx @ s) / den)
-        if best is None or best[0] < 1e-10:
-            return PregraspResult(pose, us, steps, True, poses)
-        _, d, dx = best
-        trial = pose.copy()
-        trial[d] += float(np.clip(dx, -trust[d], trust[d]))
-        ut = hand.contacts(problem, trial)
-        if ut is not None:
-            st = _summed_errors(task, model.wrench(ut), None)[0]
-            if float(st @ st) < float(s @ s):
-                pose, us = trial, ut
-                steps += 1
-                trust[d] = min(max_move[d], trust[d] * 1.5)
-                poses.append(pose.copy())
-                continue
-        trust[d] *= 0.5
-    return PregraspResult(pose, us, steps, False, poses)

@@ -48,6 +48,72 @@ def _throughput(fn, u, repeats=5):
     return len(u) / best
 
 
+def _summary(sel) -> dict:
+    """Goal rates, median times and their ratios, and median errors of bench rows."""
+    tb = [r["behaviours"]["time_s"] for r in sel]
+    ta = [r["astar"]["time_s"] for r in sel]
+    return {
+        "runs": len(sel),
+        "behaviours_goal_rate": float(np.mean([r["behaviours"]["goal"] for r in sel])),
+        "astar_goal_rate": float(np.mean([r["astar"]["goal"] for r in sel])),
+        "behaviours_median_time_s": _median(tb),
+        "astar_median_time_s": _median(ta),
+        "ratio_of_medians": (_median(ta) / _median(tb)) if _median(tb) else None,
+        "median_ratio": _median([r["ratio"] for r in sel]),
+        "behaviours_median_residual2": _median([r["behaviours"]["residual2"] for r in sel]),
+        "astar_median_residual2": _median([r["astar"]["residual2"] for r in sel]),
+        "behaviours_median_error2": _median([r["behaviours"]["error2"] for r in sel]),
+        "astar_median_error2": _median([r["astar"]["error2"] for r in sel]),
+    }
+
+
+def _series_throughput() -> dict:
+    """Series evaluations per second against the exact piecewise diagram (the square)."""
+    from graspsense.modeling.planar.contacts import ContactModel
+    from graspsense.modeling.planar.contours import make_contour
+    from graspsense.modeling.planar.force_model import build_force_model
+    from graspsense.planning.planar.problem import PlanarProblem
+    from graspsense.planning.tasks import parse_task
+
+    sq = PlanarProblem(make_contour("square"), ContactModel("frictionless"),
+                       parse_task("hypercube"))
+    u = np.random.default_rng(0).uniform(0, sq.length, 100_000)
+    series = build_force_model(sq.exact, 64, 31)
+    return {
+        "points": len(u), "harmonics": 31,
+        "series_evals_per_s": _throughput(series.evaluate, u),
+        "series_derivative_evals_per_s": _throughput(series.derivative, u),
+        "exact_evals_per_s": _throughput(sq.exact.wrench, u),
+        "exact_derivative_evals_per_s": _throughput(sq.exact.dwrench, u),
+    }
+
+
+def _bench_run(fresh, n, s, init, bins, time_limit, repeats) -> dict:
+    """Both planners from one start, the fastest of ``repeats`` timed runs each."""
+    from graspsense.planning.planar.astar import astar_plan
+    from graspsense.planning.planar.state_machine import PlannerConfig, plan_grasp
+
+    tb = ta = np.inf
+    for _ in range(repeats):
+        r = plan_grasp(fresh(), PlannerConfig(n_contacts=n, seed=s), init=init)
+        tb = min(tb, r.time_to_goal_s if r.goal else r.time_s)
+        a = astar_plan(fresh(), init, bins=bins, time_limit=time_limit)
+        ta = min(ta, a.time_s)
+    prob = fresh()
+    qb = prob.evaluate(r.us, with_efficiency=False)
+    qa = prob.evaluate(a.us, with_efficiency=False)
+    return {
+        "init": [float(u) for u in init],
+        "behaviours": {"goal": bool(r.goal), "time_s": tb, "steps": r.steps,
+                       "restarts": r.restarts, "error2": qb.error2,
+                       "residual2": qb.residual2},
+        "astar": {"goal": bool(a.found), "time_s": ta, "expansions": a.expansions,
+                  "reason": a.reason, "error2": qa.error2, "residual2": qa.residual2,
+                  "displacement": a.cost},
+        "ratio": ta / tb if tb > 0 else None,
+    }
+
+
 def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
                  configs=PLANAR_CONFIGS, repeats: int = 3, progress=None) -> dict:
     """Run the planar benchmark; returns a JSON-ready dict.
@@ -67,7 +133,6 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
     """
     from graspsense.modeling.planar.contacts import ContactModel
     from graspsense.modeling.planar.contours import make_contour
-    from graspsense.modeling.planar.force_model import build_force_model
     from graspsense.planning.planar.astar import astar_plan
     from graspsense.planning.planar.problem import PlanarProblem
     from graspsense.planning.planar.state_machine import PlannerConfig, plan_grasp
@@ -81,7 +146,6 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
     warm = PlanarProblem(make_contour("square"), ContactModel("friction"), parse_task("hypercube"))
     plan_grasp(warm, PlannerConfig(n_contacts=3))
     astar_plan(warm, [0.0, 2.5, 5.0], bins=16, max_expansions=50)
-
     rows = []
     for shape, kind, n, task in configs:
         def fresh(shape=shape, kind=kind, task=task):
@@ -91,70 +155,23 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
         for s in range(seeds):
             rng = np.random.default_rng(1000 + s)
             init = [prob.constraints.sample(rng, j) for j in range(n)]
-            tb = ta = np.inf
-            for _ in range(repeats):
-                r = plan_grasp(fresh(), PlannerConfig(n_contacts=n, seed=s), init=init)
-                tb = min(tb, r.time_to_goal_s if r.goal else r.time_s)
-                a = astar_plan(fresh(), init, bins=bins, time_limit=time_limit)
-                ta = min(ta, a.time_s)
-            qb = prob.evaluate(r.us, with_efficiency=False)
-            qa = prob.evaluate(a.us, with_efficiency=False)
-            row = {
-                "shape": shape, "contact": kind, "contacts": n, "task": task, "seed": s,
-                "init": [float(u) for u in init],
-                "behaviours": {"goal": bool(r.goal), "time_s": tb, "steps": r.steps,
-                               "restarts": r.restarts, "error2": qb.error2,
-                               "residual2": qb.residual2},
-                "astar": {"goal": bool(a.found), "time_s": ta, "expansions": a.expansions,
-                          "reason": a.reason, "error2": qa.error2, "residual2": qa.residual2,
-                          "displacement": a.cost},
-                "ratio": ta / tb if tb > 0 else None,
-            }
+            row = {"shape": shape, "contact": kind, "contacts": n, "task": task, "seed": s,
+                   **_bench_run(fresh, n, s, init, bins, time_limit, repeats)}
             rows.append(row)
             if progress:
+                b, a = row["behaviours"], row["astar"]
                 progress(f"bench planar: {shape} {kind} x{n} seed {s}: behaviours "
-                         f"{tb * 1e3:.1f} ms ({'goal' if r.goal else 'no goal'}), A* "
-                         f"{ta * 1e3:.0f} ms ({a.reason})")
-
-    def summary(sel):
-        tb = [r["behaviours"]["time_s"] for r in sel]
-        ta = [r["astar"]["time_s"] for r in sel]
-        return {
-            "runs": len(sel),
-            "behaviours_goal_rate": float(np.mean([r["behaviours"]["goal"] for r in sel])),
-            "astar_goal_rate": float(np.mean([r["astar"]["goal"] for r in sel])),
-            "behaviours_median_time_s": _median(tb),
-            "astar_median_time_s": _median(ta),
-            "ratio_of_medians": (_median(ta) / _median(tb)) if _median(tb) else None,
-            "median_ratio": _median([r["ratio"] for r in sel]),
-            "behaviours_median_residual2": _median([r["behaviours"]["residual2"] for r in sel]),
-            "astar_median_residual2": _median([r["astar"]["residual2"] for r in sel]),
-            "behaviours_median_error2": _median([r["behaviours"]["error2"] for r in sel]),
-            "astar_median_error2": _median([r["astar"]["error2"] for r in sel]),
-        }
-
+                         f"{b['time_s'] * 1e3:.1f} ms ({'goal' if b['goal'] else 'no goal'}), "
+                         f"A* {a['time_s'] * 1e3:.0f} ms ({a['reason']})")
     per_config = []
     for shape, kind, n, task in configs:
         sel = [r for r in rows if (r["shape"], r["contact"], r["contacts"]) == (shape, kind, n)]
         per_config.append({"shape": shape, "contact": kind, "contacts": n, "task": task,
-                           **summary(sel)})
-
-    # series evaluation throughput against the exact piecewise diagram
-    sq = PlanarProblem(make_contour("square"), ContactModel("frictionless"),
-                       parse_task("hypercube"))
-    u = np.random.default_rng(0).uniform(0, sq.length, 100_000)
-    series = build_force_model(sq.exact, 64, 31)
-    thr = {
-        "points": len(u), "harmonics": 31,
-        "series_evals_per_s": _throughput(series.evaluate, u),
-        "series_derivative_evals_per_s": _throughput(series.derivative, u),
-        "exact_evals_per_s": _throughput(sq.exact.wrench, u),
-        "exact_derivative_evals_per_s": _throughput(sq.exact.dwrench, u),
-    }
+                           **_summary(sel)})
     return {
         "benchmark": "planar", "bins": bins, "seeds": seeds, "astar_time_limit_s": time_limit,
         "repeats": repeats,
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
-        "overall": summary(rows), "per_config": per_config, "series_throughput": thr,
-        "runs": rows,
+        "overall": _summary(rows), "per_config": per_config,
+        "series_throughput": _series_throughput(), "runs": rows,
     }

@@ -161,13 +161,13 @@ def regrasp_figure(problem_for, stages, path) -> Path:
         prob = problem_for(st.task)
         paths = [[float(u)] for u in st.start]
         for mv in st.moves:
-            paths[mv.contact] += [np.nan, mv.u_to]
+            paths[mv.contact] += [np.nan, mv.placed_at]
         blocked = f", blocked: {st.blocked}" if st.blocked else ""
         _shape_panel(axes[k, 0], prob, st.final, None,
                      f"task {k + 1}: {st.task.name} ({len(st.moves)} moves{blocked})")
         # moves as dashed chords from where a contact lifted to where it landed
         for mv in st.moves:
-            p = prob.contour.evaluate([mv.u_from, mv.u_to]).points
+            p = prob.contour.evaluate([mv.lifted_from, mv.placed_at]).points
             axes[k, 0].plot(p[:, 0], p[:, 1], "--", color=f"C{mv.contact % 10}", lw=1)
         _bars_panel(axes[k, 1], st.task, st.quality)
     return save(fig, path)

@@ -31,12 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspsense.modeling.base.tolerances import COARSE_GAIN_TOL, COARSE_STEP_TOL
-from graspsense.planning.planar.behaviours import (
-    PlanarHand,
-    assign_subtasks,
-    contact_geometry,
-    pregrasp,
-)
+from graspsense.planning.planar.behaviours import assign_subtasks, contact_geometry
+from graspsense.planning.planar.pregrasp import PlanarHand, pregrasp
 from graspsense.planning.planar.problem import PlanarProblem
 
 __all__ = ["PlannerConfig", "PlanResult", "StateMachineError", "plan_grasp", "STATES", "EVENTS"]
@@ -247,6 +243,13 @@ class _Machine:
         self._consider(us)
         self._record("CONVERGED" if res.converged else "BUDGET_SPENT", "CONTACT_GEOMETRY")
 
+    def _took(self, res):
+        """Take a Contact Geometry run's contacts, steps and paths; their quality."""
+        self.steps += res.steps
+        self.us = res.us
+        self._append_paths(res.path)
+        return self._consider(self.us)
+
     def _contact_geometry(self):
         k = self.schedule[self.stage]
         final = self.stage + 1 == len(self.schedule)
@@ -254,10 +257,7 @@ class _Machine:
                                  "max_steps": self.cfg.coarse_max_steps}
         res = contact_geometry(self.p, self.us, model=self.p.model(k), rule=self.cfg.rule,
                                **{"max_steps": self.cfg.max_steps, **tols}, stop=self._stop)
-        self.steps += res.steps
-        self.us = res.us
-        self._append_paths(res.path)
-        q = self._consider(self.us)
+        q = self._took(res)
         if res.stopped:
             self._record("GOAL_REACHED", "DONE", q)
         elif self.stage + 1 < len(self.schedule):
@@ -289,10 +289,7 @@ class _Machine:
         res = contact_geometry(self.p, self.us, model=self.p.model(self.schedule[-1]),
                                rule=self.cfg.rule, subtasks=self._subtasks,
                                max_steps=self.cfg.max_steps, stop=self._stop)
-        self.steps += res.steps
-        self.us = res.us
-        self._append_paths(res.path)
-        q = self._consider(self.us)
+        q = self._took(res)
         if res.stopped:
             self._record("GOAL_REACHED", "DONE", q)
             return

@@ -17,15 +17,13 @@ and wall time are bounded.
 
 from __future__ import annotations
 
-import heapq
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from graspsense.modeling.base.tolerances import COVER_TOL
+from graspsense.planning.search import best_first
 from graspsense.planning.spatial.problem import SpatialProblem
-from graspsense.planning.wrench import sufficiency
 
 __all__ = ["AStar3DResult", "astar_plan_3d"]
 
@@ -134,58 +132,17 @@ def astar_plan_3d(problem: SpatialProblem, init, bins=(32, 16), max_expansions: 
             c = int(ok[np.argmin(np.linalg.norm(pts[ok] - h0.points[j], axis=1))])
         start.append(c)
     start = tuple(start)
-    ap, am = task.alpha_plus, task.alpha_minus
-
-    def goal(state, bp, bm):
-        if np.any(ap - bp > COVER_TOL) or np.any(am - bm < -COVER_TOL):
-            return False
-        return sufficiency(gens[list(state)].reshape(-1, 6), task).sufficient
-
     nbr = _next_allowed(allowed, nu, nv)  # (n, cells, 4)
-    sb = np.array(start)
-    bp0, bm0 = pos[sb].sum(0), neg[sb].sum(0)
-    h0 = float(np.sum((ap - bp0) ** 2) + np.sum((am - bm0) ** 2))
     setup_s = time.perf_counter() - t0  # the complete model is built: the search starts
-    frontier = [(h0, 0.0, start)]
-    best_g = {start: 0.0}
-    best_state, best_h = start, h0
-    expansions = 0
-    reason = "exhausted"
-    found = None
-    while frontier:
-        f, g, state = heapq.heappop(frontier)
-        if g > best_g.get(state, np.inf):
-            continue
-        s = np.array(state)
-        bp, bm = pos[s].sum(0), neg[s].sum(0)
-        if goal(state, bp, bm):
-            found, reason = state, "goal"
-            break
-        if f - g < best_h:
-            best_state, best_h = state, f - g
-        expansions += 1
-        if expansions >= max_expansions:
-            reason = "max_expansions"
-            break
-        if expansions % 128 == 0 and time.perf_counter() - t0 > time_limit:
-            reason = "time_limit"
-            break
-        js = np.repeat(np.arange(n), 4)
+    js = np.repeat(np.arange(n), 4)
+    side = np.tile(np.arange(4), n)
+
+    def moves(s):  # to the next allowed cell along u+, u-, v+, v- of each contact
         cur = s[js]
-        nb = nbr[js, cur, np.tile(np.arange(4), n)]
-        ok = nb >= 0
-        nbp = bp - pos[cur] + pos[nb]
-        nbm = bm - neg[cur] + neg[nb]
-        hs = ((ap - nbp) ** 2).sum(1) + ((am - nbm) ** 2).sum(1)
-        step = np.linalg.norm(pts[nb] - pts[cur], axis=1)
-        for k in np.flatnonzero(ok):
-            succ = list(state)
-            succ[js[k]] = int(nb[k])
-            succ = tuple(succ)
-            g2 = g + float(step[k])
-            if g2 < best_g.get(succ, np.inf):
-                best_g[succ] = g2
-                heapq.heappush(frontier, (g2 + float(hs[k]), g2, succ))
-    end = found if found is not None else best_state
-    return AStar3DResult(cells_uv[list(end)], found is not None, expansions,
-                         time.perf_counter() - t0, setup_s, best_g[end], reason)
+        nb = nbr[js, cur, side]
+        return js, nb, nb >= 0, np.linalg.norm(pts[nb] - pts[cur], axis=1)
+
+    out = best_first(start, gens, pos, neg, task, moves, max_expansions, time_limit, t0,
+                     check_every=128)
+    return AStar3DResult(cells_uv[list(out.end)], out.found, out.expansions,
+                         time.perf_counter() - t0, setup_s, out.cost, out.reason)

@@ -58,6 +58,131 @@ def _trial(x, x0, x1, f, pu, pv) -> np.ndarray:
     return np.array([[(x[0] + f * x0) % pu, min(max(x[1] + f * x1, 0.0), pv)]])
 
 
+def _bounded_step(x0, x1, g0, a00, v, lo, hi):
+    """A step out of a contact's v bounds cut back to the bound along its direction, or,
+    from on the bound, sliding along u alone (an active set)."""
+    if v + x1 > hi or v + x1 < lo:
+        bound = hi if x1 > 0 else lo
+        if abs(bound - v) <= 1e-12:
+            return g0 / a00, 0.0
+        f = (bound - v) / x1
+        return f * x0, f * x1
+    return x0, x1
+
+
+class _Descent:
+    """The state of one Contact Geometry run: the contacts, their summed model wrenches
+    and slopes, the summed error vector ``S`` and the per-contact trust regions.
+
+    ``S`` is linear in the summed generators ``W``: ``S = sum_i (alpha_i+ + alpha_i-) t_i -
+    M W`` with ``M = sum_i t_i t_i^T`` (the clipped parts of the extents add back up), so
+    a trial of contact ``j`` changes ``S`` by ``-M dW_j``; the loop needs each contact's
+    generators only summed (6 channels), read with their slopes from one set of phases
+    (:meth:`~graspsense.modeling.spatial.force_model.Series2D.reader`).
+    """
+
+    def __init__(self, problem, uv, series, task, rule, max_step, step_tol, gain_tol):
+        self.problem, self.series, self.task, self.rule = problem, series, task, rule
+        self.step_tol, self.gain_tol, self.max_step = step_tol, gain_tol, max_step
+        self.uv = problem.wrap(uv)
+        n = self.n = len(self.uv)
+        self.pu, self.pv = problem.periods
+        self.trust = [float(max_step)] * n
+        self.gens = problem.model_wrench(series, self.uv) if rule == "least" else None
+        self.P = task.projector
+        dirs = task.directions
+        self.a0 = (task.alpha_plus + task.alpha_minus) @ dirs
+        self.M = dirs.T @ dirs
+        self.read = problem.summed_model(series).reader()
+        self.wsum, du, dv = (np.array(x) for x in zip(
+            *(self.read(a, b) for a, b in self.uv.tolist()), strict=True))  # (n, D) each
+        self.s = self.a0 - self.M @ self.wsum.sum(axis=0)
+        self.s2 = float(self.s @ self.s)
+        # per contact the rows of J_j^T = [P dW_j/du; P dW_j/dv] (2, D) and J_j^T J_j
+        self.Jt = np.stack([du @ self.P, dv @ self.P], axis=1)  # (n, 2, D)
+        self.A = (self.Jt @ self.Jt.transpose(0, 2, 1)).tolist()
+        self.u_list = self.uv.tolist()
+        self.vb = [problem.v_bounds(j) for j in range(n)]
+        self.steps = self.refused = 0
+        self.path: list = []
+
+    def judge(self, x, j):
+        """The model at contact j's trial position x (2,): its summed generators and
+        slopes, and S and |S|^2 if it moved there."""
+        ws, w_du, w_dv = self.read(x[0], x[1])
+        s_new = self.s - self.M @ (ws - self.wsum[j])
+        return ws, w_du, w_dv, s_new, float(s_new @ s_new)
+
+    def select(self):
+        """The contact to move and its step, by the rule: ``(j, x0, x1, size)``, or None
+        when every proposed step has vanished."""
+        g = (self.Jt @ self.s).tolist()  # (n, 2): J_j^T S
+        best = None
+        if self.rule == "least":
+            own = [float(np.sum(np.square(task_errors(self.gens[k], self.task))))
+                   for k in range(self.n)]
+        for k in range(self.n):
+            (a00, a01), (a10, a11) = self.A[k]
+            g0, g1 = g[k]
+            # the damped 2 x 2 normal equations (J^T J + lam I) dx = J^T S, by Cramer
+            lam = 1e-9 * max(a00 + a11, 1e-12)
+            a00, a11 = a00 + lam, a11 + lam
+            det = a00 * a11 - a01 * a10
+            x0, x1 = _bounded_step((a11 * g0 - a01 * g1) / det, (a00 * g1 - a10 * g0) / det,
+                                   g0, a00, self.u_list[k][1], *self.vb[k])
+            size = max(abs(x0) / self.pu, abs(x1) / self.pv)
+            if not (size > self.step_tol and self.trust[k] > self.step_tol
+                    and x0 * g0 + x1 * g1 > self.gain_tol):
+                continue
+            key = (g0 * g0 + g1 * g1) if self.rule == "steepest" else own[k]
+            if best is None or key > best[0]:
+                best = (key, k, x0, x1, size)
+        return None if best is None else best[1:]
+
+    def shorter(self, j, x0, x1, size):
+        """After the true surface refused a trial the model accepted: each refusal halves
+        the trust, and the same contact comes next again (its key does not depend on the
+        trust) until a shorter step is accessible or the trust falls below step_tol. The
+        trials of those halvings, cast at once; returns the first accessible (1, 2), or
+        None."""
+        halved, tr, m = [], self.trust[j], 0
+        while True:
+            tr, m = tr * 0.5, m + 1
+            if tr <= self.step_tol:
+                break
+            if tr < size:  # shorter than the refused trial (else the same one)
+                halved.append((m, tr, _trial(self.u_list[j], x0, x1, tr / size, self.pu,
+                                             self.pv)[0]))
+        ok = self.problem.accessible(np.array([t for _, _, t in halved]).reshape(-1, 2),
+                                     [j] * len(halved)) if halved else []
+        first = next((i for i, a in enumerate(ok) if a), None)
+        if first is None:  # refused at every trust above step_tol
+            self.refused += m
+            self.trust[j] = tr
+            return None
+        m, tr, t = halved[first]
+        self.refused += m
+        self.trust[j] = tr
+        return t[None]
+
+    def accept(self, j, trial, ws_new, dw_du, dw_dv, s_new, s2_new) -> None:
+        uv = self.uv = self.uv.copy()
+        uv[j] = trial[0]
+        self.u_list[j] = trial[0].tolist()
+        self.wsum[j] = ws_new
+        if self.gens is not None:
+            self.gens[j] = self.problem.model_wrench(self.series, trial)[0]
+        self.s, self.s2 = s_new, s2_new
+        self.Jt[j, 0], self.Jt[j, 1] = dw_du @ self.P, dw_dv @ self.P
+        self.A[j] = (self.Jt[j] @ self.Jt[j].T).tolist()
+        self.steps += 1
+        self.trust[j] = min(self.max_step, self.trust[j] * 1.5)
+        self.path.append((j, self.u_list[j][0], self.u_list[j][1]))
+
+    def result(self, converged: bool, stopped: bool) -> CG3DResult:
+        return CG3DResult(self.uv, self.steps, converged, stopped, self.refused, self.path)
+
+
 def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | None = None,
                         rule: str = "steepest", max_steps: int = 400,
                         max_step: float = 1 / 16, step_tol: float = 1e-4,
@@ -83,118 +208,26 @@ def contact_geometry_3d(problem: SpatialProblem, uv, series=None, task: Task | N
         raise ValueError(f"unknown contact-selection rule '{rule}'; expected steepest or least")
     series = problem.model() if series is None else series
     task = problem.task if task is None else task
-    uv = problem.wrap(uv)
-    n = len(uv)
-    pu, pv = problem.periods
-    trust = [float(max_step)] * n
-    # the loop needs each contact's generators only summed (W_j, D = 6), so it reads a
-    # 6-channel series of the summed scaled model wrenches; the least-registered rule
-    # also keeps the generators for each contact's own errors
-    ssum = problem.summed_model(series)
-    gens = problem.model_wrench(series, uv) if rule == "least" else None  # (n, G, D)
-    P = task.projector
-    # S = sum of the error vectors is linear in the summed generators W:
-    # S = sum_i (alpha_i+ + alpha_i-) t_i - M W, M = sum_i t_i t_i^T (the clipped parts
-    # of the extents add back up), so a trial of contact j changes S by -M dW_j
-    dirs = task.directions
-    a0 = (task.alpha_plus + task.alpha_minus) @ dirs
-    M = dirs.T @ dirs
-    read = ssum.reader()  # (u, v) -> W_j and its slopes, from one set of phases
-    # per contact W_j and its slopes
-    wsum, du, dv = (np.array(x) for x in zip(*(read(a, b) for a, b in uv.tolist()),
-                                               strict=True))  # (n, D) each
-    s = a0 - M @ wsum.sum(axis=0)
-    s2 = float(s @ s)
-    # per contact the rows of J_j^T = [P dW_j/du; P dW_j/dv] (2, D) and J_j^T J_j (2, 2)
-    Jt = np.stack([du @ P, dv @ P], axis=1)  # (n, 2, D)
-    A = (Jt @ Jt.transpose(0, 2, 1)).tolist()
-    u_list = uv.tolist()
-    vb = [problem.v_bounds(j) for j in range(n)]
-
-    def judge(x, j, s):
-        """The model at contact j's trial position x (2,): its summed generators and
-        slopes, and S and |S|^2 if it moved there."""
-        ws, w_du, w_dv = read(x[0], x[1])
-        s_new = s - M @ (ws - wsum[j])
-        return ws, w_du, w_dv, s_new, float(s_new @ s_new)
-
-    steps = refused = 0
-    path: list = []
+    d = _Descent(problem, uv, series, task, rule, max_step, step_tol, gain_tol)
     for _ in range(max_steps):
-        g = (Jt @ s).tolist()  # (n, 2): J_j^T S
-        best = None
-        if rule == "least":
-            own = [float(np.sum(np.square(task_errors(gens[k], task)))) for k in range(n)]
-        for k in range(n):
-            (a00, a01), (a10, a11) = A[k]
-            g0, g1 = g[k]
-            # the damped 2 x 2 normal equations (J^T J + lam I) dx = J^T S, by Cramer
-            lam = 1e-9 * max(a00 + a11, 1e-12)
-            a00, a11 = a00 + lam, a11 + lam
-            det = a00 * a11 - a01 * a10
-            x0, x1 = (a11 * g0 - a01 * g1) / det, (a00 * g1 - a10 * g0) / det
-            # a step out of the contact's v bounds is cut back to the bound along its
-            # direction, or, from on the bound, slides along u alone (an active set)
-            v, (lo, hi) = u_list[k][1], vb[k]
-            if v + x1 > hi or v + x1 < lo:
-                bound = hi if x1 > 0 else lo
-                if abs(bound - v) <= 1e-12:
-                    x0, x1 = g0 / a00, 0.0
-                else:
-                    f = (bound - v) / x1
-                    x0, x1 = f * x0, f * x1
-            size = max(abs(x0) / pu, abs(x1) / pv)
-            if not (size > step_tol and trust[k] > step_tol and x0 * g0 + x1 * g1 > gain_tol):
-                continue
-            key = (g0 * g0 + g1 * g1) if rule == "steepest" else own[k]
-            if best is None or key > best[0]:
-                best = (key, k, x0, x1, size)
+        best = d.select()
         if best is None:
-            return CG3DResult(uv, steps, True, False, refused, path)
-        _, j, x0, x1, size = best
-        trial = _trial(u_list[j], x0, x1, min(1.0, trust[j] / size), pu, pv)
+            return d.result(True, False)
+        j, x0, x1, size = best
+        trial = _trial(d.u_list[j], x0, x1, min(1.0, d.trust[j] / size), d.pu, d.pv)
         # the model judges a trial first (no ray cast), then the true surface: a trial
         # fails when either refuses it, and either way the trust halves, so the order
         # changes only what is counted as refused
-        ws_new, dw_du, dw_dv, s_new, s2_new = judge(trial[0], j, s)
-        if s2_new <= s2 + 1e-15 and not problem.accessible(trial, [j])[0]:
-            # each refusal halves the trust, and the same contact comes next again (its
-            # key does not depend on the trust) until a shorter step is accessible or the
-            # trust falls below step_tol: the trials of those halvings, cast at once
-            halved, tr, m = [], trust[j], 0
-            while True:
-                tr, m = tr * 0.5, m + 1
-                if tr <= step_tol:
-                    break
-                if tr < size:  # shorter than the refused trial (else the same one)
-                    halved.append((m, tr, _trial(u_list[j], x0, x1, tr / size, pu, pv)[0]))
-            ok = problem.accessible(np.array([t for _, _, t in halved]).reshape(-1, 2),
-                                    [j] * len(halved)) if halved else []
-            first = next((i for i, a in enumerate(ok) if a), None)
-            if first is None:  # refused at every trust above step_tol
-                refused += m
-                trust[j] = tr
+        judged = d.judge(trial[0], j)
+        if judged[4] <= d.s2 + 1e-15 and not problem.accessible(trial, [j])[0]:
+            trial = d.shorter(j, x0, x1, size)
+            if trial is None:
                 continue
-            m, tr, t = halved[first]
-            refused += m
-            trust[j] = tr
-            trial = t[None]
-            ws_new, dw_du, dw_dv, s_new, s2_new = judge(t, j, s)
-        if s2_new <= s2 + 1e-15:
-            uv = uv.copy()
-            uv[j] = trial[0]
-            u_list[j] = trial[0].tolist()
-            wsum[j] = ws_new
-            if gens is not None:
-                gens[j] = problem.model_wrench(series, trial)[0]
-            s, s2 = s_new, s2_new
-            Jt[j, 0], Jt[j, 1] = dw_du @ P, dw_dv @ P
-            A[j] = (Jt[j] @ Jt[j].T).tolist()
-            steps += 1
-            trust[j] = min(max_step, trust[j] * 1.5)
-            path.append((j, u_list[j][0], u_list[j][1]))
-            if stop is not None and stop(uv):
-                return CG3DResult(uv, steps, False, True, refused, path)
+            judged = d.judge(trial[0], j)
+        if judged[4] <= d.s2 + 1e-15:
+            d.accept(j, trial, *judged)
+            if stop is not None and stop(d.uv):
+                return d.result(False, True)
         else:
-            trust[j] *= 0.5
-    return CG3DResult(uv, steps, False, False, refused, path)
+            d.trust[j] *= 0.5
+    return d.result(False, False)

@@ -90,6 +90,76 @@ def summary(sel: list) -> dict:
     return out
 
 
+def _start(P, rng, starts: str) -> np.ndarray:
+    """Three starting contacts (3, 2): uniform over the sides, or clustered on one side."""
+    if starts == "uniform":
+        return np.array([P.sample(rng, j) for j in range(3)])
+    first = P.sample(rng, 0)
+    return np.array([first] + [P.sample(rng, j, u=first[0], v=first[1], jitter=0.4)
+                               for j in (1, 2)])
+
+
+def _planning(P, start, s: int, astar_time_limit: float, samples: int):
+    """The three planners from one start, each from empty ray-hit caches (no method runs
+    on another's casts): the row's ``planning`` part and A*'s result."""
+    from graspsense.planning.spatial.astar import astar_plan_3d
+    from graspsense.planning.spatial.sampling import sample_grasp
+    from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
+
+    P.clear_caches()
+    b = plan_grasp_3d(P, Planner3DConfig(seed=s, use_pregrasp=False), init=start)
+    P.clear_caches()
+    a = astar_plan_3d(P, start, time_limit=astar_time_limit)
+    P.clear_caches()
+    smp = sample_grasp(P, 3, samples=samples, seed=s)
+    return {
+        "behaviours": {"goal": b.goal, "time_s": b.time_to_goal_s or b.time_s,
+                       "epsilon": P.evaluate(b.uv).epsilon},
+        "astar": {"goal": a.found, "time_s": a.time_s, "setup_s": a.setup_s,
+                  "reason": a.reason, "epsilon": P.evaluate(a.uv).epsilon},
+        "sampling": {"goal": smp.uv is not None, "time_s": smp.time_to_first_s,
+                     "epsilon": smp.epsilon}}, a
+
+
+def _physics(P, obj, s: int, a, hand, trial, samples: int) -> dict:
+    """Each method's grasp with the hand (the behaviours and sampling plan with it; A*'s
+    contacts get the hand's reach), executed by ``trial``: held, reachable, plan time."""
+    from graspsense.planning.spatial.reach import reach
+    from graspsense.planning.spatial.sampling import sample_grasp
+    from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
+
+    phys = {}
+    t0 = time.perf_counter()
+    bh = plan_grasp_3d(P, Planner3DConfig(seed=s, hand=hand))
+    cands = {"behaviours": (bh.uv, bh.reach, time.perf_counter() - t0),
+             "astar": (a.uv, None, None)}
+    t0 = time.perf_counter()
+    sh = sample_grasp(P, 3, samples=samples, seed=s, hand=hand)
+    cands["sampling"] = (sh.uv, sh.reach, time.perf_counter() - t0)
+    for name, (uv, r, t) in cands.items():
+        held = False
+        if uv is not None:
+            h = P.surface(uv)
+            if r is None and h.valid.all():
+                r = reach(h.points, h.normals, hand)
+            if r is not None and r.reachable:
+                held = bool(trial(obj, h.points, h.normals, (r.X_OH, r.assignment)))
+        phys[name] = {"held": held, "reachable": bool(r is not None and r.reachable),
+                      "plan_s": t}
+    return phys
+
+
+def _progress_line(row) -> str:
+    pl = row["planning"]
+    msg = (f"bench grasp: {row['object']} seed {row['seed']}: behaviours "
+           f"{pl['behaviours']['time_s'] * 1e3:.0f} ms, A* "
+           f"{pl['astar']['time_s'] * 1e3:.0f} ms ({pl['astar']['reason']})")
+    if "physics" in row:
+        msg += " | held: " + ", ".join(
+            f"{k} {'yes' if v['held'] else 'no'}" for k, v in row["physics"].items())
+    return msg
+
+
 def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=None,
                 astar_time_limit: float = 30.0, samples: int = 200, starts: str = "uniform",
                 progress=None) -> dict:
@@ -105,8 +175,6 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
     from graspsense.modeling.hand import HandSpec
     from graspsense.planning.spatial.astar import astar_plan_3d
     from graspsense.planning.spatial.problem import default_param
-    from graspsense.planning.spatial.reach import reach
-    from graspsense.planning.spatial.sampling import sample_grasp
     from graspsense.planning.spatial.scenario import SpatialScenario
     from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
 
@@ -124,66 +192,19 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
                             param=default_param(obj),
                             edge_margin=hand.tip_radius).problem(triangles(obj))
         for s in range(seeds):
-            rng = np.random.default_rng(2000 + s)
-            if starts == "uniform":
-                start = np.array([P.sample(rng, j) for j in range(3)])
-            else:
-                first = P.sample(rng, 0)
-                start = np.array([first] + [P.sample(rng, j, u=first[0], v=first[1],
-                                                     jitter=0.4) for j in (1, 2)])
+            start = _start(P, np.random.default_rng(2000 + s), starts)
             if not warm:
                 # warm-up: imports and first-call costs must not land on the first timed run
                 plan_grasp_3d(P, Planner3DConfig(seed=s, use_pregrasp=False), init=start)
                 astar_plan_3d(P, start, time_limit=min(astar_time_limit, 1.0))
                 warm = True
-            # each timed method starts without the others' cached ray hits
-            P.clear_caches()
-            b = plan_grasp_3d(P, Planner3DConfig(seed=s, use_pregrasp=False), init=start)
-            P.clear_caches()
-            a = astar_plan_3d(P, start, time_limit=astar_time_limit)
-            P.clear_caches()
-            smp = sample_grasp(P, 3, samples=samples, seed=s)
-            row = {"object": obj, "seed": s, "planning": {
-                "behaviours": {"goal": b.goal, "time_s": b.time_to_goal_s or b.time_s,
-                               "epsilon": P.evaluate(b.uv).epsilon},
-                "astar": {"goal": a.found, "time_s": a.time_s, "setup_s": a.setup_s,
-                          "reason": a.reason,
-                          "epsilon": P.evaluate(a.uv).epsilon},
-                "sampling": {"goal": smp.uv is not None, "time_s": smp.time_to_first_s,
-                             "epsilon": smp.epsilon}}}
+            planning, a = _planning(P, start, s, astar_time_limit, samples)
+            row = {"object": obj, "seed": s, "planning": planning}
             if trial is not None:
-                phys = {}
-                t0 = time.perf_counter()
-                bh = plan_grasp_3d(P, Planner3DConfig(seed=s, hand=hand))
-                cands = {"behaviours": (bh.uv, bh.reach, time.perf_counter() - t0),
-                         "astar": (a.uv, None, None)}
-                t0 = time.perf_counter()
-                sh = sample_grasp(P, 3, samples=samples, seed=s, hand=hand)
-                cands["sampling"] = (sh.uv, sh.reach, time.perf_counter() - t0)
-                for name, (uv, r, t) in cands.items():
-                    held = False
-                    if uv is not None:
-                        h = P.surface(uv)
-                        if r is None and h.valid.all():
-                            r = reach(h.points, h.normals, hand)
-                        if r is not None and r.reachable:
-                            held = bool(trial(obj, h.points, h.normals,
-                                              (r.X_OH, r.assignment)))
-                    phys[name] = {"held": held, "reachable": bool(r is not None and
-                                                                   r.reachable),
-                                  "plan_s": t}
-                row["physics"] = phys
+                row["physics"] = _physics(P, obj, s, a, hand, trial, samples)
             rows.append(row)
             if progress:
-                pl = row["planning"]
-                msg = (f"bench grasp: {obj} seed {s}: behaviours "
-                       f"{pl['behaviours']['time_s'] * 1e3:.0f} ms, A* "
-                       f"{pl['astar']['time_s'] * 1e3:.0f} ms ({pl['astar']['reason']})")
-                if "physics" in row:
-                    msg += " | held: " + ", ".join(
-                        f"{k} {'yes' if v['held'] else 'no'}" for k, v in row["physics"].items())
-                progress(msg)
-
+                progress(_progress_line(row))
     per_object = [{"object": o, **summary([r for r in rows if r["object"] == o])}
                   for o in objects]
     return {"benchmark": "grasp", "seeds": seeds, "starts": starts,

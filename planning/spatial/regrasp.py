@@ -14,41 +14,14 @@ contacts, and the planner reports the block instead of lifting.)
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
-from graspsense.planning.planar.regrasp import migrate
+from graspsense.planning.regrasp import Move, migrate, serve_tasks
 from graspsense.planning.spatial.problem import SpatialProblem
-from graspsense.planning.spatial.state_machine import Plan3DResult, Planner3DConfig, plan_grasp_3d
-from graspsense.planning.tasks import Task
+from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
 from graspsense.planning.wrench import sufficiency
 
-__all__ = ["Move3D", "Regrasp3DStage", "regrasp_3d"]
-
-
-@dataclass(frozen=True)
-class Move3D:
-    """One contact lifted from ``uv_from`` and placed at ``uv_to``."""
-
-    contact: int
-    uv_from: tuple
-    uv_to: tuple
-
-
-@dataclass
-class Regrasp3DStage:
-    """One task of the sequence: start, target and final contacts (n, 2), the moves, the
-    contacts that could not lift, the plan, and the final grasp's quality for the task."""
-
-    task: Task
-    start: np.ndarray
-    target: np.ndarray
-    final: np.ndarray
-    moves: list = field(default_factory=list)
-    blocked: list = field(default_factory=list)
-    plan: Plan3DResult | None = None
-    quality: object = None
+__all__ = ["regrasp_3d"]
 
 
 def _migrate(hold: SpatialProblem, current: np.ndarray, target: np.ndarray, tol: float):
@@ -56,7 +29,7 @@ def _migrate(hold: SpatialProblem, current: np.ndarray, target: np.ndarray, tol:
                if np.max(np.abs(target[j] - current[j])) > tol]
     cur, lifts, blocked = migrate(current, target, pending, lambda rest: sufficiency(
         hold.generators(rest), hold.task).sufficient)
-    return cur, [Move3D(j, tuple(a), tuple(b)) for j, a, b in lifts], blocked
+    return cur, [Move(j, tuple(a), tuple(b)) for j, a, b in lifts], blocked
 
 
 def regrasp_3d(make_problem, tasks: list, config: Planner3DConfig | None = None,
@@ -70,24 +43,8 @@ def regrasp_3d(make_problem, tasks: list, config: Planner3DConfig | None = None,
     tasks : list of Task
         At least one.
     """
-    if not tasks:
-        raise ValueError("regrasp needs at least one task")
     cfg = config or Planner3DConfig()
-    stages: list = []
-    uv = hold = None
-    for task in tasks:
-        problem = make_problem(task)
-        if uv is None:
-            res = plan_grasp_3d(problem, cfg, init=init)
-            start = np.array(res.trace[0]["contacts"])
-            final, moves, blocked = res.uv.copy(), [], []
-        else:
-            start = uv.copy()
-            sub = Planner3DConfig(**{**cfg.__dict__, "use_pregrasp": False,
-                                     "graduated": False, "hand": None})
-            res = plan_grasp_3d(problem, sub, init=uv)
-            final, moves, blocked = _migrate(hold, uv, res.uv, 1e-9)
-        stages.append(Regrasp3DStage(task, start, res.uv.copy(), final, moves, blocked, res,
-                                     problem.evaluate(final)))
-        uv, hold = final, problem
-    return stages
+    sub = Planner3DConfig(**{**cfg.__dict__, "use_pregrasp": False, "graduated": False,
+                             "hand": None})
+    return serve_tasks(make_problem, tasks, plan_grasp_3d, cfg, sub, init, lambda r: r.uv,
+                       lambda hold, uv, target: _migrate(hold, uv, target, 1e-9))

@@ -33,8 +33,8 @@ def test_demo_sequence_with_friction_migrates_stably():
         for mv in st.moves:  # replay each lift: the others must hold the previous task
             rest = np.delete(cur, mv.contact)
             assert sufficiency(hold.generators(rest), hold.task).sufficient
-            assert cur[mv.contact] == mv.u_from
-            cur[mv.contact] = mv.u_to
+            assert cur[mv.contact] == mv.lifted_from
+            cur[mv.contact] = mv.placed_at
         np.testing.assert_allclose(cur, st.final)
     assert sum(len(s.moves) for s in stages) >= 1
 
@@ -54,17 +54,3 @@ def test_four_frictionless_contacts_cannot_lift():
 def test_needs_a_task():
     with pytest.raises(ValueError, match="at least one task"):
         regrasp(_make("friction"), [])
-
-
-def test_migrate_lifts_the_longest_move_first_and_blocks_the_rest():
-    from graspsense.planning.planar.regrasp import migrate
-
-    cur = np.array([0.0, 1.0, 2.0])
-    tgt = np.array([3.0, 1.5, 2.0])
-    # the others hold only while contact 2 stays put
-    final, lifts, blocked = migrate(cur, tgt, [0, 1], lambda rest: 2.0 in rest)
-    assert [j for j, _, _ in lifts] == [0, 1] and blocked == []
-    np.testing.assert_allclose(final, tgt)
-    final, lifts, blocked = migrate(cur, tgt, [0, 1], lambda rest: False)
-    assert lifts == [] and blocked == [0, 1]
-    np.testing.assert_allclose(final, cur)

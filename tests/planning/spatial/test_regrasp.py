@@ -46,7 +46,7 @@ def test_four_soft_contacts_migrate_one_at_a_time_while_the_rest_hold():
     for m in st[1].moves:  # every lift left a sufficient grasp for the held task
         rest = np.delete(cur, m.contact, axis=0)
         assert hold.evaluate(rest, with_efficiency=False).sufficient
-        cur[m.contact] = m.uv_to
+        cur[m.contact] = m.placed_at
     np.testing.assert_allclose(cur, st[1].final)
 
 
