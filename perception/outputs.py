@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.modeling.base.files import clean_json, save_npz, write_text
+from graspsense.perception.dataset.runs import RUN_FILES
 
 __all__ = ["write_outputs"]
 
@@ -73,7 +74,7 @@ def write_outputs(run, res, out) -> dict:
                        res.segments[1], res.matches[(0, 1)], F, out / "figures" / "matches.png")
     metrics = {}
     truth_edges = tris = None
-    if (Path(run) / "ground_truth" / "pose.json").exists():
+    if (Path(run) / RUN_FILES["pose"]).exists():
         gt = read_ground_truth(run)
         tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
         diag = object_diagonal(gt["triangles"])

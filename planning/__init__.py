@@ -34,7 +34,7 @@ _EXPORTS = {
     "STATES": "graspsense.planning.planar.state_machine",
     "PlannerConfig": "graspsense.planning.planar.state_machine",
     "PlanResult": "graspsense.planning.planar.state_machine",
-    "StateMachineError": "graspsense.planning.planar.state_machine",
+    "StateMachineError": "graspsense.planning.machine",
     "plan_grasp": "graspsense.planning.planar.state_machine",
     "AXES_2D": "graspsense.planning.tasks",
     "AXES_3D": "graspsense.planning.tasks",

@@ -68,6 +68,9 @@ class ObjectSpec:
         kg/m^3.
     color : tuple
         RGBA.
+    param : str
+        The surface coordinates a planner should use: ``prism`` for the catalogue's
+        extrusions along z (prisms, cylinders, boxes), ``spherical`` for other meshes.
     """
 
     name: str
@@ -78,6 +81,7 @@ class ObjectSpec:
     lateral_friction: float = 0.8
     spinning_friction: float = 0.002
     rolling_friction: float = 0.0005
+    param: str = "spherical"
 
     @property
     def mass(self) -> float:
@@ -170,7 +174,7 @@ def make_object(spec: str) -> ObjectSpec:
         else:
             contour = make_contour(name)
         return ObjectSpec(name, prism_mesh(contour, size, height),
-                          _prism_pieces(contour, size, height))
+                          _prism_pieces(contour, size, height), param="prism")
     if name.startswith("cylinder"):
         r, h = _floats(name.partition(":")[2], 2, s) if ":" in name else (0.04, 0.08)
         from graspsense.modeling.planar.contours import PolygonContour
@@ -179,15 +183,15 @@ def make_object(spec: str) -> ObjectSpec:
         c = PolygonContour(np.c_[np.cos(ang), np.sin(ang)] * r)
         ring = c.vertices - c.centroid
         hull = np.r_[np.c_[ring, np.zeros(48)], np.c_[ring, np.full(48, h)]]  # convex
-        return ObjectSpec("cylinder", prism_mesh(c, 1.0, h), [hull])
+        return ObjectSpec("cylinder", prism_mesh(c, 1.0, h), [hull], param="prism")
     if name.startswith("box:"):
         dx, dy, dz = _floats(name[4:], 3, s)
         t = box_mesh((dx, dy, dz))
-        return ObjectSpec("box", t, [t.reshape(-1, 3)])
+        return ObjectSpec("box", t, [t.reshape(-1, 3)], param="prism")
     if name.startswith("cube"):
         (a,) = _floats(name[5:], 1, s) if name.startswith("cube:") else (0.06,)
         t = box_mesh((a, a, a))
-        return ObjectSpec("cube", t, [t.reshape(-1, 3)])
+        return ObjectSpec("cube", t, [t.reshape(-1, 3)], param="prism")
     raise ValueError(f"unknown object '{spec}'; see 'graspsense objects' for the catalogue")
 
 

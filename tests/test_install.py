@@ -9,6 +9,7 @@ the environment for real (pip reuses the wheels the suite's own set-up downloade
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -34,7 +35,12 @@ def test_installs_beside_the_index_perception_project(tmp_path):
     _run([base, "-m", "venv", venv], tmp_path)
     py, pip = venv / "bin" / "python", [venv / "bin" / "python", "-m", "pip"]
     _run([*pip, "install", "-q", "perception"], tmp_path)
-    _run([*pip, "install", "-q", ROOT], tmp_path)
+    # from a copy of the sources: pip builds in the source tree, and the clone stays clean
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        ".git", ".venv", "runs", "build", "*.egg-info", "__pycache__", ".*_cache",
+        ".hypothesis"))
+    _run([*pip, "install", "-q", src], tmp_path)
     out = json.loads(_run([venv / "bin" / "graspsense", "explore", "--object", "cube",
                            "--views", "8", "--size", "320x240", "--touches", "1",
                            "--out", tmp_path / "run", "--json"], tmp_path))

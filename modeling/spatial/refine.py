@@ -12,6 +12,7 @@ are current after every step at a cost that depends on the change, not on the mo
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass, field
 
@@ -24,7 +25,7 @@ from graspsense.modeling.spatial.surface_coords import make_param
 from graspsense.modeling.spatial.touch import TouchUpdate, integrate_miss, integrate_touch
 
 __all__ = ["RefineStep", "RefineResult", "TouchDatum", "build_force_model3d", "fold_touch",
-           "force_change", "refine", "parse_pair"]
+           "force_change", "refine", "parse_pair", "write_refinement"]
 
 
 def parse_pair(text: str, what: str) -> tuple[int, int]:
@@ -201,3 +202,74 @@ def refine(patches: PatchModel, points: np.ndarray, normals: np.ndarray,
         if keep_history:
             res.coefficients.append(force.F.copy())
     return res
+
+
+def write_refinement(patches: PatchModel, points, normals, out, truth=None,
+                     param: str = "spherical", grid=(64, 32), harmonics=(8, 8),
+                     contact: ContactModel3D | None = None, misses: int = 0) -> dict:
+    """What ``graspsense model`` does: build the force model of ``patches``, fold the
+    touches in (:func:`refine`) and write the result into ``out``.
+
+    Parameters
+    ----------
+    patches : PatchModel
+        Modified in place.
+    points, normals : ndarray, shape (k, 3)
+        The touches that met the surface (m) and their outward normals.
+    out : str or Path
+        ``model/`` (``patches_refined.npz``/``.obj``, ``coefficients.npz`` after every
+        step, ``steps.jsonl``) and ``figures/`` (diagram, spectrum, patches before and
+        after) go there.
+    truth : ndarray, shape (m, 3, 3), optional
+        The true surface: Chamfer and F-score before and after
+        (:func:`graspsense.modeling.base.metrics.surface_metrics`).
+    misses : int
+        Probes that met nothing (counted in the record; they carry no surface point).
+
+    Returns
+    -------
+    dict
+        Counts, settings, timings, metrics and the figures written.
+    """
+    from pathlib import Path
+
+    from graspsense.modeling.base.files import save_npz, write_text
+    from graspsense.modeling.base.metrics import surface_metrics
+    from graspsense.modeling.base.plots import patches_figure
+    from graspsense.modeling.figures import diagram_figure, spectrum_figure
+
+    out = Path(out)
+    t0 = time.perf_counter()
+    force = build_force_model3d(patches, param, grid, harmonics, contact)
+    build_s = time.perf_counter() - t0
+    start = patches.copy()
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    res = refine(patches, pts, normals, force)
+    model_dir = out / "model"
+    patches.save(model_dir / "patches_refined.npz")
+    patches.export_obj(model_dir / "patches_refined.obj")
+    save_npz(model_dir / "coefficients.npz", F=np.array(res.coefficients),
+             grid=np.array(grid), harmonics=np.array(harmonics))
+    steps = [{"index": s.index, "kind": s.kind, "consistent": s.consistent,
+              "removed": s.removed, "added": s.added, "modified": s.modified,
+              "cells": s.cells, "update_s": s.update_s} for s in res.steps]
+    write_text(model_dir / "steps.jsonl", "".join(json.dumps(s) + "\n" for s in steps))
+    metrics = {} if truth is None else {
+        name: surface_metrics(m.triangles, truth, n=20000, seed=0)
+        for name, m in (("before", start), ("after", patches))}
+    figs = out / "figures"
+    written = [diagram_figure(force, figs / "diagram.png"),
+               spectrum_figure(force, figs / "spectrum.png"),
+               patches_figure(start.triangles, start.uncertainty,
+                              figs / "patches_before.png", truth=truth,
+                              title=f"before touch: {len(start)} patches"),
+               patches_figure(patches.triangles, patches.uncertainty,
+                              figs / "patches_after.png", truth=truth, points=pts,
+                              title=f"after {len(pts)} touches: {len(patches)} patches")]
+    kinds = {k: sum(s.kind == k for s in res.steps) for k in ("reposition", "subdivide", "new")}
+    return {"patches_before": len(start), "patches_after": len(patches),
+            "touches": len(pts), "misses": int(misses), "kinds": kinds, "param": param,
+            "grid": list(grid), "harmonics": list(harmonics), "build_s": build_s,
+            "update_median_s": float(np.median([s.update_s for s in res.steps]))
+            if res.steps else None,
+            "metrics": metrics, "out": str(out), "figures": [str(p) for p in written]}

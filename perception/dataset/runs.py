@@ -319,7 +319,7 @@ class RunWriter:
         lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in t.reshape(-1, 3)]
         lines += [f"f {3 * i + 1} {3 * i + 2} {3 * i + 3}" for i in range(len(t))]
         (gt / "object.obj").write_text("\n".join(lines) + "\n")
-        _write_json(gt / "pose.json", {"X_WO": check_pose(X_WO, "X_WO").tolist()})
+        _write_json(self.tmp / RUN_FILES["pose"], {"X_WO": check_pose(X_WO, "X_WO").tolist()})
 
     def write_manifest(self, manifest: RunManifest) -> None:
         write_manifest(self.tmp, manifest)

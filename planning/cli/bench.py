@@ -39,7 +39,11 @@ def cmd_bench(args):
             except UnreachableGrasp:
                 return False
 
-        result = bench_grasp(seeds=args.seeds, triangles=lambda o: make_object(o).triangles,
+        def _surface(obj):
+            spec = make_object(obj)
+            return spec.triangles, spec.param
+
+        result = bench_grasp(seeds=args.seeds, surface=_surface,
                              trial=None if args.no_trial else trial, starts=args.starts,
                              progress=None if args.quiet else progress)
     elif args.what == "loop":

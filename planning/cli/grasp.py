@@ -33,9 +33,7 @@ def _grasp_model(args):
             # perception writes patches in its run's world frame: back to the object frame
             X_OW = np.linalg.inv(read_pose(run))
             tris = tris @ X_OW[:3, :3].T + X_OW[:3, 3]
-    from graspsense.planning.spatial.problem import default_param
-
-    param = default_param(args.object) if args.param == "auto" else args.param
+    param = spec.param if args.param == "auto" else args.param
     return spec, tris, param
 
 

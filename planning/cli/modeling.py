@@ -4,12 +4,11 @@
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 
-from graspsense.modeling.base.files import clean_json, save_npz, write_text
+from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
     UsageError,
     _emit,
@@ -49,12 +48,9 @@ def cmd_fixture(args):
 
 def cmd_model(args):
     """Integrate touches one by one with the 3-D force model kept current."""
-    from graspsense.modeling.base.metrics import surface_metrics
-    from graspsense.modeling.base.plots import patches_figure
-    from graspsense.modeling.figures import diagram_figure, spectrum_figure
     from graspsense.modeling.spatial.contacts import ContactModel3D
     from graspsense.modeling.spatial.patches import PatchModel
-    from graspsense.modeling.spatial.refine import build_force_model3d, parse_pair, refine
+    from graspsense.modeling.spatial.refine import parse_pair, write_refinement
     from graspsense.perception.dataset.touches import read_touches
 
     harm = parse_pair(args.harmonics, "--harmonics")
@@ -66,49 +62,16 @@ def cmd_model(args):
     hits = [t for t in touches if t.hit]
     truth = _load_obj(args.truth) if args.truth else None
     out = Path(args.out)
-    contact = ContactModel3D(args.contact, args.mu, args.edges)
-    t0 = time.perf_counter()
-    force = build_force_model3d(patches, args.param, grid, harm, contact)
-    build_s = time.perf_counter() - t0
-    start = patches.copy()
-    pts = np.array([t.point for t in hits]).reshape(-1, 3)
-    nrm = np.array([t.normal for t in hits]).reshape(-1, 3)
-    res = refine(patches, pts, nrm, force)
-    model_dir = out / "model"
-    patches.save(model_dir / "patches_refined.npz")
-    patches.export_obj(model_dir / "patches_refined.obj")
-    save_npz(model_dir / "coefficients.npz", F=np.array(res.coefficients),
-              grid=np.array(grid), harmonics=np.array(harm))
-    steps = [{"index": s.index, "kind": s.kind, "consistent": s.consistent,
-              "removed": s.removed, "added": s.added, "modified": s.modified,
-              "cells": s.cells, "update_s": s.update_s} for s in res.steps]
-    write_text(model_dir / "steps.jsonl", "".join(json.dumps(s) + "\n" for s in steps))
-    metrics = {}
-    if truth is not None:
-        for name, m in (("before", start), ("after", patches)):
-            metrics[name] = surface_metrics(m.triangles, truth, n=20000, seed=0)
-    figs = out / "figures"
-    written = [diagram_figure(force, figs / "diagram.png"),
-               spectrum_figure(force, figs / "spectrum.png"),
-               patches_figure(start.triangles, start.uncertainty,
-                              figs / "patches_before.png", truth=truth,
-                              title=f"before touch: {len(start)} patches"),
-               patches_figure(patches.triangles, patches.uncertainty,
-                              figs / "patches_after.png", truth=truth, points=pts,
-                              title=f"after {len(hits)} touches: {len(patches)} patches")]
-    kinds = {k: sum(s.kind == k for s in res.steps) for k in ("reposition", "subdivide", "new")}
-    payload = {"patches_before": len(start), "patches_after": len(patches),
-               "touches": len(hits), "misses": len(touches) - len(hits), "kinds": kinds,
-               "param": args.param, "grid": list(grid), "harmonics": list(harm),
-               "build_s": build_s,
-               "update_median_s": float(np.median([s.update_s for s in res.steps]))
-               if res.steps else None,
-               "metrics": metrics, "out": str(out), "figures": [str(p) for p in written]}
+    payload = write_refinement(
+        patches, np.array([t.point for t in hits]).reshape(-1, 3),
+        np.array([t.normal for t in hits]).reshape(-1, 3), out, truth, args.param, grid,
+        harm, ContactModel3D(args.contact, args.mu, args.edges), len(touches) - len(hits))
     write_text(out / "model.json", json.dumps(clean_json(payload)) + "\n")
-    lines = [f"model: {len(start)} -> {len(patches)} patches after {len(hits)} touches "
-             f"({kinds['reposition']} repositioned, {kinds['subdivide']} subdivided, "
-             f"{kinds['new']} new); force model {grid[0]}x{grid[1]} grid, "
-             f"{harm[0]}x{harm[1]} harmonics"]
+    kinds, metrics = payload["kinds"], payload["metrics"]
+    lines = [f"model: {payload['patches_before']} -> {payload['patches_after']} patches "
+             f"after {len(hits)} touches ({kinds['reposition']} repositioned, "
+             f"{kinds['subdivide']} subdivided, {kinds['new']} new); force model "
+             f"{grid[0]}x{grid[1]} grid, {harm[0]}x{harm[1]} harmonics"]
     if metrics:
         lines.append(f"  Chamfer {metrics['before']['chamfer_m'] * 1e3:.2f} mm -> "
                      f"{metrics['after']['chamfer_m'] * 1e3:.2f} mm")

@@ -15,6 +15,11 @@ root :mod:`planning.loop.explore` wires them):
   trial's result and the fingertips' contacts at the end of the squeeze (opportunistic
   touch), which become touches ``next_touch, next_touch + 1, ...``.
 
+**Frames.** Perception builds the patch model in the world frame W, and the problem is
+built on it as it is: the planner's "object frame" is W here, so its contacts are world
+points and its palm pose ``reach.X_OH`` is the hand in the world, ``X_WH`` (what
+``world.execute`` takes).
+
 **Loop.** The patch model goes into a :class:`planning.spatial.problem.SpatialProblem` (with its
 patch ids) and the spatial state machine plans (anytime: the best grasp so far exists
 after every step). The plan is *trusted* when it is covered and sufficient on the model
@@ -463,7 +468,8 @@ class _Exploration:
         t = time.perf_counter()
         pts = np.asarray(summ["points"])
         nin = np.asarray(summ["normals_in"])
-        trial, contacts = self.world.execute(k, pts, nin, result.reach.X_OH,
+        X_WH = result.reach.X_OH  # the model's frame is the world (module doc, Frames)
+        trial, contacts = self.world.execute(k, pts, nin, X_WH,
                                              result.reach.assignment,
                                              next_touch=len(self.touches))
         self.timings["trial_s"] += time.perf_counter() - t

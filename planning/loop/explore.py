@@ -39,12 +39,14 @@ import re
 import shutil
 import time
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from graspsense.modeling.base.files import read_jsonl, write_json
 from graspsense.perception.dataset.runs import (
+    RUN_FILES,
     RunManifest,
     manifest_version,
     write_manifest,
@@ -84,7 +86,7 @@ def _metrics(run_dir: Path, before, after, contacts_W) -> dict:
     from graspsense.perception.dataset.runs import read_ground_truth
     from graspsense.perception.evaluation import near_metrics
 
-    if not (run_dir / "ground_truth" / "pose.json").exists():
+    if not (run_dir / RUN_FILES["pose"]).exists():
         return {}
     gt = read_ground_truth(run_dir)
     tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
@@ -154,6 +156,18 @@ def _atomic_dir(final: Path, make: bool = True):
     replace_dir(tmp, final)
 
 
+@dataclass(frozen=True)
+class ExploreRun:
+    """What one exploration was asked for: the object, seed, views, image size (W, H)
+    and whether to write the report."""
+
+    obj: str
+    seed: int
+    views: int
+    size: tuple
+    report: bool = True
+
+
 def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
             config: AgentConfig | None = None, size=(640, 480), progress=None,
             report: bool = True) -> dict:
@@ -169,6 +183,7 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
     cfg.seed = seed
     if int(views) != views or views < 3:
         raise ValueError(f"views must be a whole number >= 3, got {views}")
+    run = ExploreRun(obj, seed, views, tuple(size), report)
     final = Path(out) if out is not None else Path("runs") / run_name(obj, seed)
     t_wall = time.perf_counter()
     # the renderer writes the temporary directory itself (make=False); the interrupt guard
@@ -183,11 +198,8 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
                           probe_reach=cfg.probe_reach)
         try:
             rec = RunRecorder(tmp)
-            t0 = time.perf_counter()
             result = explore_loop(world, cfg, rec, say)
-            summary = {"agent_s": time.perf_counter() - t0, "render_s": world.render_s}
-            summary = _finish(tmp, world, result, cfg, rec, summary, obj, seed, views, size,
-                              time.perf_counter() - t_wall, report, say)
+            summary = _finish(tmp, run, world, result, cfg, rec, t_wall, say)
             stop.check()
         finally:
             world.close()
@@ -196,40 +208,10 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
     return summary
 
 
-def _finish(tmp, world, result, cfg, rec, summary, obj, seed, views, size, wall, report,
-            progress):
-    from importlib.metadata import version
-
-    t0 = time.perf_counter()
-    before = rec.models[0]
-    contacts = np.asarray(rec.plans[-1]["points"]) if rec.plans else np.zeros((0, 3))
-    metrics = _metrics(tmp, before, result.patches, contacts[np.isfinite(contacts).all(1)])
-    last = rec.plans[-1] if rec.plans else {}
-    trials = []
-    for k, t in enumerate(result.trials):
-        t = {kk: v for kk, v in t.items() if kk != "trace"} | {"index": k}
-        trials.append(t)
-    write_json(tmp / "trial.json", {"trials": trials, "held": result.held})
-    if progress:
-        progress("report: figures and metrics")
-    from graspsense.perception.outputs import write_outputs
-
-    write_outputs(tmp, world.perception, tmp)
-    figs = loop_figures(tmp, result, before)
-    figs += grasp_figures(tmp, result, cfg)
-    last_trial = world.last_trial
-    if last_trial is not None:
-        from graspsense.sim.trial import trial_figure
-
-        figs.append(trial_figure(last_trial, tmp / "figures" / "trial.png",
-                                 f"{obj}: {'held' if last_trial.held else 'not held'}"))
-    tm = dict(result.timings)
-    tm["render_s"] = summary.pop("render_s", 0.0)
-    tm["sense_s"] = max(tm["sense_s"] - tm["render_s"], 0.0)  # perception alone
-    tm["report_s"] = time.perf_counter() - t0
-    tm["wall_s"] = wall + tm["report_s"]
-    m = {
-        "object": obj, "seed": seed, "policy": cfg.policy, "views": views,
+def _summary(run: ExploreRun, cfg, result, trials, metrics, last, tm) -> dict:
+    """The run's summary metrics (``run.json``'s ``metrics``, what ``explore`` prints)."""
+    return {
+        "object": run.obj, "seed": run.seed, "policy": cfg.policy, "views": run.views,
         "touch_budget": cfg.touches, "touches_used": result.probes_used,
         "grasp_contacts": sum(t.get("grasp_contacts", 0) for t in trials),
         "trusted": result.trusted, "held": result.held,
@@ -246,12 +228,46 @@ def _finish(tmp, world, result, cfg, rec, summary, obj, seed, views, size, wall,
                        ("render_s", "sense_s", "model_s", "plan_s", "touch_s", "update_s",
                         "trial_s", "report_s")},
     }
+
+
+def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progress) -> dict:
+    """Everything after the loop: the trials' record, perception's outputs, metrics,
+    figures, the manifest and the report; returns the summary."""
+    from importlib.metadata import version
+
+    from graspsense.perception.outputs import write_outputs
+
+    wall = time.perf_counter() - t_wall
+    t0 = time.perf_counter()
+    before = rec.models[0]
+    contacts = np.asarray(rec.plans[-1]["points"]) if rec.plans else np.zeros((0, 3))
+    metrics = _metrics(tmp, before, result.patches, contacts[np.isfinite(contacts).all(1)])
+    trials = [{kk: v for kk, v in t.items() if kk != "trace"} | {"index": k}
+              for k, t in enumerate(result.trials)]
+    write_json(tmp / "trial.json", {"trials": trials, "held": result.held})
+    if progress:
+        progress("report: figures and metrics")
+    write_outputs(tmp, world.perception, tmp)
+    figs = loop_figures(tmp, result, before) + grasp_figures(tmp, result, cfg)
+    if world.last_trial is not None:
+        from graspsense.sim.trial import trial_figure
+
+        held = "held" if world.last_trial.held else "not held"
+        figs.append(trial_figure(world.last_trial, tmp / "figures" / "trial.png",
+                                 f"{run.obj}: {held}"))
+    tm = dict(result.timings)
+    tm["render_s"] = world.render_s
+    tm["sense_s"] = max(tm["sense_s"] - tm["render_s"], 0.0)  # perception alone
+    tm["report_s"] = time.perf_counter() - t0
+    tm["wall_s"] = wall + tm["report_s"]
+    m = _summary(run, cfg, result, trials, metrics, rec.plans[-1] if rec.plans else {}, tm)
     write_json(tmp / "metrics.json", dict(metrics, summary=m))
     write_manifest(tmp, RunManifest(
-        obj, seed, {"agent": cfg.to_json(), "views": views, "size": list(size)},
+        run.obj, run.seed, {"agent": cfg.to_json(), "views": run.views,
+                            "size": list(run.size)},
         {"numpy": np.__version__, "pybullet": version("pybullet"),
          "graspsense": version("graspsense")}, m, kind="explore"))
-    if report:
+    if run.report:
         from graspsense.planning.loop.report import write_report
 
         write_report(tmp, m, metrics, rec.touch_log, rec.plans, trials, figs)

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspsense.modeling.base.tolerances import COARSE_GAIN_TOL, COARSE_STEP_TOL
+from graspsense.planning.machine import Machine, StateMachineError
 from graspsense.planning.planar.behaviours import assign_subtasks, contact_geometry
 from graspsense.planning.planar.pregrasp import PlanarHand, pregrasp
 from graspsense.planning.planar.problem import PlanarProblem
@@ -40,10 +41,6 @@ __all__ = ["PlannerConfig", "PlanResult", "StateMachineError", "plan_grasp", "ST
 STATES = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "SUBTASK", "RESTART", "DONE", "FAILED")
 EVENTS = ("START", "CONVERGED", "HARMONICS_RAISED", "GOAL_REACHED", "DEFICIENT", "STALLED",
           "CONSTRAINT_HIT", "RESTARTED", "BUDGET_SPENT")
-
-
-class StateMachineError(RuntimeError):
-    """A pre- or postcondition of a state failed: a bug in the planner, not bad input."""
 
 
 @dataclass
@@ -117,7 +114,7 @@ class PlanResult:
     hand_poses: list = field(default_factory=list)
 
 
-class _Machine:
+class _Machine(Machine):
     def __init__(self, problem: PlanarProblem, config: PlannerConfig, init):
         self.p = problem
         self.cfg = config
@@ -208,17 +205,10 @@ class _Machine:
                 if not self.p.constraints.allows(u, j):
                     raise StateMachineError(f"{state}: left contact {j} on inaccessible surface")
 
-    def _stop(self, us):
-        if self.cfg.stop_at_goal and self.p.goal(us):
-            self._consider(us)
-            return True
-        return False
-
     # -- states -----------------------------------------------------------------------
     def run(self) -> PlanResult:
         self._record("START", self.state)
-        while self.state not in ("DONE", "FAILED"):
-            getattr(self, "_" + self.state.lower())()
+        self._run_states()
         if self.state == "DONE":  # the converged grasp: it met the goal
             us, q = self.us.copy(), self._quality(self.us)
         else:  # anytime: the best grasp seen on the way

@@ -160,26 +160,26 @@ def _progress_line(row) -> str:
     return msg
 
 
-def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=None,
+def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, surface=None, trial=None,
                 astar_time_limit: float = 30.0, samples: int = 200, starts: str = "uniform",
                 progress=None) -> dict:
     """Run the grasp benchmark.
 
     Parameters
     ----------
-    triangles : callable(obj) -> ndarray (n, 3, 3)
-        The object's ground-truth surface (the catalogue's, from the caller).
+    surface : callable(obj) -> (ndarray (n, 3, 3), str)
+        The object's ground-truth surface and its surface coordinates (``prism`` or
+        ``spherical``): the catalogue's, from the caller.
     trial : callable(obj, points, normals, palm) -> bool, optional
         Executes a grasp; without it the physics part is skipped.
     """
     from graspsense.modeling.hand import HandSpec
     from graspsense.planning.spatial.astar import astar_plan_3d
-    from graspsense.planning.spatial.problem import default_param
     from graspsense.planning.spatial.scenario import SpatialScenario
     from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
 
-    if triangles is None:
-        raise ValueError("bench_grasp needs a triangles(obj) function")
+    if surface is None:
+        raise ValueError("bench_grasp needs a surface(obj) function")
     if seeds < 1:
         raise ValueError(f"seeds must be >= 1, got {seeds}")
     if starts not in ("uniform", "clustered"):
@@ -188,9 +188,9 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, triangles=None, trial=No
     rows = []
     warm = False
     for obj in objects:
-        P = SpatialScenario(contact="friction", mu=0.5, task="hypercube",
-                            param=default_param(obj),
-                            edge_margin=hand.tip_radius).problem(triangles(obj))
+        tris, param = surface(obj)
+        P = SpatialScenario(contact="friction", mu=0.5, task="hypercube", param=param,
+                            edge_margin=hand.tip_radius).problem(tris)
         for s in range(seeds):
             start = _start(P, np.random.default_rng(2000 + s), starts)
             if not warm:

@@ -45,19 +45,9 @@ from graspsense.planning.wrench import (
     task_errors,
 )
 
-__all__ = ["SpatialProblem", "SurfaceHits", "axis_rotation", "pose_moves", "default_param"]
+__all__ = ["SpatialProblem", "SurfaceHits", "axis_rotation", "pose_moves"]
 
 #: Catalogue objects that are extrusions along z: they get prism coordinates.
-PRISM_OBJECTS = ("square", "lshape", "triangle", "ngon", "polygon", "cylinder", "box",
-                 "cube")
-
-
-def default_param(object_spec: str) -> str:
-    """``prism`` for the catalogue's extrusions along z (:data:`PRISM_OBJECTS`), else
-    ``spherical`` (meshes such as the duck, or mesh files)."""
-    return "prism" if str(object_spec).startswith(PRISM_OBJECTS) else "spherical"
-
-
 def _segment_columns(segs: np.ndarray) -> tuple:
     """Segments (k, 2, 3) as their start and direction components and squared lengths:
     seven (k,) arrays for :func:`_nearest_segment`."""

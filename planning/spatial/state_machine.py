@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.planning.machine import Machine, StateMachineError
 from graspsense.planning.spatial.behaviours import contact_geometry_3d
 from graspsense.planning.spatial.pregrasp import pregrasp
 from graspsense.planning.spatial.problem import SpatialProblem, axis_rotation
@@ -48,10 +49,6 @@ __all__ = ["Planner3DConfig", "Plan3DResult", "plan_grasp_3d",
 
 STATES_3D = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "MANIPULABILITY", "PKA", "RESTART",
              "DONE", "FAILED")
-
-
-class StateMachineError(RuntimeError):
-    """A pre- or postcondition failed: a planner bug, not bad input."""
 
 
 @dataclass
@@ -151,7 +148,7 @@ def stage_step(harmonics) -> float:
     return max(1 / 16, 1 / (4 * max(1, min(int(harmonics[0]), int(harmonics[1])))))
 
 
-class _Machine:
+class _Machine(Machine):
     def __init__(self, problem: SpatialProblem, cfg: Planner3DConfig, init):
         self.p, self.cfg = problem, cfg
         self.rng = np.random.default_rng(cfg.seed)
@@ -242,16 +239,9 @@ class _Machine:
         if state in ("CONTACT_GEOMETRY", "CHECK") and not self.p.accessible(self.uv).all():
             raise StateMachineError(f"{state} {when}: a contact is inaccessible")
 
-    def _stop(self, uv):
-        if self.cfg.stop_at_goal and self.p.goal(uv):
-            self._consider(uv)
-            return True
-        return False
-
     def run(self) -> Plan3DResult:
         self._record("START", self.state, self._consider(self.uv))
-        while self.state not in ("DONE", "FAILED"):
-            getattr(self, "_" + self.state.lower())()
+        self._run_states()
         _, uv, q = (None, self.uv.copy(), self._consider(self.uv)) if self.state == "DONE" \
             else self.best
         h = self.p.surface(uv)

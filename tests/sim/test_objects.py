@@ -67,3 +67,12 @@ def test_catalogue_lists_every_kind():
     cat = catalogue()
     for k in ("square", "lshape", "cylinder[:R,H]", "box:DX,DY,DZ", "duck", "PATH.obj|PATH.stl"):
         assert k in cat
+
+
+def test_each_object_says_which_surface_coordinates_fit_it():
+    """The catalogue's extrusions along z take prism coordinates; other meshes spherical."""
+    from graspsense.sim.objects import make_object
+
+    prisms = ("box:0.1,0.06,0.04", "cylinder", "ngon:6", "lshape", "cube", "square@0.04,0.05")
+    assert {make_object(o).param for o in prisms} == {"prism"}
+    assert make_object("duck").param == "spherical"

@@ -102,3 +102,20 @@ def test_a_miss_carves_what_it_swept_but_never_below_the_support_or_everything()
     assert upd.kind == "carve" and len(upd.removed) == 1 and len(m) == 1
     only = PatchModel(high, 1e-3)
     assert fold_touch(only, miss).removed == []  # the whole model: reported as nothing
+
+
+def test_write_refinement_writes_the_model_steps_and_figures(tmp_path):
+    from graspsense.modeling.spatial.refine import write_refinement
+
+    truth = object_mesh("lshape")
+    m = vision_like_model(truth, seed=0)
+    n0 = len(m)
+    pts, nrm = synthetic_touches(truth, 4, seed=3)
+    out = write_refinement(m, pts, nrm, tmp_path, truth, "prism", (32, 16), (4, 4), misses=2)
+    assert (out["patches_before"], out["touches"], out["misses"]) == (n0, 4, 2)
+    assert sum(out["kinds"].values()) == 4 and out["patches_after"] == len(m)
+    with np.load(tmp_path / "model" / "coefficients.npz") as d:
+        assert d["F"].shape[0] == 5  # the start and after each of the 4 touches
+    assert len((tmp_path / "model" / "steps.jsonl").read_text().splitlines()) == 4
+    assert out["metrics"]["after"]["chamfer_m"] > 0
+    assert all(p.endswith(".png") for p in out["figures"])

@@ -5,10 +5,11 @@ import pytest
 from graspsense.planning.spatial.bench import bench_grasp, summary
 
 
-def _tris(obj):
+def _surface(obj):
     from graspsense.sim.objects import make_object
 
-    return make_object(obj).triangles
+    spec = make_object(obj)
+    return spec.triangles, spec.param
 
 
 @pytest.mark.slow
@@ -24,7 +25,7 @@ def test_one_object_one_seed_with_the_real_trial():
         except UnreachableGrasp:
             return False
 
-    out = bench_grasp(objects=("cube",), seeds=1, triangles=_tris, trial=trial, samples=40,
+    out = bench_grasp(objects=("cube",), seeds=1, surface=_surface, trial=trial, samples=40,
                       astar_time_limit=10)
     (row,) = out["runs"]
     assert set(row["planning"]) == {"behaviours", "astar", "sampling"}
@@ -36,15 +37,15 @@ def test_one_object_one_seed_with_the_real_trial():
 
 
 def test_planning_only_and_validation():
-    out = bench_grasp(objects=("cube",), seeds=1, triangles=_tris, samples=20)
+    out = bench_grasp(objects=("cube",), seeds=1, surface=_surface, samples=20)
     assert "physics" not in out["runs"][0] and "success_rate" not in out["overall"]["astar"]
-    with pytest.raises(ValueError, match="triangles"):
+    with pytest.raises(ValueError, match="surface"):
         bench_grasp(objects=("cube",))
     with pytest.raises(ValueError, match="seeds must be >= 1"):
-        bench_grasp(objects=("cube",), seeds=0, triangles=_tris)
+        bench_grasp(objects=("cube",), seeds=0, surface=_surface)
     with pytest.raises(ValueError, match="uniform or clustered"):
-        bench_grasp(objects=("cube",), seeds=1, triangles=_tris, starts="ring")
-    c = bench_grasp(objects=("cube",), seeds=1, triangles=_tris, samples=10,
+        bench_grasp(objects=("cube",), seeds=1, surface=_surface, starts="ring")
+    c = bench_grasp(objects=("cube",), seeds=1, surface=_surface, samples=10,
                     starts="clustered")
     a = c["runs"][0]["planning"]["astar"]
     assert c["starts"] == "clustered" and 0 < a["setup_s"] <= a["time_s"]

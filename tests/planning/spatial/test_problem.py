@@ -289,14 +289,6 @@ def test_validation():
         P.sample(np.random.default_rng(0), 0, tries=20)
 
 
-def test_default_parameterisation_of_catalogue_names():
-    from graspsense.planning.spatial.problem import default_param
-
-    assert [default_param(o) for o in ("box:0.1,0.06,0.04", "cylinder", "ngon:6", "lshape",
-                                       "duck", "bunny", "part.obj")] == [
-        "prism", "prism", "prism", "prism", "spherical", "spherical", "spherical"]
-
-
 def test_update_surface_is_the_batch_model_of_the_new_surface():
     # move the +x face of the cube 5 mm out (a touch repositioning its two triangles):
     # the incrementally updated problem must equal one built from scratch on the new
