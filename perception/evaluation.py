@@ -1,4 +1,4 @@
-"""Evaluation of perception against ground truth (read here and only here).
+"""Evaluation of perception against ground truth (no stage of perception reads it).
 
 Lengths are relative to the object's bounding-box diagonal in its own frame (``tau``
 defaults to 2% of it), so that the metrics do not change with the object's yaw.

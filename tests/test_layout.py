@@ -161,3 +161,15 @@ def test_every_name_the_design_cites_exists():
             break
         else:
             raise AssertionError(f"docs/design.md cites {name}, which does not exist")
+
+
+def test_modules_and_functions_stay_small():
+    """No module of the four packages over 600 lines, no function over 80."""
+    for pkg in PACKAGES:
+        for f in _modules(pkg):
+            text = f.read_text()
+            assert len(text.splitlines()) <= 600, f"{_rel(f)}: {len(text.splitlines())} lines"
+            for node in ast.walk(ast.parse(text)):
+                if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                    n = node.end_lineno - node.lineno + 1
+                    assert n <= 80, f"{_rel(f)}:{node.lineno} {node.name} is {n} lines"

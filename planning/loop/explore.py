@@ -25,7 +25,7 @@ interrupted run leaves nothing half-written):
 ``plan.jsonl``              every planning round's behaviour trace (``round`` per entry)
 ``trial.json``              the physics trials
 ``metrics.json``            reconstruction before/after touch, near the contacts, grasp
-``ground_truth/``           object mesh and pose (only the evaluation reads it)
+``ground_truth/``           object mesh and pose (for the evaluation; see docs/design.md 10)
 ``figures/*.png``           contact sheet, perception, patches before/after with touches,
                             spectra, trace, grasp, wrench, trial
 ``report.html``             all of it on one page, viewable offline
