@@ -31,6 +31,10 @@ import numpy as np
 from graspsense.modeling.base.files import read_json
 from graspsense.modeling.base.tolerances import MIN_NORM, RANK_TOL
 
+#: the largest task magnitude accepted (the planners' sums of squares stay far from
+#: overflow)
+MAX_MAGNITUDE = 1e6
+
 __all__ = ["Task", "parse_task", "hypercube", "AXES_2D", "AXES_3D", "deemphasise"]
 
 AXES_2D = ("fx", "fy", "mz")
@@ -80,6 +84,14 @@ class Task:
             raise ValueError(f"alpha_plus must be >= 0, got {ap.min():g}")
         if np.any(am > 0):
             raise ValueError(f"alpha_minus must be <= 0, got {am.max():g}")
+        if np.any(ap - am <= 0):
+            i = int(np.argmin(ap - am))
+            raise ValueError(f"direction {i} asks for nothing: alpha_plus must exceed "
+                             f"alpha_minus, got {ap[i]:g} and {am[i]:g}")
+        if max(np.max(ap), -np.min(am)) > MAX_MAGNITUDE:
+            raise ValueError(f"task magnitudes must be at most {MAX_MAGNITUDE:g} (N, or N "
+                             f"times the object's size for moments), got "
+                             f"{max(np.max(ap), -np.min(am)):g}")
         object.__setattr__(self, "directions", d / norms[:, None])
         object.__setattr__(self, "alpha_plus", ap)
         object.__setattr__(self, "alpha_minus", am)
@@ -171,20 +183,22 @@ def _task_from_json(path: Path, dim: int) -> Task:
     if not isinstance(data, dict) or not isinstance(data.get("directions"), list):
         raise ValueError(f'task file {path} must hold an object with a "directions" list')
     file_dim = data.get("dimension", dim)
-    if file_dim != dim:
+    if isinstance(file_dim, bool) or file_dim != dim:
         raise ValueError(f"task file {path}: dimension {file_dim} does not match {dim}")
+    from graspsense.modeling.base.checks import check_array, check_number
+    from graspsense.modeling.base.limits import TASK_DIRECTIONS
+
+    if len(data["directions"]) > TASK_DIRECTIONS:
+        raise ValueError(f"task file {path}: {len(data['directions'])} directions, over the "
+                         f"limit of {TASK_DIRECTIONS} (graspsense.modeling.base.limits)")
     dirs, ap, am = [], [], []
     for i, item in enumerate(data["directions"]):
-        try:
-            basis = np.asarray(item["basis"], dtype=np.float64)
-            a_p = float(item.get("alpha_plus", 1.0))
-            a_m = float(item.get("alpha_minus", -1.0))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ValueError(f"task file {path}: direction {i} needs a numeric 'basis'") from exc
-        if basis.shape != (dim,):
-            raise ValueError(
-                f"task file {path}: direction {i} basis has {basis.size} components, expected {dim}"
-            )
+        where = f"task file {path}: direction {i}"
+        if not isinstance(item, dict) or "basis" not in item:
+            raise ValueError(f"{where} needs a numeric 'basis'")
+        basis = check_array(item["basis"], f"{where}: 'basis'", (dim,))
+        a_p = check_number(item.get("alpha_plus", 1.0), f"{where}: 'alpha_plus'")
+        a_m = check_number(item.get("alpha_minus", -1.0), f"{where}: 'alpha_minus'")
         dirs.append(basis)
         ap.append(a_p)
         am.append(a_m)

@@ -116,21 +116,10 @@ def _prism_pieces(contour, size, height):
     return pieces
 
 
-def _load_mesh_file(path: Path) -> np.ndarray:
-    import trimesh
+def _load_mesh_file(path: Path, metres: bool = True) -> np.ndarray:
+    from graspsense.modeling.base.files import read_mesh
 
-    if not path.is_file():
-        raise ValueError(f"mesh file {path} does not exist")
-    try:
-        m = trimesh.load(path, force="mesh")
-    except Exception as exc:  # trimesh raises many kinds on a broken file
-        raise ValueError(f"cannot read mesh file {path}: {exc}") from exc
-    if not hasattr(m, "faces") or len(m.faces) < 4:
-        raise ValueError(f"mesh file {path} has no usable triangles")
-    t = np.asarray(m.vertices)[np.asarray(m.faces)].astype(np.float64)
-    if not np.all(np.isfinite(t)):
-        raise ValueError(f"mesh file {path} has non-finite vertices")
-    return t
+    return read_mesh(path, metres=metres)
 
 
 def _normalise(t: np.ndarray, target: float | None) -> np.ndarray:
@@ -161,7 +150,7 @@ def make_object(spec: str) -> ObjectSpec:
     if low in ("duck", "bunny"):
         import pybullet_data
 
-        t = _load_mesh_file(Path(pybullet_data.getDataPath()) / f"{low}.obj")
+        t = _load_mesh_file(Path(pybullet_data.getDataPath()) / f"{low}.obj", metres=False)
         if low == "duck":  # the duck's up axis is y
             t = t[..., [0, 2, 1]] * np.array([1, -1, 1])
             t = t[:, ::-1]  # the swap mirrored it: restore the winding

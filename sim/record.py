@@ -63,13 +63,34 @@ def contact_sheet(frames, poses, center, path, cols: int = 6) -> Path:
     return save_png(fig, path, dpi=80)
 
 
+def _survey(s, body, verts_W, touches: int, height: float, rng, mode, noise) -> list:
+    """``touches`` seeded probes: rays from random directions above the table toward
+    random points near the object's vertices ``verts_W`` (n, 3), m, world frame."""
+    from graspsense.sim.probe import probe
+
+    recorded = []
+    for k in range(touches):
+        target = verts_W[rng.integers(len(verts_W))] * 0.8 + [0, 0, 0.2 * height]
+        d = rng.normal(size=3)
+        d[2] = abs(d[2]) + 0.2
+        d /= np.linalg.norm(d)
+        recorded.append(probe(s, body, target + 0.3 * d, target, mode=mode, noise=noise,
+                              rng=rng, t=float(k), reason="survey"))
+    return recorded
+
+
 def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=(25.0,),
                size=(640, 480), fov: float = 45.0, markings: bool = False, seed: int = 0,
                poses=None, progress=None, touches: int = 0, probe_mode: str = "contact",
-               probe_noise=None) -> dict:
+               probe_noise=None, force: bool = False, inside: bool = False) -> dict:
     """Render ``obj`` from an orbit (or the given poses) into the run directory ``out``,
     and record ``touches`` seeded probes (rays from random directions above the table
     toward random points of the object) into ``touches.jsonl``.
+
+    ``out`` is built atomically by :class:`~graspsense.perception.dataset.runs.RunWriter`
+    (an earlier render there is replaced only with ``force``, anything else there is
+    refused), or written straight into when ``inside`` (an empty folder an enclosing
+    atomic build owns).
 
     Returns
     -------
@@ -96,7 +117,8 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
         if np.all(e >= lo - 1e-9) and np.all(e <= hi + 1e-9):
             raise ValueError(f"camera {k} at {np.round(e, 3).tolist()} is inside the object")
     times = []
-    with Session() as s, RunWriter(out) as w, tempfile.TemporaryDirectory() as tmpd:
+    with (Session() as s, RunWriter(out, force=force, inside=inside) as w,
+          tempfile.TemporaryDirectory() as tmpd):
         spawn_table(s)
         tex = stripe_texture(s, Path(tmpd) / "stripes.png") if markings else None
         body = spawn(s, spec, X_WO, fixed=True, texture=tex)
@@ -110,19 +132,8 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
             if progress:
                 progress(f"render: frame {k + 1}/{len(X_all)}")
         if touches:
-            from graspsense.sim.probe import probe
-
-            verts = spec.triangles.reshape(-1, 3) @ X_WO[:3, :3].T
-            recorded = []
-            for k in range(int(touches)):
-                target = verts[rng.integers(len(verts))] * 0.8 + [0, 0, 0.2 * height]
-                d = rng.normal(size=3)
-                d[2] = abs(d[2]) + 0.2
-                d /= np.linalg.norm(d)
-                recorded.append(probe(s, body, target + 0.3 * d, target, mode=probe_mode,
-                                      noise=probe_noise, rng=rng, t=float(k),
-                                      reason="survey"))
-            w.write_touches(recorded)
+            w.write_touches(_survey(s, body, spec.triangles.reshape(-1, 3) @ X_WO[:3, :3].T,
+                                    int(touches), height, rng, probe_mode, probe_noise))
         # the known background: every view again without the object
         s.call("removeBody", body)
         for k, X in enumerate(X_all):
@@ -141,4 +152,7 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
              "pybullet": version("pybullet")},
             {"render_s_per_frame": summary["render_s_per_frame"]}))
     summary["out"] = str(out)
+    if w.built is not None:
+        summary["previous"] = None if w.built.previous is None else str(w.built.previous)
+        summary["removed"] = [str(p) for p in w.built.removed]
     return summary

@@ -109,23 +109,57 @@ def read_grasp(path) -> tuple[np.ndarray, np.ndarray]:
     d = read_json(path, "grasp")
     if not isinstance(d, dict) or not isinstance(d.get("contacts"), list) or not d["contacts"]:
         raise ValueError(f'grasp file {path} needs a non-empty "contacts" list')
+    from graspsense.modeling.base.checks import check_array
+    from graspsense.modeling.base.limits import OPTIONS
+
+    if len(d["contacts"]) > OPTIONS["fingers"][1]:
+        raise ValueError(f"grasp file {path}: {len(d['contacts'])} contacts, more than the "
+                         f"hand's {OPTIONS['fingers'][1]} fingers")
     pts, nrm = [], []
     for k, c in enumerate(d["contacts"]):
-        try:
-            p = np.asarray(c["p_O"], dtype=np.float64)
-            n = np.asarray(c["n_O"], dtype=np.float64)
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ValueError(f"grasp file {path}: contacts[{k}] needs numeric 'p_O' and "
-                             f"'n_O'") from exc
-        if p.shape != (3,) or n.shape != (3,) or not (np.all(np.isfinite(p)) and
-                                                      np.all(np.isfinite(n))):
-            raise ValueError(f"grasp file {path}: contacts[{k}] 'p_O' and 'n_O' must be 3 "
-                             "finite numbers")
+        where = f"grasp file {path}: contacts[{k}]"
+        if not isinstance(c, dict) or "p_O" not in c or "n_O" not in c:
+            raise ValueError(f"{where} needs numeric 'p_O' and 'n_O'")
+        p = check_array(c["p_O"], f"{where}.p_O (3 finite numbers, m)", (3,))
+        n = check_array(c["n_O"], f"{where}.n_O (3 finite numbers)", (3,))
         if np.linalg.norm(n) < 1e-9:
             raise ValueError(f"grasp file {path}: contacts[{k}] 'n_O' is a zero vector")
         pts.append(p)
         nrm.append(n / np.linalg.norm(n))
     return np.array(pts), np.array(nrm)
+
+
+def check_grasp(spec, points_O, normals_in_O, where: str = "grasp",
+                max_off: float = 0.02) -> None:
+    """Refuse a grasp whose contacts are not on ``spec``'s surface or whose normals do not
+    point into the object (the convention of :func:`read_grasp`'s files).
+
+    Parameters
+    ----------
+    points_O, normals_in_O : ndarray, shape (k, 3)
+        Contact points (m) and inward unit normals, object frame.
+    max_off : float
+        How far (m) a contact may lie from the surface.
+
+    Raises
+    ------
+    ValueError
+        ``{where}: contact k lies X mm from the object's surface`` or ``... its normal
+        points out of the object (n_O must point inward)``.
+    """
+    from graspsense.modeling.base.geometry import point_triangle_distance, triangle_normals
+
+    tris = spec.triangles
+    out = triangle_normals(tris)
+    for k, (p, n) in enumerate(zip(points_O, normals_in_O, strict=True)):
+        d = point_triangle_distance(p, tris)
+        if d.min() > max_off:
+            raise ValueError(f"{where}: contact {k} lies {d.min() * 1e3:.1f} mm from the "
+                             f"object's surface (at most {max_off * 1e3:.0f} mm)")
+        near = d <= d.min() + 1e-6
+        if np.max(-(out[near] @ n)) <= 0:
+            raise ValueError(f"{where}: contact {k}'s normal points out of the object "
+                             "(n_O must point inward, into the object)")
 
 
 def _squeeze_weights(n_in: np.ndarray) -> np.ndarray:

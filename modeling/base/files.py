@@ -11,7 +11,8 @@ renamed, so that an interrupted write never leaves a half-written file; JSON is 
 - :func:`clean_json`: numbers and arrays as strict JSON (``inf``/``nan`` as ``null``);
 - :func:`read_json`: a small user-written JSON file, with one-line errors naming the
   file (polygon vertices, tasks, camera poses, grasps); each caller checks its own
-  structure after it.
+  structure after it;
+- :func:`read_mesh`: a mesh file's triangles, checked before a simulator sees them.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import os
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "read_json", "write_text", "write_json", "save_npz",
+__all__ = ["atomic_path", "read_json", "read_mesh", "write_text", "write_json", "save_npz",
            "write_obj", "append_jsonl", "read_jsonl", "clean_json"]
 
 
@@ -96,23 +97,27 @@ def append_jsonl(path, entry) -> None:
 
 def read_jsonl(path) -> list:
     """The JSON values of a JSON-lines file (blank lines skipped); ``[]`` when the file
-    does not exist.
+    does not exist. The file's size and each line's nesting are bounded
+    (:mod:`graspsense.modeling.base.limits`).
 
     Raises
     ------
     ValueError
-        ``{path}:{line}: not valid JSON (...)``.
+        ``{path}:{line}: not valid JSON (...)``, ``{path}: N bytes, over the limit``.
     """
+    from graspsense.modeling.base.checks import parse_json
+    from graspsense.modeling.base.limits import JSONL_BYTES
+
     path = Path(path)
     if not path.is_file():
         return []
+    if path.stat().st_size > JSONL_BYTES:
+        raise ValueError(f"{path}: {path.stat().st_size} bytes, over the limit of "
+                         f"{JSONL_BYTES} (graspsense.modeling.base.limits.JSONL_BYTES)")
     out = []
-    for k, line in enumerate(path.read_text().splitlines(), 1):
+    for k, line in enumerate(path.read_bytes().splitlines(), 1):
         if line.strip():
-            try:
-                out.append(json.loads(line))
-            except json.JSONDecodeError as exc:
-                raise ValueError(f"{path}:{k}: not valid JSON ({exc.msg})") from exc
+            out.append(parse_json(line, f"{path}:{k}"))
     return out
 
 
@@ -151,7 +156,9 @@ def write_obj(path, tris, merge: bool = False, header: str | None = None) -> Pat
 
 
 def read_json(path, what: str):
-    """Parse the JSON file ``path``.
+    """Parse the JSON file ``path``, of bounded size and nesting
+    (:func:`graspsense.modeling.base.checks.load_json`, limits in
+    :mod:`graspsense.modeling.base.limits`).
 
     Parameters
     ----------
@@ -161,15 +168,47 @@ def read_json(path, what: str):
     Raises
     ------
     ValueError
-        ``cannot read {what} file {path}: {reason}`` or
-        ``{what} file {path} is not valid JSON: {reason}``.
+        ``cannot read {what} file {path}: {reason}``, ``{what} file {path}: not valid
+        JSON: {reason}``, or its size or nesting over the limit.
     """
-    p = Path(path)
+    from graspsense.modeling.base.checks import load_json
+
+    return load_json(path, what)
+
+
+def read_mesh(path, metres: bool = True, allow_shell: bool = False):
+    """The triangles (n, 3, 3) float64 of a mesh file (OBJ, STL, PLY, ...: what trimesh
+    reads), as in the file's frame and units, checked by
+    :func:`graspsense.modeling.base.checks.check_mesh` (size of the file before it is
+    read; finite, a bounded count, a solid, in metres unless ``metres`` is False).
+
+    Raises
+    ------
+    ValueError
+        ``mesh file {path} does not exist`` / ``... is N bytes, over the limit`` /
+        ``cannot read mesh file {path}: {first line of the reader's error}`` / what
+        ``check_mesh`` raises.
+    """
+    import numpy as np
+
+    from graspsense.modeling.base.checks import check_mesh
+    from graspsense.modeling.base.limits import MESH_BYTES
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"mesh file {path} does not exist")
+    if path.stat().st_size > MESH_BYTES:
+        raise ValueError(f"mesh file {path} is {path.stat().st_size} bytes, over the limit of "
+                         f"{MESH_BYTES} (graspsense.modeling.base.limits.MESH_BYTES)")
+    import trimesh
+
     try:
-        return json.loads(p.read_text())
-    except OSError as exc:
-        raise ValueError(f"cannot read {what} file {p}: {exc.strerror}") from exc
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{what} file {p} is not valid JSON: {exc.msg}") from exc
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{what} file {p} is not valid JSON: not UTF-8 text") from exc
+        m = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many kinds on a broken file
+        msg = str(exc).strip().splitlines()
+        raise ValueError(f"cannot read mesh file {path}: "
+                         f"{msg[0][:120] if msg else type(exc).__name__}") from exc
+    if not hasattr(m, "faces") or len(m.faces) < 4:
+        raise ValueError(f"mesh file {path} has no usable triangles")
+    return check_mesh(np.asarray(m.vertices)[np.asarray(m.faces)], f"mesh file {path}",
+                      allow_shell=allow_shell, metres=metres)

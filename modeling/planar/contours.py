@@ -379,6 +379,45 @@ def _segments_cross(p1, p2, q1, q2) -> bool:
     )
 
 
+def _first_crossing(v: np.ndarray, rows: int = 256):
+    """The first pair ``(i, j)``, ``i < j``, of non-adjacent edges of the closed polygon
+    ``v`` (n, 2) that cross or touch (:func:`_segments_cross`, the same tests on whole
+    blocks of edge pairs at once), or None.
+
+    O(n^2) work but vectorised in blocks of ``rows`` edges: a 3,000-vertex polygon takes
+    a fraction of a second.
+    """
+    n = len(v)
+    p, q = v, np.roll(v, -1, axis=0)
+    eps = 1e-14
+
+    def orient(a, b, c):  # broadcasting (..., 2) -> (...)
+        return ((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1])
+                - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
+
+    def on(a, b, c):  # c within the box of ab
+        return ((np.minimum(a[..., 0], b[..., 0]) <= c[..., 0])
+                & (c[..., 0] <= np.maximum(a[..., 0], b[..., 0]))
+                & (np.minimum(a[..., 1], b[..., 1]) <= c[..., 1])
+                & (c[..., 1] <= np.maximum(a[..., 1], b[..., 1])))
+
+    j = np.arange(n)
+    for i0 in range(0, n, rows):
+        i = np.arange(i0, min(i0 + rows, n))[:, None]
+        p1, p2 = p[i], q[i]                      # (r, 1, 2)
+        q1, q2 = p[None, :], q[None, :]          # (1, n, 2)
+        d1, d2 = orient(q1, q2, p1), orient(q1, q2, p2)
+        d3, d4 = orient(p1, p2, q1), orient(p1, p2, q2)
+        hit = (d1 * d2 < 0) & (d3 * d4 < 0)
+        hit |= ((np.abs(d1) < eps) & on(q1, q2, p1)) | ((np.abs(d2) < eps) & on(q1, q2, p2))
+        hit |= ((np.abs(d3) < eps) & on(p1, p2, q1)) | ((np.abs(d4) < eps) & on(p1, p2, q2))
+        hit &= (j[None, :] > i + 1) & ~((i == 0) & (j[None, :] == n - 1))
+        if hit.any():
+            r, c = np.argwhere(hit)[0]
+            return int(i[r, 0]), int(c)
+    return None
+
+
 def check_polygon(vertices) -> np.ndarray:
     """Validate polygon vertices and return them counterclockwise as float64 (n, 2).
 
@@ -388,8 +427,12 @@ def check_polygon(vertices) -> np.ndarray:
         If the array is not (n, 2) with n >= 3, has non-finite entries, a zero-length
         edge, (near) zero area, or two non-adjacent edges that intersect.
     """
-    v = np.asarray(vertices, dtype=np.float64)
-    if v.ndim != 2 or v.shape[1] != 2 or v.shape[0] < 3:
+    from graspsense.modeling.base.checks import check_array
+    from graspsense.modeling.base.limits import POLYGON_VERTICES
+
+    v = check_array(vertices, "polygon vertices", (None, 2), finite=False,
+                    max_rows=POLYGON_VERTICES)
+    if v.shape[0] < 3:
         raise ValueError(f"polygon vertices must have shape (n, 2) with n >= 3, got {v.shape}")
     if not np.all(np.isfinite(v)):
         raise ValueError("polygon vertices must be finite")
@@ -401,13 +444,10 @@ def check_polygon(vertices) -> np.ndarray:
     if perimeter <= 0 or np.min(lengths) < MIN_EDGE_FRACTION * perimeter:
         i = int(np.argmin(lengths))
         raise ValueError(f"degenerate polygon: edge {i} has zero length (repeated vertex)")
-    n = len(v)
-    for i in range(n):
-        for j in range(i + 1, n):
-            if j == i + 1 or (i == 0 and j == n - 1):
-                continue
-            if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
-                raise ValueError(f"self-intersecting polygon: edges {i} and {j} cross")
+    crossing = _first_crossing(v)
+    if crossing is not None:
+        raise ValueError(f"self-intersecting polygon: edges {crossing[0]} and {crossing[1]} "
+                         "cross")
     area = polygon_signed_area(v)
     if abs(area) < MIN_AREA_FRACTION * perimeter**2:
         raise ValueError("degenerate polygon: zero area (collinear vertices)")
@@ -443,6 +483,8 @@ def _parse_numbers(text: str, count: int, shape: str) -> list[float]:
         vals = [float(x) for x in parts]
     except ValueError as exc:
         raise ValueError(f"shape '{shape}': '{text}' is not a number list") from exc
+    if not np.all(np.isfinite(vals)):
+        raise ValueError(f"shape '{shape}': '{text}' must be finite numbers")
     return vals
 
 
@@ -474,8 +516,11 @@ def make_contour(shape: str, vertices_file=None) -> Contour:
         return EllipseContour(1.0, 1.0, name="circle")
     if s.startswith("ngon:"):
         (nf,) = _parse_numbers(s[5:], 1, "ngon:N")
-        if nf != int(nf) or nf < 3:
-            raise ValueError(f"ngon:N needs a whole number N >= 3, got '{s[5:]}'")
+        from graspsense.modeling.base.limits import OPTIONS
+
+        lo, hi = OPTIONS["ngon"]
+        if not np.isfinite(nf) or nf != int(nf) or not lo <= nf <= hi:
+            raise ValueError(f"ngon:N needs a whole number N in [{lo}, {hi}], got '{s[5:]}'")
         n = int(nf)
         ang = 2 * np.pi * np.arange(n) / n
         return PolygonContour(np.stack([np.cos(ang), np.sin(ang)], 1), name=f"ngon:{n}")

@@ -88,8 +88,17 @@ class PatchModel:
             raise ValueError("uncertainty (prism height) must be >= 0")
         self.tilt = self._per_patch(tilt, n, "tilt")
         if isinstance(provenance, str):
+            if provenance not in PROVENANCE:
+                raise ValueError(f"provenance must be one of {', '.join(PROVENANCE)}, got "
+                                 f"'{provenance[:40]}'")
             provenance = PROVENANCE.index(provenance)
-        self.provenance = np.broadcast_to(np.asarray(provenance, dtype=np.int8), (n,)).copy()
+        prov = np.asarray(provenance)
+        if prov.dtype.kind not in "biu" or (prov.size and (prov.min() < 0 or
+                                                           prov.max() >= len(PROVENANCE))):
+            seen = np.unique(prov)[:5].tolist() if prov.dtype.kind in "biuf" else "?"
+            raise ValueError(f"provenance must be whole numbers 0..{len(PROVENANCE) - 1} "
+                             f"({', '.join(PROVENANCE)}), got dtype {prov.dtype} values {seen}")
+        self.provenance = np.broadcast_to(prov.astype(np.int8), (n,)).copy()
         if ids is None:
             ids = np.arange(n)
         self.ids = np.asarray(ids, dtype=np.int64).reshape(-1)
@@ -210,20 +219,29 @@ class PatchModel:
 
     @classmethod
     def load(cls, path) -> PatchModel:
-        """Read the ``.npz`` format; errors name the file and the field."""
+        """Read the ``.npz`` format; errors name the file and the field.
+
+        Each member's header is checked before it is decompressed
+        (:func:`graspsense.modeling.base.checks.load_npz`); lengths and angles must be
+        float32 or float64, provenance and ids integers.
+        """
+        from graspsense.modeling.base.checks import load_npz
+
         path = Path(path)
+        data = load_npz(path, "patch file")
+        if "triangles" not in data or "uncertainty" not in data:
+            raise ValueError(f"patch file {path} needs 'triangles' and 'uncertainty'")
+        for k, kinds in (("triangles", "f"), ("uncertainty", "f"), ("normals", "f"),
+                         ("tilt", "f"), ("provenance", "iu"), ("ids", "iu")):
+            if k in data and (data[k].dtype.kind not in kinds or data[k].dtype == np.float16):
+                want = "float32 or float64" if kinds == "f" else "integers"
+                raise ValueError(f"patch file {path}: field '{k}': expected {want}, got "
+                                 f"dtype {data[k].dtype}")
+        kw = {k: data[k] for k in ("normals", "tilt", "provenance", "ids") if k in data}
         try:
-            data = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"cannot read patch file {path}: {exc}") from exc
-        with data:
-            if "triangles" not in data or "uncertainty" not in data:
-                raise ValueError(f"patch file {path} needs 'triangles' and 'uncertainty'")
-            kw = {k: data[k] for k in ("normals", "tilt", "provenance", "ids") if k in data}
-            try:
-                return cls(data["triangles"], data["uncertainty"], **kw)
-            except ValueError as exc:
-                raise ValueError(f"patch file {path}: {exc}") from exc
+            return cls(data["triangles"], data["uncertainty"], **kw)
+        except ValueError as exc:
+            raise ValueError(f"patch file {path}: {exc}") from exc
 
     def export_obj(self, path) -> Path:
         """Write the patches as a Wavefront OBJ mesh, atomically."""

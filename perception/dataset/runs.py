@@ -36,12 +36,12 @@ Readers validate and name the file and field that is wrong.
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from graspsense.modeling.base.checks import check_array, check_int, check_number, inside
 
 __all__ = [
     "CameraModel",
@@ -91,12 +91,7 @@ def check_pose(X, where: str = "pose") -> np.ndarray:
         Wrong shape, non-finite entries, a last row other than (0, 0, 0, 1), or a rotation
         block that is not orthonormal with determinant +1 (to 1e-6).
     """
-    try:
-        X = np.asarray(X, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: must be a 4x4 array of numbers") from exc
-    if X.shape != (4, 4):
-        raise ValueError(f"{where}: expected shape (4, 4), got {X.shape}")
+    X = check_array(X, where, (4, 4), finite=False)
     if not np.all(np.isfinite(X)):
         raise ValueError(f"{where}: non-finite entries")
     if not np.allclose(X[3], [0, 0, 0, 1], atol=1e-9):
@@ -221,46 +216,55 @@ def _write_json(path: Path, data) -> None:
     path.write_text(json.dumps(data, indent=1) + "\n")
 
 
-def replace_dir(tmp, final) -> None:
-    """Move the finished directory ``tmp`` to ``final``, replacing an older one there only
-    once the new one is in place (the old one is renamed aside first, then removed)."""
-    tmp, final = Path(tmp), Path(final)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    if final.exists():
-        old = final.with_name(f".{final.name}.old-{os.getpid()}")
-        os.replace(final, old)
-        os.replace(tmp, final)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(tmp, final)
-
-
 class RunWriter:
     """Write a run directory atomically.
 
-    Use as a context manager: files go to ``<dir>.tmp-<pid>``; on a clean exit the
-    directory is renamed to ``dir`` (replacing an older run there), on an exception the
-    temporary directory is removed and nothing already at ``dir`` is touched.
+    Use as a context manager. The run is built by
+    :func:`graspsense.modeling.base.outdirs.build_dir` (kind ``"render"``): ``dir`` is
+    refused up front when it is a file, a folder of other things, or an earlier run
+    without ``force``; files go to ``.NAME.partial-PID``; on a clean exit that is renamed
+    to ``dir`` (an earlier run there kept as ``NAME.prev``), on an exception it is
+    removed and nothing already at ``dir`` is touched.
+
+    Parameters
+    ----------
+    directory : str or Path
+    force : bool
+        Replace an earlier render run at ``directory``.
+    inside : bool
+        Write straight into ``directory``, an empty folder that an enclosing atomic build
+        owns (the closed loop's run), instead of building it.
     """
 
-    def __init__(self, directory):
+    def __init__(self, directory, force: bool = False, inside: bool = False):
         self.final = Path(directory)
-        self.tmp = self.final.with_name(f".{self.final.name}.tmp-{os.getpid()}")
+        self.force, self.inside = force, inside
+        self.tmp = self.final
+        self._build = None
+        self.built = None  # the BuiltDir: where an earlier run went, leftovers cleared
         self.camera: CameraModel | None = None
         self._frames: list = []
 
     def __enter__(self) -> RunWriter:
-        if self.tmp.exists():
-            shutil.rmtree(self.tmp)
-        (self.tmp / "frames").mkdir(parents=True)
+        from graspsense.modeling.base.outdirs import build_dir
+
+        if not self.inside:
+            self._build = build_dir(self.final, "render", force=self.force)
+            self.built = self._build.__enter__()
+            self.tmp = self.built.path
+        (self.tmp / "frames").mkdir(parents=True, exist_ok=self.inside)
         return self
 
     def __exit__(self, exc_type, exc, tb):
-        if exc_type is not None:
-            shutil.rmtree(self.tmp, ignore_errors=True)
-            return False
-        self._finish_frames()
-        replace_dir(self.tmp, self.final)
+        if exc_type is None:
+            try:
+                self._finish_frames()
+            except BaseException as err:
+                if self._build is not None:
+                    self._build.__exit__(type(err), err, err.__traceback__)
+                raise
+        if self._build is not None:
+            return bool(self._build.__exit__(exc_type, exc, tb))
         return False
 
     @property
@@ -340,12 +344,15 @@ class RunWriter:
 
 
 def _load_json(path: Path):
+    from graspsense.modeling.base.checks import parse_json
+    from graspsense.modeling.base.limits import JSON_BYTES
+
     if not path.is_file():
         raise ValueError(f"missing file {path}")
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON ({exc.msg})") from exc
+    if path.stat().st_size > JSON_BYTES:
+        raise ValueError(f"{path}: {path.stat().st_size} bytes, over the limit of "
+                         f"{JSON_BYTES} (graspsense.modeling.base.limits.JSON_BYTES)")
+    return parse_json(path.read_bytes(), str(path))
 
 
 def read_frames(run_dir, load_images: bool = True) -> tuple[CameraModel, list[Frame]]:
@@ -361,26 +368,40 @@ def read_frames(run_dir, load_images: bool = True) -> tuple[CameraModel, list[Fr
     for key in ("width", "height", "K", "frames"):
         if key not in d:
             raise ValueError(f"{path}: missing field '{key}'")
-    try:
-        cam = CameraModel(np.asarray(d["K"], dtype=np.float64), int(d["width"]),
-                          int(d["height"]))
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{path}: field 'K'/'width'/'height': {exc}") from exc
+    cam = _camera(d["K"], d["width"], d["height"], path)
+    if not isinstance(d["frames"], list):
+        raise ValueError(f"{path}: field 'frames': expected a list, got "
+                         f"{type(d['frames']).__name__}")
     frames = []
     for k, f in enumerate(d["frames"]):
         where = f"{path}: frames[{k}]"
+        if not isinstance(f, dict):
+            raise ValueError(f"{where}: expected an object, got {type(f).__name__}")
         for key in ("index", "file", "X_WC"):
             if key not in f:
                 raise ValueError(f"{where}: missing field '{key}'")
+        index = check_int(f["index"], f"{where}.index", 0, 10**6)
+        file = inside(run, f["file"], f"{where}.file")
         X = check_pose(f["X_WC"], f"{where}.X_WC")
+        t = check_number(f.get("t", 0.0), f"{where}.t")
         img = None
         if load_images:
-            img = read_png(run / f["file"], where)
+            img = read_png(file, where)
             if img.shape != (cam.height, cam.width, 3):
                 raise ValueError(f"{where}: image {f['file']} is {img.shape}, expected "
                                  f"({cam.height}, {cam.width}, 3): inconsistent intrinsics")
-        frames.append(Frame(int(f["index"]), img, X, float(f.get("t", 0.0))))
+        frames.append(Frame(index, img, X, t))
     return cam, frames
+
+
+def _camera(K, width, height, where) -> CameraModel:
+    """A camera model from a file's ``K`` (3 x 3), ``width`` and ``height`` (pixels)."""
+    from graspsense.modeling.base.limits import OPTIONS
+
+    K = check_array(K, f"{where}: field 'K'", (3, 3))
+    w = check_int(width, f"{where}: field 'width'", *OPTIONS["width"])
+    h = check_int(height, f"{where}: field 'height'", *OPTIONS["height"])
+    return CameraModel(K, w, h)
 
 
 def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[Frame]]:
@@ -398,40 +419,42 @@ def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[F
         raise ValueError(f"{path}: missing field 'camera_angle_x' (or 'fl_x')")
     base = path.parent
 
-    def image_path(fp: str) -> Path:
-        p = base / fp
+    def image_path(k: int) -> Path:
+        f = d["frames"][k]
+        if not isinstance(f, dict) or "file_path" not in f or "transform_matrix" not in f:
+            raise ValueError(f"{path}: frames[{k}]: needs 'file_path' and 'transform_matrix'")
+        p = inside(base, f["file_path"], f"{path}: frames[{k}].file_path")
         return p if p.suffix else p.with_suffix(".png")
+
+    def num(key, default=None):
+        return check_number(d[key], f"{path}: field '{key}'", 1e-9) if key in d else default
 
     w, h = d.get("w"), d.get("h")
     first = None
     if w is None or h is None:
-        first = read_png(image_path(d["frames"][0]["file_path"]), f"{path}: frames[0]")
+        first = read_png(image_path(0), f"{path}: frames[0]")
         h, w = first.shape[:2]
-    w, h = int(w), int(h)
-    fx = float(d["fl_x"]) if "fl_x" in d else 0.5 * w / np.tan(0.5 * float(d["camera_angle_x"]))
-    if "fl_y" in d:
-        fy = float(d["fl_y"])
-    elif "camera_angle_y" in d:
-        fy = 0.5 * h / np.tan(0.5 * float(d["camera_angle_y"]))
-    else:
-        fy = fx
-    K = np.array([[fx, 0, float(d.get("cx", w / 2))], [0, fy, float(d.get("cy", h / 2))],
-                  [0, 0, 1.0]])
+    cam0 = _camera(np.eye(3), w, h, path)
+    w, h = cam0.width, cam0.height
+    fx = num("fl_x") or 0.5 * w / np.tan(0.5 * check_number(
+        d.get("camera_angle_x"), f"{path}: field 'camera_angle_x'", 1e-6, np.pi - 1e-6))
+    fy = num("fl_y") or (0.5 * h / np.tan(0.5 * check_number(
+        d["camera_angle_y"], f"{path}: field 'camera_angle_y'", 1e-6, np.pi - 1e-6))
+        if "camera_angle_y" in d else fx)
+    K = np.array([[fx, 0, num("cx", w / 2)], [0, fy, num("cy", h / 2)], [0, 0, 1.0]])
     cam = CameraModel(K, w, h)
     frames = []
     for k, f in enumerate(d["frames"]):
         where = f"{path}: frames[{k}]"
-        if "file_path" not in f or "transform_matrix" not in f:
-            raise ValueError(f"{where}: needs 'file_path' and 'transform_matrix'")
+        file = image_path(k)
         X_gl = check_pose(f["transform_matrix"], f"{where}.transform_matrix")
         X = X_gl @ OPENGL_FROM_OPENCV  # the diagonal is its own inverse
         img = None
         if load_images:
-            img = first if (k == 0 and first is not None) else read_png(
-                image_path(f["file_path"]), where)
+            img = first if (k == 0 and first is not None) else read_png(file, where)
             if img.ndim == 2:
                 img = np.repeat(img[..., None], 3, axis=2)
-        frames.append(Frame(k, img, X, float(f.get("time", k))))
+        frames.append(Frame(k, img, X, check_number(f.get("time", k), f"{where}.time")))
     return cam, frames
 
 

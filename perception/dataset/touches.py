@@ -76,12 +76,9 @@ class Touch:
 def _vec(d: dict, key: str, where: str, unit: bool = False) -> np.ndarray:
     if key not in d:
         raise ValueError(f"{where}: missing field '{key}'")
-    try:
-        v = np.asarray(d[key], dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{where}: field '{key}' must be 3 numbers") from exc
-    if v.shape != (3,) or not np.all(np.isfinite(v)):
-        raise ValueError(f"{where}: field '{key}' must be 3 finite numbers")
+    from graspsense.modeling.base.checks import check_array
+
+    v = check_array(d[key], f"{where}: field '{key}' (3 finite numbers)", (3,))
     if unit:
         n = np.linalg.norm(v)
         if abs(n - 1.0) > 1e-3:
@@ -95,9 +92,15 @@ def read_touches(path) -> list[Touch]:
 
     Blank lines are skipped.
     """
+    from graspsense.modeling.base.checks import check_bool, check_number, check_str, parse_json
+    from graspsense.modeling.base.limits import JSONL_BYTES
+
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
+        if path.is_file() and path.stat().st_size > JSONL_BYTES:
+            raise ValueError(f"touches file {path} is {path.stat().st_size} bytes, over the "
+                             f"limit of {JSONL_BYTES} (graspsense.modeling.base.limits)")
+        lines = path.read_bytes().splitlines()
     except OSError as exc:
         raise ValueError(f"cannot read touches file {path}: {exc.strerror}") from exc
     out = []
@@ -105,27 +108,21 @@ def read_touches(path) -> list[Touch]:
         if not line.strip():
             continue
         where = f"{path}:{k}"
-        try:
-            d = json.loads(line)
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{where}: not valid JSON ({exc.msg})") from exc
+        d = parse_json(line, where)
         if not isinstance(d, dict):
             raise ValueError(f"{where}: each line must be a JSON object")
-        hit = bool(d.get("hit", True))
+        hit = check_bool(d.get("hit", True), f"{where}: field 'hit'")
         origin = _vec(d, "origin", where) if "origin" in d else np.zeros(3)
         direction = _vec(d, "direction", where, unit=True) if "direction" in d else np.zeros(3)
         point = _vec(d, "point", where) if hit else None
         normal = _vec(d, "normal", where, unit=True) if hit else None
-        try:
-            t = float(d.get("t", 0.0))
-            force = float(d.get("force", 0.0))
-            travel = None if hit or d.get("travel") is None else float(d["travel"])
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{where}: 't', 'force' and 'travel' must be numbers") from exc
-        if travel is not None and not (np.isfinite(travel) and travel >= 0):
-            raise ValueError(f"{where}: 'travel' must be a distance >= 0")
-        out.append(Touch(t, origin, direction, hit, point, normal, force,
-                         str(d.get("reason", "")), travel))
+        t = check_number(d.get("t", 0.0), f"{where}: field 't'")
+        force = check_number(d.get("force", 0.0), f"{where}: field 'force'", 0.0)
+        travel = None
+        if not hit and d.get("travel") is not None:
+            travel = check_number(d["travel"], f"{where}: field 'travel'", 0.0)
+        reason = check_str(d.get("reason", ""), f"{where}: field 'reason'", 200)
+        out.append(Touch(t, origin, direction, hit, point, normal, force, reason, travel))
     return out
 
 

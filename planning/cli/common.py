@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -141,12 +142,51 @@ def _stderr_progress(args):
 
 
 def _load_obj(path):
-    import trimesh
+    """A ground-truth mesh file's triangles (n, 3, 3), m (its own frame)."""
+    from graspsense.modeling.base.files import read_mesh
 
-    try:
-        m = trimesh.load(path, force="mesh", process=False)
-    except Exception as exc:  # trimesh raises many kinds on a broken file
-        raise UsageError(f"cannot read mesh {path}: {exc}") from exc
-    if not hasattr(m, "faces") or len(m.faces) == 0:
-        raise UsageError(f"mesh {path} has no triangles")
-    return np.asarray(m.vertices)[np.asarray(m.faces)].astype(np.float64)
+    return read_mesh(path)
+
+
+def _add_force(p, what="output"):
+    p.add_argument("--force", action="store_true",
+                   help=f"replace an earlier {what} at --out (it is kept as NAME.prev)")
+
+
+def _check_out(args, kind: str, inputs=()):
+    """Refuse ``args.out`` up front, before the command's work (the same test
+    :func:`_building` makes again when it starts writing)."""
+    from graspsense.modeling.base.outdirs import check_out
+
+    return check_out(args.out, kind, getattr(args, "force", False), inputs)
+
+
+@contextmanager
+def _building(args, kind: str, out=None, inputs=()):
+    """Build the command's output folder (``out``, default ``args.out``) atomically with
+    :func:`graspsense.modeling.base.outdirs.build_dir`, ``--force`` from ``args``; says
+    on stderr where a replaced output went and which leftovers were cleared."""
+    from graspsense.modeling.base.outdirs import build_dir
+
+    with build_dir(args.out if out is None else out, kind,
+                   force=getattr(args, "force", False), inputs=inputs) as built:
+        yield built
+    for r in built.removed:
+        print(f"graspsense: removed {r}, left by a graspsense process that is gone",
+              file=sys.stderr)
+    if built.previous is not None:
+        print(f"graspsense: the earlier {kind} output is kept as {built.previous}",
+              file=sys.stderr)
+
+
+def _relocate(payload, tmp, final):
+    """``payload`` with every string that names a path in ``tmp`` (the folder being
+    built) naming the same path in ``final``."""
+    a, b = str(tmp), str(final)
+    if isinstance(payload, str):
+        return b + payload[len(a):] if payload == a or payload.startswith(a + "/") else payload
+    if isinstance(payload, dict):
+        return {k: _relocate(v, tmp, final) for k, v in payload.items()}
+    if isinstance(payload, list | tuple):
+        return [_relocate(v, tmp, final) for v in payload]
+    return payload

@@ -10,7 +10,11 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    _add_force,
+    _building,
+    _check_out,
     _emit,
+    _relocate,
 )
 
 
@@ -71,7 +75,8 @@ def cmd_grasp(args):
     from graspsense.planning.spatial.grasp import grasp_figures, plan_spatial_grasp
     from graspsense.planning.spatial.scenario import SpatialScenario
 
-    out = Path(args.out)
+    model_input = [] if args.model == "ground-truth" else [args.model]
+    out = _check_out(args, "grasp", model_input)
     spec, tris, param = _grasp_model(args)
     hand = HandSpec(fingers=args.fingers)
     P = SpatialScenario(contact=args.contact, mu=args.mu, task=args.task, param=param,
@@ -79,9 +84,13 @@ def cmd_grasp(args):
     g = plan_spatial_grasp(P, hand, args.method, seed=args.seed, refine=args.refine,
                            time_limit=args.time_limit)
     q, r = g.quality, g.reach
-    write_text(out / "plan.jsonl", "".join(json.dumps(clean_json(e)) + "\n" for e in g.trace))
-    grasp_figures(P, g, hand, out / "figures", f"{args.object}, {args.method}")
-    trial = None if args.no_trial else _trial(spec, g, out, args.object)
+    with _building(args, "grasp", inputs=model_input) as built:
+        tmp = built.path
+        write_text(tmp / "plan.jsonl",
+                   "".join(json.dumps(clean_json(e)) + "\n" for e in g.trace))
+        grasp_figures(P, g, hand, tmp / "figures", f"{args.object}, {args.method}")
+        trial = None if args.no_trial else _relocate(_trial(spec, g, tmp, args.object),
+                                                     tmp, out)
     payload = {
         "object": args.object, "method": args.method, "model": args.model,
         "contacts": [{"p_O": p.tolist(), "n_O": n.tolist()} for p, n in
@@ -121,6 +130,8 @@ def add_parsers(sub) -> None:
                     help="the palm refinement after a goal")
     gp.add_argument("--seed", type=int, default=0)
     gp.add_argument("--no-trial", action="store_true", help="plan only")
-    gp.add_argument("--out", required=True)
+    gp.add_argument("--out", required=True, help="folder for plan.jsonl, trial.json and "
+                    "figures/ (new, or an earlier grasp with --force)")
+    _add_force(gp, "grasp")
     gp.add_argument("--json", action="store_true")
     gp.set_defaults(func=cmd_grasp)

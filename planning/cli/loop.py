@@ -26,7 +26,12 @@ def cmd_explore(args):
     obj = args.object or DEFAULT_OBJECT
     s = explore(obj, out=args.out, views=args.views, seed=args.seed,
                 config=_agent_config(args), size=parse_size(args.size),
-                progress=_stderr_progress(args))
+                progress=_stderr_progress(args), force=args.force)
+    for r in s.get("removed", []):
+        print(f"graspsense: removed {r}, left by a graspsense process that is gone",
+              file=sys.stderr)
+    if s.get("previous"):
+        print(f"graspsense: the earlier run is kept as {s['previous']}", file=sys.stderr)
     tm = s["timings_s"]
 
     def mm(x):
@@ -54,7 +59,7 @@ def cmd_replay(args):
     from graspsense.planning.loop.explore import replay
 
     try:
-        s = replay(args.run, out=args.out, progress=_stderr_progress(args))
+        s = replay(args.run, out=args.out, progress=_stderr_progress(args), force=args.force)
     except Divergence as exc:
         print(f"graspsense: replay diverges: {str(exc).splitlines()[0]}", file=sys.stderr)
         raise SystemExit(1) from exc
@@ -127,13 +132,19 @@ def add_parsers(sub) -> None:
                          "contacts integrated)")
     ex.add_argument("--fingers", type=int, default=3)
     ex.add_argument("--seed", type=int, default=0)
-    ex.add_argument("--out", help="run directory (default runs/<object>-<seed>)")
+    ex.add_argument("--out", help="run directory (default runs/<object>-<seed>; an earlier "
+                    "run there is replaced only with --force)")
+    ex.add_argument("--force", action="store_true",
+                    help="replace an earlier run at --out (it is kept as NAME.prev)")
     ex.add_argument("--json", action="store_true")
     ex.set_defaults(func=cmd_explore)
     rp = sub.add_parser("replay", help="re-run a recorded run without pybullet and check it "
                                        "(or perceive a NeRF-style dataset)")
     rp.add_argument("run", help="run directory, or a folder with transforms.json and images")
-    rp.add_argument("--out", help="where to write (default RUN-replay)")
+    rp.add_argument("--out", help="where to write (default RUN-replay; never the run or a "
+                    "folder inside or around it)")
+    rp.add_argument("--force", action="store_true",
+                    help="replace an earlier replay at --out (it is kept as NAME.prev)")
     rp.add_argument("--json", action="store_true")
     rp.set_defaults(func=cmd_replay)
     sw = sub.add_parser("sweep", help="many exploration runs in parallel (process pool or Ray)")

@@ -11,8 +11,12 @@ import numpy as np
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
     UsageError,
+    _add_force,
+    _building,
+    _check_out,
     _emit,
     _load_obj,
+    _relocate,
 )
 
 
@@ -27,6 +31,7 @@ def cmd_fixture(args):
     )
     from graspsense.perception.dataset.touches import Touch, write_touches
 
+    _check_out(args, "fixture")
     truth = object_mesh(args.object)
     model = vision_like_model(truth, perturb=args.perturb * 1e-3, seed=args.seed)
     region = in_notch if args.region == "inner-corner" else None
@@ -36,9 +41,10 @@ def cmd_fixture(args):
     pts, nrm = synthetic_touches(truth, args.touches, seed=args.seed + 1, region=region)
     touches = [Touch(float(k), p + 0.05 * n, -n, True, p, n, 1.0, "synthetic")
                for k, (p, n) in enumerate(zip(pts, nrm, strict=True))]
-    model.save(out / "patches.npz")
-    write_touches(out / "touches.jsonl", touches)
-    write_obj(out / "ground_truth.obj", truth)
+    with _building(args, "fixture") as built:
+        model.save(built.path / "patches.npz")
+        write_touches(built.path / "touches.jsonl", touches)
+        write_obj(built.path / "ground_truth.obj", truth)
     payload = {"object": args.object, "patches": len(model), "touches": len(touches),
                "files": [str(out / f) for f in ("patches.npz", "touches.jsonl",
                                                 "ground_truth.obj")]}
@@ -53,6 +59,8 @@ def cmd_model(args):
     from graspsense.modeling.spatial.refine import parse_pair, write_refinement
     from graspsense.perception.dataset.touches import read_touches
 
+    inputs = [p for p in (args.patches, args.touches, args.truth) if p]
+    _check_out(args, "model", inputs)
     harm = parse_pair(args.harmonics, "--harmonics")
     grid = parse_pair(args.grid, "--grid")
     patches = PatchModel.load(args.patches)
@@ -62,11 +70,13 @@ def cmd_model(args):
     hits = [t for t in touches if t.hit]
     truth = _load_obj(args.truth) if args.truth else None
     out = Path(args.out)
-    payload = write_refinement(
-        patches, np.array([t.point for t in hits]).reshape(-1, 3),
-        np.array([t.normal for t in hits]).reshape(-1, 3), out, truth, args.param, grid,
-        harm, ContactModel3D(args.contact, args.mu, args.edges), len(touches) - len(hits))
-    write_text(out / "model.json", json.dumps(clean_json(payload)) + "\n")
+    contact = ContactModel3D(args.contact, args.mu, args.edges)
+    with _building(args, "model", inputs=inputs) as built:
+        payload = _relocate(write_refinement(
+            patches, np.array([t.point for t in hits]).reshape(-1, 3),
+            np.array([t.normal for t in hits]).reshape(-1, 3), built.path, truth, args.param,
+            grid, harm, contact, len(touches) - len(hits)), built.path, out)
+        write_text(built.path / "model.json", json.dumps(clean_json(payload)) + "\n")
     kinds, metrics = payload["kinds"], payload["metrics"]
     lines = [f"model: {payload['patches_before']} -> {payload['patches_after']} patches "
              f"after {len(hits)} touches ({kinds['reposition']} repositioned, "
@@ -90,7 +100,9 @@ def add_parsers(sub) -> None:
     fx.add_argument("--region", choices=["all", "inner-corner"], default="all",
                     help="where the synthetic touches land")
     fx.add_argument("--seed", type=int, default=0)
-    fx.add_argument("--out", required=True)
+    fx.add_argument("--out", required=True, help="folder for the fixture (new, or an "
+                    "earlier fixture with --force)")
+    _add_force(fx, "fixture")
     fx.add_argument("--json", action="store_true")
     fx.set_defaults(func=cmd_fixture)
 
@@ -106,6 +118,8 @@ def add_parsers(sub) -> None:
     mo.add_argument("--mu", type=float, default=0.5)
     mo.add_argument("--edges", type=int, default=8, help="friction cone edges")
     mo.add_argument("--truth", help="ground-truth mesh (OBJ/STL) for Chamfer and F-score")
-    mo.add_argument("--out", required=True)
+    mo.add_argument("--out", required=True, help="folder for model/, figures/ and "
+                    "model.json (new, or an earlier model with --force)")
+    _add_force(mo, "model")
     mo.add_argument("--json", action="store_true")
     mo.set_defaults(func=cmd_model)

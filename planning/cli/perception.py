@@ -7,7 +7,11 @@ from pathlib import Path
 
 from graspsense.perception.outputs import write_outputs
 from graspsense.planning.cli.common import (
+    _add_force,
+    _building,
+    _check_out,
     _emit,
+    _relocate,
 )
 
 
@@ -15,6 +19,9 @@ def cmd_perceive(args):
     from graspsense.perception.pipeline import perceive
 
     out = Path(args.out or args.run)
+    into_run = out.resolve() == Path(args.run).resolve()
+    if not into_run:
+        _check_out(args, "perception", [args.run])
 
     def progress(msg):
         if not args.json:
@@ -23,7 +30,11 @@ def cmd_perceive(args):
     res = perceive(args.run, neighbours=args.neighbours, progress=progress)
     for w in res.warnings:
         print(f"graspsense: warning: {w}", file=sys.stderr)
-    metrics = write_outputs(args.run, res, out)
+    if into_run:  # perception's files beside the run's own
+        metrics = write_outputs(args.run, res, out)
+    else:
+        with _building(args, "perception", inputs=[args.run]) as built:
+            metrics = _relocate(write_outputs(args.run, res, built.path), built.path, out)
     labels = [L.label for L in res.lines]
     P = res.patches
     payload = {"frames": len(res.frames), "segments": int(sum(len(s) for s in res.segments)),
@@ -64,7 +75,10 @@ def add_parsers(sub) -> None:
     pc = sub.add_parser("perceive", help="lines, matches, labelled 3-D lines, the visual "
                                          "hull and triangle patches of a run")
     pc.add_argument("run", help="run directory (frames, poses, background plates)")
-    pc.add_argument("--out", help="where to write (default: the run directory)")
+    pc.add_argument("--out", help="where to write (default: the run directory, beside its "
+                    "frames; another folder must be new, or an earlier perception output "
+                    "with --force)")
+    _add_force(pc, "perception output")
     pc.add_argument("--neighbours", type=int, default=1,
                     help="match each frame with the next N frames (default 1)")
     pc.add_argument("--json", action="store_true")

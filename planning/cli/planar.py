@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -15,6 +14,8 @@ from graspsense.planning.cli.common import (
     _add_contact,
     _add_out,
     _add_shape,
+    _building,
+    _check_out,
     _contact,
     _contour,
     _emit,
@@ -225,8 +226,7 @@ def cmd_demo(args):
     from graspsense.planning.planar.policy import migration_policy
 
     t0 = time.perf_counter()
-    out = Path(args.out)
-    figs = out / "figures"
+    out = _check_out(args, "demo")
     contour = make_contour("square")
     args.shape, args.vertices, args.inaccessible = "square", None, None
     specs = ["hypercube", "deemphasise_fx", "+mz"]
@@ -236,19 +236,24 @@ def cmd_demo(args):
     make, stages = _regrasp_run(args, tasks, contour)
     exact = ExactForceModel(contour, _contact(args))
     series = build_force_model(exact, args.samples, 8)
-    written = [force_model_figure(exact, series, args.samples, figs / "force_model.png",
-                                  f"square, {args.contact}: N = {args.samples}, K = 8")]
-    hyper = make(tasks[0])
-    for k in (1, "exact"):
-        pol = migration_policy(hyper, 0.0, model=hyper.model(k))
-        written.append(policy_figure(pol.u, pol.du, pol.zeros, figs / f"policy_{k}.png",
-                                     f"square: migration with a contact fixed at u = 0, "
-                                     f"harmonics {k}", 0.0))
-    written.append(regrasp_figure(make, stages, figs / "regrasp.png"))
-    summary = {"shape": "square", "contact": args.contact, "contacts": args.contacts,
-               "tasks": specs, "stages": _regrasp_payload(make, stages),
-               "figures": [str(p) for p in written], "time_s": time.perf_counter() - t0}
-    write_text(out / "demo.json", json.dumps(clean_json(summary), default=_jsonable) + "\n")
+    with _building(args, "demo") as built:
+        figs = built.path / "figures"
+        written = [force_model_figure(exact, series, args.samples, figs / "force_model.png",
+                                      f"square, {args.contact}: N = {args.samples}, K = 8")]
+        hyper = make(tasks[0])
+        for k in (1, "exact"):
+            pol = migration_policy(hyper, 0.0, model=hyper.model(k))
+            written.append(policy_figure(pol.u, pol.du, pol.zeros, figs / f"policy_{k}.png",
+                                         f"square: migration with a contact fixed at u = 0, "
+                                         f"harmonics {k}", 0.0))
+        written.append(regrasp_figure(make, stages, figs / "regrasp.png"))
+        written = [out / p.relative_to(built.path) for p in written]
+        summary = {"shape": "square", "contact": args.contact, "contacts": args.contacts,
+                   "tasks": specs, "stages": _regrasp_payload(make, stages),
+                   "figures": [str(p) for p in written], "time_s": time.perf_counter() - t0}
+        write_text(built.path / "demo.json",
+                   json.dumps(clean_json(summary), default=_jsonable) + "\n")
+    figs = out / "figures"
     text = (f"planar demo: square, {args.contacts} {args.contact} contacts, regrasp "
             f"hypercube -> de-emphasised fx -> +Mz\n" + _regrasp_text(stages) +
             f"\nfigures in {figs}/ ({', '.join(p.name for p in written)}); summary "
@@ -317,7 +322,10 @@ def add_parsers(sub) -> None:
 def add_demo(sub) -> None:
     """The subcommand demo (the planar regrasp demo), on ``sub``."""
     d = sub.add_parser("demo", help="the planar regrasp demo (the first main job)")
-    d.add_argument("--out", default="runs/demo", help="folder for figures and summary")
+    d.add_argument("--out", default="runs/demo", help="folder for figures and summary "
+                   "(default runs/demo; an earlier demo there is replaced only with --force)")
+    d.add_argument("--force", action="store_true",
+                   help="replace an earlier demo at --out (it is kept as NAME.prev)")
     d.add_argument("--contact", default="friction", choices=["frictionless", "friction", "soft"])
     d.add_argument("--mu", type=float, default=0.5)
     d.add_argument("--gamma", type=float, default=0.1)

@@ -11,6 +11,9 @@ import numpy as np
 from graspsense.modeling.base.files import write_text
 from graspsense.planning.cli.common import (
     UsageError,
+    _add_force,
+    _building,
+    _check_out,
     _emit,
     _floats,
     _Parser,
@@ -30,6 +33,7 @@ def cmd_sim_render(args):
     from graspsense.sim.camera import poses_from_file
     from graspsense.sim.record import render_run
 
+    _check_out(args, "render")
     size = parse_size(args.size)
     elev = _floats(args.elevation, "--elevation")
     poses = poses_from_file(args.poses) if args.poses else None
@@ -43,7 +47,12 @@ def cmd_sim_render(args):
     summary = render_run(args.object, args.out, views=args.views, radius=args.radius,
                          elevations=elev, size=size, fov=args.fov, markings=args.markings,
                          seed=args.seed, poses=poses, progress=progress,
-                         touches=args.touches)
+                         touches=args.touches, force=args.force)
+    for r in summary.get("removed", []):
+        print(f"graspsense: removed {r}, left by a graspsense process that is gone",
+              file=sys.stderr)
+    if summary.get("previous"):
+        print(f"graspsense: the earlier run is kept as {summary['previous']}", file=sys.stderr)
     _emit(args, summary, f"rendered {summary['frames']} frames of {args.object} "
                          f"({size[0]}x{size[1]}, {summary['render_s_per_frame'] * 1e3:.0f} "
                          f"ms/frame) into {args.out}/; contact sheet "
@@ -66,16 +75,21 @@ def cmd_sim_probe(args):
 
 
 def cmd_sim_trial(args):
-    from graspsense.sim.trial import read_grasp, run_trial, trial_figure
+    from graspsense.sim.objects import make_object
+    from graspsense.sim.trial import check_grasp, read_grasp, run_trial, trial_figure
 
+    if args.out:
+        _check_out(args, "trial", [args.grasp])
     pts, nrm = read_grasp(args.grasp)
-    res = run_trial(args.object, pts, nrm)
+    spec = make_object(args.object)
+    check_grasp(spec, pts, nrm, f"grasp file {args.grasp}")
+    res = run_trial(spec, pts, nrm)
     payload = res.to_json()
     if args.out:
-        out = Path(args.out)
-        write_text(out / "trial.json", json.dumps(payload) + "\n")
-        trial_figure(res, out / "figures" / "trial.png",
-                     f"{args.object}: {'held' if res.held else 'not held'}")
+        with _building(args, "trial", inputs=[args.grasp]) as built:
+            write_text(built.path / "trial.json", json.dumps(payload) + "\n")
+            trial_figure(res, built.path / "figures" / "trial.png",
+                         f"{args.object}: {'held' if res.held else 'not held'}")
     print(json.dumps({k: v for k, v in payload.items() if k != "trace"}))
 
 
@@ -99,7 +113,9 @@ def add_parsers(sub) -> None:
     sr.add_argument("--seed", type=int, default=0)
     sr.add_argument("--touches", type=int, default=0,
                     help="also record this many seeded probe touches")
-    sr.add_argument("--out", required=True)
+    sr.add_argument("--out", required=True, help="run folder (new, or an earlier render "
+                    "with --force)")
+    _add_force(sr, "render run")
     sr.add_argument("--json", action="store_true")
     sr.set_defaults(func=cmd_sim_render)
     sp = ssub.add_parser("probe", help="touch the object along a ray (JSON out)")
@@ -119,4 +135,5 @@ def add_parsers(sub) -> None:
     st.add_argument("--grasp", required=True,
                     help='JSON {"contacts": [{"p_O": [x,y,z], "n_O": [nx,ny,nz]}, ...]}')
     st.add_argument("--out", help="folder for trial.json and figures/trial.png")
+    _add_force(st, "trial")
     st.set_defaults(func=cmd_sim_trial)

@@ -34,17 +34,15 @@ interrupted run leaves nothing half-written):
 
 from __future__ import annotations
 
-import os
 import re
-import shutil
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from graspsense.modeling.base.files import read_jsonl, write_json
+from graspsense.modeling.base.outdirs import Terminated, build_dir
 from graspsense.perception.dataset.runs import (
     RUN_FILES,
     RunManifest,
@@ -101,7 +99,7 @@ def _metrics(run_dir: Path, before, after, contacts_W) -> dict:
 
 # -- explore ----------------------------------------------------------------------------------
 class _Interrupts:
-    """Ctrl-C during a run: raised as usual and also remembered, so that one Python
+    """Ctrl-C (or SIGTERM) during a run: raised as usual and also remembered, so that one Python
     swallows (an exception in a weakref callback or ``__del__`` is only printed) still
     stops the run before its directory is committed."""
 
@@ -110,50 +108,30 @@ class _Interrupts:
         import threading
 
         self.hit = False
-        self.old = None
+        self.old = {}
         if threading.current_thread() is threading.main_thread():
-            self.old = signal.signal(signal.SIGINT, self._handler)
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.old[sig] = signal.signal(sig, self._handler)
         return self
 
     def _handler(self, signum, frame):
-        self.hit = True
-        raise KeyboardInterrupt
+        import signal
+
+        self.hit = Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+        raise self.hit
 
     def check(self) -> None:
         if self.hit:
-            raise KeyboardInterrupt
+            raise self.hit
 
     def __exit__(self, exc_type, exc, tb):
         import signal
 
-        if self.old is not None:
-            signal.signal(signal.SIGINT, self.old)
+        for sig, old in self.old.items():
+            signal.signal(sig, old)
         if exc_type is not None and self.hit and not issubclass(exc_type, KeyboardInterrupt):
-            raise KeyboardInterrupt from exc  # whatever the interrupt broke on the way
+            raise self.hit from exc  # whatever the interrupt broke on the way
         return False
-
-
-def _partial(final: Path) -> Path:
-    return final.with_name(f".{final.name}.partial-{os.getpid()}")
-
-
-@contextmanager
-def _atomic_dir(final: Path, make: bool = True):
-    """Build a directory under a temporary name beside ``final`` (created when ``make``)
-    and move it to ``final`` when the block ends cleanly; on any exception (Ctrl-C
-    included) the temporary directory goes and ``final`` is untouched."""
-    from graspsense.perception.dataset.runs import replace_dir
-
-    tmp = _partial(final)
-    shutil.rmtree(tmp, ignore_errors=True)
-    if make:
-        tmp.mkdir(parents=True)
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    replace_dir(tmp, final)
 
 
 @dataclass(frozen=True)
@@ -170,9 +148,11 @@ class ExploreRun:
 
 def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
             config: AgentConfig | None = None, size=(640, 480), progress=None,
-            report: bool = True) -> dict:
+            report: bool = True, force: bool = False) -> dict:
     """Explore ``obj`` in the live workcell (module :mod:`planning.loop.agent`) and write the
-    run directory ``out`` (default ``runs/<object>-<seed>``) atomically.
+    run directory ``out`` (default ``runs/<object>-<seed>``) atomically
+    (:func:`graspsense.modeling.base.outdirs.build_dir`: an earlier run there is replaced
+    only with ``force``, and kept as ``NAME.prev``; anything else there is refused).
 
     Returns
     -------
@@ -186,9 +166,11 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
     run = ExploreRun(obj, seed, views, tuple(size), report)
     final = Path(out) if out is not None else Path("runs") / run_name(obj, seed)
     t_wall = time.perf_counter()
-    # the renderer writes the temporary directory itself (make=False); the interrupt guard
-    # is outermost, so a swallowed Ctrl-C is re-raised before the directory is committed
-    with _Interrupts() as stop, _atomic_dir(final, make=False) as tmp:
+    # the interrupt guard is outermost, so a swallowed Ctrl-C is re-raised before the
+    # directory is committed
+    with _Interrupts() as stop, build_dir(final, "explore", force=force) as built:
+        tmp = built.path
+
         def say(msg):
             stop.check()
             if progress:
@@ -205,6 +187,8 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
             world.close()
     summary["out"] = str(final)
     summary["report"] = str(final / "report.html")
+    summary["previous"] = None if built.previous is None else str(built.previous)
+    summary["removed"] = [str(p) for p in built.removed]
     return summary
 
 
@@ -275,11 +259,13 @@ def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progre
 
 
 # -- replay -----------------------------------------------------------------------------------
-def replay(run_dir, out=None, progress=None) -> dict:
+def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
     """Re-run perception, modeling and planning of a recorded run without pybullet (the
     agent asks for the same touches in the same order); raises :class:`Divergence` naming
     the first step where it differs. A NeRF-style dataset (``transforms.json`` and
-    images, no agent steps) is replayed through perception and modeling only.
+    images, no agent steps) is replayed through perception and modeling only. ``out``
+    (default ``RUN-replay``) may not be the run, lie inside it or hold it; an earlier
+    replay there is replaced only with ``force``.
 
     Returns
     -------
@@ -291,7 +277,7 @@ def replay(run_dir, out=None, progress=None) -> dict:
         raise ValueError(f"no run directory {run}")
     if not (run / "steps.jsonl").exists():
         if (run / "transforms.json").exists() or (run / "frames.json").exists():
-            return _replay_dataset(run, out, progress)
+            return _replay_dataset(run, out, progress, force)
         raise ValueError(f"{run} is neither a recorded run (steps.jsonl) nor a dataset "
                          "(transforms.json or frames.json)")
     from graspsense.modeling.base.files import read_json
@@ -312,7 +298,8 @@ def replay(run_dir, out=None, progress=None) -> dict:
         raise ValueError(f"{run}/run.json: bad agent configuration ({exc})") from exc
     final = Path(out) if out is not None else run.with_name(run.name + "-replay")
     t0 = time.perf_counter()
-    with _atomic_dir(final) as tmp:
+    with build_dir(final, "replay", force=force, inputs=[run]) as built:
+        tmp = built.path
         world = RecordedWorld(run, progress)
         rec = RunRecorder(tmp, check=run)
         result = explore_loop(world, cfg, rec, progress)
@@ -329,12 +316,13 @@ def replay(run_dir, out=None, progress=None) -> dict:
     return summary
 
 
-def _replay_dataset(run: Path, out, progress) -> dict:
+def _replay_dataset(run: Path, out, progress, force: bool) -> dict:
     """Perception and modeling of a NeRF-style dataset (or bare frames)."""
     from graspsense.modeling.spatial.refine import build_force_model3d
 
     final = Path(out) if out is not None else run.with_name(run.name + "-replay")
-    with _atomic_dir(final) as tmp:
+    with build_dir(final, "replay", force=force, inputs=[run]) as built:
+        tmp = built.path
         obs, res = perceive_model(run, progress)
         info = dict(obs.info)
         if obs.patches is not None and len(obs.patches):

@@ -93,7 +93,7 @@ class LiveWorld:
 
         t0 = time.perf_counter()
         render_run(self.obj, self.run_dir, views=self.views, size=self.size, seed=self.seed,
-                   progress=self.progress)
+                   progress=self.progress, inside=True)
         self.render_s = time.perf_counter() - t0
         from graspsense.perception.dataset.runs import read_pose
 

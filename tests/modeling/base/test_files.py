@@ -12,7 +12,7 @@ def test_read_json(tmp_path):
     with pytest.raises(ValueError, match=r"cannot read task file .*none.json"):
         read_json(tmp_path / "none.json", "task")
     p.write_text("{")
-    with pytest.raises(ValueError, match="poses file .*a.json is not valid JSON"):
+    with pytest.raises(ValueError, match="poses file .*a.json: not valid JSON"):
         read_json(p, "poses")
     p.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(ValueError, match="not UTF-8"):

@@ -153,7 +153,9 @@ def test_polygon_file_errors(tmp_path):
     "shape, match",
     [
         ("blob", "unknown shape"),
-        ("ngon:2", "N >= 3"),
+        ("ngon:2", r"N in \[3, 1000\]"),
+        ("ngon:inf", "must be finite numbers"),
+        ("ngon:100000", r"N in \[3, 1000\]"),
         ("ngon:2.5", "whole number"),
         ("ngon:x", "not a number list"),
         ("ellipse:1", "needs 2 number"),

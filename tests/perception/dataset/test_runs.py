@@ -43,7 +43,7 @@ def _write_run(path, n=3, rng=None):
 
 def test_check_pose():
     assert check_pose(np.eye(4)).shape == (4, 4)
-    with pytest.raises(ValueError, match=r"expected shape \(4, 4\)"):
+    with pytest.raises(ValueError, match=r"expected an array of shape \(4, 4\)"):
         check_pose(np.eye(3))
     with pytest.raises(ValueError, match="non-finite"):
         check_pose(np.full((4, 4), np.nan))
@@ -113,7 +113,7 @@ def test_nerf_transforms_round_trip_and_foreign_files(tmp_path):
 def test_interrupted_writer_leaves_nothing(tmp_path):
     _write_run(tmp_path / "run")
     before = sorted(p.name for p in (tmp_path / "run").rglob("*"))
-    with pytest.raises(RuntimeError), RunWriter(tmp_path / "run") as w:
+    with pytest.raises(RuntimeError), RunWriter(tmp_path / "run", force=True) as w:
         w.add_frame(CameraModel.from_fov(50, 32, 24),
                     Frame(0, np.zeros((24, 32, 3), np.uint8), np.eye(4)))
         raise RuntimeError("interrupted")
@@ -172,17 +172,34 @@ def test_writer_validation(tmp_path):
     assert not (tmp_path / "r").exists()
 
 
-def test_replace_dir_swaps_in_the_new_directory(tmp_path):
-    from graspsense.perception.dataset.runs import replace_dir
-
+def test_writer_replaces_a_run_only_with_force_and_keeps_the_old_one(tmp_path):
+    """A second render into the same folder is refused; with force the new run is in
+    place and the old one kept beside it as run.prev (the next one replaced as run.prev2:
+    the first free name, so nothing kept is ever overwritten)."""
+    cam = CameraModel.from_fov(50, 32, 24)
     final = tmp_path / "run"
-    for k in (1, 2):
-        new = tmp_path / f".new{k}"
-        new.mkdir()
-        (new / "v.txt").write_text(str(k))
-        replace_dir(new, final)
-        assert (final / "v.txt").read_text() == str(k) and not new.exists()
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # the old one is gone
+
+    def write(k, force=False):
+        with RunWriter(final, force=force) as w:
+            w.add_frame(cam, Frame(k, np.full((24, 32, 3), k, np.uint8), np.eye(4)))
+
+    write(1)
+    with pytest.raises(ValueError, match="holds an earlier render output; give --force"):
+        write(2)
+    write(2, force=True)
+    write(3, force=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run", "run.prev", "run.prev2"]
+    assert [read_frames(d)[1][0].index for d in (final, tmp_path / "run.prev",
+                                                  tmp_path / "run.prev2")] == [3, 1, 2]
+
+
+def test_writer_refuses_a_folder_of_other_files(tmp_path):
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "thesis.txt").write_text("years of work")
+    with pytest.raises(ValueError, match="folder with other files in it"), \
+            RunWriter(tmp_path / "mine"):
+        pass
+    assert (tmp_path / "mine" / "thesis.txt").read_text() == "years of work"
 
 
 def test_every_manifest_version_read_and_an_unknown_one_named(tmp_path):

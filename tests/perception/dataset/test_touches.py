@@ -30,7 +30,7 @@ def test_a_miss_keeps_its_free_travel(tmp_path):
     back = read_touches(write_touches(tmp_path / "t.jsonl", [miss]))[0]
     assert not back.hit and back.travel == 0.25
     (tmp_path / "bad.jsonl").write_text('{"hit": false, "travel": -1}\n')
-    with pytest.raises(ValueError, match="'travel' must be a distance"):
+    with pytest.raises(ValueError, match=r"'travel': expected a number in \[0, inf\]"):
         read_touches(tmp_path / "bad.jsonl")
 
 
@@ -40,10 +40,19 @@ def test_a_miss_keeps_its_free_travel(tmp_path):
         ("{not json", "not valid JSON"),
         ("[1, 2]", "must be a JSON object"),
         ('{"hit": true, "normal": [0, 0, 1]}', "missing field 'point'"),
-        ('{"point": [0, 0], "normal": [0, 0, 1]}', "'point' must be 3 finite"),
-        ('{"point": [0, 0, "a"], "normal": [0, 0, 1]}', "'point' must be 3 numbers"),
+        ('{"point": [0, 0], "normal": [0, 0, 1]}', r"'point' .*shape \(3,\), got \(2,\)"),
+        ('{"point": [0, 0, "a"], "normal": [0, 0, 1]}', "'point' .*real numbers, got dtype"),
+        ('{"point": [0, 0, 1e999], "normal": [0, 0, 1]}', "'point' .*finite values, got inf"),
         ('{"point": [0, 0, 0], "normal": [0, 0, 2]}', "must be a unit vector"),
-        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "t": "x"}', "must be numbers"),
+        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "t": "x"}', "'t': expected a number, got str"),
+        # the fuzzing issue's cases: infinite force, NaN time, "hit" as a string
+        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "force": 1e999}', "'force': expected a finite"),
+        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "t": NaN}', "'t': expected a finite"),
+        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "force": -1}', r"'force': .*\[0, inf\]"),
+        ('{"hit": "false"}', "'hit': expected true or false, got str"),
+        ('{"hit": 1, "point": [0, 0, 0], "normal": [0, 0, 1]}', "'hit': expected true or false"),
+        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "reason": 5}', "'reason': expected a string"),
+        ("[" * 50 + "]" * 50, "nested 50 deep, deeper than the limit of 32"),
     ],
 )
 def test_bad_lines_name_file_line_and_field(tmp_path, line, match):

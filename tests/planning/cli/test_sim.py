@@ -64,7 +64,15 @@ def test_sim_trial_command(capsys, tmp_path):
     g.write_text(json.dumps({"contacts": [{"p_O": [0, 0, 0.5], "n_O": [0, 0, 1]},
                                           {"p_O": [0.3, 0, 0], "n_O": [-1, 0, 0]}]}))
     code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
-    assert code == 2 and "cannot reach contact" in err and err.count("\n") == 1
+    assert code == 2 and "contact 0 lies 440.0 mm from the object's surface" in err
+    assert err.count("\n") == 1
+    # the fuzzing issue's case: the held grasp above with its normals pointing outward
+    g.write_text(json.dumps({"contacts": [
+        {"p_O": [0.03, 0, 0.03], "n_O": [1, 0, 0]},
+        {"p_O": [-0.03, 0.012, 0.03], "n_O": [-1, 0, 0]},
+        {"p_O": [-0.03, -0.012, 0.03], "n_O": [-1, 0, 0]}]}))
+    code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
+    assert code == 2 and "contact 0's normal points out of the object" in err
     g.write_text("{broken")
     code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
     assert code == 2 and "not valid JSON" in err

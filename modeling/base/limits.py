@@ -1,0 +1,67 @@
+"""Limits: every bound on what graspsense reads or is asked to do, in one place.
+
+A count or size past its bound is refused up front, naming the limit and where it is set
+(this module), instead of running out of memory or time. The bounds are generous for the
+work the project does (objects of 2-30 cm, a few dozen views, hundreds of touches) and
+keep any one command within about 2 GB.
+
+Files (checked before they are parsed or decompressed):
+
+- :data:`JSON_BYTES`, :data:`JSON_DEPTH`: a JSON file's size and nesting;
+- :data:`JSONL_BYTES`: a JSON-lines log (touches, steps, plans);
+- :data:`NPZ_BYTES`: an ``.npz`` member's declared size, uncompressed;
+- :data:`MESH_BYTES`, :data:`MESH_FACES`, :data:`MESH_EXTENT_M`: a mesh file's size, its
+  triangle count and its largest extent;
+- :data:`POLYGON_VERTICES`, :data:`TASK_DIRECTIONS`: a polygon's vertices, a task's rows.
+
+Options (:data:`OPTIONS`, the ``(low, high)`` range of each count and size option of the
+command line, both ends allowed).
+"""
+
+from __future__ import annotations
+
+__all__ = ["JSON_BYTES", "JSON_DEPTH", "JSONL_BYTES", "NPZ_BYTES", "MESH_BYTES",
+           "MESH_FACES", "MESH_EXTENT_M", "POLYGON_VERTICES", "TASK_DIRECTIONS",
+           "IMAGE_PIXELS", "OPTIONS", "option_range"]
+
+JSON_BYTES = 64 << 20
+JSON_DEPTH = 32
+JSONL_BYTES = 256 << 20
+NPZ_BYTES = 512 << 20
+MESH_BYTES = 256 << 20
+MESH_FACES = 200_000
+#: a mesh's largest extent, m: from a 5 mm bead to a 1 m crate
+MESH_EXTENT_M = (0.005, 1.0)
+POLYGON_VERTICES = 5_000
+TASK_DIRECTIONS = 4_096
+#: one rendered image's pixels (4096 x 4096)
+IMAGE_PIXELS = 4096 * 4096
+
+#: (low, high) of each count option; ``graspsense --help`` of each command shows them
+OPTIONS = {
+    "views": (1, 360),
+    "touches": (0, 1_000),
+    "fixture_touches": (0, 100_000),
+    "samples": (3, 100_000),
+    "points": (2, 1_000_000),
+    "harmonics": (0, 64),
+    "grid": (2, 512),
+    "edges": (3, 64),
+    "fingers": (2, 5),
+    "contacts": (1, 12),
+    "seeds": (1, 10_000),
+    "seed": (0, 2**32 - 1),
+    "bins": (4, 4096),
+    "trials": (1, 20),
+    "workers": (1, 64),
+    "repeats": (1, 100),
+    "neighbours": (1, 16),
+    "width": (8, 4096),
+    "height": (8, 4096),
+    "ngon": (3, 1_000),
+}
+
+
+def option_range(name: str) -> tuple[int, int]:
+    """The ``(low, high)`` range of the option ``name`` (:data:`OPTIONS`)."""
+    return OPTIONS[name]
