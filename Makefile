@@ -9,8 +9,10 @@ OUT ?=
 setup:
 	@bash scripts/setup.sh $(VENV)
 
+# --force: a second `make demo` replaces runs/cube-0, keeping the earlier run as
+# runs/cube-0.prev (then .prev2, ...); graspsense says where it went
 demo: setup
-	$(VENV)/bin/graspsense explore $(if $(OUT),--out $(OUT),)
+	$(VENV)/bin/graspsense explore --force $(if $(OUT),--out $(OUT),)
 
 test: setup
 	$(VENV)/bin/ruff check .

@@ -14,15 +14,16 @@ Files (checked before they are parsed or decompressed):
   triangle count and its largest extent;
 - :data:`POLYGON_VERTICES`, :data:`TASK_DIRECTIONS`: a polygon's vertices, a task's rows.
 
-Options (:data:`OPTIONS`, the ``(low, high)`` range of each count and size option of the
-command line, both ends allowed).
+Options (:data:`OPTIONS` for counts and sizes, :data:`REALS` for real-valued options: the
+``(low, high)`` range of each option of the command line, both ends allowed; each
+command's ``--help`` shows them).
 """
 
 from __future__ import annotations
 
 __all__ = ["JSON_BYTES", "JSON_DEPTH", "JSONL_BYTES", "NPZ_BYTES", "MESH_BYTES",
            "MESH_FACES", "MESH_EXTENT_M", "POLYGON_VERTICES", "TASK_DIRECTIONS",
-           "IMAGE_PIXELS", "OPTIONS", "option_range"]
+           "IMAGE_PIXELS", "OPTIONS", "REALS", "option_range"]
 
 JSON_BYTES = 64 << 20
 JSON_DEPTH = 32
@@ -40,6 +41,7 @@ IMAGE_PIXELS = 4096 * 4096
 #: (low, high) of each count option; ``graspsense --help`` of each command shows them
 OPTIONS = {
     "views": (1, 360),
+    "orbit_views": (3, 360),
     "touches": (0, 1_000),
     "fixture_touches": (0, 100_000),
     "samples": (3, 100_000),
@@ -59,6 +61,25 @@ OPTIONS = {
     "width": (8, 4096),
     "height": (8, 4096),
     "ngon": (3, 1_000),
+}
+
+
+#: (low, high) of each real-valued option, in the option's own unit
+REALS = {
+    "mu": (0.0, 10.0),
+    "gamma": (1e-6, 10.0),
+    "time-limit": (1e-3, 86_400.0),
+    "trust-mm": (1e-3, 1_000.0),
+    "perturb": (0.0, 100.0),
+    "fixed": (-1e6, 1e6),
+    "radius": (0.02, 10.0),
+    "fov": (1.0, 170.0),
+    "elevation": (-89.0, 89.0),
+    "reach": (1e-3, 10.0),
+    "force": (0.0, 1_000.0),
+    "sigma-p": (0.0, 0.1),
+    "sigma-n-deg": (0.0, 90.0),
+    "sigma-f": (0.0, 1.0),
 }
 
 

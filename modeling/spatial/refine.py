@@ -28,15 +28,21 @@ __all__ = ["RefineStep", "RefineResult", "TouchDatum", "build_force_model3d", "f
            "force_change", "refine", "parse_pair", "write_refinement"]
 
 
-def parse_pair(text: str, what: str) -> tuple[int, int]:
-    """Parse ``AxB`` (e.g. ``8x8``) into two whole numbers."""
+def parse_pair(text: str, what: str, bounds: tuple[int, int] | None = None) -> tuple[int, int]:
+    """Parse ``AxB`` (e.g. ``8x8``) into two whole numbers, each in ``bounds`` (low, high;
+    default: non-negative)."""
     parts = str(text).lower().split("x")
     try:
         a, b = (int(p) for p in parts)
     except ValueError as exc:
         raise ValueError(f"{what} must be written AxB with whole numbers, got '{text}'") from exc
-    if a < 0 or b < 0:
-        raise ValueError(f"{what} must be non-negative, got '{text}'")
+    lo, hi = bounds or (0, None)
+    if a < lo or b < lo:
+        raise ValueError(f"{what} must be at least {lo}x{lo}, got '{text}'" if lo else
+                         f"{what} must be non-negative, got '{text}'")
+    if hi is not None and (a > hi or b > hi):
+        raise ValueError(f"{what} must be at most {hi}x{hi}, got '{text}' (limits: "
+                         "graspsense.modeling.base.limits.OPTIONS)")
     return a, b
 
 

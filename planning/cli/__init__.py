@@ -25,7 +25,7 @@ from graspsense.planning.cli import (
     planar,
     sim,
 )
-from graspsense.planning.cli.common import UsageError, _Parser
+from graspsense.planning.cli.common import UsageError, _Parser, show_ranges
 
 __all__ = ["main", "build_parser", "run"]
 
@@ -39,6 +39,7 @@ def build_parser() -> argparse.ArgumentParser:
     for group in (planar, modeling, sim, grasp, perception, bench, loop, house):
         group.add_parsers(sub)
     planar.add_demo(sub)
+    show_ranges(p)
     return p
 
 
@@ -58,9 +59,12 @@ def main(argv=None) -> int:
     import threading
 
     parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "plot", None) is not None and not args.plot.lower().endswith(".png"):
-        parser.error(f"--plot must name a .png file, got '{args.plot}'")
+    try:  # argparse leaves through SystemExit: its usage errors (2), --help (0)
+        args = parser.parse_args(argv)
+        if getattr(args, "plot", None) is not None and not args.plot.lower().endswith(".png"):
+            parser.error(f"--plot must name a .png file, got '{args.plot}'")
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 2
     old = None
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    Bounded,
     UsageError,
 )
 
@@ -94,15 +95,20 @@ def add_parsers(sub) -> None:
                    help="bench grasp: planning only, no physics trials")
     b.add_argument("--starts", choices=["uniform", "clustered"], default="uniform",
                    help="bench grasp: starting contacts")
-    b.add_argument("--seeds", type=int, default=10, help="starting grasps per configuration")
-    b.add_argument("--bins", type=int, default=64)
-    b.add_argument("--time-limit", type=float, default=60.0, help="A* seconds per run")
-    b.add_argument("--repeats", type=int, default=3,
+    b.add_argument("--seeds", type=Bounded("seeds"), default=10,
+                   help="starting grasps per configuration")
+    b.add_argument("--bins", type=Bounded("bins"), default=64)
+    b.add_argument("--time-limit", type=Bounded("time-limit", True), default=60.0,
+                   help="A* seconds per run")
+    b.add_argument("--repeats", type=Bounded("repeats"), default=3,
                    help="bench planar: timed repeats per start (the fastest counts)")
-    b.add_argument("--workers", type=int, default=2, help="bench loop: worker processes")
+    b.add_argument("--workers", type=Bounded("workers"), default=2,
+                   help="bench loop: worker processes")
     b.add_argument("--runs", default="runs/bench_loop",
                    help="bench loop: the sweep directory (resumable)")
     b.add_argument("--out", help="also write the JSON here")
     b.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    b.add_argument("--json", action="store_true",
+                   help="JSON on stdout (a benchmark's only output, so the default)")
     b.add_argument("--plot", metavar="PATH", help="write a PNG of the per-run times")
     b.set_defaults(func=cmd_bench)

@@ -24,6 +24,51 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"graspsense: error: {message}\n")
 
 
+class Bounded:
+    """An argparse ``type`` for an option with a range from
+    :mod:`graspsense.modeling.base.limits`: a whole number (``OPTIONS[key]``) or, with
+    ``real``, a finite number (``REALS[key]``), refused outside it with the range and
+    where it is set."""
+
+    def __init__(self, key: str, real: bool = False):
+        from graspsense.modeling.base import limits
+
+        self.key, self.real = key, real
+        self.lo, self.hi = (limits.REALS if real else limits.OPTIONS)[key]
+        self.__name__ = "number" if real else "whole number"
+
+    @property
+    def range_text(self) -> str:
+        return f"{self.lo:g} to {self.hi:g}" if self.real else f"{self.lo} to {self.hi}"
+
+    def __call__(self, text):
+        table = "REALS" if self.real else "OPTIONS"
+        want = f"a {'number' if self.real else 'whole number'} from {self.range_text}"
+        try:
+            v = float(text) if self.real else int(text)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"expected {want}, got '{text}'") from None
+        if not (np.isfinite(v) and self.lo <= v <= self.hi):
+            raise argparse.ArgumentTypeError(
+                f"expected {want}, got '{text}' (limits: graspsense.modeling.base.limits."
+                f"{table}['{self.key}'])")
+        return v
+
+
+def show_ranges(parser) -> None:
+    """Append each bounded option's range (and default) to its help, in ``parser`` and
+    all its subcommands."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                show_ranges(sub)
+        elif isinstance(action.type, Bounded) and "range " not in (action.help or ""):
+            extra = f"range {action.type.range_text}"
+            if action.default is not None and action.default is not argparse.SUPPRESS:
+                extra += f", default {action.default}"
+            action.help = f"{action.help} ({extra})" if action.help else extra
+
+
 def _add_shape(p, required=True):
     p.add_argument("--shape", required=required, help=SHAPE_HELP)
     p.add_argument("--vertices", help="JSON file {\"vertices\": [[x, y], ...]} for --shape polygon")
@@ -32,9 +77,9 @@ def _add_shape(p, required=True):
 def _add_contact(p):
     p.add_argument("--contact", default="frictionless",
                    choices=["frictionless", "friction", "soft"])
-    p.add_argument("--mu", type=float, default=0.5, help="friction coefficient (default 0.5)")
-    p.add_argument("--gamma", type=float, default=0.1,
-                   help="soft-contact patch half-width, contour units (default 0.1)")
+    p.add_argument("--mu", type=Bounded("mu", True), default=0.5, help="friction coefficient")
+    p.add_argument("--gamma", type=Bounded("gamma", True), default=0.1,
+                   help="soft-contact patch half-width, contour units")
 
 
 def _add_out(p):
@@ -120,12 +165,20 @@ def _triple(text, what):
 
 
 def parse_size(text):
+    """``--size WxH``: whole numbers within :data:`graspsense.modeling.base.limits.OPTIONS`'
+    width and height (8x8 to 4096x4096)."""
+    from graspsense.modeling.base.limits import OPTIONS
+
     try:
         w, h = (int(x) for x in text.lower().split("x"))
     except ValueError as exc:
         raise UsageError(f"--size must be WxH, got '{text}'") from exc
-    if w < 8 or h < 8:
-        raise UsageError(f"--size must be at least 8x8, got '{text}'")
+    (wlo, whi), (hlo, hhi) = OPTIONS["width"], OPTIONS["height"]
+    if w < wlo or h < hlo:
+        raise UsageError(f"--size must be at least {wlo}x{hlo}, got '{text}'")
+    if w > whi or h > hhi:
+        raise UsageError(f"--size must be at most {whi}x{hhi}, got '{text}' (limits: "
+                         "graspsense.modeling.base.limits.OPTIONS)")
     return w, h
 
 

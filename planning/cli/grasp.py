@@ -10,6 +10,7 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    Bounded,
     _add_force,
     _building,
     _check_out,
@@ -115,7 +116,7 @@ def add_parsers(sub) -> None:
     gp.add_argument("--object", default="box:0.1,0.06,0.04")
     gp.add_argument("--task", default="hypercube", help="6-D task (moments in units of "
                     "moment / rho)")
-    gp.add_argument("--fingers", type=int, default=3)
+    gp.add_argument("--fingers", type=Bounded("fingers"), default=3)
     gp.add_argument("--method", choices=["behaviours", "astar"], default="behaviours")
     gp.add_argument("--model", default="ground-truth",
                     help="ground-truth or a patch file (.npz)")
@@ -124,11 +125,12 @@ def add_parsers(sub) -> None:
     gp.add_argument("--param", choices=["auto", "prism", "spherical"], default="auto")
     gp.add_argument("--contact", choices=["frictionless", "friction", "soft"],
                     default="friction")
-    gp.add_argument("--mu", type=float, default=0.5)
-    gp.add_argument("--time-limit", type=float, default=60.0, help="A*: seconds")
+    gp.add_argument("--mu", type=Bounded("mu", True), default=0.5)
+    gp.add_argument("--time-limit", type=Bounded("time-limit", True), default=60.0,
+                    help="A*: seconds")
     gp.add_argument("--refine", choices=["manipulability", "pka"], default="manipulability",
                     help="the palm refinement after a goal")
-    gp.add_argument("--seed", type=int, default=0)
+    gp.add_argument("--seed", type=Bounded("seed"), default=0)
     gp.add_argument("--no-trial", action="store_true", help="plan only")
     gp.add_argument("--out", required=True, help="folder for plan.jsonl, trial.json and "
                     "figures/ (new, or an earlier grasp with --force)")

@@ -6,6 +6,7 @@ import re
 import sys
 
 from graspsense.planning.cli.common import (
+    Bounded,
     _emit,
     _stderr_progress,
     parse_size,
@@ -114,10 +115,11 @@ def add_parsers(sub) -> None:
     """Add the subcommands explore, replay and sweep to the subparsers ``sub``."""
     def loop_options(x, touches=8):
         x.add_argument("--task", default="hypercube", help="6-D task")
-        x.add_argument("--views", type=int, default=12, help="camera views (one orbit)")
-        x.add_argument("--touches", type=int, default=touches, help="probe budget")
+        x.add_argument("--views", type=Bounded("orbit_views"), default=12,
+                       help="camera views (one orbit)")
+        x.add_argument("--touches", type=Bounded("touches"), default=touches, help="probe budget")
         x.add_argument("--size", default="640x480", help="image WxH")
-        x.add_argument("--trust-mm", type=float, default=1.0,
+        x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=1.0,
                        help="model uncertainty at the contacts under which a plan is "
                             "trusted (mm)")
 
@@ -127,11 +129,11 @@ def add_parsers(sub) -> None:
     loop_options(ex)
     ex.add_argument("--policy", choices=["task", "uncertainty", "random", "even"],
                     default="task", help="where to touch")
-    ex.add_argument("--trials", type=int, default=2,
+    ex.add_argument("--trials", type=Bounded("trials"), default=2,
                     help="physics trials (a failed one is re-planned with the grasp's "
                          "contacts integrated)")
-    ex.add_argument("--fingers", type=int, default=3)
-    ex.add_argument("--seed", type=int, default=0)
+    ex.add_argument("--fingers", type=Bounded("fingers"), default=3)
+    ex.add_argument("--seed", type=Bounded("seed"), default=0)
     ex.add_argument("--out", help="run directory (default runs/<object>-<seed>; an earlier "
                     "run there is replaced only with --force)")
     ex.add_argument("--force", action="store_true",
@@ -151,10 +153,10 @@ def add_parsers(sub) -> None:
     sw.add_argument("--objects", required=True,
                     help="comma list of objects (use ';' between objects whose names have "
                          "commas, e.g. 'box:0.1,0.06,0.04;cube')")
-    sw.add_argument("--seeds", type=int, required=True, help="seeds 0..N-1 per object")
+    sw.add_argument("--seeds", type=Bounded("seeds"), required=True, help="seeds 0..N-1 per object")
     sw.add_argument("--policy", default="task", help="comma list of touch policies")
     loop_options(sw)
-    sw.add_argument("--workers", type=int, default=2, help="local worker processes")
+    sw.add_argument("--workers", type=Bounded("workers"), default=2, help="local worker processes")
     sw.add_argument("--ray", metavar="ADDRESS",
                     help="run on Ray: a cluster address, or 'local' to start one")
     sw.add_argument("--out", required=True, help="sweep directory (resumable)")

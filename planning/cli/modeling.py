@@ -10,6 +10,7 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    Bounded,
     UsageError,
     _add_force,
     _building,
@@ -52,6 +53,22 @@ def cmd_fixture(args):
                          f"{len(touches)} touches, in {out}/")
 
 
+def _check_near(patches, touches, where) -> None:
+    """Refuse a touch farther from every patch than the model's own size (the diagonal of
+    its bounding box): it cannot be a touch of the object the model is of."""
+    from graspsense.modeling.base.geometry import point_triangle_distance
+
+    v = patches.triangles.reshape(-1, 3)
+    size = float(np.linalg.norm(np.ptp(v, axis=0)))
+    for k, t in enumerate(touches):
+        if t.hit:
+            d = float(point_triangle_distance(t.point, patches.triangles).min())
+            if d > size:
+                raise UsageError(f"{where}: touch {k} lies {d:.3g} m from the patch model, "
+                                 f"more than the model's size ({size:.3g} m): not a touch "
+                                 "of this object")
+
+
 def cmd_model(args):
     """Integrate touches one by one with the 3-D force model kept current."""
     from graspsense.modeling.spatial.contacts import ContactModel3D
@@ -61,13 +78,16 @@ def cmd_model(args):
 
     inputs = [p for p in (args.patches, args.touches, args.truth) if p]
     _check_out(args, "model", inputs)
-    harm = parse_pair(args.harmonics, "--harmonics")
-    grid = parse_pair(args.grid, "--grid")
+    from graspsense.modeling.base.limits import OPTIONS
+
+    harm = parse_pair(args.harmonics, "--harmonics", OPTIONS["harmonics"])
+    grid = parse_pair(args.grid, "--grid", OPTIONS["grid"])
     patches = PatchModel.load(args.patches)
     if len(patches) == 0:
         raise UsageError(f"patch file {args.patches} holds no patches")
     touches = read_touches(args.touches) if args.touches else []
     hits = [t for t in touches if t.hit]
+    _check_near(patches, touches, args.touches)
     truth = _load_obj(args.truth) if args.truth else None
     out = Path(args.out)
     contact = ContactModel3D(args.contact, args.mu, args.edges)
@@ -95,11 +115,12 @@ def add_parsers(sub) -> None:
                                         "ground-truth object")
     fx.add_argument("--object", default="lshape",
                     choices=["lshape", "square", "hexprism", "box", "cube", "sphere"])
-    fx.add_argument("--touches", type=int, default=20)
-    fx.add_argument("--perturb", type=float, default=3.0, help="patch offsets up to this (mm)")
+    fx.add_argument("--touches", type=Bounded("fixture_touches"), default=20)
+    fx.add_argument("--perturb", type=Bounded("perturb", True), default=3.0,
+                    help="patch offsets up to this (mm)")
     fx.add_argument("--region", choices=["all", "inner-corner"], default="all",
                     help="where the synthetic touches land")
-    fx.add_argument("--seed", type=int, default=0)
+    fx.add_argument("--seed", type=Bounded("seed"), default=0)
     fx.add_argument("--out", required=True, help="folder for the fixture (new, or an "
                     "earlier fixture with --force)")
     _add_force(fx, "fixture")
@@ -115,8 +136,8 @@ def add_parsers(sub) -> None:
     mo.add_argument("--param", default="spherical", choices=["spherical", "prism"])
     mo.add_argument("--contact", default="frictionless",
                     choices=["frictionless", "friction", "soft"])
-    mo.add_argument("--mu", type=float, default=0.5)
-    mo.add_argument("--edges", type=int, default=8, help="friction cone edges")
+    mo.add_argument("--mu", type=Bounded("mu", True), default=0.5)
+    mo.add_argument("--edges", type=Bounded("edges"), default=8, help="friction cone edges")
     mo.add_argument("--truth", help="ground-truth mesh (OBJ/STL) for Chamfer and F-score")
     mo.add_argument("--out", required=True, help="folder for model/, figures/ and "
                     "model.json (new, or an earlier model with --force)")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from graspsense.perception.outputs import write_outputs
 from graspsense.planning.cli.common import (
+    Bounded,
     _add_force,
     _building,
     _check_out,
@@ -79,7 +80,7 @@ def add_parsers(sub) -> None:
                     "frames; another folder must be new, or an earlier perception output "
                     "with --force)")
     _add_force(pc, "perception output")
-    pc.add_argument("--neighbours", type=int, default=1,
+    pc.add_argument("--neighbours", type=Bounded("neighbours"), default=1,
                     help="match each frame with the next N frames (default 1)")
     pc.add_argument("--json", action="store_true")
     pc.set_defaults(func=cmd_perceive)

@@ -10,6 +10,7 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    Bounded,
     UsageError,
     _add_contact,
     _add_out,
@@ -266,20 +267,21 @@ def add_parsers(sub) -> None:
     f = sub.add_parser("force-model", help="Fourier coefficients of a force diagram")
     _add_shape(f)
     _add_contact(f)
-    f.add_argument("--samples", type=int, default=64, help="N samples (default 64)")
-    f.add_argument("--harmonics", type=int, help="K harmonics (default min(8, (N-1)//2))")
+    f.add_argument("--samples", type=Bounded("samples"), default=64, help="N samples")
+    f.add_argument("--harmonics", type=Bounded("harmonics"),
+                   help="K harmonics (default min(8, (N-1)//2))")
     _add_out(f)
     f.set_defaults(func=cmd_force_model)
 
     q = sub.add_parser("policy", help="the Contact Geometry migration rule du(u)")
     _add_shape(q)
     _add_contact(q)
-    q.add_argument("--fixed", type=float, required=True,
+    q.add_argument("--fixed", type=Bounded("fixed", True), required=True,
                    help="surface coordinate U of the fixed contact")
     q.add_argument("--harmonics", default="exact", help="K or 'exact' (default exact)")
     q.add_argument("--task", default="hypercube")
-    q.add_argument("--samples", type=int, default=64)
-    q.add_argument("--points", type=int, default=512, help="grid size for du(u)")
+    q.add_argument("--samples", type=Bounded("samples"), default=64)
+    q.add_argument("--points", type=Bounded("points"), default=512, help="grid size for du(u)")
     q.add_argument("--inaccessible", help=argparse.SUPPRESS)
     _add_out(q)
     q.set_defaults(func=cmd_policy)
@@ -287,19 +289,20 @@ def add_parsers(sub) -> None:
     pl = sub.add_parser("plan", help="synthesise a grasp")
     _add_shape(pl)
     _add_contact(pl)
-    pl.add_argument("--contacts", type=int, required=True)
+    pl.add_argument("--contacts", type=Bounded("contacts"), required=True)
     pl.add_argument("--task", required=True)
     pl.add_argument("--method", default="behaviours", choices=["behaviours", "astar"])
     pl.add_argument("--init", help="starting surface coordinates U1,U2,...")
     pl.add_argument("--inaccessible", help="arcs A:B,... no contact may enter")
     pl.add_argument("--ranges", help="per-contact ranges LO:HI,... (contact reach)")
     pl.add_argument("--harmonics", default="exact", help="final model: K or 'exact' (default)")
-    pl.add_argument("--samples", type=int, default=64)
+    pl.add_argument("--samples", type=Bounded("samples"), default=64)
     pl.add_argument("--rule", default="steepest", choices=["steepest", "least"],
                     help="nested optimality: which contact moves next")
-    pl.add_argument("--bins", type=int, default=64, help="A*: bins over the contour")
-    pl.add_argument("--time-limit", type=float, default=120.0, help="A*: seconds")
-    pl.add_argument("--seed", type=int, default=0)
+    pl.add_argument("--bins", type=Bounded("bins"), default=64, help="A*: bins over the contour")
+    pl.add_argument("--time-limit", type=Bounded("time-limit", True), default=120.0,
+                    help="A*: seconds")
+    pl.add_argument("--seed", type=Bounded("seed"), default=0)
     _add_out(pl)
     pl.set_defaults(func=cmd_plan)
 
@@ -307,13 +310,13 @@ def add_parsers(sub) -> None:
     _add_shape(r)
     _add_contact(r)
     r.add_argument("--tasks", required=True, help="T1;T2;... (quote the ';')")
-    r.add_argument("--contacts", type=int, default=4)
+    r.add_argument("--contacts", type=Bounded("contacts"), default=4)
     r.add_argument("--init")
     r.add_argument("--inaccessible")
     r.add_argument("--harmonics", default="exact")
-    r.add_argument("--samples", type=int, default=64)
+    r.add_argument("--samples", type=Bounded("samples"), default=64)
     r.add_argument("--rule", default="steepest", choices=["steepest", "least"])
-    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--seed", type=Bounded("seed"), default=0)
     _add_out(r)
     r.set_defaults(func=cmd_regrasp)
 
@@ -327,12 +330,12 @@ def add_demo(sub) -> None:
     d.add_argument("--force", action="store_true",
                    help="replace an earlier demo at --out (it is kept as NAME.prev)")
     d.add_argument("--contact", default="friction", choices=["frictionless", "friction", "soft"])
-    d.add_argument("--mu", type=float, default=0.5)
-    d.add_argument("--gamma", type=float, default=0.1)
-    d.add_argument("--contacts", type=int, default=4)
-    d.add_argument("--samples", type=int, default=64)
+    d.add_argument("--mu", type=Bounded("mu", True), default=0.5)
+    d.add_argument("--gamma", type=Bounded("gamma", True), default=0.1)
+    d.add_argument("--contacts", type=Bounded("contacts"), default=4)
+    d.add_argument("--samples", type=Bounded("samples"), default=64)
     d.add_argument("--harmonics", default="exact")
     d.add_argument("--rule", default="steepest", choices=["steepest", "least"])
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--seed", type=Bounded("seed"), default=0)
     d.add_argument("--json", action="store_true")
     d.set_defaults(func=cmd_demo)

@@ -8,8 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from graspsense.modeling.base.files import write_text
+from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    Bounded,
     UsageError,
     _add_force,
     _building,
@@ -36,6 +37,10 @@ def cmd_sim_render(args):
     _check_out(args, "render")
     size = parse_size(args.size)
     elev = _floats(args.elevation, "--elevation")
+    lo, hi = Bounded("elevation", True).lo, Bounded("elevation", True).hi
+    if not all(lo <= e <= hi for e in elev):
+        raise UsageError(f"--elevation must be degrees from {lo:g} to {hi:g}, got "
+                         f"'{args.elevation}'")
     poses = poses_from_file(args.poses) if args.poses else None
     if args.views < 1:
         raise UsageError(f"--views must be >= 1, got {args.views}")
@@ -71,7 +76,7 @@ def cmd_sim_probe(args):
         body = spawn(s, make_object(args.object), fixed=True)
         t = probe(s, body, origin, toward, mode=args.mode, reach=args.reach, force=args.force,
                   noise=noise, rng=np.random.default_rng(args.seed), reason="cli")
-    print(json.dumps(t.to_json()))
+    print(json.dumps(clean_json(t.to_json()), allow_nan=False))
 
 
 def cmd_sim_trial(args):
@@ -90,7 +95,8 @@ def cmd_sim_trial(args):
             write_text(built.path / "trial.json", json.dumps(payload) + "\n")
             trial_figure(res, built.path / "figures" / "trial.png",
                          f"{args.object}: {'held' if res.held else 'not held'}")
-    print(json.dumps({k: v for k, v in payload.items() if k != "trace"}))
+    print(json.dumps(clean_json({k: v for k, v in payload.items() if k != "trace"}),
+                     allow_nan=False))
 
 
 def add_parsers(sub) -> None:
@@ -103,15 +109,16 @@ def add_parsers(sub) -> None:
     ssub = si.add_subparsers(dest="sim_command", required=True, parser_class=_Parser)
     sr = ssub.add_parser("render", help="render an object from a camera path into a run")
     sr.add_argument("--object", required=True, help="catalogue name or mesh file")
-    sr.add_argument("--views", type=int, default=12, help="views per elevation")
-    sr.add_argument("--radius", type=float, default=0.35, help="orbit radius (m)")
+    sr.add_argument("--views", type=Bounded("views"), default=12, help="views per elevation")
+    sr.add_argument("--radius", type=Bounded("radius", True), default=0.35, help="orbit radius (m)")
     sr.add_argument("--elevation", default="25", help="elevations in degrees, DEG,...")
     sr.add_argument("--poses", help="camera poses JSON instead of an orbit")
     sr.add_argument("--size", default="640x480", help="WxH pixels")
-    sr.add_argument("--fov", type=float, default=45.0, help="vertical field of view (deg)")
+    sr.add_argument("--fov", type=Bounded("fov", True), default=45.0,
+                    help="vertical field of view (deg)")
     sr.add_argument("--markings", action="store_true", help="paint stripes on the object")
-    sr.add_argument("--seed", type=int, default=0)
-    sr.add_argument("--touches", type=int, default=0,
+    sr.add_argument("--seed", type=Bounded("seed"), default=0)
+    sr.add_argument("--touches", type=Bounded("touches"), default=0,
                     help="also record this many seeded probe touches")
     sr.add_argument("--out", required=True, help="run folder (new, or an earlier render "
                     "with --force)")
@@ -123,12 +130,17 @@ def add_parsers(sub) -> None:
     sp.add_argument("--origin", required=True, help="X,Y,Z (m)")
     sp.add_argument("--toward", required=True, help="X,Y,Z (m), a point on the ray")
     sp.add_argument("--mode", choices=["contact", "ray"], default="contact")
-    sp.add_argument("--reach", type=float, default=0.5)
-    sp.add_argument("--force", type=float, default=2.0, help="probe push (N)")
-    sp.add_argument("--sigma-p", type=float, default=0.0, help="position noise (m)")
-    sp.add_argument("--sigma-n-deg", type=float, default=0.0, help="normal noise (deg)")
-    sp.add_argument("--sigma-f", type=float, default=0.0, help="relative force noise")
-    sp.add_argument("--seed", type=int, default=0)
+    sp.add_argument("--reach", type=Bounded("reach", True), default=0.5)
+    sp.add_argument("--force", type=Bounded("force", True), default=2.0, help="probe push (N)")
+    sp.add_argument("--sigma-p", type=Bounded("sigma-p", True), default=0.0,
+                    help="position noise (m)")
+    sp.add_argument("--sigma-n-deg", type=Bounded("sigma-n-deg", True), default=0.0,
+                    help="normal noise (deg)")
+    sp.add_argument("--sigma-f", type=Bounded("sigma-f", True), default=0.0,
+                    help="relative force noise")
+    sp.add_argument("--seed", type=Bounded("seed"), default=0)
+    sp.add_argument("--json", action="store_true",
+                    help="JSON on stdout (this command's only output, so the default)")
     sp.set_defaults(func=cmd_sim_probe)
     st = ssub.add_parser("trial", help="execute a grasp with the hand and test that it holds")
     st.add_argument("--object", required=True)
@@ -136,4 +148,6 @@ def add_parsers(sub) -> None:
                     help='JSON {"contacts": [{"p_O": [x,y,z], "n_O": [nx,ny,nz]}, ...]}')
     st.add_argument("--out", help="folder for trial.json and figures/trial.png")
     _add_force(st, "trial")
+    st.add_argument("--json", action="store_true",
+                    help="JSON on stdout (this command's only output, so the default)")
     st.set_defaults(func=cmd_sim_trial)

@@ -128,17 +128,27 @@ class AgentConfig:
     seed: int = 0
 
     def check(self) -> AgentConfig:
-        if self.policy not in POLICIES:
-            raise ValueError(f"unknown policy '{self.policy}'; expected one of "
+        """Refuse a configuration out of range (the limits of
+        :mod:`graspsense.modeling.base.limits`), naming the field; returns ``self`` with
+        its numbers as plain ints and floats. A replayed ``run.json`` comes through
+        here, so every field is checked."""
+        from graspsense.modeling.base.checks import check_int, check_number, check_str
+        from graspsense.modeling.base.limits import OPTIONS, REALS
+
+        if not isinstance(self.policy, str) or self.policy not in POLICIES:
+            raise ValueError(f"unknown policy '{str(self.policy)[:40]}'; expected one of "
                              f"{', '.join(POLICIES)}")
-        if int(self.touches) != self.touches or self.touches < 0:
-            raise ValueError(f"touches must be a whole number >= 0, got {self.touches}")
-        if int(self.trials) != self.trials or self.trials < 1:
-            raise ValueError(f"trials must be a whole number >= 1, got {self.trials}")
-        if self.trust <= 0:
-            raise ValueError(f"trust must be a positive distance (m), got {self.trust}")
-        if self.fingers < 2:
-            raise ValueError(f"a grasp needs at least 2 fingers, got {self.fingers}")
+        if self.contact not in ("frictionless", "friction", "soft"):
+            raise ValueError(f"contact must be frictionless, friction or soft, got "
+                             f"'{str(self.contact)[:40]}'")
+        for name in ("touches", "trials", "fingers", "seed"):
+            setattr(self, name, check_int(getattr(self, name), name, *OPTIONS[name]))
+        self.max_restarts = check_int(self.max_restarts, "max_restarts", 0, 100)
+        self.trust = check_number(self.trust, "trust (m)", 1e-6, 1.0)
+        self.mu = check_number(self.mu, "mu", *REALS["mu"])
+        for name in ("standoff", "near", "probe_min_height", "touch_noise", "probe_reach"):
+            setattr(self, name, check_number(getattr(self, name), f"{name} (m)", 0.0, 10.0))
+        self.task = check_str(self.task, "task", 4096)
         if self.param not in ("prism", "spherical"):
             raise ValueError(f"param must be prism or spherical, got '{self.param}'")
         return self

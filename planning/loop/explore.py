@@ -246,8 +246,14 @@ def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progre
     tm["wall_s"] = wall + tm["report_s"]
     m = _summary(run, cfg, result, trials, metrics, rec.plans[-1] if rec.plans else {}, tm)
     write_json(tmp / "metrics.json", dict(metrics, summary=m))
+    agent = cfg.to_json()
+    if Path(cfg.task).is_file():  # the run keeps its task, and replays from its own copy
+        from graspsense.modeling.base.files import write_text
+
+        write_text(tmp / "task.json", Path(cfg.task).read_text())
+        agent["task"] = "task.json"
     write_manifest(tmp, RunManifest(
-        run.obj, run.seed, {"agent": cfg.to_json(), "views": run.views,
+        run.obj, run.seed, {"agent": agent, "views": run.views,
                             "size": list(run.size)},
         {"numpy": np.__version__, "pybullet": version("pybullet"),
          "graspsense": version("graspsense")}, m, kind="explore"))
@@ -296,6 +302,9 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
         cfg = AgentConfig(**agent).check()
     except TypeError as exc:
         raise ValueError(f"{run}/run.json: bad agent configuration ({exc})") from exc
+    except ValueError as exc:
+        raise ValueError(f"{run}/run.json: config.agent: {exc}") from exc
+    cfg.task = _recorded_task(run, cfg.task)
     final = Path(out) if out is not None else run.with_name(run.name + "-replay")
     t0 = time.perf_counter()
     with build_dir(final, "replay", force=force, inputs=[run]) as built:
@@ -314,6 +323,20 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
         write_json(tmp / "replay.json", summary)
     summary["out"] = str(final)
     return summary
+
+
+def _recorded_task(run: Path, task: str) -> str:
+    """The task of a recorded run: a named spec (``hypercube``, ``+mz``, ...) as it is, a
+    task file only inside the run (explore copies one there as ``task.json``)."""
+    from graspsense.modeling.base.checks import inside
+
+    if not (task.lower().endswith(".json") or "/" in task or "\\" in task):
+        return task
+    path = inside(run, task, f"{run}/run.json: config.agent.task")
+    if not path.is_file():
+        raise ValueError(f"{run}/run.json: config.agent.task: the task file {task} is not "
+                         "in the run")
+    return str(path)
 
 
 def _replay_dataset(run: Path, out, progress, force: bool) -> dict:

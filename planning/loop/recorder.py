@@ -22,10 +22,34 @@ REPLAY_TOL = 1e-7
 def same_numbers(a, b, tol=REPLAY_TOL) -> bool:
     """Whether a replayed value equals the recorded one: arrays of the same shape within
     ``tol`` (relative and absolute), anything else exactly."""
-    a, b = np.asarray(a), np.asarray(b)
-    if a.dtype == object or b.dtype == object:
+    try:
+        a, b = np.asarray(a), np.asarray(b)
+    except (ValueError, TypeError):  # ragged lists: compared as they are
+        return a == b
+    if a.dtype.kind not in "biuf" or b.dtype.kind not in "biuf":
         return bool(np.array_equal(a, b))
     return a.shape == b.shape and bool(np.allclose(a, b, rtol=tol, atol=tol))
+
+
+def _recorded_steps(path) -> list:
+    """A recorded run's ``steps.jsonl``: one JSON object per line, each with its
+    ``step`` number in order.
+
+    Raises
+    ------
+    ValueError
+        ``{path}:{line}: ...`` naming what is wrong.
+    """
+    steps = read_jsonl(path)
+    for k, e in enumerate(steps):
+        if not isinstance(e, dict):
+            raise ValueError(f"{path}:{k + 1}: each step must be a JSON object, got "
+                             f"{type(e).__name__}")
+        if e.get("step") != k or isinstance(e.get("step"), bool):
+            raise ValueError(f"{path}:{k + 1}: expected step {k}, got {e.get('step')!r:.40}")
+        if not isinstance(e.get("kind"), str):
+            raise ValueError(f"{path}:{k + 1}: field 'kind' must be a string")
+    return steps
 
 
 class RunRecorder:
@@ -36,7 +60,7 @@ class RunRecorder:
     def __init__(self, run_dir: Path, check: Path | None = None):
         self.dir = Path(run_dir)
         self.check = None if check is None else Path(check)
-        self._rec_steps = None if check is None else read_jsonl(self.check / "steps.jsonl")
+        self._rec_steps = None if check is None else _recorded_steps(self.check / "steps.jsonl")
         self.plans: list = []
         self.touch_log: list = []
         self.trials: list = []
@@ -53,14 +77,18 @@ class RunRecorder:
             ref = self.check / "model" / f"step_{k:03d}.npz"
             if not ref.exists():
                 raise Divergence(f"model step {k}: the run has no recorded model there")
-            with np.load(ref) as r:
-                for name, a in arrays.items():
-                    if not same_numbers(r[name], a):
-                        what = "vision" if k == 0 else f"touch {k - 1}"
-                        diff = "shape" if np.shape(r[name]) != np.shape(a) else \
-                            f"{float(np.max(np.abs(np.asarray(r[name]) - a))):.3g}"
-                        raise Divergence(f"model step {k} (after {what}): '{name}' differs "
-                                         f"from the recorded model ({diff})")
+            from graspsense.modeling.base.checks import load_npz
+
+            r = load_npz(ref, "recorded model")
+            for name, a in arrays.items():
+                if name not in r:
+                    raise Divergence(f"model step {k}: the recorded model has no '{name}'")
+                if not same_numbers(r[name], a):
+                    what = "vision" if k == 0 else f"touch {k - 1}"
+                    diff = "shape" if np.shape(r[name]) != np.shape(a) else \
+                        f"{float(np.max(np.abs(np.asarray(r[name]) - a))):.3g}"
+                    raise Divergence(f"model step {k} (after {what}): '{name}' differs "
+                                     f"from the recorded model ({diff})")
         from graspsense.modeling.base.files import save_npz
 
         save_npz(path, **arrays)

@@ -1,15 +1,21 @@
 """Many exploration runs in parallel: a local process pool, or a Ray cluster.
 
 :func:`sweep` runs :func:`planning.loop.explore.explore` for every (object, seed, policy) into
-``OUT/runs/<object>-<seed>-<policy>/``. It is resumable: a finished run (its directory
-exists; runs are written atomically) is kept and read, not run again; a run that fails
-is recorded with its error in ``OUT/failed/<name>.json`` and the sweep goes on (a later
-sweep tries it again). The summary is one row per run in ``OUT/summary.csv`` and
+``OUT/runs/<object>-<seed>-<policy>-<key>/``, where ``key`` is a hash of everything the run
+depends on (the object spec and, for a mesh file, its bytes; the seed, the policy and the
+settings), so a changed setting or another file of the same name is a new run. It is
+resumable: a finished run (its directory exists; runs are written atomically) is kept
+and read, not run again; a run that fails, a finished run whose ``run.json`` is damaged,
+and a run whose process dies (pybullet can crash the interpreter on a bad mesh) are
+recorded with their error in ``OUT/failed/<name>.json`` and the sweep goes on (a later
+sweep tries them again). The summary is one row per run in ``OUT/summary.csv`` and
 ``OUT/summary.json``, with ``OUT/figures/success_vs_touches.png`` and
 ``OUT/figures/error_vs_touches.png`` (per policy: the share of its runs that held within
 so many probes, and each run's Chamfer error near the contacts against its probes).
 
-Workers: ``workers`` processes (spawned, so each has its own pybullet and Open3D); with
+Workers: each run in a process of its own (spawned, so each has its own pybullet and
+Open3D; at most ``workers`` at once), which dies with the sweep (Linux: the parent's death
+signals it; and on Ctrl-C or an error the sweep ends the ones running); with
 ``ray`` set, Ray tasks on the cluster at that address, or on a local Ray instance started
 for the sweep when it is ``"local"`` (Ray is the optional extra ``graspsense[ray]``).
 Runs are deterministic given (object, seed, policy, settings), so the pool, Ray and one
@@ -27,7 +33,7 @@ import numpy as np
 
 from graspsense.modeling.base.files import write_text
 
-__all__ = ["sweep", "run_one", "ROW_KEYS"]
+__all__ = ["sweep", "run_one", "run_key", "ROW_KEYS"]
 
 ROW_KEYS = ("name", "object", "seed", "policy", "status", "held", "trusted", "touches_used",
             "touches_to_hold", "grasp_contacts", "epsilon", "chamfer_before_m",
@@ -35,10 +41,41 @@ ROW_KEYS = ("name", "object", "seed", "policy", "status", "held", "trusted", "to
             "error")
 
 
-def _name(obj, seed, policy) -> str:
+def run_key(obj, seed, policy, settings) -> str:
+    """Ten hex digits of a hash of what the run depends on: the object spec (and a mesh
+    file's bytes), the seed, the policy and the settings."""
+    import hashlib
+
+    h = hashlib.sha256()
+    h.update(json.dumps({"object": obj, "seed": int(seed), "policy": policy,
+                         "settings": settings}, sort_keys=True, default=str).encode())
+    path = Path(obj)
+    if path.suffix.lower() in (".obj", ".stl") and path.is_file():
+        h.update(path.read_bytes())
+    return h.hexdigest()[:10]
+
+
+def _name(obj, seed, policy, settings=None) -> str:
     from graspsense.planning.loop.explore import run_name
 
-    return f"{run_name(obj, seed)}-{policy}"
+    return f"{run_name(obj, seed)}-{policy}-{run_key(obj, seed, policy, settings or {})}"
+
+
+def _finished(run_dir: Path) -> dict:
+    """The summary metrics of a finished run's ``run.json``; ValueError when damaged."""
+    from graspsense.modeling.base.files import read_json
+
+    d = read_json(run_dir / "run.json", "run manifest")
+    m = d.get("metrics") if isinstance(d, dict) else None
+    if not isinstance(m, dict) or not isinstance(m.get("timings_s", {}), dict):
+        raise ValueError(f"{run_dir}/run.json: no summary metrics ('metrics')")
+    return m
+
+
+def _fail(root: Path, name, obj, seed, policy, msg: str) -> dict:
+    write_text(root / "failed" / f"{name}.json", json.dumps(
+        {"name": name, "object": obj, "seed": seed, "policy": policy, "error": msg}) + "\n")
+    return _row(name, obj, seed, policy, error=msg)
 
 
 def _row(name, obj, seed, policy, summary=None, error=None) -> dict:
@@ -58,13 +95,16 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
     from graspsense.planning.loop.agent import AgentConfig
     from graspsense.planning.loop.explore import explore
 
-    name = _name(obj, seed, policy)
+    name = _name(obj, seed, policy, settings)
     root = Path(out)
     run_dir = root / "runs" / name
     failed = root / "failed" / f"{name}.json"
-    if (run_dir / "run.json").exists():
-        return _row(name, obj, seed, policy, json.loads((run_dir / "run.json").read_text())
-                    ["metrics"])
+    if run_dir.exists():
+        try:
+            return _row(name, obj, seed, policy, _finished(run_dir))
+        except ValueError as exc:
+            return _fail(root, name, obj, seed, policy,
+                         f"the finished run is damaged: {str(exc).splitlines()[0]}")
     try:
         cfg = AgentConfig(policy=policy, seed=seed, touches=settings.get("touches", 8),
                           task=settings.get("task", "hypercube"),
@@ -76,10 +116,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
             failed.unlink()
         return _row(name, obj, seed, policy, summary)
     except Exception as exc:  # recorded, and the sweep goes on
-        msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
-        write_text(failed, json.dumps({"name": name, "object": obj, "seed": seed,
-                                       "policy": policy, "error": msg}) + "\n")
-        return _row(name, obj, seed, policy, error=msg)
+        return _fail(root, name, obj, seed, policy,
+                     f"{type(exc).__name__}: {exc}".splitlines()[0])
 
 
 def sweep(objects, seeds: int, policies=("task",), out="runs/sweep", workers: int = 2,
@@ -105,11 +143,10 @@ def sweep(objects, seeds: int, policies=("task",), out="runs/sweep", workers: in
         if p not in POLICIES:
             raise ValueError(f"unknown policy '{p}'; expected one of {', '.join(POLICIES)}")
     settings = dict(settings or {})
-    root = Path(out)
-    root.mkdir(parents=True, exist_ok=True)
+    root = _sweep_root(Path(out))
     jobs = [(o, s, p) for o in objects for s in range(int(seeds)) for p in policies]
     say = progress or (lambda m: None)
-    done = sum((root / "runs" / _name(*j) / "run.json").exists() for j in jobs)
+    done = sum((root / "runs" / _name(*j, settings)).exists() for j in jobs)
     say(f"sweep: {len(jobs)} runs, {done} already finished, "
         f"{'Ray at ' + ray if ray else f'{workers} worker processes'}")
     if ray:
@@ -125,26 +162,92 @@ def sweep(objects, seeds: int, policies=("task",), out="runs/sweep", workers: in
     return result
 
 
-def _run_pool(jobs, root, settings, workers, say):
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+def _sweep_root(root: Path) -> Path:
+    """The sweep folder: new, empty, or an earlier sweep's (resumed); anything else is
+    refused (module :mod:`graspsense.modeling.base.outdirs`)."""
+    from graspsense.modeling.base.outdirs import OUTPUT_FORMAT, OUTPUT_MARKER, check_out
 
-    rows = []
-    if workers == 1:
-        for k, j in enumerate(jobs):
-            rows.append(run_one(*j, str(root), settings))
-            say(f"sweep: {k + 1}/{len(jobs)} {rows[-1]['name']}: {rows[-1]['status']}")
-        return rows
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    check_out(root, "sweep", force=True)
+    root.mkdir(parents=True, exist_ok=True)
+    if not (root / OUTPUT_MARKER).exists():
+        write_text(root / OUTPUT_MARKER, json.dumps({"format": OUTPUT_FORMAT,
+                                                     "kind": "sweep"}) + "\n")
+    return root
+
+
+def _child(job, root: str, settings: dict, conn) -> None:  # pragma: no cover - a child
+    """One run in a process of its own: it dies with its parent (Linux), unwinds on
+    SIGTERM like Ctrl-C (its partial run folder removed), and sends its row back."""
+    import signal
+
+    from graspsense.modeling.base.outdirs import Terminated
+
+    def stop(signum, frame):
+        raise Terminated
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides on Ctrl-C
     try:
-        futs = [ex.submit(run_one, *j, str(root), settings) for j in jobs]
-        for k, f in enumerate(as_completed(futs)):
-            rows.append(f.result())
-            say(f"sweep: {k + 1}/{len(jobs)} {rows[-1]['name']}: {rows[-1]['status']}")
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+    conn.send(run_one(*job, root, settings))
+    conn.close()
+
+
+def _died(proc) -> str:
+    import signal
+
+    code = proc.exitcode
+    if code is not None and code < 0:
+        try:
+            what = signal.Signals(-code).name
+        except ValueError:
+            what = f"signal {-code}"
+        return f"the run's process died ({what}; pybullet or a native library crashed)"
+    return f"the run's process ended with exit code {code} before giving its result"
+
+
+def _run_pool(jobs, root, settings, workers, say):
+    """Each run in its own spawned process, at most ``workers`` at once; a process that
+    dies is a failed run, not a failed sweep."""
+    import multiprocessing as mp
+    from multiprocessing.connection import wait
+
+    ctx = mp.get_context("spawn")
+    todo, running, rows = list(jobs), {}, []
+    try:
+        while todo or running:
+            while todo and len(running) < workers:
+                job = todo.pop(0)
+                recv, send = ctx.Pipe(duplex=False)
+                proc = ctx.Process(target=_child, args=(job, str(root), settings, send),
+                                   daemon=True)
+                proc.start()
+                send.close()
+                running[recv] = (proc, job)
+            for recv in wait(list(running)):
+                proc, job = running.pop(recv)
+                try:
+                    row = recv.recv()
+                except (EOFError, OSError):
+                    proc.join()
+                    name = _name(*job, settings)
+                    row = _fail(root, name, *job, f"{_died(proc)} on {job[0]}")
+                proc.join()
+                recv.close()
+                rows.append(row)
+                say(f"sweep: {len(rows)}/{len(jobs)} {row['name']}: {row['status']}")
     except BaseException:
-        ex.shutdown(wait=True, cancel_futures=True)
+        for proc, _ in running.values():
+            proc.terminate()  # SIGTERM: each removes its partial run folder
+        for proc, _ in running.values():
+            proc.join(timeout=30)
+            if proc.is_alive():
+                proc.kill()
         raise
-    ex.shutdown(wait=True)
     return rows
 
 
@@ -163,12 +266,17 @@ def _run_ray(jobs, root, settings, address, workers, say):
         started = True
     try:
         task = ray.remote(num_cpus=1)(run_one)
-        refs = [task.remote(*j, str(root.resolve()), settings) for j in jobs]
+        refs = {task.remote(*j, str(root.resolve()), settings): j for j in jobs}
         rows = []
         pending = list(refs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1)
-            rows.append(ray.get(ready[0]))
+            try:
+                rows.append(ray.get(ready[0]))
+            except ray.exceptions.RayError as exc:  # a worker that died: a failed run
+                job = refs[ready[0]]
+                rows.append(_fail(root, _name(*job, settings), *job,
+                                  f"the run's Ray worker failed ({type(exc).__name__})"))
             say(f"sweep: {len(rows)}/{len(jobs)} {rows[-1]['name']}: {rows[-1]['status']}")
         return rows
     finally:

@@ -8,7 +8,6 @@ results only.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -149,6 +148,29 @@ class LiveWorld:
             self._session = None
 
 
+def _recorded_trials(path: Path) -> list:
+    """A recorded run's trials (``trial.json``'s ``trials``: objects with ``held`` a bool
+    and ``grasp_contacts`` a whole number); ``[]`` without the file."""
+    from graspsense.modeling.base.checks import check_array, check_bool, check_int
+    from graspsense.modeling.base.files import read_json
+
+    if not path.exists():
+        return []
+    d = read_json(path, "trial")
+    if not isinstance(d, dict) or not isinstance(d.get("trials", []), list):
+        raise ValueError(f"trial file {path}: expected an object with a 'trials' list")
+    trials = d.get("trials", [])
+    for k, t in enumerate(trials):
+        where = f"trial file {path}: trials[{k}]"
+        if not isinstance(t, dict):
+            raise ValueError(f"{where}: expected an object, got {type(t).__name__}")
+        check_bool(t.get("held", False), f"{where}.held")
+        check_int(t.get("grasp_contacts", 0), f"{where}.grasp_contacts", 0, 64)
+        if t.get("grasp_points_W") is not None:
+            check_array(t["grasp_points_W"], f"{where}.grasp_points_W", (None, 3))
+    return trials
+
+
 class RecordedWorld:
     """A recorded run as the agent's world, without pybullet: the frames are perceived
     again, each touch the agent asks for is checked against the recorded request and
@@ -161,8 +183,7 @@ class RecordedWorld:
         self.progress = progress
         path = self.run_dir / "touches.jsonl"
         self.touches = read_touches(path) if path.exists() else []
-        trial = self.run_dir / "trial.json"
-        self.trials = json.loads(trial.read_text()).get("trials", []) if trial.exists() else []
+        self.trials = _recorded_trials(self.run_dir / "trial.json")
 
     def sense(self) -> Observation:
         obs, self.perception = perceive_model(self.run_dir, self.progress)

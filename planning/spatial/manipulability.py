@@ -145,21 +145,24 @@ def build_field(spec: HandSpec, bin_size: float = 0.00635, steps: int = 9
 def load_field(spec: HandSpec, cache_dir=None, bin_size: float = 0.00635, steps: int = 9
                ) -> ManipulabilityField:
     """The field for this hand from the on-disk cache (``cache_dir``, default
-    ``$GRASPSENSE_CACHE`` or ``~/.cache/graspsense``), built and stored when missing or
-    when the hand changed (the file name carries the key)."""
+    ``$GRASPSENSE_CACHE`` or ``~/.cache/graspsense``), built and stored when missing,
+    unreadable or damaged, or when the hand changed (the file name carries the key)."""
+    from graspsense.modeling.base.checks import load_npz
+    from graspsense.modeling.base.files import save_npz
+
     d = Path(cache_dir or os.environ.get("GRASPSENSE_CACHE",
                                          Path.home() / ".cache" / "graspsense"))
     key = _key(spec, bin_size, steps)
     path = d / f"manipulability-{key}.npz"
     if path.exists():
-        with np.load(path) as z:
+        try:
+            z = load_npz(path, "manipulability cache")
             return ManipulabilityField(z["origin"], float(z["bin"]), z["index"], z["joints"],
                                        key)
+        except (ValueError, KeyError, TypeError, IndexError):
+            pass  # a damaged cache is rebuilt, below
     f = build_field(spec, bin_size, steps)
-    d.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}.npz")
-    np.savez(tmp, origin=f.origin, bin=np.array(f.bin), index=f.index, joints=f.joints)
-    os.replace(tmp, path)
+    save_npz(path, origin=f.origin, bin=np.array(f.bin), index=f.index, joints=f.joints)
     return f
 
 

@@ -15,7 +15,7 @@ from graspsense.planning.cli import main
     "argv, match",
     [
         (["plan", "--shape", "blob", "--contacts", "3", "--task", "hypercube"], "unknown shape"),
-        (["policy", "--shape", "square", "--fixed", "abc"], "invalid float value"),
+        (["policy", "--shape", "square", "--fixed", "abc"], "--fixed: expected a number from"),
         (["plan", "--shape", "polygon", "--vertices", "/nonexistent.json", "--contacts", "3",
           "--task", "hypercube"], "cannot read vertices file"),
         (["plan", "--shape", "square", "--contacts", "3", "--task", "+qq"], "unknown task axis"),
@@ -24,7 +24,7 @@ from graspsense.planning.cli import main
         (["plan", "--shape", "square", "--contacts", "3", "--task", "hypercube", "--init",
           "1,x,2"], "comma list of numbers"),
         (["plan", "--shape", "square", "--contacts", "0", "--task", "hypercube"],
-         "--contacts must be >= 1"),
+         "--contacts: expected a whole number from 1 to 12, got '0'"),
         (["plan", "--shape", "square", "--contacts", "2", "--task", "hypercube",
           "--inaccessible", "1-2"], "must be written A:B"),
         (["plan", "--shape", "square", "--contacts", "2", "--task", "hypercube",

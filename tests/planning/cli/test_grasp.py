@@ -29,7 +29,8 @@ def test_grasp_command(capsys, tmp_path):
     assert not (tmp_path / "b").exists()  # nothing written for a refused model
     code, _, err = run(capsys, "grasp", "--object", "cube", "--fingers", "1", "--no-trial",
                        "--out", str(tmp_path / "f"))
-    assert code == 2 and "at least 2 fingers" in err
+    assert code == 2 and "--fingers: expected a whole number from 2 to 5, got '1'" in err
+    assert not (tmp_path / "f").exists()
 
 
 def test_grasp_on_a_patch_model_from_perception(capsys, tmp_path):

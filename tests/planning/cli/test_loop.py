@@ -15,7 +15,7 @@ def test_object_lists_keep_the_numbers_of_a_spec():
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["explore", "--views", "2"], "views must be a whole number >= 3"),
+    (["explore", "--views", "2"], "--views: expected a whole number from 3 to 360, got '2'"),
     (["explore", "--size", "64"], "--size must be WxH"),
     (["replay", "/nonexistent-run"], "no run directory"),
 ])

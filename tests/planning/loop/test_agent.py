@@ -70,11 +70,19 @@ class ListRecorder:
 
 @pytest.mark.parametrize("kw, match", [
     ({"policy": "nearest"}, "unknown policy"),
-    ({"touches": -1}, "touches must be a whole number"),
-    ({"trials": 0}, "trials must be a whole number"),
-    ({"trust": 0.0}, "trust must be a positive"),
-    ({"fingers": 1}, "at least 2 fingers"),
+    ({"touches": -1}, r"touches: expected a whole number in \[0, 1000\], got -1"),
+    ({"trials": 0}, r"trials: expected a whole number in \[1, 20\]"),
+    ({"trust": 0.0}, r"trust \(m\): expected a number in \[1e-06, 1\], got 0"),
+    ({"fingers": 1}, r"fingers: expected a whole number in \[2, 5\], got 1"),
     ({"param": "cylindrical"}, "param must be prism or spherical"),
+    # what a replayed run.json may hold: the fuzzing issue's cases
+    ({"fingers": 100}, r"fingers: expected a whole number in \[2, 5\], got 100"),
+    ({"touches": "8"}, "touches: expected a whole number, got str"),
+    ({"touches": True}, "touches: expected a whole number, got bool"),
+    ({"mu": float("nan")}, "mu: expected a finite number"),
+    ({"task": ["hypercube"]}, "task: expected a string, got list"),
+    ({"contact": None}, "contact must be frictionless, friction or soft"),
+    ({"policy": {"a": 1}}, "unknown policy"),
 ])
 def test_config_validation(kw, match):
     with pytest.raises(ValueError, match=match):

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support import LOOP_SETTINGS
 
 from graspsense.perception.dataset.runs import RUN_FORMAT
 from graspsense.planning.cli import main
@@ -28,7 +29,10 @@ def test_run_name():
 
 
 def _run(root, obj, seed):
-    return Path(root) / "runs" / f"{run_name(obj, seed)}-task"
+    from graspsense.planning.loop.sweep import run_key
+
+    return Path(root) / "runs" / f"{run_name(obj, seed)}-task-" \
+        f"{run_key(obj, seed, 'task', LOOP_SETTINGS)}"
 
 
 def test_explore_holds_on_two_objects_and_writes_the_run(loop_runs):
@@ -165,9 +169,10 @@ def test_replay_validation(tmp_path):
 def test_explore_cli_errors_are_one_line(capsys, tmp_path):
     code = main(["explore", "--touches", "-1", "--out", str(tmp_path / "x")])
     err = capsys.readouterr().err
-    assert code == 2 and "touches must be a whole number" in err and err.count("\n") == 1
+    assert code == 2 and "--touches: expected a whole number from 0 to 1000, got '-1'" in err
+    assert err.count("\n") == 1
     code = main(["explore", "--views", "2", "--out", str(tmp_path / "x")])
-    assert code == 2 and "views must be" in capsys.readouterr().err
+    assert code == 2 and "--views: expected a whole number from 3" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
 
 
@@ -188,3 +193,51 @@ def test_interrupting_explore_leaves_no_run_directory(tmp_path):
     assert "interrupted" in err
     assert not out.exists()
     assert os.listdir(tmp_path / "runs") == []  # no partial directory either
+
+
+def _edited(loop_runs, tmp_path, name, edit):
+    """A copy of the cube-1 run with the file ``name`` edited (``edit`` takes and returns
+    its text)."""
+    root, _ = loop_runs
+    dst = tmp_path / "edited"
+    shutil.copytree(_run(root, "cube", 1), dst)
+    (dst / name).write_text(edit((dst / name).read_text()))
+    return dst
+
+
+def _step_of_line(text, k, value):
+    lines = text.splitlines()
+    lines[k] = json.dumps(json.loads(lines[k]) | {"step": value})
+    return "\n".join(lines) + "\n"
+
+
+def _agent(change):
+    def edit(text):
+        d = json.loads(text)
+        d["config"]["agent"].update(change)
+        return json.dumps(d)
+    return edit
+
+
+@pytest.mark.parametrize("name, edit, match", [
+    ("run.json", _agent({"fingers": 100}), r"config.agent: fingers: expected a whole number"),
+    ("run.json", _agent({"task": "/etc/passwd"}), "config.agent.task: expected a path inside"),
+    ("run.json", _agent({"task": "../../task.json"}), "leads out of it"),
+    ("run.json", _agent({"task": "task.json"}), "the task file task.json is not in the run"),
+    ("run.json", _agent({"touches": "8"}), "touches: expected a whole number, got str"),
+    ("run.json", lambda t: "[" * 10000 + "]" * 10000, "nested 10000 deep"),
+    ("steps.jsonl", lambda t: "[1, 2]\n" + t, "steps.jsonl:1: each step must be a JSON object"),
+    ("steps.jsonl", lambda t: _step_of_line(t, 1, "1"), "steps.jsonl:2: expected step 1"),
+    ("trial.json", lambda t: "[]", "expected an object with a 'trials' list"),
+    ("trial.json", lambda t: json.dumps({"trials": [{"held": "yes"}]}),
+     "trials[0].held: expected true or false"),
+])
+def test_replay_refuses_a_recorded_run_of_the_wrong_shape(loop_runs, tmp_path, capsys, name,
+                                                          edit, match):
+    """The fuzzing issue's cases: run.json and steps.jsonl of the wrong shape, and a task
+    naming a file outside the run, are one line and exit 2, with nothing written."""
+    d = _edited(loop_runs, tmp_path, name, edit)
+    code = main(["replay", str(d), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and match in err, err
+    assert not (tmp_path / "out").exists()

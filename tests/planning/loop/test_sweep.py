@@ -65,9 +65,11 @@ def test_a_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     # a mesh file that does not exist fails its run; the other run still happens
     rows = [run_one("missing.obj", 0, "task", str(tmp_path), LOOP_SETTINGS)]
     assert rows[0]["status"] == "failed" and "missing.obj" in rows[0]["error"]
-    rec = json.loads((tmp_path / "failed" / "missing-0-task.json").read_text())
-    assert rec["error"] == rows[0]["error"]
-    r = sweep(["missing.obj"], 1, ("task",), out=tmp_path, workers=1, settings=LOOP_SETTINGS)
+    (rec_path,) = (tmp_path / "failed").glob("missing-0-task-*.json")
+    rec = json.loads(rec_path.read_text())
+    assert rec["error"] == rows[0]["error"] and rec_path.stem == rows[0]["name"]
+    r = sweep(["missing.obj"], 1, ("task",), out=tmp_path / "sw", workers=1,
+              settings=LOOP_SETTINGS)
     assert r["rows"][0]["status"] == "failed" and r["by_policy"] == {}
 
 
@@ -102,3 +104,94 @@ def test_interrupting_a_sweep_leaves_no_half_written_run(tmp_path):
     assert not [n for n in left if n.startswith(".")], left
     for n in left:  # whatever finished is complete
         assert (out / "runs" / n / "run.json").exists()
+
+
+def _tetrahedron(path, size):
+    path.write_text(f"v 0 0 0\nv {size} 0 0\nv 0 {size} 0\nv 0 0 {size}\n"
+                    "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    return str(path)
+
+
+def test_meshes_pybullet_cannot_take_fail_their_runs_and_the_others_complete(tmp_path):
+    """A single-triangle mesh and a 0.1 mm one (each crashed pybullet before meshes were
+    checked) are failed runs in failed/, named with their errors; the cube beside them
+    finishes."""
+    one = tmp_path / "one.obj"
+    one.write_text("v 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nf 1 2 3\n")
+    tiny = _tetrahedron(tmp_path / "tiny.obj", 1e-4)
+    r = sweep([str(one), tiny, "cube"], 1, ("task",), out=tmp_path / "sw", workers=2,
+              settings=LOOP_SETTINGS)
+    by = {row["object"]: row for row in r["rows"]}
+    assert by[str(one)]["status"] == "failed" and "no usable triangles" in by[str(one)]["error"]
+    assert by[tiny]["status"] == "failed" and "largest extent 0.0001 m" in by[tiny]["error"]
+    assert by["cube"]["status"] == "done"
+    assert sorted(p.stem for p in (tmp_path / "sw" / "failed").glob("*.json")) == sorted(
+        [by[str(one)]["name"], by[tiny]["name"]])
+
+
+def test_a_run_whose_process_dies_is_failed_and_the_sweep_goes_on(tmp_path):
+    """The guard: the first run's process is killed outright mid-run (as a crash inside
+    pybullet would end it); that run is recorded failed naming the signal, the second
+    one finishes, and the killed run's partial folder goes with the next build."""
+    import threading
+
+    from graspsense.modeling.base.outdirs import PARTIAL_MARKER
+
+    out = tmp_path / "sw"
+    killed = []
+
+    def kill_first():
+        t0 = time.time()
+        while time.time() - t0 < 120 and not killed:
+            for m in out.glob("runs/.cube-0-*.partial-*/" + PARTIAL_MARKER):
+                pid = json.loads(m.read_text())["pid"]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+                return
+            time.sleep(0.05)
+
+    th = threading.Thread(target=kill_first)
+    th.start()
+    r = sweep(["cube"], 2, ("task",), out=out, workers=1, settings=LOOP_SETTINGS)
+    th.join()
+    assert killed
+    rows = {row["seed"]: row for row in r["rows"]}
+    assert rows[0]["status"] == "failed" and "SIGKILL" in rows[0]["error"]
+    assert "on cube" in rows[0]["error"] and rows[1]["status"] == "done"
+    assert not [p for p in (out / "runs").iterdir() if p.name.startswith(".")]
+
+
+def test_runs_are_keyed_by_their_settings_and_object_not_their_name(tmp_path):
+    """Another file called cube.obj is not the catalogue cube; a changed setting is a new
+    run; a finished run whose run.json is damaged is recorded failed, not a crash."""
+    from graspsense.planning.loop.sweep import run_key
+
+    mesh = tmp_path / "cube.obj"
+    from graspsense.modeling.base.files import write_obj
+    from graspsense.sim.objects import make_object
+
+    write_obj(mesh, make_object("box:0.05,0.04,0.03").triangles)
+    keys = {run_key("cube", 0, "task", LOOP_SETTINGS), run_key(str(mesh), 0, "task",
+                                                              LOOP_SETTINGS),
+            run_key("cube", 0, "task", LOOP_SETTINGS | {"touches": 4}),
+            run_key("cube", 1, "task", LOOP_SETTINGS), run_key("cube", 0, "random",
+                                                              LOOP_SETTINGS)}
+    assert len(keys) == 5
+    assert run_key("cube", 0, "task", dict(LOOP_SETTINGS)) == run_key(
+        "cube", 0, "task", dict(reversed(list(LOOP_SETTINGS.items()))))
+    r = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1, settings=LOOP_SETTINGS)
+    (run,) = (tmp_path / "sw" / "runs").iterdir()
+    (run / "run.json").write_text("{damaged")
+    again = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1,
+                  settings=LOOP_SETTINGS)
+    assert again["rows"][0]["status"] == "failed"
+    assert "the finished run is damaged" in again["rows"][0]["error"]
+    assert r["rows"][0]["status"] == "done"
+
+
+def test_a_sweep_refuses_a_folder_that_is_not_a_sweep(tmp_path):
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "thesis.txt").write_text("keep")
+    with pytest.raises(ValueError, match="folder with other files in it"):
+        sweep(["cube"], 1, ("task",), out=tmp_path / "mine", workers=1)
+    assert os.listdir(tmp_path / "mine") == ["thesis.txt"]

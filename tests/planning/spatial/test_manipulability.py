@@ -71,6 +71,12 @@ def test_the_field_keeps_the_best_bin_and_is_cached_per_hand(tmp_path):
     np.testing.assert_array_equal(a.index, b.index)
     load_field(HandSpec(link_lengths=(0.05, 0.05, 0.03)), tmp_path, bin_size=0.01, steps=5)
     assert len(list(tmp_path.glob("manipulability-*.npz"))) == 2  # a new hand, a new field
+    # a damaged cache file is rebuilt, not a crash
+    (cached,) = [p for p in tmp_path.glob("manipulability-*.npz") if a.key in p.name]
+    cached.write_bytes(cached.read_bytes()[:100])
+    c = load_field(spec, tmp_path, bin_size=0.01, steps=5)
+    np.testing.assert_array_equal(a.index, c.index)
+    assert load_field(spec, tmp_path, bin_size=0.01, steps=5).index.shape == a.index.shape
 
 
 def test_the_behaviour_never_lowers_the_hand_index():
