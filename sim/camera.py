@@ -58,17 +58,31 @@ def orbit(center, radius: float, views: int, elevations_deg=(20.0,), start_deg: 
 
 def poses_from_file(path) -> np.ndarray:
     """Camera poses from ``{"poses": [4x4, ...]}`` or ``{"poses": [{"eye", "target"}]}``."""
+    from graspsense.modeling.base.checks import check_array
+    from graspsense.modeling.base.limits import OPTIONS
+
     path = Path(path)
     d = read_json(path, "poses")
     if not isinstance(d, dict) or not isinstance(d.get("poses"), list) or not d["poses"]:
         raise ValueError(f'poses file {path} needs a non-empty "poses" list')
+    if len(d["poses"]) > OPTIONS["views"][1]:
+        raise ValueError(f"poses file {path}: {len(d['poses'])} poses, more than the "
+                         f"{OPTIONS['views'][1]} views allowed (graspsense.modeling.base.limits)")
     out = []
     for k, item in enumerate(d["poses"]):
         where = f"{path}: poses[{k}]"
         if isinstance(item, dict):
             if "eye" not in item or "target" not in item:
                 raise ValueError(f"{where}: needs 'eye' and 'target'")
-            out.append(look_at(item["eye"], item["target"]))
+            eye = check_array(item["eye"], f"{where}.eye (3 numbers, m)", (3,))
+            target = check_array(item["target"], f"{where}.target (3 numbers, m)", (3,))
+            if max(np.abs(eye).max(), np.abs(target).max()) > 100:
+                raise ValueError(f"{where}: eye and target must lie within 100 m of the "
+                                 "workcell")
+            try:
+                out.append(look_at(eye, target))
+            except ValueError as exc:
+                raise ValueError(f"{where}: {exc}") from exc
         else:
             out.append(check_pose(item, where))
     return np.array(out)

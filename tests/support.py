@@ -5,6 +5,9 @@ closed-loop settings and running the command line in-process."""
 #: of 3 probes): the closed loop in seconds per run.
 LOOP_SETTINGS = {"touches": 3, "views": 8, "size": [480, 360], "report": True}
 LOOP_OBJECTS = ("cube", "box:0.1,0.06,0.04")
+#: the smallest exploration that runs end to end (a few seconds): for tests of what is
+#: around a run (sweeps' bookkeeping, guards), not of the run's quality
+FAST_SETTINGS = {"touches": 1, "views": 3, "size": [96, 72], "report": False}
 
 
 def run(capsys, *argv):
@@ -40,3 +43,86 @@ def square_problem(harmonics="exact", kind="frictionless", constraints=None):
 
     return PlanarProblem(make_contour("square"), ContactModel(kind), hypercube(), 64,
                          harmonics, constraints)
+
+
+# -- fuzzing a reader: valid files mutated ------------------------------------------------
+RETYPES = (None, "x", "", -1, 0, 1e308, float("nan"), float("inf"), float("-inf"), True,
+           False, [], {}, [[1, 2]], 10**30, "../../etc/passwd", "/etc/hostname")
+
+
+def _json_paths(v, prefix=()):
+    yield prefix
+    if isinstance(v, dict):
+        for k, x in v.items():
+            yield from _json_paths(x, prefix + (k,))
+    elif isinstance(v, list):
+        for i, x in enumerate(v[:2]):
+            yield from _json_paths(x, prefix + (i,))
+
+
+def _with(v, path, new):
+    import copy
+
+    if not path:
+        return new
+    v = copy.deepcopy(v)
+    cur = v
+    for p in path[:-1]:
+        cur = cur[p]
+    cur[path[-1]] = new
+    return v
+
+
+def mutated_json(valid):
+    """A hypothesis strategy of bytes: the JSON value ``valid`` truncated, a field retyped
+    (null, strings, NaN, infinities, huge numbers, booleans, paths out), deepened, a list
+    made huge, or random bytes."""
+    import json
+
+    from hypothesis import strategies as st
+
+    text = json.dumps(valid)
+    paths = list(_json_paths(valid))
+    lists = [p for p in paths if isinstance(_get(valid, p), list) and _get(valid, p)]
+
+    def huge(p):
+        item = _get(valid, p)[0]
+        return json.dumps(_with(valid, p, [item] * 20_000))
+
+    parts = [
+        st.integers(0, max(len(text) - 1, 0)).map(lambda k: text[:k]),
+        st.tuples(st.sampled_from(paths), st.sampled_from(RETYPES)).map(
+            lambda pv: json.dumps(_with(valid, pv[0], pv[1]))),
+        st.integers(1, 3000).map(lambda d: "[" * d + text + "]" * d),
+    ]
+    if lists:
+        parts.append(st.sampled_from(lists).map(huge))
+    return st.one_of(*[p.map(lambda t: t.encode()) for p in parts],
+                     st.binary(max_size=64))
+
+
+def _get(v, path):
+    for p in path:
+        v = v[p]
+    return v
+
+
+def survives(read, path, raw: bytes, seconds: float = 5.0, megabytes: float = 500.0):
+    """Write ``raw`` to ``path`` and call ``read(path)``: it must return, or raise
+    ValueError, within ``seconds`` and ``megabytes`` of new Python and numpy memory
+    (tracemalloc)."""
+    import time
+    import tracemalloc
+
+    path.write_bytes(raw)
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    try:
+        read(path)
+    except ValueError:
+        pass
+    finally:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    assert time.perf_counter() - t0 < seconds
+    assert peak < megabytes * 1e6, f"{peak / 1e6:.0f} MB"

@@ -145,6 +145,22 @@ def check_str(v, where: str, max_len: int = 4096) -> str:
     return v
 
 
+def _holds_bool(v) -> bool:
+    """Whether nested lists ``v`` (parsed JSON) hold a bool anywhere: JSON's ``true`` is
+    not the number 1."""
+    if isinstance(v, list | tuple):
+        flat = []
+        stack = [v]
+        while stack:
+            x = stack.pop()
+            if isinstance(x, list | tuple):
+                stack.extend(x)
+            else:
+                flat.append(x)
+        return any(isinstance(x, bool) for x in flat)
+    return False
+
+
 def check_array(v, where: str, shape: tuple, finite: bool = True,
                 max_rows: int | None = None) -> np.ndarray:
     """A real numeric array of ``shape`` (``None`` for any length on that axis), as
@@ -172,6 +188,8 @@ def check_array(v, where: str, shape: tuple, finite: bool = True,
     if isinstance(v, np.ndarray):
         a = v
     else:
+        if _holds_bool(v):  # JSON's true inside numbers would become 1
+            raise ValueError(f"{where}: expected an array of numbers, got true or false in it")
         try:
             a = np.asarray(v)
         except (ValueError, TypeError, OverflowError) as exc:
@@ -232,15 +250,21 @@ def load_npz(path, what: str = "array file", max_bytes: int = limits.NPZ_BYTES) 
         ``member 'x' declares shape (...) (N bytes), over the limit of M`` / ``member 'x'
         has dtype object``.
     """
+    import struct
     import zipfile
+    import zlib
 
+    # what the zip reader raises on damaged bytes (found by fuzzing: flipped header bits
+    # give NotImplementedError for an "unsupported" compression or version)
+    broken = (zipfile.BadZipFile, OSError, EOFError, KeyError, TypeError, UnicodeDecodeError,
+              NotImplementedError, zlib.error, struct.error, RuntimeError, OverflowError)
     p = Path(path)
     head = f"cannot read {what} {p}"
     try:
         zf = zipfile.ZipFile(p)
     except FileNotFoundError as exc:
         raise ValueError(f"{head}: no such file") from exc
-    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+    except broken as exc:
         raise ValueError(f"{head}: not an .npz (zip) file, or truncated") from exc
     out = {}
     with zf:
@@ -273,7 +297,7 @@ def load_npz(path, what: str = "array file", max_bytes: int = limits.NPZ_BYTES) 
                 if str(exc).startswith(head):
                     raise
                 raise ValueError(f"{head}: member '{name}' is corrupt ({exc})") from exc
-            except (zipfile.BadZipFile, OSError, EOFError, KeyError, TypeError) as exc:
+            except broken as exc:
                 raise ValueError(f"{head}: member '{name}' is truncated or corrupt") from exc
     return out
 

@@ -186,8 +186,8 @@ def read_mesh(path, metres: bool = True, allow_shell: bool = False):
     ------
     ValueError
         ``mesh file {path} does not exist`` / ``... is N bytes, over the limit`` /
-        ``cannot read mesh file {path}: {first line of the reader's error}`` / what
-        ``check_mesh`` raises.
+        ``cannot read mesh file {path}: not a mesh file trimesh can read (KindOfError)``
+        / what ``check_mesh`` raises.
     """
     import numpy as np
 
@@ -205,9 +205,9 @@ def read_mesh(path, metres: bool = True, allow_shell: bool = False):
     try:
         m = trimesh.load(path, force="mesh", process=False)
     except Exception as exc:  # trimesh raises many kinds on a broken file
-        msg = str(exc).strip().splitlines()
-        raise ValueError(f"cannot read mesh file {path}: "
-                         f"{msg[0][:120] if msg else type(exc).__name__}") from exc
+        # its message may quote the file; say only what kind of failure it was
+        raise ValueError(f"cannot read mesh file {path}: not a mesh file trimesh can read "
+                         f"({type(exc).__name__})") from exc
     if not hasattr(m, "faces") or len(m.faces) < 4:
         raise ValueError(f"mesh file {path} has no usable triangles")
     return check_mesh(np.asarray(m.vertices)[np.asarray(m.faces)], f"mesh file {path}",

@@ -12,7 +12,8 @@ Files (checked before they are parsed or decompressed):
 - :data:`NPZ_BYTES`: an ``.npz`` member's declared size, uncompressed;
 - :data:`MESH_BYTES`, :data:`MESH_FACES`, :data:`MESH_EXTENT_M`: a mesh file's size, its
   triangle count and its largest extent;
-- :data:`POLYGON_VERTICES`, :data:`TASK_DIRECTIONS`: a polygon's vertices, a task's rows.
+- :data:`POLYGON_VERTICES`, :data:`TASK_DIRECTIONS`, :data:`FRAMES`: a polygon's
+  vertices, a task's rows, a run's frames.
 
 Options (:data:`OPTIONS` for counts and sizes, :data:`REALS` for real-valued options: the
 ``(low, high)`` range of each option of the command line, both ends allowed; each
@@ -22,7 +23,7 @@ command's ``--help`` shows them).
 from __future__ import annotations
 
 __all__ = ["JSON_BYTES", "JSON_DEPTH", "JSONL_BYTES", "NPZ_BYTES", "MESH_BYTES",
-           "MESH_FACES", "MESH_EXTENT_M", "POLYGON_VERTICES", "TASK_DIRECTIONS",
+           "MESH_FACES", "MESH_EXTENT_M", "POLYGON_VERTICES", "FRAMES", "TASK_DIRECTIONS",
            "IMAGE_PIXELS", "OPTIONS", "REALS", "option_range"]
 
 JSON_BYTES = 64 << 20
@@ -34,6 +35,8 @@ MESH_FACES = 200_000
 #: a mesh's largest extent, m: from a 5 mm bead to a 1 m crate
 MESH_EXTENT_M = (0.005, 1.0)
 POLYGON_VERTICES = 5_000
+#: frames of a run or a NeRF dataset (several orbits of the 360 views an orbit may have)
+FRAMES = 2_000
 TASK_DIRECTIONS = 4_096
 #: one rendered image's pixels (4096 x 4096)
 IMAGE_PIXELS = 4096 * 4096

@@ -237,6 +237,12 @@ class PatchModel:
                 want = "float32 or float64" if kinds == "f" else "integers"
                 raise ValueError(f"patch file {path}: field '{k}': expected {want}, got "
                                  f"dtype {data[k].dtype}")
+        n = len(data["triangles"]) if data["triangles"].ndim else -1
+        for k, shape in (("triangles", (n, 3, 3)), ("normals", (n, 3)), ("uncertainty", (n,)),
+                         ("tilt", (n,)), ("provenance", (n,)), ("ids", (n,))):
+            if k in data and data[k].shape != shape:
+                raise ValueError(f"patch file {path}: field '{k}': expected shape "
+                                 f"{shape}, got {data[k].shape}")
         kw = {k: data[k] for k in ("normals", "tilt", "provenance", "ids") if k in data}
         try:
             return cls(data["triangles"], data["uncertainty"], **kw)

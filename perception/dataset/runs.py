@@ -94,6 +94,9 @@ def check_pose(X, where: str = "pose") -> np.ndarray:
     X = check_array(X, where, (4, 4), finite=False)
     if not np.all(np.isfinite(X)):
         raise ValueError(f"{where}: non-finite entries")
+    if np.abs(X).max() > 1e6:
+        raise ValueError(f"{where}: entries up to {np.abs(X).max():.3g}; a pose's are at "
+                         "most 1 (rotation) and 1e6 m (translation)")
     if not np.allclose(X[3], [0, 0, 0, 1], atol=1e-9):
         raise ValueError(f"{where}: last row must be (0, 0, 0, 1)")
     R = X[:3, :3]
@@ -369,9 +372,7 @@ def read_frames(run_dir, load_images: bool = True) -> tuple[CameraModel, list[Fr
         if key not in d:
             raise ValueError(f"{path}: missing field '{key}'")
     cam = _camera(d["K"], d["width"], d["height"], path)
-    if not isinstance(d["frames"], list):
-        raise ValueError(f"{path}: field 'frames': expected a list, got "
-                         f"{type(d['frames']).__name__}")
+    _check_frames(d["frames"], path)
     frames = []
     for k, f in enumerate(d["frames"]):
         where = f"{path}: frames[{k}]"
@@ -394,6 +395,18 @@ def read_frames(run_dir, load_images: bool = True) -> tuple[CameraModel, list[Fr
     return cam, frames
 
 
+def _check_frames(frames, path) -> None:
+    """A file's ``frames``: a list of at most :data:`~graspsense.modeling.base.limits.FRAMES`."""
+    from graspsense.modeling.base.limits import FRAMES
+
+    if not isinstance(frames, list):
+        raise ValueError(f"{path}: field 'frames': expected a list, got "
+                         f"{type(frames).__name__}")
+    if len(frames) > FRAMES:
+        raise ValueError(f"{path}: {len(frames)} frames, over the limit of {FRAMES} "
+                         "(graspsense.modeling.base.limits.FRAMES)")
+
+
 def _camera(K, width, height, where) -> CameraModel:
     """A camera model from a file's ``K`` (3 x 3), ``width`` and ``height`` (pixels)."""
     from graspsense.modeling.base.limits import OPTIONS
@@ -401,7 +414,20 @@ def _camera(K, width, height, where) -> CameraModel:
     K = check_array(K, f"{where}: field 'K'", (3, 3))
     w = check_int(width, f"{where}: field 'width'", *OPTIONS["width"])
     h = check_int(height, f"{where}: field 'height'", *OPTIONS["height"])
+    _check_K(K, w, h, f"{where}: field 'K'")
     return CameraModel(K, w, h)
+
+
+def _check_K(K: np.ndarray, w: int, h: int, where: str) -> None:
+    """Pinhole intrinsics: positive focal lengths up to 100 image widths, a principal
+    point within a frame of the image, no skew, last row (0, 0, 1)."""
+    fine = (K[1, 0] == 0 and K[0, 1] == 0 and np.array_equal(K[2], [0, 0, 1])
+            and 0 < K[0, 0] <= 100 * w and 0 < K[1, 1] <= 100 * h
+            and -w <= K[0, 2] <= 2 * w and -h <= K[1, 2] <= 2 * h)
+    if not fine:
+        raise ValueError(f"{where}: expected pinhole intrinsics [[fx, 0, cx], [0, fy, cy], "
+                         "[0, 0, 1]] with 0 < fx, fy <= 100 image sizes and (cx, cy) near "
+                         "the image")
 
 
 def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[Frame]]:
@@ -415,6 +441,7 @@ def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[F
     d = _load_json(path)
     if not isinstance(d, dict) or not isinstance(d.get("frames"), list) or not d["frames"]:
         raise ValueError(f"{path}: needs a non-empty 'frames' list")
+    _check_frames(d["frames"], path)
     if "camera_angle_x" not in d and "fl_x" not in d:
         raise ValueError(f"{path}: missing field 'camera_angle_x' (or 'fl_x')")
     base = path.parent
@@ -442,6 +469,7 @@ def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[F
         d["camera_angle_y"], f"{path}: field 'camera_angle_y'", 1e-6, np.pi - 1e-6))
         if "camera_angle_y" in d else fx)
     K = np.array([[fx, 0, num("cx", w / 2)], [0, fy, num("cy", h / 2)], [0, 0, 1.0]])
+    _check_K(K, w, h, f"{path}: the intrinsics")
     cam = CameraModel(K, w, h)
     frames = []
     for k, f in enumerate(d["frames"]):

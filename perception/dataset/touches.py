@@ -116,11 +116,11 @@ def read_touches(path) -> list[Touch]:
         direction = _vec(d, "direction", where, unit=True) if "direction" in d else np.zeros(3)
         point = _vec(d, "point", where) if hit else None
         normal = _vec(d, "normal", where, unit=True) if hit else None
-        t = check_number(d.get("t", 0.0), f"{where}: field 't'")
-        force = check_number(d.get("force", 0.0), f"{where}: field 'force'", 0.0)
+        t = check_number(d.get("t", 0.0), f"{where}: field 't'", -1e9, 1e9)
+        force = check_number(d.get("force", 0.0), f"{where}: field 'force' (N)", 0.0, 1e4)
         travel = None
         if not hit and d.get("travel") is not None:
-            travel = check_number(d["travel"], f"{where}: field 'travel'", 0.0)
+            travel = check_number(d["travel"], f"{where}: field 'travel'", 0.0, 100.0)
         reason = check_str(d.get("reason", ""), f"{where}: field 'reason'", 200)
         out.append(Touch(t, origin, direction, hit, point, normal, force, reason, travel))
     return out

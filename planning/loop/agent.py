@@ -149,6 +149,9 @@ class AgentConfig:
         for name in ("standoff", "near", "probe_min_height", "touch_noise", "probe_reach"):
             setattr(self, name, check_number(getattr(self, name), f"{name} (m)", 0.0, 10.0))
         self.task = check_str(self.task, "task", 4096)
+        from graspsense.planning.tasks import parse_task
+
+        parse_task(self.task, dim=6)  # refused now, not after the run has started
         if self.param not in ("prism", "spherical"):
             raise ValueError(f"param must be prism or spherical, got '{self.param}'")
         return self

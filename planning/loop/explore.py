@@ -298,13 +298,17 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
     if not isinstance(agent, dict):
         raise ValueError(f"{run}/run.json: missing the agent's configuration "
                          "('config' -> 'agent')")
+    _check_manifest(manifest, run / "run.json")
     try:
-        cfg = AgentConfig(**agent).check()
+        cfg = AgentConfig(**agent)
     except TypeError as exc:
         raise ValueError(f"{run}/run.json: bad agent configuration ({exc})") from exc
+    if isinstance(cfg.task, str):
+        cfg.task = _recorded_task(run, cfg.task)
+    try:
+        cfg.check()
     except ValueError as exc:
         raise ValueError(f"{run}/run.json: config.agent: {exc}") from exc
-    cfg.task = _recorded_task(run, cfg.task)
     final = Path(out) if out is not None else run.with_name(run.name + "-replay")
     t0 = time.perf_counter()
     with build_dir(final, "replay", force=force, inputs=[run]) as built:
@@ -323,6 +327,30 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
         write_json(tmp / "replay.json", summary)
     summary["out"] = str(final)
     return summary
+
+
+def _check_manifest(d: dict, path: Path) -> None:
+    """A closed-loop run's manifest fields beyond its version: the object a string, the
+    seed a whole number, the configuration's views and size within their limits, the
+    versions and metrics objects (metrics are the run's outputs: replay recomputes them
+    and reads none)."""
+    from graspsense.modeling.base.checks import check_array, check_int, check_str
+    from graspsense.modeling.base.limits import OPTIONS
+
+    check_str(d.get("object"), f"{path}: field 'object'", 4096)
+    check_int(d.get("seed"), f"{path}: field 'seed'", *OPTIONS["seed"])
+    for key in ("config", "versions", "metrics"):
+        if not isinstance(d.get(key, {}), dict):
+            raise ValueError(f"{path}: field '{key}': expected an object")
+    config = d.get("config", {})
+    if "views" in config:
+        check_int(config["views"], f"{path}: config.views", *OPTIONS["orbit_views"])
+    if "size" in config:
+        w, h = check_array(config["size"], f"{path}: config.size", (2,))
+        check_int(w, f"{path}: config.size[0]", *OPTIONS["width"])
+        check_int(h, f"{path}: config.size[1]", *OPTIONS["height"])
+    for k, v in d.get("versions", {}).items():
+        check_str(v, f"{path}: versions.{k}", 100)
 
 
 def _recorded_task(run: Path, task: str) -> str:

@@ -31,6 +31,38 @@ def same_numbers(a, b, tol=REPLAY_TOL) -> bool:
     return a.shape == b.shape and bool(np.allclose(a, b, rtol=tol, atol=tol))
 
 
+#: a step's fields that are the machine's, not the run's (times), never compared
+_MACHINE_KEYS = frozenset({"info", "timings"})
+
+
+def _same_value(a, b) -> bool:
+    """A recorded step's value against the replay's: numbers (and lists of them) within
+    1e-6, dicts key by key, anything else exactly (bool is not a number here)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same_value(a[k], b[k]) for k in a)
+    numeric = (int, float)
+    if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, str) or isinstance(b, str):
+        return a == b and type(a) is type(b)
+    if isinstance(a, numeric) and isinstance(b, numeric) or (isinstance(a, list) and
+                                                             isinstance(b, list)):
+        if isinstance(a, list) and (_has_nonnumber(a) or _has_nonnumber(b)):
+            return len(a) == len(b) and all(_same_value(x, y) for x, y in zip(a, b,
+                                                                              strict=True))
+        return same_numbers(a, b, 1e-6)
+    return a == b
+
+
+def _has_nonnumber(v) -> bool:
+    if isinstance(v, list):
+        return any(_has_nonnumber(x) for x in v)
+    return isinstance(v, bool) or not isinstance(v, int | float)
+
+
+def _short(v) -> str:
+    r = repr(v)
+    return r if len(r) <= 80 else r[:77] + "..."
+
+
 def _recorded_steps(path) -> list:
     """A recorded run's ``steps.jsonl``: one JSON object per line, each with its
     ``step`` number in order.
@@ -119,16 +151,13 @@ class RunRecorder:
                 raise Divergence(f"step {i} ({entry['kind']}): the run recorded only "
                                  f"{len(self._rec_steps)} steps")
             ref = self._rec_steps[i]
-            for key in ("kind", "touch", "reason", "hit", "rule", "round", "uv", "goal",
-                        "patch_ids", "trial", "held"):
-                if key in ref or key in entry:
-                    a, b = ref.get(key), entry.get(key)
-                    same = same_numbers(a, b, 1e-6) if key == "uv" and a is not None and \
-                        b is not None else a == b
-                    if not same:
-                        what = entry["kind"] + (f" {entry['touch']}" if "touch" in entry
-                                                else "")
-                        raise Divergence(f"step {i} ({what}): '{key}' is {b!r} in the replay "
-                                         f"but {a!r} in the run")
+            for key in sorted(set(ref) | set(entry)):
+                if key in _MACHINE_KEYS or key.endswith("_s"):
+                    continue
+                a, b = ref.get(key), entry.get(key)
+                if not _same_value(a, b):
+                    what = entry["kind"] + (f" {entry['touch']}" if "touch" in entry else "")
+                    raise Divergence(f"step {i} ({what}): '{key}' is {_short(b)} in the "
+                                     f"replay but {_short(a)} in the run")
         # timings are not part of the comparison (they are the machine's, not the run's)
         append_jsonl(self.dir / "steps.jsonl", entry)

@@ -149,9 +149,8 @@ class LiveWorld:
 
 
 def _recorded_trials(path: Path) -> list:
-    """A recorded run's trials (``trial.json``'s ``trials``: objects with ``held`` a bool
-    and ``grasp_contacts`` a whole number); ``[]`` without the file."""
-    from graspsense.modeling.base.checks import check_array, check_bool, check_int
+    """A recorded run's trials (``trial.json``'s ``trials``), each field of each trial
+    checked (:func:`_check_trial`); ``[]`` without the file."""
     from graspsense.modeling.base.files import read_json
 
     if not path.exists():
@@ -160,15 +159,61 @@ def _recorded_trials(path: Path) -> list:
     if not isinstance(d, dict) or not isinstance(d.get("trials", []), list):
         raise ValueError(f"trial file {path}: expected an object with a 'trials' list")
     trials = d.get("trials", [])
+    from graspsense.modeling.base.limits import OPTIONS
+
+    if len(trials) > OPTIONS["trials"][1]:
+        raise ValueError(f"trial file {path}: {len(trials)} trials, more than a run makes "
+                         f"({OPTIONS['trials'][1]}, graspsense.modeling.base.limits)")
     for k, t in enumerate(trials):
-        where = f"trial file {path}: trials[{k}]"
-        if not isinstance(t, dict):
-            raise ValueError(f"{where}: expected an object, got {type(t).__name__}")
-        check_bool(t.get("held", False), f"{where}.held")
-        check_int(t.get("grasp_contacts", 0), f"{where}.grasp_contacts", 0, 64)
-        if t.get("grasp_points_W") is not None:
-            check_array(t["grasp_points_W"], f"{where}.grasp_points_W", (None, 3))
+        _check_trial(t, f"trial file {path}: trials[{k}]")
     return trials
+
+
+#: a trial record's numbers (sim.trial.TrialResult.to_json, and what the loop adds)
+_TRIAL_NUMBERS = ("max_displacement_m", "max_rotation_deg", "ik_residual_m", "sim_time_s",
+                  "wall_time_s")
+
+
+def _check_trial(t, where: str) -> None:
+    """One recorded trial: ``held`` a bool, its numbers finite, ``X_WH`` a pose,
+    ``assignment`` whole numbers, ``contacts`` and ``phases`` lists of objects with
+    3-vectors and numbers where the trial writes them."""
+    from graspsense.modeling.base.checks import check_array, check_bool, check_int, check_number
+
+    if not isinstance(t, dict):
+        raise ValueError(f"{where}: expected an object, got {type(t).__name__}")
+    check_bool(t.get("held", False), f"{where}.held")
+    check_int(t.get("grasp_contacts", 0), f"{where}.grasp_contacts", 0, 64)
+    if t.get("grasp_points_W") is not None:
+        check_array(t["grasp_points_W"], f"{where}.grasp_points_W", (None, 3))
+    for key in _TRIAL_NUMBERS:
+        if t.get(key) is not None:
+            check_number(t[key], f"{where}.{key}")
+    if t.get("X_WH") is not None:
+        check_array(t["X_WH"], f"{where}.X_WH", (4, 4))
+    if t.get("assignment") is not None:
+        if not isinstance(t["assignment"], list):
+            raise ValueError(f"{where}.assignment: expected a list of whole numbers")
+        for j, a in enumerate(t["assignment"]):
+            check_int(a, f"{where}.assignment[{j}]", -1, 64)
+    for name in ("contacts", "phases"):
+        items = t.get(name, [])
+        if not isinstance(items, list):
+            raise ValueError(f"{where}.{name}: expected a list, got {type(items).__name__}")
+        for j, c in enumerate(items):
+            w = f"{where}.{name}[{j}]"
+            if not isinstance(c, dict):
+                raise ValueError(f"{w}: expected an object, got {type(c).__name__}")
+            for key, v in c.items():
+                if key.endswith(("_W", "_O")):
+                    check_array(v, f"{w}.{key}", (3,))
+                elif key == "phase":
+                    if not isinstance(v, str):
+                        raise ValueError(f"{w}.phase: expected a string")
+                elif key not in ("finger", "link"):
+                    check_number(v, f"{w}.{key}")
+                else:
+                    check_int(v, f"{w}.{key}", -1, 10**6)
 
 
 class RecordedWorld:

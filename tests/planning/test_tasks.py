@@ -4,6 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from support import mutated_json, survives
 
 from graspsense.planning.tasks import Task, deemphasise, hypercube, parse_task
 
@@ -110,3 +112,11 @@ def test_spatial_hypercube_for_later_stages():
     t = hypercube(6)
     assert t.dim == 6 and t.rank == 6
     assert parse_task("+mz", dim=6).directions[0, 5] == 1.0
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(raw=mutated_json({"name": "t", "directions": [
+    {"basis": [1, 0, 0], "alpha_plus": 1, "alpha_minus": -1}, {"basis": [0, 1, 0]}],
+    "origin": [0, 0]}))
+def test_mutated_task_files_give_a_task_or_one_valueerror(tmp_path_factory, raw):
+    survives(lambda p: parse_task(str(p)), tmp_path_factory.mktemp("t") / "task.json", raw)

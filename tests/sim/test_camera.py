@@ -3,6 +3,8 @@
 import cv2
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from support import mutated_json, survives
 
 from graspsense.perception.dataset.runs import CameraModel
 from graspsense.sim.camera import look_at, orbit, poses_from_file, render
@@ -101,3 +103,10 @@ def test_depth_is_metric_z_depth_of_the_true_mesh():
     assert len(errs) > 40
     # pixels at silhouettes can land on the other side of an edge: the median is tight
     assert np.median(errs) < 1e-4 and np.mean(np.array(errs) < 1e-3) > 0.9
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(raw=mutated_json({"poses": [{"eye": [0.3, 0, 0.2], "target": [0, 0, 0.03]},
+                                   np.eye(4).tolist()]}))
+def test_mutated_poses_files_give_poses_or_one_valueerror(tmp_path_factory, raw):
+    survives(poses_from_file, tmp_path_factory.mktemp("p") / "poses.json", raw)

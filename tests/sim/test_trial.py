@@ -10,6 +10,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from support import mutated_json, survives
 
 from graspsense.sim.bench import HAND_GRASPS
 from graspsense.sim.trial import UnreachableGrasp, read_grasp, run_trial
@@ -94,3 +96,10 @@ def test_a_given_palm_pose_is_used_and_checked():
     far[:3, 3] += [0, 0, 0.5]  # the palm half a metre up: no finger reaches
     with pytest.raises(UnreachableGrasp, match="cannot reach"):
         run_trial(obj, p, n, palm=(far, assign))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(raw=mutated_json({"contacts": [{"p_O": [0.03, 0, 0.03], "n_O": [-1, 0, 0]},
+                                      {"p_O": [-0.03, 0, 0.03], "n_O": [1, 0, 0]}]}))
+def test_mutated_grasp_files_give_contacts_or_one_valueerror(tmp_path_factory, raw):
+    survives(read_grasp, tmp_path_factory.mktemp("g") / "grasp.json", raw)

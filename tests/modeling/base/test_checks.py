@@ -84,7 +84,8 @@ def test_check_number_int_bool_str_accept():
     ([["a", "b", "c"]], "real numbers, got dtype <U1"),
     (np.zeros((2, 3), complex), "real numbers, got dtype complex128"),
     ([[1, 2, float("nan")]], "expected finite values, got nan"),
-    (np.zeros((5, 3)), "at most 4 rows, got 5")])
+    (np.zeros((5, 3)), "at most 4 rows, got 5"),
+    ([[1, True, 0]], "got true or false in it"), ([[True, True, True]], "true or false")])
 def test_check_array_refuses(v, match):
     with pytest.raises(ValueError, match="pts: .*" + match):
         check_array(v, "pts", (None, 3), max_rows=4)

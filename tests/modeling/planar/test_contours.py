@@ -4,8 +4,9 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from support import mutated_json, survives
 
 from graspsense.modeling.base.geometry import polygon_signed_area
 from graspsense.modeling.planar.contours import (
@@ -173,3 +174,47 @@ def test_bad_surface_coordinates(square):
         square.evaluate([np.inf])
     with pytest.raises(ValueError, match="1-D"):
         square.evaluate(np.zeros((2, 2)))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(raw=mutated_json({"vertices": [[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]]}))
+def test_mutated_vertices_files_give_a_polygon_or_one_valueerror(tmp_path_factory, raw):
+    from graspsense.modeling.planar.contours import load_polygon_file
+
+    survives(load_polygon_file, tmp_path_factory.mktemp("v") / "v.json", raw)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.integers(-3, 3), st.integers(-3, 3)), min_size=3, max_size=9))
+def test_vectorised_crossing_test_agrees_with_the_pairwise_one(pts):
+    """_first_crossing (blocks of edge pairs at once) finds the same first crossing pair
+    as the pairwise _segments_cross loop it replaced, on small integer polygons (many
+    collinear and touching cases)."""
+    from graspsense.modeling.planar.contours import _first_crossing, _segments_cross
+
+    v = np.array(pts, dtype=float)
+    n = len(v)
+    want = None
+    for i in range(n):
+        for j in range(i + 1, n):
+            if j == i + 1 or (i == 0 and j == n - 1):
+                continue
+            if _segments_cross(v[i], v[(i + 1) % n], v[j], v[(j + 1) % n]):
+                want = (i, j)
+                break
+        if want:
+            break
+    assert _first_crossing(v, rows=2) == want
+
+
+def test_a_3000_vertex_polygon_is_checked():
+    """The fuzzing issue's case: the self-intersection test on a 3,000-vertex star (4.5
+    million edge pairs) runs vectorised (the old pairwise loop took 43 s; measured here in
+    about 0.3 s), and still finds a crossing in one."""
+    a = np.linspace(0, 2 * np.pi, 3000, endpoint=False)
+    r = 1 + 0.3 * np.sin(7 * a)
+    v = np.c_[r * np.cos(a), r * np.sin(a)]
+    assert len(check_polygon(v)) == 3000
+    v[[1000, 2000]] = v[[2000, 1000]]  # two far vertices swapped: edges now cross
+    with pytest.raises(ValueError, match="self-intersecting polygon: edges 999 and"):
+        check_polygon(v)

@@ -2,6 +2,9 @@
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from support import survives
 
 from graspsense.modeling.base.geometry import point_triangle_distance
 from graspsense.modeling.meshes import box_mesh
@@ -72,6 +75,10 @@ def test_file_errors(tmp_path):
     np.savez(tmp_path / "b.npz", triangles=TRI, uncertainty=np.array([-1.0]))
     with pytest.raises(ValueError, match="b.npz: uncertainty"):
         PatchModel.load(tmp_path / "b.npz")
+    # found by fuzzing: a file's scalar uncertainty was broadcast over every patch
+    np.savez(tmp_path / "c.npz", triangles=TRI, uncertainty=np.array(1e-3))
+    with pytest.raises(ValueError, match=r"c.npz: field 'uncertainty': expected shape \(1,\)"):
+        PatchModel.load(tmp_path / "c.npz")
 
 
 @pytest.mark.parametrize(
@@ -106,3 +113,47 @@ def test_the_model_owns_its_arrays():
     m = PatchModel(tris, 1e-3)
     m.replace(0, m.triangles[0] + [0.0, 0.0, 0.001], 5e-4)
     np.testing.assert_array_equal(tris, keep)
+
+
+_DTYPES = ("complex128", "<U8", "int64", "float16", "bool", "object")
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(how=st.sampled_from(["truncate", "flip", "dtype", "shape", "nan", "drop", "huge"]),
+       field=st.sampled_from(["triangles", "normals", "uncertainty", "tilt", "provenance",
+                              "ids"]),
+       k=st.integers(0, 10**6), dtype=st.sampled_from(_DTYPES))
+def test_mutated_patch_files_give_a_model_or_one_valueerror(tmp_path_factory, how, field,
+                                                            k, dtype):
+    """Fuzzing: a valid patch file truncated, with bytes flipped, a member of another
+    dtype or shape, NaN, missing, or huge is read or refused with ValueError, in bounded
+    time and memory."""
+    import io
+
+    m = PatchModel(box_mesh(), 2e-3)
+    d = tmp_path_factory.mktemp("p")
+    good = m.save(d / "good.npz").read_bytes()
+    arrays = {f: getattr(m, f) for f in ("triangles", "normals", "uncertainty", "tilt",
+                                         "provenance", "ids")}
+    buf = io.BytesIO()
+    if how == "truncate":
+        raw = good[: k % len(good)]
+    elif how == "flip":
+        b = bytearray(good)
+        b[k % len(b)] ^= 0xFF
+        raw = bytes(b)
+    else:
+        a = arrays[field]
+        if how == "dtype":
+            arrays[field] = a.astype(dtype) if dtype != "object" else a.astype(object)
+        elif how == "shape":
+            arrays[field] = a.reshape(-1)[: max(a.size - 1, 0)]
+        elif how == "nan":
+            arrays[field] = a * np.nan
+        elif how == "drop":
+            arrays.pop(field)
+        else:
+            arrays[field] = np.repeat(a, 2000, axis=0)
+        np.savez(buf, **arrays)
+        raw = buf.getvalue()
+    survives(PatchModel.load, d / "p.npz", raw)

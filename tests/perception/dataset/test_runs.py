@@ -4,6 +4,9 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from support import mutated_json, survives
 
 from graspsense.perception.dataset.runs import (
     OPENGL_FROM_OPENCV,
@@ -248,3 +251,46 @@ def test_every_manifest_version_read_and_an_unknown_one_named(tmp_path):
     (run / "ground_truth" / "pose.json").write_text("{}")
     with pytest.raises(ValueError, match="pose.json: missing field 'X_WO'"):
         read_pose(run)
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("small") / "run"
+    _write_run(d)
+    return d
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                 HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_mutated_frames_and_transforms_give_frames_or_one_valueerror(small_run, data):
+    """Fuzzing: frames.json and transforms.json truncated, retyped (paths out of the run
+    among them), deepened, made huge: read, or refused with ValueError, in bounded time
+    and memory."""
+    import shutil
+
+    name = data.draw(st.sampled_from(["frames.json", "transforms.json"]))
+    valid = json.loads((small_run / name).read_text())
+    raw = data.draw(mutated_json(valid))
+    run = small_run.parent / "mutated"
+    shutil.rmtree(run, ignore_errors=True)
+    shutil.copytree(small_run, run)
+    read = (lambda p: read_frames(p.parent)) if name == "frames.json" else read_transforms
+    survives(read, run / name, raw)
+
+
+@pytest.mark.parametrize("K", [
+    [[1e308, 0, 16], [0, 50, 12], [0, 0, 1]], [[50, 0, 16], [1, 50, 12], [0, 0, 1]],
+    [[50, 0, 16], [0, 50, 12], [0, 0, 2]], [[-50, 0, 16], [0, 50, 12], [0, 0, 1]],
+    [[50, 0, 1e9], [0, 50, 12], [0, 0, 1]]])
+def test_intrinsics_must_be_a_pinhole_camera(small_run, tmp_path, K):
+    """Found by fuzzing: a K of 1e308 was read and perceived."""
+    import shutil
+
+    run = tmp_path / "r"
+    shutil.copytree(small_run, run)
+    d = json.loads((run / "frames.json").read_text())
+    d["K"] = K
+    (run / "frames.json").write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="field 'K': expected pinhole intrinsics"):
+        read_frames(run)

@@ -4,6 +4,8 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from support import mutated_json, survives
 
 from graspsense.perception.dataset.touches import Touch, read_touches, write_touches
 
@@ -30,7 +32,7 @@ def test_a_miss_keeps_its_free_travel(tmp_path):
     back = read_touches(write_touches(tmp_path / "t.jsonl", [miss]))[0]
     assert not back.hit and back.travel == 0.25
     (tmp_path / "bad.jsonl").write_text('{"hit": false, "travel": -1}\n')
-    with pytest.raises(ValueError, match=r"'travel': expected a number in \[0, inf\]"):
+    with pytest.raises(ValueError, match=r"'travel': expected a number in \[0, 100\]"):
         read_touches(tmp_path / "bad.jsonl")
 
 
@@ -46,9 +48,11 @@ def test_a_miss_keeps_its_free_travel(tmp_path):
         ('{"point": [0, 0, 0], "normal": [0, 0, 2]}', "must be a unit vector"),
         ('{"point": [0, 0, 0], "normal": [0, 0, 1], "t": "x"}', "'t': expected a number, got str"),
         # the fuzzing issue's cases: infinite force, NaN time, "hit" as a string
-        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "force": 1e999}', "'force': expected a finite"),
+        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "force": 1e999}',
+         r"'force' \(N\): expected a finite"),
         ('{"point": [0, 0, 0], "normal": [0, 0, 1], "t": NaN}', "'t': expected a finite"),
-        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "force": -1}', r"'force': .*\[0, inf\]"),
+        ('{"point": [0, 0, 0], "normal": [0, 0, 1], "force": -1}',
+         r"'force' \(N\): .*\[0, 10000\]"),
         ('{"hit": "false"}', "'hit': expected true or false, got str"),
         ('{"hit": 1, "point": [0, 0, 0], "normal": [0, 0, 1]}', "'hit': expected true or false"),
         ('{"point": [0, 0, 0], "normal": [0, 0, 1], "reason": 5}', "'reason': expected a string"),
@@ -66,3 +70,14 @@ def test_bad_lines_name_file_line_and_field(tmp_path, line, match):
 def test_missing_file():
     with pytest.raises(ValueError, match="cannot read touches file"):
         read_touches("/nonexistent/touches.jsonl")
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(raw=mutated_json({"t": 1.0, "origin": [0, 0, 0.2], "direction": [0, 0, -1],
+                         "hit": True, "point": [0.01, 0.02, 0.03], "normal": [0, 0, 1],
+                         "force": 1.5, "reason": "task"}))
+def test_mutated_touch_lines_give_touches_or_one_valueerror(tmp_path_factory, raw):
+    """Fuzzing: a valid line truncated, retyped, deepened, made huge or replaced by
+    bytes is read or refused with ValueError, in bounded time and memory."""
+    p = tmp_path_factory.mktemp("t") / "t.jsonl"
+    survives(read_touches, p, raw + b"\n")

@@ -237,7 +237,7 @@ def test_patch_files_of_the_wrong_type_are_refused(capsys, files, tmp_path, fiel
 
 
 @pytest.mark.parametrize("change, match", [
-    ({"force": float("inf")}, "'force': expected a finite number"),
+    ({"force": float("inf")}, "'force' (N): expected a finite number"),
     ({"t": float("nan")}, "'t': expected a finite number"),
     ({"hit": "false"}, "'hit': expected true or false, got str"),
     ({"point": [10.0, 0.0, 0.0]}, "touch 0 lies 9.9"),

@@ -157,9 +157,14 @@ def test_replay_validation(tmp_path):
                              "missing the agent's configuration"),
                             ({"format": "graspsense-run-2"},
                              "missing the agent's configuration"),
-                            ({"format": RUN_FORMAT, "kind": "explore",
-                              "config": {"agent": {"speed": 1}}},
-                             "bad agent configuration")):
+                            ({"format": RUN_FORMAT, "kind": "explore", "object": "cube",
+                              "seed": 0, "config": {"agent": {"speed": 1}}},
+                             "bad agent configuration"),
+                            ({"format": RUN_FORMAT, "kind": "explore", "seed": 0,
+                              "config": {"agent": {}}}, "field 'object': expected a string"),
+                            ({"format": RUN_FORMAT, "kind": "explore", "object": "cube",
+                              "seed": 0, "config": {"agent": {}, "views": float("nan")}},
+                             "config.views: expected a whole number")):
         (bad / "run.json").write_text(json.dumps(manifest))
         with pytest.raises(ValueError, match=match):
             replay(bad, out=tmp_path / "out")

@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 import pytest
-from support import LOOP_OBJECTS, LOOP_SETTINGS
+from support import FAST_SETTINGS, LOOP_OBJECTS, LOOP_SETTINGS
 
 from graspsense.planning.loop.sweep import ROW_KEYS, run_one, sweep
 
@@ -120,7 +120,7 @@ def test_meshes_pybullet_cannot_take_fail_their_runs_and_the_others_complete(tmp
     one.write_text("v 0 0 0\nv 0.05 0 0\nv 0 0.05 0\nf 1 2 3\n")
     tiny = _tetrahedron(tmp_path / "tiny.obj", 1e-4)
     r = sweep([str(one), tiny, "cube"], 1, ("task",), out=tmp_path / "sw", workers=2,
-              settings=LOOP_SETTINGS)
+              settings=FAST_SETTINGS)
     by = {row["object"]: row for row in r["rows"]}
     assert by[str(one)]["status"] == "failed" and "no usable triangles" in by[str(one)]["error"]
     assert by[tiny]["status"] == "failed" and "largest extent 0.0001 m" in by[tiny]["error"]
@@ -152,7 +152,7 @@ def test_a_run_whose_process_dies_is_failed_and_the_sweep_goes_on(tmp_path):
 
     th = threading.Thread(target=kill_first)
     th.start()
-    r = sweep(["cube"], 2, ("task",), out=out, workers=1, settings=LOOP_SETTINGS)
+    r = sweep(["cube"], 2, ("task",), out=out, workers=1, settings=FAST_SETTINGS)
     th.join()
     assert killed
     rows = {row["seed"]: row for row in r["rows"]}
@@ -179,11 +179,11 @@ def test_runs_are_keyed_by_their_settings_and_object_not_their_name(tmp_path):
     assert len(keys) == 5
     assert run_key("cube", 0, "task", dict(LOOP_SETTINGS)) == run_key(
         "cube", 0, "task", dict(reversed(list(LOOP_SETTINGS.items()))))
-    r = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1, settings=LOOP_SETTINGS)
+    r = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1, settings=FAST_SETTINGS)
     (run,) = (tmp_path / "sw" / "runs").iterdir()
     (run / "run.json").write_text("{damaged")
     again = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1,
-                  settings=LOOP_SETTINGS)
+                  settings=FAST_SETTINGS)
     assert again["rows"][0]["status"] == "failed"
     assert "the finished run is damaged" in again["rows"][0]["error"]
     assert r["rows"][0]["status"] == "done"
