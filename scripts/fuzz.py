@@ -11,7 +11,9 @@ stderr, peak memory, time, and whether anything was written where it should not 
 An outcome is one of:
 
 - ``clean``: exit 2 and one line ``graspsense: error: ...`` on stderr, nothing written;
-- ``accepted``: exit 0 on a bad input;
+- ``exit 0``: the command ran. Right when the mutation left the input valid (a coordinate
+  of -1, an optional field dropped, int64 ids), wrong when it did not (a bad input
+  accepted): each is listed on stderr to be read;
 - ``diverges``: exit 1 from ``replay``, naming the first step where a tampered record
   differs from what the replay computes (the replay's purpose, not a failure);
 - ``unexpected``: exit 1, one line naming an unexpected error;
@@ -395,7 +397,7 @@ def _run_case(c, root: Path, fx: Path, k: int) -> dict:
     elif rss > LIMIT_BYTES:
         outcome = "memory"
     elif code == 0:
-        outcome = "accepted"
+        outcome = "exit 0"
     elif code == 2 and len(said) == 1 and said[0].startswith("graspsense: error:"):
         outcome = "wrote" if wrote else "clean"
     elif code == 1 and len(said) == 1 and said[0].startswith("graspsense: replay diverges"):

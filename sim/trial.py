@@ -122,6 +122,8 @@ def read_grasp(path) -> tuple[np.ndarray, np.ndarray]:
             raise ValueError(f"{where} needs numeric 'p_O' and 'n_O'")
         p = check_array(c["p_O"], f"{where}.p_O (3 finite numbers, m)", (3,))
         n = check_array(c["n_O"], f"{where}.n_O (3 finite numbers)", (3,))
+        if np.abs(p).max() > 10 or np.abs(n).max() > 1e6:
+            raise ValueError(f"{where}: p_O must lie within 10 m and n_O be at most 1e6 long")
         if np.linalg.norm(n) < 1e-9:
             raise ValueError(f"grasp file {path}: contacts[{k}] 'n_O' is a zero vector")
         pts.append(p)

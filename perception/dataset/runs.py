@@ -465,9 +465,11 @@ def read_transforms(path, load_images: bool = True) -> tuple[CameraModel, list[F
     w, h = cam0.width, cam0.height
     fx = num("fl_x") or 0.5 * w / np.tan(0.5 * check_number(
         d.get("camera_angle_x"), f"{path}: field 'camera_angle_x'", 1e-6, np.pi - 1e-6))
-    fy = num("fl_y") or (0.5 * h / np.tan(0.5 * check_number(
-        d["camera_angle_y"], f"{path}: field 'camera_angle_y'", 1e-6, np.pi - 1e-6))
-        if "camera_angle_y" in d else fx)
+    for key in ("camera_angle_x", "camera_angle_y"):  # checked even where fl_* decide
+        if key in d:
+            check_number(d[key], f"{path}: field '{key}'", 1e-6, np.pi - 1e-6)
+    fy = num("fl_y") or (0.5 * h / np.tan(0.5 * d["camera_angle_y"])
+                         if "camera_angle_y" in d else fx)
     K = np.array([[fx, 0, num("cx", w / 2)], [0, fy, num("cy", h / 2)], [0, 0, 1.0]])
     _check_K(K, w, h, f"{path}: the intrinsics")
     cam = CameraModel(K, w, h)

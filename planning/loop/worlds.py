@@ -159,8 +159,10 @@ def _recorded_trials(path: Path) -> list:
     if not isinstance(d, dict) or not isinstance(d.get("trials", []), list):
         raise ValueError(f"trial file {path}: expected an object with a 'trials' list")
     trials = d.get("trials", [])
+    from graspsense.modeling.base.checks import check_bool
     from graspsense.modeling.base.limits import OPTIONS
 
+    check_bool(d.get("held", False), f"trial file {path}: field 'held'")
     if len(trials) > OPTIONS["trials"][1]:
         raise ValueError(f"trial file {path}: {len(trials)} trials, more than a run makes "
                          f"({OPTIONS['trials'][1]}, graspsense.modeling.base.limits)")
@@ -206,7 +208,8 @@ def _check_trial(t, where: str) -> None:
                 raise ValueError(f"{w}: expected an object, got {type(c).__name__}")
             for key, v in c.items():
                 if key.endswith(("_W", "_O")):
-                    check_array(v, f"{w}.{key}", (3,))
+                    if np.abs(check_array(v, f"{w}.{key}", (3,))).max() > 1e3:
+                        raise ValueError(f"{w}.{key}: expected coordinates within 1 km")
                 elif key == "phase":
                     if not isinstance(v, str):
                         raise ValueError(f"{w}.phase: expected a string")

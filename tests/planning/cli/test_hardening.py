@@ -206,8 +206,15 @@ def _npz_cases(tmp_path, files):
     with zipfile.ZipFile(tmp_path / "huge.npz", "w") as z:
         z.writestr("triangles.npy", buf.getvalue() + b"\0" * 72)
         z.writestr("uncertainty.npy", buf.getvalue())
-    np.savez_compressed(tmp_path / "bomb.npz", triangles=np.zeros((30_000_000, 3, 3)),
-                        uncertainty=np.zeros(1))
+    # a "bomb": 520 MB of zeros in a 0.5 MB file, over the 512 MB a member may hold; the
+    # zip's own header says so, and it is refused before anything is decompressed
+    with zipfile.ZipFile(tmp_path / "bomb.npz", "w", zipfile.ZIP_DEFLATED) as z:
+        with z.open("triangles.npy", "w", force_zip64=True) as fh:
+            np.lib.format.write_array_header_1_0(fh, {"descr": "<f8", "fortran_order": False,
+                                                      "shape": (520 << 17, )})
+            zero = b"\0" * (8 << 20)
+            for _ in range(65):
+                fh.write(zero)
     return ["empty", "trunc", "garbage", "huge", "bomb"]
 
 

@@ -179,14 +179,16 @@ def test_runs_are_keyed_by_their_settings_and_object_not_their_name(tmp_path):
     assert len(keys) == 5
     assert run_key("cube", 0, "task", dict(LOOP_SETTINGS)) == run_key(
         "cube", 0, "task", dict(reversed(list(LOOP_SETTINGS.items()))))
-    r = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1, settings=FAST_SETTINGS)
-    (run,) = (tmp_path / "sw" / "runs").iterdir()
+    # a finished run (as a sweep would have left it) whose run.json is since damaged
+    from graspsense.planning.loop.sweep import _name, _sweep_root
+
+    run = _sweep_root(tmp_path / "sw") / "runs" / _name("cube", 0, "task", FAST_SETTINGS)
+    run.mkdir(parents=True)
     (run / "run.json").write_text("{damaged")
-    again = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1,
-                  settings=FAST_SETTINGS)
-    assert again["rows"][0]["status"] == "failed"
-    assert "the finished run is damaged" in again["rows"][0]["error"]
-    assert r["rows"][0]["status"] == "done"
+    r = sweep(["cube"], 1, ("task",), out=tmp_path / "sw", workers=1, settings=FAST_SETTINGS)
+    assert r["rows"][0]["status"] == "failed"
+    assert "the finished run is damaged" in r["rows"][0]["error"]
+    assert (run / "run.json").read_text() == "{damaged"  # recorded, not removed
 
 
 def test_a_sweep_refuses_a_folder_that_is_not_a_sweep(tmp_path):
