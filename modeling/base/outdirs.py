@@ -221,11 +221,26 @@ def build_dir(final, kind: str, force: bool = False, inputs=(), what: str = "--o
             shutil.rmtree(built.path, ignore_errors=True)
 
 
+#: what an unmarked partial folder of an older release holds (it is a run being built)
+_RUN_LIKE = ("frames", "frames.json", "run.json", "model", "steps.jsonl")
+
+
+def _ours(e: Path, inside_output: bool) -> bool:
+    """Whether the leftover-named entry ``e`` is graspsense's to remove: a folder with
+    the partial marker, an unmarked folder holding a run being built (older releases),
+    or a temporary file inside a graspsense output. Anything else of that name might be
+    another program's, and stays."""
+    if e.is_dir():
+        return (e / PARTIAL_MARKER).is_file() or any((e / n).exists() for n in _RUN_LIKE)
+    return inside_output
+
+
 def stale_leftovers(folder, depth: int = 2) -> list:
     """The leftovers of graspsense processes that are gone, in ``folder`` and its
-    sub-folders down to ``depth`` levels: partial folders ``.NAME.partial-PID`` and
-    temporary files or folders ``.NAME.tmp-PID``, whose process no longer runs (for a
-    partial folder with its marker: is not the process that started it).
+    sub-folders down to ``depth`` levels: partial folders ``.NAME.partial-PID`` (and an
+    older release's ``.NAME.tmp-PID`` run folders), and temporary files
+    ``.NAME.tmp-PID`` inside graspsense outputs, whose process no longer runs (for a
+    folder with its marker: is not the process that started it).
 
     Returns
     -------
@@ -237,9 +252,12 @@ def stale_leftovers(folder, depth: int = 2) -> list:
         entries = sorted(folder.iterdir())
     except OSError:
         return out
+    inside_output = output_kind(folder) is not None
     for e in entries:
         m = _LEFTOVER.match(e.name)
         if m is not None and not e.is_symlink():
+            if not _ours(e, inside_output):
+                continue
             start = None
             marker = e / PARTIAL_MARKER
             if marker.is_file():

@@ -119,22 +119,30 @@ def test_an_error_or_interrupt_inside_leaves_the_target_as_it_was(tmp_path):
 
 def test_partials_of_dead_processes_go_and_live_ones_stay(tmp_path):
     dead, live = _dead_pid(), os.getpid()
+    _build(tmp_path / "out")
     for pid in (dead, live):
         p = tmp_path / f".run.partial-{pid}"
         p.mkdir()
         (p / PARTIAL_MARKER).write_text(json.dumps({"pid": pid}))
         (p / "frames").mkdir()
-    (tmp_path / f".x.json.tmp-{dead}").write_text("half a file")
+    (tmp_path / f".old.partial-{dead}" / "frames").mkdir(parents=True)  # an older release's
+    (tmp_path / f".x.json.tmp-{dead}").write_text("another program's, perhaps: it stays")
+    (tmp_path / f".stranger.partial-{dead}").mkdir()  # no marker, nothing of a run: stays
     (tmp_path / f".run.old-{dead}").mkdir()  # an older release's replaced run: the user's
+    (tmp_path / "out" / f".metrics.json.tmp-{dead}").write_text("{")  # in an output: ours
     (tmp_path / "sub").mkdir()
     (tmp_path / "sub" / f".deep.partial-{dead}").mkdir()
+    (tmp_path / "sub" / f".deep.partial-{dead}" / PARTIAL_MARKER).write_text("{}")
     found = {p.name for p in stale_leftovers(tmp_path)}
-    assert found == {f".run.partial-{dead}", f".x.json.tmp-{dead}", f".deep.partial-{dead}"}
+    assert found == {f".run.partial-{dead}", f".old.partial-{dead}",
+                     f".metrics.json.tmp-{dead}", f".deep.partial-{dead}"}
     b = _build(tmp_path / "other")  # a build clears its own folder's leftovers
-    assert {p.name for p in b.removed} == {f".run.partial-{dead}", f".x.json.tmp-{dead}"}
-    assert {p.name for p in clean(tmp_path)} == {f".deep.partial-{dead}"}
+    assert {p.name for p in b.removed} == {f".run.partial-{dead}", f".old.partial-{dead}"}
+    assert {p.name for p in clean(tmp_path)} == {f".metrics.json.tmp-{dead}",
+                                                 f".deep.partial-{dead}"}
     assert sorted(os.listdir(tmp_path)) == sorted(
-        [f".run.partial-{live}", f".run.old-{dead}", "other", "sub"])
+        [f".run.partial-{live}", f".run.old-{dead}", f".x.json.tmp-{dead}",
+         f".stranger.partial-{dead}", "other", "out", "sub"])
 
 
 def test_a_partial_whose_number_was_given_to_a_later_process_is_stale(tmp_path):

@@ -78,6 +78,7 @@ def test_sigkill_leftovers_go_with_the_next_run_or_clean(capsys, tmp_path):
     # and the next run beside a leftover removes it itself
     dead = _dead_pid()
     (runs / f".cube-9.partial-{dead}").mkdir()
+    (runs / f".cube-9.partial-{dead}" / PARTIAL_MARKER).write_text(json.dumps({"pid": dead}))
     code, _, err = run(capsys, "sim", "render", "--object", "cube", "--views", "1", "--size",
                        "64x48", "--out", str(runs / "r"))
     assert code == 0 and f".cube-9.partial-{dead}" in err and "left by a graspsense" in err
