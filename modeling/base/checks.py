@@ -24,7 +24,7 @@ import numpy as np
 
 from graspsense.modeling.base import limits
 
-__all__ = ["load_json", "parse_json", "json_depth", "check_number", "check_int",
+__all__ = ["load_json", "check_size", "parse_json", "json_depth", "check_number", "check_int",
            "check_bool", "check_str", "check_array", "inside", "load_npz", "check_mesh"]
 
 _STRING = re.compile(rb'"(?:[^"\\]|\\.)*"', re.S)
@@ -62,6 +62,22 @@ def parse_json(raw: bytes | str, where: str, max_depth: int = limits.JSON_DEPTH)
         raise ValueError(f"{where}: nested too deeply") from exc
 
 
+def check_size(path, max_bytes: int, where: str) -> int:
+    """Refuse the file ``path`` when it is larger than ``max_bytes``, before it is read;
+    returns its size in bytes.
+
+    Raises
+    ------
+    ValueError
+        ``{where} is N bytes, over the limit of M (graspsense.modeling.base.limits)``.
+    """
+    size = Path(path).stat().st_size
+    if size > max_bytes:
+        raise ValueError(f"{where} is {size} bytes, over the limit of {max_bytes} "
+                         "(graspsense.modeling.base.limits)")
+    return size
+
+
 def load_json(path, what: str = "JSON", max_bytes: int = limits.JSON_BYTES,
               max_depth: int = limits.JSON_DEPTH):
     """Read and parse the JSON file ``path``, refusing one over ``max_bytes`` (before it
@@ -78,10 +94,7 @@ def load_json(path, what: str = "JSON", max_bytes: int = limits.JSON_BYTES,
         if not p.is_file():
             raise ValueError(f"cannot read {what} file {p}: not a regular file" if p.exists()
                              else f"cannot read {what} file {p}: no such file")
-        size = p.stat().st_size
-        if size > max_bytes:
-            raise ValueError(f"{what} file {p} is {size} bytes, over the limit of {max_bytes} "
-                             "(graspsense.modeling.base.limits)")
+        check_size(p, max_bytes, f"{what} file {p}")
         raw = p.read_bytes()
     except OSError as exc:
         raise ValueError(f"cannot read {what} file {p}: {exc.strerror}") from exc

@@ -103,17 +103,15 @@ def read_jsonl(path) -> list:
     Raises
     ------
     ValueError
-        ``{path}:{line}: not valid JSON (...)``, ``{path}: N bytes, over the limit``.
+        ``{path}:{line}: not valid JSON (...)``, ``{path} is N bytes, over the limit``.
     """
-    from graspsense.modeling.base.checks import parse_json
+    from graspsense.modeling.base.checks import check_size, parse_json
     from graspsense.modeling.base.limits import JSONL_BYTES
 
     path = Path(path)
     if not path.is_file():
         return []
-    if path.stat().st_size > JSONL_BYTES:
-        raise ValueError(f"{path}: {path.stat().st_size} bytes, over the limit of "
-                         f"{JSONL_BYTES} (graspsense.modeling.base.limits.JSONL_BYTES)")
+    check_size(path, JSONL_BYTES, str(path))
     out = []
     for k, line in enumerate(path.read_bytes().splitlines(), 1):
         if line.strip():
@@ -191,15 +189,13 @@ def read_mesh(path, metres: bool = True, allow_shell: bool = False):
     """
     import numpy as np
 
-    from graspsense.modeling.base.checks import check_mesh
+    from graspsense.modeling.base.checks import check_mesh, check_size
     from graspsense.modeling.base.limits import MESH_BYTES
 
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"mesh file {path} does not exist")
-    if path.stat().st_size > MESH_BYTES:
-        raise ValueError(f"mesh file {path} is {path.stat().st_size} bytes, over the limit of "
-                         f"{MESH_BYTES} (graspsense.modeling.base.limits.MESH_BYTES)")
+    check_size(path, MESH_BYTES, f"mesh file {path}")
     import trimesh
 
     try:

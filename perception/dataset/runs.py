@@ -347,14 +347,12 @@ class RunWriter:
 
 
 def _load_json(path: Path):
-    from graspsense.modeling.base.checks import parse_json
+    from graspsense.modeling.base.checks import check_size, parse_json
     from graspsense.modeling.base.limits import JSON_BYTES
 
     if not path.is_file():
         raise ValueError(f"missing file {path}")
-    if path.stat().st_size > JSON_BYTES:
-        raise ValueError(f"{path}: {path.stat().st_size} bytes, over the limit of "
-                         f"{JSON_BYTES} (graspsense.modeling.base.limits.JSON_BYTES)")
+    check_size(path, JSON_BYTES, str(path))
     return parse_json(path.read_bytes(), str(path))
 
 

@@ -92,14 +92,19 @@ def read_touches(path) -> list[Touch]:
 
     Blank lines are skipped.
     """
-    from graspsense.modeling.base.checks import check_bool, check_number, check_str, parse_json
+    from graspsense.modeling.base.checks import (
+        check_bool,
+        check_number,
+        check_size,
+        check_str,
+        parse_json,
+    )
     from graspsense.modeling.base.limits import JSONL_BYTES
 
     path = Path(path)
     try:
-        if path.is_file() and path.stat().st_size > JSONL_BYTES:
-            raise ValueError(f"touches file {path} is {path.stat().st_size} bytes, over the "
-                             f"limit of {JSONL_BYTES} (graspsense.modeling.base.limits)")
+        if path.is_file():
+            check_size(path, JSONL_BYTES, f"touches file {path}")
         lines = path.read_bytes().splitlines()
     except OSError as exc:
         raise ValueError(f"cannot read touches file {path}: {exc.strerror}") from exc

@@ -224,12 +224,17 @@ def _building(args, kind: str, out=None, inputs=()):
     with build_dir(args.out if out is None else out, kind,
                    force=getattr(args, "force", False), inputs=inputs) as built:
         yield built
-    for r in built.removed:
+    _say_built(f"{kind} output", built.previous, built.removed)
+
+
+def _say_built(what: str, previous, removed) -> None:
+    """On stderr: the leftovers a build cleared beside it, and where the earlier output it
+    replaced (``what``, e.g. "run") went."""
+    for r in removed or []:
         print(f"graspsense: removed {r}, left by a graspsense process that is gone",
               file=sys.stderr)
-    if built.previous is not None:
-        print(f"graspsense: the earlier {kind} output is kept as {built.previous}",
-              file=sys.stderr)
+    if previous:
+        print(f"graspsense: the earlier {what} is kept as {previous}", file=sys.stderr)
 
 
 def _relocate(payload, tmp, final):

@@ -8,6 +8,7 @@ import sys
 from graspsense.planning.cli.common import (
     Bounded,
     _emit,
+    _say_built,
     _stderr_progress,
     parse_size,
 )
@@ -28,11 +29,7 @@ def cmd_explore(args):
     s = explore(obj, out=args.out, views=args.views, seed=args.seed,
                 config=_agent_config(args), size=parse_size(args.size),
                 progress=_stderr_progress(args), force=args.force)
-    for r in s.get("removed", []):
-        print(f"graspsense: removed {r}, left by a graspsense process that is gone",
-              file=sys.stderr)
-    if s.get("previous"):
-        print(f"graspsense: the earlier run is kept as {s['previous']}", file=sys.stderr)
+    _say_built("run", s.get("previous"), s.get("removed"))
     tm = s["timings_s"]
 
     def mm(x):

@@ -18,6 +18,7 @@ from graspsense.planning.cli.common import (
     _emit,
     _floats,
     _Parser,
+    _say_built,
     _triple,
     parse_size,
 )
@@ -37,7 +38,9 @@ def cmd_sim_render(args):
     _check_out(args, "render")
     size = parse_size(args.size)
     elev = _floats(args.elevation, "--elevation")
-    lo, hi = Bounded("elevation", True).lo, Bounded("elevation", True).hi
+    from graspsense.modeling.base.limits import REALS
+
+    lo, hi = REALS["elevation"]
     if not all(lo <= e <= hi for e in elev):
         raise UsageError(f"--elevation must be degrees from {lo:g} to {hi:g}, got "
                          f"'{args.elevation}'")
@@ -53,11 +56,7 @@ def cmd_sim_render(args):
                          elevations=elev, size=size, fov=args.fov, markings=args.markings,
                          seed=args.seed, poses=poses, progress=progress,
                          touches=args.touches, force=args.force)
-    for r in summary.get("removed", []):
-        print(f"graspsense: removed {r}, left by a graspsense process that is gone",
-              file=sys.stderr)
-    if summary.get("previous"):
-        print(f"graspsense: the earlier run is kept as {summary['previous']}", file=sys.stderr)
+    _say_built("run", summary.get("previous"), summary.get("removed"))
     _emit(args, summary, f"rendered {summary['frames']} frames of {args.object} "
                          f"({size[0]}x{size[1]}, {summary['render_s_per_frame'] * 1e3:.0f} "
                          f"ms/frame) into {args.out}/; contact sheet "

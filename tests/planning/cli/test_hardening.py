@@ -129,14 +129,21 @@ def test_model_with_a_bad_truth_writes_nothing(capsys, files, tmp_path):
 
 
 # -- reads stay inside the run --------------------------------------------------------------
+def _with_frame(files, tmp_path, k, key, value):
+    """A copy of the render run with frames.json's frame ``k`` field ``key`` set to
+    ``value``."""
+    r = _copy_run(files, tmp_path)
+    d = json.loads((r / "frames.json").read_text())
+    d["frames"][k][key] = value
+    (r / "frames.json").write_text(json.dumps(d))
+    return r
+
+
 @pytest.mark.parametrize("file, match", [
     ("../../outside/x.png", "leads out of it"), ("/etc/hostname", "absolute path"),
     (7, "expected a string, got int"), (None, "expected a string, got null")])
 def test_frames_json_paths_stay_inside_the_run(capsys, files, tmp_path, file, match):
-    r = _copy_run(files, tmp_path)
-    d = json.loads((r / "frames.json").read_text())
-    d["frames"][1]["file"] = file
-    (r / "frames.json").write_text(json.dumps(d))
+    r = _with_frame(files, tmp_path, 1, "file", file)
     line = _bad(capsys, ["perceive", r, "--out", tmp_path / "p"], "frames[1].file")
     assert match in line and not (tmp_path / "p").exists()
 
@@ -144,10 +151,7 @@ def test_frames_json_paths_stay_inside_the_run(capsys, files, tmp_path, file, ma
 @pytest.mark.parametrize("index, match", [("0", "got str"), (None, "got null"),
                                           (1.5, "got 1.5"), (True, "got bool")])
 def test_frames_json_index_must_be_a_whole_number(capsys, files, tmp_path, index, match):
-    r = _copy_run(files, tmp_path)
-    d = json.loads((r / "frames.json").read_text())
-    d["frames"][0]["index"] = index
-    (r / "frames.json").write_text(json.dumps(d))
+    r = _with_frame(files, tmp_path, 0, "index", index)
     assert match in _bad(capsys, ["perceive", r, "--out", tmp_path / "p"], "frames[0].index")
 
 
