@@ -25,8 +25,14 @@ from functools import lru_cache
 
 import numpy as np
 
-__all__ = ["HandSpec", "IKResult", "finger_base", "fk", "jacobian", "ik_finger", "ik_batch",
-           "solve_hand", "palm_pose_for"]
+__all__ = ["APPROACH_STANDOFF", "HandSpec", "IKResult", "finger_base", "fk", "jacobian",
+           "ik_finger", "ik_batch", "solve_hand", "palm_pose_for", "finger_points"]
+
+
+#: How far (m) outside its contact, along the outward normal, a fingertip starts its
+#: approach before it closes (the trial's approach pose; the planner keeps that path
+#: clear of the table).
+APPROACH_STANDOFF = 0.02
 
 
 @dataclass(frozen=True)
@@ -338,7 +344,7 @@ def ik_finger(spec: HandSpec, target_B: np.ndarray, approach_B: np.ndarray | Non
 
 
 def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
-                  heights=(0.02, 0.04, 0.06), yaws: int = 12):
+                  heights=(0.02, 0.04, 0.06), yaws: int = 12, accept=None):
     """Choose a palm pose above the contacts and assign contacts to fingers.
 
     Tries palm heights above the highest contact and yaws about z (the palm level, over
@@ -347,6 +353,11 @@ def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
     barely swings sideways where its contact lies below its base, as on a cylinder the
     palm's size); assigns contacts to fingers in angular order, and keeps the pose whose
     worst finger IK residual is smallest.
+
+    ``accept``, optional, is a callable ``(X_WH, assignment, solutions) -> bool`` (for
+    instance: the fingers close on the contacts without meeting the table or the
+    object): the best pose every finger reaches and ``accept`` takes is returned, the
+    best by residual when it takes none.
 
     Returns
     -------
@@ -372,7 +383,7 @@ def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
     shifts = _assignments(spec, len(points_W), order)
     sols = _solve_many(spec, [(X, a) for X in X_all for a in shifts], points_W, normals_W,
                        starts=1)
-    best = None
+    ranked = []
     for i, X in enumerate(X_all):
         # the assignment whose worst finger residual is smallest (the first on a tie)
         pick = None
@@ -385,11 +396,33 @@ def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
         key = (max(x.residual for x in live) > 1e-3,
                float(np.mean([x.misalignment for x in live])),
                max(x.residual for x in live))
-        if best is None or key < best[0]:
-            best = (key, X, pick[2])
-    # the chosen pose, solved with every starting posture
-    sols = solve_hand(spec, best[1], points_W, normals_W, best[2])
-    return best[1], best[2], sols
+        ranked.append((key, i, X, pick[2]))
+    ranked.sort(key=lambda r: r[:2])
+    first = None
+    for _, _, X, assign in ranked:
+        # the pose solved with every starting posture
+        sols = solve_hand(spec, X, points_W, normals_W, assign)
+        if first is None:
+            first = (X, assign, sols)
+        if accept is None or not all(x is None or x.reachable for x in sols):
+            break
+        if accept(X, assign, sols):
+            return X, assign, sols
+    return first
+
+
+def finger_points(spec: HandSpec, q: np.ndarray) -> np.ndarray:
+    """Points (2 J - 1, 3) along a finger at joints ``q`` in its base frame: the base,
+    then each link's middle and end; the last is the tip sphere's centre."""
+    q = np.asarray(q, dtype=np.float64)
+    s = np.cumsum(q[1:])
+    step = np.asarray(spec.link_lengths)[:, None] * np.c_[np.cos(s), np.zeros_like(s),
+                                                          -np.sin(s)]
+    ends = np.cumsum(step, axis=0)
+    mids = ends - 0.5 * step
+    pts = np.r_[np.zeros((1, 3)), np.stack([mids, ends], axis=1).reshape(-1, 3)]
+    c, sn = np.cos(q[0]), np.sin(q[0])
+    return pts @ np.array([[c, -sn, 0], [sn, c, 0], [0, 0, 1.0]]).T
 
 
 def _assignments(spec: HandSpec, m: int, order) -> list:

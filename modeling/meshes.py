@@ -99,9 +99,13 @@ def subdivide(tris: np.ndarray, levels: int = 1) -> np.ndarray:
     return t
 
 
-def crease_edges(tris: np.ndarray, min_deg: float = 30.0) -> np.ndarray:
+def crease_edges(tris: np.ndarray, min_deg: float = 30.0, kind: str = "any") -> np.ndarray:
     """Edges (k, 2, 3) shared by two triangles whose normals differ by more than
-    ``min_deg`` degrees (vertices merged to 1e-7 m)."""
+    ``min_deg`` degrees (vertices merged to 1e-7 m): all of them (``kind="any"``), or only
+    the ``convex`` ones (a ridge: each triangle lies behind the other's plane) or the
+    ``concave`` ones (a valley)."""
+    if kind not in ("any", "convex", "concave"):
+        raise ValueError(f"kind must be any, convex or concave, got '{kind}'")
     t = np.asarray(tris, dtype=np.float64)
     n = triangle_normals(t)
     v, inv = np.unique(np.round(t.reshape(-1, 3), 7), axis=0, return_inverse=True)
@@ -114,5 +118,9 @@ def crease_edges(tris: np.ndarray, min_deg: float = 30.0) -> np.ndarray:
     same = np.all(es[1:] == es[:-1], axis=1)
     a, b = os_[:-1][same], os_[1:][same]
     sharp = np.einsum("ij,ij->i", n[a], n[b]) < np.cos(np.radians(min_deg))
+    if kind != "any":
+        # b's centroid behind a's plane (through the shared edge): a ridge
+        ridge = np.einsum("ij,ij->i", t[b].mean(axis=1) - v[es[:-1][same][:, 0]], n[a]) < 0
+        sharp &= ridge if kind == "convex" else ~ridge
     pairs = es[:-1][same][sharp]
     return v[pairs]

@@ -34,18 +34,26 @@ __all__ = ["mesh_edges", "true_creases", "true_edges", "object_diagonal",
 
 
 def mesh_edges(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Interior mesh edges (k, 2, 3) and their dihedral angles (k,), degrees (0: flat)."""
-    edges: dict = {}
-    for t in tris:
-        n = np.cross(t[1] - t[0], t[2] - t[0])
-        n /= np.linalg.norm(n)
-        for a, b in ((0, 1), (1, 2), (2, 0)):
-            k = tuple(sorted([tuple(np.round(t[a], 7)), tuple(np.round(t[b], 7))]))
-            edges.setdefault(k, []).append(n)
-    keys = [k for k, ns in edges.items() if len(ns) == 2]
-    ang = np.array([np.degrees(np.arccos(np.clip(edges[k][0] @ edges[k][1], -1, 1)))
-                    for k in keys])
-    return np.array(keys, dtype=np.float64).reshape(-1, 2, 3), ang.reshape(-1)
+    """Interior mesh edges (k, 2, 3) and their dihedral angles (k,), degrees (0: flat):
+    the edges two triangles share, vertices merged to 1e-7 m (vectorised: a mesh of
+    100,000 triangles takes a fraction of a second)."""
+    from graspsense.modeling.base.geometry import triangle_normals
+
+    t = np.asarray(tris, dtype=np.float64)
+    if len(t) == 0:
+        return np.zeros((0, 2, 3)), np.zeros(0)
+    n = triangle_normals(t)
+    v, inv = np.unique(np.round(t.reshape(-1, 3), 7), axis=0, return_inverse=True)
+    f = inv.reshape(-1, 3)
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(t)), 3)
+    key, which, counts = np.unique(e, axis=0, return_inverse=True, return_counts=True)
+    order = np.argsort(which.reshape(-1), kind="stable")
+    first = np.searchsorted(which.reshape(-1)[order], np.arange(len(key)))
+    shared = np.flatnonzero(counts == 2)
+    a, b = owner[order[first[shared]]], owner[order[first[shared] + 1]]
+    ang = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n[a], n[b]), -1, 1)))
+    return v[key[shared]].reshape(-1, 2, 3), ang
 
 
 def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:
@@ -55,31 +63,52 @@ def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:
 
 
 def true_edges(creases: np.ndarray, tol: float = 1e-6) -> list:
-    """Crease pieces (k, 2, 3) merged into maximal straight edges: a list of (2, 3)."""
-    pieces = [c.copy() for c in creases]
-    merged = True
-    while merged:
-        merged = False
-        for i in range(len(pieces)):
-            for j in range(i + 1, len(pieces)):
-                a, b = pieces[i], pieces[j]
-                da = (a[1] - a[0]) / np.linalg.norm(a[1] - a[0])
-                shared = [(p, q) for p in range(2) for q in range(2)
-                          if np.linalg.norm(a[p] - b[q]) < tol]
-                if not shared:
-                    continue
-                p, q = shared[0]
-                other = b[1 - q]
-                off = other - a[p]
-                if np.linalg.norm(off - (off @ da) * da) > tol:
-                    continue
-                pieces[i] = np.array([a[1 - p], other])
-                pieces.pop(j)
-                merged = True
-                break
-            if merged:
-                break
-    return pieces
+    """Crease pieces (k, 2, 3) merged into maximal straight edges: a list of (2, 3).
+
+    Pieces that share an end (within ``tol``) and run along one line (the other end
+    within ``tol`` of it) are one edge; each edge spans its pieces' extreme ends along
+    that line. Connected pieces are found with a union-find over the shared ends, so a
+    crease split into thousands of pieces (a subdivided mesh) merges in linear time."""
+    c = np.asarray(creases, dtype=np.float64).reshape(-1, 2, 3)
+    k = len(c)
+    if k == 0:
+        return []
+    d = c[:, 1] - c[:, 0]
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
+    ends = np.round(c.reshape(-1, 3) / tol).astype(np.int64)
+    _, vid = np.unique(ends, axis=0, return_inverse=True)
+    vid = vid.reshape(k, 2)
+    parent = np.arange(k)
+
+    def root(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    by_end: dict = {}
+    for i, (u, w) in enumerate(vid.tolist()):
+        for x in (u, w):
+            by_end.setdefault(x, []).append(i)
+    for members in by_end.values():
+        for ii, i in enumerate(members):
+            for j in members[ii + 1:]:
+                # collinear: j's far end lies on i's line
+                off = c[j] - c[i, 0]
+                perp = off - (off @ d[i])[:, None] * d[i]
+                if np.all(np.linalg.norm(perp, axis=1) <= tol):
+                    ri, rj = root(i), root(j)
+                    if ri != rj:
+                        parent[rj] = ri
+    groups: dict = {}
+    for i in range(k):
+        groups.setdefault(root(i), []).append(i)
+    out = []
+    for members in groups.values():
+        pts = c[members].reshape(-1, 3)
+        s = (pts - pts[0]) @ d[members[0]]
+        out.append(np.array([pts[np.argmin(s)], pts[np.argmax(s)]]))
+    return out
 
 
 def point_segment_distance(p: np.ndarray, segs: np.ndarray) -> np.ndarray:

@@ -128,14 +128,13 @@ def bench_sim(progress=None, discrimination: bool = True) -> dict:
                 progress(f"bench sim: probe {mode}: {n / dt:.0f} probes/s")
     from graspsense.sim.trial import run_trial
 
-    p = np.array([[0.03, 0, 0.03], [-0.03, 0.012, 0.03], [-0.03, -0.012, 0.03]])
-    n = np.array([[-1.0, 0, 0], [1, 0, 0], [1, 0, 0]])
+    obj, _, p, n = HAND_GRASPS[3]  # the box: one finger against two on the long faces
     walls = []
     for _ in range(3):
         t0 = time.perf_counter()
-        r = run_trial("cube", p, n)
+        r = run_trial(obj, p, n)
         walls.append(time.perf_counter() - t0)
-    out["trial"] = {"object": "cube", "trials": 3, "held": bool(r.held),
+    out["trial"] = {"object": obj, "trials": 3, "held": bool(r.held),
                     "s_per_trial": float(np.median(walls)), "simulated_s": r.sim_time_s}
     if progress:
         progress(f"bench sim: trial: {np.median(walls):.2f} s per trial")

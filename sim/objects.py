@@ -12,8 +12,16 @@ spec                      object (metres; footprint centred, base at z = 0 of it
 ``box:DX,DY,DZ``          an axis-aligned box
 ``cube[:S]``              a cube of side S (0.06)
 ``duck`` ``bunny``        models shipped in pybullet_data, scaled to about 10 cm
-``PATH.obj|.stl``         any mesh file (trimesh), used as it is (metres)
+``random:N[@SIZE]``       pybullet_data's procedurally generated object N (0-999), as its
+                          URDF places it, largest extent SIZE (default 0.08 m)
+``mug`` ``lego`` ...      pybullet_data's other meshes (:data:`sim.object_sets.DATA_MESHES`:
+                          ``mug lego jenga stone teddy toys:NAME``), ``@SIZE`` as above
+``PATH.obj|.stl``         any mesh file (trimesh), unscaled (metres) and unrotated: only
+                          moved, so that its footprint is centred and its base at z = 0
 ========================  ===============================================================
+
+Which of these objects the project is developed on and which it is judged on is fixed
+in :mod:`sim.object_sets`.
 
 Collision: a prism is split exactly into convex pieces (each triangle of its footprint's
 ear-clipping triangulation, extruded), so the L-shape's notch is empty in physics too;
@@ -31,12 +39,18 @@ from pathlib import Path
 
 import numpy as np
 
+from graspsense.modeling.base.limits import MESH_EXTENT_M
+from graspsense.sim.object_sets import DATA_MESHES, DEFAULT_SIZE
+
 __all__ = ["ObjectSpec", "make_object", "spawn", "spawn_table", "CATALOGUE", "catalogue",
            "COLLISION_MARGIN"]
 
 #: pybullet pads convex shapes by a margin (1 mm here by default), which would put every
 #: contact that far off the true surface; 0.1 mm keeps contacts stable and true.
 COLLISION_MARGIN = 1e-4
+
+#: The most vertices pybullet takes for a visual mesh (2**17; more is a SystemError).
+VISUAL_VERTICES = 2**17
 
 CATALOGUE = {
     "square": "square prism, 10 cm side, 6 cm tall",
@@ -49,7 +63,12 @@ CATALOGUE = {
     "cube[:S]": "cube, 6 cm side by default",
     "duck": "pybullet_data duck.obj, scaled to 10 cm (V-HACD collision)",
     "bunny": "pybullet_data bunny.obj, scaled to 10 cm (V-HACD collision)",
-    "PATH.obj|PATH.stl": "a mesh file, metres",
+    "random:N[@SIZE]": "pybullet_data random_urdfs object N (0-999), largest extent "
+                       "SIZE m (0.08)",
+    "mug lego jenga stone teddy toys:NAME [@SIZE]": "pybullet_data meshes, largest extent "
+                                                    "SIZE m (0.08)",
+    "PATH.obj|PATH.stl": "a mesh file, metres, in its own frame but for the footprint "
+                         "centred and the base at z = 0",
 }
 
 
@@ -84,6 +103,12 @@ class ObjectSpec:
     param: str = "spherical"
 
     @property
+    def extent_m(self) -> np.ndarray:
+        """The axis-aligned size (3,) of the mesh in the object frame (m)."""
+        v = self.triangles.reshape(-1, 3)
+        return v.max(0) - v.min(0)
+
+    @property
     def mass(self) -> float:
         return self.density * self._trimesh().volume
 
@@ -99,7 +124,8 @@ def _floats(text: str, n: int, what: str) -> list[float]:
     try:
         vals = [float(x) for x in text.split(",")]
     except ValueError as exc:
-        raise ValueError(f"object '{what}': '{text}' must be {n} numbers") from exc
+        raise ValueError(f"object '{what}': '{text}' must be {n} "
+                         f"number{'s' if n > 1 else ''}") from exc
     if len(vals) != n or not all(np.isfinite(vals)) or min(vals) <= 0:
         raise ValueError(f"object '{what}' needs {n} positive number(s), got '{text}'")
     return vals
@@ -122,8 +148,20 @@ def _load_mesh_file(path: Path, metres: bool = True) -> np.ndarray:
     return read_mesh(path, metres=metres)
 
 
+def signed_volume(t: np.ndarray) -> float:
+    """The volume (m^3) enclosed by triangles (n, 3, 3), positive when they are wound
+    counterclockwise seen from outside (the divergence theorem: the sum of the
+    tetrahedra from the origin)."""
+    return float(np.einsum("ij,ij->i", t[:, 0], np.cross(t[:, 1], t[:, 2])).sum() / 6.0)
+
+
 def _normalise(t: np.ndarray, target: float | None) -> np.ndarray:
-    """Scale so the largest extent is ``target`` (if given), centre the footprint, base at 0."""
+    """Scale so the largest extent is ``target`` (if given), centre the footprint, base at
+    0, and wind the triangles counterclockwise seen from outside (a file wound the other
+    way has a negative volume, which pybullet takes for a negative, static mass)."""
+    t = np.asarray(t, dtype=np.float64)
+    if signed_volume(t) < 0:
+        t = t[:, ::-1]
     v = t.reshape(-1, 3)
     lo, hi = v.min(0), v.max(0)
     s = 1.0 if target is None else target / float(np.max(hi - lo))
@@ -151,13 +189,15 @@ def make_object(spec: str) -> ObjectSpec:
         import pybullet_data
 
         t = _load_mesh_file(Path(pybullet_data.getDataPath()) / f"{low}.obj", metres=False)
-        if low == "duck":  # the duck's up axis is y
+        if low == "duck":  # the duck's up axis is y (a proper rotation: no mirror)
             t = t[..., [0, 2, 1]] * np.array([1, -1, 1])
-            t = t[:, ::-1]  # the swap mirrored it: restore the winding
         return ObjectSpec(low, _normalise(t, 0.10), color=(0.9, 0.75, 0.2, 1.0))
     name, _, at = low.partition("@")
+    if name.startswith("random:") or name in DATA_MESHES:
+        return _data_object(s, name, at)
     size, height = (_floats(at, 2, s) if at else (0.05, 0.06))
-    if name in ("square", "lshape", "triangle") or name.startswith(("ngon:", "polygon:")):
+    if name in ("square", "lshape", "triangle") or name.startswith(("ngon:", "polygon:",
+                                                                  "randpoly:")):
         if name.startswith("polygon:"):
             contour = make_contour("polygon", s.partition(":")[2].partition("@")[0])
         else:
@@ -182,6 +222,27 @@ def make_object(spec: str) -> ObjectSpec:
         t = box_mesh((a, a, a))
         return ObjectSpec("cube", t, [t.reshape(-1, 3)], param="prism")
     raise ValueError(f"unknown object '{spec}'; see 'graspsense objects' for the catalogue")
+
+
+def _data_object(spec: str, name: str, at: str) -> ObjectSpec:
+    """A pybullet_data object (``random:N`` or a :data:`DATA_MESHES` name) as its URDF
+    places it, scaled so that its largest extent is ``@SIZE`` (default 8 cm)."""
+    from graspsense.sim.object_sets import data_path, random_path, urdf_triangles
+
+    (size,) = _floats(at, 1, spec) if at else (DEFAULT_SIZE,)
+    if not MESH_EXTENT_M[0] <= size <= MESH_EXTENT_M[1]:
+        raise ValueError(f"object '{spec}': size {size:g} m is outside "
+                         f"{MESH_EXTENT_M[0]:g}-{MESH_EXTENT_M[1]:g} m")
+    if name.startswith("random:"):
+        index = name[7:]
+        if not index.isdigit():
+            raise ValueError(f"object '{spec}': 'random:' needs an index 0-999, "
+                             f"got '{index}'")
+        path = random_path(int(index))
+        label = f"random:{int(index):03d}"
+    else:
+        path, label = data_path() / DATA_MESHES[name], name
+    return ObjectSpec(label, _normalise(urdf_triangles(path), size))
 
 
 def catalogue() -> dict:
@@ -234,6 +295,11 @@ def spawn(session, obj: ObjectSpec, X_WO=None, fixed: bool = False, texture=None
     X = np.eye(4) if X_WO is None else np.asarray(X_WO, dtype=np.float64)
     verts = _visual_triangles(obj.triangles).reshape(-1, 3)
     idx = np.arange(len(verts))
+    if len(verts) > VISUAL_VERTICES:
+        # each triangle with vertices of its own (flat shading) is too many for pybullet:
+        # share them (a mesh this fine is a scan's, and smooth shading suits it)
+        verts, idx = np.unique(verts, axis=0, return_inverse=True)
+        idx = idx.reshape(-1)
     vis_kw = {"rgbaColor": list(obj.color)}
     if texture is not None:
         uv = np.c_[np.arctan2(verts[:, 1], verts[:, 0]) / (2 * np.pi) + 0.5,

@@ -140,7 +140,8 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
             w.add_background(k, render(s, cam, X).rgb)
         w.write_ground_truth(spec.triangles, X_WO)
         contact_sheet(images, X_all, center, w.path / "figures" / "contact_sheet.png")
-        summary = {"object": obj, "seed": seed, "frames": len(X_all), "touches": int(touches),
+        summary = {"object": obj, "object_extent_m": spec.extent_m.tolist(), "seed": seed,
+                   "frames": len(X_all), "touches": int(touches),
                    "size": [cam.width, cam.height], "fov_deg": fov, "markings": markings,
                    "render_s_per_frame": float(np.median(times))}
         from importlib.metadata import version

@@ -6,7 +6,8 @@ inward surface normals ``n_O`` there. The trial:
 1. *place*: the object stands on the table at ``X_WO``; the palm is put above the contacts
    (:func:`sim.hand.palm_pose_for`) and every finger's IK solved; a finger that cannot
    reach its contact is an error naming it (the plan must be re-planned, not sent);
-2. *approach*: the fingers are set 2 cm back from their contacts along the normals; only
+2. *approach*: the fingers are set ``modeling.hand.APPROACH_STANDOFF`` (2 cm) back from
+   their contacts along the normals; only
    the fingertips collide with the object (a fingertip grasp: the links and the palm do
    not, so nothing but the planned contacts can hold it);
 3. *close and squeeze*: position control drives each tip to a target ``squeeze`` metres
@@ -31,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.hand import APPROACH_STANDOFF
 from graspsense.sim.engine import SETTINGS, Session
 from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
 from graspsense.sim.objects import make_object, spawn, spawn_table
@@ -51,7 +53,12 @@ class TrialConfig:
     ----------
     squeeze : float
         How far (m) past each contact the fingertips are driven, scaled by the contact's
-        weight in the grasp's null space.
+        weight in the grasp's null space. 2 mm (it was 8): driven that far past, every
+        finger presses at its torque limit whatever its weight, and the planned grasps
+        of 40 development objects (two seeds each) held 53 times in 80 at 8 mm against
+        67 at 2 mm, the catalogue's 53 of 60 at 2 mm. One hand-made grasp holds only at
+        8 mm: a lone finger against two close together on the cube's opposite face
+        (the tests keep it as a known failure).
     close_s, hold_s, push_s : float
         Durations (s): closing on the support, holding once the support is gone, and each
         of the six pushes.
@@ -62,7 +69,7 @@ class TrialConfig:
         of its pose in the closed hand.
     """
 
-    squeeze: float = 0.008
+    squeeze: float = 0.002
     close_s: float = 0.6
     hold_s: float = 1.0
     push_s: float = 1.0
@@ -211,7 +218,7 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, squeeze_m: float)
         if link not in h.tips:
             s.call("setCollisionFilterPair", h.body, body, link, -1, 0)
     w = _squeeze_weights(-out_W)
-    pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=0.02)
+    pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=APPROACH_STANDOFF)
     for f in range(hand.fingers):
         ci = assign[f]
         if ci < 0:

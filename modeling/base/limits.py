@@ -64,6 +64,8 @@ OPTIONS = {
     "width": (8, 4096),
     "height": (8, 4096),
     "ngon": (3, 1_000),
+    "count": (1, 900),
+    "polygons": (0, 1_000),
 }
 
 

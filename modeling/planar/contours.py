@@ -46,9 +46,11 @@ __all__ = [
     "make_contour",
     "load_polygon_file",
     "SHAPE_NAMES",
+    "random_polygon",
 ]
 
-SHAPE_NAMES = ("square", "lshape", "triangle", "circle", "ngon:N", "ellipse:A,B", "polygon")
+SHAPE_NAMES = ("square", "lshape", "triangle", "circle", "ngon:N", "ellipse:A,B", "polygon",
+               "randpoly:SEED")
 
 
 @dataclass(frozen=True)
@@ -488,6 +490,45 @@ def _parse_numbers(text: str, count: int, shape: str) -> list[float]:
     return vals
 
 
+def random_polygon(seed: int) -> PolygonContour:
+    """A seeded random polygon of 4 to 9 vertices, convex for even seeds and not
+    necessarily convex (star-shaped about its centre) for odd ones, scaled so that its
+    farthest vertex is 1 from its centroid (as ``ngon:N``).
+
+    Vertices sit at sorted random angles (no gap over 120 degrees, no two within 10);
+    the convex ones on the unit circle perturbed to radii 0.7-1 and then hulled (kept
+    only if every vertex survives), the others at radii 0.35-1, each edge at least 0.15
+    long and no interior angle under 20 degrees so that a contact fits on every edge.
+    """
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng([int(seed), 0x9E37])
+    convex = seed % 2 == 0
+    for _ in range(10_000):
+        n = int(rng.integers(4, 10))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+        gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi])
+        if gaps.max() > np.radians(120) or gaps.min() < np.radians(10):
+            continue
+        r = rng.uniform(0.7, 1.0, n) if convex else rng.uniform(0.35, 1.0, n)
+        v = np.c_[r * np.cos(ang), r * np.sin(ang)]
+        if convex and len(ConvexHull(v).vertices) != n:
+            continue
+        e = np.roll(v, -1, axis=0) - v
+        if np.linalg.norm(e, axis=1).min() < 0.15:
+            continue
+        prev = -np.roll(e, 1, axis=0)
+        cosang = np.einsum("ij,ij->i", e, prev) / (np.linalg.norm(e, axis=1)
+                                                   * np.linalg.norm(prev, axis=1))
+        if np.degrees(np.arccos(np.clip(cosang, -1, 1))).min() < 20:
+            continue
+        c = PolygonContour(v)
+        v = (c.vertices - c.centroid)
+        v /= np.linalg.norm(v, axis=1).max()
+        return PolygonContour(v, name=f"randpoly:{int(seed)}")
+    raise RuntimeError(f"no random polygon for seed {seed}")  # pragma: no cover
+
+
 def make_contour(shape: str, vertices_file=None) -> Contour:
     """Build a contour from a shape name of the command-line vocabulary.
 
@@ -527,6 +568,11 @@ def make_contour(shape: str, vertices_file=None) -> Contour:
     if s.startswith("ellipse:"):
         a, b = _parse_numbers(s[8:], 2, "ellipse:A,B")
         return EllipseContour(a, b, name=f"ellipse:{a:g},{b:g}")
+    if s.startswith("randpoly:"):
+        seed = s[9:]
+        if not seed.isdigit():
+            raise ValueError(f"randpoly:SEED needs a whole number SEED >= 0, got '{seed}'")
+        return random_polygon(int(seed))
     if s == "polygon":
         if vertices_file is None:
             raise ValueError("shape 'polygon' needs --vertices FILE.json")

@@ -12,11 +12,17 @@ from graspsense.planning.cli.common import (
     UsageError,
 )
 
+#: every benchmark ``graspsense bench`` runs
+BENCHES = ("planar", "model", "sim", "perception", "grasp", "loop", "novel")
+
+RUNS_DEFAULT = "runs/bench_loop"
+
 
 def cmd_bench(args):
-    if args.what not in ("planar", "model", "sim", "perception", "grasp", "loop"):
-        raise UsageError(f"unknown benchmark '{args.what}'; available: planar, model, sim, "
-                         "perception, grasp, loop")
+    if args.what not in BENCHES:
+        raise UsageError(f"unknown benchmark '{args.what}'; available: {', '.join(BENCHES)}")
+    if args.seeds is None:
+        args.seeds = 2 if args.what == "novel" else 10
 
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -25,7 +31,7 @@ def cmd_bench(args):
         from graspsense.planning.planar.bench import bench_planar
 
         result = bench_planar(seeds=args.seeds, bins=args.bins, time_limit=args.time_limit,
-                              repeats=args.repeats,
+                              repeats=args.repeats, polygons=args.polygons,
                               progress=None if args.quiet else progress)
     elif args.what == "sim":
         result = cmd_bench_sim(args)
@@ -47,6 +53,8 @@ def cmd_bench(args):
         result = bench_grasp(seeds=args.seeds, surface=_surface,
                              trial=None if args.no_trial else trial, starts=args.starts,
                              progress=None if args.quiet else progress)
+    elif args.what == "novel":
+        result = cmd_bench_novel(args, None if args.quiet else progress)
     elif args.what == "loop":
         from graspsense.planning.loop.bench import bench_loop
 
@@ -77,6 +85,60 @@ def cmd_bench(args):
     print(text)
 
 
+def novel_surface(obj):
+    """The ground truth of an object for ``bench novel``: triangles, coordinates, facts."""
+    from graspsense.sim.objects import make_object
+
+    spec = make_object(obj)
+    return spec.triangles, spec.param, {"extent_m": spec.extent_m.tolist(),
+                                        "mass_kg": spec.mass}
+
+
+def novel_trial(obj, points, normals, palm):
+    """The physics trial for ``bench novel``: its outcome, or None when a finger cannot
+    reach its contact."""
+    from graspsense.sim.trial import TrialConfig, UnreachableGrasp, run_trial
+
+    try:
+        res = run_trial(obj, points, normals, palm=palm)
+    except UnreachableGrasp:
+        return None
+    limits = TrialConfig()
+    slipped = [ph["phase"] for ph in res.phases[1:]
+               if ph["displacement_m"] >= limits.max_displacement
+               or ph["rotation_deg"] >= limits.max_rotation_deg]
+    return {"held": res.held, "max_rotation_deg": res.max_rotation_deg,
+            "max_displacement_m": res.max_displacement_m,
+            "close_tip_contacts": res.phases[0]["tip_contacts_mean"],
+            "slipped_in": slipped[0] if slipped else None}
+
+
+def _novel_objects(args) -> tuple:
+    """The objects ``bench novel`` studies: ``--objects``, or a sample of the set."""
+    from graspsense.sim.object_sets import HELD_OUT, development_sample
+
+    if args.objects:
+        return tuple(o.strip() for o in args.objects.split(",") if o.strip())
+    if args.set == "held-out":
+        return HELD_OUT
+    return development_sample(args.count, seed=0)
+
+
+def cmd_bench_novel(args, progress):
+    from graspsense.planning.loop.novel import bench_novel
+    from graspsense.planning.spatial.bench import GRASP_OBJECTS
+
+    objects = _novel_objects(args)
+    loop = None
+    if args.loop:
+        loop = {"out": args.runs if args.runs != RUNS_DEFAULT else "runs/bench_novel",
+                "seeds": 1, "policies": ("task",), "workers": args.workers}
+    return bench_novel(objects, args.seeds, novel_surface,
+                       None if args.no_trial else novel_trial,
+                       catalogue=() if args.no_catalogue else GRASP_OBJECTS, loop=loop,
+                       workers=args.workers, progress=progress)
+
+
 def cmd_bench_sim(args):
     from graspsense.sim.bench import bench_sim
 
@@ -90,22 +152,36 @@ def cmd_bench_sim(args):
 def add_parsers(sub) -> None:
     """Add the subcommand bench to the subparsers ``sub``."""
     b = sub.add_parser("bench", help="benchmarks (JSON out)")
-    b.add_argument("what", help="which benchmark: planar, model, sim, perception or grasp")
+    b.add_argument("what", help="which benchmark: " + ", ".join(BENCHES))
     b.add_argument("--no-trial", action="store_true",
                    help="bench grasp: planning only, no physics trials")
     b.add_argument("--starts", choices=["uniform", "clustered"], default="uniform",
                    help="bench grasp: starting contacts")
-    b.add_argument("--seeds", type=Bounded("seeds"), default=10,
-                   help="starting grasps per configuration")
+    b.add_argument("--seeds", type=Bounded("seeds"), default=None,
+                   help="starting grasps per configuration (default 10; bench novel: 2)")
     b.add_argument("--bins", type=Bounded("bins"), default=64)
     b.add_argument("--time-limit", type=Bounded("time-limit", True), default=60.0,
                    help="A* seconds per run")
     b.add_argument("--repeats", type=Bounded("repeats"), default=3,
                    help="bench planar: timed repeats per start (the fastest counts)")
+    b.add_argument("--polygons", type=Bounded("polygons"), default=30,
+                   help="bench planar: seeded random polygons beside the named shapes, one "
+                        "start each with 3 contacts with friction and 4 frictionless")
     b.add_argument("--workers", type=Bounded("workers"), default=2,
                    help="bench loop: worker processes")
-    b.add_argument("--runs", default="runs/bench_loop",
-                   help="bench loop: the sweep directory (resumable)")
+    b.add_argument("--runs", default=RUNS_DEFAULT,
+                   help="bench loop (and bench novel --loop, default runs/bench_novel): "
+                        "the sweep directory (resumable)")
+    b.add_argument("--set", choices=["development", "held-out"], default="development",
+                   help="bench novel: the object set (held-out: for judging only, never "
+                        "for tuning)")
+    b.add_argument("--count", type=Bounded("count"), default=40,
+                   help="bench novel: development objects drawn by a fixed seed")
+    b.add_argument("--objects", help="bench novel: a comma list of object specs instead")
+    b.add_argument("--loop", action="store_true",
+                   help="bench novel: run the closed loop too (explore, seed 0, task)")
+    b.add_argument("--no-catalogue", action="store_true",
+                   help="bench novel: leave out the catalogue's table")
     b.add_argument("--out", help="also write the JSON here")
     b.add_argument("--quiet", action="store_true", help="no progress on stderr")
     b.add_argument("--json", action="store_true",

@@ -80,8 +80,8 @@ def cmd_grasp(args):
     out = _check_out(args, "grasp", model_input)
     spec, tris, param = _grasp_model(args)
     hand = HandSpec(fingers=args.fingers)
-    P = SpatialScenario(contact=args.contact, mu=args.mu, task=args.task, param=param,
-                        edge_margin=hand.tip_radius).problem(tris)
+    P = SpatialScenario.for_hand(hand, contact=args.contact, mu=args.mu, task=args.task,
+                                 param=param).problem(tris)
     g = plan_spatial_grasp(P, hand, args.method, seed=args.seed, refine=args.refine,
                            time_limit=args.time_limit)
     q, r = g.quality, g.reach

@@ -400,8 +400,8 @@ class _Exploration:
         self.say(f"model: {len(self.patches)} patches")
         t0 = time.perf_counter()
         self.hand = HandSpec(fingers=cfg.fingers)
-        scenario = SpatialScenario(contact=cfg.contact, mu=cfg.mu, task=cfg.task,
-                                   param=cfg.param, edge_margin=self.hand.tip_radius)
+        scenario = SpatialScenario.for_hand(self.hand, contact=cfg.contact, mu=cfg.mu,
+                                            task=cfg.task, param=cfg.param)
         self.P = scenario.problem(self.patches.triangles, ids=self.patches.ids)
         self.timings["model_s"] += time.perf_counter() - t0
         if self.rec is not None:

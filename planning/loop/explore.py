@@ -245,6 +245,7 @@ def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progre
     tm["report_s"] = time.perf_counter() - t0
     tm["wall_s"] = wall + tm["report_s"]
     m = _summary(run, cfg, result, trials, metrics, rec.plans[-1] if rec.plans else {}, tm)
+    m["object_extent_m"] = world.spec.extent_m.tolist()  # the object's size as explored
     write_json(tmp / "metrics.json", dict(metrics, summary=m))
     agent = cfg.to_json()
     if Path(cfg.task).is_file():  # the run keeps its task, and replays from its own copy

@@ -64,6 +64,7 @@ def _summary(sel) -> dict:
         "astar_median_residual2": _median([r["astar"]["residual2"] for r in sel]),
         "behaviours_median_error2": _median([r["behaviours"]["error2"] for r in sel]),
         "astar_median_error2": _median([r["astar"]["error2"] for r in sel]),
+        "restart_rate": float(np.mean([r["behaviours"]["restarts"] > 0 for r in sel])),
     }
 
 
@@ -114,8 +115,14 @@ def _bench_run(fresh, n, s, init, bins, time_limit, repeats) -> dict:
     }
 
 
+#: The contact models the random polygons are planned with: 3 contacts with friction
+#: and 4 frictionless, as for the named shapes.
+POLYGON_CONTACTS = (("friction", 3), ("frictionless", 4))
+
+
 def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
-                 configs=PLANAR_CONFIGS, repeats: int = 3, progress=None) -> dict:
+                 configs=PLANAR_CONFIGS, repeats: int = 3, polygons: int = 0,
+                 polygon_contacts=POLYGON_CONTACTS, progress=None) -> dict:
     """Run the planar benchmark; returns a JSON-ready dict.
 
     Parameters
@@ -128,6 +135,12 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
         A*'s budget per run, seconds.
     repeats : int
         Timed repeats of each planner from each start; the fastest counts.
+    polygons : int
+        Seeded random polygons (``randpoly:0`` ...: 4 to 9 vertices, convex and not, see
+        :func:`modeling.planar.contours.random_polygon`) planned from one start each
+        with every ``polygon_contacts`` model (``(kind, contacts)`` pairs, by default
+        :data:`POLYGON_CONTACTS`), beside the named shapes (0, the default: none; the
+        command line asks for 30).
     progress : callable(str), optional
         Receives one line per run.
     """
@@ -146,13 +159,18 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
     warm = PlanarProblem(make_contour("square"), ContactModel("friction"), parse_task("hypercube"))
     plan_grasp(warm, PlannerConfig(n_contacts=3))
     astar_plan(warm, [0.0, 2.5, 5.0], bins=16, max_expansions=50)
+    if int(polygons) != polygons or polygons < 0:
+        raise ValueError(f"polygons must be a whole number >= 0, got {polygons}")
     rows = []
-    for shape, kind, n, task in configs:
+    runs = [(c, seeds) for c in configs] + [
+        ((f"randpoly:{k}", kind, n, "hypercube"), 1)
+        for kind, n in polygon_contacts for k in range(int(polygons))]
+    for (shape, kind, n, task), starts in runs:
         def fresh(shape=shape, kind=kind, task=task):
             return PlanarProblem(make_contour(shape), ContactModel(kind), parse_task(task))
 
         prob = fresh()
-        for s in range(seeds):
+        for s in range(starts):
             rng = np.random.default_rng(1000 + s)
             init = [prob.constraints.sample(rng, j) for j in range(n)]
             row = {"shape": shape, "contact": kind, "contacts": n, "task": task, "seed": s,
@@ -168,10 +186,16 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
         sel = [r for r in rows if (r["shape"], r["contact"], r["contacts"]) == (shape, kind, n)]
         per_config.append({"shape": shape, "contact": kind, "contacts": n, "task": task,
                            **_summary(sel)})
+    named = [r for r in rows if not r["shape"].startswith("randpoly:")]
+    random_rows = {f"random polygons, {kind} x{n}": [
+        r for r in rows if r["shape"].startswith("randpoly:") and r["contact"] == kind
+        and r["contacts"] == n] for kind, n in polygon_contacts}
     return {
         "benchmark": "planar", "bins": bins, "seeds": seeds, "astar_time_limit_s": time_limit,
-        "repeats": repeats,
+        "repeats": repeats, "polygons": int(polygons),
+        "random_polygons": {k: _summary(v) for k, v in random_rows.items() if v},
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
-        "overall": _summary(rows), "per_config": per_config,
+        "overall": _summary(named) if named else None,
+        "per_config": per_config,
         "series_throughput": _series_throughput(), "runs": rows,
     }

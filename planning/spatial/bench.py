@@ -141,7 +141,7 @@ def _physics(P, obj, s: int, a, hand, trial, samples: int) -> dict:
         if uv is not None:
             h = P.surface(uv)
             if r is None and h.valid.all():
-                r = reach(h.points, h.normals, hand)
+                r = reach(h.points, h.normals, hand, triangles=P.triangles)
             if r is not None and r.reachable:
                 held = bool(trial(obj, h.points, h.normals, (r.X_OH, r.assignment)))
         phys[name] = {"held": held, "reachable": bool(r is not None and r.reachable),
@@ -189,8 +189,8 @@ def bench_grasp(objects=GRASP_OBJECTS, seeds: int = 10, surface=None, trial=None
     warm = False
     for obj in objects:
         tris, param = surface(obj)
-        P = SpatialScenario(contact="friction", mu=0.5, task="hypercube", param=param,
-                            edge_margin=hand.tip_radius).problem(tris)
+        P = SpatialScenario.for_hand(hand, contact="friction", mu=0.5, task="hypercube",
+                                     param=param).problem(tris)
         for s in range(seeds):
             start = _start(P, np.random.default_rng(2000 + s), starts)
             if not warm:

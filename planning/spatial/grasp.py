@@ -106,7 +106,7 @@ def plan_spatial_grasp(P: SpatialProblem, hand, method: str = "behaviours", seed
     plan_s = time.perf_counter() - t0
     h = P.surface(uv)
     if r is None and h.valid.all():
-        r = reach(h.points, h.normals, hand)
+        r = reach(h.points, h.normals, hand, triangles=P.triangles)
     return SpatialGrasp(method, uv, h, P.evaluate(uv), r, trace, paths, hidx, htrace, plan_s)
 
 

@@ -21,7 +21,11 @@ force and unit ``moment / rho`` along every axis.
 
 A contact is *accessible* when its ray hits the surface at least ``min_height`` above the
 support (the table makes the base and everything just above it unreachable for a
-fingertip), at least ``edge_margin`` from any crease, when contact ranges are given
+fingertip) and so is the start of its approach (``approach`` out along the normal), at
+least ``edge_margin`` from any valley (a concave crease, where a fingertip
+of that radius would press on the other face too) and ``ridge_margin`` from any ridge (a
+convex one: a fingertip touches a face however near its ridge, so the margin only
+absorbs the error of its placing), when contact ranges are given
 inside its ``(u, v)`` box, and when a hand reach is set
 (:class:`planning.spatial.reach.FingerReach`) where its finger reaches.
 """
@@ -130,24 +134,33 @@ class SpatialProblem:
     grid, harmonics : (int, int)
         The force model's ``U x V`` cells and the final ``M x N`` harmonics.
     min_height : float
-        Lowest accessible contact height above the base (m).
+        Lowest accessible contact height above the base (m): the default is the
+        default fingertip's radius (8 mm) and 2 mm of clearance over the table.
     ranges : sequence of ((u0, u1), (v0, v1)) or None
         Per-contact boxes in ``(u, v)`` (u wraps: ``u0 > u1`` spans the seam).
     v_range : (float, float) or None
         Accessible ``v`` for every contact (for instance the sides of a prism, between
         the caps, for a hand that closes from around).
     edge_margin : float
-        Least distance (m) of a contact from a crease of the surface (an edge whose
-        faces meet at more than 30 degrees): a fingertip of radius r on a face closer
-        than r to its edge presses on the edge.
+        Least distance (m) of a contact from a concave crease of the surface (a valley
+        whose faces meet at more than 30 degrees): a fingertip of radius r on a face
+        closer than r to a valley presses on the other face too.
+    ridge_margin : float or None
+        Least distance (m) from a convex crease (default a quarter of ``edge_margin``):
+        a fingertip on a face near its ridge still touches that face alone.
+    approach : float
+        Distance (m) along the outward normal from a contact to where the fingertip's
+        centre starts closing on it; that point must be ``min_height`` above the base
+        too (a contact on a face turned down is reached from below).
     ids : ndarray, shape (n,), int, optional
         Stable ids of the triangles (a patch model's), so that :meth:`update_surface`
         can apply a touch's change incrementally; default ``0..n-1``.
     """
 
     def __init__(self, triangles, contact: ContactModel3D, task: Task, param: str = "prism",
-                 grid=(64, 32), harmonics=(8, 8), min_height: float = 0.012, ranges=None,
-                 v_range=None, edge_margin: float = 0.0, ids=None):
+                 grid=(64, 32), harmonics=(8, 8), min_height: float = 0.010, ranges=None,
+                 v_range=None, edge_margin: float = 0.0, ids=None,
+                 ridge_margin: float | None = None, approach: float = 0.0):
         from graspsense.modeling.base.geometry import triangle_normals
         from graspsense.modeling.spatial.force_model import ForceModel3D
 
@@ -170,9 +183,9 @@ class SpatialProblem:
         self.ranges = None if ranges is None else [tuple(map(tuple, r)) for r in ranges]
         self.v_range = None if v_range is None else (float(v_range[0]), float(v_range[1]))
         self.edge_margin = float(edge_margin)
-        from graspsense.modeling.meshes import crease_edges
-
-        self.creases = crease_edges(t)
+        self.ridge_margin = self.edge_margin / 4 if ridge_margin is None else float(ridge_margin)
+        self.approach = float(approach)
+        self._set_creases()
         self._scale = np.where(moment_mask(6), 1.0 / self.rho, 1.0)
         self.harmonics = (int(harmonics[0]), int(harmonics[1]))
         self.ids = np.arange(len(t)) if ids is None else np.asarray(ids, np.int64).reshape(-1)
@@ -203,7 +216,6 @@ class SpatialProblem:
             The force model's ``cells`` and ``delta``.
         """
         from graspsense.modeling.base.geometry import triangle_normals
-        from graspsense.modeling.meshes import crease_edges
 
         removed = [int(x) for x in removed]
         added_ids = np.asarray(list(added_ids), dtype=np.int64)
@@ -224,7 +236,7 @@ class SpatialProblem:
         self.triangles = t
         self.outward = np.concatenate([self.outward[keep], add_out])
         self.ids = np.concatenate([self.ids[keep], added_ids])
-        self.creases = crease_edges(t)
+        self._set_creases()
         self._set_edges()
         self.clear_caches()
         return self.force_model.update(removed=removed, added_ids=added_ids,
@@ -238,11 +250,20 @@ class SpatialProblem:
         self._gen_cache.clear()
         self._ext_cache.clear()
 
+    def _set_creases(self):
+        """The surface's creases, and apart its valleys (concave) and ridges (convex)."""
+        from graspsense.modeling.meshes import crease_edges
+
+        self.creases = crease_edges(self.triangles)
+        self._valleys = crease_edges(self.triangles, kind="concave")
+        self._ridges = crease_edges(self.triangles, kind="convex")
+
     def _set_edges(self):
-        """The triangles' planes for casting (:class:`TrianglePlanes`) and the creases'
-        columns for the edge margin."""
+        """The triangles' planes for casting (:class:`TrianglePlanes`) and the valleys'
+        and ridges' columns for the margins."""
         self._planes = TrianglePlanes(self.triangles)
-        self._crease_cols = _segment_columns(self.creases)
+        self._valley_cols = _segment_columns(self._valleys)
+        self._ridge_cols = _segment_columns(self._ridges)
 
     # -- geometry -------------------------------------------------------------------------
     @property
@@ -313,8 +334,10 @@ class SpatialProblem:
 
     def _hits(self, uv: np.ndarray) -> list:
         """The cached hit of each wrapped coordinate pair (rows of ``uv`` (n, 2)): ``None``
-        on a miss, else ``(point (3,), inward normal (3,), triangle, distance to the
-        nearest crease)``; misses of the cache are cast together."""
+        on a miss, else ``(point (3,), inward normal (3,), triangle, clearance)``, the
+        clearance (m) the least of the distance to the nearest valley less
+        ``edge_margin`` and to the nearest ridge less ``ridge_margin`` (negative: too
+        close to a crease); misses of the cache are cast together."""
         cache = self._hit_cache
         keys = [tuple(r) for r in uv.tolist()]
         miss = [i for i, k in enumerate(keys) if k not in cache]
@@ -324,7 +347,9 @@ class SpatialProblem:
             th, tri = self.cast_rays(rays)
             hit = tri >= 0
             pts = rays[:, :3] + np.where(hit, th, 0.0)[:, None] * rays[:, 3:]
-            dist = _nearest_segment(pts, self._crease_cols).tolist()
+            dist = np.minimum(_nearest_segment(pts, self._valley_cols) - self.edge_margin,
+                              _nearest_segment(pts, self._ridge_cols)
+                              - self.ridge_margin).tolist()
             if len(cache) > 200_000:
                 cache.clear()
             for k, i in enumerate(miss):
@@ -349,11 +374,12 @@ class SpatialProblem:
         uv = self.wrap(uv)
         idx = range(len(uv)) if contacts is None else [int(j) for j in contacts]
         z_min = self.base_z + self.min_height
-        vr, ranges, reach, margin = self.v_range, self.ranges, self.reach, self.edge_margin
+        vr, ranges, reach = self.v_range, self.ranges, self.reach
         out = np.zeros(len(uv), dtype=bool)
         for i, (h, (u, v), j) in enumerate(zip(self._hits(uv), uv.tolist(), idx,
                                                strict=True)):
-            if h is None or h[0][2] < z_min or h[3] < margin:
+            if h is None or min(h[0][2], h[0][2] - self.approach * h[1][2]) < z_min \
+                    or h[3] < 0:
                 continue
             if vr is not None and not vr[0] <= v <= vr[1]:
                 continue
@@ -370,8 +396,8 @@ class SpatialProblem:
     def v_bounds(self, j: int = 0) -> tuple[float, float]:
         """An interval of ``v`` outside which contact ``j`` is never accessible: the
         common part of ``[0, P_v]``, ``v_range`` and its contact range, and, on prism
-        coordinates the heights below ``min_height`` and, with an edge margin, the sides
-        shrunk by that margin where they meet the caps (the rims are creases on every
+        coordinates the heights below ``min_height`` and, with a ridge margin, the sides
+        shrunk by that margin where they meet the caps (the rims are ridges on every
         prism: a side point within the margin of its rim's height is within the margin of
         the rim). A necessary condition only:
         :meth:`accessible` stays the judge; the behaviours cut steps to it instead of
@@ -387,11 +413,11 @@ class SpatialProblem:
             per_m = (1 - 2 * p.cap) / (p.z1 - p.z0)  # v per metre of height on the sides
             if self.min_height > 0:  # the bottom cap and the sides below that height
                 lo = max(lo, p.cap + max(self.base_z + self.min_height - p.z0, 0.0) * per_m)
-            if self.edge_margin > 0:
+            if self.ridge_margin > 0:
                 if lo >= p.cap:
-                    lo = max(lo, p.cap + self.edge_margin * per_m)
+                    lo = max(lo, p.cap + self.ridge_margin * per_m)
                 if hi <= 1 - p.cap:
-                    hi = min(hi, 1 - p.cap - self.edge_margin * per_m)
+                    hi = min(hi, 1 - p.cap - self.ridge_margin * per_m)
         return lo, hi
 
     def side_band(self) -> tuple[float, float]:

@@ -19,7 +19,7 @@ import numpy as np
 
 from graspsense.modeling.hand import HandSpec, finger_base, ik_finger, palm_pose_for
 
-__all__ = ["Reach", "reach", "FingerReach"]
+__all__ = ["Reach", "reach", "FingerReach", "closing_clearance"]
 
 
 @dataclass
@@ -51,12 +51,89 @@ class Reach:
         return max(r) if r else None
 
 
-def reach(points, normals_in, hand: HandSpec | None = None) -> Reach:
-    """Palm pose and every finger's IK for contacts (object frame, inward normals)."""
+def closing_clearance(hand: HandSpec, X_OH, assignment, points, normals_in, joints,
+                      triangles, steps: int = 10) -> np.ndarray:
+    """How clear each finger's closing is (F,) (m; ``inf`` for an idle finger).
+
+    The trial sets each finger at its approach posture (the tip
+    :data:`~graspsense.modeling.hand.APPROACH_STANDOFF` out along the normal) and drives
+    the joints to the contact; along that path, taken as a straight line in joint space
+    in ``steps`` steps, the clearance is the least of the finger's height above the
+    support (its link points less the link radius, its tip centre less the tip radius;
+    the support is the triangles' lowest point) and, before the last fifth of the path,
+    the tip sphere's distance from the object. Negative: the table or another part of
+    the object stops the finger before it touches its contact.
+
+    Parameters
+    ----------
+    X_OH : ndarray, shape (4, 4)
+        The palm in the object frame.
+    assignment : ndarray, shape (F,)
+        Contact index per finger, -1 idle.
+    points, normals_in : ndarray, shape (k, 3)
+        Contacts and inward normals (object frame).
+    joints : list of ndarray or None
+        Per finger, its joints at the contact.
+    triangles : ndarray, shape (n, 3, 3)
+        The object's surface (object frame, m).
+    """
+    from graspsense.modeling.hand import APPROACH_STANDOFF, finger_points, solve_hand
+
+    X = np.asarray(X_OH, dtype=np.float64)
+    pts, n = np.asarray(points, float), np.asarray(normals_in, float)
+    tris = np.asarray(triangles, dtype=np.float64)
+    base_z = float(tris[..., 2].min())
+    pre = solve_hand(hand, X, pts, -n, assignment, standoff=APPROACH_STANDOFF)
+    out = np.full(hand.fingers, np.inf)
+    t = np.linspace(0.0, 1.0, steps + 1)
+    for f, c in enumerate(assignment):
+        if c < 0 or joints[f] is None or pre[f] is None:
+            continue
+        XB = X @ finger_base(hand, f)
+        q = (1 - t)[:, None] * pre[f].q[None, :] + t[:, None] * np.asarray(joints[f])[None]
+        chain = np.array([finger_points(hand, qk) for qk in q]) @ XB[:3, :3].T + XB[:3, 3]
+        table = min(float((chain[:, :-1, 2] - base_z).min()) - hand.link_radius,
+                    float((chain[:, -1, 2] - base_z).min()) - hand.tip_radius)
+        out[f] = min(table, _tip_gap(chain[t < 0.8, -1], tris, hand.tip_radius))
+    return out
+
+
+def _tip_gap(centres: np.ndarray, tris: np.ndarray, radius: float) -> float:
+    """The least distance (m) from tip spheres of ``radius`` centred at (k, 3) to the
+    triangles (n, 3, 3), or ``radius`` (clear) when none lies within it: only triangles
+    whose bounding boxes come that near the centres are measured."""
+    from graspsense.modeling.base.geometry import point_triangle_distance
+
+    lo, hi = centres.min(axis=0) - radius, centres.max(axis=0) + radius
+    near = np.all((tris.max(axis=1) >= lo) & (tris.min(axis=1) <= hi), axis=1)
+    if not near.any():
+        return radius
+    t = tris[near]
+    return min(float(point_triangle_distance(c, t).min()) for c in centres) - radius
+
+
+def reach(points, normals_in, hand: HandSpec | None = None, triangles=None,
+          clearance: float = 0.0) -> Reach:
+    """Palm pose and every finger's IK for contacts (object frame, inward normals).
+
+    With the object's ``triangles`` (n, 3, 3), a pose counts only when every finger
+    closes on its contact clear of the table and of the object by ``clearance`` (m)
+    (:func:`closing_clearance`); the best such palm pose is taken, and the contacts
+    are unreachable when there is none.
+    """
     hand = hand or HandSpec()
-    X, assign, sols = palm_pose_for(hand, np.asarray(points, float),
-                                    -np.asarray(normals_in, float))
-    return Reach(all(s is None or s.reachable for s in sols), X, np.asarray(assign),
+    pts, out = np.asarray(points, float), -np.asarray(normals_in, float)
+    accept = None
+    if triangles is not None:
+        def accept(X, assign, sols):
+            q = [None if x is None else x.q for x in sols]
+            return bool(closing_clearance(hand, X, assign, pts, -out, q,
+                                          triangles).min() >= clearance)
+    X, assign, sols = palm_pose_for(hand, pts, out, accept=accept)
+    ok = all(s is None or s.reachable for s in sols)
+    if ok and accept is not None:
+        ok = accept(X, assign, sols)
+    return Reach(ok, X, np.asarray(assign),
                  [None if s is None else float(s.residual) for s in sols],
                  [None if s is None else s.q for s in sols])
 

@@ -73,7 +73,7 @@ def sample_grasp(problem: SpatialProblem, n_contacts: int = 3, samples: int = 20
         chosen = (0.0, None)
         for eps, uv in cands[:reach_checks]:
             h = problem.surface(uv)
-            r = reach(h.points, h.normals, hand)
+            r = reach(h.points, h.normals, hand, triangles=problem.triangles)
             if r.reachable:
                 chosen = (eps, uv)
                 break

@@ -38,7 +38,12 @@ class SpatialScenario:
         Contacts only on the sides (between a prism's caps, within 50 degrees of the
         equator for spherical coordinates), as for a hand that closes from around.
     edge_margin : float
-        Least distance (m) of a contact from a crease (a fingertip's radius).
+        Least distance (m) of a contact from a valley (a fingertip's radius; from a
+        ridge a quarter of it).
+    approach : float
+        How far (m) along the outward normal from its contact a fingertip's centre
+        starts closing: that point too must clear the support (the problem's
+        ``min_height``), or the table stops the finger before it touches.
     grid, harmonics : (int, int)
         The force model's cells and final harmonics.
     """
@@ -49,8 +54,18 @@ class SpatialScenario:
     param: str = "prism"
     sides_only: bool = True
     edge_margin: float = 0.0
+    approach: float = 0.0
     grid: tuple = (64, 32)
     harmonics: tuple = (8, 8)
+
+    @classmethod
+    def for_hand(cls, hand, **kw) -> SpatialScenario:
+        """The scenario for a hand's fingertips: the valley margin its tip's radius, the
+        approach from the trial's standoff (``modeling.hand.APPROACH_STANDOFF``)."""
+        from graspsense.modeling.hand import APPROACH_STANDOFF
+
+        return cls(edge_margin=hand.tip_radius,
+                   approach=hand.tip_radius + APPROACH_STANDOFF, **kw)
 
     def problem(self, triangles, ids=None) -> SpatialProblem:
         """The problem on ``triangles`` (n, 3, 3) (object frame, m), with the triangles'
@@ -60,7 +75,8 @@ class SpatialScenario:
 
         P = SpatialProblem(triangles, ContactModel3D(self.contact, mu=self.mu),
                            parse_task(self.task, dim=6), param=self.param, grid=self.grid,
-                           harmonics=self.harmonics, edge_margin=self.edge_margin, ids=ids)
+                           harmonics=self.harmonics, edge_margin=self.edge_margin, ids=ids,
+                           approach=self.approach)
         if self.sides_only:
             P.v_range = P.side_band()
         return P

@@ -158,6 +158,7 @@ class _Machine(Machine):
         self.time_to_goal = None
         self.best = None
         self.best_reach = None
+        self._blocked: set = set()  # goals the hand cannot close on (their uv bytes)
         self.hand_pose = None
         self.hand_index = None
         self.hand_index_trace: list = []
@@ -214,8 +215,9 @@ class _Machine(Machine):
     def _consider(self, uv):
         q = self._quality(uv)
         key = (q.goal, q.sufficient, -q.residual2)
-        if self.cfg.hand is not None and self.reach is None:
-            key = (False, False, -np.inf)  # not yet a hand's grasp
+        if self.cfg.hand is not None and (self.reach is None
+                                          or uv.tobytes() in self._blocked):
+            key = (False, False, -np.inf)  # not (yet) a grasp the hand closes on
         if self.best is None or key > self.best[0]:
             self.best = (key, uv.copy(), q)
             self.best_reach = self.reach
@@ -299,7 +301,7 @@ class _Machine(Machine):
         h = self.p.surface(self.uv)
         if not h.valid.all():
             return False
-        r = reach(h.points, h.normals, self.cfg.hand)
+        r = reach(h.points, h.normals, self.cfg.hand, triangles=self.p.triangles)
         if not r.reachable:
             return False
         self.reach = r
@@ -337,7 +339,7 @@ class _Machine(Machine):
         q = self._consider(self.uv)
         if q.goal:
             self._record("GOAL_REACHED", self._after_goal(), q)
-        elif self.best[2].goal:
+        elif self.best[0][0]:  # the best is a goal the hand closes on (not set aside)
             self.uv = self.best[1].copy()
             self.reach = self.best_reach
             self._record("GOAL_REACHED", self._after_goal(), self.best[2])
@@ -362,14 +364,48 @@ class _Machine(Machine):
         X, q, e, trace = align_pka(self.cfg.hand, self.p.task, r.X_OH, h.points, h.normals,
                                    r.assignment, r.joints, self.p.origin, self.p.rho)
         self.pka_trace = trace
-        self.reach = Reach(True, X, r.assignment, r.residuals, q)
-        self.hand_index = pose_hand_index(self.cfg.hand, q)
+        if not self._settle_reach(h, Reach(True, X, r.assignment, r.residuals, q)):
+            return
+        self.hand_index = pose_hand_index(self.cfg.hand, self.reach.joints)
         self._record("CONVERGED", "DONE", self._consider(self.uv))
+
+    def _settle_reach(self, h, refined) -> bool:
+        """The palm the plan ends with: the refined one when its fingers close on the
+        contacts ``h`` clear of the table and the object
+        (:func:`planning.spatial.reach.closing_clearance`), else the best palm pose that
+        does (:func:`planning.spatial.reach.reach`). When none does the goal is not a
+        grasp this hand can close on: it is set aside (never the best again) and the
+        machine restarts while its budget lasts. Returns whether a palm was settled."""
+        from graspsense.planning.spatial.reach import closing_clearance, reach
+
+        hand = self.cfg.hand
+        if all(x is not None for x, c in zip(refined.joints, refined.assignment, strict=True)
+               if c >= 0) and closing_clearance(
+                hand, refined.X_OH, refined.assignment, h.points, h.normals, refined.joints,
+                self.p.triangles).min() >= 0:
+            self.reach = refined
+            return True
+        r = reach(h.points, h.normals, hand, triangles=self.p.triangles)
+        if r.reachable:
+            self.reach = r
+            return True
+        self._blocked.add(self.uv.tobytes())
+        if self.best is not None and self.best[1].tobytes() in self._blocked:
+            self.best = ((False, False, -np.inf), self.best[1], self.best[2])
+            self.best_reach = None
+        self.reach = None
+        self.p.reach = None
+        nxt = "RESTART" if self.restarts < self.cfg.max_restarts else "FAILED"
+        self._record("CONSTRAINT_HIT", nxt, self._consider(self.uv))
+        return False
 
     def _manipulability(self):
         """Contacts held, the palm moves to the best hand index (module
         :mod:`~graspsense.planning.spatial.manipulability`)."""
-        from graspsense.planning.spatial.manipulability import improve_hand_pose
+        from graspsense.planning.spatial.manipulability import (
+            improve_hand_pose,
+            pose_hand_index,
+        )
         from graspsense.planning.spatial.reach import Reach
 
         h = self.p.surface(self.uv)
@@ -377,9 +413,10 @@ class _Machine(Machine):
         X, q, m, trace = improve_hand_pose(self.cfg.hand, r.X_OH, h.points, h.normals,
                                            r.assignment, r.joints)
         self.hand_index_trace = trace
-        if all(x is not None for x, c in zip(q, r.assignment, strict=True) if c >= 0):
-            self.reach = Reach(True, X, r.assignment, r.residuals, q)
-        self.hand_index = m
+        if not self._settle_reach(h, Reach(True, X, r.assignment, r.residuals, q)):
+            return
+        self.hand_index = m if self.reach.X_OH is X else pose_hand_index(self.cfg.hand,
+                                                                         self.reach.joints)
         self._record("CONVERGED", "DONE", self._consider(self.uv))
 
     def _restart(self):

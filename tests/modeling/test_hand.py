@@ -116,3 +116,34 @@ def test_ik_batch_validation():
     with pytest.raises(ValueError, match=r"q0 must have shape \(2, 4\)"):
         ik_batch(spec, np.zeros((2, 3)), q0=np.zeros((2, 3)))
     assert ik_batch(spec, np.zeros((0, 3))) == []
+
+
+def test_finger_points_follow_the_links_to_the_tip():
+    """The base, each link's middle and end: the last point is the tip of fk, and each
+    end lies its link's length from the one before (by hand, for any joints)."""
+    from graspsense.modeling.hand import HandSpec, finger_points, fk
+
+    h = HandSpec()
+    q = np.array([0.3, 0.4, -0.2, 0.9])
+    pts = finger_points(h, q)
+    assert pts.shape == (2 * len(h.link_lengths) + 1, 3)
+    assert np.allclose(pts[0], 0) and np.allclose(pts[-1], fk(h, q)[0])
+    ends = pts[[0, 2, 4, 6]]
+    assert np.linalg.norm(np.diff(ends, axis=0), axis=1) == pytest.approx(h.link_lengths)
+    assert np.allclose(pts[1], 0.5 * (pts[0] + pts[2]))
+
+
+def test_palm_pose_for_takes_the_best_pose_its_accept_takes():
+    """An accept that refuses every pose leaves the best by residual; one that refuses
+    only that pose gives another, still reaching every contact."""
+    from graspsense.modeling.hand import HandSpec, palm_pose_for
+
+    h = HandSpec()
+    a = np.radians([17, 137, 257])
+    p = np.c_[0.04 * np.cos(a), 0.04 * np.sin(a), np.full(3, 0.03)]
+    out = np.c_[np.cos(a), np.sin(a), np.zeros(3)]
+    X0, s0, _ = palm_pose_for(h, p, out)
+    X1, s1, _ = palm_pose_for(h, p, out, accept=lambda X, s, sols: False)
+    assert np.allclose(X0, X1) and (s0 == s1).all()
+    X2, _, sols = palm_pose_for(h, p, out, accept=lambda X, s, sols: not np.allclose(X, X0))
+    assert not np.allclose(X2, X0) and all(x.reachable for x in sols if x is not None)

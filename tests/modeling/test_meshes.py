@@ -76,3 +76,20 @@ def test_crease_edges_of_a_box_and_none_on_a_flat_sheet():
     assert np.linalg.norm(c[:, 1] - c[:, 0], axis=1).sum() == pytest.approx(0.8)
     sheet = np.array([[[0, 0, 0], [1, 0, 0], [1, 1, 0]], [[0, 0, 0], [1, 1, 0], [0, 1, 0]]])
     assert crease_edges(sheet.astype(float)).shape == (0, 2, 3)
+
+
+def test_crease_kinds_of_the_l_prism():
+    """The L-prism has 18 creases (by hand: 6 footprint corners, each a vertical edge,
+    and 6 rim edges at the top and 6 at the bottom); one vertical edge, the notch's
+    inner corner, is a valley; the other 17 are ridges."""
+    from graspsense.modeling.meshes import crease_edges, prism_mesh
+    from graspsense.modeling.planar.contours import make_contour
+
+    t = prism_mesh(make_contour("lshape"), 0.05, 0.06)
+    every, ridges = crease_edges(t), crease_edges(t, kind="convex")
+    valleys = crease_edges(t, kind="concave")
+    assert (len(every), len(ridges), len(valleys)) == (18, 17, 1)
+    assert np.ptp(valleys[0][:, 2]) == pytest.approx(0.06)  # vertical
+    assert len(crease_edges(box_mesh((0.1, 0.06, 0.04)), kind="concave")) == 0
+    with pytest.raises(ValueError, match="kind must be any, convex or concave"):
+        crease_edges(t, kind="sharp")

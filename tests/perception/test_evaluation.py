@@ -62,15 +62,30 @@ def test_true_edges_merge_collinear_pieces_and_edge_recovery():
     edges = true_edges(true_creases(tris))
     assert len(edges) == 12
     assert sum(np.linalg.norm(e[1] - e[0]) for e in edges) == pytest.approx(0.8)
-    segs = np.array(edges)
+    # longest first (the order of the edges is not part of the contract)
+    segs = np.array(sorted(edges, key=lambda e: -np.linalg.norm(e[1] - e[0])))
     assert edge_metrics(tris, segs)["edges_recovered"] == 12
-    m = edge_metrics(tris, segs[1:])
+    m = edge_metrics(tris, segs[1:])  # a 10 cm edge gone
     # only its ends, within tau of the neighbouring edges, count as covered
     assert m["edges_recovered"] == 11 and m["worst_edge_coverage"] < 0.1
     # half of an edge is not enough (90% of its length must be within tau)
     half = segs.copy()
     half[0, 1] = (half[0, 0] + half[0, 1]) / 2
     assert edge_metrics(tris, half)["edges_recovered"] == 11
+
+
+def test_true_edges_of_a_subdivided_box_are_its_twelve():
+    """Each of the box's 12 edges split into 2**4 pieces by four subdivisions: merged back
+    into 12 edges of total length 0.8 m (by hand: 4 x (0.1 + 0.06 + 0.04)), at once."""
+    from graspsense.modeling.meshes import subdivide
+
+    tris = subdivide(box_mesh((0.1, 0.06, 0.04)), 4)
+    creases = true_creases(tris)
+    assert len(creases) == 12 * 16
+    edges = true_edges(creases)
+    assert len(edges) == 12
+    assert sum(np.linalg.norm(e[1] - e[0]) for e in edges) == pytest.approx(0.8)
+    assert true_edges(np.zeros((0, 2, 3))) == []
 
 
 def test_mesh_distance_and_object_diagonal():

@@ -76,3 +76,61 @@ def test_each_object_says_which_surface_coordinates_fit_it():
     prisms = ("box:0.1,0.06,0.04", "cylinder", "ngon:6", "lshape", "cube", "square@0.04,0.05")
     assert {make_object(o).param for o in prisms} == {"prism"}
     assert make_object("duck").param == "spherical"
+
+
+def test_every_mesh_object_has_a_positive_mass_and_falls():
+    """The duck's file winding once made its volume, and so its mass, negative: pybullet
+    then took it for a static body that no grasp could drop. Every mesh object now winds
+    outward (positive signed volume) and falls under gravity."""
+    from graspsense.sim.objects import signed_volume
+
+    for spec in ("duck", "bunny", "random:150"):
+        o = make_object(spec)
+        assert signed_volume(o.triangles) > 0 and o.mass > 0
+    with Session() as s:
+        b = spawn(s, make_object("duck"))
+        s.call("resetBasePositionAndOrientation", b, [0, 0, 0.5], [0, 0, 0, 1])
+        for _ in range(24):
+            s.step()
+        assert s.pose(b)[2, 3] < 0.5 - 1e-3
+
+
+def test_signed_volume_of_a_unit_cube_by_hand():
+    """A unit cube wound outward encloses 1 m^3; wound inward, -1."""
+    from graspsense.modeling.meshes import box_mesh
+    from graspsense.sim.objects import signed_volume
+
+    t = box_mesh((1.0, 1.0, 1.0))
+    assert signed_volume(t) == pytest.approx(1.0)
+    assert signed_volume(t[:, ::-1]) == pytest.approx(-1.0)
+
+
+@pytest.mark.parametrize("spec, size", [("random:150", 0.08), ("random:7@0.1", 0.1),
+                                        ("random:999@0.05", 0.05), ("mug", 0.08),
+                                        ("jenga@0.12", 0.12)])
+def test_pybullet_data_objects_are_scaled_to_their_size(spec, size):
+    o = make_object(spec)
+    assert max(o.extent_m) == pytest.approx(size)
+    assert o.triangles[..., 2].min() == pytest.approx(0, abs=1e-12)  # base at z = 0
+    v = o.triangles.reshape(-1, 3)
+    assert (v[:, :2].min(0) + v[:, :2].max(0)) == pytest.approx([0, 0], abs=1e-12)
+    assert o.param == "spherical" and o.mass > 0
+
+
+def test_a_urdf_places_its_mesh():
+    """The jenga URDF scales a unit cube to 0.15 x 0.05 x 0.03: at a largest extent of
+    8 cm the block is 8 x 2.67 x 1.6 cm (by hand: 0.08 / 0.15 times each); the lego
+    brick is turned on its base by the URDF's rpy of 90 degrees about x."""
+    jenga = make_object("jenga")
+    assert jenga.extent_m == pytest.approx(np.array([0.15, 0.05, 0.03]) * 0.08 / 0.15)
+    assert make_object("random:012").name == "random:012"
+
+
+@pytest.mark.parametrize("spec, match", [
+    ("random:1000", "000 to 999, not 1000"), ("random:x", "needs an index 0-999"),
+    ("random:", "needs an index"), ("random:5@0.001", "outside 0.005-1 m"),
+    ("random:5@a", "must be 1 number"), ("mug@0,1", "needs 1 positive"),
+])
+def test_bad_pybullet_data_specs(spec, match):
+    with pytest.raises(ValueError, match=match):
+        make_object(spec)

@@ -11,6 +11,7 @@ def test_same_seed_gives_byte_identical_frames(tmp_path):
     a = render_run("lshape", tmp_path / "a", views=3, size=(160, 120), seed=5)
     b = render_run("lshape", tmp_path / "b", views=3, size=(160, 120), seed=5)
     assert a["frames"] == b["frames"] == 3
+    assert a["object_extent_m"] == pytest.approx([0.1, 0.1, 0.06])  # the L-prism's size
     for k in range(3):
         fa = (tmp_path / "a" / "frames" / f"{k:04d}.png").read_bytes()
         fb = (tmp_path / "b" / "frames" / f"{k:04d}.png").read_bytes()

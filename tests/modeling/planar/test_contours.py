@@ -218,3 +218,38 @@ def test_a_3000_vertex_polygon_is_checked():
     v[[1000, 2000]] = v[[2000, 1000]]  # two far vertices swapped: edges now cross
     with pytest.raises(ValueError, match="self-intersecting polygon: edges 999 and"):
         check_polygon(v)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_random_polygons_are_seeded_simple_and_convex_on_even_seeds(seed):
+    """4 to 9 vertices, the farthest 1 from the centroid; even seeds convex (every turn
+    to the left, counterclockwise), the same polygon for the same seed."""
+    from graspsense.modeling.planar.contours import make_contour, random_polygon
+
+    c = random_polygon(seed)
+    v = c.vertices
+    assert 4 <= len(v) <= 9 and c.name == f"randpoly:{seed}"
+    assert np.linalg.norm(v - c.centroid, axis=1).max() == pytest.approx(1.0)
+    e = np.roll(v, -1, axis=0) - v
+    turns = e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0]
+    if seed % 2 == 0:
+        assert (turns > 0).all()
+    np.testing.assert_array_equal(make_contour(f"randpoly:{seed}").vertices, v)
+
+
+def test_random_polygons_include_non_convex_ones():
+    from graspsense.modeling.planar.contours import random_polygon
+
+    def reflex(c):
+        e = np.roll(c.vertices, -1, axis=0) - c.vertices
+        nxt = np.roll(e, -1, axis=0)
+        return int(((e[:, 0] * nxt[:, 1] - e[:, 1] * nxt[:, 0]) < 0).sum())
+
+    assert sum(reflex(random_polygon(s)) > 0 for s in range(1, 40, 2)) >= 10
+
+
+def test_bad_random_polygon_spec():
+    from graspsense.modeling.planar.contours import make_contour
+
+    with pytest.raises(ValueError, match="randpoly:SEED needs a whole number"):
+        make_contour("randpoly:x")

@@ -9,6 +9,7 @@ from support import run
 @pytest.mark.slow
 def test_bench_planar_command(capsys, tmp_path):
     code, out, err = run(capsys, "bench", "planar", "--seeds", "1", "--time-limit", "20",
+                         "--polygons", "0",
                          "--out", str(tmp_path / "b.json"), "--plot", str(tmp_path / "b.png"))
     assert code == 0
     d = json.loads(out)

@@ -52,12 +52,12 @@ def test_sim_console_script_prints_clean_json(tmp_path):
 
 def test_sim_trial_command(capsys, tmp_path):
     g = tmp_path / "g.json"
-    g.write_text(json.dumps({"contacts": [
-        {"p_O": [0.03, 0, 0.03], "n_O": [-1, 0, 0]},
-        {"p_O": [-0.03, 0.012, 0.03], "n_O": [1, 0, 0]},
-        {"p_O": [-0.03, -0.012, 0.03], "n_O": [1, 0, 0]}]}))
-    code, out, _ = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g), "--out",
-                       str(tmp_path / "t"))
+    g.write_text(json.dumps({"contacts": [  # one finger against two on the box's long faces
+        {"p_O": [0, 0.03, 0.02], "n_O": [0, -1, 0]},
+        {"p_O": [0.015, -0.03, 0.02], "n_O": [0, 1, 0]},
+        {"p_O": [-0.015, -0.03, 0.02], "n_O": [0, 1, 0]}]}))
+    code, out, _ = run(capsys, "sim", "trial", "--object", "box:0.1,0.06,0.04", "--grasp",
+                       str(g), "--out", str(tmp_path / "t"))
     assert code == 0 and json.loads(out)["held"] is True
     assert "trace" in json.loads((tmp_path / "t" / "trial.json").read_text())
     assert (tmp_path / "t" / "figures" / "trial.png").read_bytes()[:4] == b"\x89PNG"
@@ -66,7 +66,7 @@ def test_sim_trial_command(capsys, tmp_path):
     code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
     assert code == 2 and "contact 0 lies 440.0 mm from the object's surface" in err
     assert err.count("\n") == 1
-    # the fuzzing issue's case: the held grasp above with its normals pointing outward
+    # the fuzzing issue's case: a grasp on the cube with its normals pointing outward
     g.write_text(json.dumps({"contacts": [
         {"p_O": [0.03, 0, 0.03], "n_O": [1, 0, 0]},
         {"p_O": [-0.03, 0.012, 0.03], "n_O": [-1, 0, 0]},

@@ -49,6 +49,7 @@ def test_explore_holds_on_two_objects_and_writes_the_run(loop_runs):
     manifest = json.loads((d / "run.json").read_text())
     assert manifest["format"] == RUN_FORMAT and manifest["config"]["views"] == 8
     m = manifest["metrics"]
+    assert m["object_extent_m"] == pytest.approx([0.06, 0.06, 0.06])  # the cube, 6 cm
     touches = [json.loads(x) for x in (d / "touches.jsonl").read_text().splitlines()]
     # every probe and every grasp contact, in order, each with why it was asked for
     assert len(touches) == m["touches_used"] + m["grasp_contacts"]

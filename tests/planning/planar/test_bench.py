@@ -32,3 +32,22 @@ def test_bench_rejects_no_seeds():
 def test_bench_rejects_no_repeats():
     with pytest.raises(ValueError, match="repeats must be >= 1"):
         bench_planar(seeds=1, repeats=0)
+
+
+@pytest.mark.slow
+def test_random_polygons_beside_the_named_shapes():
+    """Two seeded random polygons, one start each, 3 contacts with friction: their rows,
+    and a summary of their own (with the share of runs that restarted)."""
+    out = bench_planar(seeds=1, time_limit=5.0, repeats=1, configs=(), polygons=2,
+                       polygon_contacts=(("friction", 3),))
+    assert [r["shape"] for r in out["runs"]] == ["randpoly:0", "randpoly:1"]
+    assert out["overall"] is None and out["polygons"] == 2
+    summ = out["random_polygons"]["random polygons, friction x3"]
+    assert summ["runs"] == 2 and 0.0 <= summ["restart_rate"] <= 1.0
+    assert summ["restart_rate"] == np.mean([r["behaviours"]["restarts"] > 0
+                                            for r in out["runs"]])
+
+
+def test_bench_rejects_bad_polygon_counts():
+    with pytest.raises(ValueError, match="polygons must be a whole number >= 0"):
+        bench_planar(seeds=1, polygons=-1)

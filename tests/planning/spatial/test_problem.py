@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from graspsense.modeling.meshes import box_mesh, sphere_mesh
+from graspsense.modeling.meshes import box_mesh, prism_mesh, sphere_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.tasks import hypercube
@@ -60,23 +60,50 @@ def test_accessibility_min_height_v_range_and_wrapping_ranges():
     assert P.accessible(uv[None], [0])[0]
 
 
-def test_an_edge_margin_keeps_contacts_off_the_creases():
-    P = _cube(edge_margin=0.008)
-    assert len(P.creases) == 12  # the cube's edges
+def test_margins_keep_contacts_off_valleys_and_ridges():
+    P = _cube(edge_margin=0.008, ridge_margin=0.008)
+    assert len(P.creases) == 12  # the cube's edges, all ridges
     # on the +x face at height 3 cm: 3 cm from the vertical edges at y = +-0.03
     near = _uv_of(P, [[0.03, 0.025, 0.03]])  # 5 mm from the edge at y = 0.03
+    closer = _uv_of(P, [[0.03, 0.029, 0.03]])  # 1 mm from it
     mid = _uv_of(P, [[0.03, 0.0, 0.03]])
     assert not P.accessible(near)[0] and P.accessible(mid)[0]
     assert _cube().accessible(near)[0]  # without a margin it is fine
+    # by default a ridge keeps a quarter of the edge margin (2 mm): 5 mm is enough
+    P = _cube(edge_margin=0.008)
+    assert P.ridge_margin == pytest.approx(0.002)
+    assert P.accessible(near)[0] and not P.accessible(closer)[0]
+
+
+def test_a_valley_keeps_the_whole_edge_margin():
+    """The L-prism's notch corner is its one valley: at 5 mm from it a fingertip of 8 mm
+    radius would touch the other wall too; 5 mm from a ridge it touches one face."""
+    from graspsense.modeling.planar.contours import make_contour
+
+    t = prism_mesh(make_contour("lshape"), 0.05, 0.06)
+    P = SpatialProblem(t, ContactModel3D("friction", mu=0.5), hypercube(6),
+                       edge_margin=0.008)
+    assert len(P._valleys) == 1
+    corner = P._valleys[0][0, :2]  # the vertical valley's footprint
+    # the notch's walls leave the corner along +x and +y (the notch is the upper right)
+    hit = P.surface(_uv_of(P, [[corner[0] + 0.005, corner[1], 0.03]]))
+    assert hit.valid[0] and np.linalg.norm(hit.points[0, :2] - corner) == pytest.approx(
+        0.005, abs=1e-6)
+    uv = _uv_of(P, hit.points)
+    assert not P.accessible(uv)[0]
+    assert SpatialProblem(t, ContactModel3D("friction", mu=0.5), hypercube(6)).accessible(uv)[0]
 
 
 def test_v_bounds_by_hand_and_never_cut_off_an_accessible_contact():
     # the cube: side 6 cm, caps take v < 0.2 and v > 0.8, the sides 0.6 of v over 6 cm,
     # so 1 cm of height is 0.1 of v
-    P = _cube(edge_margin=0.008, min_height=0.012)
+    P = _cube(edge_margin=0.008, ridge_margin=0.008, min_height=0.012)
     assert P.v_bounds(0) == pytest.approx((0.2 + 0.12, 1.0))  # 12 mm up; the top cap open
     P.v_range = P.side_band()
     assert P.v_bounds(0) == pytest.approx((0.32, 0.8 - 0.08))  # and 8 mm below the rim
+    # the rims are ridges: by default 2 mm below them is enough
+    assert _cube(edge_margin=0.008, min_height=0.012, v_range=P.side_band()).v_bounds(0) \
+        == pytest.approx((0.32, 0.8 - 0.02))
     P.ranges = [((0.0, 1.0), (0.5, 0.9)), ((0.0, 1.0), (0.0, 0.4))]
     assert P.v_bounds(0) == pytest.approx((0.5, 0.72))
     assert P.v_bounds(1) == pytest.approx((0.32, 0.4))

@@ -37,3 +37,55 @@ def test_finger_reach_keeps_contacts_where_their_finger_reaches():
     far, fm = _ring(0.03, [180])
     assert not fr(0, far, fm)[0]
     assert not fr(7, p[:1], n[:1])[0]  # no finger holds contact 7
+
+
+def _cylinder_sides(radius=0.04, height=0.06, n=48):
+    """A closed cylinder's triangles (object frame, base at z = 0)."""
+    from graspsense.modeling.meshes import prism_mesh
+    from graspsense.modeling.planar.contours import PolygonContour
+
+    a = 2 * np.pi * np.arange(n) / n
+    return prism_mesh(PolygonContour(np.c_[np.cos(a), np.sin(a)] * radius), 1.0, height)
+
+
+def test_closing_is_clear_on_an_open_side_and_blocked_by_the_table_or_a_wall():
+    """Three contacts half-way up a cylinder's side close clear of it and of the table;
+    the same contacts 2 mm above the table do not (the tip sphere, 8 mm in radius, sits
+    6 mm below the table top); and a wall 1 cm outside one contact stops its finger
+    (the tip starts 2.8 cm out along the normal, on the far side of the wall)."""
+    from graspsense.planning.spatial.reach import closing_clearance
+
+    hand = HandSpec()
+    tris = _cylinder_sides()
+    p, n = _ring(0.03, [17, 137, 257])
+    r = reach(p, n, hand, triangles=tris)
+    assert r.reachable
+    c = closing_clearance(hand, r.X_OH, r.assignment, p, n, r.joints, tris)
+    assert np.all(c > 0) and np.isfinite(c).all()
+    low, nl = _ring(0.002, [17, 137, 257])
+    r_low = reach(low, nl, hand)  # IK alone reaches it ...
+    c_low = closing_clearance(hand, r_low.X_OH, r_low.assignment, low, nl, r_low.joints,
+                              tris)
+    assert r_low.reachable and c_low.min() < -0.005  # ... but the table is in the way
+    assert not reach(low, nl, hand, triangles=tris).reachable
+    # a square wall (two triangles) facing contact 0, 1 cm out along its outward normal
+    out0 = -n[0]
+    side = np.cross(out0, [0, 0, 1.0])
+    centre = p[0] + 0.01 * out0
+    corners = [centre + s * 0.02 * side + t * np.array([0, 0, 0.02])
+               for s, t in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    wall = np.array([[corners[0], corners[1], corners[2]], [corners[0], corners[2], corners[3]]])
+    walled = np.concatenate([tris, wall])
+    c_wall = closing_clearance(hand, r.X_OH, r.assignment, p, n, r.joints, walled)
+    f0 = int(np.flatnonzero(r.assignment == 0)[0])
+    assert c_wall[f0] < 0 and np.delete(c_wall, f0).min() > 0
+
+
+def test_an_idle_finger_has_no_closing_to_clear():
+    from graspsense.planning.spatial.reach import closing_clearance
+
+    hand = HandSpec()
+    p, n = _ring(0.03, [0, 180])
+    r = reach(p, n, hand)
+    c = closing_clearance(hand, r.X_OH, r.assignment, p, n, r.joints, _cylinder_sides())
+    assert np.isinf(c[r.assignment < 0]).all() and np.isfinite(c[r.assignment >= 0]).all()

@@ -1,0 +1,194 @@
+"""``graspsense bench novel``: grasps on objects nobody here chose, run as a study.
+
+The objects are a fixed set (:mod:`graspsense.sim.object_sets`): by default 40
+development objects drawn by a fixed seed from pybullet_data's ``random_urdfs`` 100-999,
+each scaled to 8 cm; the held-out set (``random_urdfs`` 000-099 and the named meshes) is
+for judging, never for tuning. Beside them, the catalogue the planners were built around.
+
+Per object and seed, on the ground-truth mesh, side by side in one process:
+
+- *behaviours*: the spatial state machine with the hand in the loop (what ``graspsense
+  grasp`` plans), its grasp executed in the physics trial;
+- *sampling*: the baseline (random contact sets ranked by epsilon, the best the hand
+  reaches), executed the same way.
+
+A grasp the hand cannot reach is not sent and counts as not held; one the planner
+returned without reaching its goal is sent, as ``graspsense grasp`` sends it (the sampler
+returns only goals). Per run: held, the goal (covered and sufficient), epsilon, planning
+and trial time. With
+``loop`` the closed loop (``graspsense explore``, defaults but the settings given) runs
+per object as a resumable sweep, and adds held, touches used and wall time.
+
+Summaries per object and overall: held rate per method, the median epsilon and times.
+Nothing here asserts a rate or a time: the figures are for reading.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+__all__ = ["bench_novel", "novel_run", "summarise"]
+
+METHODS = ("behaviours", "sampling")
+
+
+def _median(x):
+    x = [float(v) for v in x if v is not None and np.isfinite(v)]
+    return float(np.median(x)) if x else None
+
+
+def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
+    """One object and seed (module doc): a row.
+
+    Parameters
+    ----------
+    surface : callable(obj) -> (ndarray (n, 3, 3), str, dict)
+        The ground-truth triangles (object frame, m), their surface coordinates and the
+        object's facts (``extent_m``, ``mass_kg``).
+    trial : callable(obj, points (k, 3), normals (k, 3), palm) -> dict or None
+        Executes a grasp: ``held`` and whatever else it reports (the workcell's: the
+        worst rotation and displacement, the fingertips in contact while closing, the
+        phase it slipped in), or None when a finger cannot reach its contact.
+    """
+    from graspsense.modeling.hand import HandSpec
+    from graspsense.planning.spatial.grasp import plan_spatial_grasp
+    from graspsense.planning.spatial.sampling import sample_grasp
+    from graspsense.planning.spatial.scenario import SpatialScenario
+
+    tris, param, facts = surface(obj)
+    hand = HandSpec()
+    P = SpatialScenario.for_hand(hand, param=param).problem(tris)
+    row = {"object": obj, "seed": int(seed), **facts}
+    plans = {}
+    for name in METHODS:
+        t0 = time.perf_counter()
+        try:
+            if name == "behaviours":
+                g = plan_spatial_grasp(P, hand, "behaviours", seed=seed)
+                plans[name] = (g.uv, g.reach, g.quality, time.perf_counter() - t0)
+            else:
+                s = sample_grasp(P, hand.fingers, samples=samples, seed=seed, hand=hand)
+                plans[name] = (s.uv, s.reach, None if s.uv is None else P.evaluate(s.uv),
+                               time.perf_counter() - t0)
+        except ValueError as exc:  # no accessible surface, say: this run fails, not the study
+            plans[name] = (None, None, None, time.perf_counter() - t0)
+            row[f"{name}_error"] = str(exc).splitlines()[0]
+    for name, (uv, reach, q, plan_s) in plans.items():
+        r = {"goal": bool(q is not None and q.goal),
+             "epsilon": None if q is None else float(q.epsilon), "plan_s": plan_s,
+             "reachable": bool(reach is not None and reach.reachable), "sent": False,
+             "held": False}
+        if trial is not None and uv is not None and r["reachable"]:
+            h = P.surface(uv)
+            t0 = time.perf_counter()
+            res = trial(obj, h.points, h.normals, (reach.X_OH, reach.assignment))
+            r["trial_s"] = time.perf_counter() - t0
+            if res is not None:
+                r.update(res, sent=True, held=bool(res["held"]))
+        row[name] = r
+    return row
+
+
+def summarise(rows: list) -> dict:
+    """Held rates, goal rates and medians per method over rows."""
+    out = {"runs": len(rows)}
+    for m in METHODS:
+        rs = [r[m] for r in rows]
+        out[m] = {"held": int(sum(r["held"] for r in rs)),
+                  "held_rate": float(np.mean([r["held"] for r in rs])) if rs else None,
+                  "goal_rate": float(np.mean([r["goal"] for r in rs])) if rs else None,
+                  "median_epsilon": _median([r["epsilon"] for r in rs]),
+                  "median_plan_s": _median([r["plan_s"] for r in rs])}
+    return out
+
+
+def _loop_part(objects, loop: dict, progress) -> dict:
+    """The closed loop per object (a sweep): ``{object: {...}}`` and the sweep's
+    per-policy summary."""
+    from graspsense.planning.loop.sweep import sweep
+
+    r = sweep(list(objects), loop.get("seeds", 1), tuple(loop.get("policies", ("task",))),
+              out=loop["out"], workers=loop.get("workers", 2),
+              settings=loop.get("settings"), progress=progress)
+    per = {}
+    for row in r["rows"]:
+        d = per.setdefault(row["object"], {"runs": 0, "held": 0, "touches_used": [],
+                                           "wall_s": []})
+        d["runs"] += 1
+        d["held"] += bool(row.get("held"))
+        d["touches_used"].append(row.get("touches_used"))
+        d["wall_s"].append(row.get("wall_s"))
+    for d in per.values():
+        d["median_touches_used"] = _median(d.pop("touches_used"))
+        d["median_wall_s"] = _median(d.pop("wall_s"))
+    return {"per_object": per, "by_policy": r["by_policy"], "rows": r["rows"]}
+
+
+def bench_novel(objects, seeds: int, surface, trial=None, catalogue=(), loop=None,
+                workers: int = 1, samples: int = 200, progress=None) -> dict:
+    """Run the study (module doc).
+
+    Parameters
+    ----------
+    objects : sequence of str
+        The object specs studied (the development sample by default, from the caller).
+    seeds : int
+        Seeds ``0..seeds-1`` per object.
+    surface, trial : callables
+        As :func:`novel_run` takes them (the workcell's, from the caller: planning never
+        imports the simulator). They must be picklable when ``workers > 1``.
+    catalogue : sequence of str
+        Objects reported beside them, in a table of their own.
+    loop : dict or None
+        ``{"out": FOLDER, "seeds", "policies", "workers", "settings"}``: run the closed
+        loop too.
+    workers : int
+        Processes for the ground-truth runs.
+    """
+    if int(seeds) != seeds or seeds < 1:
+        raise ValueError(f"seeds must be a whole number >= 1, got {seeds}")
+    if not objects:
+        raise ValueError("bench novel needs at least one object")
+    say = progress or (lambda m: None)
+    jobs = [(o, s) for o in list(objects) + list(catalogue) for s in range(int(seeds))]
+    rows = _run_jobs(jobs, surface, trial, samples, workers, say)
+    out = {"benchmark": "novel", "seeds": int(seeds), "samples": samples,
+           "objects": list(objects), "catalogue": list(catalogue)}
+    for part, names in (("novel", list(objects)), ("catalogue_table", list(catalogue))):
+        if not names:
+            continue
+        sel = [r for r in rows if r["object"] in names]
+        out[part] = {"overall": summarise(sel),
+                     "per_object": [{"object": o, **summarise(
+                         [r for r in sel if r["object"] == o])} for o in names]}
+    if loop is not None:
+        out["loop"] = _loop_part(objects, loop, say)
+    out["runs"] = rows
+    return out
+
+
+def _run_jobs(jobs, surface, trial, samples, workers, say) -> list:
+    """Every ``(object, seed)`` row, in the jobs' order, in ``workers`` processes."""
+    rows = []
+    if workers <= 1:
+        for k, (o, s) in enumerate(jobs):
+            rows.append(novel_run(o, s, surface, trial, samples))
+            say(_line(rows[-1], k + 1, len(jobs)))
+        return rows
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = multiprocessing.get_context("fork")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        futures = [pool.submit(novel_run, o, s, surface, trial, samples) for o, s in jobs]
+        for k, f in enumerate(futures):
+            rows.append(f.result())
+            say(_line(rows[-1], k + 1, len(jobs)))
+    return rows
+
+
+def _line(row, k: int, n: int) -> str:
+    return (f"bench novel [{k}/{n}]: {row['object']} seed {row['seed']}: " + ", ".join(
+        f"{m} {'held' if row[m]['held'] else 'not held'}" for m in METHODS))
