@@ -19,7 +19,7 @@ import numpy as np
 
 from graspsense.modeling.hand import HandSpec, finger_base, ik_finger, palm_pose_for
 
-__all__ = ["Reach", "reach", "FingerReach", "closing_clearance"]
+__all__ = ["Reach", "reach", "FingerReach", "closing_clearance", "closes_clear"]
 
 
 @dataclass
@@ -112,6 +112,17 @@ def _tip_gap(centres: np.ndarray, tris: np.ndarray, radius: float) -> float:
     return min(float(point_triangle_distance(c, t).min()) for c in centres) - radius
 
 
+def closes_clear(hand: HandSpec, X_OH, assignment, points, normals_in, joints, triangles,
+                 clearance: float = 0.0) -> bool:
+    """Whether every assigned finger has its joints at the contact and closes on it at
+    least ``clearance`` (m) clear of the table and the object (:func:`closing_clearance`;
+    the arguments as there)."""
+    if any(q is None for q, c in zip(joints, assignment, strict=True) if c >= 0):
+        return False
+    return bool(closing_clearance(hand, X_OH, assignment, points, normals_in, joints,
+                                  triangles).min() >= clearance)
+
+
 def reach(points, normals_in, hand: HandSpec | None = None, triangles=None,
           clearance: float = 0.0) -> Reach:
     """Palm pose and every finger's IK for contacts (object frame, inward normals).
@@ -126,9 +137,9 @@ def reach(points, normals_in, hand: HandSpec | None = None, triangles=None,
     accept = None
     if triangles is not None:
         def accept(X, assign, sols):
-            q = [None if x is None else x.q for x in sols]
-            return bool(closing_clearance(hand, X, assign, pts, -out, q,
-                                          triangles).min() >= clearance)
+            return closes_clear(hand, X, assign, pts, -out,
+                                [None if x is None else x.q for x in sols], triangles,
+                                clearance)
     X, assign, sols = palm_pose_for(hand, pts, out, accept=accept)
     ok = all(s is None or s.reachable for s in sols)
     if ok and accept is not None:

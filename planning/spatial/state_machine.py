@@ -372,20 +372,17 @@ class _Machine(Machine):
     def _settle_reach(self, h, refined) -> bool:
         """The palm the plan ends with: the refined one when its fingers close on the
         contacts ``h`` clear of the table and the object
-        (:func:`planning.spatial.reach.closing_clearance`), else the best palm pose that
+        (:func:`planning.spatial.reach.closes_clear`), else the best palm pose that
         does (:func:`planning.spatial.reach.reach`). When none does the goal is not a
         grasp this hand can close on: it is set aside (never the best again) and the
         machine restarts while its budget lasts. Returns whether a palm was settled."""
-        from graspsense.planning.spatial.reach import closing_clearance, reach
+        from graspsense.planning.spatial.reach import closes_clear, reach
 
-        hand = self.cfg.hand
-        if all(x is not None for x, c in zip(refined.joints, refined.assignment, strict=True)
-               if c >= 0) and closing_clearance(
-                hand, refined.X_OH, refined.assignment, h.points, h.normals, refined.joints,
-                self.p.triangles).min() >= 0:
+        if closes_clear(self.cfg.hand, refined.X_OH, refined.assignment, h.points, h.normals,
+                        refined.joints, self.p.triangles):
             self.reach = refined
             return True
-        r = reach(h.points, h.normals, hand, triangles=self.p.triangles)
+        r = reach(h.points, h.normals, self.cfg.hand, triangles=self.p.triangles)
         if r.reachable:
             self.reach = r
             return True

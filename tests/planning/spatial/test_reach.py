@@ -89,3 +89,17 @@ def test_an_idle_finger_has_no_closing_to_clear():
     r = reach(p, n, hand)
     c = closing_clearance(hand, r.X_OH, r.assignment, p, n, r.joints, _cylinder_sides())
     assert np.isinf(c[r.assignment < 0]).all() and np.isfinite(c[r.assignment >= 0]).all()
+
+
+def test_closes_clear_needs_every_finger_posed_and_clear():
+    from graspsense.planning.spatial.reach import closes_clear
+
+    hand = HandSpec()
+    tris = _cylinder_sides()
+    p, n = _ring(0.03, [17, 137, 257])
+    r = reach(p, n, hand, triangles=tris)
+    assert closes_clear(hand, r.X_OH, r.assignment, p, n, r.joints, tris)
+    assert not closes_clear(hand, r.X_OH, r.assignment, p, n, r.joints, tris, clearance=1.0)
+    missing = list(r.joints)
+    missing[int(np.flatnonzero(r.assignment >= 0)[0])] = None
+    assert not closes_clear(hand, r.X_OH, r.assignment, p, n, missing, tris)
