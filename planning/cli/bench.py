@@ -117,8 +117,10 @@ def _novel_objects(args) -> tuple:
     """The objects ``bench novel`` studies: ``--objects``, or a sample of the set."""
     from graspsense.sim.object_sets import HELD_OUT, development_sample
 
-    if args.objects:
-        return tuple(o.strip() for o in args.objects.split(",") if o.strip())
+    if args.objects:  # as sweep reads its --objects
+        from graspsense.planning.cli.loop import _object_list
+
+        return tuple(_object_list(args.objects))
     if args.set == "held-out":
         return HELD_OUT
     return development_sample(args.count, seed=0)
@@ -177,7 +179,8 @@ def add_parsers(sub) -> None:
                         "for tuning)")
     b.add_argument("--count", type=Bounded("count"), default=40,
                    help="bench novel: development objects drawn by a fixed seed")
-    b.add_argument("--objects", help="bench novel: a comma list of object specs instead")
+    b.add_argument("--objects", help="bench novel: a comma list of object specs instead "
+                        "(as sweep's: a spec's numbers stay with it; or ';' between specs)")
     b.add_argument("--loop", action="store_true",
                    help="bench novel: run the closed loop too (explore, seed 0, task)")
     b.add_argument("--no-catalogue", action="store_true",

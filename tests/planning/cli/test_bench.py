@@ -16,3 +16,17 @@ def test_bench_planar_command(capsys, tmp_path):
     assert d == json.loads((tmp_path / "b.json").read_text())
     assert len(d["per_config"]) == 5 and "bench planar:" in err
     assert (tmp_path / "b.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_bench_novel_command_plans_on_the_objects_named(capsys):
+    """Planning only (--no-trial), one seed, two objects in a comma list (the box spec's
+    numbers stay with it), no catalogue: one row each, nothing sent, the summary over
+    both."""
+    code, out, err = run(capsys, "bench", "novel", "--objects", "box:0.08,0.05,0.04,cube",
+                         "--seeds", "1", "--no-trial", "--no-catalogue", "--workers", "1")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["objects"] == ["box:0.08,0.05,0.04", "cube"] and "catalogue_table" not in d
+    assert [r["object"] for r in d["runs"]] == d["objects"]
+    assert not any(r[m]["sent"] for r in d["runs"] for m in ("behaviours", "sampling"))
+    assert d["novel"]["overall"]["runs"] == 2 and "bench novel [2/2]" in err
