@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graspsense.modeling.base.geometry import triangle_normals, triangulate_polygon
+from graspsense.modeling.base.geometry import edge_pairs, triangle_normals, triangulate_polygon
 
 __all__ = [
     "crease_edges",
@@ -101,26 +101,18 @@ def subdivide(tris: np.ndarray, levels: int = 1) -> np.ndarray:
 
 def crease_edges(tris: np.ndarray, min_deg: float = 30.0, kind: str = "any") -> np.ndarray:
     """Edges (k, 2, 3) shared by two triangles whose normals differ by more than
-    ``min_deg`` degrees (vertices merged to 1e-7 m): all of them (``kind="any"``), or only
-    the ``convex`` ones (a ridge: each triangle lies behind the other's plane) or the
-    ``concave`` ones (a valley)."""
+    ``min_deg`` degrees (vertices merged to 1e-7 m;
+    :func:`graspsense.modeling.base.geometry.edge_pairs`): all of them
+    (``kind="any"``), or only the ``convex`` ones (a ridge: each triangle lies behind the
+    other's plane) or the ``concave`` ones (a valley)."""
     if kind not in ("any", "convex", "concave"):
         raise ValueError(f"kind must be any, convex or concave, got '{kind}'")
     t = np.asarray(tris, dtype=np.float64)
     n = triangle_normals(t)
-    v, inv = np.unique(np.round(t.reshape(-1, 3), 7), axis=0, return_inverse=True)
-    f = inv.reshape(-1, 3)
-    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    owner = np.tile(np.arange(len(t)), 3)
-    key, first, counts = np.unique(e, axis=0, return_index=True, return_counts=True)
-    order = np.lexsort((owner, e[:, 1], e[:, 0]))
-    es, os_ = e[order], owner[order]
-    same = np.all(es[1:] == es[:-1], axis=1)
-    a, b = os_[:-1][same], os_[1:][same]
+    v, edges, a, b, _ = edge_pairs(t)
     sharp = np.einsum("ij,ij->i", n[a], n[b]) < np.cos(np.radians(min_deg))
     if kind != "any":
         # b's centroid behind a's plane (through the shared edge): a ridge
-        ridge = np.einsum("ij,ij->i", t[b].mean(axis=1) - v[es[:-1][same][:, 0]], n[a]) < 0
+        ridge = np.einsum("ij,ij->i", t[b].mean(axis=1) - v[edges[:, 0]], n[a]) < 0
         sharp &= ridge if kind == "convex" else ~ridge
-    pairs = es[:-1][same][sharp]
-    return v[pairs]
+    return v[edges[sharp]]

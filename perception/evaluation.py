@@ -35,25 +35,18 @@ __all__ = ["mesh_edges", "true_creases", "true_edges", "object_diagonal",
 
 def mesh_edges(tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Interior mesh edges (k, 2, 3) and their dihedral angles (k,), degrees (0: flat):
-    the edges two triangles share, vertices merged to 1e-7 m (vectorised: a mesh of
-    100,000 triangles takes a fraction of a second)."""
-    from graspsense.modeling.base.geometry import triangle_normals
+    the edges exactly two triangles share, vertices merged to 1e-7 m
+    (:func:`graspsense.modeling.base.geometry.edge_pairs`)."""
+    from graspsense.modeling.base.geometry import edge_pairs, triangle_normals
 
     t = np.asarray(tris, dtype=np.float64)
     if len(t) == 0:
         return np.zeros((0, 2, 3)), np.zeros(0)
     n = triangle_normals(t)
-    v, inv = np.unique(np.round(t.reshape(-1, 3), 7), axis=0, return_inverse=True)
-    f = inv.reshape(-1, 3)
-    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
-    owner = np.tile(np.arange(len(t)), 3)
-    key, which, counts = np.unique(e, axis=0, return_inverse=True, return_counts=True)
-    order = np.argsort(which.reshape(-1), kind="stable")
-    first = np.searchsorted(which.reshape(-1)[order], np.arange(len(key)))
-    shared = np.flatnonzero(counts == 2)
-    a, b = owner[order[first[shared]]], owner[order[first[shared] + 1]]
+    v, edges, a, b, manifold = edge_pairs(t)
+    a, b = a[manifold], b[manifold]
     ang = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", n[a], n[b]), -1, 1)))
-    return v[key[shared]].reshape(-1, 2, 3), ang
+    return v[edges[manifold]].reshape(-1, 2, 3), ang
 
 
 def true_creases(tris: np.ndarray, crease_deg: float = 30.0) -> np.ndarray:

@@ -6,6 +6,8 @@ are ``(k, 2)`` rows. Nothing here knows what the triangles stand for.
 
 - :func:`triangle_normals`, :func:`triangle_areas`: per-triangle outward unit normals and
   areas;
+- :func:`edge_pairs`: the edges two triangles share and which two (the crease finder
+  and the evaluation's mesh edges both read them);
 - :func:`sample_surface`: area-weighted uniform points on a triangle set. A triangle is
   picked with probability ``area / total`` and a point inside it from two uniforms
   ``r1, r2`` as ``(1 - sqrt r1) a + sqrt r1 (1 - r2) b + sqrt r1 r2 c`` (uniform over the
@@ -24,6 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "edge_pairs",
     "triangle_normals",
     "triangle_areas",
     "sample_surface",
@@ -38,6 +41,35 @@ def triangle_normals(tris: np.ndarray) -> np.ndarray:
     """Outward unit normals of triangles (n, 3, 3): (n, 3)."""
     c = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     return c / np.linalg.norm(c, axis=1, keepdims=True)
+
+
+def edge_pairs(tris: np.ndarray) -> tuple:
+    """The edges two triangles (n, 3, 3) share, vertices merged to 1e-7 m (vectorised).
+
+    Returns
+    -------
+    v : ndarray, shape (m, 3)
+        The merged vertices (m).
+    edges : ndarray, shape (k, 2), int
+        Each shared edge's vertex indices into ``v``, sorted by edge; an edge that three
+        or more triangles share appears once per neighbouring pair of them.
+    a, b : ndarray, shape (k,), int
+        The two triangles of each (``a < b``).
+    manifold : ndarray, shape (k,), bool
+        The edge belongs to exactly these two triangles.
+    """
+    t = np.asarray(tris, dtype=np.float64)
+    v, inv = np.unique(np.round(t.reshape(-1, 3), 7), axis=0, return_inverse=True)
+    f = inv.reshape(-1, 3)
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    owner = np.tile(np.arange(len(t)), 3)
+    order = np.lexsort((owner, e[:, 1], e[:, 0]))
+    es, os_ = e[order], owner[order]
+    same = np.all(es[1:] == es[:-1], axis=1)
+    # an edge of exactly two triangles differs from the edges before and after its pair
+    before = np.r_[True, ~same[:-1]]
+    after = np.r_[~same[1:], True]
+    return v, es[:-1][same], os_[:-1][same], os_[1:][same], (before & after)[same]
 
 
 def triangle_areas(tris: np.ndarray) -> np.ndarray:

@@ -93,3 +93,4 @@ def test_crease_kinds_of_the_l_prism():
     assert len(crease_edges(box_mesh((0.1, 0.06, 0.04)), kind="concave")) == 0
     with pytest.raises(ValueError, match="kind must be any, convex or concave"):
         crease_edges(t, kind="sharp")
+

@@ -79,3 +79,19 @@ def test_ear_clipping_refuses_or_returns_what_it_found():
     with pytest.raises(ValueError, match="could not be triangulated"):
         triangulate_polygon(flat)
     assert triangulate_polygon(flat, strict=False).shape == (0, 3)
+
+
+def test_edge_pairs_of_two_cubes_sharing_a_face():
+    """Two unit cubes side by side, centred on x = 0 and x = 1, each of 12 triangles
+    and 18 edges (12 sides, 6 face diagonals). By hand: the 4 sides of the square they
+    share each border four triangles (three neighbouring pairs each, not manifold), so
+    of the 2 x 18 - 4 = 32 distinct edges 28 border exactly two."""
+    from graspsense.modeling.base.geometry import edge_pairs
+    from graspsense.modeling.meshes import box_mesh
+
+    t = np.concatenate([box_mesh((1.0, 1.0, 1.0)), box_mesh((1.0, 1.0, 1.0)) + [1, 0, 0]])
+    v, edges, a, b, manifold = edge_pairs(t)
+    assert int(manifold.sum()) == 28 and len(edges) == 28 + 4 * 3
+    assert (a < b).all() and edges.shape == (40, 2)
+    shared = np.unique(edges[~manifold], axis=0)
+    assert len(shared) == 4 and np.allclose(v[shared][..., 0], 0.5)  # on the plane x = 0.5
