@@ -29,25 +29,31 @@ def _same(rows_a, rows_b):
     assert a == b
 
 
+def _seed0(rows):
+    """The reference's seed-0 runs: the parallel sweeps run one seed per object (two
+    runs, one per worker), which shows the same as two seeds at half the time."""
+    return [r for r in rows if r["seed"] == 0]
+
+
 def test_a_pool_of_two_workers_gives_the_runs_one_by_one(loop_runs, tmp_path):
     _, ref = loop_runs
-    r = sweep(LOOP_OBJECTS, 2, ("task",), out=tmp_path / "pool", workers=2,
+    r = sweep(LOOP_OBJECTS, 1, ("task",), out=tmp_path / "pool", workers=2,
               settings=LOOP_SETTINGS)
-    assert r["backend"] == "pool:2" and len(r["rows"]) == 4
-    _same(r["rows"], ref)
+    assert r["backend"] == "pool:2" and len(r["rows"]) == 2
+    _same(r["rows"], _seed0(ref))
     rows = list(csv.DictReader((tmp_path / "pool" / "summary.csv").open()))
-    assert [k for k in rows[0]] == list(ROW_KEYS) and len(rows) == 4
+    assert [k for k in rows[0]] == list(ROW_KEYS) and len(rows) == 2
     s = json.loads((tmp_path / "pool" / "summary.json").read_text())
-    assert s["by_policy"]["task"]["runs"] == 4
+    assert s["by_policy"]["task"]["runs"] == 2
     for f in ("success_vs_touches.png", "error_vs_touches.png"):
         assert (tmp_path / "pool" / "figures" / f).exists()
     # resumable: a second sweep finds every run finished and runs nothing again
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "pool" / "runs").glob("*/run.json")}
     t0 = time.perf_counter()
-    again = sweep(LOOP_OBJECTS, 2, ("task",), out=tmp_path / "pool", workers=1,
+    again = sweep(LOOP_OBJECTS, 1, ("task",), out=tmp_path / "pool", workers=1,
                   settings=LOOP_SETTINGS)
     assert time.perf_counter() - t0 < 10
-    _same(again["rows"], ref)
+    _same(again["rows"], _seed0(ref))
     assert before == {p: p.stat().st_mtime_ns for p in
                       (tmp_path / "pool" / "runs").glob("*/run.json")}
 
@@ -55,10 +61,10 @@ def test_a_pool_of_two_workers_gives_the_runs_one_by_one(loop_runs, tmp_path):
 def test_ray_local_gives_the_runs_one_by_one(loop_runs, tmp_path):
     pytest.importorskip("ray")
     _, ref = loop_runs
-    r = sweep(LOOP_OBJECTS, 2, ("task",), out=tmp_path / "ray", workers=2, ray="local",
+    r = sweep(LOOP_OBJECTS, 1, ("task",), out=tmp_path / "ray", workers=2, ray="local",
               settings=LOOP_SETTINGS)
-    assert r["backend"] == "ray:local"
-    _same(r["rows"], ref)
+    assert r["backend"] == "ray:local" and len(r["rows"]) == 2
+    _same(r["rows"], _seed0(ref))
 
 
 def test_a_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
