@@ -35,7 +35,11 @@ from graspsense.modeling.base.tolerances import MIN_NORM, RANK_TOL
 #: overflow)
 MAX_MAGNITUDE = 1e6
 
-__all__ = ["Task", "parse_task", "hypercube", "AXES_2D", "AXES_3D", "deemphasise"]
+__all__ = ["Task", "parse_task", "hypercube", "AXES_2D", "AXES_3D", "deemphasise",
+           "trial_task", "GRAVITY"]
+
+#: standard gravity (m/s^2), the trial's
+GRAVITY = 9.81
 
 AXES_2D = ("fx", "fy", "mz")
 AXES_3D = ("fx", "fy", "fz", "tx", "ty", "tz")
@@ -176,6 +180,48 @@ def deemphasise(axis: str = "fx", weight: float = 0.2, dim: int = 3) -> Task:
     i = names.index(axis)
     ap[i], am[i] = weight, -weight
     return Task(t.directions, ap, am, name=f"deemphasise-{axis}")
+
+
+def trial_task(mass_kg: float, moment_scale_m: float, lever_m: float | None = None,
+               gravity: float = GRAVITY) -> Task:
+    """The wrenches the physics trial applies, as a 6-D task in the planner's units.
+
+    The trial holds the object against its weight and pushes it by its weight along
+    +-x, +-y and +-z; a disturbance of that force at the lever ``lever_m`` (the object's
+    radius by default) is a moment of ``m g r`` about each axis. The planner divides
+    moment channels by its moment scale ``rho`` (``moment_scale_m``), so the task is
+
+    - forces: ``(m g, -m g)`` N on fx, fy, fz;
+    - moments: ``(m g r / rho, -m g r / rho)`` on tx, ty, tz (N m over m: N).
+
+    Parameters
+    ----------
+    mass_kg : float
+        The object's mass (kg), > 0.
+    moment_scale_m : float
+        The planner's moment scale ``rho`` (m), > 0: the object's largest radius.
+    lever_m : float or None
+        The disturbance's lever ``r`` (m), >= 0; None: ``rho``.
+    gravity : float
+        Gravity's magnitude (m/s^2), > 0.
+
+    Raises
+    ------
+    ValueError
+        A mass, scale or gravity that is not a positive finite number, or a negative or
+        non-finite lever.
+    """
+    for name, v in (("mass_kg", mass_kg), ("moment_scale_m", moment_scale_m),
+                    ("gravity", gravity)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"trial_task: {name} must be a positive number, got {v}")
+    lever = moment_scale_m if lever_m is None else lever_m
+    if not (np.isfinite(lever) and lever >= 0):
+        raise ValueError(f"trial_task: lever_m must be a number >= 0, got {lever_m}")
+    weight = float(mass_kg) * float(gravity)
+    mags = np.r_[np.full(3, weight), np.full(3, weight * lever / moment_scale_m)]
+    keep = mags > 0  # no lever, no moment channels
+    return Task(np.eye(6)[keep], mags[keep], -mags[keep], name="trial")
 
 
 def _task_from_json(path: Path, dim: int) -> Task:

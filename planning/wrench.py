@@ -37,6 +37,7 @@ __all__ = [
     "Sufficiency",
     "sufficiency",
     "min_normal_force",
+    "required_grip",
     "ferrari_canny",
     "moment_mask",
     "GraspQuality",
@@ -231,6 +232,29 @@ def min_normal_force(gens, normal_weights, task: Task) -> np.ndarray:
                       method="highs")
         out[k] = float(res.fun) if res.status == 0 else np.inf
     return out
+
+
+def required_grip(gens, normal_weights, task: Task) -> float:
+    """The least total normal force (N, in the generators' units of unit normal force)
+    with which the grasp resists every wrench of ``task``: the largest of
+    :func:`min_normal_force` over its directions and signs.
+
+    With a task in physical units (:func:`planning.tasks.trial_task`) this is the grip
+    the fingers must press with, together, for the grasp to hold in the trial; a grasp
+    holds with margin when its fingers press harder than this.
+
+    Parameters
+    ----------
+    gens : ndarray, shape (M, D)
+    normal_weights : ndarray, shape (M,)
+
+    Returns
+    -------
+    float
+        ``inf`` when some task wrench is out of the grasp's reach.
+    """
+    f = min_normal_force(gens, normal_weights, task)
+    return float(np.max(f)) if len(f) else 0.0
 
 
 def ferrari_canny(gens, moment_scale: float) -> float:

@@ -110,6 +110,8 @@ def novel_trial(obj, points, normals, palm):
     return {"held": res.held, "max_rotation_deg": res.max_rotation_deg,
             "max_displacement_m": res.max_displacement_m,
             "close_tip_contacts": res.phases[0]["tip_contacts_mean"],
+            "grip_N": res.phases[0]["normal_force_mean_N"],
+            "hold_grip_N": res.phases[1]["normal_force_mean_N"],
             "slipped_in": slipped[0] if slipped else None}
 
 

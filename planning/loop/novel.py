@@ -80,6 +80,8 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
              "epsilon": None if q is None else float(q.epsilon), "plan_s": plan_s,
              "reachable": bool(reach is not None and reach.reachable), "sent": False,
              "held": False}
+        if uv is not None and facts.get("mass_kg"):
+            r["required_grip_N"] = _required_grip(P, uv, facts["mass_kg"])
         if trial is not None and uv is not None and r["reachable"]:
             h = P.surface(uv)
             t0 = time.perf_counter()
@@ -89,6 +91,19 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
                 r.update(res, sent=True, held=bool(res["held"]))
         row[name] = r
     return row
+
+
+def _required_grip(P, uv, mass_kg: float) -> float | None:
+    """The total normal force (N) the grasp ``uv`` needs against the trial's wrenches
+    (:func:`planning.tasks.trial_task` at the problem's moment scale); None when out of
+    reach (infinite)."""
+    from graspsense.planning.tasks import trial_task
+    from graspsense.planning.wrench import required_grip
+
+    g = P.generators(uv)
+    w = np.tile(P.contact.normal_weights, len(g) // max(P.contact.n_generators, 1))
+    f = required_grip(g, w, trial_task(mass_kg, P.rho))
+    return f if np.isfinite(f) else None
 
 
 def summarise(rows: list) -> dict:

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from support import mutated_json, survives
 
-from graspsense.planning.tasks import Task, deemphasise, hypercube, parse_task
+from graspsense.planning.tasks import Task, deemphasise, hypercube, parse_task, trial_task
 
 
 def test_hypercube_and_signed_axes():
@@ -120,3 +120,31 @@ def test_spatial_hypercube_for_later_stages():
     "origin": [0, 0]}))
 def test_mutated_task_files_give_a_task_or_one_valueerror(tmp_path_factory, raw):
     survives(lambda p: parse_task(str(p)), tmp_path_factory.mktemp("t") / "task.json", raw)
+
+
+def test_trial_task_magnitudes_by_hand():
+    # 200 g: weight 0.2 * 9.81 = 1.962 N on every force axis. A push of that force at a
+    # 2 cm lever is 1.962 * 0.02 = 0.03924 N m; over the planner's 5 cm moment scale the
+    # moment channels ask for 0.03924 / 0.05 = 0.7848.
+    t = trial_task(0.2, 0.05, lever_m=0.02)
+    assert t.name == "trial" and t.dim == 6 and t.rank == 6
+    np.testing.assert_allclose(t.directions, np.eye(6))
+    np.testing.assert_allclose(t.alpha_plus, [1.962] * 3 + [0.7848] * 3)
+    np.testing.assert_allclose(t.alpha_minus, -t.alpha_plus)
+    # the lever defaults to the moment scale: moments ask for the weight too
+    np.testing.assert_allclose(trial_task(0.2, 0.05).alpha_plus, [1.962] * 6)
+    # no lever: forces only
+    np.testing.assert_allclose(trial_task(0.1, 0.05, lever_m=0.0, gravity=10).directions,
+                               np.eye(6)[:3])
+
+
+@pytest.mark.parametrize("args, match", [
+    ((0.0, 0.05), "mass_kg must be a positive number, got 0.0"),
+    ((float("nan"), 0.05), "mass_kg must be a positive"),
+    ((0.1, -1.0), "moment_scale_m must be a positive number, got -1.0"),
+    ((0.1, 0.05, -0.01), "lever_m must be a number >= 0, got -0.01"),
+    ((0.1, 0.05, None, 0.0), "gravity must be a positive number, got 0.0"),
+])
+def test_trial_task_validation(args, match):
+    with pytest.raises(ValueError, match=match):
+        trial_task(*args)

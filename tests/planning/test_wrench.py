@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import make_contour
 from graspsense.modeling.planar.force_model import ExactForceModel
-from graspsense.planning.tasks import hypercube, parse_task
+from graspsense.planning.tasks import Task, hypercube, parse_task, trial_task
 from graspsense.planning.wrench import (
     error_sum,
     error_vectors,
@@ -17,6 +17,7 @@ from graspsense.planning.wrench import (
     ferrari_canny,
     grip_transform_2d,
     min_normal_force,
+    required_grip,
     sufficiency,
     task_errors,
 )
@@ -162,3 +163,36 @@ def test_validation():
         ferrari_canny(np.zeros((4, 2)), 1.0)
     with pytest.raises(ValueError, match="unknown sufficiency method"):
         sufficiency(np.eye(3), t, "magic")
+
+
+def test_required_grip_of_an_antipodal_pinch_by_hand():
+    """Two friction contacts (mu 0.5, four cone edges along +-y, +-z) at x = +-a on a
+    200 g object, pressing along -+x.
+
+    Each edge is ``s (n + mu t)`` with ``s = 1 / sqrt(1 + mu^2)``: unit normal force
+    ``s``. Holding the weight W along +z takes the +z edge of both contacts, ``c`` each:
+    ``2 c s mu = W``, so the total normal force is ``2 c s = W / mu``. A moment about y
+    (trial units: ``W r / rho``) takes the +z edge at +a and the -z edge at -a, each
+    giving ``-a s mu c`` (scaled by 1 / rho): ``2 c s = W r / (mu a)``. The grip must
+    meet the larger.
+    """
+    from graspsense.modeling.spatial.contacts import ContactModel3D
+
+    mu, a, rho, lever, mass = 0.5, 0.03, 0.05, 0.05, 0.2
+    cm = ContactModel3D("friction", mu=mu, edges=4)
+    r = np.array([[a, 0, 0], [-a, 0, 0]])
+    n = np.array([[-1.0, 0, 0], [1.0, 0, 0]])
+    t1, t2 = np.tile([0.0, 1, 0], (2, 1)), np.tile([0.0, 0, 1], (2, 1))
+    g = cm.wrenches(r, n, t1, t2).reshape(-1, 6)
+    g[:, 3:] /= rho
+    w = np.tile(cm.normal_weights, 2)
+    full = trial_task(mass, rho, lever_m=lever)
+    weight = mass * 9.81
+    sub = Task(full.directions[[2, 4]], full.alpha_plus[[2, 4]], full.alpha_minus[[2, 4]])
+    assert required_grip(g, w, sub) == pytest.approx(
+        max(weight / mu, weight * lever / (mu * a)), rel=1e-6)
+    # fz alone: W / mu
+    fz = Task(full.directions[[2]], full.alpha_plus[[2]], full.alpha_minus[[2]])
+    assert required_grip(g, w, fz) == pytest.approx(weight / mu, rel=1e-6)
+    # two point contacts cannot resist a twist about the line through them: no grip will
+    assert np.isinf(required_grip(g, w, full))

@@ -26,7 +26,8 @@ def test_summary_by_hand():
 def _box_surface(obj):
     from graspsense.modeling.meshes import box_mesh
 
-    return box_mesh((0.08, 0.05, 0.04)), "prism", {"extent_m": [0.08, 0.05, 0.04]}
+    return box_mesh((0.08, 0.05, 0.04)), "prism", {"extent_m": [0.08, 0.05, 0.04],
+                                                   "mass_kg": 0.16}
 
 
 def test_a_run_sends_what_the_hand_reaches_and_reports_the_trial():
@@ -44,6 +45,12 @@ def test_a_run_sends_what_the_hand_reaches_and_reports_the_trial():
     assert len(seen) == len(sent) >= 1
     assert all(s == ("box", (3, 3), (3, 3), (4, 4)) for s in seen)
     assert row[sent[0]]["held"] is True and "slipped_in" in row[sent[0]]
+    # a sufficient grasp resists the trial's wrenches with a finite grip, at least the
+    # 0.16 * 9.81 N weight it holds up (a friction cone's edge carries at most its
+    # normal force times mu = 0.5 of tangential force: the grip is at least 2 W)
+    for m in ("behaviours", "sampling"):
+        if row[m]["goal"]:
+            assert row[m]["required_grip_N"] >= 2 * 0.16 * 9.81 - 1e-9
     # a trial that cannot reach: not sent, not held
     row = novel_run("box", 0, _box_surface, lambda *a: None, samples=40)
     assert not any(row[m]["sent"] or row[m]["held"] for m in ("behaviours", "sampling"))
@@ -70,6 +77,8 @@ def test_a_fingertip_grasp_of_a_flat_slab_holds():
     b = row["behaviours"]
     assert b["goal"] and b["reachable"] and b["sent"], b
     assert b["held"], b
+    # the fingers pressed harder, together, than the trial's wrenches need
+    assert b["grip_N"] > b["required_grip_N"] > 0, b
     assert out["novel"]["overall"]["behaviours"]["held_rate"] == 1.0
     assert np.isclose(max(row["extent_m"]), 0.08)
 
