@@ -25,7 +25,11 @@ in :mod:`sim.object_sets`.
 
 Collision: a prism is split exactly into convex pieces (each triangle of its footprint's
 ear-clipping triangulation, extruded), so the L-shape's notch is empty in physics too;
-convex meshes collide as their hull; other meshes go through pybullet's V-HACD convex
+convex meshes collide as their hull; a data mesh made of closed convex shells (every
+``random_urdfs`` object) collides as those shells, exactly, and its surface is the outer
+surface of their union (the walls where shells touch or overlap, a sixth to a third of
+the file's area, are inside the object: no one sees or touches them, so they are not
+truth for a Chamfer distance); other meshes go through pybullet's V-HACD convex
 decomposition. Mass is density x volume (default 600 kg/m^3), inertia from the mesh
 (trimesh), friction 0.8 lateral, 0.002 spinning, 0.0005 rolling.
 """
@@ -35,6 +39,7 @@ from __future__ import annotations
 import os
 import tempfile
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -227,7 +232,7 @@ def make_object(spec: str) -> ObjectSpec:
 def _data_object(spec: str, name: str, at: str) -> ObjectSpec:
     """A pybullet_data object (``random:N`` or a :data:`DATA_MESHES` name) as its URDF
     places it, scaled so that its largest extent is ``@SIZE`` (default 8 cm)."""
-    from graspsense.sim.object_sets import data_path, random_path, urdf_triangles
+    from graspsense.sim.object_sets import data_path, random_path
 
     (size,) = _floats(at, 1, spec) if at else (DEFAULT_SIZE,)
     if not MESH_EXTENT_M[0] <= size <= MESH_EXTENT_M[1]:
@@ -242,7 +247,26 @@ def _data_object(spec: str, name: str, at: str) -> ObjectSpec:
         label = f"random:{int(index):03d}"
     else:
         path, label = data_path() / DATA_MESHES[name], name
-    return ObjectSpec(label, _normalise(urdf_triangles(path), size))
+    tris, pieces = _data_surface(str(path), float(size))
+    return ObjectSpec(label, tris.copy(), [p.copy() for p in pieces])
+
+
+@lru_cache(maxsize=64)
+def _data_surface(path: str, size: float) -> tuple:
+    """A data mesh as :func:`_data_object` serves it, once per process: its triangles
+    (n, 3, 3) and, when it is a union of closed convex shells (as every ``random_urdfs``
+    object is), its outer surface (the walls where shells touch or overlap removed,
+    :func:`modeling.union.union_surface`) with the shells' corners as exact collision
+    pieces; otherwise the triangles as they are and no pieces (V-HACD decomposes it)."""
+    from graspsense.modeling.union import convex_parts, union_surface
+    from graspsense.sim.object_sets import urdf_triangles
+
+    tris = _normalise(urdf_triangles(Path(path)), size)
+    parts, convex = convex_parts(tris)
+    if not convex:
+        return tris, ()
+    pieces = tuple(np.unique(p.reshape(-1, 3), axis=0) for p in parts)
+    return (union_surface(parts) if len(parts) > 1 else tris), pieces
 
 
 def catalogue() -> dict:

@@ -134,3 +134,40 @@ def test_a_urdf_places_its_mesh():
 def test_bad_pybullet_data_specs(spec, match):
     with pytest.raises(ValueError, match=match):
         make_object(spec)
+
+
+def test_a_random_object_is_its_convex_shells_in_physics_and_their_union_in_sight():
+    """random:150 is stored as closed convex shells that touch: it collides as those
+    shells, exactly (no V-HACD), and its surface is their union's (the walls between
+    shells, inside the object, are gone: less area, the same volume). From points around
+    it, pybullet's distance to its collision shape is the distance to its triangles less
+    the 0.1 mm collision margin (COLLISION_MARGIN), to 0.02 mm."""
+    from scipy.spatial import ConvexHull
+
+    from graspsense.modeling.base.geometry import point_triangle_distance, triangle_areas
+    from graspsense.modeling.union import convex_parts
+    from graspsense.sim.object_sets import random_path, urdf_triangles
+    from graspsense.sim.objects import COLLISION_MARGIN, _normalise, signed_volume
+
+    o = make_object("random:150")
+    raw = _normalise(urdf_triangles(random_path(150)), 0.08)
+    parts, convex = convex_parts(raw)
+    assert convex and len(o.pieces) == len(parts) > 1
+    assert triangle_areas(o.triangles).sum() < 0.95 * triangle_areas(raw).sum()
+    assert signed_volume(o.triangles) == pytest.approx(
+        sum(ConvexHull(p).volume for p in o.pieces), rel=0.01)
+    c = o.triangles.reshape(-1, 3).mean(axis=0)
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(30, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    gaps = []
+    with Session() as s:
+        b = spawn(s, o, fixed=True)
+        dot = s.call("createCollisionShape", s.p.GEOM_SPHERE, radius=1e-3)
+        for q in c + 0.2 * d:
+            probe = s.call("createMultiBody", baseMass=0, baseCollisionShapeIndex=dot,
+                           basePosition=q.tolist())
+            near = min(cp[8] for cp in s.call("getClosestPoints", b, probe, 0.5)) + 1e-3
+            gaps.append(near - point_triangle_distance(q, o.triangles).min())
+            s.call("removeBody", probe)
+    np.testing.assert_allclose(gaps, -COLLISION_MARGIN, atol=2e-5)
