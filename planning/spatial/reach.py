@@ -176,12 +176,14 @@ class FingerReach:
         out = np.zeros(len(points), dtype=bool)
         for i, (p, n) in enumerate(zip(points, normals_in, strict=True)):
             target = T[:3, :3] @ (p - self.hand.tip_radius * n) + T[:3, 3]
-            # warm start: position only from the finger's last posture (a small move of
-            # the contact is a small move of the joints); the full search only if that fails
+            # warm start: position only from the finger's posture at the palm's solve (a
+            # small move of the contact is a small move of the joints); the full search
+            # only if that fails. Always from that posture, never from the last answer:
+            # the answer for a point must not depend on the points asked before it (the
+            # behaviours ask about trials they then refuse, and the state machine holds
+            # the contacts it kept to the same test)
             s = ik_finger(self.hand, target, None, q0=self.q[f], starts=1)
             if s.residual > self.tol:
                 s = ik_finger(self.hand, target, T[:3, :3] @ n)
-            if s.residual <= self.tol:
-                self.q[f] = s.q
             out[i] = s.residual <= self.tol
         return out

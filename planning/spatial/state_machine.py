@@ -304,8 +304,15 @@ class _Machine(Machine):
         r = reach(h.points, h.normals, self.cfg.hand, triangles=self.p.triangles)
         if not r.reachable:
             return False
+        fingers = FingerReach(self.cfg.hand, r)
+        before, self.p.reach = self.p.reach, fingers
+        if not self.p.accessible(self.uv).all():
+            # the palm's solve and the fingers' reach test disagree at the edge of the
+            # workspace: a contact the solve reached, the reach test refuses; keep Contact
+            # Geometry's contacts inside what it will be held to, so treat it as unreached
+            self.p.reach = before
+            return False
         self.reach = r
-        self.p.reach = FingerReach(self.cfg.hand, r)
         return True
 
     def _contact_geometry(self):

@@ -39,6 +39,23 @@ def test_finger_reach_keeps_contacts_where_their_finger_reaches():
     assert not fr(7, p[:1], n[:1])[0]  # no finger holds contact 7
 
 
+def test_the_state_machine_keeps_its_contacts_within_the_reach_it_tests():
+    """A development object on which the finger-reach test once answered by history: it
+    warm-started each finger's IK from its last answer, the behaviours asked about trials
+    they then refused, and the state machine found a contact it had kept out of reach
+    (an internal error). Now each answer starts from the palm's solve, and the planner
+    ends with a reachable grasp."""
+    from graspsense.planning.spatial.grasp import plan_spatial_grasp
+    from graspsense.planning.spatial.scenario import SpatialScenario
+    from graspsense.sim.objects import make_object
+
+    hand = HandSpec()
+    o = make_object("random:949")
+    P = SpatialScenario.for_hand(hand, param=o.param).problem(o.triangles)
+    g = plan_spatial_grasp(P, hand, "behaviours", seed=1)
+    assert g.reach is not None and g.reach.reachable
+
+
 def _cylinder_sides(radius=0.04, height=0.06, n=48):
     """A closed cylinder's triangles (object frame, base at z = 0)."""
     from graspsense.modeling.meshes import prism_mesh
