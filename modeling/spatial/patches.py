@@ -199,6 +199,16 @@ class PatchModel:
             setattr(self, name, getattr(self, name)[keep])
         return pid
 
+    def remove_rows(self, rows) -> list:
+        """Remove the patches at ``rows`` (k,) at once; returns their ids, sorted."""
+        rows = np.asarray(rows, dtype=int).reshape(-1)
+        pids = sorted(int(i) for i in self.ids[rows])
+        keep = np.ones(len(self), dtype=bool)
+        keep[rows] = False
+        for name in ("triangles", "normals", "uncertainty", "tilt", "provenance", "ids"):
+            setattr(self, name, getattr(self, name)[keep])
+        return pids
+
     def add(self, triangles: np.ndarray, uncertainty, tilt=0.0, provenance=0) -> np.ndarray:
         """Append triangles (k, 3, 3); returns their new ids (k,)."""
         new = PatchModel(triangles, uncertainty, None, tilt, provenance,

@@ -272,7 +272,8 @@ def write_refinement(patches: PatchModel, points, normals, out, truth=None,
                patches_figure(patches.triangles, patches.uncertainty,
                               figs / "patches_after.png", truth=truth, points=pts,
                               title=f"after {len(pts)} touches: {len(patches)} patches")]
-    kinds = {k: sum(s.kind == k for s in res.steps) for k in ("reposition", "subdivide", "new")}
+    kinds = {k: sum(s.kind == k for s in res.steps)
+             for k in ("local", "reposition", "subdivide", "new")}
     return {"patches_before": len(start), "patches_after": len(patches),
             "touches": len(pts), "misses": int(misses), "kinds": kinds, "param": param,
             "grid": list(grid), "harmonics": list(harmonics), "build_s": build_s,

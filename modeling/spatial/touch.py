@@ -32,11 +32,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from graspsense.modeling.base.geometry import tangent_basis
+from graspsense.modeling.base.geometry import point_triangle_distance, tangent_basis
 from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.modeling.spatial.patches import PatchModel
 
-__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "touch_triangle"]
+__all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "touch_triangle",
+           "TOUCH_RULES"]
 
 
 @dataclass
@@ -46,7 +47,8 @@ class TouchUpdate:
     Attributes
     ----------
     kind : str
-        ``reposition``, ``subdivide``, ``new``, or ``carve`` (a miss).
+        ``local`` (the local estimate), ``reposition``, ``subdivide``, ``new``, or
+        ``carve`` (a miss).
     removed, added, modified : list of int
         Patch ids.
     consistent : bool or None
@@ -82,10 +84,24 @@ def touch_triangle(point: np.ndarray, normal: np.ndarray, size: float) -> np.nda
     return point + size * (np.cos(ang)[:, None] * t1 + np.sin(ang)[:, None] * t2)
 
 
+#: how a touch changes the model: the local estimate, or the rules taken literally
+TOUCH_RULES = ("local", "literal")
+
+
 def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
                     agree_deg: float = 20.0, new_size: float = 4e-3,
-                    new_tilt_deg: float = 10.0, cones=None) -> TouchUpdate:
+                    new_tilt_deg: float = 10.0, cones=None, rules: str = "local",
+                    estimate=None) -> TouchUpdate:
     """Fold one touch into ``model`` (in place).
+
+    With ``rules="literal"`` the module's three rules as they are written. With
+    ``"local"`` (the default) a touch whose normal agrees with its surroundings goes into
+    the local surface estimate (:func:`modeling.spatial.surface_estimate.fuse_touch`:
+    the patches in a window around it subdivided, moved toward it by a Gaussian process's
+    posterior mean, their prisms its posterior spread; kind ``local``); a touch in a prism
+    whose normal disagrees still subdivides it (an edge runs there), and one with no
+    agreeing patch near still makes a touch-born triangle, as does one the fused surface
+    does not cover.
 
     Parameters
     ----------
@@ -103,26 +119,39 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     new_tilt_deg : float
         Orientation uncertainty of a touch-born triangle.
     cones : VisualCones, optional
+    rules : str
+        One of :data:`TOUCH_RULES`.
+    estimate : modeling.spatial.surface_estimate.LocalEstimate, optional
+        The local estimate's settings (``rules="local"``).
 
     Raises
     ------
     ValueError
-        Non-finite point or zero normal.
+        Non-finite point, zero normal or unknown rules.
     """
+    if rules not in TOUCH_RULES:
+        raise ValueError(f"unknown touch rules '{rules}'; expected one of "
+                         f"{', '.join(TOUCH_RULES)}")
     p = np.asarray(point, dtype=np.float64).reshape(3)
     if not np.all(np.isfinite(p)):
         raise ValueError("touch point must be finite")
     n = _unit(normal)
     consistent = None if cones is None else bool(cones.contains(p[None])[0])
     rows = model.prisms_containing(p) if len(model) else np.zeros(0, int)
+    agree = np.cos(np.radians(agree_deg))
+    row = None
     if len(rows):
         # the patch whose plane is closest to the touch
         d = np.abs(np.einsum("ij,j->i", model.normals[rows], p) -
                    np.einsum("ij,ij->i", model.normals[rows], model.triangles[rows, 0]))
         row = int(rows[np.argmin(d)])
+    if rules == "local" and (row is None or float(model.normals[row] @ n) >= agree):
+        return _local(model, p, n, noise, agree_deg, new_size, new_tilt_deg, consistent,
+                      estimate)
+    if row is not None:
         pid = int(model.ids[row])
         cosang = float(model.normals[row] @ n)
-        if cosang >= np.cos(np.radians(agree_deg)):
+        if cosang >= agree:
             nr = model.normals[row]
             shift = float((p - model.triangles[row, 0]) @ nr)
             model.replace(row, model.triangles[row] + shift * nr, max(noise, 0.0))
@@ -139,6 +168,23 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     tri = touch_triangle(p, n, new_size)
     added = model.add(tri[None], noise, np.radians(new_tilt_deg), 1).tolist()
     return TouchUpdate("new", added=added, consistent=consistent)
+
+
+def _local(model, p, n, noise, agree_deg, new_size, new_tilt_deg, consistent, estimate):
+    """``rules="local"`` for a touch with no disagreeing prism (integrate_touch)."""
+    from graspsense.modeling.spatial.surface_estimate import fuse_touch
+
+    out = fuse_touch(model, p, n, noise=noise, agree_deg=agree_deg, estimate=estimate)
+    removed, added, row = ([], [], None) if out is None else \
+        (out["removed"], out["added"], out["row"])
+    # covered: within some patch's reach of its triangle (a touch on a piece's corner,
+    # as the fused pieces have, is inside the prisms there however they tilt)
+    if out is None or not np.any(point_triangle_distance(p, model.triangles)
+                                 <= model.reach() + 1e-9):
+        added = added + model.add(touch_triangle(p, n, new_size)[None], noise,
+                                  np.radians(new_tilt_deg), 1).tolist()
+    return TouchUpdate("local" if out is not None else "new", removed=removed, added=added,
+                       consistent=consistent, row=row)
 
 
 def integrate_miss(model: PatchModel, origin, direction, reach: float,

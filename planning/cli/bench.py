@@ -135,8 +135,15 @@ def cmd_bench_novel(args, progress):
     objects = _novel_objects(args)
     loop = None
     if args.loop:
+        from graspsense.modeling.spatial.touch import TOUCH_RULES
+
+        bad = [x for x in args.touch_rules.split(",") if x.strip() not in TOUCH_RULES]
+        if bad:
+            raise ValueError(f"unknown touch rules '{bad[0].strip()}' in --touch-rules; "
+                             f"expected a comma list of {', '.join(TOUCH_RULES)}")
         loop = {"out": args.runs if args.runs != RUNS_DEFAULT else "runs/bench_novel",
-                "seeds": 1, "policies": ("task",), "workers": args.workers}
+                "seeds": 1, "policies": ("task",), "workers": args.workers,
+                "rules": tuple(dict.fromkeys(x.strip() for x in args.touch_rules.split(",")))}
     return bench_novel(objects, args.seeds, novel_surface,
                        None if args.no_trial else novel_trial,
                        catalogue=() if args.no_catalogue else GRASP_OBJECTS, loop=loop,
@@ -185,6 +192,9 @@ def add_parsers(sub) -> None:
                         "(as sweep's: a spec's numbers stay with it; or ';' between specs)")
     b.add_argument("--loop", action="store_true",
                    help="bench novel: run the closed loop too (explore, seed 0, task)")
+    b.add_argument("--touch-rules", default="local,literal",
+                   help="bench novel --loop: the touch rules compared, comma-separated "
+                        "(local, literal; default both)")
     b.add_argument("--no-catalogue", action="store_true",
                    help="bench novel: leave out the catalogue's table")
     b.add_argument("--out", help="also write the JSON here")

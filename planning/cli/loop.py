@@ -19,7 +19,7 @@ def _agent_config(args):
 
     return AgentConfig(touches=args.touches, policy=args.policy, trust=args.trust_mm * 1e-3,
                        trials=args.trials, fingers=args.fingers, task=args.task,
-                       seed=args.seed)
+                       seed=args.seed, touch_rules=args.touch_rules)
 
 
 def cmd_explore(args):
@@ -93,7 +93,8 @@ def cmd_sweep(args):
     objects = _object_list(args.objects)
     policies = [p.strip() for p in args.policy.split(",") if p.strip()]
     settings = {"touches": args.touches, "views": args.views, "size": list(parse_size(args.size)),
-                "trust": args.trust_mm * 1e-3, "task": args.task}
+                "trust": args.trust_mm * 1e-3, "task": args.task,
+                "touch_rules": args.touch_rules}
     r = sweep(objects, args.seeds, policies, out=args.out, workers=args.workers, ray=args.ray,
               settings=settings, progress=_stderr_progress(args))
     lines = [f"sweep: {len(r['rows'])} runs ({r['backend']}) in {args.out}/"]
@@ -116,6 +117,9 @@ def add_parsers(sub) -> None:
                        help="camera views (one orbit)")
         x.add_argument("--touches", type=Bounded("touches"), default=touches, help="probe budget")
         x.add_argument("--size", default="640x480", help="image WxH")
+        x.add_argument("--touch-rules", choices=["local", "literal"], default="local",
+                       help="how a touch changes the model: the local surface estimate "
+                            "(default), or the seed's rules taken literally (the baseline)")
         x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=1.0,
                        help="model uncertainty at the contacts under which a plan is "
                             "trusted (mm)")

@@ -107,6 +107,10 @@ class AgentConfig:
         The probe's position noise (m): the prism height a touched patch keeps.
     probe_reach : float
         The probe's travel (m): a probe that meets nothing sweeps this much free space.
+    touch_rules : str
+        How a touch changes the model (:data:`modeling.spatial.touch.TOUCH_RULES`):
+        ``local``, the local surface estimate, or ``literal``, the rules as the seed wrote
+        them (the baseline; runs recorded before the estimate replay with it).
     seed : int
     """
 
@@ -125,6 +129,7 @@ class AgentConfig:
     probe_min_height: float = 0.005
     touch_noise: float = 5e-4
     probe_reach: float = 0.5
+    touch_rules: str = "local"
     seed: int = 0
 
     def check(self) -> AgentConfig:
@@ -152,6 +157,11 @@ class AgentConfig:
         from graspsense.planning.tasks import parse_task
 
         parse_task(self.task, dim=6)  # refused now, not after the run has started
+        from graspsense.modeling.spatial.touch import TOUCH_RULES
+
+        if not isinstance(self.touch_rules, str) or self.touch_rules not in TOUCH_RULES:
+            raise ValueError(f"unknown touch rules '{str(self.touch_rules)[:40]}'; expected "
+                             f"one of {', '.join(TOUCH_RULES)}")
         if self.param not in ("prism", "spherical"):
             raise ValueError(f"param must be prism or spherical, got '{self.param}'")
         return self
@@ -438,7 +448,8 @@ class _Exploration:
         k, P, patches = len(self.touches), self.P, self.patches
         t = time.perf_counter()
         upd = fold_touch(patches, touch, carve=carve_path, reach=self.cfg.probe_reach,
-                         floor_z=P.base_z, cones=self.obs.cones, noise=self.cfg.touch_noise)
+                         floor_z=P.base_z, cones=self.obs.cones, noise=self.cfg.touch_noise,
+                         rules=self.cfg.touch_rules)
         if upd.removed or upd.added or upd.modified:
             change = force_change(patches, upd)
             P.update_surface(removed=change["removed"], added_ids=change["added_ids"],

@@ -300,6 +300,8 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
         raise ValueError(f"{run}/run.json: missing the agent's configuration "
                          "('config' -> 'agent')")
     _check_manifest(manifest, run / "run.json")
+    # a run recorded before the local surface estimate used the rules as written
+    agent = {"touch_rules": "literal", **agent}
     try:
         cfg = AgentConfig(**agent)
     except TypeError as exc:

@@ -17,7 +17,9 @@ returned without reaching its goal is sent, as ``graspsense grasp`` sends it (th
 returns only goals). Per run: held, the goal (covered and sufficient), epsilon, planning
 and trial time. With
 ``loop`` the closed loop (``graspsense explore``, defaults but the settings given) runs
-per object as a resumable sweep, and adds held, touches used and wall time.
+per object as a resumable sweep, and adds held, touches used and wall time; once per touch
+rule asked for (the local estimate, the literal rules), with what touch did to the model
+near the grasp's contacts (:func:`touch_effect`).
 
 Summaries per object and overall: held rate per method, the median epsilon and times.
 Nothing here asserts a rate or a time: the figures are for reading.
@@ -29,7 +31,7 @@ import time
 
 import numpy as np
 
-__all__ = ["bench_novel", "novel_run", "summarise"]
+__all__ = ["bench_novel", "novel_run", "summarise", "touch_effect"]
 
 METHODS = ("behaviours", "sampling")
 
@@ -72,9 +74,11 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
                 s = sample_grasp(P, hand.fingers, samples=samples, seed=seed, hand=hand)
                 plans[name] = (s.uv, s.reach, None if s.uv is None else P.evaluate(s.uv),
                                time.perf_counter() - t0)
-        except ValueError as exc:  # no accessible surface, say: this run fails, not the study
+        except (ValueError, RuntimeError) as exc:
+            # no accessible surface, or a planner's internal error: this run fails, with
+            # what went wrong, not the study (whose other runs are an hour's work)
             plans[name] = (None, None, None, time.perf_counter() - t0)
-            row[f"{name}_error"] = str(exc).splitlines()[0]
+            row[f"{name}_error"] = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
     for name, (uv, reach, q, plan_s) in plans.items():
         r = {"goal": bool(q is not None and q.goal),
              "epsilon": None if q is None else float(q.epsilon), "plan_s": plan_s,
@@ -120,25 +124,48 @@ def summarise(rows: list) -> dict:
 
 
 def _loop_part(objects, loop: dict, progress) -> dict:
-    """The closed loop per object (a sweep): ``{object: {...}}`` and the sweep's
-    per-policy summary."""
+    """The closed loop per object (a sweep per touch rule): ``{rule: {"per_object",
+    "by_policy", "near_chamfer", "rows"}}``."""
+    from pathlib import Path
+
     from graspsense.planning.loop.sweep import sweep
 
-    r = sweep(list(objects), loop.get("seeds", 1), tuple(loop.get("policies", ("task",))),
-              out=loop["out"], workers=loop.get("workers", 2),
-              settings=loop.get("settings"), progress=progress)
-    per = {}
-    for row in r["rows"]:
-        d = per.setdefault(row["object"], {"runs": 0, "held": 0, "touches_used": [],
-                                           "wall_s": []})
-        d["runs"] += 1
-        d["held"] += bool(row.get("held"))
-        d["touches_used"].append(row.get("touches_used"))
-        d["wall_s"].append(row.get("wall_s"))
-    for d in per.values():
-        d["median_touches_used"] = _median(d.pop("touches_used"))
-        d["median_wall_s"] = _median(d.pop("wall_s"))
-    return {"per_object": per, "by_policy": r["by_policy"], "rows": r["rows"]}
+    out = {}
+    for rule in tuple(loop.get("rules", ("local",))):
+        settings = {**(loop.get("settings") or {}), "touch_rules": rule}
+        r = sweep(list(objects), loop.get("seeds", 1), tuple(loop.get("policies", ("task",))),
+                  out=Path(loop["out"]) / rule, workers=loop.get("workers", 2),
+                  settings=settings, progress=progress)
+        per = {}
+        for row in r["rows"]:
+            d = per.setdefault(row["object"], {"runs": 0, "held": 0, "touches_used": [],
+                                               "wall_s": []})
+            d["runs"] += 1
+            d["held"] += bool(row.get("held"))
+            d["touches_used"].append(row.get("touches_used"))
+            d["wall_s"].append(row.get("wall_s"))
+        for d in per.values():
+            d["median_touches_used"] = _median(d.pop("touches_used"))
+            d["median_wall_s"] = _median(d.pop("wall_s"))
+        out[rule] = {"per_object": per, "by_policy": r["by_policy"],
+                     "near_chamfer": touch_effect(r["rows"]), "rows": r["rows"]}
+    return out
+
+
+def touch_effect(rows: list) -> dict:
+    """What touch did to the model over finished loop rows: how often the Chamfer near
+    the grasp's contacts after touch was no worse than before, the median ratio after /
+    before there, and the worst whole-model ratio (all None without such rows)."""
+    near = [(r["near_chamfer_before_m"], r["near_chamfer_after_m"]) for r in rows
+            if r.get("near_chamfer_before_m") and r.get("near_chamfer_after_m") is not None
+            and np.isfinite(r["near_chamfer_before_m"])]
+    whole = [r["chamfer_after_m"] / r["chamfer_before_m"] for r in rows
+             if r.get("chamfer_before_m") and r.get("chamfer_after_m") is not None]
+    ratios = [a / b for b, a in near]
+    return {"runs": len(near),
+            "no_worse_rate": float(np.mean([x <= 1.0 for x in ratios])) if ratios else None,
+            "median_ratio": _median(ratios),
+            "worst_whole_ratio": float(max(whole)) if whole else None}
 
 
 def bench_novel(objects, seeds: int, surface, trial=None, catalogue=(), loop=None,
@@ -157,8 +184,9 @@ def bench_novel(objects, seeds: int, surface, trial=None, catalogue=(), loop=Non
     catalogue : sequence of str
         Objects reported beside them, in a table of their own.
     loop : dict or None
-        ``{"out": FOLDER, "seeds", "policies", "workers", "settings"}``: run the closed
-        loop too.
+        ``{"out": FOLDER, "seeds", "policies", "workers", "settings", "rules"}``: run the
+        closed loop too, once per touch rule (``rules``, default ``("local",)``), each
+        in ``FOLDER/RULE``.
     workers : int
         Processes for the ground-truth runs.
     """

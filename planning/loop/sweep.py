@@ -108,7 +108,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
     try:
         cfg = AgentConfig(policy=policy, seed=seed, touches=settings.get("touches", 8),
                           task=settings.get("task", "hypercube"),
-                          trust=settings.get("trust", 1e-3))
+                          trust=settings.get("trust", 1e-3),
+                          touch_rules=settings.get("touch_rules", "local"))
         summary = explore(obj, out=run_dir, views=settings.get("views", 12), seed=seed,
                           config=cfg, size=tuple(settings.get("size", (640, 480))),
                           report=settings.get("report", True))

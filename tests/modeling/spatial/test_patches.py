@@ -23,6 +23,11 @@ def test_properties_and_ids():
     assert m.remove(m.index_of(3)) == 3
     with pytest.raises(KeyError, match="no patch with id 3"):
         m.index_of(3)
+    # several at once: their ids sorted, the rest in order with their data
+    keep_tri = m.triangles[[0, 3]].copy()
+    assert m.remove_rows([4, 1, 2]) == [1, 2, 5]
+    assert m.ids.tolist()[:2] == [0, 4] and len(m) == 9
+    np.testing.assert_array_equal(m.triangles[:2], keep_tri)
 
 
 def test_prisms_containing_and_tetrahedral_reach():

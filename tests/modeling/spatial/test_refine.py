@@ -46,7 +46,10 @@ def test_directed_touches_fill_the_inner_corner():
     pts, nrm = synthetic_touches(truth, 20, seed=5, region=in_notch)
     res = refine(m, pts, nrm, build_force_model3d(m, "prism", (48, 24), (6, 6)),
                  keep_history=False)
-    assert sum(s.kind == "new" for s in res.steps) >= 10
+    # touches off every hull patch make touch-born triangles; later ones beside those
+    # fuse into them (the local estimate) rather than pile up beside them
+    kinds = [s.kind for s in res.steps]
+    assert kinds.count("new") >= 3 and kinds.count("new") + kinds.count("local") >= 10
     assert gap(m) < 0.8 * g0
 
 
@@ -76,7 +79,7 @@ def test_fold_touch_carves_the_path_then_applies_the_rules():
     ids = m.ids.tolist()
     t = TouchDatum(np.array([0.0, 0.0, 0.0205]), np.array([0.0, 0, 1]), True,
                    np.array([0.0, 0, 0.1]), np.array([0.0, 0, -1]))
-    upd = fold_touch(m, t, noise=5e-4)
+    upd = fold_touch(m, t, noise=5e-4, rules="literal")
     assert upd.kind == "reposition" and sorted(upd.carved) == ids[2:]
     assert set(upd.removed) == set(ids[2:]) and len(m) == 2
     row = m.index_of(upd.modified[0])
@@ -86,7 +89,18 @@ def test_fold_touch_carves_the_path_then_applies_the_rules():
     assert change["added_ids"] == upd.modified and change["added_tris"].shape == (1, 3, 3)
     # without carving the phantom stays (the command line's refine does not carve)
     m2 = PatchModel(np.concatenate([top, phantom]), 1e-3)
-    assert fold_touch(m2, t, carve=False).carved == [] and len(m2) == 4
+    assert fold_touch(m2, t, carve=False).carved == [] and set(ids[2:]) <= set(m2.ids)
+    # the local estimate carves the same and then moves the top toward the touch: the
+    # prior's sigma is h / 2 = 0.5 mm, the probe's 0.25 mm, so at the touch the surface
+    # moves 0.25 / (0.25 + 0.0625) = 0.8 of the 0.5 mm residual, 0.4 mm
+    m3 = PatchModel(np.concatenate([top, phantom]), 1e-3)
+    upd = fold_touch(m3, t, noise=5e-4)
+    assert upd.kind == "local" and sorted(upd.carved) == ids[2:] and len(m3) > 2
+    corners = m3.triangles.reshape(-1, 3)
+    at = np.argmin(np.linalg.norm(corners[:, :2], axis=1))
+    assert np.linalg.norm(corners[at, :2]) < 1e-12  # a piece's corner at the touch
+    assert corners[at, 2] == pytest.approx(0.02 + 0.8 * 5e-4, abs=1e-9)
+    assert np.all(corners[:, 2] <= corners[at, 2] + 1e-12)  # less with distance
 
 
 def test_a_miss_carves_what_it_swept_but_never_below_the_support_or_everything():

@@ -16,7 +16,7 @@ TRI = np.array([[[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]], dtype=float)  # normal +
 
 def test_agreeing_touch_repositions_the_patch():
     m = PatchModel(TRI, 3e-3)
-    up = integrate_touch(m, [0.02, 0.02, 0.002], [0, 0, 1], noise=5e-4)
+    up = integrate_touch(m, [0.02, 0.02, 0.002], [0, 0, 1], noise=5e-4, rules="literal")
     assert up.kind == "reposition" and up.modified == [0] and not up.added
     np.testing.assert_allclose(m.triangles[0, :, 2], 0.002)  # plane through the touch
     np.testing.assert_allclose(m.triangles[0, :, :2], TRI[0, :, :2])
@@ -125,3 +125,19 @@ def test_the_way_to_a_touched_point_carves_what_lies_well_before_it():
     m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.004]]), np.array([3e-3, 5e-3]))
     up = integrate_miss(m, [0.02, 0.02, 0.1], [0, 0, -1], 1.0, hit_point=[0.02, 0.02, 0.0])
     assert up.removed == []
+
+
+def test_the_local_rules_fuse_an_agreeing_touch_and_unknown_rules_are_refused():
+    # the square's patch is 1 mm above the touch (its prism 3 mm): the local estimate
+    # takes it, subdividing the patch around the touch (modeling.spatial.surface_estimate)
+    m = PatchModel(TRI, 3e-3)
+    up = integrate_touch(m, [0.02, 0.02, -0.001], [0, 0, 1])
+    assert up.kind == "local" and up.removed == [0] and len(up.added) == len(m) > 1
+    assert not up.modified and np.min(m.triangles[:, :, 2]) < -0.0008
+    # a disagreeing normal still subdivides at the point; nothing near makes a new one
+    assert integrate_touch(PatchModel(TRI, 3e-3), [0.03, 0.03, 0.001],
+                           [1.0, 0, 0.2]).kind == "subdivide"
+    assert integrate_touch(PatchModel(TRI, 3e-3), [0.5, 0.5, 0.0], [0, 0, 1]).kind == "new"
+    with pytest.raises(ValueError, match="unknown touch rules 'gp'; expected one of local, "
+                                         "literal"):
+        integrate_touch(PatchModel(TRI, 3e-3), [0, 0, 0], [0, 0, 1], rules="gp")

@@ -30,3 +30,11 @@ def test_bench_novel_command_plans_on_the_objects_named(capsys):
     assert [r["object"] for r in d["runs"]] == d["objects"]
     assert not any(r[m]["sent"] for r in d["runs"] for m in ("behaviours", "sampling"))
     assert d["novel"]["overall"]["runs"] == 2 and "bench novel [2/2]" in err
+
+
+def test_bench_novel_refuses_unknown_touch_rules(capsys):
+    code, _, err = run(capsys, "bench", "novel", "--objects", "cube", "--loop",
+                       "--touch-rules", "local,exact", "--no-catalogue")
+    assert code == 2
+    assert "unknown touch rules 'exact' in --touch-rules; expected a comma list of " \
+        "local, literal" in err

@@ -125,7 +125,19 @@ def test_task_policy_touches_the_planned_contacts_until_trusted():
     # the probe's noise; the trusted contacts sit on them
     assert [k for k, _, _ in rec.models] == list(range(r.probes_used + 1))
     assert all(u <= 1e-3 for u in rec.plans[-1]["uncertainty_m"])
+    # the local estimate took every touch (modeling.spatial.surface_estimate)
+    assert all(t[2].kind == "local" for t in rec.touches)
+
+
+def test_the_literal_rules_reposition_the_touched_patches():
+    w = FakeWorld(uncertainty=5e-3)
+    rec = ListRecorder()
+    r = explore_loop(w, AgentConfig(touches=8, policy="task", touch_rules="literal"), rec)
+    assert r.trusted and r.held
     assert all(t[2].kind == "reposition" for t in rec.touches)
+    with pytest.raises(ValueError, match="unknown touch rules 'exact'; expected one of "
+                                         "local, literal"):
+        AgentConfig(touch_rules="exact").check()
 
 
 def test_no_budget_executes_the_untrusted_best_plan():

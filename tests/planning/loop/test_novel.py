@@ -95,3 +95,19 @@ def test_a_plan_that_cannot_start_fails_its_run_not_the_study():
     for m in ("behaviours", "sampling"):
         assert not row[m]["sent"] and not row[m]["held"]
         assert "no accessible surface" in row[f"{m}_error"]
+
+
+def test_a_planner_error_fails_its_run_with_what_went_wrong(monkeypatch):
+    """A planner's internal error (StateMachineError, a RuntimeError) in one run is that
+    run's error, named, and the sampler's run beside it still goes (without one)."""
+    import graspsense.planning.spatial.grasp as grasp
+    from graspsense.planning.machine import StateMachineError
+
+    def broken(*a, **k):
+        raise StateMachineError("CHECK entry: a contact is inaccessible")
+
+    monkeypatch.setattr(grasp, "plan_spatial_grasp", broken)
+    row = novel_run("box", 0, _box_surface, lambda *a: {"held": True}, samples=40)
+    assert row["behaviours_error"] == ("StateMachineError: CHECK entry: a contact is "
+                                       "inaccessible")
+    assert not row["behaviours"]["sent"] and "sampling_error" not in row

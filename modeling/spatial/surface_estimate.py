@@ -1,0 +1,291 @@
+"""A local surface estimate that fuses a touch into the patch model (docs/design.md
+section 8): a Gaussian process on the surface's offset along the touch normal, in a window
+around the touch.
+
+The patches near a touch are the prior: their planes are the prior mean of the surface,
+and a prism of height ``h`` claims ``h = k sigma`` (``k = SIGMAS``, two standard
+deviations: about 95% of the true surface inside). The offset field ``delta(x)`` of the
+surface along the measured outward normal ``n`` has the squared-exponential covariance
+
+    cov(delta(x), delta(x')) = s(x) s(x') rho(|x - x'|),   rho(d) = exp(-d^2 / (2 l^2)),
+
+with ``s`` the prior standard deviation, ``l`` the length scale and distances taken
+across ``n`` (along the surface: the offset itself is what is unknown). A touch observes the
+offset at its point ``p``: the residual ``r`` (signed distance, along ``n``, from the
+model's surface to ``p``) with the probe's noise ``sigma_t``. The patches are separate
+estimates (vision fits each face on its own), so each window patch takes its own
+residual ``r_k``, the distance along ``n`` at which its plane passes ``p``, and its own
+prior. The posterior is the textbook one-observation update:
+
+    mean shift   delta(x) = s_p^2 rho(|x - p|) / (s_p^2 + sigma_t^2) * r
+    variance     s(x)^2 - (s(x) s_p rho(|x - p|))^2 / (s_p^2 + sigma_t^2)
+
+(the shift uses ``s_p`` at every point of a patch, so that a corner shared by two of its
+pieces moves once).
+
+What happens to the model:
+
+1. the *window*: the patches within ``window x l`` of ``p`` whose normals agree with ``n``
+   (within ``agree_deg``) and whose planes pass within ``gate`` prism heights of ``p``; a
+   vision facet's ``l`` is at least its circumradius (``facet``), a hull triangle's or a
+   touch-born one's the base ``length``;
+2. they are *subdivided* (each into four by its edges' midpoints, again where a piece
+   still reaches into the window and is longer than ``piece``), so that the change stays
+   local;
+3. every corner moves by ``delta(x) n``: toward the touch, fully at the touch, less with
+   distance, never past it;
+4. each piece's prism height becomes ``k`` times its posterior standard deviation at its
+   corner farthest from ``p``: small where the touch says something, the prior's beyond.
+
+A touch outside its patch's prism shows that the prior claimed too much there: within the
+window the prior is widened to ``|r| rho / k`` (the evidence, as far as it reaches), so
+that the posterior's prisms are honest, not the vision's claim; and a model off by
+``|r|`` is off over at least that much around, so the length scale (and with it the
+window and the pieces) is at least ``|r|``: the correction is a bump no steeper than the
+kernel's own slope.
+
+Successive touches compose: each uses the current pieces and heights as its prior (the
+cross-covariance that a full process would carry between touches is dropped, which makes
+nearby second touches slightly over-confident). The cost depends on the window, not on the
+model's size, bar one vectorised distance test over every patch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspsense.modeling.base.geometry import point_triangle_distance
+from graspsense.modeling.base.rays import TrianglePlanes
+from graspsense.modeling.spatial.patches import PatchModel
+
+__all__ = ["LocalEstimate", "SIGMAS", "kernel", "posterior_std", "subdivide_near",
+           "fuse_touch"]
+
+#: a prism height is this many standard deviations of the surface's offset
+SIGMAS = 2.0
+
+
+@dataclass(frozen=True)
+class LocalEstimate:
+    """The estimate's settings.
+
+    Attributes
+    ----------
+    length : float
+        Length scale ``l`` of the covariance (m).
+    window : float
+        The window's radius, in length scales: the kernel there is ``exp(-window^2 / 2)``
+        (4.4% at 2.5).
+    piece : float or None
+        Longest edge (m) of a piece inside the window, at the base length scale (it
+        scales with a patch's own); None: ``length / 2``.
+    facet : float
+        A vision facet's length scale is at least this many times its circumradius: a
+        plane fitted to a whole face errs alike across it, where a hull triangle laid
+        over a curved surface is right only near its corners. 0: every patch at
+        ``length``.
+    gate : float
+        A patch takes part only when the touch lies within ``gate`` times its prism
+        height of its plane (``gate x SIGMAS`` of its standard deviations): a touch
+        farther off is on another surface (a parallel face across a notch), and the
+        caller's other rules take it.
+    max_pieces : int
+        At most this many pieces per subdivided patch (the splitting stops a level early
+        rather than exceed it).
+    """
+
+    length: float = 0.005
+    window: float = 2.5
+    piece: float | None = None
+    facet: float = 1.0
+    gate: float = 2.0
+    max_pieces: int = 1024
+
+    def __post_init__(self):
+        for name in ("length", "window"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"LocalEstimate.{name} must be a positive number, got {v}")
+        if not (np.isfinite(self.facet) and self.facet >= 0):
+            raise ValueError(f"LocalEstimate.facet must be a number >= 0, got {self.facet}")
+        if not (np.isfinite(self.gate) and self.gate > 0):
+            raise ValueError(f"LocalEstimate.gate must be a positive number, got {self.gate}")
+        if self.piece is not None and not (np.isfinite(self.piece) and self.piece > 0):
+            raise ValueError(f"LocalEstimate.piece must be a positive number or None, "
+                             f"got {self.piece}")
+        if int(self.max_pieces) != self.max_pieces or self.max_pieces < 4:
+            raise ValueError(f"LocalEstimate.max_pieces must be a whole number >= 4, got "
+                             f"{self.max_pieces}")
+
+    @property
+    def radius(self) -> float:
+        """The window's radius (m)."""
+        return self.window * self.length
+
+    @property
+    def piece_m(self) -> float:
+        """The longest edge of a piece in the window (m)."""
+        return self.length / 2 if self.piece is None else self.piece
+
+
+def kernel(d, length: float) -> np.ndarray:
+    """The correlation ``rho(d) = exp(-d^2 / (2 l^2))`` of distances ``d`` (m), any shape."""
+    d = np.asarray(d, dtype=np.float64)
+    return np.exp(-0.5 * (d / length) ** 2)
+
+
+def posterior_std(prior_std, touch_std, noise_std, rho) -> np.ndarray:
+    """Posterior standard deviation (m) of the offset at points of prior standard
+    deviation ``prior_std`` and correlation ``rho`` with a touch whose point has prior
+    standard deviation ``touch_std``, observed with noise ``noise_std`` (all m; arrays
+    broadcast): ``sqrt(s^2 - (s s_p rho)^2 / (s_p^2 + sigma_t^2))``."""
+    s = np.asarray(prior_std, dtype=np.float64)
+    sp = np.asarray(touch_std, dtype=np.float64)
+    rho = np.asarray(rho, dtype=np.float64)
+    var = s**2 - (s * sp * rho) ** 2 / (sp**2 + noise_std**2)
+    return np.sqrt(np.maximum(var, 0.0))
+
+
+def _split4(tris: np.ndarray) -> np.ndarray:
+    """Each triangle (k, 3, 3) into four by its edges' midpoints (4k, 3, 3), each piece
+    wound as its parent."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+    return np.stack([np.stack([a, ab, ca], 1), np.stack([ab, b, bc], 1),
+                     np.stack([ca, bc, c], 1), np.stack([ab, bc, ca], 1)], 1).reshape(-1, 3, 3)
+
+
+def subdivide_near(tri: np.ndarray, point: np.ndarray, radius: float, piece: float,
+                   max_pieces: int = 1024) -> np.ndarray:
+    """Split a triangle (3, 3) into pieces (k, 3, 3) no longer than ``piece`` (m) wherever
+    they reach within ``radius`` (m) of ``point`` (3,), at most ``max_pieces`` of them;
+    pieces out of reach stay as large as they came. The pieces tile the triangle."""
+    done, todo = [], np.asarray(tri, dtype=np.float64).reshape(1, 3, 3)
+    while len(todo):
+        long = np.max(np.linalg.norm(todo - np.roll(todo, 1, axis=1), axis=2), axis=1)
+        near = point_triangle_distance(point, todo) <= radius
+        split = near & (long > piece)
+        if not split.any() or sum(len(x) for x in done) + len(todo) + 3 * split.sum() \
+                > max_pieces:
+            done.append(todo)
+            break
+        done.append(todo[~split])
+        todo = _split4(todo[split])
+    return np.concatenate(done)
+
+
+def _residual(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray):
+    """The signed distance (m) along ``n`` from the window's surface to ``p`` (positive:
+    the touch lies outside it) and the row it was measured on: along the line through
+    ``p`` where that meets a window patch (the nearest crossing), else to the nearest
+    window patch's plane."""
+    far = 1.0
+    cross, s = TrianglePlanes(model.triangles[rows]).crossings(p - far * n, p + far * n)
+    cross, s = cross[0], s[0]
+    if cross.any():
+        t = (s - 0.5) * 2 * far  # along n from p: the surface is at p + t n
+        k = int(np.argmin(np.where(cross, np.abs(t), np.inf)))
+        return -float(t[k]), int(rows[k])
+    d = point_triangle_distance(p, model.triangles[rows])
+    k = int(np.argmin(d))
+    row = int(rows[k])
+    return float((p - model.triangles[row, 0]) @ model.normals[row]), row
+
+
+def _circumradii(tris: np.ndarray) -> np.ndarray:
+    """Largest distance (m) from each triangle's centroid (k, 3, 3) to its corners (k,)."""
+    return np.max(np.linalg.norm(tris - tris.mean(axis=1, keepdims=True), axis=2), axis=1)
+
+
+def _lengths(model: PatchModel, rows, base: float, est: LocalEstimate) -> np.ndarray:
+    """Length scales (m) of the patches at ``rows``: ``base``, and for a vision facet at
+    least ``facet`` times its circumradius."""
+    tris = model.triangles[rows]
+    vision = model.provenance[rows] == 0
+    return np.where(vision, np.maximum(base, est.facet * _circumradii(tris)), base)
+
+
+def _window(model: PatchModel, p, n, base: float, est: LocalEstimate,
+            agree_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of the patches in the window (module doc, 1) and their length scales (m):
+    the agreeing patches within ``window`` of their own length scales of ``p``."""
+    cos = model.normals @ n
+    agree = np.flatnonzero(cos >= np.cos(np.radians(agree_deg)))
+    if not len(agree):
+        return agree, np.zeros(0)
+    # the touch must lie within the gate of each patch's plane: farther, it is on another
+    # surface (a parallel face across a notch, say), not an error of this one
+    off = np.abs(np.einsum("ij,ij->i", p - model.triangles[agree, 0], model.normals[agree]))
+    agree = agree[off <= est.gate * np.maximum(model.uncertainty[agree], 1e-6)]
+    lengths = _lengths(model, agree, base, est)
+    near = point_triangle_distance(p, model.triangles[agree]) <= est.window * lengths
+    return agree[near], lengths[near]
+
+
+def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
+               agree_deg: float = 20.0, estimate: LocalEstimate | None = None):
+    """Fuse one touch into ``model`` (in place) as the local estimate (module doc).
+
+    Parameters
+    ----------
+    model : PatchModel
+    point : ndarray, shape (3,)
+        The touched point (m).
+    normal : ndarray, shape (3,)
+        The measured outward unit normal there.
+    noise : float
+        The probe's position noise as a prism height (m): ``SIGMAS`` standard deviations.
+    agree_deg : float
+        A patch's normal within this angle of the touch's agrees.
+    estimate : LocalEstimate, optional
+
+    Returns
+    -------
+    dict or None
+        ``{"removed": ids, "added": ids, "row": the row measured on, "residual_m": r,
+        "window": rows}``; None when no patch is in the window (the caller applies
+        another rule).
+    """
+    est = estimate or LocalEstimate()
+    p = np.asarray(point, dtype=np.float64).reshape(3)
+    n = np.asarray(normal, dtype=np.float64).reshape(3)
+    if not len(model):
+        return None
+    rows, lengths = _window(model, p, n, est.length, est, agree_deg)
+    if not len(rows):
+        return None
+    r, row = _residual(model, rows, p, n)
+    if abs(r) > est.length:  # a model off by r is off over at least r around
+        rows, lengths = _window(model, p, n, abs(r), est, agree_deg)
+    sigma_t = max(noise, 0.0) / SIGMAS
+    # each window patch's own residual: how far along n its plane passes from p
+    r_k = np.einsum("ij,ij->i", p - model.triangles[rows, 0], model.normals[rows]) / \
+        np.maximum(model.normals[rows] @ n, 1e-9)
+    pieces, heights, tilt, prov = [], [], [], []
+    for k, rk, length in zip(rows, r_k, lengths, strict=True):
+        sub = subdivide_near(model.triangles[k], p, est.window * length,
+                             est.piece_m * length / est.length, est.max_pieces)
+        rel = sub - p
+        rel -= (rel @ n)[..., None] * n  # along the surface: the offset is the unknown
+        rho = kernel(np.linalg.norm(rel, axis=2), length)  # (m, 3) per corner
+        # the prior at the touch, widened to the evidence when the touch is outside it
+        s_p = max(model.uncertainty[k], abs(rk)) / SIGMAS
+        gain = s_p**2 / (s_p**2 + sigma_t**2) if s_p > 0 else 0.0
+        moved = sub + (gain * rk * rho)[..., None] * n
+        # each piece's prior: the patch's, widened as far as the evidence reaches it
+        s_k = np.maximum(model.uncertainty[k], abs(rk) * rho.max(axis=1)) / SIGMAS
+        s_post = posterior_std(s_k, s_p, sigma_t, rho.min(axis=1))
+        pieces.append(moved)
+        heights.append(SIGMAS * s_post)
+        tilt.append(np.full(len(sub), model.tilt[k]))
+        prov.append(np.full(len(sub), model.provenance[k]))
+    moved = np.concatenate(pieces)
+    keep = np.linalg.norm(np.cross(moved[:, 1] - moved[:, 0], moved[:, 2] - moved[:, 0]),
+                          axis=1) > 1e-14
+    removed = model.remove_rows(rows)
+    added = model.add(moved[keep], np.concatenate(heights)[keep], np.concatenate(tilt)[keep],
+                      np.concatenate(prov)[keep]).tolist()
+    return {"removed": removed, "added": added, "row": int(row), "residual_m": r,
+            "window": rows.tolist()}
