@@ -8,7 +8,10 @@ timing.
   100,000). Two changes: (a) a touch-born triangle of fixed size (4 mm) is added: the same
   change at every size, so its time shows whether the update depends on the model's size
   (the flatness ratio is taken on it); (b) one existing patch is repositioned by 1 mm, as a
-  touch does: its cost follows the patch's size (a coarse model's patches span more cells).
+  touch does: its cost follows the patch's size (a coarse model's patches span more cells);
+  (c) a touch 1 mm inside the surface through the local surface estimate and the force
+  model's update together (the window's patches subdivided and moved): its pieces are
+  bounded by the window, not by the model.
   The batch recompute resamples every patch, rebuilds the grid and transforms it. All on a
   64 x 32 grid with 8 x 8 harmonics, six channels.
 - *Estimators*: the sphere with only its upper half observed (and a sparse band below):
@@ -16,7 +19,10 @@ timing.
   the observed samples and with the complete model's series.
 - *Refinement*: the vision-like L-shape prism, Chamfer distance to the truth after 0, 5,
   10, 20 touches drawn uniformly from the true surface, and the distance from the true
-  inner-corner faces to the model after touches directed at the inner corner.
+  inner-corner faces to the model after touches directed at the inner corner; with the
+  local surface estimate, and under ``literal`` with the seed's rules beside it. (The
+  fixture offsets each hull face as a whole, which is what a whole-patch reposition
+  undoes: it favours the literal rules.)
 """
 
 from __future__ import annotations
@@ -65,6 +71,33 @@ def _normals(t):
     return c / np.linalg.norm(c, axis=1, keepdims=True)
 
 
+def _local_touches(tris, nrm, fm, rng, updates: int) -> tuple:
+    """(c) touches through the local surface estimate, each 1 mm inside a patch of a model
+    whose prisms are 2 mm: the estimate's fusion and the force model's update, timed
+    together; the model and the force model put back after each. Returns the times (s),
+    the pieces each touch left in the window and the cells it changed."""
+    from graspsense.modeling.spatial.patches import PatchModel
+    from graspsense.modeling.spatial.refine import force_change
+    from graspsense.modeling.spatial.touch import integrate_touch
+
+    base = PatchModel(tris, 2e-3, nrm, provenance="hull")
+    times, pieces, cells = [], [], []
+    for _ in range(max(1, updates // 3)):
+        j = int(rng.integers(len(tris)))
+        pm = base.copy()
+        p = tris[j].mean(axis=0) - 1e-3 * nrm[j]
+        t0 = time.perf_counter()
+        upd = integrate_touch(pm, p, nrm[j], noise=5e-4)
+        out = fm.update(**force_change(pm, upd))
+        times.append(time.perf_counter() - t0)
+        pieces.append(len(upd.added))
+        cells.append(len(out["cells"]))
+        rows = [base.index_of(i) for i in upd.removed]
+        fm.update(removed=upd.added, added_ids=upd.removed, added_tris=base.triangles[rows],
+                  added_normals=base.normals[rows])
+    return times, pieces, cells
+
+
 def bench_update(sizes=(100, 1000, 10_000, 100_000), grid=(64, 32), harmonics=(8, 8),
                  updates: int = 30, progress=None) -> list:
     rows = []
@@ -100,6 +133,7 @@ def bench_update(sizes=(100, 1000, 10_000, 100_000), grid=(64, 32), harmonics=(8
             add_cells.append(len(out["cells"]))
             fm.update(removed=[nxt])
             nxt += 1
+        local_t, local_pieces, local_cells = _local_touches(tris, nrm, fm, rng, updates)
         batch = []
         for _ in range(3):
             t0 = time.perf_counter()
@@ -121,6 +155,9 @@ def bench_update(sizes=(100, 1000, 10_000, 100_000), grid=(64, 32), harmonics=(8
                "add_touch_triangle_cells_median": float(np.median(add_cells)),
                "reposition_patch_median_s": float(np.median(times)),
                "reposition_patch_cells_median": float(np.median(cells)),
+               "local_touch_median_s": float(np.median(local_t)),
+               "local_touch_pieces_median": float(np.median(local_pieces)),
+               "local_touch_cells_median": float(np.median(local_cells)),
                "batch_recompute_median_s": float(np.median(batch)),
                "speedup_add": float(np.median(batch) / np.median(add_t)),
                "speedup_reposition": float(np.median(batch) / np.median(times)),
@@ -128,7 +165,8 @@ def bench_update(sizes=(100, 1000, 10_000, 100_000), grid=(64, 32), harmonics=(8
         rows.append(row)
         if progress:
             progress(f"bench model: {n} patches: add {row['add_touch_triangle_median_s'] * 1e3:.2f}"
-                     f" ms, reposition {row['reposition_patch_median_s'] * 1e3:.2f} ms, batch "
+                     f" ms, reposition {row['reposition_patch_median_s'] * 1e3:.2f} ms, local "
+                     f"touch {row['local_touch_median_s'] * 1e3:.1f} ms, batch "
                      f"{row['batch_recompute_median_s'] * 1e3:.1f} ms")
     return rows
 
@@ -196,17 +234,21 @@ def refinement_experiment(counts=(0, 5, 10, 20), seed: int = 0, samples: int = 2
         chamfer = surface_metrics(m.triangles, truth, n=samples, seed=seed + 3)["chamfer_m"]
         return chamfer, float(d_notch.mean())
 
-    out = {"object": "lshape", "diagonal_m": diag, "uniform": [], "inner_corner": []}
-    for policy, region in (("uniform", None), ("inner_corner", in_notch)):
-        base = vision_like_model(truth, seed=seed)
-        pts, nrm = synthetic_touches(truth, max(counts), seed=seed + 7, region=region)
-        for k in counts:
-            m = base.copy()
-            fm = build_force_model3d(m, "prism", (48, 24), (6, 6))
-            refine(m, pts[:k], nrm[:k], fm, keep_history=False)
-            ch, dn = measure(m)
-            out[policy].append({"touches": k, "chamfer_m": ch, "chamfer_over_diagonal": ch / diag,
-                                "inner_corner_to_model_m": dn, "patches": len(m)})
+    out = {"object": "lshape", "diagonal_m": diag, "uniform": [], "inner_corner": [],
+           "literal": {"uniform": [], "inner_corner": []}}
+    for rules in ("local", "literal"):
+        into = out if rules == "local" else out["literal"]
+        for policy, region in (("uniform", None), ("inner_corner", in_notch)):
+            base = vision_like_model(truth, seed=seed)
+            pts, nrm = synthetic_touches(truth, max(counts), seed=seed + 7, region=region)
+            for k in counts:
+                m = base.copy()
+                fm = build_force_model3d(m, "prism", (48, 24), (6, 6))
+                refine(m, pts[:k], nrm[:k], fm, keep_history=False, rules=rules)
+                ch, dn = measure(m)
+                into[policy].append({"touches": k, "chamfer_m": ch,
+                                     "chamfer_over_diagonal": ch / diag,
+                                     "inner_corner_to_model_m": dn, "patches": len(m)})
     return out
 
 

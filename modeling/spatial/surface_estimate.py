@@ -263,24 +263,31 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     # each window patch's own residual: how far along n its plane passes from p
     r_k = np.einsum("ij,ij->i", p - model.triangles[rows, 0], model.normals[rows]) / \
         np.maximum(model.normals[rows] @ n, 1e-9)
-    pieces, heights, tilt, prov = [], [], [], []
-    for k, rk, length in zip(rows, r_k, lengths, strict=True):
-        sub = subdivide_near(model.triangles[k], p, est.window * length,
-                             est.piece_m * length / est.length, est.max_pieces)
-        rel = sub - p
-        rel -= (rel @ n)[..., None] * n  # along the surface: the offset is the unknown
-        rho = kernel(np.linalg.norm(rel, axis=2), length)  # (m, 3) per corner
-        # the prior at the touch, widened to the evidence when the touch is outside it
-        s_p = max(model.uncertainty[k], abs(rk)) / SIGMAS
-        gain = s_p**2 / (s_p**2 + sigma_t**2) if s_p > 0 else 0.0
-        moved = sub + (gain * rk * rho)[..., None] * n
-        # each piece's prior: the patch's, widened as far as the evidence reaches it
-        s_k = np.maximum(model.uncertainty[k], abs(rk) * rho.max(axis=1)) / SIGMAS
-        s_post = posterior_std(s_k, s_p, sigma_t, rho.min(axis=1))
-        pieces.append(moved)
-        heights.append(SIGMAS * s_post)
-        tilt.append(np.full(len(sub), model.tilt[k]))
-        prov.append(np.full(len(sub), model.provenance[k]))
+    # the pieces: a patch longer than its piece size is subdivided (one at a time: few
+    # are, on any model); the rest, as on a fine model, are their own piece
+    tris = model.triangles[rows]
+    longest = np.max(np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2), axis=1)
+    split = longest > est.piece_m * lengths / est.length
+    subs, owner = [tris[~split]], [np.flatnonzero(~split)]
+    for i in np.flatnonzero(split):
+        sub = subdivide_near(tris[i], p, est.window * lengths[i],
+                             est.piece_m * lengths[i] / est.length, est.max_pieces)
+        subs.append(sub)
+        owner.append(np.full(len(sub), i))
+    sub, owner = np.concatenate(subs), np.concatenate(owner)
+    rel = sub - p
+    rel -= (rel @ n)[..., None] * n  # along the surface: the offset is the unknown
+    rho = kernel(np.linalg.norm(rel, axis=2), lengths[owner][:, None])  # (m, 3) per corner
+    h, rk = model.uncertainty[rows][owner], r_k[owner]
+    # the prior at the touch, widened to the evidence when the touch is outside it
+    s_p = np.maximum(h, np.abs(rk)) / SIGMAS
+    gain = np.where(s_p > 0, s_p**2 / np.maximum(s_p**2 + sigma_t**2, 1e-300), 0.0)
+    pieces = sub + ((gain * rk)[:, None] * rho)[..., None] * n
+    # each piece's prior: the patch's, widened as far as the evidence reaches it
+    s_k = np.maximum(h, np.abs(rk) * rho.max(axis=1)) / SIGMAS
+    heights = [SIGMAS * posterior_std(s_k, s_p, sigma_t, rho.min(axis=1))]
+    tilt, prov = [model.tilt[rows][owner]], [model.provenance[rows][owner]]
+    pieces = [pieces]
     moved = np.concatenate(pieces)
     keep = np.linalg.norm(np.cross(moved[:, 1] - moved[:, 0], moved[:, 2] - moved[:, 0]),
                           axis=1) > 1e-14

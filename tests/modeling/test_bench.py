@@ -28,6 +28,8 @@ def test_update_rows():
         assert r["speedup_add"] == pytest.approx(
             r["batch_recompute_median_s"] / r["add_touch_triangle_median_s"])
         assert r["add_touch_triangle_cells_median"] >= 1
+        # a touch through the local estimate subdivides its window and changes cells
+        assert r["local_touch_pieces_median"] > 1 and r["local_touch_cells_median"] >= 1
 
 
 @pytest.mark.slow
@@ -37,3 +39,8 @@ def test_estimators_and_refinement_report():
     r = refinement_experiment(counts=(0, 5), samples=4000)
     assert [x["touches"] for x in r["uniform"]] == [0, 5]
     assert r["uniform"][1]["chamfer_m"] < r["uniform"][0]["chamfer_m"]
+    # the seed's rules beside, on the same touches: the same start, and touch helps too
+    lit = r["literal"]["uniform"]
+    assert lit[0]["chamfer_m"] == r["uniform"][0]["chamfer_m"]
+    assert lit[1]["chamfer_m"] < lit[0]["chamfer_m"] and lit[1]["patches"] < r["uniform"][1][
+        "patches"]
