@@ -164,6 +164,25 @@ class PatchModel:
             inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), nrm) >= -1e-12
         return np.flatnonzero(inside)
 
+    def covers(self, points, chunk: int = 256) -> np.ndarray:
+        """Whether each point (m, 3) lies inside some patch's uncertainty volume (the
+        test of :meth:`prisms_containing`, for many points at once): (m,) bool."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.zeros(len(pts), dtype=bool)
+        if not len(self):
+            return out
+        a, b, c = self.triangles[:, 0], self.triangles[:, 1], self.triangles[:, 2]
+        nrm, reach = self.normals, self.reach() + 1e-12
+        for k in range(0, len(pts), chunk):
+            q = pts[k:k + chunk, None, :]
+            d = np.einsum("pij,ij->pi", q - a, nrm)
+            proj = q - d[..., None] * nrm
+            inside = np.abs(d) <= reach
+            for x, y in ((a, b), (b, c), (c, a)):
+                inside &= np.einsum("pij,ij->pi", np.cross(y - x, proj - x), nrm) >= -1e-12
+            out[k:k + chunk] = inside.any(axis=1)
+        return out
+
     def nearest(self, point) -> tuple[int, float]:
         """Row of the nearest patch to ``point`` (3,) and its distance (m)."""
         d = point_triangle_distance(np.asarray(point, dtype=np.float64).reshape(3),

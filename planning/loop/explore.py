@@ -94,7 +94,21 @@ def _metrics(run_dir: Path, before, after, contacts_W) -> dict:
     if len(contacts_W):
         out["near_contacts_before"] = near_metrics(before.triangles, tris, contacts_W)
         out["near_contacts_after"] = near_metrics(after.triangles, tris, contacts_W)
+        for key, model in (("near_contacts_before", before), ("near_contacts_after", after)):
+            out[key]["in_prisms"] = _in_prisms(model, tris, contacts_W)
     return out
+
+
+def _in_prisms(model, tris, centres, radius: float = 0.02, n: int = 20000) -> float | None:
+    """Calibration: the share of the true surface within ``radius`` (m) of the contacts
+    (k, 3) that lies inside the model's prisms (their heights claim two standard
+    deviations: about 0.95 if honest); None with no true surface there."""
+    from graspsense.modeling.base.geometry import sample_surface
+
+    pts = sample_surface(tris, n, np.random.default_rng(1))
+    c = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    near = pts[np.min(np.linalg.norm(pts[:, None] - c[None], axis=2), axis=1) <= radius]
+    return float(model.covers(near).mean()) if len(near) else None
 
 
 # -- explore ----------------------------------------------------------------------------------
@@ -207,6 +221,8 @@ def _summary(run: ExploreRun, cfg, result, trials, metrics, last, tm) -> dict:
         "chamfer_after_m": metrics.get("after_touch", {}).get("chamfer_m"),
         "near_chamfer_before_m": metrics.get("near_contacts_before", {}).get("chamfer_m"),
         "near_chamfer_after_m": metrics.get("near_contacts_after", {}).get("chamfer_m"),
+        "near_in_prisms_before": metrics.get("near_contacts_before", {}).get("in_prisms"),
+        "near_in_prisms_after": metrics.get("near_contacts_after", {}).get("in_prisms"),
         "timings_s": tm,
         "time_share": {k[:-2]: tm[k] / tm["wall_s"] for k in
                        ("render_s", "sense_s", "model_s", "plan_s", "touch_s", "update_s",

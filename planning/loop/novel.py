@@ -155,7 +155,8 @@ def _loop_part(objects, loop: dict, progress) -> dict:
 def touch_effect(rows: list) -> dict:
     """What touch did to the model over finished loop rows: how often the Chamfer near
     the grasp's contacts after touch was no worse than before, the median ratio after /
-    before there, and the worst whole-model ratio (all None without such rows)."""
+    before there, the worst whole-model ratio, and the median share of the true surface
+    near the contacts inside the prisms before and after (all None without such rows)."""
     near = [(r["near_chamfer_before_m"], r["near_chamfer_after_m"]) for r in rows
             if r.get("near_chamfer_before_m") and r.get("near_chamfer_after_m") is not None
             and np.isfinite(r["near_chamfer_before_m"])]
@@ -165,7 +166,9 @@ def touch_effect(rows: list) -> dict:
     return {"runs": len(near),
             "no_worse_rate": float(np.mean([x <= 1.0 for x in ratios])) if ratios else None,
             "median_ratio": _median(ratios),
-            "worst_whole_ratio": float(max(whole)) if whole else None}
+            "worst_whole_ratio": float(max(whole)) if whole else None,
+            "median_in_prisms_before": _median([r.get("near_in_prisms_before") for r in rows]),
+            "median_in_prisms_after": _median([r.get("near_in_prisms_after") for r in rows])}
 
 
 def bench_novel(objects, seeds: int, surface, trial=None, catalogue=(), loop=None,

@@ -37,7 +37,8 @@ __all__ = ["sweep", "run_one", "run_key", "ROW_KEYS"]
 
 ROW_KEYS = ("name", "object", "seed", "policy", "status", "held", "trusted", "touches_used",
             "touches_to_hold", "grasp_contacts", "epsilon", "chamfer_before_m",
-            "chamfer_after_m", "near_chamfer_before_m", "near_chamfer_after_m", "wall_s",
+            "chamfer_after_m", "near_chamfer_before_m", "near_chamfer_after_m",
+            "near_in_prisms_before", "near_in_prisms_after", "wall_s",
             "error")
 
 

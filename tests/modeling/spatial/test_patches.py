@@ -162,3 +162,15 @@ def test_mutated_patch_files_give_a_model_or_one_valueerror(tmp_path_factory, ho
         np.savez(buf, **arrays)
         raw = buf.getvalue()
     survives(PatchModel.load, d / "p.npz", raw)
+
+
+def test_covers_is_prisms_containing_for_many_points_at_once():
+    """Points around a 2 cm cube (prisms 1 mm), some inside a prism and most not: the
+    vectorised test agrees with the one-point test everywhere; no patches, nothing."""
+    m = PatchModel(box_mesh((0.02, 0.02, 0.02)), 1e-3)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([-0.012, -0.012, -0.002], [0.012, 0.012, 0.022], (400, 3))
+    want = [len(m.prisms_containing(p)) > 0 for p in pts]
+    got = m.covers(pts, chunk=64)
+    assert got.tolist() == want and 0 < got.sum() < len(pts)
+    assert not PatchModel(np.zeros((0, 3, 3)), 1e-3).covers(pts).any()

@@ -111,3 +111,21 @@ def test_a_planner_error_fails_its_run_with_what_went_wrong(monkeypatch):
     assert row["behaviours_error"] == ("StateMachineError: CHECK entry: a contact is "
                                        "inaccessible")
     assert not row["behaviours"]["sent"] and "sampling_error" not in row
+
+
+def test_touch_effect_by_hand():
+    """Three runs near the contacts: 2 -> 1 mm, 2 -> 3 mm, 4 -> 2 mm: no worse in 2 of 3,
+    ratios 0.5, 1.5, 0.5 (median 0.5); whole 1.0 -> 1.1 the worst; prisms hold 0.6, 0.8
+    and 0.7 of the surface after (median 0.7). A run without figures is left out."""
+    from graspsense.planning.loop.novel import touch_effect
+
+    def r(nb, na, wb, wa, cal):
+        return {"near_chamfer_before_m": nb, "near_chamfer_after_m": na,
+                "chamfer_before_m": wb, "chamfer_after_m": wa, "near_in_prisms_after": cal}
+
+    e = touch_effect([r(2, 1, 1, 0.9, 0.6), r(2, 3, 1, 1.1, 0.8), r(4, 2, 1, 1.0, 0.7),
+                      r(None, None, None, None, None)])
+    assert e["runs"] == 3 and e["no_worse_rate"] == pytest.approx(2 / 3)
+    assert e["median_ratio"] == pytest.approx(0.5) and e["worst_whole_ratio"] == 1.1
+    assert e["median_in_prisms_after"] == pytest.approx(0.7)
+    assert touch_effect([])["median_ratio"] is None
