@@ -95,17 +95,22 @@ def test_sweep_validation(kw, match, tmp_path):
 def test_interrupting_a_sweep_leaves_no_half_written_run(tmp_path):
     exe = Path(sys.executable).with_name("graspsense")
     out = tmp_path / "sw"
-    proc = subprocess.Popen([str(exe), "sweep", "--objects", "cube", "--seeds", "2",
+    # four runs on two workers: when the first two are under way, two more wait, so the
+    # Ctrl-C always falls inside the sweep (with two, a loaded machine could finish both
+    # between the last look and the signal)
+    proc = subprocess.Popen([str(exe), "sweep", "--objects", "cube", "--seeds", "4",
                              "--workers", "2", "--views", "8", "--size", "480x360",
                              "--out", str(out)], stderr=subprocess.PIPE,
                             stdout=subprocess.PIPE, text=True, start_new_session=True)
     t0 = time.time()
     while time.time() - t0 < 90 and not list(out.glob("runs/.*.partial-*/frames")):
         time.sleep(0.2)
+    seen = bool(list(out.glob("runs/.*.partial-*/frames")))
     time.sleep(1.0)
     os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C reaches the whole process group
-    proc.communicate(timeout=90)
-    assert proc.returncode != 0
+    _, err = proc.communicate(timeout=90)
+    assert seen, f"no run was under way within 90 s: {err[-500:]}"
+    assert proc.returncode != 0, err[-500:]
     left = [p.name for p in (out / "runs").iterdir()] if (out / "runs").exists() else []
     assert not [n for n in left if n.startswith(".")], left
     for n in left:  # whatever finished is complete
