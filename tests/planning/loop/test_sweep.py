@@ -96,12 +96,15 @@ def test_interrupting_a_sweep_leaves_no_half_written_run(tmp_path):
     exe = Path(sys.executable).with_name("graspsense")
     out = tmp_path / "sw"
     # four runs on two workers: when the first two are under way, two more wait, so the
-    # Ctrl-C always falls inside the sweep (with two, a loaded machine could finish both
-    # between the last look and the signal)
+    # Ctrl-C falls inside the sweep. The sweep gets Ctrl-C's default handling whatever
+    # this suite inherited: a suite started in the background by a shell has SIGINT
+    # ignored, a Python started so never raises KeyboardInterrupt, and the sweep would
+    # finish its runs as if nothing had happened
     proc = subprocess.Popen([str(exe), "sweep", "--objects", "cube", "--seeds", "4",
                              "--workers", "2", "--views", "8", "--size", "480x360",
                              "--out", str(out)], stderr=subprocess.PIPE,
-                            stdout=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     t0 = time.time()
     while time.time() - t0 < 90 and not list(out.glob("runs/.*.partial-*/frames")):
         time.sleep(0.2)
