@@ -29,15 +29,20 @@ __all__ = ["convex_parts", "union_surface", "ON_PLANE"]
 ON_PLANE = 10.0
 
 
+def _corner_ids(tris: np.ndarray, tol: float) -> np.ndarray:
+    """One id per distinct corner (corners merged to ``tol`` m), per triangle (n, 3)."""
+    keys = np.round(tris.reshape(-1, 3) / tol).astype(np.int64)
+    _, vid = np.unique(keys, axis=0, return_inverse=True)
+    return vid.reshape(-1, 3)
+
+
 def _components(tris: np.ndarray, tol: float) -> np.ndarray:
     """A component label per triangle (n,): triangles sharing a corner (merged to
     ``tol`` m) are connected."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    keys = np.round(tris.reshape(-1, 3) / tol).astype(np.int64)
-    _, vid = np.unique(keys, axis=0, return_inverse=True)
-    vid = vid.reshape(-1, 3)
+    vid = _corner_ids(tris, tol)
     n = int(vid.max()) + 1
     rows = np.r_[vid[:, 0], vid[:, 1]]
     cols = np.r_[vid[:, 1], vid[:, 2]]
@@ -48,9 +53,7 @@ def _components(tris: np.ndarray, tol: float) -> np.ndarray:
 
 def _closed(tris: np.ndarray, tol: float) -> bool:
     """Every edge shared by exactly two triangles (corners merged to ``tol`` m)."""
-    keys = np.round(tris.reshape(-1, 3) / tol).astype(np.int64)
-    _, vid = np.unique(keys, axis=0, return_inverse=True)
-    vid = vid.reshape(-1, 3)
+    vid = _corner_ids(tris, tol)
     e = np.sort(np.r_[vid[:, [0, 1]], vid[:, [1, 2]], vid[:, [2, 0]]], axis=1)
     _, counts = np.unique(e, axis=0, return_counts=True)
     return bool(np.all(counts == 2))

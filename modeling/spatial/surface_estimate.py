@@ -120,11 +120,6 @@ class LocalEstimate:
                              f"{self.max_pieces}")
 
     @property
-    def radius(self) -> float:
-        """The window's radius (m)."""
-        return self.window * self.length
-
-    @property
     def piece_m(self) -> float:
         """The longest edge of a piece in the window (m)."""
         return self.length / 2 if self.piece is None else self.piece
@@ -282,17 +277,14 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     # the prior at the touch, widened to the evidence when the touch is outside it
     s_p = np.maximum(h, np.abs(rk)) / SIGMAS
     gain = np.where(s_p > 0, s_p**2 / np.maximum(s_p**2 + sigma_t**2, 1e-300), 0.0)
-    pieces = sub + ((gain * rk)[:, None] * rho)[..., None] * n
+    moved = sub + ((gain * rk)[:, None] * rho)[..., None] * n
     # each piece's prior: the patch's, widened as far as the evidence reaches it
     s_k = np.maximum(h, np.abs(rk) * rho.max(axis=1)) / SIGMAS
-    heights = [SIGMAS * posterior_std(s_k, s_p, sigma_t, rho.min(axis=1))]
-    tilt, prov = [model.tilt[rows][owner]], [model.provenance[rows][owner]]
-    pieces = [pieces]
-    moved = np.concatenate(pieces)
+    heights = SIGMAS * posterior_std(s_k, s_p, sigma_t, rho.min(axis=1))
     keep = np.linalg.norm(np.cross(moved[:, 1] - moved[:, 0], moved[:, 2] - moved[:, 0]),
                           axis=1) > 1e-14
+    tilt, prov = model.tilt[rows][owner], model.provenance[rows][owner]
     removed = model.remove_rows(rows)
-    added = model.add(moved[keep], np.concatenate(heights)[keep], np.concatenate(tilt)[keep],
-                      np.concatenate(prov)[keep]).tolist()
+    added = model.add(moved[keep], heights[keep], tilt[keep], prov[keep]).tolist()
     return {"removed": removed, "added": added, "row": int(row), "residual_m": r,
             "window": rows.tolist()}

@@ -105,8 +105,7 @@ def _required_grip(P, uv, mass_kg: float) -> float | None:
     from graspsense.planning.wrench import required_grip
 
     g = P.generators(uv)
-    w = np.tile(P.contact.normal_weights, len(g) // max(P.contact.n_generators, 1))
-    f = required_grip(g, w, trial_task(mass_kg, P.rho))
+    f = required_grip(g, P.normal_weights(g), trial_task(mass_kg, P.rho))
     return f if np.isfinite(f) else None
 
 

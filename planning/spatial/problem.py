@@ -544,13 +544,16 @@ class SpatialProblem:
         ep, em = task_errors(g, self.task)
         return is_covered(ep, em) and sufficiency(g, self.task).sufficient
 
+    def normal_weights(self, gens: np.ndarray) -> np.ndarray:
+        """Normal-force component (M,) of each generator (M, 6) :meth:`generators` gives."""
+        return np.tile(self.contact.normal_weights, len(gens) // max(self.contact.n_generators, 1))
+
     def evaluate(self, uv, with_efficiency: bool = True):
         """Every quality measure of the grasp on the true geometry (GraspQuality); epsilon
         on the scaled generators (so its moment scale is 1)."""
         g = self.generators(uv)
         # the normal weights serve only the efficiency LPs
-        w = np.tile(self.contact.normal_weights, len(g) // max(self.contact.n_generators, 1)) \
-            if with_efficiency else None
+        w = self.normal_weights(g) if with_efficiency else None
         return evaluate_grasp(g if len(g) else np.zeros((0, 6)), w, self.task, 1.0,
                               with_efficiency)
 
