@@ -14,9 +14,10 @@ setup:
 demo: setup
 	$(VENV)/bin/graspsense explore --force $(if $(OUT),--out $(OUT),)
 
+# the suite on two worker processes (pytest-xdist), a test file to a worker
 test: setup
 	$(VENV)/bin/ruff check .
-	$(VENV)/bin/python -m pytest -q
+	$(VENV)/bin/python -m pytest -q -n 2 --dist loadfile
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -37,15 +37,30 @@ def side_cube():
     return P
 
 
-
-
 @pytest.fixture(scope="session")
 def loop_runs(tmp_path_factory):
     """Explorations of LOOP_OBJECTS with seeds 0 and 1, run one by one (the reference the
-    sweeps must reproduce): ``(root, rows)``; the run directories are under root/runs."""
+    sweeps must reproduce): ``(root, rows)``; the run directories are under root/runs.
+
+    Made once per session: under pytest-xdist the first worker that asks runs them, in a
+    folder all the workers share, while the others wait on a lock and then read its rows
+    (every worker reads them from that file, so all see the same values)."""
+    import fcntl
+    import json
+    import os
+
     from graspsense.planning.loop.sweep import run_one
 
-    root = tmp_path_factory.mktemp("one_by_one")
-    rows = [run_one(o, s, "task", str(root), LOOP_SETTINGS) for o in LOOP_OBJECTS
-            for s in (0, 1)]
+    base = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        base = base.parent  # the session's folder, above each worker's own
+    root, done = base / "one_by_one", base / "one_by_one" / "rows.json"
+    with open(base / "one_by_one.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not done.exists():
+            root.mkdir(exist_ok=True)
+            rows = [run_one(o, s, "task", str(root), LOOP_SETTINGS) for o in LOOP_OBJECTS
+                    for s in (0, 1)]
+            done.write_text(json.dumps(rows))
+        rows = json.loads(done.read_text())
     return root, rows
