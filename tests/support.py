@@ -126,3 +126,42 @@ def survives(read, path, raw: bytes, seconds: float = 5.0, megabytes: float = 50
         tracemalloc.stop()
     assert time.perf_counter() - t0 < seconds
     assert peak < megabytes * 1e6, f"{peak / 1e6:.0f} MB"
+
+
+#: the viewer's test model: two 10 mm right triangles, at z = 0 and z = 20 mm (m)
+VIEW_TRIANGLES = [[[0.0, 0, 0], [0.01, 0, 0], [0, 0.01, 0]],
+                  [[0.0, 0, 0.02], [0.01, 0, 0.02], [0, 0.01, 0.02]]]
+
+
+def view_run(tmp_path, steps=4):
+    """A run folder the viewer reads, made by hand: ``steps`` model steps (step 0 the
+    first triangle, then both; prism heights 5 mm / (k + 1)), touches (a probe at
+    (1, 2, 20) mm, a miss, a grasp contact at (3, 0, 0) mm) and the true mesh (the first
+    triangle in the object frame, the object 1 m up in the world)."""
+    import numpy as np
+
+    from graspsense.modeling.base.files import write_json, write_obj
+    from graspsense.perception.dataset.touches import Touch, write_touches
+
+    tri = np.asarray(VIEW_TRIANGLES)
+
+    def touch(p, reason, hit=True):
+        p = np.asarray(p, dtype=float)
+        return Touch(0.0, p + [0, 0, 0.05], np.array([0, 0, -1.0]), hit,
+                     p if hit else None, np.array([0, 0, 1.0]) if hit else None, 1.0,
+                     reason, None if hit else 0.05)
+
+    run = tmp_path / "run"
+    (run / "model").mkdir(parents=True)
+    for k in range(steps):
+        n = 1 + (k > 0)
+        np.savez(run / "model" / f"step_{k:03d}.npz", triangles=tri[:n],
+                 uncertainty=np.full(n, 5e-3 / (k + 1)))
+    write_touches(run / "touches.jsonl", [touch([0.001, 0.002, 0.02], "task: contact 0"),
+                                          touch([0.05, 0.0, 0.0], "random", hit=False),
+                                          touch([0.003, 0.0, 0.0], "grasp: finger 1")])
+    write_obj(run / "ground_truth" / "object.obj", tri[:1])
+    X_WO = np.eye(4)
+    X_WO[2, 3] = 1.0
+    write_json(run / "ground_truth" / "pose.json", {"X_WO": X_WO.tolist()})
+    return run

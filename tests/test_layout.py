@@ -14,14 +14,16 @@ FLOOR = "modeling.base"
 # who may import whom: data flows one way (docs/design.md, "The data flow"). The command
 # line and the closed loop's composition root (the live workcell and the recorded run as
 # the agent's worlds) are the places that wire the stages together, so they alone of
-# planning may import perception and sim.
+# planning may import perception and sim; the viewer reads a whole recorded run (its
+# touches and ground truth, in perception's run format) beside the models.
 FORBIDDEN = {
     "perception": {"sim", "planning", "modeling"},
     "modeling": {"sim", "planning", "perception"},
     "planning": {"perception", "sim"},
     "sim": {"planning"},
 }
-ORCHESTRATION = ("planning/cli", "planning/loop/explore.py", "planning/loop/worlds.py")
+ORCHESTRATION = ("planning/cli", "planning/loop/explore.py", "planning/loop/worlds.py",
+                 "planning/loop/viewer.py")
 
 
 def _modules(pkg: str):

@@ -46,6 +46,7 @@ OPTIONS = {
     "views": (1, 360),
     "orbit_views": (3, 360),
     "touches": (0, 1_000),
+    "view_step": (0, 100_000),
     "fixture_touches": (0, 100_000),
     "samples": (3, 100_000),
     "points": (2, 1_000_000),

@@ -24,23 +24,46 @@ from graspsense.planning.cli import (
     perception,
     planar,
     sim,
+    view,
 )
-from graspsense.planning.cli.common import UsageError, _Parser, show_ranges
+from graspsense.planning.cli.common import UsageError, _Parser, finish_help
+from graspsense.planning.cli.examples import EXAMPLES
 
-__all__ = ["main", "build_parser", "run"]
+__all__ = ["main", "build_parser", "run", "version"]
+
+DESCRIPTION = (
+    "Active-sensing grasp planning for multifingered hands: a simulated camera looks at an "
+    "unknown object, perception builds a model of triangle patches, touch refines it, and "
+    "grasp behaviours plan in wrench space until a grasp holds in a physics trial. "
+    "'graspsense explore' runs all of it on one object (the main job); each stage also "
+    "has a command of its own.")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``graspsense`` parser: each command group adds its own subcommands."""
-    p = _Parser(prog="graspsense", description="Active-sensing grasp planning: the planar core.")
+    p = _Parser(prog="graspsense", description=DESCRIPTION)
+    p.add_argument("--version", action="version", version=f"graspsense {version()}")
     p.add_argument("--debug", action="store_true",
                    help="show the Python traceback of an unexpected error")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for group in (planar, modeling, sim, grasp, perception, bench, loop, house):
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser,
+                           metavar="COMMAND", title="commands")
+    for group in (loop, view, perception, grasp, sim, modeling, planar, bench, house):
         group.add_parsers(sub)
     planar.add_demo(sub)
-    show_ranges(p)
+    finish_help(p, EXAMPLES)
     return p
+
+
+def version() -> str:
+    """The installed package's version (``pyproject.toml``'s), or ``unknown`` when the
+    source is imported without being installed."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as _version
+
+    try:
+        return _version("graspsense")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def _on_sigterm(signum, frame):

@@ -170,7 +170,8 @@ def add_parsers(sub) -> None:
                    help="bench grasp: starting contacts")
     b.add_argument("--seeds", type=Bounded("seeds"), default=None,
                    help="starting grasps per configuration (default 10; bench novel: 2)")
-    b.add_argument("--bins", type=Bounded("bins"), default=64)
+    b.add_argument("--bins", type=Bounded("bins"), default=64,
+                   help="bench planar: A*'s bins over the contour")
     b.add_argument("--time-limit", type=Bounded("time-limit", True), default=60.0,
                    help="A* seconds per run")
     b.add_argument("--repeats", type=Bounded("repeats"), default=3,

@@ -12,6 +12,18 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json
 
+CONTACT_HELP = ("contact model: frictionless (a normal force only), friction (a Coulomb "
+                "cone, --mu) or soft (the cone and a finger pad's moment, --gamma)")
+TASK_HELP = ("the wrench task: 'hypercube' (every axis, both signs, unit magnitude), a "
+             "signed axis such as +fz or -mz, a comma list of axes such as fx,fy (their "
+             "hypercube), or a task JSON file; axes fx,fy,mz in the plane, fx,fy,fz,tx,ty,tz "
+             "in 3-D (moments in units of moment / rho)")
+METHOD_HELP = "behaviours (the wrench-space behaviours) or astar (the A* baseline)"
+HARMONICS_HELP = "Fourier harmonics of the planning model: a whole number K, or 'exact'"
+RULE_HELP = ("nested optimality: which contact moves next (steepest: the one whose move "
+             "lowers the error fastest; least: the one whose own wrenches leave the "
+             "largest error)")
+SEED_HELP = "random seed (runs with the same seed repeat exactly)"
 SHAPE_HELP = "square, lshape, triangle, circle, ngon:N, ellipse:A,B, or polygon with --vertices"
 
 
@@ -20,7 +32,24 @@ class UsageError(ValueError):
 
 
 class _Parser(argparse.ArgumentParser):
+    """The parser of every command: one-line usage errors (exit 2), and an epilog (the
+    command's example) shown as written."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.RawDescriptionHelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def add_subparsers(self, **kwargs):
+        self._commands = super().add_subparsers(**kwargs)
+        return self._commands
+
     def error(self, message):  # one line, exit 2
+        cmds = getattr(self, "_commands", None)
+        if cmds is not None and message.startswith("the following arguments are required") \
+                and (cmds.metavar or cmds.dest) in message:
+            names = [n for n, sub in cmds.choices.items() if sub.prog.split()[-1] == n]
+            message = (f"'{self.prog}' needs a command: one of {', '.join(names)} (see "
+                       f"'{self.prog} --help')")
         self.exit(2, f"graspsense: error: {message}\n")
 
 
@@ -55,18 +84,39 @@ class Bounded:
         return v
 
 
-def show_ranges(parser) -> None:
-    """Append each bounded option's range (and default) to its help, in ``parser`` and
-    all its subcommands."""
+JSON_HELP = "print the result as JSON on stdout instead of text"
+
+
+def _shown_default(action) -> bool:
+    d = action.default
+    return (d is not None and d is not False and d is not argparse.SUPPRESS
+            and "default" not in (action.help or "").lower())
+
+
+def finish_help(parser, examples: dict, path: tuple = ()) -> None:
+    """Complete the help of ``parser`` and all its subcommands: each bounded option's
+    range and default, every other option's default, ``--json``'s shared text, and each
+    subcommand's example from ``examples`` (keyed by the command words after
+    ``graspsense``, e.g. ``"sim render"``) as its epilog."""
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
-            for sub in action.choices.values():
-                show_ranges(sub)
+            for name, sub in action.choices.items():
+                if sub.prog.split()[-1] == name:  # an alias shares its parser: once
+                    finish_help(sub, examples, path + (name,))
         elif isinstance(action.type, Bounded) and "range " not in (action.help or ""):
             extra = f"range {action.type.range_text}"
             if action.default is not None and action.default is not argparse.SUPPRESS:
                 extra += f", default {action.default}"
             action.help = f"{action.help} ({extra})" if action.help else extra
+        elif action.dest == "json" and not action.help:
+            action.help = JSON_HELP
+        elif action.option_strings and action.help and _shown_default(action):
+            action.help = f"{action.help} (default: {action.default})"
+    key = " ".join(path)
+    if key in examples and not parser.epilog:
+        lines = examples[key] if isinstance(examples[key], (list, tuple)) else [examples[key]]
+        parser.epilog = "example" + ("s" if len(lines) > 1 else "") + ":\n" + "\n".join(
+            f"  {line}" for line in lines)
 
 
 def _add_shape(p, required=True):
@@ -76,14 +126,15 @@ def _add_shape(p, required=True):
 
 def _add_contact(p):
     p.add_argument("--contact", default="frictionless",
-                   choices=["frictionless", "friction", "soft"])
-    p.add_argument("--mu", type=Bounded("mu", True), default=0.5, help="friction coefficient")
+                   choices=["frictionless", "friction", "soft"], help=CONTACT_HELP)
+    p.add_argument("--mu", type=Bounded("mu", True), default=0.5,
+                   help="Coulomb friction coefficient")
     p.add_argument("--gamma", type=Bounded("gamma", True), default=0.1,
-                   help="soft-contact patch half-width, contour units")
+                   help="soft contact: the finger pad's half-width, in contour units")
 
 
 def _add_out(p):
-    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--json", action="store_true", help=JSON_HELP)
     p.add_argument("--plot", metavar="PATH", help="write a PNG figure here")
 
 

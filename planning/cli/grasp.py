@@ -10,6 +10,10 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    CONTACT_HELP,
+    METHOD_HELP,
+    SEED_HELP,
+    TASK_HELP,
     Bounded,
     _add_force,
     _building,
@@ -76,6 +80,10 @@ def cmd_grasp(args):
     from graspsense.planning.spatial.grasp import grasp_figures, plan_spatial_grasp
     from graspsense.planning.spatial.scenario import SpatialScenario
 
+    if args.out is None:
+        from graspsense.planning.loop.explore import run_name
+
+        args.out = str(Path("runs") / f"grasp-{run_name(args.object, args.seed)}")
     model_input = [] if args.model == "ground-truth" else [args.model]
     out = _check_out(args, "grasp", model_input)
     spec, tris, param = _grasp_model(args)
@@ -113,27 +121,33 @@ def add_parsers(sub) -> None:
     """Add the subcommand grasp to the subparsers ``sub``."""
     gp = sub.add_parser("grasp", help="plan a spatial grasp on a model of a catalogue "
                                       "object, execute it with the hand, run the trial")
-    gp.add_argument("--object", default="box:0.1,0.06,0.04")
-    gp.add_argument("--task", default="hypercube", help="6-D task (moments in units of "
-                    "moment / rho)")
-    gp.add_argument("--fingers", type=Bounded("fingers"), default=3)
-    gp.add_argument("--method", choices=["behaviours", "astar"], default="behaviours")
+    gp.add_argument("--object", default="box:0.1,0.06,0.04",
+                    help="the object (graspsense objects lists them)")
+    gp.add_argument("--task", default="hypercube", help=TASK_HELP)
+    gp.add_argument("--fingers", type=Bounded("fingers"), default=3,
+                    help="fingers on the hand (each makes one contact)")
+    gp.add_argument("--method", choices=["behaviours", "astar"], default="behaviours",
+                    help=METHOD_HELP)
     gp.add_argument("--model", default="ground-truth",
                     help="ground-truth or a patch file (.npz)")
     gp.add_argument("--model-frame", choices=["run", "object"], default="run",
                     help="a patch file's frame: its run's world (default) or the object's")
-    gp.add_argument("--param", choices=["auto", "prism", "spherical"], default="auto")
+    gp.add_argument("--param", choices=["auto", "prism", "spherical"], default="auto",
+                    help="surface coordinates (u, v) on the model: spherical (azimuth and "
+                    "polar angle from the centre, for star-shaped objects), prism (around "
+                    "a vertical axis, for prisms and cylinders) or auto (the object's own)")
     gp.add_argument("--contact", choices=["frictionless", "friction", "soft"],
-                    default="friction")
-    gp.add_argument("--mu", type=Bounded("mu", True), default=0.5)
+                    default="friction", help=CONTACT_HELP)
+    gp.add_argument("--mu", type=Bounded("mu", True), default=0.5,
+                    help="Coulomb friction coefficient")
     gp.add_argument("--time-limit", type=Bounded("time-limit", True), default=60.0,
                     help="A*: seconds")
     gp.add_argument("--refine", choices=["manipulability", "pka"], default="manipulability",
                     help="the palm refinement after a goal")
-    gp.add_argument("--seed", type=Bounded("seed"), default=0)
+    gp.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     gp.add_argument("--no-trial", action="store_true", help="plan only")
-    gp.add_argument("--out", required=True, help="folder for plan.jsonl, trial.json and "
-                    "figures/ (new, or an earlier grasp with --force)")
+    gp.add_argument("--out", help="folder for plan.jsonl, trial.json and figures/ (default "
+                    "runs/grasp-<object>-<seed>; new, or an earlier grasp with --force)")
     _add_force(gp, "grasp")
     gp.add_argument("--json", action="store_true")
     gp.set_defaults(func=cmd_grasp)

@@ -4,8 +4,11 @@ from __future__ import annotations
 
 import re
 import sys
+from pathlib import Path
 
 from graspsense.planning.cli.common import (
+    SEED_HELP,
+    TASK_HELP,
     Bounded,
     _emit,
     _say_built,
@@ -22,8 +25,23 @@ def _agent_config(args):
                        seed=args.seed, touch_rules=args.touch_rules)
 
 
+def _wrapped(text: str, indent: str = "  ") -> str:
+    import textwrap
+
+    return textwrap.fill(text, width=90, initial_indent=indent, subsequent_indent=indent)
+
+
+def _trials(summary: dict) -> list:
+    """The trials of the run just written (its ``trial.json``), for the headline."""
+    from graspsense.modeling.base.files import read_json
+
+    path = Path(summary["report"]).parent / "trial.json"
+    return read_json(path, "trial record")["trials"] if path.is_file() else []
+
+
 def cmd_explore(args):
     from graspsense.planning.loop.explore import DEFAULT_OBJECT, explore
+    from graspsense.planning.loop.report import headline
 
     obj = args.object or DEFAULT_OBJECT
     s = explore(obj, out=args.out, views=args.views, seed=args.seed,
@@ -37,6 +55,7 @@ def cmd_explore(args):
 
     shares = ", ".join(f"{k} {v * 100:.0f}%" for k, v in s["time_share"].items())
     text = (f"explore {obj} (seed {args.seed}, policy {args.policy}):\n"
+            f"{_wrapped(headline(s, _trials(s)))}\n"
             f"  reconstruction Chamfer: {mm(s['chamfer_before_m'])} before touch, "
             f"{mm(s['chamfer_after_m'])} after; near the contacts "
             f"{mm(s['near_chamfer_before_m'])} -> {mm(s['near_chamfer_after_m'])}\n"
@@ -112,20 +131,22 @@ def cmd_sweep(args):
 def add_parsers(sub) -> None:
     """Add the subcommands explore, replay and sweep to the subparsers ``sub``."""
     def loop_options(x, touches=8):
-        x.add_argument("--task", default="hypercube", help="6-D task")
+        x.add_argument("--task", default="hypercube", help=TASK_HELP)
         x.add_argument("--views", type=Bounded("orbit_views"), default=12,
                        help="camera views (one orbit)")
         x.add_argument("--touches", type=Bounded("touches"), default=touches, help="probe budget")
-        x.add_argument("--size", default="640x480", help="image WxH")
+        x.add_argument("--size", default="640x480", help="image width x height, pixels")
         x.add_argument("--touch-rules", choices=["local", "literal"], default="local",
-                       help="how a touch changes the model: the local surface estimate "
-                            "(default), or the seed's rules taken literally (the baseline)")
+                       help="how a touch changes the model: local (a surface estimate in a "
+                            "window around the touch) or literal (the seed's reposition, "
+                            "subdivide and new-triangle rules: the baseline)")
         x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=1.0,
                        help="model uncertainty at the contacts under which a plan is "
                             "trusted (mm)")
 
-    ex = sub.add_parser("explore", help="the main job: sense, model, plan and touch until a "
-                                        "grasp holds, into a run directory")
+    ex = sub.add_parser("explore", aliases=["demo"],
+                        help="the main job: sense, model, plan and touch until a grasp "
+                             "holds, into a run directory (also: demo)")
     ex.add_argument("--object", help="catalogue name or mesh file (default: cube)")
     loop_options(ex)
     ex.add_argument("--policy", choices=["task", "uncertainty", "random", "even"],
@@ -133,8 +154,9 @@ def add_parsers(sub) -> None:
     ex.add_argument("--trials", type=Bounded("trials"), default=2,
                     help="physics trials (a failed one is re-planned with the grasp's "
                          "contacts integrated)")
-    ex.add_argument("--fingers", type=Bounded("fingers"), default=3)
-    ex.add_argument("--seed", type=Bounded("seed"), default=0)
+    ex.add_argument("--fingers", type=Bounded("fingers"), default=3,
+                    help="fingers on the hand (each makes one contact)")
+    ex.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     ex.add_argument("--out", help="run directory (default runs/<object>-<seed>; an earlier "
                     "run there is replaced only with --force)")
     ex.add_argument("--force", action="store_true",

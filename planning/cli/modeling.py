@@ -10,6 +10,8 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    CONTACT_HELP,
+    SEED_HELP,
     Bounded,
     UsageError,
     _add_force,
@@ -109,18 +111,25 @@ def cmd_model(args):
     _emit(args, payload, "\n".join(lines))
 
 
+#: the fixture's shapes (``graspsense.modeling.fixtures.OBJECTS``, which the suite checks;
+#: not imported here, so that ``--help`` loads no geometry)
+FIXTURE_OBJECTS = ("lshape", "square", "hexprism", "box", "cube", "sphere")
+
+
 def add_parsers(sub) -> None:
     """Add the subcommands fixture and model to the subparsers ``sub``."""
     fx = sub.add_parser("fixture", help="vision-like patches and synthetic touches from a "
                                         "ground-truth object")
-    fx.add_argument("--object", default="lshape",
-                    choices=["lshape", "square", "hexprism", "box", "cube", "sphere"])
-    fx.add_argument("--touches", type=Bounded("fixture_touches"), default=20)
+    fx.add_argument("--object", default="lshape", choices=FIXTURE_OBJECTS,
+                    help="the fixture's own shapes (not the workcell catalogue): lshape and "
+                         "square prisms, a hexagonal prism, a box, a cube, a sphere")
+    fx.add_argument("--touches", type=Bounded("fixture_touches"), default=20,
+                    help="synthetic touches drawn from the true surface")
     fx.add_argument("--perturb", type=Bounded("perturb", True), default=3.0,
                     help="patch offsets up to this (mm)")
     fx.add_argument("--region", choices=["all", "inner-corner"], default="all",
                     help="where the synthetic touches land")
-    fx.add_argument("--seed", type=Bounded("seed"), default=0)
+    fx.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     fx.add_argument("--out", required=True, help="folder for the fixture (new, or an "
                     "earlier fixture with --force)")
     _add_force(fx, "fixture")
@@ -133,10 +142,14 @@ def add_parsers(sub) -> None:
     mo.add_argument("--touches", help="touches.jsonl")
     mo.add_argument("--harmonics", default="8x8", help="MxN (default 8x8)")
     mo.add_argument("--grid", default="64x32", help="UxV cells (default 64x32)")
-    mo.add_argument("--param", default="spherical", choices=["spherical", "prism"])
+    mo.add_argument("--param", default="spherical", choices=["spherical", "prism"],
+                    help="surface coordinates (u, v) on the model: spherical (azimuth and "
+                    "polar angle from the centre, for star-shaped objects), prism (around "
+                    "a vertical axis, for prisms and cylinders)")
     mo.add_argument("--contact", default="frictionless",
-                    choices=["frictionless", "friction", "soft"])
-    mo.add_argument("--mu", type=Bounded("mu", True), default=0.5)
+                    choices=["frictionless", "friction", "soft"], help=CONTACT_HELP)
+    mo.add_argument("--mu", type=Bounded("mu", True), default=0.5,
+                    help="Coulomb friction coefficient")
     mo.add_argument("--edges", type=Bounded("edges"), default=8, help="friction cone edges")
     mo.add_argument("--truth", help="ground-truth mesh (OBJ/STL) for Chamfer and F-score")
     mo.add_argument("--out", required=True, help="folder for model/, figures/ and "

@@ -10,6 +10,12 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    CONTACT_HELP,
+    HARMONICS_HELP,
+    METHOD_HELP,
+    RULE_HELP,
+    SEED_HELP,
+    TASK_HELP,
     Bounded,
     UsageError,
     _add_contact,
@@ -278,9 +284,10 @@ def add_parsers(sub) -> None:
     _add_contact(q)
     q.add_argument("--fixed", type=Bounded("fixed", True), required=True,
                    help="surface coordinate U of the fixed contact")
-    q.add_argument("--harmonics", default="exact", help="K or 'exact' (default exact)")
-    q.add_argument("--task", default="hypercube")
-    q.add_argument("--samples", type=Bounded("samples"), default=64)
+    q.add_argument("--harmonics", default="exact", help=HARMONICS_HELP)
+    q.add_argument("--task", default="hypercube", help=TASK_HELP)
+    q.add_argument("--samples", type=Bounded("samples"), default=64,
+                   help="samples of the force diagram over the contour")
     q.add_argument("--points", type=Bounded("points"), default=512, help="grid size for du(u)")
     q.add_argument("--inaccessible", help=argparse.SUPPRESS)
     _add_out(q)
@@ -289,53 +296,63 @@ def add_parsers(sub) -> None:
     pl = sub.add_parser("plan", help="synthesise a grasp")
     _add_shape(pl)
     _add_contact(pl)
-    pl.add_argument("--contacts", type=Bounded("contacts"), required=True)
-    pl.add_argument("--task", required=True)
-    pl.add_argument("--method", default="behaviours", choices=["behaviours", "astar"])
+    pl.add_argument("--contacts", type=Bounded("contacts"), required=True,
+                    help="number of contacts")
+    pl.add_argument("--task", required=True, help=TASK_HELP)
+    pl.add_argument("--method", default="behaviours", choices=["behaviours", "astar"],
+                    help=METHOD_HELP)
     pl.add_argument("--init", help="starting surface coordinates U1,U2,...")
     pl.add_argument("--inaccessible", help="arcs A:B,... no contact may enter")
     pl.add_argument("--ranges", help="per-contact ranges LO:HI,... (contact reach)")
-    pl.add_argument("--harmonics", default="exact", help="final model: K or 'exact' (default)")
-    pl.add_argument("--samples", type=Bounded("samples"), default=64)
+    pl.add_argument("--harmonics", default="exact", help=HARMONICS_HELP)
+    pl.add_argument("--samples", type=Bounded("samples"), default=64,
+                   help="samples of the force diagram over the contour")
     pl.add_argument("--rule", default="steepest", choices=["steepest", "least"],
-                    help="nested optimality: which contact moves next")
+                    help=RULE_HELP)
     pl.add_argument("--bins", type=Bounded("bins"), default=64, help="A*: bins over the contour")
     pl.add_argument("--time-limit", type=Bounded("time-limit", True), default=120.0,
                     help="A*: seconds")
-    pl.add_argument("--seed", type=Bounded("seed"), default=0)
+    pl.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     _add_out(pl)
     pl.set_defaults(func=cmd_plan)
 
     r = sub.add_parser("regrasp", help="run a task sequence from one grasp to the next")
     _add_shape(r)
     _add_contact(r)
-    r.add_argument("--tasks", required=True, help="T1;T2;... (quote the ';')")
-    r.add_argument("--contacts", type=Bounded("contacts"), default=4)
-    r.add_argument("--init")
-    r.add_argument("--inaccessible")
-    r.add_argument("--harmonics", default="exact")
-    r.add_argument("--samples", type=Bounded("samples"), default=64)
-    r.add_argument("--rule", default="steepest", choices=["steepest", "least"])
-    r.add_argument("--seed", type=Bounded("seed"), default=0)
+    r.add_argument("--tasks", required=True, help="the task sequence T1;T2;..., each as --task "
+                   "takes it (quote the ';')")
+    r.add_argument("--contacts", type=Bounded("contacts"), default=4, help="number of contacts")
+    r.add_argument("--init", help="starting surface coordinates U1,U2,...")
+    r.add_argument("--inaccessible", help="arcs A:B,... no contact may enter")
+    r.add_argument("--harmonics", default="exact", help=HARMONICS_HELP)
+    r.add_argument("--samples", type=Bounded("samples"), default=64,
+                   help="samples of the force diagram over the contour")
+    r.add_argument("--rule", default="steepest", choices=["steepest", "least"], help=RULE_HELP)
+    r.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     _add_out(r)
     r.set_defaults(func=cmd_regrasp)
 
 
 
 def add_demo(sub) -> None:
-    """The subcommand demo (the planar regrasp demo), on ``sub``."""
-    d = sub.add_parser("demo", help="the planar regrasp demo (the first main job)")
-    d.add_argument("--out", default="runs/demo", help="folder for figures and summary "
-                   "(default runs/demo; an earlier demo there is replaced only with --force)")
+    """The subcommand demo-planar (the planar regrasp demo), on ``sub``."""
+    d = sub.add_parser("demo-planar", help="the planar regrasp demo: a task sequence on the "
+                                           "square, with its figures")
+    d.add_argument("--out", default="runs/demo-planar", help="folder for figures and summary "
+                   "(an earlier demo there is replaced only with --force)")
     d.add_argument("--force", action="store_true",
                    help="replace an earlier demo at --out (it is kept as NAME.prev)")
-    d.add_argument("--contact", default="friction", choices=["frictionless", "friction", "soft"])
-    d.add_argument("--mu", type=Bounded("mu", True), default=0.5)
-    d.add_argument("--gamma", type=Bounded("gamma", True), default=0.1)
-    d.add_argument("--contacts", type=Bounded("contacts"), default=4)
-    d.add_argument("--samples", type=Bounded("samples"), default=64)
-    d.add_argument("--harmonics", default="exact")
-    d.add_argument("--rule", default="steepest", choices=["steepest", "least"])
-    d.add_argument("--seed", type=Bounded("seed"), default=0)
+    d.add_argument("--contact", default="friction", choices=["frictionless", "friction", "soft"],
+                   help=CONTACT_HELP)
+    d.add_argument("--mu", type=Bounded("mu", True), default=0.5,
+                   help="Coulomb friction coefficient")
+    d.add_argument("--gamma", type=Bounded("gamma", True), default=0.1,
+                   help="soft contact: the finger pad's half-width, in contour units")
+    d.add_argument("--contacts", type=Bounded("contacts"), default=4, help="number of contacts")
+    d.add_argument("--samples", type=Bounded("samples"), default=64,
+                   help="samples of the force diagram over the contour")
+    d.add_argument("--harmonics", default="exact", help=HARMONICS_HELP)
+    d.add_argument("--rule", default="steepest", choices=["steepest", "least"], help=RULE_HELP)
+    d.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     d.add_argument("--json", action="store_true")
     d.set_defaults(func=cmd_demo)

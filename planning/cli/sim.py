@@ -10,6 +10,7 @@ import numpy as np
 
 from graspsense.modeling.base.files import clean_json, write_text
 from graspsense.planning.cli.common import (
+    SEED_HELP,
     Bounded,
     UsageError,
     _add_force,
@@ -105,7 +106,8 @@ def add_parsers(sub) -> None:
     ob.set_defaults(func=cmd_objects)
 
     si = sub.add_parser("sim", help="the simulated workcell")
-    ssub = si.add_subparsers(dest="sim_command", required=True, parser_class=_Parser)
+    ssub = si.add_subparsers(dest="sim_command", required=True, parser_class=_Parser,
+                             metavar="COMMAND", title="commands")
     sr = ssub.add_parser("render", help="render an object from a camera path into a run")
     sr.add_argument("--object", required=True, help="catalogue name or mesh file")
     sr.add_argument("--views", type=Bounded("views"), default=12, help="views per elevation")
@@ -116,7 +118,7 @@ def add_parsers(sub) -> None:
     sr.add_argument("--fov", type=Bounded("fov", True), default=45.0,
                     help="vertical field of view (deg)")
     sr.add_argument("--markings", action="store_true", help="paint stripes on the object")
-    sr.add_argument("--seed", type=Bounded("seed"), default=0)
+    sr.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     sr.add_argument("--touches", type=Bounded("touches"), default=0,
                     help="also record this many seeded probe touches")
     sr.add_argument("--out", required=True, help="run folder (new, or an earlier render "
@@ -125,11 +127,14 @@ def add_parsers(sub) -> None:
     sr.add_argument("--json", action="store_true")
     sr.set_defaults(func=cmd_sim_render)
     sp = ssub.add_parser("probe", help="touch the object along a ray (JSON out)")
-    sp.add_argument("--object", required=True)
+    sp.add_argument("--object", required=True, help="catalogue name or mesh file")
     sp.add_argument("--origin", required=True, help="X,Y,Z (m)")
     sp.add_argument("--toward", required=True, help="X,Y,Z (m), a point on the ray")
-    sp.add_argument("--mode", choices=["contact", "ray"], default="contact")
-    sp.add_argument("--reach", type=Bounded("reach", True), default=0.5)
+    sp.add_argument("--mode", choices=["contact", "ray"], default="contact",
+                    help="contact: a probe body pushed through the physics engine; ray: a "
+                         "ray test against the collision shape")
+    sp.add_argument("--reach", type=Bounded("reach", True), default=0.5,
+                    help="how far the probe travels along the ray before it gives up (m)")
     sp.add_argument("--force", type=Bounded("force", True), default=2.0, help="probe push (N)")
     sp.add_argument("--sigma-p", type=Bounded("sigma-p", True), default=0.0,
                     help="position noise (m)")
@@ -137,12 +142,12 @@ def add_parsers(sub) -> None:
                     help="normal noise (deg)")
     sp.add_argument("--sigma-f", type=Bounded("sigma-f", True), default=0.0,
                     help="relative force noise")
-    sp.add_argument("--seed", type=Bounded("seed"), default=0)
+    sp.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     sp.add_argument("--json", action="store_true",
                     help="JSON on stdout (this command's only output, so the default)")
     sp.set_defaults(func=cmd_sim_probe)
     st = ssub.add_parser("trial", help="execute a grasp with the hand and test that it holds")
-    st.add_argument("--object", required=True)
+    st.add_argument("--object", required=True, help="catalogue name or mesh file")
     st.add_argument("--grasp", required=True,
                     help='JSON {"contacts": [{"p_O": [x,y,z], "n_O": [nx,ny,nz]}, ...]}')
     st.add_argument("--out", help="folder for trial.json and figures/trial.png")

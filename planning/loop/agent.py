@@ -216,6 +216,9 @@ class ExploreResult:
         Seconds per stage.
     problem : SpatialProblem
         The problem the last plan was made on (kept current with the model).
+    stop_reason : str
+        Why touching ended: ``trusted`` (the plan was trusted), ``budget`` (the probe
+        budget ran out first) or ``no_target`` (the policy had nowhere left to touch).
     """
 
     patches: object
@@ -229,6 +232,7 @@ class ExploreResult:
     steps: list
     timings: dict
     problem: object = None
+    stop_reason: str = ""
 
 
 def contact_uncertainty(patches, rows: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -469,11 +473,13 @@ class _Exploration:
         cfg = self.cfg
         tried = _Tried()
         rng = np.random.default_rng(cfg.seed + 7919)
+        self.stop_reason = "budget"
         while not self.trusted() and self.probes < cfg.touches:
             req = select_touch(cfg.policy, self.patches, self.P, self.result, cfg, tried, rng,
                                self.obs.cones)
             if req is None:
                 self.log({"kind": "no_touch", "policy": cfg.policy})
+                self.stop_reason = "no_target"
                 break
             tried.add(req.target)
             t = time.perf_counter()
@@ -535,6 +541,9 @@ def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> Explo
     run.plan()
     run.probe_until_trusted()
     is_trusted = run.trusted()
+    if is_trusted:
+        run.stop_reason = "trusted"
     held, to_hold = run.execute()
     return ExploreResult(run.patches, run.result, is_trusted, run.touches, run.probes,
-                         run.trials, held, to_hold, run.steps, run.timings, run.P)
+                         run.trials, held, to_hold, run.steps, run.timings, run.P,
+                         run.stop_reason)

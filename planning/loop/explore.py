@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from graspsense.modeling.base.files import read_jsonl, write_json
+from graspsense.modeling.base.files import read_jsonl, write_json, write_obj
 from graspsense.modeling.base.outdirs import Terminated, build_dir
 from graspsense.perception.dataset.runs import (
     RUN_FILES,
@@ -212,7 +212,7 @@ def _summary(run: ExploreRun, cfg, result, trials, metrics, last, tm) -> dict:
         "object": run.obj, "seed": run.seed, "policy": cfg.policy, "views": run.views,
         "touch_budget": cfg.touches, "touches_used": result.probes_used,
         "grasp_contacts": sum(t.get("grasp_contacts", 0) for t in trials),
-        "trusted": result.trusted, "held": result.held,
+        "trusted": result.trusted, "held": result.held, "stop_reason": result.stop_reason,
         "touches_to_hold": result.touches_to_hold, "trials": len(result.trials),
         "covered": last.get("covered"), "sufficient": last.get("sufficient"),
         "epsilon": last.get("epsilon"), "error2": last.get("error2"),
@@ -274,9 +274,13 @@ def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progre
                             "size": list(run.size)},
         {"numpy": np.__version__, "pybullet": version("pybullet"),
          "graspsense": version("graspsense")}, m, kind="explore"))
+    write_obj(tmp / "model" / "patches_final.obj", result.patches.triangles,
+              header=f"graspsense: the final patch model of {run.obj}, world frame, metres")
     if run.report:
         from graspsense.planning.loop.report import write_report
+        from graspsense.planning.loop.viewer import load_scene, write_view_html
 
+        write_view_html(load_scene(tmp), tmp / "view.html")
         write_report(tmp, m, metrics, rec.touch_log, rec.plans, trials, figs)
     return m
 

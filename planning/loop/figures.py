@@ -10,7 +10,15 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.modeling.base.files import read_jsonl
-from graspsense.modeling.base.plots import equal_axes_3d, pyplot, save_png
+from graspsense.modeling.base.plots import (
+    CONTACT_COLOUR,
+    PROBE_COLOUR,
+    draw_patches,
+    mark_points,
+    mm_axes_3d,
+    pyplot,
+    save_png,
+)
 
 __all__ = ["loop_figures", "grasp_figures"]
 
@@ -21,19 +29,7 @@ def loop_figures(run_dir: Path, result, before) -> list:
     fig_dir = run_dir / "figures"
     made = []
     plt = pyplot()
-    # patch model before and after touch, with the touches
-    fig = plt.figure(figsize=(11, 5))
-    for k, (m, title) in enumerate(((before, "before touch"), (result.patches,
-                                                                "after touch"))):
-        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
-        _patch_axes(ax, m)
-        if k == 1:
-            hits = [t for t in result.touches if t.hit]
-            for t in hits:
-                c = "C3" if t.reason.startswith("grasp") else "C0"
-                ax.scatter(*t.point, color=c, s=18)
-        ax.set_title(f"patch model {title} ({len(m)} patches)", fontsize=9)
-    made.append(save_png(fig, fig_dir / "patches_touch.png", dpi=80))
+    made.append(_before_after(fig_dir / "patches_touch.png", before, result))
     # force-model spectra before and after
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     for ax, (name, F) in zip(axes, _spectra(run_dir), strict=False):
@@ -59,18 +55,36 @@ def loop_figures(run_dir: Path, result, before) -> list:
     return made
 
 
-def _patch_axes(ax, m):
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+def _before_after(path: Path, before, result) -> Path:
+    """The patch model before and after touch on one colour scale (prism height, mm),
+    with the probe touches and grasp contacts on top of the second."""
+    plt = pyplot()
+    models = [m for m in (before, result.patches) if m is not None and len(m)]
+    from matplotlib.colors import LogNorm
 
-    if m is None or len(m) == 0:
-        return
-    h = np.clip(m.uncertainty / 5e-3, 0, 1)
-    cols = [(0.2 + 0.8 * x, 0.6 * (1 - x), 0.9 * (1 - x), 0.6) for x in h]
-    ax.add_collection3d(Poly3DCollection(list(m.triangles), facecolors=cols,
-                                         edgecolors=(0, 0, 0, 0.2), linewidths=0.3))
-    equal_axes_3d(ax, m.triangles, min_half=1e-3)
-    ax.set_xlabel("x (m)", fontsize=7)
-    ax.set_ylabel("y (m)", fontsize=7)
+    # a log scale: a touch takes millimetres of prism height down to tenths
+    top = max([float(m.uncertainty.max()) * 1e3 for m in models] + [1.0])
+    norm = LogNorm(vmin=min(0.1, top / 10), vmax=top)
+    fig = plt.figure(figsize=(12, 5.4))
+    pts = np.concatenate([m.triangles.reshape(-1, 3) for m in models]) if models else \
+        np.zeros((0, 3))
+    hits = [t for t in result.touches if t.hit]
+    for k, (m, title) in enumerate(((before, "before touch"), (result.patches, "after touch"))):
+        ax = fig.add_subplot(1, 2, k + 1, projection="3d")
+        if m is not None and len(m):
+            draw_patches(ax, m.triangles, m.uncertainty, norm)
+        mm_axes_3d(ax, pts)
+        if k == 1:
+            probes = [t.point for t in hits if not t.reason.startswith("grasp")]
+            grasp = [t.point for t in hits if t.reason.startswith("grasp")]
+            mark_points(ax, probes, PROBE_COLOUR, f"probe touches ({len(probes)})")
+            mark_points(ax, grasp, CONTACT_COLOUR, f"grasp contacts ({len(grasp)})")
+            if probes or grasp:
+                ax.legend(loc="upper left")
+        ax.set_title(f"patch model {title} ({0 if m is None else len(m)} patches)")
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=fig.axes, shrink=0.7,
+                 label="prism height: the model's uncertainty (mm, log scale)")
+    return save_png(fig, path, dpi=80)
 
 
 def _spectra(run_dir: Path):

@@ -8,7 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from graspsense.modeling.base.plots import pyplot, save_png
+from graspsense.modeling.base.plots import (
+    CONTACT_COLOUR,
+    finger_colour,
+    mark_points,
+    mm_axes_3d,
+    pyplot,
+    save_png,
+)
 
 __all__ = ["contacts_figure", "hand_figure", "wrench_figure", "hand_index_figure"]
 
@@ -20,11 +27,9 @@ def _mesh(ax, tris, alpha=0.25):
 
     ax.add_collection3d(Poly3DCollection(tris, facecolors=(0.85, 0.55, 0.35, alpha),
                                          edgecolors=(0, 0, 0, 0.15), linewidths=0.3))
-    v = tris.reshape(-1, 3)
+    v = np.asarray(tris, dtype=np.float64).reshape(-1, 3)
     c, r = (v.min(0) + v.max(0)) / 2, float(np.ptp(v, axis=0).max()) / 2 * 1.3
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
+    mm_axes_3d(ax, np.array([c - r, c + r]))
 
 
 def contacts_figure(problem, plan, path, title=""):
@@ -38,11 +43,12 @@ def contacts_figure(problem, plan, path, title=""):
         if len(uv) > 1:
             h = problem.surface(uv)
             p = h.points[h.valid]
-            ax.plot(*p.T, "-", color=f"C{j}", lw=1.2, alpha=0.8)
+            ax.plot(*p.T, "-", color=finger_colour(j), lw=1.2, alpha=0.8)
     L = 0.3 * problem.rho
     for j, (p, n) in enumerate(zip(plan.points, plan.normals, strict=True)):
-        ax.scatter(*p, color=f"C{j}", s=40)
-        ax.quiver(*(p - L * n), *(L * n), color=f"C{j}", lw=2)
+        ax.quiver(*(p - L * n), *(L * n), color=finger_colour(j), lw=2)
+        mark_points(ax, p, finger_colour(j), f"contact {j + 1}")
+    ax.legend(loc="upper left", title="inward normals; lines: paths")
     q = plan.quality
     ax.set_title(title or f"{'sufficient' if q.sufficient else 'not sufficient'}, "
                  f"E2 {q.error2:.3g}", fontsize=10)
@@ -60,7 +66,8 @@ def hand_figure(problem, points, normals, X_OH, hand, joints, path, title=""):
     a = np.linspace(0, 2 * np.pi, 50)
     rim = np.c_[hand.palm_radius * np.cos(a), hand.palm_radius * np.sin(a), np.zeros(50)]
     rim = rim @ X_OH[:3, :3].T + X_OH[:3, 3]
-    ax.plot(*rim.T, "k-", lw=1.5)
+    ax.plot(*rim.T, "-", color="0.3", lw=1.5,
+            label=f"palm (disc, radius {hand.palm_radius * 1e3:.0f} mm)")
     lengths = np.asarray(hand.link_lengths)
     for f, q in enumerate(joints):
         if q is None:
@@ -72,9 +79,9 @@ def hand_figure(problem, points, normals, X_OH, hand, joints, path, title=""):
         Rz = np.array([[c0, -s0, 0], [s0, c0, 0], [0, 0, 1.0]])
         pts_B = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)]) @ Rz.T
         pts = pts_B @ XB[:3, :3].T + XB[:3, 3]
-        ax.plot(*pts.T, "-o", color=f"C{f}", lw=2, ms=3)
-    for p in points:
-        ax.scatter(*p, color="k", s=25)
+        ax.plot(*pts.T, "-o", color=finger_colour(f), lw=2, ms=3, label=f"finger {f + 1}")
+    mark_points(ax, points, CONTACT_COLOUR, "planned contacts", size=50)
+    ax.legend(loc="upper left")
     ax.set_title(title or "hand pose", fontsize=10)
     return save_png(fig, path)
 
@@ -86,13 +93,15 @@ def wrench_figure(quality, task, path, title=""):
     k = np.arange(task.n)
     names = [_AXES6[int(np.argmax(np.abs(t)))] if np.count_nonzero(np.round(t, 9)) == 1
              else f"t{i}" for i, t in enumerate(task.directions)]
-    ax.bar(k - 0.2, task.alpha_plus, 0.4, color="0.7", label="task alpha+-")
+    ax.bar(k - 0.2, task.alpha_plus, 0.4, color="0.7", label="task: alpha+- (what it asks)")
     ax.bar(k - 0.2, task.alpha_minus, 0.4, color="0.7")
-    ax.bar(k + 0.2, quality.beta_plus, 0.4, color="C0", label="grasp beta+-")
+    ax.bar(k + 0.2, quality.beta_plus, 0.4, color="C0",
+           label="grasp: beta+- (what its contacts reach)")
     ax.bar(k + 0.2, quality.beta_minus, 0.4, color="C0")
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xticks(k, names)
-    ax.set_ylabel("per unit normal force")
+    ax.set_ylabel("extent per unit normal force")
+    ax.set_xlabel("task direction (moments over the object's radius rho)")
     ax.legend(fontsize=8)
     ax.set_title(title or ("covered" if quality.covered else "not covered"), fontsize=10)
     return save_png(fig, path)

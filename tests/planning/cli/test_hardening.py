@@ -63,7 +63,7 @@ def _intact(mine):
 @pytest.mark.parametrize("cmd", [
     ["explore", "--views", "3", "--size", "96x72"],
     ["sim", "render", "--object", "cube", "--views", "1", "--size", "64x48"],
-    ["fixture"], ["grasp", "--object", "cube", "--no-trial"], ["demo"]])
+    ["fixture"], ["grasp", "--object", "cube", "--no-trial"], ["demo-planar"]])
 def test_a_folder_of_the_users_is_refused_and_kept(capsys, tmp_path, cmd):
     mine = _user_folder(tmp_path)
     _bad(capsys, cmd + ["--out", mine], "is a folder with other files in it")

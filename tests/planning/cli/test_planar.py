@@ -81,7 +81,7 @@ def test_regrasp_sequence(capsys, tmp_path):
 
 
 def test_demo_writes_figures_and_summary(capsys, tmp_path):
-    code, out, _ = run(capsys, "demo", "--out", str(tmp_path / "demo"))
+    code, out, _ = run(capsys, "demo-planar", "--out", str(tmp_path / "demo"))
     assert code == 0 and "regrasp" in out
     summary = json.loads((tmp_path / "demo" / "demo.json").read_text())
     assert [s["task"] for s in summary["stages"]] == ["hypercube", "deemphasise-fx", "+mz"]

@@ -3,6 +3,7 @@ divergence on a tampered run), NeRF-style datasets, and interrupts."""
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -57,10 +58,16 @@ def test_explore_holds_on_two_objects_and_writes_the_run(loop_runs):
     assert [t["index"] for t in touches] == list(range(len(touches)))
     # one model per update: vision, then after each touch
     assert len(list((d / "model").glob("step_*.npz"))) == len(touches) + 1
-    # the report shows figures that exist, by relative path
+    # the report shows figures that exist, by relative path, and every image and link
+    # on it resolves inside the run (the 3-D view and the final model among them)
     html = (d / "report.html").read_text()
     for src in ("figures/contact_sheet.png", "figures/patches_touch.png"):
         assert f"src='{src}'" in html
+    targets = re.findall(r"""(?:src|href)=['"]([^'"]+)['"]""", html)
+    assert {"view.html", "model/patches_final.obj", "figures/trial.png"} <= set(targets)
+    for t in targets:
+        assert "://" not in t and (d / t).is_file(), t
+    assert html.count("<figcaption>") == html.count("<img ")
     assert m["timings_s"]["wall_s"] > 0 and abs(sum(m["time_share"].values()) - 1) < 0.05
     assert m["chamfer_before_m"] is not None and m["near_chamfer_after_m"] is not None
     assert not list(Path(root, "runs").glob(".*"))  # nothing temporary left
