@@ -8,6 +8,8 @@
 - :mod:`~graspsense.perception.pipeline`: all of it over a run.
 - :mod:`~graspsense.perception.evaluation`: against ground truth (its only reader).
 
+Entry point: :func:`perceive` (a run directory to lines, the visual hull and patches).
+
 perception never imports sim or planning: it reads files and hands arrays on.
 """
 
@@ -16,6 +18,8 @@ from __future__ import annotations
 from graspsense.modeling.base.exports import lazy_exports
 
 _EXPORTS = {
+    "PerceptionResult": "graspsense.perception.pipeline",
+    "perceive": "graspsense.perception.pipeline",
     "LineParams": "graspsense.perception.lines.segments",
     "Segments": "graspsense.perception.lines.segments",
     "detect_lines": "graspsense.perception.lines.segments",

@@ -11,6 +11,10 @@ from __future__ import annotations
 from graspsense.modeling.base.exports import lazy_exports
 
 _EXPORTS = {
+    "explore": "graspsense.planning.loop.explore",
+    "replay": "graspsense.planning.loop.explore",
+    "plan_grasp_3d": "graspsense.planning.spatial.state_machine",
+    "plan_spatial_grasp": "graspsense.planning.spatial.grasp",
     "AStarResult": "graspsense.planning.planar.astar",
     "astar_plan": "graspsense.planning.planar.astar",
     "SELECTION_RULES": "graspsense.planning.planar.behaviours",

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.hand import APPROACH_STANDOFF
 from graspsense.sim.engine import SETTINGS, Session
 from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
@@ -84,6 +85,8 @@ class TrialResult:
     per phase its contacts and forces, the palm pose ``X_WH`` and finger assignment, the
     IK residual (m), simulated and wall time (s), the motion trace, and the fingertips'
     contacts at the end of the closing (:func:`_tip_contacts`)."""
+
+    __repr__ = short_repr
 
     held: bool
     max_displacement_m: float

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.force_model import ForceModel3D
 from graspsense.modeling.spatial.patches import PatchModel
@@ -62,6 +63,8 @@ class RefineStep:
 
 @dataclass
 class RefineResult:
+    __repr__ = short_repr
+
     model: PatchModel
     force: ForceModel3D
     steps: list = field(default_factory=list)

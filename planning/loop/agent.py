@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspsense.modeling.base.geometry import sample_surface
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
 
@@ -220,6 +221,8 @@ class ExploreResult:
         Why touching ended: ``trusted`` (the plan was trusted), ``budget`` (the probe
         budget ran out first) or ``no_target`` (the policy had nowhere left to touch).
     """
+
+    __repr__ = short_repr
 
     patches: object
     plan: object

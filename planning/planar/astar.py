@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.planar.problem import PlanarProblem
 from graspsense.planning.search import best_first
 
@@ -43,6 +44,8 @@ class AStarResult:
     reason : str
         ``goal``, ``max_expansions``, ``time_limit`` or ``exhausted``.
     """
+
+    __repr__ = short_repr
 
     us: np.ndarray
     found: bool

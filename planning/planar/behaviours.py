@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.base.tolerances import GAIN_TOL, STEP_TOL
 from graspsense.planning.planar.problem import PlanarProblem
 from graspsense.planning.tasks import Task
@@ -139,6 +140,8 @@ class CGResult:
     path : list of (int, float)
         ``(contact, u)`` after each accepted step, for plotting migration paths.
     """
+
+    __repr__ = short_repr
 
     us: np.ndarray
     steps: int

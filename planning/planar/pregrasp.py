@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.planar.behaviours import summed_errors
 from graspsense.planning.planar.problem import PlanarProblem
 from graspsense.planning.tasks import Task
@@ -67,6 +68,8 @@ class PlanarHand:
 @dataclass
 class PregraspResult:
     """Outcome of Pregrasp: hand pose ``(x, y, phi)``, contacts, steps, the pose trace."""
+
+    __repr__ = short_repr
 
     pose: np.ndarray
     us: np.ndarray

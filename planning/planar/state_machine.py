@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.base.tolerances import COARSE_GAIN_TOL, COARSE_STEP_TOL
 from graspsense.planning.machine import Machine, StateMachineError
 from graspsense.planning.planar.behaviours import assign_subtasks, contact_geometry
@@ -102,6 +103,8 @@ class PlanResult:
         Per contact, its surface coordinates along the run (migration paths).
     restarts : int
     """
+
+    __repr__ = short_repr
 
     us: np.ndarray
     goal: bool

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.search import best_first
 from graspsense.planning.spatial.problem import SpatialProblem
 
@@ -47,6 +48,8 @@ class AStar3DResult:
     reason : str
         ``goal``, ``max_expansions``, ``time_limit`` or ``exhausted``.
     """
+
+    __repr__ = short_repr
 
     uv: np.ndarray
     found: bool

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.tasks import Task
 from graspsense.planning.wrench import task_errors
@@ -43,6 +44,8 @@ class CG3DResult:
     path : list of (int, float, float)
         ``(contact, u, v)`` after each accepted step.
     """
+
+    __repr__ = short_repr
 
     uv: np.ndarray
     steps: int

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.spatial.problem import SpatialProblem, SurfaceHits
 
 __all__ = ["SpatialGrasp", "plan_spatial_grasp", "grasp_figures", "METHODS"]
@@ -49,6 +50,8 @@ class SpatialGrasp:
     plan_s : float
         Planning time (s).
     """
+
+    __repr__ = short_repr
 
     method: str
     uv: np.ndarray

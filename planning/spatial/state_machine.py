@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.machine import Machine, StateMachineError
 from graspsense.planning.spatial.behaviours import contact_geometry_3d
 from graspsense.planning.spatial.pregrasp import pregrasp
@@ -121,6 +122,8 @@ class Plan3DResult:
     hand_index_trace : list of float
         The hand index after each Manipulability move.
     """
+
+    __repr__ = short_repr
 
     uv: np.ndarray
     points: np.ndarray

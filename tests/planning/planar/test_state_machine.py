@@ -36,6 +36,13 @@ def test_blind_spot_is_caught_and_resolved_by_subtasks():
     _check_trace(r.trace)
 
 
+def test_a_plans_repr_is_one_short_line_not_its_trace():
+    r = plan_grasp(_problem(), PlannerConfig(n_contacts=4), init=[0.0, 2.0, 4.0, 6.0])
+    s = repr(r)
+    assert s.startswith("PlanResult(us=[") and f"trace=[{len(r.trace)} items]" in s
+    assert "\n" not in s and len(s) < 300
+
+
 def test_a_deficient_grasp_is_never_reported_sufficient():
     # on the exact model alone, with neither subtasks nor restarts, nothing moves the
     # balanced midpoint grasp: the machine must end FAILED, not DONE
