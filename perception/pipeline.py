@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base.reprs import short_repr
 from graspsense.perception.dataset.runs import read_background, read_frames, read_transforms
 from graspsense.perception.faces import build_patches
 from graspsense.perception.hull.silhouettes import hull_surface_points, silhouette, visual_hull
@@ -37,6 +38,8 @@ __all__ = ["PerceptionResult", "perceive", "classify", "clip_to_support"]
 
 @dataclass
 class PerceptionResult:
+    __repr__ = short_repr
+
     camera: object
     frames: list
     segments: list
@@ -188,8 +191,8 @@ def perceive(run_dir, line_params: LineParams | None = None,
                  for f, s in zip(frames, segs, strict=True) if len(s) == 0]
     say(f"perceive: lines in {len(frames)} frames")
     matches, lines = _lines3d(cam, frames, segs, match_params, neighbours, support_plane, t)
-    say(f"perceive: {len(lines)} 3-D lines")
     masks, hull, hull_pts = _hull(run_dir, cam, frames, work_box, voxel, warnings, t)
+    found = len(lines)
     if hull is not None and hull.occupied.any():
         # lines of the scene off the object (the table's edges) are not the object's
         from scipy.spatial import cKDTree
@@ -199,6 +202,10 @@ def perceive(run_dir, line_params: LineParams | None = None,
     elif hull is not None:
         warnings.append("the silhouettes leave nothing of the work volume: no object seen")
         lines = []
+    # the count lines3d.json will hold: those on the object
+    off = found - len(lines)
+    say(f"perceive: {len(lines)} 3-D lines" + (f" ({off} off the object left out)" if off
+                                               else ""))
     t0 = time.perf_counter()
     patches = build_patches(lines, hull, support_plane)
     t["patches_s"] = time.perf_counter() - t0

@@ -1,6 +1,7 @@
 """planning.cli.perception: the perceive command."""
 
 import json
+import re
 
 from support import run
 
@@ -22,5 +23,10 @@ def test_perceive_command(capsys, tmp_path):
     lines = json.loads((tmp_path / "p" / "model" / "lines3d.json").read_text())["lines"]
     assert all("evidence" in L and L["label"] in ("crease", "marking", "extremal", "fixed")
                for L in lines)
+    # the progress line counts what the file holds (the lines on the object)
+    code, _, err = run(capsys, "perceive", str(tmp_path / "run"), "--out",
+                       str(tmp_path / "p2"))
+    said = re.search(r"perceive: (\d+) 3-D lines", err)
+    assert code == 0 and said and int(said.group(1)) == len(lines) == d["lines3d"], err
     code, _, err = run(capsys, "perceive", str(tmp_path / "nothing"))
     assert code == 2 and "missing file" in err and err.count("\n") == 1
