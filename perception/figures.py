@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graspsense.modeling.base.plots import pyplot, save_png
+from graspsense.modeling.base.plots import mm_axes_3d, pyplot, save_png
 
 __all__ = ["lines_figure", "matches_figure", "lines3d_figure"]
 
@@ -65,9 +65,15 @@ def lines3d_figure(lines, hull_points, path, truth_edges=None, title=""):
     for lab, c in colors.items():
         if any(L.label == lab for L in lines):
             ax.plot([], [], color=c, label=lab)
+    extent = [L.endpoints for L in lines]
+    if hull_points is not None and len(hull_points):
+        extent.append(hull_points)
+    if extent:
+        mm_axes_3d(ax, np.concatenate([np.asarray(e).reshape(-1, 3) for e in extent]))
     if lines:
-        ax.legend(fontsize=8)
-    ax.set_title(title or f"{len(lines)} 3-D lines", fontsize=10)
+        ax.legend(fontsize=8, title="label" + ("; dashed: true edges"
+                                               if truth_edges is not None else ""))
+    ax.set_title(title or f"{len(lines)} 3-D lines over the visual hull (grey)", fontsize=10)
     return save_png(fig, path)
 
 

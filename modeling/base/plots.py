@@ -132,7 +132,7 @@ def patches_figure(triangles, uncertainty, path, seen=None, truth=None, points=N
         draw_patches(ax, T, h * 1e-3, norm, seen)
         label = "prism height (mm)" + ("; grey: not seen" if not seen.all() else "")
         fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap="viridis"), ax=ax, shrink=0.6,
-                     label=label)
+                     pad=0.12, label=label)
     if truth is not None and not beside:
         t = truth[:: max(1, len(truth) // 400)]
         ax.add_collection3d(Poly3DCollection(t, facecolors=(0, 0, 0, 0), edgecolors="0.6",

@@ -7,6 +7,7 @@ import argparse
 import json
 import sys
 from contextlib import contextmanager
+from pathlib import Path
 
 import numpy as np
 
@@ -255,6 +256,17 @@ def _load_obj(path):
 def _add_force(p, what="output"):
     p.add_argument("--force", action="store_true",
                    help=f"replace an earlier {what} at --out (it is kept as NAME.prev)")
+
+
+def default_out(args, *parts) -> str:
+    """``args.out``, or when it was not given ``runs/<parts joined by '-'>`` with anything
+    but letters, digits, ``.`` and ``_`` turned into ``-`` (set on ``args`` too)."""
+    import re
+
+    if args.out is None:
+        stem = "-".join(str(x) for x in parts)
+        args.out = str(Path("runs") / re.sub(r"[^A-Za-z0-9._]+", "-", stem).strip("-"))
+    return args.out
 
 
 def _check_out(args, kind: str, inputs=()):

@@ -20,6 +20,7 @@ from graspsense.planning.cli.common import (
     _check_out,
     _emit,
     _relocate,
+    default_out,
 )
 
 
@@ -80,10 +81,8 @@ def cmd_grasp(args):
     from graspsense.planning.spatial.grasp import grasp_figures, plan_spatial_grasp
     from graspsense.planning.spatial.scenario import SpatialScenario
 
-    if args.out is None:
-        from graspsense.planning.loop.explore import run_name
-
-        args.out = str(Path("runs") / f"grasp-{run_name(args.object, args.seed)}")
+    default_out(args, "grasp", Path(args.object).stem if args.object.lower().endswith(
+        (".obj", ".stl")) else args.object, args.seed)
     model_input = [] if args.model == "ground-truth" else [args.model]
     out = _check_out(args, "grasp", model_input)
     spec, tris, param = _grasp_model(args)

@@ -182,6 +182,6 @@ def add_parsers(sub) -> None:
     sw.add_argument("--workers", type=Bounded("workers"), default=2, help="local worker processes")
     sw.add_argument("--ray", metavar="ADDRESS",
                     help="run on Ray: a cluster address, or 'local' to start one")
-    sw.add_argument("--out", required=True, help="sweep directory (resumable)")
+    sw.add_argument("--out", default="runs/sweep", help="sweep directory (resumable)")
     sw.add_argument("--json", action="store_true")
     sw.set_defaults(func=cmd_sweep)

@@ -20,11 +20,13 @@ from graspsense.planning.cli.common import (
     _emit,
     _load_obj,
     _relocate,
+    default_out,
 )
 
 
 def cmd_fixture(args):
     """A vision-like patch model and synthetic touches from a ground-truth object."""
+    default_out(args, "fixture", args.object, args.seed)
     from graspsense.modeling.base.files import write_obj
     from graspsense.modeling.fixtures import (
         in_notch,
@@ -79,6 +81,7 @@ def cmd_model(args):
     from graspsense.perception.dataset.touches import read_touches
 
     inputs = [p for p in (args.patches, args.touches, args.truth) if p]
+    default_out(args, "model", Path(args.patches).resolve().parent.name or "patches")
     _check_out(args, "model", inputs)
     from graspsense.modeling.base.limits import OPTIONS
 
@@ -130,7 +133,8 @@ def add_parsers(sub) -> None:
     fx.add_argument("--region", choices=["all", "inner-corner"], default="all",
                     help="where the synthetic touches land")
     fx.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
-    fx.add_argument("--out", required=True, help="folder for the fixture (new, or an "
+    fx.add_argument("--out", help="folder for the fixture (default "
+                    "runs/fixture-<object>-<seed>; new, or an "
                     "earlier fixture with --force)")
     _add_force(fx, "fixture")
     fx.add_argument("--json", action="store_true")
@@ -152,8 +156,8 @@ def add_parsers(sub) -> None:
                     help="Coulomb friction coefficient")
     mo.add_argument("--edges", type=Bounded("edges"), default=8, help="friction cone edges")
     mo.add_argument("--truth", help="ground-truth mesh (OBJ/STL) for Chamfer and F-score")
-    mo.add_argument("--out", required=True, help="folder for model/, figures/ and "
-                    "model.json (new, or an earlier model with --force)")
+    mo.add_argument("--out", help="folder for model/, figures/ and model.json (default "
+                    "runs/model-<the patches' folder>; new, or an earlier model with --force)")
     _add_force(mo, "model")
     mo.add_argument("--json", action="store_true")
     mo.set_defaults(func=cmd_model)

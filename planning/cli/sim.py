@@ -21,6 +21,7 @@ from graspsense.planning.cli.common import (
     _Parser,
     _say_built,
     _triple,
+    default_out,
     parse_size,
 )
 
@@ -36,6 +37,8 @@ def cmd_sim_render(args):
     from graspsense.sim.camera import poses_from_file
     from graspsense.sim.record import render_run
 
+    default_out(args, "render", Path(args.object).stem if args.object.lower().endswith(
+        (".obj", ".stl")) else args.object, args.seed)
     _check_out(args, "render")
     size = parse_size(args.size)
     elev = _floats(args.elevation, "--elevation")
@@ -121,8 +124,8 @@ def add_parsers(sub) -> None:
     sr.add_argument("--seed", type=Bounded("seed"), default=0, help=SEED_HELP)
     sr.add_argument("--touches", type=Bounded("touches"), default=0,
                     help="also record this many seeded probe touches")
-    sr.add_argument("--out", required=True, help="run folder (new, or an earlier render "
-                    "with --force)")
+    sr.add_argument("--out", help="run folder (default runs/render-<object>-<seed>; new, "
+                    "or an earlier render with --force)")
     _add_force(sr, "render run")
     sr.add_argument("--json", action="store_true")
     sr.set_defaults(func=cmd_sim_render)

@@ -61,3 +61,26 @@ def test_console_script_exit_code(tmp_path):
     bad = subprocess.run([str(exe), "force-model", "--shape", "blob"], capture_output=True,
                          text=True, env=env, cwd=tmp_path)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+
+
+def test_an_out_not_given_defaults_under_runs():
+    from argparse import Namespace
+
+    from graspsense.planning.cli.common import default_out
+
+    a = Namespace(out=None)
+    assert default_out(a, "grasp", "box:0.1,0.06,0.04", 3) == "runs/grasp-box-0.1-0.06-0.04-3"
+    assert a.out == "runs/grasp-box-0.1-0.06-0.04-3"  # set on the arguments too
+    assert default_out(Namespace(out="mine"), "grasp", "cube", 0) == "mine"  # given: kept
+
+
+def test_commands_that_write_a_folder_default_it(capsys, tmp_path, monkeypatch):
+    from support import run
+
+    monkeypatch.chdir(tmp_path)
+    code, out, _ = run(capsys, "fixture", "--touches", "3", "--json")
+    assert code == 0 and (tmp_path / "runs" / "fixture-lshape-0" / "patches.npz").is_file()
+    code, _, err = run(capsys, "model", "--patches", "runs/fixture-lshape-0/patches.npz",
+                       "--touches", "runs/fixture-lshape-0/touches.jsonl", "--json")
+    assert code == 0, err
+    assert (tmp_path / "runs" / "model-fixture-lshape-0" / "model.json").is_file()
