@@ -13,7 +13,7 @@ from graspsense.planning.cli.common import (
 )
 
 #: every benchmark ``graspsense bench`` runs
-BENCHES = ("planar", "model", "sim", "perception", "grasp", "loop", "novel")
+BENCHES = ("planar", "model", "sim", "perception", "grasp", "loop", "novel", "touch")
 
 RUNS_DEFAULT = "runs/bench_loop"
 
@@ -22,7 +22,9 @@ def cmd_bench(args):
     if args.what not in BENCHES:
         raise UsageError(f"unknown benchmark '{args.what}'; available: {', '.join(BENCHES)}")
     if args.seeds is None:
-        args.seeds = 2 if args.what == "novel" else 10
+        args.seeds = {"novel": 2, "touch": 1}.get(args.what, 10)
+    if args.count is None:
+        args.count = 10 if args.what == "touch" else 40
 
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -55,6 +57,8 @@ def cmd_bench(args):
                              progress=None if args.quiet else progress)
     elif args.what == "novel":
         result = cmd_bench_novel(args, None if args.quiet else progress)
+    elif args.what == "touch":
+        result = cmd_bench_touch(args, None if args.quiet else progress)
     elif args.what == "loop":
         from graspsense.planning.loop.bench import bench_loop
 
@@ -128,6 +132,29 @@ def _novel_objects(args) -> tuple:
     return development_sample(args.count, seed=0)
 
 
+def _touch_rules(args) -> tuple:
+    """``--touch-rules`` as a tuple of known rules, each once."""
+    from graspsense.modeling.spatial.touch import TOUCH_RULES
+
+    bad = [x for x in args.touch_rules.split(",") if x.strip() not in TOUCH_RULES]
+    if bad:
+        raise ValueError(f"unknown touch rules '{bad[0].strip()}' in --touch-rules; "
+                         f"expected a comma list of {', '.join(TOUCH_RULES)}")
+    return tuple(dict.fromkeys(x.strip() for x in args.touch_rules.split(",")))
+
+
+def cmd_bench_touch(args, progress):
+    """bench touch: the policies as touch-only work reports them, and in the loop, on the
+    development objects (or --objects), once per touch rule into RUNS/RULE."""
+    from graspsense.planning.loop.bench import bench_touch
+
+    objects = _novel_objects(args)
+    root = Path(args.runs if args.runs != RUNS_DEFAULT else "runs/bench_touch")
+    return {"rules": {rule: bench_touch(objects, args.seeds, args.workers, root / rule,
+                                        settings={"touch_rules": rule}, progress=progress)
+                      for rule in _touch_rules(args)}}
+
+
 def cmd_bench_novel(args, progress):
     from graspsense.planning.loop.novel import bench_novel
     from graspsense.planning.spatial.bench import GRASP_OBJECTS
@@ -135,15 +162,9 @@ def cmd_bench_novel(args, progress):
     objects = _novel_objects(args)
     loop = None
     if args.loop:
-        from graspsense.modeling.spatial.touch import TOUCH_RULES
-
-        bad = [x for x in args.touch_rules.split(",") if x.strip() not in TOUCH_RULES]
-        if bad:
-            raise ValueError(f"unknown touch rules '{bad[0].strip()}' in --touch-rules; "
-                             f"expected a comma list of {', '.join(TOUCH_RULES)}")
         loop = {"out": args.runs if args.runs != RUNS_DEFAULT else "runs/bench_novel",
                 "seeds": 1, "policies": ("task",), "workers": args.workers,
-                "rules": tuple(dict.fromkeys(x.strip() for x in args.touch_rules.split(",")))}
+                "rules": _touch_rules(args)}
     return bench_novel(objects, args.seeds, novel_surface,
                        None if args.no_trial else novel_trial,
                        catalogue=() if args.no_catalogue else GRASP_OBJECTS, loop=loop,
@@ -169,7 +190,8 @@ def add_parsers(sub) -> None:
     b.add_argument("--starts", choices=["uniform", "clustered"], default="uniform",
                    help="bench grasp: starting contacts")
     b.add_argument("--seeds", type=Bounded("seeds"), default=None,
-                   help="starting grasps per configuration (default 10; bench novel: 2)")
+                   help="starting grasps per configuration (default 10; bench novel: 2; "
+                        "bench touch: seeds per object and policy, 1)")
     b.add_argument("--bins", type=Bounded("bins"), default=64,
                    help="bench planar: A*'s bins over the contour")
     b.add_argument("--time-limit", type=Bounded("time-limit", True), default=60.0,
@@ -182,20 +204,22 @@ def add_parsers(sub) -> None:
     b.add_argument("--workers", type=Bounded("workers"), default=2,
                    help="bench loop: worker processes")
     b.add_argument("--runs", default=RUNS_DEFAULT,
-                   help="bench loop (and bench novel --loop, default runs/bench_novel): "
-                        "the sweep directory (resumable)")
+                   help="bench loop (and bench novel --loop, default runs/bench_novel; bench "
+                        "touch, default runs/bench_touch): the sweep directory (resumable)")
     b.add_argument("--set", choices=["development", "held-out"], default="development",
-                   help="bench novel: the object set (held-out: for judging only, never "
-                        "for tuning)")
-    b.add_argument("--count", type=Bounded("count"), default=40,
-                   help="bench novel: development objects drawn by a fixed seed")
-    b.add_argument("--objects", help="bench novel: a comma list of object specs instead "
+                   help="bench novel and touch: the object set (held-out: for judging only, "
+                        "never for tuning)")
+    b.add_argument("--count", type=Bounded("count"), default=None,
+                   help="bench novel and touch: development objects drawn by a fixed seed "
+                        "(default 40; bench touch: 10)")
+    b.add_argument("--objects", help="bench novel and touch: a comma list of object specs "
+                        "instead "
                         "(as sweep's: a spec's numbers stay with it; or ';' between specs)")
     b.add_argument("--loop", action="store_true",
                    help="bench novel: run the closed loop too (explore, seed 0, task)")
     b.add_argument("--touch-rules", default="local,literal",
-                   help="bench novel --loop: the touch rules compared, comma-separated "
-                        "(local, literal; default both)")
+                   help="bench novel --loop and bench touch: the touch rules compared, "
+                        "comma-separated (local, literal)")
     b.add_argument("--no-catalogue", action="store_true",
                    help="bench novel: leave out the catalogue's table")
     b.add_argument("--out", help="also write the JSON here")

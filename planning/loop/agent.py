@@ -112,6 +112,10 @@ class AgentConfig:
         How a touch changes the model (:data:`modeling.spatial.touch.TOUCH_RULES`):
         ``local``, the local surface estimate, or ``literal``, the rules as the seed wrote
         them (the baseline; runs recorded before the estimate replay with it).
+    touch_all : bool
+        Spend the whole probe budget even after the plan is trusted (the protocol of
+        touch-only reconstruction benchmarks, which compare the model after k touches);
+        off, touching stops at a trusted plan.
     seed : int
     """
 
@@ -131,6 +135,7 @@ class AgentConfig:
     touch_noise: float = 5e-4
     probe_reach: float = 0.5
     touch_rules: str = "local"
+    touch_all: bool = False
     seed: int = 0
 
     def check(self) -> AgentConfig:
@@ -165,6 +170,8 @@ class AgentConfig:
                              f"one of {', '.join(TOUCH_RULES)}")
         if self.param not in ("prism", "spherical"):
             raise ValueError(f"param must be prism or spherical, got '{self.param}'")
+        if not isinstance(self.touch_all, bool):
+            raise ValueError(f"touch_all must be true or false, got '{str(self.touch_all)[:40]}'")
         return self
 
     def to_json(self) -> dict:
@@ -219,7 +226,8 @@ class ExploreResult:
         The problem the last plan was made on (kept current with the model).
     stop_reason : str
         Why touching ended: ``trusted`` (the plan was trusted), ``budget`` (the probe
-        budget ran out first) or ``no_target`` (the policy had nowhere left to touch).
+        budget ran out first), ``no_target`` (the policy had nowhere left to touch) or,
+        with ``touch_all``, ``budget_spent`` (the whole budget, as asked).
     """
 
     __repr__ = short_repr
@@ -477,7 +485,7 @@ class _Exploration:
         tried = _Tried()
         rng = np.random.default_rng(cfg.seed + 7919)
         self.stop_reason = "budget"
-        while not self.trusted() and self.probes < cfg.touches:
+        while (cfg.touch_all or not self.trusted()) and self.probes < cfg.touches:
             req = select_touch(cfg.policy, self.patches, self.P, self.result, cfg, tried, rng,
                                self.obs.cones)
             if req is None:
@@ -544,7 +552,9 @@ def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> Explo
     run.plan()
     run.probe_until_trusted()
     is_trusted = run.trusted()
-    if is_trusted:
+    if cfg.touch_all and run.stop_reason == "budget":
+        run.stop_reason = "budget_spent"
+    elif is_trusted and not cfg.touch_all:
         run.stop_reason = "trusted"
     held, to_hold = run.execute()
     return ExploreResult(run.patches, run.result, is_trusted, run.touches, run.probes,

@@ -79,7 +79,10 @@ def run_name(obj: str, seed: int) -> str:
 
 
 # -- metrics and figures ----------------------------------------------------------------------
-def _metrics(run_dir: Path, before, after, contacts_W) -> dict:
+def _metrics(run_dir: Path, before, after, contacts_W, probe_models=()) -> dict:
+    """Reconstruction against the run's ground truth: the whole model before and after
+    touch, near the final contacts, and ``chamfer_by_probe_m``, the Chamfer (m) of the
+    model after each probe (``probe_models``: vision's, then after probe 1, 2, ...)."""
     from graspsense.modeling.base.metrics import object_diagonal, surface_metrics
     from graspsense.perception.dataset.runs import read_ground_truth
     from graspsense.perception.evaluation import near_metrics
@@ -91,6 +94,10 @@ def _metrics(run_dir: Path, before, after, contacts_W) -> dict:
     diag = object_diagonal(gt["triangles"])
     out = {"before_touch": surface_metrics(before.triangles, tris, n=8000, diagonal=diag),
            "after_touch": surface_metrics(after.triangles, tris, n=8000, diagonal=diag)}
+    out["chamfer_by_probe_m"] = [
+        out["before_touch"]["chamfer_m"] if k == 0 else
+        surface_metrics(m.triangles, tris, n=8000, diagonal=diag)["chamfer_m"]
+        for k, m in enumerate(probe_models)]
     if len(contacts_W):
         out["near_contacts_before"] = near_metrics(before.triangles, tris, contacts_W)
         out["near_contacts_after"] = near_metrics(after.triangles, tris, contacts_W)
@@ -223,6 +230,7 @@ def _summary(run: ExploreRun, cfg, result, trials, metrics, last, tm) -> dict:
         "near_chamfer_after_m": metrics.get("near_contacts_after", {}).get("chamfer_m"),
         "near_in_prisms_before": metrics.get("near_contacts_before", {}).get("in_prisms"),
         "near_in_prisms_after": metrics.get("near_contacts_after", {}).get("in_prisms"),
+        "chamfer_by_probe_m": metrics.get("chamfer_by_probe_m"),
         "timings_s": tm,
         "time_share": {k[:-2]: tm[k] / tm["wall_s"] for k in
                        ("render_s", "sense_s", "model_s", "plan_s", "touch_s", "update_s",
@@ -241,7 +249,9 @@ def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progre
     t0 = time.perf_counter()
     before = rec.models[0]
     contacts = np.asarray(rec.plans[-1]["points"]) if rec.plans else np.zeros((0, 3))
-    metrics = _metrics(tmp, before, result.patches, contacts[np.isfinite(contacts).all(1)])
+    probes = [rec.models[k] for k in range(result.probes_used + 1) if k in rec.models]
+    metrics = _metrics(tmp, before, result.patches, contacts[np.isfinite(contacts).all(1)],
+                       probes)
     trials = [{kk: v for kk, v in t.items() if kk != "trace"} | {"index": k}
               for k, t in enumerate(result.trials)]
     write_json(tmp / "trial.json", {"trials": trials, "held": result.held})

@@ -24,6 +24,8 @@ STOP_REASONS = {
               "executed on an untrusted plan",
     "no_target": "the touch policy had nowhere left to touch, so the grasp was executed "
                  "on an untrusted plan",
+    "budget_spent": "the whole probe budget was spent, as this run asked (touch_all: the "
+                    "model after a set number of touches, whatever the plan)",
 }
 
 #: the figures in page order: (section, [(file, caption), ...])
@@ -101,7 +103,7 @@ GLOSSARY = (
 )
 
 _STOP_SHORT = {"trusted": "the plan was trusted", "budget": "the probe budget ran out",
-               "no_target": "nowhere left to touch"}
+               "no_target": "nowhere left to touch", "budget_spent": "the whole budget, as asked"}
 
 #: the CLI's stage order
 _STAGES = ("render", "sense", "model", "plan", "touch", "update", "trial", "report")

@@ -38,7 +38,7 @@ __all__ = ["sweep", "run_one", "run_key", "ROW_KEYS"]
 ROW_KEYS = ("name", "object", "seed", "policy", "status", "held", "trusted", "touches_used",
             "touches_to_hold", "grasp_contacts", "epsilon", "chamfer_before_m",
             "chamfer_after_m", "near_chamfer_before_m", "near_chamfer_after_m",
-            "near_in_prisms_before", "near_in_prisms_after", "wall_s",
+            "near_in_prisms_before", "near_in_prisms_after", "chamfer_by_probe_m", "wall_s",
             "error")
 
 
@@ -110,7 +110,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
         cfg = AgentConfig(policy=policy, seed=seed, touches=settings.get("touches", 8),
                           task=settings.get("task", "hypercube"),
                           trust=settings.get("trust", 1e-3),
-                          touch_rules=settings.get("touch_rules", "local"))
+                          touch_rules=settings.get("touch_rules", "local"),
+                          touch_all=settings.get("touch_all", False))
         summary = explore(obj, out=run_dir, views=settings.get("views", 12), seed=seed,
                           config=cfg, size=tuple(settings.get("size", (640, 480))),
                           report=settings.get("report", True))

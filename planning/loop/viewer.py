@@ -10,6 +10,7 @@ from a report beside it. Drag to turn, wheel to zoom, the boxes to show or hide 
 
 from __future__ import annotations
 
+import html
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -151,17 +152,11 @@ def write_view_html(scene: ViewScene, path) -> Path:
     returns the path."""
     from graspsense.modeling.base.files import write_text
 
-    page = (Path(__file__).with_name("viewer.html")).read_text()
-    page = page.replace("__TITLE__", _escape(f"graspsense: {scene.name}, model step "
-                                               f"{scene.step} of {scene.steps - 1}"))
+    page = Path(__file__).with_name("viewer.html").read_text()
+    page = page.replace("__TITLE__", html.escape(f"graspsense: {scene.name}, model step "
+                                                 f"{scene.step} of {scene.steps - 1}"))
     page = page.replace("__SCENE__", _scene_json(scene).replace("</", "<\\/"))
     return write_text(path, page)
-
-
-def _escape(text: str) -> str:
-    import html
-
-    return html.escape(text)
 
 
 def show_window(scene: ViewScene) -> None:  # pragma: no cover - needs a display

@@ -38,3 +38,10 @@ def test_bench_novel_refuses_unknown_touch_rules(capsys):
     assert code == 2
     assert "unknown touch rules 'exact' in --touch-rules; expected a comma list of " \
         "local, literal" in err
+
+
+def test_bench_touch_refuses_unknown_touch_rules_before_any_run(capsys, tmp_path):
+    code, _, err = run(capsys, "bench", "touch", "--objects", "cube", "--touch-rules",
+                       "exact", "--runs", str(tmp_path / "bt"))
+    assert code == 2 and "unknown touch rules 'exact' in --touch-rules" in err
+    assert not (tmp_path / "bt").exists()

@@ -83,6 +83,7 @@ class ListRecorder:
     ({"task": ["hypercube"]}, "task: expected a string, got list"),
     ({"contact": None}, "contact must be frictionless, friction or soft"),
     ({"policy": {"a": 1}}, "unknown policy"),
+    ({"touch_all": "yes"}, "touch_all must be true or false, got 'yes'"),
 ])
 def test_config_validation(kw, match):
     with pytest.raises(ValueError, match=match):
@@ -108,6 +109,17 @@ def test_a_certain_model_is_trusted_without_touch():
     assert [s["kind"] for s in r.steps] == ["sense", "plan", "trial"]
     assert len(w.grasps) == 1 and rec.models[0][0] == 0
     assert r.plan.goal
+
+
+def test_touch_all_spends_the_whole_budget_on_a_model_it_already_trusts():
+    # the model the plain loop trusts without a touch (the test above): with touch_all
+    # every probe of the budget goes, and the loop says why it stopped
+    r = explore_loop(FakeWorld(uncertainty=5e-4), AgentConfig(touches=3, touch_all=True))
+    assert r.trusted and r.probes_used == 3 and r.stop_reason == "budget_spent"
+    plain = explore_loop(FakeWorld(uncertainty=5e-4), AgentConfig(touches=3))
+    assert plain.probes_used == 0 and plain.stop_reason == "trusted"
+    short = explore_loop(FakeWorld(uncertainty=5e-3), AgentConfig(touches=0))
+    assert short.stop_reason == "budget" and not short.trusted
 
 
 def test_task_policy_touches_the_planned_contacts_until_trusted():

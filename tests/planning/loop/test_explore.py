@@ -70,6 +70,9 @@ def test_explore_holds_on_two_objects_and_writes_the_run(loop_runs):
     assert html.count("<figcaption>") == html.count("<img ")
     assert m["timings_s"]["wall_s"] > 0 and abs(sum(m["time_share"].values()) - 1) < 0.05
     assert m["chamfer_before_m"] is not None and m["near_chamfer_after_m"] is not None
+    # the model's Chamfer after each probe: vision's first, then one per probe
+    assert len(m["chamfer_by_probe_m"]) == m["touches_used"] + 1
+    assert m["chamfer_by_probe_m"][0] == m["chamfer_before_m"]
     assert not list(Path(root, "runs").glob(".*"))  # nothing temporary left
 
 
