@@ -13,6 +13,8 @@ with ``tau`` 1% and 2% of the object's bounding-box diagonal. Distances to a mes
 exact point-to-triangle distances (:func:`mesh_distance`, Open3D's raycasting scene); a
 reconstruction given as bare points (a baseline's point cloud) is reached by its nearest
 point. The key is ``chamfer_m`` wherever it is reported.
+
+Benchmarks summarise their runs with :func:`finite_median`.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import numpy as np
 
 from graspsense.modeling.base.geometry import sample_surface
 
-__all__ = ["mesh_distance", "object_diagonal", "surface_metrics", "fscore"]
+__all__ = ["mesh_distance", "object_diagonal", "surface_metrics", "fscore", "finite_median"]
 
 
 def mesh_distance(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
@@ -100,3 +102,11 @@ def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: i
     for pct in (1, 2):
         out[f"fscore_{pct}pct"] = fscore(d1, d2, pct / 100 * diag)
     return out
+
+
+def finite_median(values) -> float | None:
+    """The median of the finite numbers among ``values`` (None and non-finite ones left
+    out), or None when there are none: a benchmark's summary over its runs, where a run
+    that found nothing reports None or infinity."""
+    x = [float(v) for v in values if v is not None and np.isfinite(v)]
+    return float(np.median(x)) if x else None

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from graspsense.modeling.base.metrics import finite_median
 from graspsense.planning.loop.sweep import sweep
 
 __all__ = ["bench_loop", "bench_touch", "touch_curves", "OBJECTS", "POLICIES_COMPARED",
@@ -70,11 +71,6 @@ def bench_loop(seeds: int = 5, workers: int = 2, out="runs/bench_loop", objects=
     return out_d
 
 
-def _median(x):
-    x = [float(v) for v in x if v is not None and np.isfinite(v)]
-    return float(np.median(x)) if x else None
-
-
 def touch_curves(rows: list, k_max: int = 8) -> dict:
     """Per policy, over the finished rows that carry ``chamfer_by_probe_m``: for each
     ``k = 1 .. k_max`` the median of ``100 x`` Chamfer after ``k`` probes over Chamfer
@@ -85,7 +81,7 @@ def touch_curves(rows: list, k_max: int = 8) -> dict:
         curves = [r["chamfer_by_probe_m"] for r in rows
                   if r["policy"] == p and r["status"] == "done" and r.get("chamfer_by_probe_m")
                   and r["chamfer_by_probe_m"][0]]
-        ratio = {k: _median([100.0 * c[k] / c[0] for c in curves if len(c) > k])
+        ratio = {k: finite_median([100.0 * c[k] / c[0] for c in curves if len(c) > k])
                  for k in range(1, k_max + 1)}
         out[p] = {"runs": len(curves), "ratio_x100": ratio,
                   "runs_reaching": {k: sum(len(c) > k for c in curves)
@@ -94,7 +90,7 @@ def touch_curves(rows: list, k_max: int = 8) -> dict:
 
 
 def _near_ratio(rows: list, policy: str):
-    return _median([100.0 * r["near_chamfer_after_m"] / r["near_chamfer_before_m"]
+    return finite_median([100.0 * r["near_chamfer_after_m"] / r["near_chamfer_before_m"]
                     for r in rows if r["policy"] == policy and r["status"] == "done"
                     and r.get("near_chamfer_before_m") and r.get("near_chamfer_after_m")
                     is not None])

@@ -31,14 +31,11 @@ import time
 
 import numpy as np
 
+from graspsense.modeling.base.metrics import finite_median
+
 __all__ = ["bench_novel", "novel_run", "summarise", "touch_effect"]
 
 METHODS = ("behaviours", "sampling")
-
-
-def _median(x):
-    x = [float(v) for v in x if v is not None and np.isfinite(v)]
-    return float(np.median(x)) if x else None
 
 
 def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
@@ -117,8 +114,8 @@ def summarise(rows: list) -> dict:
         out[m] = {"held": int(sum(r["held"] for r in rs)),
                   "held_rate": float(np.mean([r["held"] for r in rs])) if rs else None,
                   "goal_rate": float(np.mean([r["goal"] for r in rs])) if rs else None,
-                  "median_epsilon": _median([r["epsilon"] for r in rs]),
-                  "median_plan_s": _median([r["plan_s"] for r in rs])}
+                  "median_epsilon": finite_median([r["epsilon"] for r in rs]),
+                  "median_plan_s": finite_median([r["plan_s"] for r in rs])}
     return out
 
 
@@ -144,8 +141,8 @@ def _loop_part(objects, loop: dict, progress) -> dict:
             d["touches_used"].append(row.get("touches_used"))
             d["wall_s"].append(row.get("wall_s"))
         for d in per.values():
-            d["median_touches_used"] = _median(d.pop("touches_used"))
-            d["median_wall_s"] = _median(d.pop("wall_s"))
+            d["median_touches_used"] = finite_median(d.pop("touches_used"))
+            d["median_wall_s"] = finite_median(d.pop("wall_s"))
         out[rule] = {"per_object": per, "by_policy": r["by_policy"],
                      "near_chamfer": touch_effect(r["rows"]), "rows": r["rows"]}
     return out
@@ -164,10 +161,12 @@ def touch_effect(rows: list) -> dict:
     ratios = [a / b for b, a in near]
     return {"runs": len(near),
             "no_worse_rate": float(np.mean([x <= 1.0 for x in ratios])) if ratios else None,
-            "median_ratio": _median(ratios),
+            "median_ratio": finite_median(ratios),
             "worst_whole_ratio": float(max(whole)) if whole else None,
-            "median_in_prisms_before": _median([r.get("near_in_prisms_before") for r in rows]),
-            "median_in_prisms_after": _median([r.get("near_in_prisms_after") for r in rows])}
+            "median_in_prisms_before": finite_median([r.get("near_in_prisms_before")
+                                                      for r in rows]),
+            "median_in_prisms_after": finite_median([r.get("near_in_prisms_after")
+                                                     for r in rows])}
 
 
 def bench_novel(objects, seeds: int, surface, trial=None, catalogue=(), loop=None,

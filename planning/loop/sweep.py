@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.modeling.base.files import write_text
+from graspsense.modeling.base.metrics import finite_median
 
 __all__ = ["sweep", "run_one", "run_key", "ROW_KEYS"]
 
@@ -287,11 +288,6 @@ def _run_ray(jobs, root, settings, address, workers, say):
             ray.shutdown()
 
 
-def _median(x):
-    x = [v for v in x if v is not None and np.isfinite(v)]
-    return float(np.median(x)) if x else None
-
-
 def _by_policy(rows) -> dict:
     out = {}
     for p in sorted({r["policy"] for r in rows}):
@@ -303,10 +299,10 @@ def _by_policy(rows) -> dict:
         out[p] = {"runs": len(rs), "held": int(sum(bool(r["held"]) for r in rs)),
                   "success_rate": float(np.mean([bool(r["held"]) for r in rs])),
                   "median_touches_to_hold": float(np.median(tth)),
-                  "median_touches_used": _median([r["touches_used"] for r in rs]),
-                  "median_near_chamfer_after_m": _median([r["near_chamfer_after_m"]
+                  "median_touches_used": finite_median([r["touches_used"] for r in rs]),
+                  "median_near_chamfer_after_m": finite_median([r["near_chamfer_after_m"]
                                                           for r in rs]),
-                  "median_chamfer_after_m": _median([r["chamfer_after_m"] for r in rs])}
+                  "median_chamfer_after_m": finite_median([r["chamfer_after_m"] for r in rs])}
     return out
 
 

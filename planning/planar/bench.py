@@ -20,6 +20,8 @@ import time
 
 import numpy as np
 
+from graspsense.modeling.base.metrics import finite_median
+
 __all__ = ["bench_planar", "PLANAR_CONFIGS"]
 
 #: (shape, contact kind, contacts, task): 3 contacts with friction or 4 frictionless,
@@ -31,11 +33,6 @@ PLANAR_CONFIGS = (
     ("ngon:6", "friction", 3, "hypercube"),
     ("triangle", "friction", 3, "hypercube"),
 )
-
-
-def _median(x):
-    x = [v for v in x if v is not None and np.isfinite(v)]
-    return float(np.median(x)) if x else None
 
 
 def _throughput(fn, u, repeats=5):
@@ -56,14 +53,14 @@ def _summary(sel) -> dict:
         "runs": len(sel),
         "behaviours_goal_rate": float(np.mean([r["behaviours"]["goal"] for r in sel])),
         "astar_goal_rate": float(np.mean([r["astar"]["goal"] for r in sel])),
-        "behaviours_median_time_s": _median(tb),
-        "astar_median_time_s": _median(ta),
-        "ratio_of_medians": (_median(ta) / _median(tb)) if _median(tb) else None,
-        "median_ratio": _median([r["ratio"] for r in sel]),
-        "behaviours_median_residual2": _median([r["behaviours"]["residual2"] for r in sel]),
-        "astar_median_residual2": _median([r["astar"]["residual2"] for r in sel]),
-        "behaviours_median_error2": _median([r["behaviours"]["error2"] for r in sel]),
-        "astar_median_error2": _median([r["astar"]["error2"] for r in sel]),
+        "behaviours_median_time_s": finite_median(tb),
+        "astar_median_time_s": finite_median(ta),
+        "ratio_of_medians": (finite_median(ta) / finite_median(tb)) if finite_median(tb) else None,
+        "median_ratio": finite_median([r["ratio"] for r in sel]),
+        "behaviours_median_residual2": finite_median([r["behaviours"]["residual2"] for r in sel]),
+        "astar_median_residual2": finite_median([r["astar"]["residual2"] for r in sel]),
+        "behaviours_median_error2": finite_median([r["behaviours"]["error2"] for r in sel]),
+        "astar_median_error2": finite_median([r["astar"]["error2"] for r in sel]),
         "restart_rate": float(np.mean([r["behaviours"]["restarts"] > 0 for r in sel])),
     }
 

@@ -36,16 +36,13 @@ import time
 
 import numpy as np
 
+from graspsense.modeling.base.metrics import finite_median
+
 __all__ = ["bench_grasp", "summary", "GRASP_OBJECTS"]
 
 #: The catalogue objects of the issue: box, cube, hexagonal prism, cylinder, L-prism and
 #: a pybullet_data mesh.
 GRASP_OBJECTS = ("box:0.1,0.06,0.04", "cube", "ngon:6", "cylinder", "lshape", "duck")
-
-
-def _median(x):
-    x = [v for v in x if v is not None and np.isfinite(v)]
-    return float(np.median(x)) if x else None
 
 
 def _finite(x):
@@ -70,7 +67,7 @@ def summary(sel: list) -> dict:
         med[m] = float(np.median([_reached(p) for p in pl]))
         out[m] = {"goal_rate": float(np.mean([p["goal"] for p in pl])),
                   "median_time_to_first_sufficient_s": _finite(med[m]),
-                  "median_epsilon": _median([p["epsilon"] for p in pl])}
+                  "median_epsilon": finite_median([p["epsilon"] for p in pl])}
         if m == "astar" and pl and all("setup_s" in p for p in pl):
             # how much of A*'s time is building the complete model before it searches
             out[m]["median_setup_s"] = float(np.median([p["setup_s"] for p in pl]))

@@ -40,3 +40,13 @@ def test_distances_and_diagonal_by_hand():
     assert np.isinf(mesh_distance(np.zeros((1, 3)), np.zeros((0, 3, 3)))).all()
     assert object_diagonal(SQUARE) == pytest.approx(np.sqrt(2))
     assert fscore(np.array([0.0, 1.0]), np.array([0.0]), 0.5) == pytest.approx(2 / 3)
+
+
+def test_finite_median_leaves_out_what_is_not_a_number():
+    from graspsense.modeling.base.metrics import finite_median
+
+    # by hand: the finite values 1, 3, 4 -> 3; None and infinities are runs that found
+    # nothing; an empty or all-missing list has no median
+    assert finite_median([4, None, 1, float("inf"), 3, float("nan")]) == 3.0
+    assert finite_median([1, 2]) == 1.5 and isinstance(finite_median([2]), float)
+    assert finite_median([]) is None and finite_median([None, float("-inf")]) is None
