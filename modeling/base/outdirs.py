@@ -33,11 +33,25 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["Terminated", "OUTPUT_MARKER", "PARTIAL_MARKER", "OUTPUT_FORMAT", "output_kind",
-           "check_out", "build_dir", "BuiltDir", "stale_leftovers", "clean"]
+           "check_out", "build_dir", "BuiltDir", "stale_leftovers", "clean", "safe_name",
+           "run_name"]
 
 OUTPUT_FORMAT = "graspsense.output/1"
 OUTPUT_MARKER = ".graspsense-output.json"
 PARTIAL_MARKER = ".graspsense-partial.json"
+
+
+def safe_name(text: str) -> str:
+    """``text`` as a folder name: anything but letters, digits, ``.`` and ``_`` turned
+    into ``-``, none at either end."""
+    return re.sub(r"[^A-Za-z0-9._]+", "-", str(text)).strip("-")
+
+
+def run_name(obj: str, seed: int) -> str:
+    """``<object>-<seed>`` as a folder name (:func:`safe_name`), a mesh file by its stem
+    (``box:0.1,0.06,0.04`` -> ``box-0.1-0.06-0.04-0``, ``/data/part.obj`` -> ``part-1``)."""
+    stem = Path(obj).stem if obj.lower().endswith((".obj", ".stl")) else obj
+    return f"{safe_name(stem)}-{int(seed)}"
 
 #: names only graspsense's writers give: ``.NAME.partial-PID`` (a folder being built) and
 #: ``.NAME.tmp-PID[.ext]`` (a file or run being written,

@@ -258,14 +258,13 @@ def _add_force(p, what="output"):
                    help=f"replace an earlier {what} at --out (it is kept as NAME.prev)")
 
 
-def default_out(args, *parts) -> str:
-    """``args.out``, or when it was not given ``runs/<parts joined by '-'>`` with anything
-    but letters, digits, ``.`` and ``_`` turned into ``-`` (set on ``args`` too)."""
-    import re
+def default_out(args, name: str) -> str:
+    """``args.out``, or when it was not given ``runs/NAME`` (NAME made a folder name by
+    :func:`graspsense.modeling.base.outdirs.safe_name`), set on ``args`` too."""
+    from graspsense.modeling.base.outdirs import safe_name
 
     if args.out is None:
-        stem = "-".join(str(x) for x in parts)
-        args.out = str(Path("runs") / re.sub(r"[^A-Za-z0-9._]+", "-", stem).strip("-"))
+        args.out = str(Path("runs") / safe_name(name))
     return args.out
 
 

@@ -77,12 +77,12 @@ def _trial_line(trial) -> str:
 
 
 def cmd_grasp(args):
+    from graspsense.modeling.base.outdirs import run_name
     from graspsense.modeling.hand import HandSpec
     from graspsense.planning.spatial.grasp import grasp_figures, plan_spatial_grasp
     from graspsense.planning.spatial.scenario import SpatialScenario
 
-    default_out(args, "grasp", Path(args.object).stem if args.object.lower().endswith(
-        (".obj", ".stl")) else args.object, args.seed)
+    default_out(args, f"grasp-{run_name(args.object, args.seed)}")
     model_input = [] if args.model == "ground-truth" else [args.model]
     out = _check_out(args, "grasp", model_input)
     spec, tris, param = _grasp_model(args)

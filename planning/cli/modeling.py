@@ -26,7 +26,9 @@ from graspsense.planning.cli.common import (
 
 def cmd_fixture(args):
     """A vision-like patch model and synthetic touches from a ground-truth object."""
-    default_out(args, "fixture", args.object, args.seed)
+    from graspsense.modeling.base.outdirs import run_name
+
+    default_out(args, f"fixture-{run_name(args.object, args.seed)}")
     from graspsense.modeling.base.files import write_obj
     from graspsense.modeling.fixtures import (
         in_notch,
@@ -81,7 +83,7 @@ def cmd_model(args):
     from graspsense.perception.dataset.touches import read_touches
 
     inputs = [p for p in (args.patches, args.touches, args.truth) if p]
-    default_out(args, "model", Path(args.patches).resolve().parent.name or "patches")
+    default_out(args, f"model-{Path(args.patches).resolve().parent.name or 'patches'}")
     _check_out(args, "model", inputs)
     from graspsense.modeling.base.limits import OPTIONS
 

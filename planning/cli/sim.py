@@ -34,11 +34,11 @@ def cmd_objects(args):
 
 
 def cmd_sim_render(args):
+    from graspsense.modeling.base.outdirs import run_name
     from graspsense.sim.camera import poses_from_file
     from graspsense.sim.record import render_run
 
-    default_out(args, "render", Path(args.object).stem if args.object.lower().endswith(
-        (".obj", ".stl")) else args.object, args.seed)
+    default_out(args, f"render-{run_name(args.object, args.seed)}")
     _check_out(args, "render")
     size = parse_size(args.size)
     elev = _floats(args.elevation, "--elevation")

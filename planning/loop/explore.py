@@ -34,7 +34,6 @@ interrupted run leaves nothing half-written):
 
 from __future__ import annotations
 
-import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,7 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.modeling.base.files import read_jsonl, write_json, write_obj
-from graspsense.modeling.base.outdirs import Terminated, build_dir
+from graspsense.modeling.base.outdirs import Terminated, build_dir, run_name
 from graspsense.perception.dataset.runs import (
     RUN_FILES,
     RunManifest,
@@ -57,13 +56,6 @@ from graspsense.planning.loop.worlds import LiveWorld, RecordedWorld, perceive_m
 __all__ = ["explore", "replay", "run_name", "DEFAULT_OBJECT"]
 
 DEFAULT_OBJECT = "cube"
-
-
-def run_name(obj: str, seed: int) -> str:
-    """``<object>-<seed>`` with anything but letters, digits, ``.`` and ``_`` turned into
-    ``-`` (``box:0.1,0.06,0.04`` -> ``box-0.1-0.06-0.04-0``)."""
-    stem = Path(obj).stem if obj.lower().endswith((".obj", ".stl")) else obj
-    return re.sub(r"[^A-Za-z0-9._]+", "-", stem).strip("-") + f"-{int(seed)}"
 
 
 # -- sensing: perception to a patch model ---------------------------------------------------

@@ -152,3 +152,12 @@ def test_a_partial_whose_number_was_given_to_a_later_process_is_stale(tmp_path):
     p.mkdir()
     (p / PARTIAL_MARKER).write_text(json.dumps({"pid": os.getpid(), "start": "1"}))
     assert stale_leftovers(tmp_path) == [p]
+
+
+def test_folder_names_from_object_specs():
+    from graspsense.modeling.base.outdirs import run_name, safe_name
+
+    assert safe_name("box:0.1,0.06,0.04") == "box-0.1-0.06-0.04"
+    assert safe_name("  random:150@0.05 ") == "random-150-0.05"
+    assert run_name("/data/meshes/part.STL", 2) == "part-2"  # a mesh file by its stem
+    assert run_name("toys:duck", 0) == "toys-duck-0"

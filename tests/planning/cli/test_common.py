@@ -69,9 +69,9 @@ def test_an_out_not_given_defaults_under_runs():
     from graspsense.planning.cli.common import default_out
 
     a = Namespace(out=None)
-    assert default_out(a, "grasp", "box:0.1,0.06,0.04", 3) == "runs/grasp-box-0.1-0.06-0.04-3"
+    assert default_out(a, "grasp-box:0.1,0.06,0.04-3") == "runs/grasp-box-0.1-0.06-0.04-3"
     assert a.out == "runs/grasp-box-0.1-0.06-0.04-3"  # set on the arguments too
-    assert default_out(Namespace(out="mine"), "grasp", "cube", 0) == "mine"  # given: kept
+    assert default_out(Namespace(out="mine"), "grasp-cube-0") == "mine"  # given: kept
 
 
 def test_commands_that_write_a_folder_default_it(capsys, tmp_path, monkeypatch):
