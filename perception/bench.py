@@ -26,6 +26,45 @@ BENCH_OBJECTS = (("square", False), ("lshape", False), ("ngon:6", False),
                  ("box:0.1,0.06,0.04", True))
 
 
+def _model_metrics(model, tris, diag) -> dict | None:
+    """Surface metrics of the fused model, its size, and the share of its hull
+    triangles whose centroid is within its prism height of the true surface."""
+    from graspsense.modeling.base.metrics import mesh_distance, surface_metrics
+
+    if model is None or len(model) == 0:
+        return None
+    h = model.from_hull
+    within = None
+    if h.any():
+        err = mesh_distance(model.triangles[h].mean(axis=1), tris)
+        within = float(np.mean(err <= model.uncertainty[h]))
+    return dict(surface_metrics(model.triangles, tris, diagonal=diag),
+                triangles=len(model), from_hull=int(h.sum()),
+                vision_dropped=model.vision_dropped, hull_within_prism=within)
+
+
+def _summary(rows) -> dict:
+    """Medians of the model's and the hull's F@2% and Chamfer (% of the diagonal) over
+    the objects that have both, and on how many the model's F@2% is at least the hull's."""
+    from graspsense.modeling.base.metrics import finite_median
+
+    both = [r for r in rows if r["model"] and r["visual_hull"]]
+
+    def med(key, name):
+        return finite_median([r[key][name] * (100 / r[key]["diagonal_m"]
+                                              if name == "chamfer_m" else 1) for r in both])
+
+    return {"objects": len(both),
+            "model_fscore_2pct_median": med("model", "fscore_2pct"),
+            "visual_hull_fscore_2pct_median": med("visual_hull", "fscore_2pct"),
+            "model_chamfer_pct_median": med("model", "chamfer_m"),
+            "visual_hull_chamfer_pct_median": med("visual_hull", "chamfer_m"),
+            "model_at_least_hull_fscore_2pct": sum(
+                r["model"]["fscore_2pct"] >= r["visual_hull"]["fscore_2pct"] for r in both),
+            "hull_within_prism_median": finite_median(
+                [r["model"]["hull_within_prism"] for r in both])}
+
+
 def bench_perception(objects=BENCH_OBJECTS, views: int = 24, size=(640, 480),
                      render=None, progress=None) -> dict:
     """Render, perceive and evaluate every object.
@@ -71,6 +110,7 @@ def bench_perception(objects=BENCH_OBJECTS, views: int = 24, size=(640, 480),
             tsdf_s = time.perf_counter() - t0
             P = res.patches
             row = {"object": obj, "markings": markings, "frames": len(frames),
+                   "model": _model_metrics(res.model, tris, diag),
                    "render_s": render_s, "perceive_s": wall, "stages": res.timings,
                    "stages_per_frame_s": {
                        k.removesuffix("_s"): v / max(len(frames), 1)
@@ -95,8 +135,12 @@ def bench_perception(objects=BENCH_OBJECTS, views: int = 24, size=(640, 480),
                 progress(f"bench perception: {obj}{' (stripes)' if markings else ''}: "
                          f"{wall:.2f} s, lines precision {m['precision']:.2f} recall "
                          f"{m['recall']:.2f} labels {m['classification_accuracy']:.2f}, "
-                         f"patch Chamfer {p.get('chamfer_m', float('nan')) * 1e3:.2f} mm")
+                         f"patch Chamfer {p.get('chamfer_m', float('nan')) * 1e3:.2f} mm, "
+                         f"model F@2% {(row['model'] or {}).get('fscore_2pct', 0):.3f} "
+                         "against the hull's "
+                         f"{(row['visual_hull'] or {}).get('fscore_2pct', 0):.3f}")
     return {"benchmark": "perception", "views": views, "size": list(size), "objects": rows,
+            "summary": _summary(rows),
             "lines_s_per_frame_median": float(np.median(
                 [r["stages"]["lines_s_per_frame"] for r in rows])),
             "perceive_s_median": float(np.median([r["perceive_s"] for r in rows])),

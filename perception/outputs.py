@@ -16,6 +16,40 @@ from graspsense.perception.dataset.runs import RUN_FILES
 __all__ = ["write_outputs"]
 
 
+def _save_model(M, out, truth) -> None:
+    """``model/patches_model.npz`` and ``figures/model.png``: the model fused from vision
+    and the hull (``truth`` (m, 3, 3), world, m, beside it when known)."""
+    from graspsense.modeling.base.plots import patches_figure
+
+    if M is None:
+        return
+    save_npz(out / "model" / "patches_model.npz", triangles=M.triangles,
+             normals=M.normals, uncertainty=M.uncertainty, from_hull=M.from_hull)
+    patches_figure(M.triangles, M.uncertainty, out / "figures" / "model.png",
+                   truth=truth, truth_beside=truth is not None,
+                   title=f"model: {len(M) - int(M.from_hull.sum())} vision triangles, "
+                         f"{int(M.from_hull.sum())} of the visual hull")
+
+
+def _evaluate(res, tris, diag) -> dict:
+    """The lines, the patches, the fused model, the edges and the visual hull against the
+    true surface ``tris`` (n, 3, 3) (world, m) of diagonal ``diag`` (m)."""
+    from graspsense.modeling.base.metrics import surface_metrics
+    from graspsense.perception.evaluation import edge_metrics, line_metrics, recovered_edges
+
+    P = res.patches
+    metrics = {"lines": line_metrics(res.lines, tris, diagonal=diag)}
+    if P is not None and len(P):
+        metrics["patches"] = surface_metrics(P.triangles, tris, diagonal=diag)
+        metrics["edges"] = edge_metrics(tris, recovered_edges(res.lines, P.faces),
+                                        diagonal=diag)
+    if res.model is not None and len(res.model):
+        metrics["model"] = surface_metrics(res.model.triangles, tris, diagonal=diag)
+    if res.hull_points is not None:
+        metrics["visual_hull"] = surface_metrics(res.hull_points, tris, diagonal=diag)
+    return metrics
+
+
 def write_outputs(run, res, out) -> dict:
     """Write what :func:`~graspsense.perception.pipeline.perceive` produced into ``out``
     and evaluate it against the run's ground truth when the run has one.
@@ -27,8 +61,9 @@ def write_outputs(run, res, out) -> dict:
         :func:`~graspsense.perception.dataset.runs.read_ground_truth`, and nowhere else).
     res : PerceptionResult
     out : str or Path
-        Where ``model/`` (lines3d.json, visual_hull.npz, patches_vision.npz/.obj),
-        ``figures/`` and ``metrics.json`` go.
+        Where ``model/`` (lines3d.json, visual_hull.npz, patches_vision.npz/.obj and
+        patches_model.npz, vision fused with the hull), ``figures/`` and ``metrics.json``
+        go.
 
     Returns
     -------
@@ -36,15 +71,10 @@ def write_outputs(run, res, out) -> dict:
         The metrics (empty without ground truth).
     """
     out = Path(out)
-    from graspsense.modeling.base.metrics import object_diagonal, surface_metrics
+    from graspsense.modeling.base.metrics import object_diagonal
     from graspsense.modeling.base.plots import patches_figure
     from graspsense.perception.dataset.runs import read_ground_truth
-    from graspsense.perception.evaluation import (
-        edge_metrics,
-        line_metrics,
-        recovered_edges,
-        true_creases,
-    )
+    from graspsense.perception.evaluation import true_creases
     from graspsense.perception.figures import lines3d_figure, lines_figure, matches_figure
     from graspsense.perception.lines.matching import fundamental
 
@@ -79,15 +109,10 @@ def write_outputs(run, res, out) -> dict:
         tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
         diag = object_diagonal(gt["triangles"])
         truth_edges = true_creases(tris)
-        metrics["lines"] = line_metrics(res.lines, tris, diagonal=diag)
-        if P is not None and len(P):
-            metrics["patches"] = surface_metrics(P.triangles, tris, diagonal=diag)
-            metrics["edges"] = edge_metrics(tris, recovered_edges(res.lines, P.faces),
-                                            diagonal=diag)
-        if res.hull_points is not None:
-            metrics["visual_hull"] = surface_metrics(res.hull_points, tris, diagonal=diag)
+        metrics = _evaluate(res, tris, diag)
         write_text(out / "metrics.json", json.dumps(clean_json(metrics)) + "\n")
     lines3d_figure(res.lines, res.hull_points, out / "figures" / "lines3d.png", truth_edges)
+    _save_model(res.model, out, tris)
     if P is not None:
         patches_figure(P.triangles, P.uncertainty, out / "figures" / "patches.png",
                        seen=P.seen, truth=tris, truth_beside=tris is not None,

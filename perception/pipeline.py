@@ -49,6 +49,7 @@ class PerceptionResult:
     hull_points: np.ndarray | None
     masks: list = field(default_factory=list)
     patches: object | None = None
+    model: object | None = None
     timings: dict = field(default_factory=dict)
     warnings: list = field(default_factory=list)
 
@@ -152,6 +153,21 @@ def _hull(run_dir, cam, frames, work_box, voxel, warnings, t):
     return masks, hull, hull_pts
 
 
+def _fuse(patches, hull, cam, frames, masks, say, t):
+    """The model never worse than the hull (:mod:`perception.hull.fuse`), or None
+    without a hull."""
+    if hull is None or not hull.occupied.any():
+        return None
+    from graspsense.perception.hull.fuse import fuse_with_hull
+
+    t0 = time.perf_counter()
+    model = fuse_with_hull(patches, hull, cam.K, [f.X_WC for f in frames], masks)
+    t["fuse_s"] = time.perf_counter() - t0
+    say(f"perceive: model of {len(model)} triangles, {int(model.from_hull.sum())} of them "
+        f"the hull's ({model.vision_dropped} pieces of vision off the hull left out)")
+    return model
+
+
 def perceive(run_dir, line_params: LineParams | None = None,
              match_params: MatchParams | None = None, voxel: float = 0.002,
              work_box=((-0.15, -0.15, 0.0), (0.15, 0.15, 0.2)),
@@ -210,7 +226,8 @@ def perceive(run_dir, line_params: LineParams | None = None,
     patches = build_patches(lines, hull, support_plane)
     t["patches_s"] = time.perf_counter() - t0
     say(f"perceive: {len(patches.faces)} faces, {len(patches)} triangle patches")
+    model = _fuse(patches, hull, cam, frames, masks, say, t)
     t["total_s"] = sum(v for k, v in t.items() if k != "lines_s_per_frame") + \
         t["lines_s_per_frame"] * len(frames)
     return PerceptionResult(cam, frames, segs, matches, lines, hull, hull_pts, masks=masks,
-                            timings=t, warnings=warnings, patches=patches)
+                            timings=t, warnings=warnings, patches=patches, model=model)

@@ -34,6 +34,7 @@ __all__ = [
     "tangent_basis",
     "triangulate_polygon",
     "polygon_signed_area",
+    "split_long_edges",
 ]
 
 
@@ -41,6 +42,45 @@ def triangle_normals(tris: np.ndarray) -> np.ndarray:
     """Outward unit normals of triangles (n, 3, 3): (n, 3)."""
     c = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     return c / np.linalg.norm(c, axis=1, keepdims=True)
+
+
+def split_long_edges(tris: np.ndarray, max_edge: float,
+                     max_rounds: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Split triangles into four at their edge midpoints until no edge is longer than
+    ``max_edge``.
+
+    Parameters
+    ----------
+    tris : ndarray, shape (n, 3, 3)
+        m; each piece keeps its parent's winding.
+    max_edge : float
+        m, positive.
+    max_rounds : int
+        Splits of one triangle at most (4**max_rounds pieces).
+
+    Returns
+    -------
+    pieces : ndarray, shape (m, 3, 3)
+        The triangles short enough from the start, then the pieces, covering the same
+        surface.
+    parent : ndarray, shape (m,), int
+        The index in ``tris`` of each piece's triangle.
+    """
+    if not max_edge > 0:
+        raise ValueError(f"max_edge must be positive (m), got {max_edge}")
+    T = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+    parent = np.arange(len(T))
+    for _ in range(int(max_rounds)):
+        long = np.linalg.norm(T - np.roll(T, -1, axis=1), axis=2).max(axis=1) > max_edge
+        if not long.any():
+            break
+        a, b, c = T[long, 0], T[long, 1], T[long, 2]
+        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+        kids = np.stack([np.stack(k, axis=1) for k in
+                         ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))], axis=1)
+        T = np.concatenate([T[~long], kids.reshape(-1, 3, 3)])
+        parent = np.concatenate([parent[~long], np.repeat(parent[long], 4)])
+    return T, parent
 
 
 def edge_pairs(tris: np.ndarray) -> tuple:

@@ -94,8 +94,7 @@ MARKING_INSET = 3e-3
 MIN_PRISM = 5e-4
 UNSEEN_PRISM = 1e-2
 
-#: Hole filling from the visual hull (perception.hull.mesh): a hull triangle farther than
-#: HOLE_GAP (m) from every patch fills a hole, with prism height HULL_PRISM (m): the hull
-#: over-estimates the object by a few voxels where the views are sparse.
+#: The model fused from vision and the visual hull (perception.hull.fuse): a hull
+#: triangle within HOLE_GAP (m) of a vision patch that agrees with the hull is that
+#: patch's surface, not a hole (its prism height is the hull's own error bound there).
 HOLE_GAP = 4e-3
-HULL_PRISM = 5e-3

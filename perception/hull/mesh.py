@@ -1,35 +1,21 @@
-"""The visual hull as triangles, and the holes of a patch model it fills (docs/design.md
-section 8, stage 6).
+"""The visual hull as triangles (docs/design.md section 8, stage 6), and distances to a
+triangle set; :mod:`graspsense.perception.hull.fuse` builds the model from them.
 
-Perception's faces and strips cover what the lines saw; a face no line bounded (a side
-seen only at grazing angles, a curved stretch between two contour generators) is a hole
-in the patch model, and a planner cannot put a contact where the surface is missing. The
-visual hull is there everywhere: the surface lies inside every silhouette cone. So:
-
-1. :func:`hull_triangles`: the occupied voxels (a float grid, lightly smoothed so that
-   the stair steps of the carving do not become the normals) through marching cubes at
-   the half level, decimated to a few hundred triangles; outward, counterclockwise
-   seen from outside, world frame (m).
-2. :func:`fill_holes`: the hull triangles that lie farther than ``gap`` from every patch
-   (at their centroid and corners) and that no patch hides from the model's centre (the
-   segment from the centre to the triangle crosses no patch: a hull triangle outside a
-   seen face is the hull's over-estimate there, not a hole), i.e. where the patch model
-   has no surface; they join
-   it with provenance ``hull`` and a prism height of :data:`tolerances.HULL_PRISM`
-   (a visual hull over-estimates the object by up to a few voxels where the views are
-   sparse; touch takes that uncertainty away where it matters).
+:func:`hull_triangles` runs the occupied voxels (a float grid, lightly smoothed so that
+the stair steps of the carving do not become the normals) through marching cubes at the
+half level and decimates them to a set number of triangles; outward, counterclockwise
+seen from outside, world frame (m). :func:`distance_to_triangles` measures how far points
+are from a triangle set (through dense samples of it).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from graspsense.modeling.base import tolerances as tol
 from graspsense.modeling.base.geometry import sample_surface, triangle_areas
-from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.perception.hull.silhouettes import VoxelHull
 
-__all__ = ["hull_triangles", "fill_holes"]
+__all__ = ["hull_triangles", "distance_to_triangles"]
 
 
 def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> np.ndarray:
@@ -85,8 +71,10 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> n
     return tris
 
 
-def _distance_to_triangles(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Distance (m,) of each point (m, 3) to the nearest triangle of (k, 3, 3)."""
+def distance_to_triangles(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Distance (m,) of each point (m, 3) to the nearest triangle of (k, 3, 3), m, to
+    within the spacing of the triangles' samples (1 mm, up to 200,000 samples, plus the
+    corners); ``inf`` for no triangles."""
     from scipy.spatial import cKDTree
 
     if len(tris) == 0:
@@ -98,32 +86,3 @@ def _distance_to_triangles(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
                               tris.reshape(-1, 3)])
     d, _ = cKDTree(samples).query(points)
     return d
-
-
-def fill_holes(patch_triangles: np.ndarray, hull_tris: np.ndarray,
-               gap: float = tol.HOLE_GAP, center=None) -> np.ndarray:
-    """Which hull triangles (k,) bool lie where the patch model has no surface.
-
-    A hull triangle fills a hole when its centroid and all three corners are farther than
-    ``gap`` (m) from every patch triangle of ``patch_triangles`` (n, 3, 3), and the
-    segment from ``center`` (3,) (default: the mean of the patch corners) to its centroid
-    crosses no patch.
-    """
-    h = np.asarray(hull_tris, dtype=np.float64).reshape(-1, 3, 3)
-    if gap <= 0:
-        raise ValueError(f"gap must be positive, got {gap}")
-    if len(h) == 0:
-        return np.zeros(0, dtype=bool)
-    pts = np.concatenate([h.mean(1), h.reshape(-1, 3)])
-    d = _distance_to_triangles(pts, np.asarray(patch_triangles, dtype=np.float64))
-    dc = d[:len(h)]
-    dv = d[len(h):].reshape(-1, 3)
-    keep = (dc > gap) & np.all(dv > 0.5 * gap, axis=1)
-    P = np.asarray(patch_triangles, dtype=np.float64).reshape(-1, 3, 3)
-    if len(P) and keep.any():
-        c = P.reshape(-1, 3).mean(0) if center is None else np.asarray(center, float)
-        idx = np.flatnonzero(keep)
-        # the segment from the centre to each centroid, short of its last 1%
-        cross, _ = TrianglePlanes(P).crossings(c, h[idx].mean(1), 0.0, 0.99, closed=False)
-        keep[idx] = ~cross.any(axis=1)
-    return keep

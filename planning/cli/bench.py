@@ -23,6 +23,7 @@ def cmd_bench(args):
         raise UsageError(f"unknown benchmark '{args.what}'; available: {', '.join(BENCHES)}")
     if args.seeds is None:
         args.seeds = {"novel": 2, "touch": 1}.get(args.what, 10)
+    args.count_given = args.count is not None
     if args.count is None:
         args.count = 10 if args.what == "touch" else 40
 
@@ -65,13 +66,7 @@ def cmd_bench(args):
         result = bench_loop(seeds=args.seeds, workers=args.workers, out=args.runs,
                             progress=None if args.quiet else progress)
     elif args.what == "perception":
-        from graspsense.perception.bench import bench_perception
-        from graspsense.sim.record import render_run
-
-        def render(obj, d, views, size, markings):
-            render_run(obj, d, views=views, size=size, seed=0, markings=markings)
-
-        result = bench_perception(render=render, progress=None if args.quiet else progress)
+        result = cmd_bench_perception(args, None if args.quiet else progress)
     else:
         from graspsense.modeling.bench import bench_model
 
@@ -117,6 +112,36 @@ def novel_trial(obj, points, normals, palm):
             "grip_N": res.phases[0]["normal_force_mean_N"],
             "hold_grip_N": res.phases[1]["normal_force_mean_N"],
             "slipped_in": slipped[0] if slipped else None}
+
+
+def cmd_bench_perception(args, progress):
+    """bench perception: the catalogue's renders, or with --objects / --set / --count an
+    object set (unpainted), 24 views over the --elevation circles."""
+    from graspsense.perception.bench import BENCH_OBJECTS, bench_perception
+    from graspsense.planning.cli.sim import parse_elevations
+    from graspsense.sim.record import render_run
+
+    elevations = parse_elevations(args.elevation)
+    if args.frame is not None and not 0.0 < args.frame <= 1.0:
+        raise UsageError(f"--frame must be a share of the frame in (0, 1], got {args.frame}")
+    if 24 % len(elevations):
+        raise UsageError(f"--elevation: 24 views do not share evenly over "
+                         f"{len(elevations)} circles; give 1, 2, 3, 4, 6 or 8 elevations")
+
+    def render(obj, d, views, size, markings):
+        poses = None
+        if args.frame is not None:
+            from graspsense.planning.loop.worlds import framed_poses
+
+            poses, _ = framed_poses(obj, views // len(elevations), elevations, size,
+                                    fill=args.frame)
+        render_run(obj, d, views=views // len(elevations), size=size, seed=0,
+                   markings=markings, elevations=elevations, poses=poses)
+
+    chosen = args.objects or args.set != "development" or args.count_given
+    objects = tuple((o, False) for o in _novel_objects(args)) if chosen else BENCH_OBJECTS
+    return dict(bench_perception(objects=objects, render=render, progress=progress),
+                elevations=list(elevations), frame=args.frame)
 
 
 def _novel_objects(args) -> tuple:
@@ -206,15 +231,22 @@ def add_parsers(sub) -> None:
     b.add_argument("--runs", default=RUNS_DEFAULT,
                    help="bench loop (and bench novel --loop, default runs/bench_novel; bench "
                         "touch, default runs/bench_touch): the sweep directory (resumable)")
+    b.add_argument("--elevation", default="25",
+                   help="bench perception: the camera circles' elevations, DEG,... (24 "
+                        "views shared among them)")
+    b.add_argument("--frame", type=float, default=None, metavar="FILL",
+                   help="bench perception: frame each object first (the orbit placed so "
+                        "that it spans FILL of the frame), in (0, 1]")
     b.add_argument("--set", choices=["development", "held-out"], default="development",
-                   help="bench novel and touch: the object set (held-out: for judging only, "
-                        "never for tuning)")
+                   help="bench novel, touch and perception: the object set (held-out: "
+                        "for judging only, never for tuning)")
     b.add_argument("--count", type=Bounded("count"), default=None,
-                   help="bench novel and touch: development objects drawn by a fixed seed "
-                        "(default 40; bench touch: 10)")
-    b.add_argument("--objects", help="bench novel and touch: a comma list of object specs "
-                        "instead "
-                        "(as sweep's: a spec's numbers stay with it; or ';' between specs)")
+                   help="bench novel, touch and perception: development objects drawn by a "
+                        "fixed seed (default 40; bench touch: 10; bench perception: the "
+                        "catalogue's renders unless a set is asked for)")
+    b.add_argument("--objects", help="bench novel, touch and perception: a comma list of "
+                        "object specs instead (as sweep's: a spec's numbers stay with it; "
+                        "or ';' between specs)")
     b.add_argument("--loop", action="store_true",
                    help="bench novel: run the closed loop too (explore, seed 0, task)")
     b.add_argument("--touch-rules", default="local,literal",

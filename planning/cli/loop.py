@@ -46,7 +46,7 @@ def cmd_explore(args):
     obj = args.object or DEFAULT_OBJECT
     s = explore(obj, out=args.out, views=args.views, seed=args.seed,
                 config=_agent_config(args), size=parse_size(args.size),
-                progress=_stderr_progress(args), force=args.force)
+                progress=_stderr_progress(args), force=args.force, frame=args.frame)
     _say_built("run", s.get("previous"), s.get("removed"))
     tm = s["timings_s"]
 
@@ -148,6 +148,10 @@ def add_parsers(sub) -> None:
                         help="the main job: sense, model, plan and touch until a grasp "
                              "holds, into a run directory (also: demo)")
     ex.add_argument("--object", help="catalogue name or mesh file (default: cube)")
+    ex.add_argument("--frame", type=float, default=None, metavar="FILL",
+                    help="frame the object: look once, then place the orbit so that the "
+                         "object spans FILL of the frame's smaller side, in (0, 1] "
+                         "(default: the fixed orbit, 0.35 m out)")
     loop_options(ex)
     ex.add_argument("--policy", choices=["task", "uncertainty", "random", "even"],
                     default="task", help="where to touch")

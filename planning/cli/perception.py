@@ -45,13 +45,19 @@ def cmd_perceive(args):
                "faces": len(P.faces) if P is not None else 0,
                "patches": len(P) if P is not None else 0,
                "unseen_patches": int((~P.seen).sum()) if P is not None else 0,
+               "model_patches": len(res.model) if res.model is not None else 0,
+               "model_from_hull": int(res.model.from_hull.sum()) if res.model is not None
+               else 0,
                "timings": res.timings, "metrics": metrics, "out": str(out)}
     by_label = ", ".join(f"{v} {k}" for k, v in payload["labels"].items())
     text = (f"perceive: {payload['frames']} frames, {payload['segments']} segments, "
             f"{payload['lines3d']} 3-D lines"
             + (f" ({by_label})" if by_label else "")
             + f", {payload['faces']} faces, {payload['patches']} patches "
-            f"({payload['unseen_patches']} unseen), {res.timings['total_s']:.2f} s")
+            f"({payload['unseen_patches']} unseen), {res.timings['total_s']:.2f} s"
+            + (f"\n  model: {payload['model_patches']} patches, "
+               f"{payload['model_from_hull']} of them the visual hull's"
+               if res.model is not None else ""))
     if payload["radii_m"]:
         text += "\n  envelope radii: " + ", ".join(f"{r * 1e3:.1f} mm"
                                                  for r in payload["radii_m"])
@@ -59,7 +65,8 @@ def cmd_perceive(args):
         m = metrics["lines"]
         text += (f"\n  lines: precision {m['precision']:.2f}, recall {m['recall']:.2f}, "
                  f"classification {m['classification_accuracy']:.2f}")
-    for key, name in (("patches", "patches"), ("visual_hull", "visual hull")):
+    for key, name in (("patches", "patches"), ("model", "model (vision and hull)"),
+                      ("visual_hull", "visual hull")):
         if metrics.get(key):
             v = metrics[key]
             text += (f"\n  {name}: Chamfer {v['chamfer_m'] * 1e3:.2f} mm "

@@ -33,6 +33,17 @@ def cmd_objects(args):
     _emit(args, {"objects": cat}, "\n".join(f"  {k:<20} {v}" for k, v in cat.items()))
 
 
+def parse_elevations(text: str) -> tuple:
+    """``--elevation DEG,...`` as a tuple of degrees within the workcell's range."""
+    from graspsense.modeling.base.limits import REALS
+
+    elev = tuple(_floats(text, "--elevation"))
+    lo, hi = REALS["elevation"]
+    if not all(lo <= e <= hi for e in elev):
+        raise UsageError(f"--elevation must be degrees from {lo:g} to {hi:g}, got '{text}'")
+    return elev
+
+
 def cmd_sim_render(args):
     from graspsense.modeling.base.outdirs import run_name
     from graspsense.sim.camera import poses_from_file
@@ -41,16 +52,21 @@ def cmd_sim_render(args):
     default_out(args, f"render-{run_name(args.object, args.seed)}")
     _check_out(args, "render")
     size = parse_size(args.size)
-    elev = _floats(args.elevation, "--elevation")
-    from graspsense.modeling.base.limits import REALS
-
-    lo, hi = REALS["elevation"]
-    if not all(lo <= e <= hi for e in elev):
-        raise UsageError(f"--elevation must be degrees from {lo:g} to {hi:g}, got "
-                         f"'{args.elevation}'")
+    elev = parse_elevations(args.elevation)
     poses = poses_from_file(args.poses) if args.poses else None
     if args.views < 1:
         raise UsageError(f"--views must be >= 1, got {args.views}")
+    framing = None
+    if args.frame is not None:
+        if poses is not None:
+            raise UsageError("--frame places the orbit itself; leave out --poses")
+        if not 0.0 < args.frame <= 1.0:
+            raise UsageError(f"--frame must be a share of the frame in (0, 1], got "
+                             f"{args.frame}")
+        from graspsense.planning.loop.worlds import framed_poses
+
+        poses, framing = framed_poses(args.object, args.views, elev, size, args.fov,
+                                      args.seed, args.frame)
 
     def progress(msg):
         if not args.json:
@@ -60,6 +76,9 @@ def cmd_sim_render(args):
                          elevations=elev, size=size, fov=args.fov, markings=args.markings,
                          seed=args.seed, poses=poses, progress=progress,
                          touches=args.touches, force=args.force)
+    if framing is not None:
+        summary["framing"] = {"radius_m": framing.radius, "centre_m": framing.centre_W.tolist(),
+                              "size_m": framing.size_m, "fill": framing.fill}
     _say_built("run", summary.get("previous"), summary.get("removed"))
     _emit(args, summary, f"rendered {summary['frames']} frames of {args.object} "
                          f"({size[0]}x{size[1]}, {summary['render_s_per_frame'] * 1e3:.0f} "
@@ -117,6 +136,10 @@ def add_parsers(sub) -> None:
     sr.add_argument("--radius", type=Bounded("radius", True), default=0.35, help="orbit radius (m)")
     sr.add_argument("--elevation", default="25", help="elevations in degrees, DEG,...")
     sr.add_argument("--poses", help="camera poses JSON instead of an orbit")
+    sr.add_argument("--frame", type=float, default=None, metavar="FILL",
+                    help="frame the object: look once, then place the orbit (radius and "
+                         "centre, replacing --radius) so that the object spans FILL of the "
+                         "frame's smaller side, in (0, 1]")
     sr.add_argument("--size", default="640x480", help="WxH pixels")
     sr.add_argument("--fov", type=Bounded("fov", True), default=45.0,
                     help="vertical field of view (deg)")

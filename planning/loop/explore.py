@@ -149,23 +149,26 @@ class _Interrupts:
 
 @dataclass(frozen=True)
 class ExploreRun:
-    """What one exploration was asked for: the object, seed, views, image size (W, H)
-    and whether to write the report."""
+    """What one exploration was asked for: the object, seed, views, image size (W, H),
+    whether to write the report, and the framing's fill (None: the fixed orbit)."""
 
     obj: str
     seed: int
     views: int
     size: tuple
     report: bool = True
+    frame: float | None = None
 
 
 def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
             config: AgentConfig | None = None, size=(640, 480), progress=None,
-            report: bool = True, force: bool = False) -> dict:
+            report: bool = True, force: bool = False, frame: float | None = None) -> dict:
     """Explore ``obj`` in the live workcell (module :mod:`planning.loop.agent`) and write the
     run directory ``out`` (default ``runs/<object>-<seed>``) atomically
     (:func:`graspsense.modeling.base.outdirs.build_dir`: an earlier run there is replaced
     only with ``force``, and kept as ``NAME.prev``; anything else there is refused).
+    With ``frame``, the camera first looks and places the orbit so that the object spans
+    that share of the frame (:func:`planning.loop.worlds.framed_poses`).
 
     Returns
     -------
@@ -176,7 +179,9 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
     cfg.seed = seed
     if int(views) != views or views < 3:
         raise ValueError(f"views must be a whole number >= 3, got {views}")
-    run = ExploreRun(obj, seed, views, tuple(size), report)
+    if frame is not None and not 0.0 < frame <= 1.0:
+        raise ValueError(f"frame must be a share of the frame in (0, 1], got {frame}")
+    run = ExploreRun(obj, seed, views, tuple(size), report, frame)
     final = Path(out) if out is not None else Path("runs") / run_name(obj, seed)
     t_wall = time.perf_counter()
     # the interrupt guard is outermost, so a swallowed Ctrl-C is re-raised before the
@@ -190,7 +195,7 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
                 progress(msg)
 
         world = LiveWorld(obj, tmp, views=views, seed=seed, size=size, progress=say,
-                          probe_reach=cfg.probe_reach)
+                          probe_reach=cfg.probe_reach, frame=frame)
         try:
             rec = RunRecorder(tmp)
             result = explore_loop(world, cfg, rec, say)
@@ -273,7 +278,9 @@ def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progre
         agent["task"] = "task.json"
     write_manifest(tmp, RunManifest(
         run.obj, run.seed, {"agent": agent, "views": run.views,
-                            "size": list(run.size)},
+                            "size": list(run.size)} | (
+                                {"frame": run.frame, "framing": world.framing_json()}
+                                if run.frame is not None else {}),
         {"numpy": np.__version__, "pybullet": version("pybullet"),
          "graspsense": version("graspsense")}, m, kind="explore"))
     write_obj(tmp / "model" / "patches_final.obj", result.patches.triangles,

@@ -21,12 +21,13 @@ REPLAY_TOL = 1e-7
 
 def same_numbers(a, b, tol=REPLAY_TOL) -> bool:
     """Whether a replayed value equals the recorded one: arrays of the same shape within
-    ``tol`` (relative and absolute), anything else exactly."""
+    ``tol`` (relative and absolute; complex ones too, such as the force model's Fourier
+    coefficients), anything else exactly."""
     try:
         a, b = np.asarray(a), np.asarray(b)
     except (ValueError, TypeError):  # ragged lists: compared as they are
         return a == b
-    if a.dtype.kind not in "biuf" or b.dtype.kind not in "biuf":
+    if a.dtype.kind not in "biufc" or b.dtype.kind not in "biufc":
         return bool(np.array_equal(a, b))
     return a.shape == b.shape and bool(np.allclose(a, b, rtol=tol, atol=tol))
 

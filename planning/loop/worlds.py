@@ -16,52 +16,87 @@ import numpy as np
 from graspsense.planning.loop.agent import Divergence, Observation
 from graspsense.planning.loop.recorder import same_numbers
 
-__all__ = ["perceive_model", "LiveWorld", "RecordedWorld"]
+__all__ = ["perceive_model", "framed_poses", "LiveWorld", "RecordedWorld"]
 
 def perceive_model(run_dir, progress=None, hole_fill: bool = True):
-    """Perceive a run (:func:`perception.pipeline.perceive`), close its holes from the
-    visual hull (:mod:`perception.hull.mesh`) and return ``(Observation, result)``: the
-    patch model (world frame) with the visual cones, and perception's full result."""
-    from graspsense.modeling.base import tolerances as ptol
+    """Perceive a run (:func:`perception.pipeline.perceive`) and return ``(Observation,
+    result)``: the patch model (world frame) with the visual cones, and perception's full
+    result. The model is perception's fusion of vision with the visual hull
+    (:mod:`perception.hull.fuse`); with ``hole_fill`` False, or without a hull, vision's
+    patches alone."""
     from graspsense.modeling.spatial.patches import PatchModel
     from graspsense.modeling.spatial.touch import VisualCones
-    from graspsense.perception.hull.mesh import fill_holes, hull_triangles
     from graspsense.perception.hull.silhouettes import silhouette_polygons
     from graspsense.perception.pipeline import perceive
 
     t0 = time.perf_counter()
     res = perceive(run_dir, progress=progress)
-    mesh = res.patches
-    if mesh is None or len(mesh) == 0:
-        tris, unc, nrm = np.zeros((0, 3, 3)), np.zeros(0), np.zeros((0, 3))
-    else:
-        tris, unc, nrm = mesh.triangles, mesh.uncertainty, mesh.normals
-    model = PatchModel(tris, unc, nrm) if len(tris) else None
-    filled = 0
-    t1 = time.perf_counter()
-    if hole_fill and res.hull is not None and res.hull.occupied.any():
-        H = hull_triangles(res.hull)
-        keep = fill_holes(tris, H)
-        filled = int(keep.sum())
-        if filled:
-            if model is None:
-                model = PatchModel(H[keep], ptol.HULL_PRISM, provenance="hull")
-            else:
-                model.add(H[keep], ptol.HULL_PRISM, provenance=2)
-    hole_s = time.perf_counter() - t1
+    fused = res.model if hole_fill else None
+    mesh = fused if fused is not None else res.patches
+    model = None
+    if mesh is not None and len(mesh):
+        prov = np.where(fused.from_hull, 2, 0) if fused is not None else 0
+        model = PatchModel(mesh.triangles, mesh.uncertainty, mesh.normals, provenance=prov)
+    from_hull = int(fused.from_hull.sum()) if fused is not None else 0
     cones = None
     if res.masks:
         polys = [silhouette_polygons(m) for m in res.masks]
         if all(len(p) >= 3 for p in polys):
             cones = VisualCones(res.camera.K, np.array([f.X_WC for f in res.frames]), polys)
     info = {"frames": len(res.frames), "lines3d": len(res.lines),
-            "faces": 0 if mesh is None else len(mesh.faces),
-            "vision_patches": 0 if mesh is None else len(mesh), "hull_patches": filled,
-            "warnings": res.warnings, "timings": dict(res.timings, hole_fill_s=hole_s,
-                                                      total_s=time.perf_counter() - t0)}
+            "faces": 0 if res.patches is None else len(res.patches.faces),
+            "vision_patches": 0 if model is None else len(model) - from_hull,
+            "hull_patches": from_hull,
+            "vision_dropped": 0 if fused is None else fused.vision_dropped,
+            "warnings": res.warnings,
+            "timings": dict(res.timings, total_s=time.perf_counter() - t0)}
     if progress:
-        progress(f"model: {info['vision_patches']} vision patches, {filled} from the hull")
+        progress(f"model: {info['vision_patches']} vision patches, {from_hull} from the hull")
     return Observation(model, cones, info), res
+
+
+def framed_poses(obj: str, views: int, elevations=(25.0,), size=(640, 480),
+                 fov: float = 45.0, seed: int = 0, fill: float = 0.5, tries: int = 3):
+    """A camera path that frames ``obj`` (active vision, :mod:`perception.hull.framing`).
+
+    A first look of nine views, eight 45 degrees apart on the default orbit (0.35 m out at
+    the first elevation, aimed 4 cm above the table's centre; four would leave the hull
+    the object's bounding box along their axes) and one from 75 degrees up (it bounds the
+    top, which views from low elevations leave a roof over), is rendered and framed, and
+    the
+    orbit of ``views`` per elevation placed at the radius and centre the framing gives.
+    A look whose silhouettes the frame's border cut is taken again from twice as far
+    (``tries`` looks at most).
+
+    Returns
+    -------
+    poses : ndarray, shape (views * len(elevations), 4, 4)
+        ``X_WC`` of the framed orbit.
+    framing : Framing
+        What the last look said.
+    """
+    import tempfile
+
+    from graspsense.perception.dataset.runs import read_background, read_frames
+    from graspsense.perception.hull.framing import frame_object
+    from graspsense.perception.hull.silhouettes import silhouette
+    from graspsense.sim.camera import orbit
+    from graspsense.sim.record import render_run
+
+    dist = 0.35
+    for _ in range(max(int(tries), 1)):
+        look_poses = np.concatenate([orbit([0.0, 0.0, 0.04], dist, 8, elevations[:1]),
+                                     orbit([0.0, 0.0, 0.04], dist, 1, (75.0,), 45.0)])
+        with tempfile.TemporaryDirectory() as tmp:
+            look = Path(tmp) / "look"
+            render_run(obj, look, poses=look_poses, size=size, fov=fov, seed=seed)
+            cam, frames = read_frames(look)
+            masks = [silhouette(f.image, read_background(look, f.index)) for f in frames]
+        framing = frame_object(cam.K, [f.X_WC for f in frames], masks, fill)
+        if not framing.cut:
+            break
+        dist *= 2
+    return orbit(framing.centre_W, framing.radius, views, elevations), framing
 
 
 class LiveWorld:
@@ -71,8 +106,10 @@ class LiveWorld:
 
     def __init__(self, obj: str, run_dir: Path, views: int = 12, seed: int = 0,
                  size=(640, 480), probe_mode: str = "contact", probe_noise=None,
-                 progress=None, probe_reach: float = 0.5):
+                 progress=None, probe_reach: float = 0.5, frame: float | None = None):
         from graspsense.sim.objects import make_object
+
+        self.frame, self.framing = frame, None
 
         self.obj, self.spec = obj, make_object(obj)
         self.run_dir, self.views, self.seed, self.size = Path(run_dir), views, seed, size
@@ -91,15 +128,28 @@ class LiveWorld:
         from graspsense.sim.record import render_run
 
         t0 = time.perf_counter()
+        poses = None
+        if self.frame is not None:
+            poses, self.framing = framed_poses(self.obj, self.views, size=self.size,
+                                               seed=self.seed, fill=self.frame)
         render_run(self.obj, self.run_dir, views=self.views, size=self.size, seed=self.seed,
-                   progress=self.progress, inside=True)
+                   progress=self.progress, inside=True, poses=poses)
         self.render_s = time.perf_counter() - t0
         from graspsense.perception.dataset.runs import read_pose
 
         self.X_WO = read_pose(self.run_dir)
         obs, self.perception = perceive_model(self.run_dir, self.progress)
         obs.info["render_s"] = self.render_s
+        if self.framing is not None:
+            obs.info["framing"] = self.framing_json()
         return obs
+
+    def framing_json(self) -> dict | None:
+        """The framing the camera path was placed by, for the run's manifest (None for
+        the fixed orbit)."""
+        f = self.framing
+        return None if f is None else {"radius_m": f.radius, "centre_m": f.centre_W.tolist(),
+                                       "size_m": f.size_m, "fill": f.fill, "cut": f.cut}
 
     def _open(self):
         if self._session is None:

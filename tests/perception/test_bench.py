@@ -21,6 +21,29 @@ def test_bench_on_one_small_run():
                                   "silhouettes_s", "patches_s", "total_s"}
     assert row["stages_per_frame_s"]["patches"] == pytest.approx(row["stages"]["patches_s"] / 8)
     assert out["perceive_s_median"] == row["perceive_s"] == out["perceive_s_max"]
+    # the fused model is evaluated beside the patches and the hull
+    m = row["model"]
+    assert m["triangles"] >= row["patches"]["triangles"] - m["vision_dropped"]
+    assert 0 < m["fscore_2pct"] <= 1 and out["summary"]["objects"] == 1
+
+
+def test_summary_by_hand():
+    # two objects: model F@2% 0.9 and 0.7 against the hull's 0.8 and 0.8; Chamfer 1 mm and
+    # 3 mm on a 0.1 m diagonal (1% and 3%) against 2 mm (2%): medians 0.8, 0.8, 2%, 2%;
+    # the model is at least the hull on one
+    from graspsense.perception.bench import _summary
+
+    def row(f_model, ch_model, within):
+        return {"model": {"fscore_2pct": f_model, "chamfer_m": ch_model, "diagonal_m": 0.1,
+                          "hull_within_prism": within},
+                "visual_hull": {"fscore_2pct": 0.8, "chamfer_m": 0.002, "diagonal_m": 0.1}}
+
+    s = _summary([row(0.9, 0.001, 1.0), row(0.7, 0.003, None)])
+    assert s["objects"] == 2 and s["model_at_least_hull_fscore_2pct"] == 1
+    assert s["model_fscore_2pct_median"] == pytest.approx(0.8)
+    assert s["model_chamfer_pct_median"] == pytest.approx(2.0)
+    assert s["visual_hull_chamfer_pct_median"] == pytest.approx(2.0)
+    assert s["hull_within_prism_median"] == 1.0
 
 
 def test_bench_needs_a_renderer():

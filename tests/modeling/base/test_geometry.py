@@ -14,6 +14,7 @@ from graspsense.modeling.base.geometry import (
     point_triangle_distance,
     polygon_signed_area,
     sample_surface,
+    split_long_edges,
     tangent_basis,
     triangle_areas,
     triangle_normals,
@@ -95,3 +96,24 @@ def test_edge_pairs_of_two_cubes_sharing_a_face():
     assert (a < b).all() and edges.shape == (40, 2)
     shared = np.unique(edges[~manifold], axis=0)
     assert len(shared) == 4 and np.allclose(v[shared][..., 0], 0.5)  # on the plane x = 0.5
+
+
+@given(st.floats(0.05, 2.0), st.integers(0, 2 ** 31 - 1))
+def test_split_long_edges_covers_the_same_surface_with_short_edges(max_edge, seed):
+    # pieces tile their parents: the area of each parent is kept, every edge is at most
+    # max_edge, and every piece lies in its parent's plane, facing the same way
+    T = np.random.default_rng(seed).normal(size=(3, 3, 3))
+    P, parent = split_long_edges(T, max_edge)
+    assert np.all(np.linalg.norm(P - np.roll(P, -1, axis=1), axis=2) <= max_edge + 1e-12)
+    assert np.allclose(np.bincount(parent, triangle_areas(P), 3), triangle_areas(T))
+    assert np.allclose(triangle_normals(P), triangle_normals(T)[parent])
+
+
+def test_split_long_edges_by_hand_and_validation():
+    # the unit right triangle has edges 1, sqrt 2, 1: one round at 0.8 gives four pieces
+    # of edges 0.5, 0.71, 0.5, all of parent 0
+    P, parent = split_long_edges(TRI, 0.8)
+    assert len(P) == 4 and parent.tolist() == [0, 0, 0, 0]
+    assert np.allclose(triangle_areas(P), 0.125)
+    with pytest.raises(ValueError, match="max_edge must be positive"):
+        split_long_edges(TRI, 0.0)

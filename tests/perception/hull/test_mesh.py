@@ -1,11 +1,10 @@
-"""The visual hull as triangles and the holes of a patch model it fills."""
+"""The visual hull as triangles, and distances to triangles."""
 
 import numpy as np
 import pytest
 
-from graspsense.perception.hull.mesh import fill_holes, hull_triangles
+from graspsense.perception.hull.mesh import distance_to_triangles, hull_triangles
 from graspsense.perception.hull.silhouettes import VoxelHull
-from graspsense.sim.objects import make_object
 
 VOX = 0.002
 
@@ -44,36 +43,12 @@ def test_hull_triangles_empty_and_bad_target():
         hull_triangles(_box_hull(), target=2)
 
 
-def test_fill_holes_covers_exactly_the_missing_face():
-    box = make_object("box:0.04,0.03,0.02").triangles
-    n = _normals(box)
-    without_py = box[n[:, 1] < 0.9]  # perception missed the +y face
-    H = hull_triangles(_box_hull(), target=300)
-    keep = fill_holes(without_py, H)
-    assert keep.any()
-    kn = _normals(H[keep])
-    # what fills the hole faces +y (rims of the decimated hull bend a little)
-    assert np.median(kn[:, 1]) > 0.9
-    assert np.all(H[keep].mean(1)[:, 1] > 0.015 - 0.004)
-    # nothing where the model already has its faces
-    assert not fill_holes(box, H).any()
-
-
-def test_hull_above_a_seen_face_is_not_a_hole():
-    # the hull over-estimates the top by 6 mm (sparse views): hidden behind the top face
-    # from the centre, so not a hole, while a missing face still is
-    box = make_object("box:0.04,0.03,0.02").triangles
-    H = hull_triangles(_box_hull(extra_top=0.006), target=300)
-    assert fill_holes(box, H, center=[0, 0, 0.01]).sum() == 0
-    n = _normals(box)
-    keep = fill_holes(box[n[:, 0] < 0.9], H, center=[0, 0, 0.01])
-    assert keep.any() and np.median(_normals(H[keep])[:, 0]) > 0.9
-
-
-def test_fill_holes_validation_and_empty_input():
-    with pytest.raises(ValueError, match="gap must be positive"):
-        fill_holes(np.zeros((0, 3, 3)), np.zeros((1, 3, 3)), gap=0.0)
-    assert fill_holes(np.zeros((0, 3, 3)), np.zeros((0, 3, 3))).shape == (0,)
-    # with no patches at all every hull triangle is a hole
-    H = hull_triangles(_box_hull(), target=50)
-    assert fill_holes(np.zeros((0, 3, 3)), H).all()
+def test_distance_to_triangles_of_a_unit_square():
+    # the square z = 0, 0 <= x, y <= 0.02 as two triangles: a point 5 mm above its middle
+    # is 5 mm from it, one 3 mm beyond its edge in the plane is 3 mm from it (to within
+    # the 1 mm spacing of the samples); no triangles: infinitely far
+    sq = np.array([[[0, 0, 0], [0.02, 0, 0], [0.02, 0.02, 0]],
+                   [[0, 0, 0], [0.02, 0.02, 0], [0, 0.02, 0]]], dtype=float)
+    d = distance_to_triangles(np.array([[0.01, 0.01, 0.005], [0.023, 0.01, 0.0]]), sq)
+    assert d[0] == pytest.approx(0.005, abs=5e-4) and d[1] == pytest.approx(0.003, abs=5e-4)
+    assert np.isinf(distance_to_triangles(np.zeros((1, 3)), np.zeros((0, 3, 3)))).all()

@@ -45,3 +45,12 @@ def test_bench_touch_refuses_unknown_touch_rules_before_any_run(capsys, tmp_path
                        "exact", "--runs", str(tmp_path / "bt"))
     assert code == 2 and "unknown touch rules 'exact' in --touch-rules" in err
     assert not (tmp_path / "bt").exists()
+
+
+def test_bench_perception_refuses_bad_elevations_before_any_render(capsys):
+    # 24 views cannot share evenly over 5 circles; 95 degrees is beyond the workcell's range
+    code, _, err = run(capsys, "bench", "perception", "--objects", "cube",
+                       "--elevation", "10,20,30,40,50")
+    assert code == 2 and "24 views do not share evenly over 5 circles" in err
+    code, _, err = run(capsys, "bench", "perception", "--elevation", "95")
+    assert code == 2 and "--elevation must be degrees from" in err

@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from support import run
 
@@ -28,6 +29,8 @@ def test_objects_and_sim_commands(capsys, tmp_path):
     (["sim", "render", "--object", "teapot", "--out", "X"], "unknown object"),
     (["sim", "render", "--object", "cube", "--size", "big", "--out", "X"], "--size must be WxH"),
     (["sim", "render", "--object", "/no/mesh.obj", "--out", "X"], "does not exist"),
+    (["sim", "render", "--object", "cube", "--frame", "1.5", "--out", "X"],
+     "--frame must be a share of the frame in (0, 1]"),
     (["sim", "probe", "--object", "cube", "--origin", "0,0", "--toward", "0,0,0"],
      "three numbers"),
     (["sim", "probe", "--object", "cube", "--origin", "0,0,1", "--toward", "0,0,1"],
@@ -76,3 +79,34 @@ def test_sim_trial_command(capsys, tmp_path):
     g.write_text("{broken")
     code, _, err = run(capsys, "sim", "trial", "--object", "cube", "--grasp", str(g))
     assert code == 2 and "not valid JSON" in err
+
+
+@pytest.mark.parametrize("obj", ["cube:0.03", "box:0.2,0.12,0.1"])
+def test_sim_render_frames_objects_of_3_and_20_cm(capsys, tmp_path, obj):
+    """With --frame 0.5 every frame's silhouette stays inside the frame and spans a fair
+    share of its smaller side (a ball of the object's size would span half of it, so a
+    box spans less, more than a quarter here); the default orbit, 0.35 m out, shows the
+    3 cm cube at a tenth of it."""
+    from graspsense.perception.dataset.runs import read_background, read_frames
+    from graspsense.perception.hull.silhouettes import silhouette
+
+    def spans(run_dir):
+        _, frames = read_frames(run_dir)
+        out = []
+        for f in frames:
+            m = silhouette(f.image, read_background(run_dir, f.index))
+            assert not (m[0].any() or m[-1].any() or m[:, 0].any() or m[:, -1].any())
+            rows, cols = np.flatnonzero(m.any(1)), np.flatnonzero(m.any(0))
+            out.append(max(rows[-1] - rows[0], cols[-1] - cols[0]) / min(m.shape))
+        return np.array(out)
+
+    code, out, err = run(capsys, "sim", "render", "--object", obj, "--views", "4", "--size",
+                         "160x120", "--frame", "0.5", "--out", str(tmp_path / "f"), "--json")
+    assert code == 0, err
+    framing = json.loads(out)["framing"]
+    assert framing["fill"] == 0.5 and framing["radius_m"] > framing["size_m"]
+    assert np.all(spans(tmp_path / "f") > 0.25)
+    if obj == "cube:0.03":
+        code, _, _ = run(capsys, "sim", "render", "--object", obj, "--views", "4", "--size",
+                         "160x120", "--out", str(tmp_path / "d"))
+        assert code == 0 and np.all(spans(tmp_path / "d") < 0.15)

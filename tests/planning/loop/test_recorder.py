@@ -2,12 +2,13 @@
 
 import json
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from support import mutated_json, survives
 
 from graspsense.planning.loop.agent import Divergence
-from graspsense.planning.loop.recorder import RunRecorder
+from graspsense.planning.loop.recorder import REPLAY_TOL, RunRecorder, same_numbers
 
 
 def test_steps_are_written_then_checked_against_the_record(tmp_path):
@@ -54,3 +55,12 @@ def test_every_recorded_field_but_the_machines_times_is_compared(tmp_path):
     fourth = RunRecorder(tmp_path / "d", check=tmp_path / "a")
     with pytest.raises(Divergence, match="'uncertainty_m'"):
         fourth.step({"step": 0, "kind": "plan", "sufficient": True, "uncertainty_m": [1e-3]})
+
+
+def test_same_numbers_compares_complex_arrays_within_the_tolerance():
+    # the force model's Fourier coefficients are complex: summation order on another run
+    # moves them by round-off (2.8e-17 seen), which is the same number; 1e-6 is not
+    F = np.array([1.0 + 2.0j, -0.5j])
+    assert same_numbers(F, F + 2.8e-17)
+    assert not same_numbers(F, F + 10 * REPLAY_TOL)
+    assert not same_numbers(F, F[:1]) and same_numbers("a", "a")

@@ -1,0 +1,299 @@
+"""The patch model that is never worse than the visual hull (docs/design.md section 8,
+stage 6).
+
+Perception's faces and strips are right where they exist, but they stop where the lines
+stop, and a face proposed from lines can run through the inside of the object. The
+visual hull is there everywhere and the object lies inside it. So the model is built from
+the hull outward:
+
+1. **The hull's surface** (:func:`~graspsense.perception.hull.mesh.hull_triangles`) is
+   the model wherever vision says nothing.
+2. **How far the hull may be off** (:func:`hull_bound`). A point ``c`` of the hull's
+   surface lies on the boundary of some view's silhouette cone. That view's ray through
+   ``c`` grazes the object (the pixel is on the silhouette's outline), so the object
+   touches the ray somewhere inside the hull: some point of the true surface is within
+   the ray's extent inside the hull of ``c``. That extent, over the views whose outline
+   passes through ``c`` (within a voxel's projection and a pixel), bounds the hull's
+   error there: short where many views graze it, long over a concavity no cone sees into
+   or a top seen only from low elevations. It is the hull triangles' prism height, plus a
+   voxel.
+3. **Vision where it agrees with the hull** (:func:`agree_with_hull`). The vision patches
+   are split to edges of at most ``piece`` and each piece is kept when its centroid is
+   inside the hull (within ``slack`` of it) and two thirds of its corners are within
+   ``2 slack`` of it (nothing of the object is outside the hull), and when it is at most
+   ``depth`` deep, or deeper where no view sees it within ``unseen_deg`` of edge-on. A
+   face deep inside the hull is mostly a plane through the object: on twelve development
+   objects (24 views, 2 mm voxels), 37-96% of the pieces 4-8 mm deep were more than 2%
+   of the diagonal from the true surface, against 2-27% of those at most 4 mm (two
+   voxels) deep. Where some view sees a piece nearly edge-on, that view's cone is tight
+   over the true surface there and a deep piece contradicts it: of the deep pieces on
+   those objects, those some view saw within 10 degrees of edge-on were 89% wrong (6,552
+   pieces), within 10 to 20 degrees 93% (661), and beyond 20 degrees 1% (100). Where no
+   view does, the cones leave an excess over the face that no outline bounds (the top
+   of a box seen from above). ``unseen_deg`` is 15 degrees because the default orbit
+   (25 degrees up, around the object's mid-height) sees the top of a catalogue box
+   18-25 degrees from edge-on: at 20, half of the cube's top was dropped. A parent
+   triangle all of whose pieces agree is kept whole.
+4. **The hull where vision does not explain it** (:func:`fuse_with_hull`): a hull
+   triangle is dropped when a kept vision patch is within ``gap`` of its centroid or of
+   all of its corners, or when its inward normal, before it leaves the hull
+   (:func:`inward_extent`), meets a kept vision patch facing the same way (vision has
+   seen the surface the hull over-estimates there).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspsense.modeling.base import tolerances as tol
+from graspsense.modeling.base.geometry import split_long_edges, triangle_normals
+from graspsense.perception.hull.silhouettes import VoxelHull
+
+__all__ = ["HullFields", "hull_fields", "hull_bound", "grazing_deg", "agree_with_hull",
+           "inward_extent", "fuse_with_hull", "FusedModel"]
+
+
+@dataclass
+class HullFields:
+    """Distances (m) from every voxel centre of a hull's grid to the hull: ``outside``
+    (0 inside) and ``inside`` (0 outside), each shaped like ``hull.occupied``."""
+
+    hull: VoxelHull
+    outside: np.ndarray
+    inside: np.ndarray
+
+    def at(self, grid: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """``grid`` (one of the two fields) at the nearest voxel centre of each point
+        (n, 3), m; points off the grid take the nearest grid voxel's value."""
+        h = self.hull
+        idx = np.rint((np.asarray(points, dtype=np.float64) - h.origin) / h.voxel)
+        idx = np.clip(idx.astype(np.int64), 0, np.array(grid.shape) - 1)
+        return grid[tuple(idx.T)]
+
+
+def hull_fields(hull: VoxelHull) -> HullFields:
+    """Euclidean distance transforms of the hull and of its complement (m); beyond the
+    grid is empty (the hull was carved in it), so the hull's face on the grid's floor
+    (the table) is its surface too."""
+    from scipy import ndimage
+
+    occ = np.pad(np.asarray(hull.occupied, dtype=bool), 1)
+    inner = (slice(1, -1),) * 3
+    return HullFields(hull, ndimage.distance_transform_edt(~occ)[inner] * hull.voxel,
+                      ndimage.distance_transform_edt(occ)[inner] * hull.voxel)
+
+
+def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, masks,
+               reach: float = 0.12) -> np.ndarray:
+    """How far the true surface may be from each hull triangle (module doc, step 2).
+
+    Parameters
+    ----------
+    hull : VoxelHull
+    hull_tris : ndarray, shape (n, 3, 3)
+        The hull's surface (world, m).
+    K : ndarray, shape (3, 3)
+        Camera intrinsics (pixels).
+    poses : sequence of ndarray (4, 4)
+        ``X_WC`` of each view.
+    masks : sequence of ndarray (H, W) bool
+        The silhouettes the hull was carved with.
+    reach : float
+        How far along each ray (m, both ways) the hull is searched.
+
+    Returns
+    -------
+    ndarray, shape (n,), float64
+        The bound (m) plus one voxel; ``reach`` plus a voxel where no view's outline
+        passes through the triangle's centroid.
+    """
+    from scipy import ndimage
+
+    T = np.asarray(hull_tris, dtype=np.float64).reshape(-1, 3, 3)
+    if len(poses) != len(masks):
+        raise ValueError(f"hull_bound needs one mask per pose, got {len(poses)} poses "
+                         f"and {len(masks)} masks")
+    c = T.mean(axis=1)
+    best = np.full(len(c), float(reach))
+    steps = np.arange(-int(reach / hull.voxel), int(reach / hull.voxel) + 1) * hull.voxel
+    for X_WC, m in zip(poses, masks, strict=True):
+        m = np.asarray(m, dtype=bool)
+        signed = np.where(m, ndimage.distance_transform_edt(m),
+                          -ndimage.distance_transform_edt(~m))
+        X_CW = np.linalg.inv(X_WC)
+        p_C = c @ X_CW[:3, :3].T + X_CW[:3, 3]
+        z = np.maximum(p_C[:, 2], 1e-6)
+        uv = (p_C @ K.T)[:, :2] / z[:, None]
+        h, w = m.shape
+        u = np.clip(np.rint(uv[:, 0]).astype(np.int64), 0, w - 1)
+        v = np.clip(np.rint(uv[:, 1]).astype(np.int64), 0, h - 1)
+        # on this view's outline: within a voxel's projection and a pixel of it
+        on = (p_C[:, 2] > 0) & (np.abs(signed[v, u]) <= hull.voxel * K[0, 0] / z + 1.0)
+        if not on.any():
+            continue
+        d = c[on] - X_WC[:3, 3]
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        S = c[on][:, None, :] + steps[None, :, None] * d[:, None, :]
+        inside = hull.contains(S.reshape(-1, 3)).reshape(S.shape[:2])
+        extent = np.where(inside, np.abs(steps)[None, :], 0.0).max(axis=1)
+        best[on] = np.minimum(best[on], extent)
+    return best + hull.voxel
+
+
+def grazing_deg(points: np.ndarray, normals: np.ndarray, eyes: np.ndarray) -> np.ndarray:
+    """The smallest angle (degrees) between each surface element (points (n, 3) with unit
+    normals (n, 3), m) and the rays to it from the camera centres ``eyes`` (k, 3): 0 where
+    some view sees it edge-on; 90 for no view."""
+    if len(eyes) == 0:
+        return np.full(len(points), 90.0)
+    d = np.asarray(points)[:, None, :] - np.asarray(eyes)[None, :, :]
+    d /= np.linalg.norm(d, axis=2, keepdims=True)
+    s = np.abs(np.einsum("nk,nvk->nv", np.asarray(normals), d)).min(axis=1)
+    return np.degrees(np.arcsin(np.clip(s, 0.0, 1.0)))
+
+
+def agree_with_hull(tris: np.ndarray, fields: HullFields, slack: float, depth: float,
+                    normals=None, eyes=None, unseen_deg: float = 90.0) -> np.ndarray:
+    """Which triangles (n,) bool agree with the hull (module doc, step 3).
+
+    A triangle agrees when its centroid is at most ``slack`` (m) outside the hull, two
+    thirds of its corners at most ``2 slack``, and its centroid at most ``depth`` (m)
+    deep inside it, or deeper where no view sees it within ``unseen_deg`` of edge-on
+    (:func:`grazing_deg` of its ``normals`` (n, 3) from the camera centres ``eyes``
+    (k, 3)): the cones leave an excess there that no outline bounds.
+    """
+    T = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+    if slack < 0 or depth < 0:
+        raise ValueError(f"slack and depth must be >= 0 m, got {slack} and {depth}")
+    c = T.mean(axis=1)
+    out_c = fields.at(fields.outside, c)
+    out_v = fields.at(fields.outside, T.reshape(-1, 3)).reshape(-1, 3)
+    shallow = fields.at(fields.inside, c) <= depth
+    if normals is not None and eyes is not None and unseen_deg < 90.0:
+        shallow |= grazing_deg(c, normals, np.asarray(eyes).reshape(-1, 3)) >= unseen_deg
+    return (out_c <= slack) & ((out_v <= 2 * slack).mean(axis=1) >= 2 / 3) & shallow
+
+
+@dataclass
+class FusedModel:
+    """The patch model perception hands on (module doc).
+
+    Attributes
+    ----------
+    triangles : ndarray, shape (n, 3, 3)
+        World frame, m, counterclockwise from outside.
+    normals : ndarray, shape (n, 3)
+        Outward unit normals.
+    uncertainty : ndarray, shape (n,)
+        Prism heights, m.
+    from_hull : ndarray, shape (n,), bool
+        The triangles that are the hull's surface (the rest are vision's patches).
+    vision_dropped : int
+        Vision triangles (after splitting) that disagreed with the hull.
+    """
+
+    triangles: np.ndarray
+    normals: np.ndarray
+    uncertainty: np.ndarray
+    from_hull: np.ndarray
+    vision_dropped: int = 0
+
+    def __len__(self) -> int:
+        return len(self.triangles)
+
+
+def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg):
+    """The vision patches that agree with the hull: ``(triangles, normals, heights,
+    dropped)``, a parent kept whole when all of its pieces agree."""
+    T, parent = split_long_edges(patches.triangles, piece)
+    ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg)
+    n_kids = np.bincount(parent, minlength=len(patches))
+    n_ok = np.bincount(parent[ok], minlength=len(patches))
+    whole = n_ok == n_kids
+    part = ok & ~whole[parent]
+    tris = np.concatenate([patches.triangles[whole], T[part]])
+    src = np.concatenate([np.flatnonzero(whole), parent[part]])
+    return tris, patches.normals[src], patches.uncertainty[src], int((~ok).sum())
+
+
+def inward_extent(hull: VoxelHull, points: np.ndarray, normals: np.ndarray,
+                  reach: float = 0.12) -> np.ndarray:
+    """How far (m) the hull goes in from each surface point (n, 3) against its outward
+    normal (n, 3), sampled every voxel from a voxel in, up to ``reach``: (n,)."""
+    steps = np.arange(1, int(reach / hull.voxel) + 1) * hull.voxel
+    S = points[:, None, :] - steps[None, :, None] * normals[:, None, :]
+    inside = hull.contains(S.reshape(-1, 3)).reshape(S.shape[:2])
+    first_out = np.where(inside.all(axis=1), len(steps), np.argmin(inside, axis=1))
+    return np.r_[0.0, steps][first_out]
+
+
+def _explained(H, hull, vision, vision_normals, gap):
+    """Which hull triangles (n,) vision explains (module doc, step 4): along the inward
+    normal, within the hull, only a patch facing the same way counts (one facing the other
+    way is the far side of the object)."""
+    from graspsense.modeling.base.rays import TrianglePlanes
+    from graspsense.perception.hull.mesh import distance_to_triangles
+
+    c = H.mean(axis=1)
+    d = distance_to_triangles(np.concatenate([c, H.reshape(-1, 3)]), vision)
+    out = (d[:len(H)] <= gap) | np.all(d[len(H):].reshape(-1, 3) <= gap, axis=1)
+    idx = np.flatnonzero(~out)
+    if len(idx):
+        n = triangle_normals(H[idx])
+        reach = np.maximum(inward_extent(hull, c[idx], n), gap)[:, None]
+        cross, _ = TrianglePlanes(vision).crossings(c[idx] + 1e-4 * n, c[idx] - reach * n)
+        out[idx] = (cross & (n @ vision_normals.T > 0)).any(axis=1)
+    return out
+
+
+def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
+                   target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
+                   depth_voxels: float = 2.0, unseen_deg: float = 15.0) -> FusedModel:
+    """The hull's surface with vision's patches where they agree with it (module doc).
+
+    Parameters
+    ----------
+    patches : PatchMesh
+        Perception's faces, strips and closed support face (world, m).
+    hull : VoxelHull
+        The visual hull they are checked against.
+    K, poses, masks
+        The camera, ``X_WC`` per view and the silhouettes (for :func:`hull_bound`).
+    target : int
+        Triangles of the hull's surface (decimated marching cubes).
+    piece : float
+        Longest edge (m) vision patches are split to before the test.
+    gap : float
+        A hull triangle this close (m) to a kept vision patch is explained by it.
+    depth_voxels : float
+        How deep inside the hull (voxels) a vision patch may lie ...
+    unseen_deg : float
+        ... unless no view sees it within this angle (degrees) of edge-on.
+
+    Returns
+    -------
+    FusedModel
+    """
+    from graspsense.perception.hull.mesh import hull_triangles
+
+    if piece <= 0 or gap <= 0:
+        raise ValueError(f"piece and gap must be positive, got {piece} and {gap}")
+    H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
+    prism = hull_bound(hull, H, K, poses, masks) if len(H) else np.zeros(0)
+    V, Vn, Vu, dropped = np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0
+    if patches is not None and len(patches):
+        if len(H):
+            eyes = np.array([X[:3, 3] for X in poses]).reshape(-1, 3)
+            V, Vn, Vu, dropped = _kept_vision(patches, hull_fields(hull), piece,
+                                              1.5 * hull.voxel, depth_voxels * hull.voxel,
+                                              eyes, unseen_deg)
+        else:
+            V, Vn, Vu = patches.triangles, patches.normals, patches.uncertainty
+    keep = ~_explained(H, hull, V, Vn, gap) if len(V) and len(H) else np.ones(len(H), bool)
+    return FusedModel(np.concatenate([V, H[keep]]),
+                      np.concatenate([Vn, triangle_normals(H[keep])]),
+                      np.concatenate([Vu, prism[keep]]),
+                      np.r_[np.zeros(len(V), bool), np.ones(int(keep.sum()), bool)],
+                      vision_dropped=dropped)

@@ -1,0 +1,166 @@
+"""The model never worse than the visual hull: the hull's error bound, vision that
+agrees with the hull, and the fusion of the two."""
+
+import numpy as np
+import pytest
+
+from graspsense.modeling.base.geometry import triangle_normals
+from graspsense.perception.hull.fuse import (
+    agree_with_hull,
+    fuse_with_hull,
+    grazing_deg,
+    hull_bound,
+    hull_fields,
+)
+from graspsense.perception.hull.silhouettes import VoxelHull
+
+VOX = 0.002
+A, B, H = 0.02, 0.015, 0.02  # half length (x), half width (y), height (z) of the box, m
+
+
+def _box_hull() -> VoxelHull:
+    # voxel centres inside the box [-A, A] x [-B, B] x [0, H] are occupied (all on the grid)
+    lo = np.array([-0.04, -0.04, 0.0])
+    g = lo + VOX * np.stack(np.meshgrid(*[np.arange(k) for k in (41, 41, 26)],
+                                        indexing="ij"), -1)
+    occ = (np.abs(g[..., 0]) <= A + 1e-9) & (np.abs(g[..., 1]) <= B + 1e-9) & \
+        (g[..., 2] <= H + 1e-9)
+    return VoxelHull(lo, VOX, occ)
+
+
+def _box_triangles():
+    from graspsense.sim.objects import make_object
+
+    return make_object(f"box:{2 * A},{2 * B},{H}").triangles
+
+
+def _side_view():
+    """A camera 0.3 m out along +x at the height of the box's top, looking along -x, and
+    the box's silhouette in it (the projection of its eight corners, filled)."""
+    import cv2
+
+    K = np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 1]])
+    X_WC = np.eye(4)
+    # camera axes in the world: x_C = -y_W, y_C = -z_W, z_C (the view) = -x_W
+    X_WC[:3, :3] = np.array([[0, 0, -1], [-1, 0, 0], [0, -1, 0]], dtype=float)
+    X_WC[:3, 3] = [0.3, 0.0, H]
+    corners = np.array([[x, y, z] for x in (-A, A) for y in (-B, B) for z in (0, H)])
+    X_CW = np.linalg.inv(X_WC)
+    p = corners @ X_CW[:3, :3].T + X_CW[:3, 3]
+    uv = (p @ K.T)[:, :2] / p[:, 2:]
+    mask = np.zeros((480, 640), np.uint8)
+    cv2.fillPoly(mask, [cv2.convexHull(np.rint(uv).astype(np.int32))], 1)
+    return K, X_WC, mask.astype(bool)
+
+
+def _tri_at(c, n=(0.0, 0.0, 1.0), size=1e-3):
+    """A small triangle centred on c (3,) facing n."""
+    n = np.asarray(n, float)
+    e1 = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    ang = np.array([0, 2 * np.pi / 3, 4 * np.pi / 3])
+    return (np.asarray(c) + size * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2))[None]
+
+
+def test_hull_bound_is_the_rays_extent_inside_the_hull():
+    # The side view sees the top face edge-on: a point of the top is on its outline, and
+    # its ray runs along the top, inside the hull from x = -A to x = A. At the top's
+    # centre the farthest hull point on the ray is A away; at x = A/2 it is 1.5 A away
+    # (to x = -A); each plus one voxel. The centre of the +x face is inside the
+    # silhouette, on no outline: only the search's reach (and a voxel) bounds it.
+    K, X_WC, mask = _side_view()
+    tris = np.concatenate([_tri_at([0, 0, H]), _tri_at([A / 2, 0, H]),
+                           _tri_at([A, 0, H / 2], n=(1, 0, 0))])
+    b = hull_bound(_box_hull(), tris, K, [X_WC], [mask], reach=0.1)
+    assert b[0] == pytest.approx(A + VOX, abs=1e-9)
+    assert b[1] == pytest.approx(1.5 * A + VOX, abs=1e-9)
+    assert b[2] == pytest.approx(0.1 + VOX, abs=1e-9)
+
+
+def test_hull_bound_needs_a_mask_per_pose():
+    K, X_WC, mask = _side_view()
+    with pytest.raises(ValueError, match="one mask per pose, got 1 poses and 2 masks"):
+        hull_bound(_box_hull(), _tri_at([0, 0, H]), K, [X_WC], [mask, mask])
+
+
+def test_agree_with_hull_keeps_the_surface_and_drops_outside_and_deep_pieces():
+    f = hull_fields(_box_hull())
+    on_top = _tri_at([0, 0, H])                 # on the hull's surface
+    above = _tri_at([0, 0, H + 0.01])           # 1 cm outside: nothing of the object
+    through = _tri_at([0, 0, H / 2])            # 1 cm deep: a plane through the object
+    shallow = _tri_at([0, 0, H - VOX])          # one voxel deep
+    keep = agree_with_hull(np.concatenate([on_top, above, through, shallow]), f,
+                           slack=1.5 * VOX, depth=2 * VOX)
+    assert keep.tolist() == [True, False, False, True]
+    with pytest.raises(ValueError, match="slack and depth must be >= 0 m"):
+        agree_with_hull(on_top, f, slack=-1.0, depth=0.0)
+
+
+def test_a_deep_piece_no_view_sees_edge_on_agrees():
+    # A horizontal piece 1 cm deep (the top of a box under the excess of cones from above):
+    # cameras 0.3 m out at 25 degrees of elevation see it 25 degrees from edge-on, beyond
+    # the 20 allowed, so it agrees; cameras level with it see it edge-on (0 degrees), so
+    # it contradicts their cones.
+    f = hull_fields(_box_hull())
+    deep = _tri_at([0, 0, H / 2])
+    up = np.array([[0.0, 0.0, 1.0]])
+    az = np.radians(np.arange(0, 360, 30))
+    el = np.radians(25.0)
+    above = np.c_[0.3 * np.cos(el) * np.cos(az), 0.3 * np.cos(el) * np.sin(az),
+                  H / 2 + 0.3 * np.sin(el) + 0 * az]
+    level = np.c_[0.3 * np.cos(az), 0.3 * np.sin(az), H / 2 + 0 * az]
+    assert grazing_deg(deep.mean(1), up, above)[0] == pytest.approx(25.0)
+    assert grazing_deg(deep.mean(1), up, level)[0] == pytest.approx(0.0, abs=1e-9)
+    assert grazing_deg(deep.mean(1), up, np.zeros((0, 3)))[0] == 90.0
+    kw = dict(slack=1.5 * VOX, depth=2 * VOX, normals=up, unseen_deg=20.0)
+    assert agree_with_hull(deep, f, eyes=above, **kw).tolist() == [True]
+    assert agree_with_hull(deep, f, eyes=level, **kw).tolist() == [False]
+
+
+class _Patches:
+    """The part of a PatchMesh the fusion reads."""
+
+    def __init__(self, tris, height=5e-4):
+        self.triangles = np.asarray(tris, float)
+        self.normals = triangle_normals(self.triangles)
+        self.uncertainty = np.full(len(tris), height)
+
+    def __len__(self):
+        return len(self.triangles)
+
+
+def test_fusion_fills_the_missing_face_from_the_hull_and_drops_a_plane_through_it():
+    box = _box_triangles()
+    n = triangle_normals(box)
+    seen = box[n[:, 1] < 0.9]  # perception missed the +y face ...
+    # ... and proposed a plane through the middle of the box (z = H/2)
+    wrong = np.array([[[-A, -B, H / 2], [A, -B, H / 2], [A, B, H / 2]]])
+    # (no views: the edge-on exception is left out, as if every view grazed everything)
+    m = fuse_with_hull(_Patches(np.concatenate([seen, wrong])), _box_hull(), np.eye(3),
+                       [], [], target=300, unseen_deg=90.0)
+    assert m.vision_dropped > 0
+    # of the wrong plane only pieces within two voxels of the box's sides are left (there
+    # a piece is as shallow as the surface), well under half of its area
+    from graspsense.modeling.base.geometry import triangle_areas
+
+    mid = m.triangles[~m.from_hull & (np.abs(m.triangles.mean(1)[:, 2] - H / 2) < 1e-9)
+                      & (np.abs(m.normals[:, 2]) > 0.9)]
+    c = mid.mean(1)
+    assert np.all(np.minimum(A - np.abs(c[:, 0]), B - np.abs(c[:, 1])) <= 2 * VOX + 1e-9)
+    assert triangle_areas(mid).sum() < 0.5 * triangle_areas(wrong).sum()
+    # what the hull gives faces +y, where the face was missing (its rims bend a little)
+    hn = m.normals[m.from_hull]
+    assert m.from_hull.any() and np.median(hn[:, 1]) > 0.9
+    assert np.all(m.triangles[m.from_hull].mean(1)[:, 1] > B - 0.004)
+    # with every face seen the hull adds nothing; with no pose, its prisms are the reach
+    full = fuse_with_hull(_Patches(box), _box_hull(), np.eye(3), [], [], target=300)
+    assert not full.from_hull.any() and full.vision_dropped == 0
+    assert np.allclose(m.uncertainty[m.from_hull], 0.12 + VOX)
+
+
+def test_fusion_without_vision_is_the_hull_and_validates_its_sizes():
+    m = fuse_with_hull(None, _box_hull(), np.eye(3), [], [], target=100)
+    assert len(m) > 0 and m.from_hull.all()
+    with pytest.raises(ValueError, match="piece and gap must be positive"):
+        fuse_with_hull(None, _box_hull(), np.eye(3), [], [], piece=0.0)
