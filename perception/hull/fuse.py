@@ -1,5 +1,7 @@
-"""The patch model that is never worse than the visual hull (docs/design.md section 8,
-stage 6).
+"""The patch model built from the visual hull outward, so that it is not worse than the
+hull where vision is wrong or silent (docs/design.md section 8, stage 7; measured in
+docs/benchmarks.md: on twelve development objects its Chamfer beat the hull's on 11, its
+F@2% on 3).
 
 Perception's faces and strips are right where they exist, but they stop where the lines
 stop, and a face proposed from lines can run through the inside of the object. The
