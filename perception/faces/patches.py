@@ -4,6 +4,7 @@ package (its doc)."""
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,6 +49,8 @@ class PatchMesh:
     source : ndarray, shape (n,), int8
         Index into :data:`SOURCES`.
     faces : list of Face
+    face_id : ndarray, shape (n,), int, optional
+        The index in ``faces`` of each triangle's face (-1: a strip); None when unknown.
     """
 
     triangles: np.ndarray
@@ -56,6 +59,7 @@ class PatchMesh:
     seen: np.ndarray
     source: np.ndarray
     faces: list = field(default_factory=list)
+    face_id: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.triangles)
@@ -199,17 +203,18 @@ class _Pieces:
     """Triangles (k, 3, 3) gathered with their normals, prism heights and sources."""
 
     def __init__(self):
-        self.tris, self.nrms, self.unc, self.src = [], [], [], []
+        self.tris, self.nrms, self.unc, self.src, self.fid = [], [], [], [], []
 
-    def add(self, tris, normals, height, source: int) -> None:
+    def add(self, tris, normals, height, source: int, face: int = -1) -> None:
         self.tris.append(tris)
         self.nrms.append(normals)
         self.unc.append(np.broadcast_to(height, (len(tris),)).astype(np.float64))
         self.src.append(np.full(len(tris), source, np.int8))
+        self.fid.append(np.full(len(tris), face, np.int64))
 
-    def add_face(self, f, height, source: int) -> None:
+    def add_face(self, f, height, source: int, face: int) -> None:
         t = face_triangles(f)
-        self.add(t, np.repeat(f.plane[None, :3], len(t), axis=0), height, source)
+        self.add(t, np.repeat(f.plane[None, :3], len(t), axis=0), height, source, face)
 
     def arrays(self):
         T = np.concatenate(self.tris) if self.tris else np.zeros((0, 3, 3))
@@ -217,6 +222,9 @@ class _Pieces:
         U = np.concatenate(self.unc) if self.unc else np.zeros(0)
         S = np.concatenate(self.src) if self.src else np.zeros(0, np.int8)
         return T, N, U, S
+
+    def face_ids(self) -> np.ndarray:
+        return np.concatenate(self.fid) if self.fid else np.zeros(0, np.int64)
 
 
 def _closed_support(pieces: _Pieces, sp, hull, dilated):
@@ -252,10 +260,12 @@ def build_patches(lines, hull=None, support_plane=(0.0, 0.0, 1.0, 0.0)) -> Patch
     faces = _seen_faces(lines, sp, contains, dilated, voxel)
     clip_lines(lines, faces)
     pieces = _Pieces()
-    for f in faces:
+    member_of = Counter(k for f in faces for k in f.members)
+    for i, f in enumerate(faces):
         orient_face(f, contains, voxel, centroid)
+        f.shared = max((member_of[k] for k in f.members), default=0)
         spread = float(np.mean([lines[k].spread for k in f.members])) if f.members else 0.0
-        pieces.add_face(f, tol.MIN_PRISM + 2 * f.rms + spread, 0)
+        pieces.add_face(f, tol.MIN_PRISM + 2 * f.rms + spread, 0, i)
     for L in lines:
         if L.generators is not None:
             t, nn = strips(L, sp)
@@ -264,12 +274,12 @@ def build_patches(lines, hull=None, support_plane=(0.0, 0.0, 1.0, 0.0)) -> Patch
     cap = cap_face(lines, sp)
     if cap is not None:
         faces.append(cap[0])
-        pieces.add_face(cap[0], cap[1], 3)
+        pieces.add_face(cap[0], cap[1], 3, len(faces) - 1)
     if sp is not None and hull is not None and hull.occupied.any():
         sf = _closed_support(pieces, sp, hull, dilated)
         if sf is not None:
             faces.append(sf)
-            pieces.add_face(sf, tol.UNSEEN_PRISM, 2)
+            pieces.add_face(sf, tol.UNSEEN_PRISM, 2, len(faces) - 1)
     label_fixed(lines, faces)
     T, N, U, S = pieces.arrays()
-    return PatchMesh(T, N, U, S != 2, S, faces)
+    return PatchMesh(T, N, U, S != 2, S, faces, pieces.face_ids())

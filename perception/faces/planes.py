@@ -36,6 +36,11 @@ class Face:
     edges : ndarray, shape (e, 2, 3)
         Creases inferred where this face's plane meets a neighbouring face's (m): edges no
         3-D line covered.
+    shared : int
+        The most faces any of its lines is a member of (set by
+        :func:`graspsense.perception.faces.build_patches`): at most 2 on a polyhedron, where
+        a line is the crease between two faces; more where planes were proposed through
+        the same lines (a curved surface).
     """
 
     plane: np.ndarray
@@ -44,6 +49,7 @@ class Face:
     rms: float = 0.0
     seen: bool = True
     edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    shared: int = 0
 
 
 # -- small geometry -------------------------------------------------------------------

@@ -34,7 +34,14 @@ the hull outward:
    view does, the cones leave an excess over the face that no outline bounds (the top
    of a box seen from above). ``unseen_deg`` is 15 degrees because the default orbit
    (25 degrees up, around the object's mid-height) sees the top of a catalogue box
-   18-25 degrees from edge-on: at 20, half of the cube's top was dropped. A parent
+   18-25 degrees from edge-on: at 20, half of the cube's top was dropped. A face of a
+   polyhedron may lie deep and be seen edge-on too, in a concavity the cones cannot see
+   into (the L-prism's notch); what tells it from a plane through a curved object is its
+   lines: each is the crease between two faces, while the planes proposed through a
+   curved surface share lines among three to five (:func:`unambiguous`, from
+   ``Face.shared``). Such a face is kept at any depth inside the hull (on the L-prism's
+   renders the model's F@2% went from 0.93 to 0.99; on the twelve development objects
+   from 0.919 to 0.915, a few of their planes being unambiguous too). A parent
    triangle all of whose pieces agree is kept whole.
 4. **The hull where vision does not explain it** (:func:`fuse_with_hull`): a hull
    triangle is dropped when a kept vision patch is within ``gap`` of its centroid or of
@@ -157,14 +164,16 @@ def grazing_deg(points: np.ndarray, normals: np.ndarray, eyes: np.ndarray) -> np
 
 
 def agree_with_hull(tris: np.ndarray, fields: HullFields, slack: float, depth: float,
-                    normals=None, eyes=None, unseen_deg: float = 90.0) -> np.ndarray:
+                    normals=None, eyes=None, unseen_deg: float = 90.0,
+                    sure=None) -> np.ndarray:
     """Which triangles (n,) bool agree with the hull (module doc, step 3).
 
     A triangle agrees when its centroid is at most ``slack`` (m) outside the hull, two
     thirds of its corners at most ``2 slack``, and its centroid at most ``depth`` (m)
     deep inside it, or deeper where no view sees it within ``unseen_deg`` of edge-on
     (:func:`grazing_deg` of its ``normals`` (n, 3) from the camera centres ``eyes``
-    (k, 3)): the cones leave an excess there that no outline bounds.
+    (k, 3)): the cones leave an excess there that no outline bounds; or at any depth
+    where ``sure`` (n,) bool says vision's face is unambiguous.
     """
     T = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
     if slack < 0 or depth < 0:
@@ -175,6 +184,8 @@ def agree_with_hull(tris: np.ndarray, fields: HullFields, slack: float, depth: f
     shallow = fields.at(fields.inside, c) <= depth
     if normals is not None and eyes is not None and unseen_deg < 90.0:
         shallow |= grazing_deg(c, normals, np.asarray(eyes).reshape(-1, 3)) >= unseen_deg
+    if sure is not None:
+        shallow |= np.asarray(sure, dtype=bool)
     return (out_c <= slack) & ((out_v <= 2 * slack).mean(axis=1) >= 2 / 3) & shallow
 
 
@@ -206,11 +217,25 @@ class FusedModel:
         return len(self.triangles)
 
 
+def unambiguous(patches) -> np.ndarray:
+    """Which vision triangles (n,) bool belong to a seen face none of whose lines is in
+    more than two faces (``Face.shared``): on a polyhedron each line is the crease
+    between two faces; the planes proposed through a curved surface share lines among
+    three to five."""
+    fid = getattr(patches, "face_id", None)
+    faces = getattr(patches, "faces", [])
+    if fid is None or not faces:
+        return np.zeros(len(patches), bool)
+    good = np.array([f.seen and len(f.members) >= 2 and f.shared <= 2 for f in faces])
+    return (fid >= 0) & good[np.clip(fid, 0, len(faces) - 1)]
+
+
 def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg):
     """The vision patches that agree with the hull: ``(triangles, normals, heights,
     dropped)``, a parent kept whole when all of its pieces agree."""
     T, parent = split_long_edges(patches.triangles, piece)
-    ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg)
+    ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg,
+                         unambiguous(patches)[parent])
     n_kids = np.bincount(parent, minlength=len(patches))
     n_ok = np.bincount(parent[ok], minlength=len(patches))
     whole = n_ok == n_kids

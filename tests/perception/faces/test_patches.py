@@ -70,6 +70,13 @@ def test_a_box_from_its_edges_is_the_box():
     np.testing.assert_allclose(P.uncertainty[~P.seen], tol.UNSEEN_PRISM)
     assert np.all(P.normals[~P.seen] == [0, 0, -1]) and np.all(P.source[~P.seen] == 2)
     assert all(L.label == "crease" for L in lines)
+    # each of the box's edges is the crease between two faces: no face shares a line
+    # with more than one other, and every triangle knows its face
+    seen = [f for f in P.faces if f.seen]
+    assert [f.shared for f in seen] == [2] * 5
+    assert P.face_id.shape == (len(P),) and set(P.face_id.tolist()) == set(range(6))
+    for k, f in enumerate(P.faces):
+        assert np.allclose(P.normals[P.face_id == k], f.plane[:3])
     bottom = [L for L in lines if np.all(np.abs(L.endpoints[:, 2]) < 1e-9)]
     assert len(bottom) == 4 and all(L.evidence["dihedral_deg"] == pytest.approx(90)
                                     for L in bottom)

@@ -11,6 +11,7 @@ from graspsense.perception.hull.fuse import (
     grazing_deg,
     hull_bound,
     hull_fields,
+    unambiguous,
 )
 from graspsense.perception.hull.silhouettes import VoxelHull
 
@@ -164,3 +165,21 @@ def test_fusion_without_vision_is_the_hull_and_validates_its_sizes():
     assert len(m) > 0 and m.from_hull.all()
     with pytest.raises(ValueError, match="piece and gap must be positive"):
         fuse_with_hull(None, _box_hull(), np.eye(3), [], [], piece=0.0)
+
+
+def test_unambiguous_faces_share_no_line_with_a_third_face():
+    # Three seen faces: two polyhedral ones (their lines each in two faces), one whose
+    # lines three faces claim (planes proposed through a curved surface), and an unseen
+    # face; triangles of each, and a strip (face -1). Only the first two are sure; a
+    # mesh that does not know its triangles' faces is sure of none.
+    from graspsense.perception.faces.planes import Face
+
+    faces = [Face(np.r_[0, 0, 1.0, 0], np.zeros((3, 3)), [0, 1], shared=2),
+             Face(np.r_[1.0, 0, 0, 0], np.zeros((3, 3)), [1, 2, 3], shared=1),
+             Face(np.r_[0, 1.0, 0, 0], np.zeros((3, 3)), [4, 5], shared=3),
+             Face(np.r_[0, 0, -1.0, 0], np.zeros((3, 3)), [], seen=False)]
+    P = _Patches(np.repeat(_tri_at([0, 0, 0]), 5, axis=0))
+    P.faces, P.face_id = faces, np.array([0, 1, 2, 3, -1])
+    assert unambiguous(P).tolist() == [True, True, False, False, False]
+    P.face_id = None
+    assert not unambiguous(P).any()
