@@ -154,8 +154,8 @@ def _hull(run_dir, cam, frames, work_box, voxel, warnings, t):
 
 
 def _fuse(patches, hull, cam, frames, masks, say, t):
-    """The model never worse than the hull (:mod:`perception.hull.fuse`), or None
-    without a hull."""
+    """Vision fused with the visual hull (:mod:`perception.hull.fuse`), or None without
+    a hull."""
     if hull is None or not hull.occupied.any():
         return None
     from graspsense.perception.hull.fuse import fuse_with_hull

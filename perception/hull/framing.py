@@ -28,7 +28,7 @@ import numpy as np
 
 from graspsense.modeling.base.reprs import short_repr
 
-__all__ = ["Framing", "frame_object", "LOOK_BOX"]
+__all__ = ["Framing", "frame_object", "check_fill", "LOOK_BOX"]
 
 #: Where the first look's hull is carved (m): above the table, wider than any object
 #: the workcell's orbit could see whole from the first look's distance.
@@ -63,6 +63,19 @@ class Framing:
     fill: float
     cut: bool
 
+    def to_json(self) -> dict:
+        """The framing as a run's manifest and the CLI record it."""
+        return {"radius_m": self.radius, "centre_m": self.centre_W.tolist(),
+                "size_m": self.size_m, "fill": self.fill, "cut": self.cut}
+
+
+def check_fill(fill, name: str = "fill") -> float:
+    """``fill`` as a float in (0, 1], the share of the frame an object should span; a
+    ValueError naming ``name`` (the option or argument) otherwise."""
+    if not 0.0 < fill <= 1.0:
+        raise ValueError(f"{name} must be a share of the frame in (0, 1], got {fill}")
+    return float(fill)
+
 
 def frame_object(K: np.ndarray, poses, masks, fill: float = 0.5, voxel: float = 0.004,
                  work_box=LOOK_BOX) -> Framing:
@@ -95,8 +108,7 @@ def frame_object(K: np.ndarray, poses, masks, fill: float = 0.5, voxel: float = 
     """
     from graspsense.perception.hull.silhouettes import visual_hull
 
-    if not 0.0 < fill <= 1.0:
-        raise ValueError(f"fill must be a share of the frame in (0, 1], got {fill}")
+    fill = check_fill(fill)
     if len(poses) == 0 or len(poses) != len(masks):
         raise ValueError(f"frame_object needs one mask per pose and at least one, got "
                          f"{len(poses)} poses and {len(masks)} masks")
@@ -111,4 +123,4 @@ def frame_object(K: np.ndarray, poses, masks, fill: float = 0.5, voxel: float = 
     size = 2 * float(np.linalg.norm(c - centre, axis=1).max()) + voxel
     h, w = masks[0].shape
     radius = max(size * float(K[0, 0]) / (fill * min(w, h)), size)
-    return Framing(centre, float(radius), size, float(fill), bool(cut))
+    return Framing(centre, float(radius), size, fill, bool(cut))

@@ -94,6 +94,14 @@ def hull_fields(hull: VoxelHull) -> HullFields:
                       ndimage.distance_transform_edt(occ)[inner] * hull.voxel)
 
 
+def _inside_along(hull: VoxelHull, points: np.ndarray, dirs: np.ndarray,
+                  steps: np.ndarray) -> np.ndarray:
+    """Whether ``points + s dirs`` (points and unit dirs (n, 3), m) is in the hull, for
+    each ``s`` of ``steps`` (k,) (m): (n, k) bool."""
+    S = points[:, None, :] + steps[None, :, None] * dirs[:, None, :]
+    return hull.contains(S.reshape(-1, 3)).reshape(S.shape[:2])
+
+
 def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, masks,
                reach: float = 0.12) -> np.ndarray:
     """How far the true surface may be from each hull triangle (module doc, step 2).
@@ -144,8 +152,7 @@ def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, mas
             continue
         d = c[on] - X_WC[:3, 3]
         d /= np.linalg.norm(d, axis=1, keepdims=True)
-        S = c[on][:, None, :] + steps[None, :, None] * d[:, None, :]
-        inside = hull.contains(S.reshape(-1, 3)).reshape(S.shape[:2])
+        inside = _inside_along(hull, c[on], d, steps)
         extent = np.where(inside, np.abs(steps)[None, :], 0.0).max(axis=1)
         best[on] = np.minimum(best[on], extent)
     return best + hull.voxel
@@ -222,8 +229,7 @@ def unambiguous(patches) -> np.ndarray:
     more than two faces (``Face.shared``): on a polyhedron each line is the crease
     between two faces; the planes proposed through a curved surface share lines among
     three to five."""
-    fid = getattr(patches, "face_id", None)
-    faces = getattr(patches, "faces", [])
+    fid, faces = patches.face_id, patches.faces
     if fid is None or not faces:
         return np.zeros(len(patches), bool)
     good = np.array([f.seen and len(f.members) >= 2 and f.shared <= 2 for f in faces])
@@ -250,8 +256,7 @@ def inward_extent(hull: VoxelHull, points: np.ndarray, normals: np.ndarray,
     """How far (m) the hull goes in from each surface point (n, 3) against its outward
     normal (n, 3), sampled every voxel from a voxel in, up to ``reach``: (n,)."""
     steps = np.arange(1, int(reach / hull.voxel) + 1) * hull.voxel
-    S = points[:, None, :] - steps[None, :, None] * normals[:, None, :]
-    inside = hull.contains(S.reshape(-1, 3)).reshape(S.shape[:2])
+    inside = _inside_along(hull, points, -normals, steps)
     first_out = np.where(inside.all(axis=1), len(steps), np.argmin(inside, axis=1))
     return np.r_[0.0, steps][first_out]
 

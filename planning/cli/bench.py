@@ -122,8 +122,10 @@ def cmd_bench_perception(args, progress):
     from graspsense.sim.record import render_run
 
     elevations = parse_elevations(args.elevation)
-    if args.frame is not None and not 0.0 < args.frame <= 1.0:
-        raise UsageError(f"--frame must be a share of the frame in (0, 1], got {args.frame}")
+    if args.frame is not None:
+        from graspsense.perception.hull.framing import check_fill
+
+        check_fill(args.frame, "--frame")
     if 24 % len(elevations):
         raise UsageError(f"--elevation: 24 views do not share evenly over "
                          f"{len(elevations)} circles; give 1, 2, 3, 4, 6 or 8 elevations")

@@ -60,10 +60,10 @@ def cmd_sim_render(args):
     if args.frame is not None:
         if poses is not None:
             raise UsageError("--frame places the orbit itself; leave out --poses")
-        if not 0.0 < args.frame <= 1.0:
-            raise UsageError(f"--frame must be a share of the frame in (0, 1], got "
-                             f"{args.frame}")
+        from graspsense.perception.hull.framing import check_fill
         from graspsense.planning.loop.worlds import framed_poses
+
+        check_fill(args.frame, "--frame")
 
         poses, framing = framed_poses(args.object, args.views, elev, size, args.fov,
                                       args.seed, args.frame)
@@ -77,8 +77,7 @@ def cmd_sim_render(args):
                          seed=args.seed, poses=poses, progress=progress,
                          touches=args.touches, force=args.force)
     if framing is not None:
-        summary["framing"] = {"radius_m": framing.radius, "centre_m": framing.centre_W.tolist(),
-                              "size_m": framing.size_m, "fill": framing.fill}
+        summary["framing"] = framing.to_json()
     _say_built("run", summary.get("previous"), summary.get("removed"))
     _emit(args, summary, f"rendered {summary['frames']} frames of {args.object} "
                          f"({size[0]}x{size[1]}, {summary['render_s_per_frame'] * 1e3:.0f} "

@@ -179,8 +179,10 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
     cfg.seed = seed
     if int(views) != views or views < 3:
         raise ValueError(f"views must be a whole number >= 3, got {views}")
-    if frame is not None and not 0.0 < frame <= 1.0:
-        raise ValueError(f"frame must be a share of the frame in (0, 1], got {frame}")
+    if frame is not None:
+        from graspsense.perception.hull.framing import check_fill
+
+        frame = check_fill(frame, "frame")
     run = ExploreRun(obj, seed, views, tuple(size), report, frame)
     final = Path(out) if out is not None else Path("runs") / run_name(obj, seed)
     t_wall = time.perf_counter()

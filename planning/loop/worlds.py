@@ -63,8 +63,8 @@ def framed_poses(obj: str, views: int, elevations=(25.0,), size=(640, 480),
     the first elevation, aimed 4 cm above the table's centre; four would leave the hull
     the object's bounding box along their axes) and one from 75 degrees up (it bounds the
     top, which views from low elevations leave a roof over), is rendered and framed, and
-    the
-    orbit of ``views`` per elevation placed at the radius and centre the framing gives.
+    the orbit of ``views`` per elevation placed at the radius and centre the framing
+    gives.
     A look whose silhouettes the frame's border cut is taken again from twice as far
     (``tries`` looks at most).
 
@@ -141,15 +141,13 @@ class LiveWorld:
         obs, self.perception = perceive_model(self.run_dir, self.progress)
         obs.info["render_s"] = self.render_s
         if self.framing is not None:
-            obs.info["framing"] = self.framing_json()
+            obs.info["framing"] = self.framing.to_json()
         return obs
 
     def framing_json(self) -> dict | None:
         """The framing the camera path was placed by, for the run's manifest (None for
         the fixed orbit)."""
-        f = self.framing
-        return None if f is None else {"radius_m": f.radius, "centre_m": f.centre_W.tolist(),
-                                       "size_m": f.size_m, "fill": f.fill, "cut": f.cut}
+        return None if self.framing is None else self.framing.to_json()
 
     def _open(self):
         if self._session is None:

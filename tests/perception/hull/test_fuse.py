@@ -126,6 +126,7 @@ class _Patches:
         self.triangles = np.asarray(tris, float)
         self.normals = triangle_normals(self.triangles)
         self.uncertainty = np.full(len(tris), height)
+        self.faces, self.face_id = [], None  # no faces known: none unambiguous
 
     def __len__(self):
         return len(self.triangles)
