@@ -105,8 +105,11 @@ def load_hand(session, spec: HandSpec, X_WH: np.ndarray) -> LoadedHand:
     for j in range(session.call("getNumJoints", body)):
         info = session.call("getJointInfo", body, j)
         names[info[1].decode()] = j
+        # two calls: with collisionMargin in the same call pybullet leaves a link's
+        # friction at its default (0.5), and the contacts' friction was 0.4, not 0.8
+        session.call("changeDynamics", body, j, collisionMargin=1e-4)
         session.call("changeDynamics", body, j, lateralFriction=1.0, spinningFriction=0.01,
-                     rollingFriction=0.001, collisionMargin=1e-4)
+                     rollingFriction=0.001)
     h = LoadedHand(body, spec)
     for f in range(spec.fingers):
         h.joints.append([names[f"f{f}_j{k}"] for k in range(spec.joints_per_finger)])

@@ -38,3 +38,16 @@ def test_fk_and_jacobians_match_pybullet(spec):
                 cols = [movable.index(j) for j in h.joints[f]]
                 np.testing.assert_allclose(XB[:3, :3] @ jacobian(spec, q[f]),
                                            np.asarray(jl)[:, cols], atol=1e-6)
+
+
+def test_every_link_has_the_hands_friction():
+    """Each link carries lateral friction 1.0 and spinning friction 0.01, so a fingertip's
+    contact with an object (0.8) has friction 0.8 x 1.0 = 0.8, above the planner's 0.5.
+    Set in one call with the collision margin, pybullet left them at its defaults (0.5
+    and 0): the contacts had friction 0.4, and grasps planned sufficient at 0.5 slipped."""
+    with Session() as s:
+        h = load_hand(s, HandSpec(), np.eye(4))
+        for link in range(s.call("getNumJoints", h.body)):
+            info = s.call("getDynamicsInfo", h.body, link)
+            assert info[1] == pytest.approx(1.0), link  # lateral friction
+            assert info[7] == pytest.approx(0.01), link  # spinning friction
