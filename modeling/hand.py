@@ -443,6 +443,18 @@ def _solve_many(spec: HandSpec, poses, points_W, normals_W, standoff: float = 0.
                 starts: int = 3) -> list:
     """:func:`solve_hand` of many ``(X_WH, assign)`` pairs in one IK batch: per pair the
     list of per-finger IKResult (None for an idle finger)."""
+    targets, approaches, slots = _finger_targets(spec, poses, points_W, normals_W, standoff)
+    out = [[None] * spec.fingers for _ in poses]
+    if targets:
+        for (i, f), s in zip(slots, ik_batch(spec, np.array(targets), np.array(approaches),
+                                             starts=starts), strict=True):
+            out[i][f] = s
+    return out
+
+
+def _finger_targets(spec: HandSpec, poses, points_W, normals_W, standoff: float):
+    """Per assigned finger of each ``(X_WH, assign)``: its tip centre's target and approach
+    direction in its base frame, and ``(pose index, finger)``."""
     targets, approaches, slots = [], [], []
     B_inv = [np.linalg.inv(finger_base(spec, f)) for f in range(spec.fingers)]  # X_BH
     for i, (X_WH, assign) in enumerate(poses):
@@ -456,18 +468,39 @@ def _solve_many(spec: HandSpec, poses, points_W, normals_W, standoff: float = 0.
             targets.append(T[:3, :3] @ target_W + T[:3, 3])
             approaches.append(T[:3, :3] @ (-normals_W[ci]))
             slots.append((i, f))
-    out = [[None] * spec.fingers for _ in poses]
-    if targets:
-        for (i, f), s in zip(slots, ik_batch(spec, np.array(targets), np.array(approaches),
-                                             starts=starts), strict=True):
-            out[i][f] = s
-    return out
+    return targets, approaches, slots
 
 
 def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff: float = 0.0,
-               starts: int = 3):
+               starts: int = 3, q0=None):
     """IK for every assigned finger: tip sphere touching its contact from outside.
 
     ``standoff`` (m) backs the target off along the outward normal (approach poses).
+    ``q0``, optional, is a posture per finger (None where there is none) to start from
+    as well: a posture of ``q0`` that already reaches (within the IK's 1 mm) is kept as
+    it is, else a finger keeps its answer from ``q0`` when that reaches or is nearer than
+    the usual starts' (so that a planner's posture, and the approach to it, stay on one
+    branch of the finger's IK).
     """
-    return _solve_many(spec, [(X_WH, assign)], points_W, normals_W, standoff, starts)[0]
+    sols = _solve_many(spec, [(X_WH, assign)], points_W, normals_W, standoff, starts)[0]
+    if q0 is None:
+        return sols
+    targets, approaches, slots = _finger_targets(spec, [(X_WH, assign)], points_W,
+                                                 normals_W, standoff)
+    warm = [(k, f) for k, (_, f) in enumerate(slots) if q0[f] is not None]
+    if not warm:
+        return sols
+    Q = np.array([np.clip(np.asarray(q0[f], dtype=np.float64), spec.lower, spec.upper)
+                  for _, f in warm])
+    T = np.array([targets[k] for k, _ in warm])
+    A = np.array([approaches[k] for k, _ in warm])
+    got = ik_batch(spec, T, A, q0=Q)
+    p, d, _, _ = _fk_batch(_arrays(spec)[0], Q)
+    res = np.linalg.norm(T - p, axis=1)
+    for j, ((_, f), s) in enumerate(zip(warm, got, strict=True)):
+        if res[j] < 1e-3:  # as it is
+            mis = float(np.arccos(np.clip(d[j] @ A[j], -1, 1)))
+            s = IKResult(Q[j].copy(), float(res[j]), mis, True)
+        if s.reachable or s.residual <= sols[f].residual:
+            sols[f] = s
+    return sols

@@ -10,10 +10,11 @@ inward surface normals ``n_O`` there. The trial:
    their contacts along the normals; only
    the fingertips collide with the object (a fingertip grasp: the links and the palm do
    not, so nothing but the planned contacts can hold it);
-3. *close and squeeze*: position control drives each tip to a target ``squeeze`` metres
-   inside the surface, scaled per finger by the grasp's internal-force null space (the
-   weights ``lambda >= 1`` with ``sum lambda_j n_j = 0``, uniform where there are none),
-   with bounded joint torques: the fingers press with bounded force;
+3. *close and squeeze*: position control drives each tip, along a straight line in joint
+   space, to a target ``squeeze`` metres inside the surface, scaled per finger by the
+   grasp's internal-force null space (the weights ``lambda >= 1`` with
+   ``sum lambda_j n_j = 0``, uniform where there are none), with bounded joint torques:
+   the fingers press with bounded force;
 4. *release*: the table is removed and the object held against gravity for ``hold`` s;
    The fingertips' contacts at the end of the squeeze are reported (``contacts``: point,
    outward normal, force per finger, world frame) for the model to integrate;
@@ -57,9 +58,15 @@ class TrialConfig:
         weight in the grasp's null space. 2 mm (it was 8): driven that far past, every
         finger presses at its torque limit whatever its weight, and the planned grasps
         of 40 development objects (two seeds each) held 53 times in 80 at 8 mm against
-        67 at 2 mm, the catalogue's 53 of 60 at 2 mm. One hand-made grasp holds only at
-        8 mm: a lone finger against two close together on the cube's opposite face
-        (the tests keep it as a known failure).
+        67 at 2 mm, the catalogue's 53 of 60 at 2 mm (measured while the fingertips'
+        friction was 0.4, before ``sim.hand.load_hand`` mended it). One hand-made grasp
+        holds only at 8 mm: a lone finger against two close together on the cube's
+        opposite face (the tests keep it as a known failure).
+    close_ramp_s : float
+        The fingers' joint targets move from the approach posture to the squeeze along a
+        straight line in joint space over this long (s), the path the planner checks
+        clear of the table and the object (``planning.spatial.reach.closing_clearance``);
+        given at once, the joints' own paths had dipped fingertips onto the table.
     close_s, hold_s, push_s : float
         Durations (s): closing on the support, holding once the support is gone, and each
         of the six pushes.
@@ -71,6 +78,7 @@ class TrialConfig:
     """
 
     squeeze: float = 0.002
+    close_ramp_s: float = 0.3
     close_s: float = 0.6
     hold_s: float = 1.0
     push_s: float = 1.0
@@ -190,7 +198,9 @@ def _rotation_deg(R: np.ndarray) -> float:
 
 def _palm(hand: HandSpec, palm, X_WO, p_W, out_W):
     """The palm pose (world), the contact per finger and the fingers' IK solutions: the
-    planner's palm when given (``(X_OH, assignment)``), else placed here.
+    planner's palm when given (``(X_OH, assignment)``, or ``(X_OH, assignment, joints)``
+    with the planner's posture per finger, None where it has none, to start the IK
+    from), else placed here.
 
     Raises
     ------
@@ -204,7 +214,11 @@ def _palm(hand: HandSpec, palm, X_WO, p_W, out_W):
         if assign.shape != (hand.fingers,):
             raise ValueError(f"palm assignment needs one entry per finger ({hand.fingers}), "
                              f"got {assign.shape}")
-        sols = solve_hand(hand, X_WH, p_W, out_W, assign)
+        joints = palm[2] if len(palm) > 2 else None
+        if joints is not None and len(joints) != hand.fingers:
+            raise ValueError(f"palm joints need one entry per finger ({hand.fingers}), "
+                             f"got {len(joints)}")
+        sols = solve_hand(hand, X_WH, p_W, out_W, assign, q0=joints)
     for f, sol in enumerate(sols):
         if sol is not None and not sol.reachable:
             raise UnreachableGrasp(f"finger {f} cannot reach contact {assign[f]} "
@@ -212,16 +226,20 @@ def _palm(hand: HandSpec, palm, X_WO, p_W, out_W):
     return X_WH, assign, sols
 
 
-def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, squeeze_m: float) -> None:
+def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialConfig):
     """Fingers at a 2 cm standoff, then position control toward the contacts pushed
-    ``squeeze_m`` (scaled by each contact's null-space weight) into the object; idle
-    fingers open. Only the fingertips collide with the object (a fingertip grasp: the
-    trial judges the planned contact set and nothing else)."""
+    ``cfg.squeeze`` (scaled by each contact's null-space weight) into the object, along
+    a straight line in joint space (the returned :class:`_JointRamp`); idle fingers open.
+    The standoff and squeeze postures start from each finger's contact posture ``sols``
+    (one IK branch along the closing). Only the fingertips collide with the object (a
+    fingertip grasp: the trial judges the planned contact set and nothing else)."""
     for link in range(-1, s.call("getNumJoints", h.body)):
         if link not in h.tips:
             s.call("setCollisionFilterPair", h.body, body, link, -1, 0)
     w = _squeeze_weights(-out_W)
-    pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=APPROACH_STANDOFF)
+    q0 = [None if x is None else x.q for x in sols]
+    pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=APPROACH_STANDOFF, q0=q0)
+    starts, targets = [], []
     for f in range(hand.fingers):
         ci = assign[f]
         if ci < 0:
@@ -230,13 +248,38 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, squeeze_m: float)
         else:
             start = pre[f].q
             target = solve_hand(hand, X_WH, p_W, out_W, assign,
-                                standoff=-squeeze_m * float(w[ci]))[f].q
+                                standoff=-cfg.squeeze * float(w[ci]), q0=q0)[f].q
         for j, qj in zip(h.joints[f], start, strict=True):
             s.call("resetJointState", h.body, j, float(qj))
-        s.call("setJointMotorControlArray", h.body, h.joints[f], s.p.POSITION_CONTROL,
-               targetPositions=[float(x) for x in target],
-               forces=[hand.max_torque] * hand.joints_per_finger,
-               positionGains=[0.3] * hand.joints_per_finger)
+        starts.append(np.asarray(start, dtype=np.float64))
+        targets.append(np.asarray(target, dtype=np.float64))
+    ramp = _JointRamp(s, h, starts, targets, cfg.close_ramp_s)
+    ramp.apply(0.0)
+    return ramp
+
+
+class _JointRamp:
+    """Position control of every finger toward a target that moves from ``starts`` to
+    ``targets`` (per finger, (J,) each) along a straight line in joint space over
+    ``ramp_s`` seconds, then stays; bounded torque (the hand's)."""
+
+    def __init__(self, s, h, starts, targets, ramp_s: float):
+        self.s, self.h, self.q0, self.q1 = s, h, starts, targets
+        self.ramp, self.t, self.done = float(ramp_s), 0.0, False
+
+    def apply(self, dt: float) -> None:
+        """Set the joints' targets for the next step (after the ramp, once)."""
+        if self.done:
+            return
+        self.t += dt
+        a = 1.0 if self.ramp <= 0 else min(self.t / self.ramp, 1.0)
+        self.done = a >= 1.0
+        s, h = self.s, self.h
+        J = h.spec.joints_per_finger
+        for f, (q0, q1) in enumerate(zip(self.q0, self.q1, strict=True)):
+            s.call("setJointMotorControlArray", h.body, h.joints[f], s.p.POSITION_CONTROL,
+                   targetPositions=(q0 + a * (q1 - q0)).tolist(),
+                   forces=[h.spec.max_torque] * J, positionGains=[0.3] * J)
 
 
 def _phases(cfg: TrialConfig) -> list:
@@ -272,12 +315,16 @@ class _Watch:
             tr["phase"].append(phase)
 
 
-def _run_phase(s, h, body, name, dur, direction, push, watch: _Watch, t_sim: float):
-    """Step one phase; returns the phase's record inputs ``(counts, forces)`` and the
-    simulated time at its end."""
+def _run_phase(s, h, body, name, dur, direction, push, watch: _Watch, t_sim: float,
+               control=None):
+    """Step one phase (``control``, when given, sets the fingers' targets before each
+    step); returns the phase's record inputs ``(counts, forces)`` and the simulated time
+    at its end."""
     steps = int(round(dur / SETTINGS["time_step"]))
     counts, forces = [], []
     for _ in range(steps):
+        if control is not None:
+            control.apply(SETTINGS["time_step"])
         if direction is not None:
             com = s.call("getBasePositionAndOrientation", body)[0]
             s.call("applyExternalForce", body, -1, (push * direction).tolist(), com,
@@ -296,8 +343,9 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
               config: TrialConfig | None = None, palm=None) -> TrialResult:
     """Execute a grasp on ``obj`` (spec string or ObjectSpec) and run the physics trial.
 
-    ``palm``, optional, is ``(X_OH, assignment)``: the palm pose in the object frame and
-    the contact index per finger (-1 idle) the planner kept the contacts reachable from;
+    ``palm``, optional, is ``(X_OH, assignment)`` or ``(X_OH, assignment, joints)``: the
+    palm pose in the object frame, the contact index per finger (-1 idle) the planner
+    kept the contacts reachable from, and its posture per finger (the IK starts there);
     otherwise the palm is placed by :func:`sim.hand.palm_pose_for`.
 
     Raises
@@ -326,7 +374,7 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
         body = spawn(s, spec, X_WO)
         X_start = s.pose(body)  # pybullet's base frame (it may sit off the object frame)
         h = load_hand(s, hand, X_WH)
-        _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, cfg.squeeze)
+        control = _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg)
         weight = spec.mass * abs(SETTINGS["gravity"])
         push = cfg.push_force if cfg.push_force is not None else weight
         phases, t_sim = [], 0.0
@@ -334,7 +382,7 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
             if name == "hold":
                 s.call("removeBody", table)  # release the support
             counts, forces, t_sim = _run_phase(s, h, body, name, dur, direction, push,
-                                               watch, t_sim)
+                                               watch, t_sim, control)
             X_end = s.pose(body)
             if name == "close":
                 watch.X_ref = X_end

@@ -58,7 +58,7 @@ def _trial(spec, g, out: Path, name: str):
                  "reason": "the hand cannot reach the plan (not sent)"}
     else:
         try:
-            res = run_trial(spec, g.points, g.normals, palm=(r.X_OH, r.assignment))
+            res = run_trial(spec, g.points, g.normals, palm=(r.X_OH, r.assignment, r.joints))
             trial = dict(res.to_json(), sent=True)
             trial_figure(res, out / "figures" / "trial.png",
                          f"{name}: {'held' if res.held else 'not held'}")

@@ -10,8 +10,9 @@ root :mod:`planning.loop.explore` wires them):
 - ``world.probe(k, origin, toward, reason)`` returns touch ``k`` (a
   :class:`perception.dataset.touches.Touch`-like record: ``hit``, ``point``, ``normal`` outward,
   ``force``) of a probe along the ray;
-- ``world.execute(k, points, normals_in, X_WH, assignment, next_touch)`` runs physics
-  trial ``k`` of the grasp (world frame) and returns ``(trial dict, touches)``: the
+- ``world.execute(k, points, normals_in, X_WH, assignment, next_touch, joints)`` runs
+  physics trial ``k`` of the grasp (world frame; ``joints``, the planner's posture per
+  finger, where the hand's IK starts) and returns ``(trial dict, touches)``: the
   trial's result and the fingertips' contacts at the end of the squeeze (opportunistic
   touch), which become touches ``next_touch, next_touch + 1, ...``.
 
@@ -512,7 +513,8 @@ class _Exploration:
         X_WH = result.reach.X_OH  # the model's frame is the world (module doc, Frames)
         trial, contacts = self.world.execute(k, pts, nin, X_WH,
                                              result.reach.assignment,
-                                             next_touch=len(self.touches))
+                                             next_touch=len(self.touches),
+                                             joints=result.reach.joints)
         self.timings["trial_s"] += time.perf_counter() - t
         trial = dict(trial, grasp_points_W=pts.tolist(), grasp_contacts=len(contacts))
         self.trials.append(trial)

@@ -86,7 +86,8 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
         if trial is not None and uv is not None and r["reachable"]:
             h = P.surface(uv)
             t0 = time.perf_counter()
-            res = trial(obj, h.points, h.normals, (reach.X_OH, reach.assignment))
+            res = trial(obj, h.points, h.normals, (reach.X_OH, reach.assignment,
+                                                    reach.joints))
             r["trial_s"] = time.perf_counter() - t0
             if res is not None:
                 r.update(res, sent=True, held=bool(res["held"]))

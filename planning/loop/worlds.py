@@ -166,7 +166,8 @@ class LiveWorld:
         return probe(s, self._body, origin, toward, mode=self.probe_mode, reach=self.reach,
                      noise=self.noise, rng=self.rng, t=float(k), reason=reason)
 
-    def execute(self, k, points_W, normals_in_W, X_WH, assignment, next_touch=0):
+    def execute(self, k, points_W, normals_in_W, X_WH, assignment, next_touch=0,
+                joints=None):
         from graspsense.perception.dataset.touches import Touch
         from graspsense.sim.trial import UnreachableGrasp, run_trial
 
@@ -175,7 +176,7 @@ class LiveWorld:
         n_O = normals_in_W @ X_OW[:3, :3].T
         try:
             res = run_trial(self.spec, p_O, n_O, X_WO=self.X_WO,
-                            palm=(X_OW @ np.asarray(X_WH), assignment))
+                            palm=(X_OW @ np.asarray(X_WH), assignment, joints))
         except UnreachableGrasp as exc:
             return {"held": False, "sent": False, "reason": str(exc)}, []
         self.last_trial = res
@@ -302,7 +303,8 @@ class RecordedWorld:
                 f"{np.round(rec.direction, 4).tolist()} ({rec.reason})")
         return rec
 
-    def execute(self, k, points_W, normals_in_W, X_WH, assignment, next_touch=0):
+    def execute(self, k, points_W, normals_in_W, X_WH, assignment, next_touch=0,
+                joints=None):
         if k >= len(self.trials):
             raise Divergence(f"trial {k}: the replay executes a grasp the run never tried")
         trial = {kk: v for kk, v in self.trials[k].items()

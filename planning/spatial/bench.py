@@ -140,7 +140,8 @@ def _physics(P, obj, s: int, a, hand, trial, samples: int) -> dict:
             if r is None and h.valid.all():
                 r = reach(h.points, h.normals, hand, triangles=P.triangles)
             if r is not None and r.reachable:
-                held = bool(trial(obj, h.points, h.normals, (r.X_OH, r.assignment)))
+                palm = (r.X_OH, r.assignment, r.joints)
+                held = bool(trial(obj, h.points, h.normals, palm))
         phys[name] = {"held": held, "reachable": bool(r is not None and r.reachable),
                       "plan_s": t}
     return phys

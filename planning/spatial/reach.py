@@ -56,12 +56,13 @@ def closing_clearance(hand: HandSpec, X_OH, assignment, points, normals_in, join
     """How clear each finger's closing is (F,) (m; ``inf`` for an idle finger).
 
     The trial sets each finger at its approach posture (the tip
-    :data:`~graspsense.modeling.hand.APPROACH_STANDOFF` out along the normal) and drives
-    the joints to the contact; along that path, taken as a straight line in joint space
-    in ``steps`` steps, the clearance is the least of the finger's height above the
-    support (its link points less the link radius, its tip centre less the tip radius;
-    the support is the triangles' lowest point) and, before the last fifth of the path,
-    the tip sphere's distance from the object. Negative: the table or another part of
+    :data:`~graspsense.modeling.hand.APPROACH_STANDOFF` out along the normal, solved from
+    the contact posture) and drives the joints to the contact along a straight line in
+    joint space (``sim.trial.TrialConfig.close_ramp_s``); along it, in ``steps`` steps,
+    the clearance is the least of the finger's height above the support (its link points
+    less the link radius, its tip centre less the tip radius; the support is the
+    triangles' lowest point) and, before the last fifth of the path, the tip sphere's
+    distance from the object. Negative: the table or another part of
     the object stops the finger before it touches its contact.
 
     Parameters
@@ -83,7 +84,8 @@ def closing_clearance(hand: HandSpec, X_OH, assignment, points, normals_in, join
     pts, n = np.asarray(points, float), np.asarray(normals_in, float)
     tris = np.asarray(triangles, dtype=np.float64)
     base_z = float(tris[..., 2].min())
-    pre = solve_hand(hand, X, pts, -n, assignment, standoff=APPROACH_STANDOFF)
+    # from the contact postures, as the trial solves its approach (one IK branch)
+    pre = solve_hand(hand, X, pts, -n, assignment, standoff=APPROACH_STANDOFF, q0=joints)
     out = np.full(hand.fingers, np.inf)
     t = np.linspace(0.0, 1.0, steps + 1)
     for f, c in enumerate(assignment):

@@ -147,3 +147,29 @@ def test_palm_pose_for_takes_the_best_pose_its_accept_takes():
     assert np.allclose(X0, X1) and (s0 == s1).all()
     X2, _, sols = palm_pose_for(h, p, out, accept=lambda X, s, sols: not np.allclose(X, X0))
     assert not np.allclose(X2, X0) and all(x.reachable for x in sols if x is not None)
+
+
+def test_solve_hand_keeps_a_given_posture_that_reaches():
+    """With ``q0``: a posture whose tip is within the IK's 1 mm of its target is kept as
+    it is (here 0.6 mm off: built by moving the target 0.6 mm from the posture's tip,
+    where a fresh IK would converge elsewhere), a posture that does not reach is solved
+    from, and fingers without one are solved as before."""
+    from graspsense.modeling.hand import solve_hand
+
+    spec = HandSpec()
+    X = np.eye(4)
+    qs = [np.array([0.1, 0.9, 0.7, 0.5]), np.array([-0.2, 1.0, 0.6, 0.4]),
+          np.array([0.0, 0.8, 0.8, 0.6])]
+    tips = np.array([_world_tip(spec, X, f, q)[0] for f, q in enumerate(qs)])
+    n_out = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])
+    points = tips - spec.tip_radius * n_out
+    points[0] += [0.0, 0.0006, 0.0]  # 0.6 mm: within the tolerance
+    assign = np.array([0, 1, 2])
+    far = qs[1] + [0.0, -0.3, 0.0, 0.0]  # a posture 1-2 cm away
+    sols = solve_hand(spec, X, points, n_out, assign, q0=[qs[0], far, None])
+    np.testing.assert_array_equal(sols[0].q, qs[0])
+    assert sols[0].reachable and sols[0].residual == pytest.approx(0.0006, abs=1e-9)
+    assert sols[1].reachable and sols[1].residual < 1e-3  # solved from far
+    cold = solve_hand(spec, X, points, n_out, assign)
+    np.testing.assert_array_equal(sols[2].q, cold[2].q)
+    assert not np.allclose(cold[0].q, qs[0], atol=1e-3)  # a fresh IK goes elsewhere

@@ -96,11 +96,18 @@ def test_a_given_palm_pose_is_used_and_checked():
     obj, p, n = GOOD["box:0.1,0.06,0.04 #3"]
     from graspsense.sim.hand import HandSpec
 
-    X, assign, _ = palm_pose_for(HandSpec(), np.asarray(p), -np.asarray(n))
+    X, assign, sols = palm_pose_for(HandSpec(), np.asarray(p), -np.asarray(n))
     res = run_trial(obj, p, n, palm=(X, assign))
     assert res.held
+    # with the planner's postures, the trial keeps them (they reach): the same residual
+    posture = [None if s is None else s.q for s in sols]
+    res = run_trial(obj, p, n, palm=(X, assign, posture))
+    assert res.held and res.ik_residual_m == pytest.approx(
+        max(s.residual for s in sols if s is not None), abs=1e-12)
     with pytest.raises(ValueError, match="one entry per finger"):
         run_trial(obj, p, n, palm=(X, assign[:2]))
+    with pytest.raises(ValueError, match=r"palm joints need one entry per finger \(3\)"):
+        run_trial(obj, p, n, palm=(X, assign, [None, None]))
     far = X.copy()
     far[:3, 3] += [0, 0, 0.5]  # the palm half a metre up: no finger reaches
     with pytest.raises(UnreachableGrasp, match="cannot reach"):

@@ -43,7 +43,7 @@ class FakeWorld:
         return Touch(float(k), origin, d, True, origin + th[0] * d,
                      self.truth.outward[tri[0]], 1.0, reason)
 
-    def execute(self, k, points, normals_in, X_WH, assignment, next_touch=0):
+    def execute(self, k, points, normals_in, X_WH, assignment, next_touch=0, joints=None):
         self.grasps.append(points)
         return {"held": True, "sent": True}, []
 
