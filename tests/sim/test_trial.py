@@ -119,3 +119,37 @@ def test_a_given_palm_pose_is_used_and_checked():
                                       {"p_O": [-0.03, 0, 0.03], "n_O": [1, 0, 0]}]}))
 def test_mutated_grasp_files_give_contacts_or_one_valueerror(tmp_path_factory, raw):
     survives(read_grasp, tmp_path_factory.mktemp("g") / "grasp.json", raw)
+
+
+def test_the_joint_ramp_moves_targets_along_the_straight_line():
+    """The closing's position targets: at a fraction a of the ramp, q0 + a (q1 - q0) (by
+    hand: a quarter and a half of the way, then the end, then nothing more is sent)."""
+    from types import SimpleNamespace
+
+    from graspsense.sim.hand import HandSpec
+    from graspsense.sim.trial import _JointRamp
+
+    sent = []
+
+    class FakeSession:
+        p = SimpleNamespace(POSITION_CONTROL=2)
+
+        def call(self, name, body, joints, mode, targetPositions, forces, positionGains):
+            sent.append((name, list(joints), list(targetPositions), list(forces)))
+
+    spec = HandSpec(fingers=2, link_lengths=(0.05,))  # 2 joints a finger
+    h = SimpleNamespace(body=7, joints=[[0, 1], [2, 3]], spec=spec)
+    q0 = [np.array([0.0, 0.0]), np.array([1.0, -1.0])]
+    q1 = [np.array([0.4, 0.8]), np.array([1.0, 1.0])]
+    ramp = _JointRamp(FakeSession(), h, q0, q1, ramp_s=0.4)
+    ramp.apply(0.1)
+    np.testing.assert_allclose(sent[0][2], [0.1, 0.2])
+    np.testing.assert_allclose(sent[1][2], [1.0, -0.5])
+    assert sent[0][3] == [spec.max_torque] * 2
+    ramp.apply(0.1)
+    np.testing.assert_allclose(sent[2][2], [0.2, 0.4])
+    ramp.apply(0.3)  # past the end: the targets themselves
+    np.testing.assert_allclose(sent[4][2], [0.4, 0.8])
+    np.testing.assert_allclose(sent[5][2], [1.0, 1.0])
+    ramp.apply(0.1)
+    assert len(sent) == 6
