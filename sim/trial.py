@@ -66,7 +66,11 @@ class TrialConfig:
         The fingers' joint targets move from the approach posture to the squeeze along a
         straight line in joint space over this long (s), the path the planner checks
         clear of the table and the object (``planning.spatial.reach.closing_clearance``);
-        given at once, the joints' own paths had dipped fingertips onto the table.
+        given at once, the joints' own paths had dipped fingertips onto the table. Short:
+        some objects do not stand still on the table by themselves (their file's pose is
+        not a resting one), and fingers that arrive slowly find them fallen (on 16 runs
+        of development objects that had failed: 10 held at 0 s, 14 at 0.05 s, 8 at
+        0.1 s).
     close_s, hold_s, push_s : float
         Durations (s): closing on the support, holding once the support is gone, and each
         of the six pushes.
@@ -78,7 +82,7 @@ class TrialConfig:
     """
 
     squeeze: float = 0.002
-    close_ramp_s: float = 0.3
+    close_ramp_s: float = 0.05
     close_s: float = 0.6
     hold_s: float = 1.0
     push_s: float = 1.0
