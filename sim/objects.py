@@ -13,9 +13,12 @@ spec                      object (metres; footprint centred, base at z = 0 of it
 ``cube[:S]``              a cube of side S (0.06)
 ``duck`` ``bunny``        models shipped in pybullet_data, scaled to about 10 cm
 ``random:N[@SIZE]``       pybullet_data's procedurally generated object N (0-999), as its
-                          URDF places it, largest extent SIZE (default 0.08 m)
+                          URDF places it, largest extent SIZE (default 0.08 m); turned
+                          onto a face it rests on when it would not stand still as
+                          placed (its centre of mass less than 1 mm inside its footprint)
 ``mug`` ``lego`` ...      pybullet_data's other meshes (:data:`sim.object_sets.DATA_MESHES`:
-                          ``mug lego jenga stone teddy toys:NAME``), ``@SIZE`` as above
+                          ``mug lego jenga stone teddy toys:NAME``), ``@SIZE`` and the
+                          resting face as above
 ``PATH.obj|.stl``         any mesh file (trimesh), unscaled (metres) and unrotated: only
                           moved, so that its footprint is centred and its base at z = 0
 ========================  ===============================================================
@@ -231,7 +234,11 @@ def make_object(spec: str) -> ObjectSpec:
 
 def _data_object(spec: str, name: str, at: str) -> ObjectSpec:
     """A pybullet_data object (``random:N`` or a :data:`DATA_MESHES` name) as its URDF
-    places it, scaled so that its largest extent is ``@SIZE`` (default 8 cm)."""
+    places it, scaled so that its largest extent is ``@SIZE`` (default 8 cm), and turned
+    onto a face it rests on when it would not stand still so (:func:`resting_margin`:
+    25 of 40 development objects had their centre of mass outside, or within a
+    millimetre of the edge of, the polygon they stood on, and tipped over on the table
+    before the hand closed)."""
     from graspsense.sim.object_sets import data_path, random_path
 
     (size,) = _floats(at, 1, spec) if at else (DEFAULT_SIZE,)
@@ -257,16 +264,91 @@ def _data_surface(path: str, size: float) -> tuple:
     (n, 3, 3) and, when it is a union of closed convex shells (as every ``random_urdfs``
     object is), its outer surface (the walls where shells touch or overlap removed,
     :func:`modeling.union.union_surface`) with the shells' corners as exact collision
-    pieces; otherwise the triangles as they are and no pieces (V-HACD decomposes it)."""
-    from graspsense.modeling.union import convex_parts, union_surface
+    pieces; otherwise the triangles as they are and no pieces (V-HACD decomposes it).
+    When that does not stand still (:data:`REST_MARGIN_M`), the same turned by the first
+    of :func:`rest_rotations` that does."""
     from graspsense.sim.object_sets import urdf_triangles
 
-    tris = _normalise(urdf_triangles(Path(path)), size)
+    raw = urdf_triangles(Path(path))
+    tris, pieces = _surface_and_pieces(_normalise(raw, size))
+    if resting_margin(tris) >= REST_MARGIN_M:
+        return tris, pieces
+    # tipped onto a face it would come to rest on: the least tilt that stands still
+    for R in rest_rotations(tris)[:12]:
+        turned = _surface_and_pieces(_normalise(raw @ R.T, size))
+        if resting_margin(turned[0]) >= REST_MARGIN_M:
+            return turned
+    return tris, pieces
+
+
+def _surface_and_pieces(tris: np.ndarray) -> tuple:
+    from graspsense.modeling.union import convex_parts, union_surface
+
     parts, convex = convex_parts(tris)
     if not convex:
         return tris, ()
     pieces = tuple(np.unique(p.reshape(-1, 3), axis=0) for p in parts)
     return (union_surface(parts) if len(parts) > 1 else tris), pieces
+
+
+#: an object whose centre of mass is less than this (m) inside the polygon it stands on
+#: does not stay standing: a touch tips it
+REST_MARGIN_M = 0.001
+
+
+def _centre_of_mass(tris: np.ndarray) -> np.ndarray:
+    import trimesh
+
+    tm = trimesh.Trimesh(tris.reshape(-1, 3), np.arange(tris.size // 3).reshape(-1, 3),
+                         process=True)
+    return np.asarray(tm.center_mass if tm.is_volume else tm.vertices.mean(0))
+
+
+def resting_margin(tris, tol: float = 5e-4) -> float:
+    """How far (m) the centre of mass of the solid bounded by ``tris`` (n, 3, 3) lies inside
+    the polygon it stands on (the convex hull of its points within ``tol`` of its lowest,
+    seen from above); negative outside, ``-inf`` when it stands on an edge or a point. A
+    solid stands still on a table when this is positive."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    t = np.asarray(tris, dtype=np.float64)
+    v = t.reshape(-1, 3)
+    foot = np.unique(np.round(v[v[:, 2] <= v[:, 2].min() + tol, :2], 9), axis=0)
+    if len(foot) < 3:
+        return -np.inf
+    try:
+        hull = ConvexHull(foot)
+    except QhullError:  # collinear: an edge
+        return -np.inf
+    com = _centre_of_mass(t)
+    return float(-(hull.equations[:, :2] @ com[:2] + hull.equations[:, 2]).max())
+
+
+def rest_rotations(tris) -> np.ndarray:
+    """The rotations (k, 3, 3) that tip the solid bounded by ``tris`` (n, 3, 3) onto the
+    faces of its convex hull it can rest on (trimesh's quasi-static stable poses), the
+    least tilt first: each the smallest rotation that takes that face's outward normal
+    to -z (no turn about the vertical), as the solid falls onto a face near the one it
+    stood on, not onto its flattest."""
+    import trimesh
+    from scipy.spatial.transform import Rotation
+    from trimesh.poses import compute_stable_poses
+
+    t = np.asarray(tris, dtype=np.float64)
+    tm = trimesh.Trimesh(t.reshape(-1, 3), np.arange(t.size // 3).reshape(-1, 3),
+                         process=True)
+    poses, _ = compute_stable_poses(tm, center_mass=_centre_of_mass(t))
+    down = np.array([0.0, 0.0, -1.0])
+    normals = np.asarray(poses, dtype=np.float64)[:, :3, :3].transpose(0, 2, 1) @ down
+    out = []
+    for n in normals[np.argsort(-(normals @ down), kind="stable")]:
+        axis = np.cross(n, down)
+        s, c = np.linalg.norm(axis), float(n @ down)
+        if s < 1e-12:
+            out.append(np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0]))
+        else:
+            out.append(Rotation.from_rotvec(axis / s * np.arctan2(s, c)).as_matrix())
+    return np.array(out)
 
 
 def catalogue() -> dict:

@@ -171,3 +171,53 @@ def test_a_random_object_is_its_convex_shells_in_physics_and_their_union_in_sigh
             gaps.append(near - point_triangle_distance(q, o.triangles).min())
             s.call("removeBody", probe)
     np.testing.assert_allclose(gaps, -COLLISION_MARGIN, atol=2e-5)
+
+
+def test_resting_margin_of_boxes_by_hand():
+    """A 4 x 2 x 1 cm box standing on its 4 x 2 face: its centre of mass is 1 cm from the
+    nearest footprint edge (half the 2 cm side). Sheared so that its top sits 5 cm to +x
+    (a parallelepiped of the same footprint), the centre of mass moves 2.5 cm to +x: 0.5 cm
+    outside the footprint's +x edge at 2 cm. Stood on an edge (turned 45 degrees about y),
+    it has no footprint: -inf."""
+    from scipy.spatial.transform import Rotation
+
+    from graspsense.modeling.meshes import box_mesh
+    from graspsense.sim.objects import resting_margin
+
+    t = box_mesh((0.04, 0.02, 0.01))
+    t = t - [0, 0, t[..., 2].min()]
+    assert resting_margin(t) == pytest.approx(0.01, abs=1e-9)
+    sheared = t.copy()
+    sheared[..., 0] += 5.0 * sheared[..., 2]  # x += 5 z: the top (z = 1 cm) 5 cm over
+    assert resting_margin(sheared) == pytest.approx(-0.005, abs=1e-9)
+    edge = t @ Rotation.from_euler("y", 45, degrees=True).as_matrix().T
+    assert resting_margin(edge - [0, 0, edge[..., 2].min()]) == -np.inf
+
+
+def test_a_solid_that_does_not_stand_is_turned_onto_a_face_it_rests_on():
+    """The sheared box above tips over; its rest rotations put it on a face where its
+    centre of mass is inside the footprint, and a development object that stood on an
+    edge as its file places it (random:129, whose centre of mass was 3 cm outside what
+    it stood on) now stands still on the table: under 0.5 mm and 0.5 degrees in 1 s."""
+    from graspsense.modeling.meshes import box_mesh
+    from graspsense.sim.objects import rest_rotations, resting_margin, spawn_table
+
+    t = box_mesh((0.04, 0.02, 0.01))
+    t = t - [0, 0, t[..., 2].min()]
+    t[..., 0] += 5.0 * t[..., 2]
+    assert resting_margin(t) < 0
+    R = rest_rotations(t)[0]
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-9)
+    turned = t @ R.T
+    assert resting_margin(turned - [0, 0, turned[..., 2].min()]) > 0.001
+    spec = make_object("random:129")
+    assert resting_margin(spec.triangles) > 0.001
+    with Session() as s:
+        spawn_table(s, 0.3)
+        body = spawn(s, spec, np.eye(4))
+        X0 = s.pose(body)
+        s.step(480)
+        X1 = s.pose(body)
+    assert np.linalg.norm(X1[:3, 3] - X0[:3, 3]) < 5e-4
+    cos = (np.trace(X0[:3, :3].T @ X1[:3, :3]) - 1) / 2
+    assert np.degrees(np.arccos(np.clip(cos, -1, 1))) < 0.5
