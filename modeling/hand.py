@@ -25,6 +25,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from graspsense.modeling.base.tolerances import IK_TOL
+
 __all__ = ["APPROACH_STANDOFF", "HandSpec", "IKResult", "finger_base", "fk", "jacobian",
            "ik_finger", "ik_batch", "solve_hand", "palm_pose_for", "finger_points"]
 
@@ -270,7 +272,7 @@ def _starts(spec: HandSpec, starts: int) -> np.ndarray:
 
 
 def ik_batch(spec: HandSpec, targets_B, approaches_B=None, q0=None, iters: int = 40,
-             tol: float = 1e-3, approach_weight: float = 0.05, starts: int = 3) -> list:
+             tol: float = IK_TOL, approach_weight: float = 0.05, starts: int = 3) -> list:
     """:func:`ik_finger` for many targets at once (one array computation per iteration
     for all of them and all their starting postures).
 
@@ -327,7 +329,7 @@ def ik_batch(spec: HandSpec, targets_B, approaches_B=None, q0=None, iters: int =
 
 
 def ik_finger(spec: HandSpec, target_B: np.ndarray, approach_B: np.ndarray | None = None,
-              q0=None, iters: int = 40, tol: float = 1e-3,
+              q0=None, iters: int = 40, tol: float = IK_TOL,
               approach_weight: float = 0.05, starts: int = 3) -> IKResult:
     """Place the tip centre at ``target_B`` (finger base frame), the last link along
     ``approach_B`` if given, within the joint limits.
@@ -393,7 +395,7 @@ def palm_pose_for(spec: HandSpec, points_W: np.ndarray, normals_W: np.ndarray,
             if pick is None or worst < pick[0]:
                 pick = (worst, s, assign)
         live = [x for x in pick[1] if x is not None]
-        key = (max(x.residual for x in live) > 1e-3,
+        key = (max(x.residual for x in live) > IK_TOL,
                float(np.mean([x.misalignment for x in live])),
                max(x.residual for x in live))
         ranked.append((key, i, X, pick[2]))
@@ -477,7 +479,7 @@ def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff: floa
 
     ``standoff`` (m) backs the target off along the outward normal (approach poses).
     ``q0``, optional, is a posture per finger (None where there is none) to start from
-    as well: a posture of ``q0`` that already reaches (within the IK's 1 mm) is kept as
+    as well: a posture of ``q0`` that already reaches (within ``IK_TOL``, 1 mm) is kept as
     it is, else a finger keeps its answer from ``q0`` when that reaches or is nearer than
     the usual starts' (so that a planner's posture, and the approach to it, stay on one
     branch of the finger's IK).
@@ -498,7 +500,7 @@ def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff: floa
     p, d, _, _ = _fk_batch(_arrays(spec)[0], Q)
     res = np.linalg.norm(T - p, axis=1)
     for j, ((_, f), s) in enumerate(zip(warm, got, strict=True)):
-        if res[j] < 1e-3:  # as it is
+        if res[j] < IK_TOL:  # as it is
             mis = float(np.arccos(np.clip(d[j] @ A[j], -1, 1)))
             s = IKResult(Q[j].copy(), float(res[j]), mis, True)
         if s.reachable or s.residual <= sols[f].residual:

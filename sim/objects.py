@@ -121,11 +121,7 @@ class ObjectSpec:
         return self.density * self._trimesh().volume
 
     def _trimesh(self):
-        import trimesh
-
-        t = self.triangles
-        return trimesh.Trimesh(t.reshape(-1, 3), np.arange(t.size // 3).reshape(-1, 3),
-                               process=True)
+        return _as_trimesh(self.triangles)
 
 
 def _floats(text: str, n: int, what: str) -> list[float]:
@@ -296,11 +292,19 @@ def _surface_and_pieces(tris: np.ndarray) -> tuple:
 REST_MARGIN_M = 0.001
 
 
-def _centre_of_mass(tris: np.ndarray) -> np.ndarray:
+def _as_trimesh(tris: np.ndarray):
+    """A trimesh of triangles (n, 3, 3), coincident vertices merged."""
     import trimesh
 
-    tm = trimesh.Trimesh(tris.reshape(-1, 3), np.arange(tris.size // 3).reshape(-1, 3),
-                         process=True)
+    t = np.asarray(tris, dtype=np.float64)
+    return trimesh.Trimesh(t.reshape(-1, 3), np.arange(t.size // 3).reshape(-1, 3),
+                           process=True)
+
+
+def _centre_of_mass(tris: np.ndarray) -> np.ndarray:
+    """The centre of mass (3,) of the solid the triangles bound (their vertices' mean
+    when they bound none)."""
+    tm = _as_trimesh(tris)
     return np.asarray(tm.center_mass if tm.is_volume else tm.vertices.mean(0))
 
 
@@ -330,14 +334,11 @@ def rest_rotations(tris) -> np.ndarray:
     least tilt first: each the smallest rotation that takes that face's outward normal
     to -z (no turn about the vertical), as the solid falls onto a face near the one it
     stood on, not onto its flattest."""
-    import trimesh
     from scipy.spatial.transform import Rotation
     from trimesh.poses import compute_stable_poses
 
     t = np.asarray(tris, dtype=np.float64)
-    tm = trimesh.Trimesh(t.reshape(-1, 3), np.arange(t.size // 3).reshape(-1, 3),
-                         process=True)
-    poses, _ = compute_stable_poses(tm, center_mass=_centre_of_mass(t))
+    poses, _ = compute_stable_poses(_as_trimesh(t), center_mass=_centre_of_mass(t))
     down = np.array([0.0, 0.0, -1.0])
     normals = np.asarray(poses, dtype=np.float64)[:, :3, :3].transpose(0, 2, 1) @ down
     out = []

@@ -98,3 +98,6 @@ UNSEEN_PRISM = 1e-2
 #: triangle within HOLE_GAP (m) of a vision patch that agrees with the hull is that
 #: patch's surface, not a hole (its prism height is the hull's own error bound there).
 HOLE_GAP = 4e-3
+
+#: Inverse kinematics: a fingertip reaches its target when its centre is within this (m).
+IK_TOL = 1e-3
