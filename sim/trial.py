@@ -62,6 +62,13 @@ class TrialConfig:
         friction was 0.4, before ``sim.hand.load_hand`` mended it). One hand-made grasp
         holds only at 8 mm: a lone finger against two close together on the cube's
         opposite face (the tests keep it as a known failure).
+    grip_torque : float or None
+        The joints' torque limit (N m) while they close and hold; None: the hand's own
+        (``HandSpec.max_torque``, 1 N m). The squeeze drives every finger to this limit,
+        so it sets the grip: at 1 N m the fingers pressed 30-110 N on objects of 4-70 g,
+        and that unbalanced squeeze let the objects creep round in the hand under the
+        pushes (on 12 runs of development objects, 7 held at 1 N m, 11 at 0.5, all 12
+        at 0.3 N m, which presses 8-28 N).
     close_ramp_s : float
         The fingers' joint targets move from the approach posture to the squeeze along a
         straight line in joint space over this long (s), the path the planner checks
@@ -82,6 +89,7 @@ class TrialConfig:
     """
 
     squeeze: float = 0.002
+    grip_torque: float | None = 0.3
     close_ramp_s: float = 0.05
     close_s: float = 0.6
     hold_s: float = 1.0
@@ -257,7 +265,8 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialC
             s.call("resetJointState", h.body, j, float(qj))
         starts.append(np.asarray(start, dtype=np.float64))
         targets.append(np.asarray(target, dtype=np.float64))
-    ramp = _JointRamp(s, h, starts, targets, cfg.close_ramp_s)
+    torque = hand.max_torque if cfg.grip_torque is None else cfg.grip_torque
+    ramp = _JointRamp(s, h, starts, targets, cfg.close_ramp_s, torque)
     ramp.apply(0.0)
     return ramp
 
@@ -265,11 +274,12 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialC
 class _JointRamp:
     """Position control of every finger toward a target that moves from ``starts`` to
     ``targets`` (per finger, (J,) each) along a straight line in joint space over
-    ``ramp_s`` seconds, then stays; bounded torque (the hand's)."""
+    ``ramp_s`` seconds, then stays; each joint's torque within ``torque`` (N m)."""
 
-    def __init__(self, s, h, starts, targets, ramp_s: float):
+    def __init__(self, s, h, starts, targets, ramp_s: float, torque: float):
         self.s, self.h, self.q0, self.q1 = s, h, starts, targets
         self.ramp, self.t, self.done = float(ramp_s), 0.0, False
+        self.torque = float(torque)
 
     def apply(self, dt: float) -> None:
         """Set the joints' targets for the next step (after the ramp, once)."""
@@ -283,7 +293,7 @@ class _JointRamp:
         for f, (q0, q1) in enumerate(zip(self.q0, self.q1, strict=True)):
             s.call("setJointMotorControlArray", h.body, h.joints[f], s.p.POSITION_CONTROL,
                    targetPositions=(q0 + a * (q1 - q0)).tolist(),
-                   forces=[h.spec.max_torque] * J, positionGains=[0.3] * J)
+                   forces=[self.torque] * J, positionGains=[0.3] * J)
 
 
 def _phases(cfg: TrialConfig) -> list:

@@ -141,11 +141,11 @@ def test_the_joint_ramp_moves_targets_along_the_straight_line():
     h = SimpleNamespace(body=7, joints=[[0, 1], [2, 3]], spec=spec)
     q0 = [np.array([0.0, 0.0]), np.array([1.0, -1.0])]
     q1 = [np.array([0.4, 0.8]), np.array([1.0, 1.0])]
-    ramp = _JointRamp(FakeSession(), h, q0, q1, ramp_s=0.4)
+    ramp = _JointRamp(FakeSession(), h, q0, q1, ramp_s=0.4, torque=0.3)
     ramp.apply(0.1)
     np.testing.assert_allclose(sent[0][2], [0.1, 0.2])
     np.testing.assert_allclose(sent[1][2], [1.0, -0.5])
-    assert sent[0][3] == [spec.max_torque] * 2
+    assert sent[0][3] == [0.3] * 2
     ramp.apply(0.1)
     np.testing.assert_allclose(sent[2][2], [0.2, 0.4])
     ramp.apply(0.3)  # past the end: the targets themselves
