@@ -40,7 +40,7 @@ from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
 from graspsense.sim.objects import make_object, spawn, spawn_table
 
 __all__ = ["TrialConfig", "TrialResult", "run_trial", "UnreachableGrasp", "read_grasp",
-           "trial_figure"]
+           "trial_figure", "grip_torque"]
 
 
 class UnreachableGrasp(ValueError):
@@ -63,12 +63,18 @@ class TrialConfig:
         holds only at 8 mm: a lone finger against two close together on the cube's
         opposite face (the tests keep it as a known failure).
     grip_torque : float or None
-        The joints' torque limit (N m) while they close and hold; None: the hand's own
+        The joints' torque limit (N m) while they close and hold; None: the object's
+        weight at ``grip_lever_m``, at least ``grip_torque_min``, at most the hand's own
         (``HandSpec.max_torque``, 1 N m). The squeeze drives every finger to this limit,
-        so it sets the grip: at 1 N m the fingers pressed 30-110 N on objects of 4-70 g,
-        and that unbalanced squeeze let the objects creep round in the hand under the
-        pushes (on 12 runs of development objects, 7 held at 1 N m, 11 at 0.5, all 12
-        at 0.3 N m, which presses 8-28 N).
+        so it sets the grip, about the torque over a link's length (10 cm) per finger: a
+        light object gets 0.3 N m (the 40 development objects, 4-70 g), the catalogue's
+        130-270 g objects 0.5-1 N m. At 1 N m the fingers pressed 30-110 N on the light
+        objects, an unbalanced squeeze under which they crept round in the hand under the
+        pushes (on 12 runs of development objects 7 held at 1 N m, 11 at 0.5, all 12 at
+        0.3 N m, which presses 8-28 N on them); at 0.3 N m the catalogue's 270 g L-prism
+        slipped in all 10 runs of ``bench grasp``, which hold at 1 N m.
+    grip_lever_m, grip_torque_min : float
+        See ``grip_torque``.
     close_ramp_s : float
         The fingers' joint targets move from the approach posture to the squeeze along a
         straight line in joint space over this long (s), the path the planner checks
@@ -89,7 +95,9 @@ class TrialConfig:
     """
 
     squeeze: float = 0.002
-    grip_torque: float | None = 0.3
+    grip_torque: float | None = None
+    grip_lever_m: float = 0.4
+    grip_torque_min: float = 0.3
     close_ramp_s: float = 0.05
     close_s: float = 0.6
     hold_s: float = 1.0
@@ -238,10 +246,20 @@ def _palm(hand: HandSpec, palm, X_WO, p_W, out_W):
     return X_WH, assign, sols
 
 
-def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialConfig):
+def grip_torque(cfg: TrialConfig, hand: HandSpec, weight_N: float) -> float:
+    """The joints' torque limit (N m) while they grasp an object of ``weight_N``
+    (:class:`TrialConfig`'s ``grip_torque``)."""
+    if cfg.grip_torque is not None:
+        return float(cfg.grip_torque)
+    return float(min(hand.max_torque, max(cfg.grip_torque_min, cfg.grip_lever_m * weight_N)))
+
+
+def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialConfig,
+                   torque: float):
     """Fingers at a 2 cm standoff, then position control toward the contacts pushed
     ``cfg.squeeze`` (scaled by each contact's null-space weight) into the object, along
-    a straight line in joint space (the returned :class:`_JointRamp`); idle fingers open.
+    a straight line in joint space (the returned :class:`_JointRamp`), each joint within
+    ``torque`` (N m); idle fingers open.
     The standoff and squeeze postures start from each finger's contact posture ``sols``
     (one IK branch along the closing). Only the fingertips collide with the object (a
     fingertip grasp: the trial judges the planned contact set and nothing else)."""
@@ -265,7 +283,6 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialC
             s.call("resetJointState", h.body, j, float(qj))
         starts.append(np.asarray(start, dtype=np.float64))
         targets.append(np.asarray(target, dtype=np.float64))
-    torque = hand.max_torque if cfg.grip_torque is None else cfg.grip_torque
     ramp = _JointRamp(s, h, starts, targets, cfg.close_ramp_s, torque)
     ramp.apply(0.0)
     return ramp
@@ -388,8 +405,9 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
         body = spawn(s, spec, X_WO)
         X_start = s.pose(body)  # pybullet's base frame (it may sit off the object frame)
         h = load_hand(s, hand, X_WH)
-        control = _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg)
         weight = spec.mass * abs(SETTINGS["gravity"])
+        control = _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg,
+                                 grip_torque(cfg, hand, weight))
         push = cfg.push_force if cfg.push_force is not None else weight
         phases, t_sim = [], 0.0
         for name, dur, direction in _phases(cfg):

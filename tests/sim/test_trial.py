@@ -153,3 +153,16 @@ def test_the_joint_ramp_moves_targets_along_the_straight_line():
     np.testing.assert_allclose(sent[5][2], [1.0, 1.0])
     ramp.apply(0.1)
     assert len(sent) == 6
+
+
+def test_the_grip_torque_follows_the_weight_by_hand():
+    """The weight at 0.4 m, at least 0.3 N m, at most the hand's 1 N m: 0.5 N gives 0.2,
+    so 0.3; 2 N gives 0.8; 10 N gives 4, so 1; a fixed grip_torque is taken as it is."""
+    from graspsense.sim.hand import HandSpec
+    from graspsense.sim.trial import TrialConfig, grip_torque
+
+    cfg, hand = TrialConfig(), HandSpec()
+    assert grip_torque(cfg, hand, 0.5) == pytest.approx(0.3)
+    assert grip_torque(cfg, hand, 2.0) == pytest.approx(0.8)
+    assert grip_torque(cfg, hand, 10.0) == pytest.approx(1.0)
+    assert grip_torque(TrialConfig(grip_torque=0.7), hand, 10.0) == pytest.approx(0.7)
