@@ -484,9 +484,35 @@ def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff: floa
     the usual starts' (so that a planner's posture, and the approach to it, stay on one
     branch of the finger's IK).
     """
-    sols = _solve_many(spec, [(X_WH, assign)], points_W, normals_W, standoff, starts)[0]
     if q0 is None:
-        return sols
+        return _solve_many(spec, [(X_WH, assign)], points_W, normals_W, standoff, starts)[0]
+    targets, approaches, slots = _finger_targets(spec, [(X_WH, assign)], points_W,
+                                                 normals_W, standoff)
+    warm = [(k, f) for k, (_, f) in enumerate(slots) if q0[f] is not None]
+    kept = {}
+    if warm:
+        Q = np.array([np.clip(np.asarray(q0[f], dtype=np.float64), spec.lower, spec.upper)
+                      for _, f in warm])
+        T = np.array([targets[k] for k, _ in warm])
+        A = np.array([approaches[k] for k, _ in warm])
+        p, d, _, _ = _fk_batch(_arrays(spec)[0], Q)
+        res = np.linalg.norm(T - p, axis=1)
+        for j, (_, f) in enumerate(warm):
+            if res[j] < IK_TOL:  # as it is
+                mis = float(np.arccos(np.clip(d[j] @ A[j], -1, 1)))
+                kept[f] = IKResult(Q[j].copy(), float(res[j]), mis, True)
+        again = [j for j, (_, f) in enumerate(warm) if f not in kept]
+        got = ik_batch(spec, T[again], A[again], q0=Q[again]) if again else []
+    # the usual starts for the rest (each target is solved as if alone)
+    rest = np.array([-1 if f in kept else a for f, a in enumerate(assign)])
+    sols = _solve_many(spec, [(X_WH, rest)], points_W, normals_W, standoff, starts)[0]
+    sols = [kept.get(f, x) for f, x in enumerate(sols)]
+    if warm:
+        for j, s in zip(again, got, strict=True):
+            f = warm[j][1]
+            if s.reachable or s.residual <= sols[f].residual:
+                sols[f] = s
+    return sols
     targets, approaches, slots = _finger_targets(spec, [(X_WH, assign)], points_W,
                                                  normals_W, standoff)
     warm = [(k, f) for k, (_, f) in enumerate(slots) if q0[f] is not None]
