@@ -454,9 +454,11 @@ def _solve_many(spec: HandSpec, poses, points_W, normals_W, standoff: float = 0.
     return out
 
 
-def _finger_targets(spec: HandSpec, poses, points_W, normals_W, standoff: float):
+def _finger_targets(spec: HandSpec, poses, points_W, normals_W, standoff):
     """Per assigned finger of each ``(X_WH, assign)``: its tip centre's target and approach
-    direction in its base frame, and ``(pose index, finger)``."""
+    direction in its base frame, and ``(pose index, finger)``. ``standoff``: one (m), or
+    one per contact."""
+    away = np.broadcast_to(np.asarray(standoff, dtype=np.float64), (len(points_W),))
     targets, approaches, slots = [], [], []
     B_inv = [np.linalg.inv(finger_base(spec, f)) for f in range(spec.fingers)]  # X_BH
     for i, (X_WH, assign) in enumerate(poses):
@@ -466,18 +468,19 @@ def _finger_targets(spec: HandSpec, poses, points_W, normals_W, standoff: float)
             if ci < 0:
                 continue
             T = B_inv[f] @ H_inv
-            target_W = points_W[ci] + (spec.tip_radius + standoff) * normals_W[ci]
+            target_W = points_W[ci] + (spec.tip_radius + away[ci]) * normals_W[ci]
             targets.append(T[:3, :3] @ target_W + T[:3, 3])
             approaches.append(T[:3, :3] @ (-normals_W[ci]))
             slots.append((i, f))
     return targets, approaches, slots
 
 
-def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff: float = 0.0,
+def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff=0.0,
                starts: int = 3, q0=None):
     """IK for every assigned finger: tip sphere touching its contact from outside.
 
-    ``standoff`` (m) backs the target off along the outward normal (approach poses).
+    ``standoff`` (m; one, or one per contact) backs the target off along the outward
+    normal (approach poses; negative: pressed in).
     ``q0``, optional, is a posture per finger (None where there is none) to start from
     as well: a posture of ``q0`` that already reaches (within ``IK_TOL``, 1 mm) is kept as
     it is, else a finger keeps its answer from ``q0`` when that reaches or is nearer than

@@ -269,16 +269,14 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialC
     w = _squeeze_weights(-out_W)
     q0 = [None if x is None else x.q for x in sols]
     pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=APPROACH_STANDOFF, q0=q0)
+    press = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=-cfg.squeeze * w, q0=q0)
     starts, targets = [], []
     for f in range(hand.fingers):
-        ci = assign[f]
-        if ci < 0:
+        if assign[f] < 0:
             target = np.r_[0.0, hand.flexion_limits[0], np.zeros(hand.joints_per_finger - 2)]
             start = target
         else:
-            start = pre[f].q
-            target = solve_hand(hand, X_WH, p_W, out_W, assign,
-                                standoff=-cfg.squeeze * float(w[ci]), q0=q0)[f].q
+            start, target = pre[f].q, press[f].q
         for j, qj in zip(h.joints[f], start, strict=True):
             s.call("resetJointState", h.body, j, float(qj))
         starts.append(np.asarray(start, dtype=np.float64))
