@@ -198,6 +198,7 @@ class PlanarProblem:
         self.normal_weights = contact.normal_weights
         self._exact_cache: dict = {}
         self._truncated: dict = {}
+        self._grid: dict = {}
         self._alpha = (task.alpha_plus.tolist(), task.alpha_minus.tolist())
         self._dirs_t = np.ascontiguousarray(task.directions.T)
 
@@ -271,6 +272,31 @@ class PlanarProblem:
             if b - sum([e[2][i] for e in entries]) < -COVER_TOL:
                 return False
         return True
+
+    def surface_extents(self, samples: int = 256) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The true geometry's extents at evenly spaced surface positions, cached.
+
+        Parameters
+        ----------
+        samples : int
+            Positions ``(k + 1/2) L / samples`` (offset by half a cell, so that none lands
+            on a vertex of a polygon laid out from u = 0).
+
+        Returns
+        -------
+        u : ndarray, shape (m,)
+            The positions, arc length.
+        beta_plus, beta_minus : ndarray, shape (m, N)
+            What a contact there adds to the task's ``beta+`` and ``beta-`` (its
+            generators' positive and negative projections on each task direction).
+        """
+        hit = self._grid.get(samples)
+        if hit is None:
+            u = (np.arange(samples) + 0.5) * (self.length / samples)
+            p = self.exact.wrench(u) @ self._dirs_t  # (m, G, N)
+            hit = self._grid[samples] = (u, np.clip(p, 0.0, None).sum(axis=1),
+                                         np.clip(p, None, 0.0).sum(axis=1))
+        return hit
 
     def covered(self, us) -> bool:
         return self._covered(self._entries(us))

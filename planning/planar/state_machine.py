@@ -10,14 +10,16 @@ state               behaviour
                     stage's harmonics; ``HARMONICS_RAISED`` moves to the next stage
 ``CHECK``           judge the grasp on the true geometry: covered and sufficient?
 ``SUBTASK``         one-sided subtasks on the deficient axes (the rule's blind spot)
-``RESTART``         a fresh, seeded random start (bounded number of restarts)
+``RELOCATE``        the placed restart: one contact lifted and put down where the true
+                    geometry leaves the least uncovered error, the others kept (bounded)
+``RESTART``         a fresh, seeded random start, once the relocations are spent (bounded)
 ``DONE`` / ``FAILED`` terminal; FAILED still returns the best grasp seen (anytime)
 ==================  ===========================================================================
 
 Transitions fire on events (``START``, ``CONVERGED``, ``HARMONICS_RAISED``,
-``GOAL_REACHED``, ``DEFICIENT``, ``STALLED``, ``CONSTRAINT_HIT``, ``RESTARTED``,
-``BUDGET_SPENT``); every transition is appended to the trace with the contacts, errors
-and harmonics at that moment. Each state has a precondition checked on entry and a
+``GOAL_REACHED``, ``DEFICIENT``, ``STALLED``, ``CONSTRAINT_HIT``, ``RELOCATED``,
+``RESTARTED``, ``BUDGET_SPENT``); every transition is appended to the trace with the
+contacts, errors and harmonics at that moment. Each state has a precondition checked on entry and a
 postcondition checked on exit; a violation is a planner bug and raises
 :class:`StateMachineError`. A balanced grasp of deficient rank is never reported as
 sufficient: DONE requires the goal on the true geometry.
@@ -33,15 +35,16 @@ import numpy as np
 from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.base.tolerances import COARSE_GAIN_TOL, COARSE_STEP_TOL
 from graspsense.planning.machine import Machine, StateMachineError
-from graspsense.planning.planar.behaviours import assign_subtasks, contact_geometry
+from graspsense.planning.planar.behaviours import assign_subtasks, contact_geometry, relocate
 from graspsense.planning.planar.pregrasp import PlanarHand, pregrasp
 from graspsense.planning.planar.problem import PlanarProblem
 
 __all__ = ["PlannerConfig", "PlanResult", "StateMachineError", "plan_grasp", "STATES", "EVENTS"]
 
-STATES = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "SUBTASK", "RESTART", "DONE", "FAILED")
+STATES = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "SUBTASK", "RELOCATE", "RESTART", "DONE",
+          "FAILED")
 EVENTS = ("START", "CONVERGED", "HARMONICS_RAISED", "GOAL_REACHED", "DEFICIENT", "STALLED",
-          "CONSTRAINT_HIT", "RESTARTED", "BUDGET_SPENT")
+          "CONSTRAINT_HIT", "RELOCATED", "RESTARTED", "BUDGET_SPENT")
 
 
 @dataclass
@@ -58,8 +61,13 @@ class PlannerConfig:
     stop_at_goal : bool
         End as soon as the grasp is covered and sufficient (anytime: the first goal).
     max_restarts : int
+        Drawn (random) restarts, once the relocations are spent.
+    max_relocations : int
+        Placed restarts (``RELOCATE``) in the whole run.
+    relocation_samples : int
+        Positions a relocation tries per contact.
     max_subtask_rounds : int
-        Subtask rounds before a restart.
+        Subtask rounds before a relocation (or a restart).
     max_steps : int
         Bound on Contact Geometry steps in the final stage and in subtasks.
     coarse_max_steps : int
@@ -74,6 +82,8 @@ class PlannerConfig:
     graduated: bool = True
     stop_at_goal: bool = True
     max_restarts: int = 8
+    max_relocations: int = 8
+    relocation_samples: int = 256
     max_subtask_rounds: int = 3
     max_steps: int = 2000
     coarse_max_steps: int = 200
@@ -102,6 +112,9 @@ class PlanResult:
     paths : list of list of float
         Per contact, its surface coordinates along the run (migration paths).
     restarts : int
+        Drawn restarts.
+    relocations : int
+        Placed restarts (one contact relocated).
     """
 
     __repr__ = short_repr
@@ -115,6 +128,7 @@ class PlanResult:
     paths: list
     restarts: int = 0
     hand_poses: list = field(default_factory=list)
+    relocations: int = 0
 
 
 class _Machine(Machine):
@@ -127,6 +141,8 @@ class _Machine(Machine):
         self.steps = 0
         self.time_to_goal = None
         self.restarts = 0
+        self.relocations = 0
+        self._lifted = -1  # the contact relocated last: not lifted again next time
         self.subtask_rounds = 0
         self.hand_poses: list = []
         self._qcache: dict = {}
@@ -219,7 +235,7 @@ class _Machine(Machine):
         return PlanResult(
             us=us, goal=q.goal, steps=self.steps, time_s=time.perf_counter() - self.t0,
             time_to_goal_s=self.time_to_goal, trace=self.trace, paths=self.paths,
-            restarts=self.restarts, hand_poses=self.hand_poses,
+            restarts=self.restarts, hand_poses=self.hand_poses, relocations=self.relocations,
         )
 
     def _pregrasp(self):
@@ -272,6 +288,13 @@ class _Machine(Machine):
         if subtasks and self.subtask_rounds < self.cfg.max_subtask_rounds:
             self._subtasks = subtasks
             self._record("DEFICIENT", "SUBTASK", q)
+        else:
+            self._stalled(q)
+
+    def _stalled(self, q):
+        """Stalled short of the goal: a placed restart, else a drawn one, else give up."""
+        if self.relocations < self.cfg.max_relocations:
+            self._record("STALLED", "RELOCATE", q)
         elif self.restarts < self.cfg.max_restarts:
             self._record("STALLED", "RESTART", q)
         else:
@@ -287,15 +310,32 @@ class _Machine(Machine):
             self._record("GOAL_REACHED", "DONE", q)
             return
         if res.steps == 0:  # the subtasks have no drive here either: start afresh
-            self._record("STALLED", "RESTART" if self.restarts < self.cfg.max_restarts
-                         else "FAILED", q)
+            self._stalled(q)
             return
         # rebalance on the full task at the final resolution, then judge again
         self.stage = len(self.schedule) - 1
         self._record("CONVERGED", "CONTACT_GEOMETRY", q)
 
+    def _relocate(self):
+        self.relocations += 1
+        move = relocate(self.p, self.us, exclude=(self._lifted,),
+                        samples=self.cfg.relocation_samples)
+        if move is None:  # nothing may be lifted: a drawn restart, or the end
+            self.relocations = self.cfg.max_relocations
+            self._stalled(self._quality(self.us))
+            return
+        self._lifted = move.contact
+        self.subtask_rounds = 0
+        self.stage = 0  # descend again from the coarsest model, as from any start
+        self.us = self.us.copy()
+        self.us[move.contact] = move.u
+        self.paths[move.contact] += [float("nan"), move.u]  # a break in the drawn path
+        self._consider(self.us)
+        self._record("RELOCATED", "CONTACT_GEOMETRY")
+
     def _restart(self):
         self.restarts += 1
+        self._lifted = -1
         self.subtask_rounds = 0
         self.stage = 0
         self.us = self._random_start()

@@ -123,3 +123,18 @@ def test_cached_true_generators_equal_the_exact_model():
     p.CACHE_SIZE = 4  # a full cache is emptied, not grown
     p.generators(rng.uniform(0, 5, 3))
     assert len(p._exact_cache) <= 4
+
+
+def test_surface_extents_of_the_square_by_hand():
+    # frictionless unit normals on the square (side 2, u = 0 at the +x edge's midpoint,
+    # edges of length 2 counterclockwise), task fx, fy: a contact on the +x edge pushes
+    # -x (beta- = -1 on fx), on the +y edge -y, on the -x edge +x, on the -y edge +y.
+    p = PlanarProblem(make_contour("square"), ContactModel("frictionless"), parse_task("fx,fy"))
+    u, bp, bm = p.surface_extents(8)
+    np.testing.assert_allclose(u, [0.5, 1.5, 2.5, 3.5, 4.5, 5.5, 6.5, 7.5])
+    edge = [0, 1, 1, 2, 2, 3, 3, 0]  # +x, +y, -x, -y by u
+    want_p = np.array([[0, 0], [0, 0], [1, 0], [0, 1]])[edge]
+    want_m = np.array([[-1, 0], [0, -1], [0, 0], [0, 0]])[edge]
+    np.testing.assert_allclose(bp, want_p, atol=1e-12)
+    np.testing.assert_allclose(bm, want_m, atol=1e-12)
+    assert p.surface_extents(8) is p.surface_extents(8)  # cached

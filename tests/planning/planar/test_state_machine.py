@@ -47,7 +47,8 @@ def test_a_deficient_grasp_is_never_reported_sufficient():
     # on the exact model alone, with neither subtasks nor restarts, nothing moves the
     # balanced midpoint grasp: the machine must end FAILED, not DONE
     p = _problem()
-    cfg = PlannerConfig(n_contacts=4, max_restarts=0, max_subtask_rounds=0, graduated=False)
+    cfg = PlannerConfig(n_contacts=4, max_restarts=0, max_relocations=0, max_subtask_rounds=0,
+                        graduated=False)
     r = plan_grasp(p, cfg, init=[0.0, 2.0, 4.0, 6.0])
     assert not r.goal
     assert r.trace[-1]["next"] == "FAILED"
@@ -143,3 +144,26 @@ def test_rigid_motion_leaves_sufficiency_and_epsilon_unchanged(seed, angle, tx, 
     qb = PlanarProblem(b, ContactModel(kind), hypercube()).evaluate(us)
     assert qa.sufficient == qb.sufficient and qa.rank == qb.rank
     assert qa.epsilon == pytest.approx(qb.epsilon, abs=1e-9)
+
+
+def test_a_stalled_grasp_is_relocated_not_redrawn():
+    # randpoly:11 from the bench's start (seed 1000): Contact Geometry and the subtasks
+    # cycle between two grasps short of coverage (uncovered error 0.03). Without
+    # relocations the machine draws fresh starts (3 of them before a goal); with them one
+    # contact at a time is put where the true grasp is least uncovered, and it gets there
+    # with no drawn start.
+    p = _problem("randpoly:11", "friction")
+    rng = np.random.default_rng(1000)
+    init = [p.constraints.sample(rng, j) for j in range(3)]
+    drawn = plan_grasp(p, PlannerConfig(n_contacts=3, max_relocations=0), init=init)
+    assert drawn.restarts > 0 and drawn.relocations == 0
+    r = plan_grasp(_problem("randpoly:11", "friction"), PlannerConfig(n_contacts=3), init=init)
+    assert r.goal and r.restarts == 0 and r.relocations > 0
+    _check_trace(r.trace)
+    moved = [t for t in r.trace if t["event"] == "RELOCATED"]
+    assert len(moved) == r.relocations
+    assert all(t["state"] == "RELOCATE" and t["next"] == "CONTACT_GEOMETRY" for t in moved)
+    # each relocation breaks its contact's drawn path (NaN), as a restart breaks them all
+    assert sum(int(np.isnan(path).sum()) for path in r.paths) == r.relocations
+    q = p.evaluate(r.us)
+    assert q.covered and q.sufficient
