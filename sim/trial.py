@@ -11,7 +11,8 @@ inward surface normals ``n_O`` there. The trial:
    the fingertips collide with the object (a fingertip grasp: the links and the palm do
    not, so nothing but the planned contacts can hold it);
 3. *close and squeeze*: position control drives each tip, along a straight line in joint
-   space, to a target ``squeeze`` metres inside the surface, scaled per finger by the
+   space, to its contact; once every fingertip touches (or after a timeout) on to a
+   target ``squeeze`` metres inside the surface, scaled per finger by the
    grasp's internal-force null space (the weights ``lambda >= 1`` with
    ``sum lambda_j n_j = 0``, uniform where there are none), with bounded joint torques:
    the fingers press with bounded force;
@@ -84,6 +85,13 @@ class TrialConfig:
         not a resting one), and fingers that arrive slowly find them fallen (on 16 runs
         of development objects that had failed: 10 held at 0 s, 14 at 0.05 s, 8 at
         0.1 s).
+    guarded : bool
+        Close in two legs: to the contact postures (not past them), then, once every
+        fingertip touches (or ``guard_timeout_s`` after the first leg ends), on to the
+        squeeze; else straight to the squeeze. A light object (a 14 g slab) is pushed
+        away by the first fingertip driven past its contact before the others arrive.
+    guard_timeout_s : float
+        See ``guarded``.
     close_s, hold_s, push_s : float
         Durations (s): closing on the support, holding once the support is gone, and each
         of the six pushes.
@@ -99,6 +107,8 @@ class TrialConfig:
     grip_lever_m: float = 0.4
     grip_torque_min: float = 0.3
     close_ramp_s: float = 0.05
+    guarded: bool = True
+    guard_timeout_s: float = 0.2
     close_s: float = 0.6
     hold_s: float = 1.0
     push_s: float = 1.0
@@ -270,18 +280,25 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialC
     q0 = [None if x is None else x.q for x in sols]
     pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=APPROACH_STANDOFF, q0=q0)
     press = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=-cfg.squeeze * w, q0=q0)
-    starts, targets = [], []
+    starts, mids, targets = [], [], []
     for f in range(hand.fingers):
         if assign[f] < 0:
             target = np.r_[0.0, hand.flexion_limits[0], np.zeros(hand.joints_per_finger - 2)]
-            start = target
+            start = mid = target
         else:
-            start, target = pre[f].q, press[f].q
+            start, mid, target = pre[f].q, sols[f].q, press[f].q
         for j, qj in zip(h.joints[f], start, strict=True):
             s.call("resetJointState", h.body, j, float(qj))
         starts.append(np.asarray(start, dtype=np.float64))
+        mids.append(np.asarray(mid, dtype=np.float64))
         targets.append(np.asarray(target, dtype=np.float64))
-    ramp = _JointRamp(s, h, starts, targets, cfg.close_ramp_s, torque)
+    tips = {h.tips[f] for f in range(hand.fingers) if assign[f] >= 0}
+
+    def touching() -> bool:
+        return tips <= {c[3] for c in s.call("getContactPoints", h.body, body)}
+
+    guard = (mids, touching, cfg.guard_timeout_s) if cfg.guarded else None
+    ramp = _JointRamp(s, h, starts, targets, cfg.close_ramp_s, torque, guard=guard)
     ramp.apply(0.0)
     return ramp
 
@@ -289,26 +306,46 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialC
 class _JointRamp:
     """Position control of every finger toward a target that moves from ``starts`` to
     ``targets`` (per finger, (J,) each) along a straight line in joint space over
-    ``ramp_s`` seconds, then stays; each joint's torque within ``torque`` (N m)."""
+    ``ramp_s`` seconds, then stays; each joint's torque within ``torque`` (N m).
 
-    def __init__(self, s, h, starts, targets, ramp_s: float, torque: float):
-        self.s, self.h, self.q0, self.q1 = s, h, starts, targets
-        self.ramp, self.t, self.done = float(ramp_s), 0.0, False
-        self.torque = float(torque)
+    With ``guard = (mids, touching, timeout_s)`` the line has two legs: to ``mids`` over
+    ``ramp_s``; there the targets wait until ``touching()`` is true or ``timeout_s`` has
+    passed; then on to ``targets`` over ``ramp_s``."""
+
+    def __init__(self, s, h, starts, targets, ramp_s: float, torque: float, guard=None):
+        self.s, self.h = s, h
+        self.ramp, self.torque, self.done = float(ramp_s), float(torque), False
+        if guard is None:
+            self.legs = [(starts, targets)]
+            self.touching, self.timeout = None, 0.0
+        else:
+            mids, self.touching, self.timeout = guard
+            self.legs = [(starts, mids), (mids, targets)]
+        self.leg, self.t, self.waited = 0, 0.0, None
 
     def apply(self, dt: float) -> None:
-        """Set the joints' targets for the next step (after the ramp, once)."""
+        """Set the joints' targets for the next step (after the last leg, once)."""
         if self.done:
             return
         self.t += dt
+        if self.waited is not None:  # at the guard: wait for every fingertip, or time out
+            self.waited += dt
+            if not (self.touching() or self.waited >= self.timeout):
+                return
+            self.leg, self.t, self.waited = 1, 0.0, None
         a = 1.0 if self.ramp <= 0 else min(self.t / self.ramp, 1.0)
-        self.done = a >= 1.0
+        q0s, q1s = self.legs[self.leg]
         s, h = self.s, self.h
         J = h.spec.joints_per_finger
-        for f, (q0, q1) in enumerate(zip(self.q0, self.q1, strict=True)):
+        for f, (q0, q1) in enumerate(zip(q0s, q1s, strict=True)):
             s.call("setJointMotorControlArray", h.body, h.joints[f], s.p.POSITION_CONTROL,
                    targetPositions=(q0 + a * (q1 - q0)).tolist(),
                    forces=[self.torque] * J, positionGains=[0.3] * J)
+        if a >= 1.0:
+            if self.leg + 1 < len(self.legs):
+                self.waited = 0.0
+            else:
+                self.done = True
 
 
 def _phases(cfg: TrialConfig) -> list:

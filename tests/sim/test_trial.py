@@ -155,6 +155,63 @@ def test_the_joint_ramp_moves_targets_along_the_straight_line():
     assert len(sent) == 6
 
 
+def test_the_guarded_ramp_waits_at_the_contacts_for_every_fingertip():
+    """Two legs, by hand: over a 0.2 s ramp the targets reach the contact posture q_c
+    (half-way at 0.1 s); they stay there while a fingertip is missing, go on once all
+    touch, and reach the squeeze q_s 0.2 s later; with nothing touching they go on after
+    the timeout (0.3 s) instead."""
+    from types import SimpleNamespace
+
+    from graspsense.sim.hand import HandSpec
+    from graspsense.sim.trial import _JointRamp
+
+    class FakeSession:
+        p = SimpleNamespace(POSITION_CONTROL=2)
+
+        def __init__(self):
+            self.sent = []
+
+        def call(self, name, body, joints, mode, targetPositions, forces, positionGains):
+            self.sent.append(list(targetPositions))
+
+    spec = HandSpec(fingers=2, link_lengths=(0.05,))  # 2 joints a finger; one finger used
+    h = SimpleNamespace(body=7, joints=[[0, 1]], spec=spec)
+    q_a, q_c, q_s = [np.array([0.0, 0.0])], [np.array([1.0, 2.0])], [np.array([1.2, 2.4])]
+    touch = {"now": False}
+    s = FakeSession()
+    ramp = _JointRamp(s, h, q_a, q_s, ramp_s=0.2, torque=0.3,
+                      guard=(q_c, lambda: touch["now"], 0.3))
+    ramp.apply(0.1)
+    np.testing.assert_allclose(s.sent[-1], [0.5, 1.0])
+    ramp.apply(0.1)
+    np.testing.assert_allclose(s.sent[-1], [1.0, 2.0])  # at the contacts
+    n = len(s.sent)
+    ramp.apply(0.1)
+    ramp.apply(0.1)
+    assert len(s.sent) == n  # waiting: nothing new is sent
+    touch["now"] = True
+    ramp.apply(0.1)  # every fingertip touches: the second leg starts from q_c
+    np.testing.assert_allclose(s.sent[-1], [1.0, 2.0])
+    ramp.apply(0.1)
+    np.testing.assert_allclose(s.sent[-1], [1.1, 2.2])
+    ramp.apply(0.1)
+    np.testing.assert_allclose(s.sent[-1], [1.2, 2.4])
+    n = len(s.sent)
+    ramp.apply(0.1)
+    assert len(s.sent) == n  # done
+    # nobody touches: on after the timeout
+    s = FakeSession()
+    ramp = _JointRamp(s, h, q_a, q_s, ramp_s=0.2, torque=0.3,
+                      guard=(q_c, lambda: False, 0.3))
+    ramp.apply(0.2)
+    for _ in range(2):
+        ramp.apply(0.1)
+    assert s.sent[-1] == [1.0, 2.0] and len(s.sent) == 1
+    ramp.apply(0.1)  # 0.3 s waited
+    ramp.apply(0.2)
+    np.testing.assert_allclose(s.sent[-1], [1.2, 2.4])
+
+
 def test_the_grip_torque_follows_the_weight_by_hand():
     """The weight at 0.4 m, at least 0.3 N m, at most the hand's 1 N m: 0.5 N gives 0.2,
     so 0.3; 2 N gives 0.8; 10 N gives 4, so 1; a fixed grip_torque is taken as it is."""
