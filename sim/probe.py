@@ -24,11 +24,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspsense.modeling.base.geometry import tangent_basis
+from graspsense.modeling.spatial.touch import PROBE_RADIUS
 from graspsense.perception.dataset.touches import Touch
 
 __all__ = ["ProbeNoise", "probe", "PROBE_RADIUS"]
-
-PROBE_RADIUS = 0.003
 
 
 @dataclass(frozen=True)

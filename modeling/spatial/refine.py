@@ -118,8 +118,8 @@ def fold_touch(patches: PatchModel, touch, carve: bool = True, reach: float = 0.
     Returns
     -------
     TouchUpdate
-        With ``removed`` including what the path carved (``carved``). A miss never
-        reports the whole model removed.
+        With ``removed`` including what the path carved (``carved``). A miss that would
+        carve the whole model away changes nothing.
 
     Raises
     ------
@@ -128,13 +128,18 @@ def fold_touch(patches: PatchModel, touch, carve: bool = True, reach: float = 0.
     """
     if touch.hit:
         cut = integrate_miss(patches, touch.origin, touch.direction, 1.0,
-                             hit_point=touch.point).removed if carve else []
+                             hit_point=touch.point) if carve else TouchUpdate("carve")
         if len(patches) == 0:
             raise ValueError("a touch carved the whole model away")
         upd = integrate_touch(patches, touch.point, touch.normal, cones=cones,
                               **touch_options)
-        upd.removed = sorted(cut + upd.removed)
-        upd.carved = list(cut)
+        # what the carve left of a patch joins the model; the touch rules may have taken
+        # such a piece again (then it never joined) or changed it (it joins as it is now)
+        born = set(cut.added)
+        upd.added = [i for i in cut.added if i not in upd.removed] + upd.added
+        upd.removed = sorted(cut.removed + [i for i in upd.removed if i not in born])
+        upd.modified = [i for i in upd.modified if i not in born]
+        upd.carved = list(cut.removed)
         return upd
     # the probe swept free space: what the model has across it is not there (as far as
     # the probe went freely, and never below the support)
@@ -143,12 +148,9 @@ def fold_touch(patches: PatchModel, touch, carve: bool = True, reach: float = 0.
     reach = min(reach, 0.0 if free is None else float(free))
     if floor_z is not None and d[2] < -1e-9:
         reach = min(reach, (touch.origin[2] - floor_z) / -d[2])
-    before = len(patches)
-    upd = integrate_miss(patches, touch.origin, d, reach) if reach > 1e-6 \
+    # never carve the whole model away
+    return integrate_miss(patches, touch.origin, d, reach, keep_some=True) if reach > 1e-6 \
         else TouchUpdate("carve")
-    if len(upd.removed) == before:
-        upd.removed = []  # never carve the whole model away
-    return upd
 
 
 def force_change(patches: PatchModel, upd: TouchUpdate) -> dict:

@@ -12,12 +12,16 @@ force, kept for the record). :func:`integrate_touch` applies the rules:
    centred at ``p``, with a truncated-tetrahedron uncertainty (``noise`` along the normal,
    ``tilt`` in orientation) and provenance ``touch``.
 
-The way a probe went is evidence too: the segment it swept before it met anything is free
-space, so :func:`integrate_miss` removes every patch that segment crosses (``carve``):
-along the whole travel of a probe that met nothing, and up to the touched point (less
-each patch's own uncertainty) for one that met the surface. A phantom patch (the visual
-hull's over-estimate beside a corner or across a concavity, say) goes, and a planner can
-no longer put a contact on it.
+The way a probe went is evidence too: the tube its sphere (radius ``PROBE_RADIUS``) swept
+before it met anything is free space, so :func:`integrate_miss` cuts that tube out of every
+patch its axis crosses (``carve``): along the whole travel of a probe that met nothing,
+and up to the touched point (less each patch's own uncertainty) for one that met the
+surface. A crossed patch is subdivided around the crossing and only the pieces inside the
+tube go; the rest of it stays, as the probe said nothing about it. A phantom patch (the
+visual hull's over-estimate beside a corner or across a concavity, say) is holed where
+the probe went, and a planner can no longer put a contact there. (Removing the whole
+crossed patch, as before, took away correct surface centimetres from the probe: on one
+development object two misses doubled the model's Chamfer.)
 
 When visual cones are given, every datum is also checked against them: a point outside
 any cone contradicts the images. Such a touch is flagged ``consistent = False`` and still
@@ -37,7 +41,11 @@ from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.modeling.spatial.patches import PatchModel
 
 __all__ = ["TouchUpdate", "integrate_touch", "integrate_miss", "VisualCones", "touch_triangle",
-           "TOUCH_RULES"]
+           "TOUCH_RULES", "PROBE_RADIUS"]
+
+#: The probe's sphere radius (m): the free space a probe sweeps is a tube this wide
+#: around its path (``sim.probe`` drives a sphere of this radius).
+PROBE_RADIUS = 0.003
 
 
 @dataclass
@@ -56,7 +64,8 @@ class TouchUpdate:
     row : int or None
         The patch the touch fell in (before the change), if any.
     carved : list of int
-        Ids removed because the probe's path crossed them (a subset of ``removed``).
+        Ids removed because the probe's path crossed them (a subset of ``removed``); the
+        pieces of them outside the probe's tube are in ``added``.
     """
 
     kind: str
@@ -188,14 +197,22 @@ def _local(model, p, n, noise, agree_deg, new_size, new_tilt_deg, consistent, es
 
 
 def integrate_miss(model: PatchModel, origin, direction, reach: float,
-                   hit_point=None, slack: float = 1e-3) -> TouchUpdate:
+                   hit_point=None, slack: float = 1e-3,
+                   radius: float | None = PROBE_RADIUS, keep_some: bool = False) -> TouchUpdate:
     """Fold the free space a probe swept into ``model`` (in place): it went ``reach`` (m)
     from ``origin`` (3,) along the unit ``direction`` (3,) and met nothing, so the patches
-    that segment crosses are not there and are removed (``carve``). With ``hit_point``
+    that segment crosses are not there where it went (``carve``). With ``hit_point``
     (3,) the probe met the surface there: the segment runs to it, and a patch it crosses
-    is removed only when the crossing lies farther before the point than the patch's own
+    is carved only when the crossing lies farther before the point than the patch's own
     uncertainty (prism reach) plus ``slack`` (m), so that the patch the probe landed on
     stays for the touch rules.
+
+    A crossed patch is split around the crossing into pieces of at most ``radius``
+    (:func:`~graspsense.modeling.spatial.surface_estimate.subdivide_near`), and the
+    pieces whose centroid lies within ``radius`` (m, the probe's sphere) of the segment
+    are removed; the others replace it, with its uncertainty, tilt and provenance.
+    ``radius=None`` removes every crossed patch whole (the seed's rule). With
+    ``keep_some``, a carve that would leave no patch at all changes nothing.
 
     Raises
     ------
@@ -218,8 +235,33 @@ def integrate_miss(model: PatchModel, origin, direction, reach: float,
         before = (1.0 - s) * reach  # how far before the touched point each crossing is
         cross &= before > model.reach() + slack
     rows = np.flatnonzero(cross)
-    removed = sorted(model.remove(int(r)) for r in sorted(rows.tolist(), reverse=True))
-    return TouchUpdate("carve", removed=removed, carved=list(removed))
+    if radius is not None and not radius > 0:
+        raise ValueError(f"probe radius must be positive or None, got {radius}")
+    keep = [np.zeros((0, 3, 3)) if radius is None else
+            _outside_tube(model.triangles[r], o + s[r] * reach * d, o, o + reach * d, radius)
+            for r in rows]
+    if keep_some and len(rows) == len(model) and not any(len(k) for k in keep):
+        return TouchUpdate("carve")
+    meta = [(model.uncertainty[r], model.tilt[r], model.provenance[r]) for r in rows]
+    removed = model.remove_rows(rows)
+    added = []
+    for pieces, (h, tilt, prov) in zip(keep, meta, strict=True):
+        if len(pieces):
+            added += model.add(pieces, h, tilt, prov).tolist()
+    return TouchUpdate("carve", removed=removed, added=added, carved=list(removed))
+
+
+def _outside_tube(tri, crossing, a, b, radius: float) -> np.ndarray:
+    """The pieces (k, 3, 3) of triangle ``tri`` (3, 3), split near ``crossing`` (3,), whose
+    centroids lie farther than ``radius`` (m) from the segment ``a -> b`` (3,)."""
+    from graspsense.modeling.spatial.surface_estimate import subdivide_near
+
+    pieces = subdivide_near(tri, crossing, 2.0 * radius, radius, max_pieces=4096)
+    c = pieces.mean(axis=1)
+    ab = b - a
+    t = np.clip((c - a) @ ab / max(float(ab @ ab), 1e-300), 0.0, 1.0)
+    dist = np.linalg.norm(c - (a + t[:, None] * ab), axis=1)
+    return pieces[dist > radius]
 
 
 class VisualCones:

@@ -67,7 +67,8 @@ def test_parse_pair_and_validation():
 
 def test_fold_touch_carves_the_path_then_applies_the_rules():
     """A probe down onto the top of a 2 cm cube, through a phantom patch 1 cm above it:
-    the phantom is carved, the top is repositioned to the touched height (by hand)."""
+    the probe's tube is carved out of the phantom, the top is repositioned to the touched
+    height (by hand)."""
     from graspsense.modeling.meshes import box_mesh
     from graspsense.modeling.spatial.patches import PatchModel
     from graspsense.modeling.spatial.refine import TouchDatum, fold_touch, force_change
@@ -81,12 +82,16 @@ def test_fold_touch_carves_the_path_then_applies_the_rules():
                    np.array([0.0, 0, 0.1]), np.array([0.0, 0, -1]))
     upd = fold_touch(m, t, noise=5e-4, rules="literal")
     assert upd.kind == "reposition" and sorted(upd.carved) == ids[2:]
-    assert set(upd.removed) == set(ids[2:]) and len(m) == 2
+    assert set(upd.removed) == set(ids[2:]) and len(m) == 2 + len(upd.added)
+    pieces = m.triangles[np.isin(m.ids, upd.added)]
+    assert np.all(pieces[:, :, 2] == pytest.approx(0.03))  # what is left of the phantom
+    assert np.all(np.linalg.norm(pieces.mean(axis=1)[:, :2], axis=1) > 0.003)
     row = m.index_of(upd.modified[0])
     assert m.triangles[row, :, 2] == pytest.approx(0.0205)
     change = force_change(m, upd)
     assert change["removed"] == upd.removed + upd.modified
-    assert change["added_ids"] == upd.modified and change["added_tris"].shape == (1, 3, 3)
+    assert change["added_ids"] == upd.added + upd.modified
+    assert change["added_tris"].shape == (len(upd.added) + 1, 3, 3)
     # without carving the phantom stays (the command line's refine does not carve)
     m2 = PatchModel(np.concatenate([top, phantom]), 1e-3)
     assert fold_touch(m2, t, carve=False).carved == [] and set(ids[2:]) <= set(m2.ids)
@@ -96,7 +101,10 @@ def test_fold_touch_carves_the_path_then_applies_the_rules():
     m3 = PatchModel(np.concatenate([top, phantom]), 1e-3)
     upd = fold_touch(m3, t, noise=5e-4)
     assert upd.kind == "local" and sorted(upd.carved) == ids[2:] and len(m3) > 2
-    corners = m3.triangles.reshape(-1, 3)
+    high3 = m3.triangles[:, :, 2].max(axis=1) > 0.025  # what is left of the phantom
+    assert high3.any() and np.all(m3.triangles[high3, :, 2] == pytest.approx(0.03))
+    top3 = m3.triangles[~high3]
+    corners = top3.reshape(-1, 3)
     at = np.argmin(np.linalg.norm(corners[:, :2], axis=1))
     assert np.linalg.norm(corners[at, :2]) < 1e-12  # a piece's corner at the touch
     assert corners[at, 2] == pytest.approx(0.02 + 0.8 * 5e-4, abs=1e-9)
@@ -113,9 +121,11 @@ def test_a_miss_carves_what_it_swept_but_never_below_the_support_or_everything()
                       np.array([0.0, 0, -1]), travel=0.3)
     m = PatchModel(np.concatenate([high, tri]), 1e-3)
     upd = fold_touch(m, miss, floor_z=0.02)  # stops at the support, 2 cm up
-    assert upd.kind == "carve" and len(upd.removed) == 1 and len(m) == 1
-    only = PatchModel(high, 1e-3)
-    assert fold_touch(only, miss).removed == []  # the whole model: reported as nothing
+    assert upd.kind == "carve" and upd.removed == [0] and 1 in m.ids
+    assert np.all(m.triangles[np.isin(m.ids, upd.added), :, 2] == 0.05)
+    tiny = np.array([[[-0.001, -0.001, 0.05], [0.001, -0.001, 0.05], [0.0, 0.001, 0.05]]])
+    only = PatchModel(tiny, 1e-3)  # wholly inside the probe's 3 mm tube
+    assert fold_touch(only, miss).removed == [] and len(only) == 1  # never all of it
 
 
 def test_write_refinement_writes_the_model_steps_and_figures(tmp_path):

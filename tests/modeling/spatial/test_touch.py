@@ -4,8 +4,10 @@ hand-built cases."""
 import numpy as np
 import pytest
 
+from graspsense.modeling.base.geometry import point_triangle_distance
 from graspsense.modeling.spatial.patches import PatchModel
 from graspsense.modeling.spatial.touch import (
+    PROBE_RADIUS,
     VisualCones,
     integrate_miss,
     integrate_touch,
@@ -89,19 +91,55 @@ def test_cone_validation():
         VisualCones(np.eye(3), np.stack([np.eye(4)] * 2), [np.zeros((3, 2))])
 
 
-def test_a_miss_carves_the_patches_its_path_crosses():
-    # two stacked triangles (z = 0 and z = 0.01) and one beside them: a probe from above
-    # that met nothing within 0.5 m removes both stacked ones and leaves the other
+def test_a_miss_carves_the_probes_tube_out_of_the_patches_its_path_crosses():
+    # two stacked triangles (legs 10 cm, at z = 0 and z = 0.01) and one beside them: a
+    # probe (a 3 mm sphere) from above at x = y = 2 cm that met nothing within 0.5 m
+    # crossed both stacked ones. Each is replaced by its pieces outside the tube; the one
+    # beside is untouched.
     beside = TRI + [0.3, 0.0, 0.0]
-    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01], beside]), 5e-3)
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01]]), 5e-3)
+    m.add(beside, 1e-3)
     up = integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.5)
-    assert up.kind == "carve" and up.removed == [0, 1] and not up.added
-    assert m.ids.tolist() == [2]
-    # a shorter travel (0.195 m: it ends above z = 0.005) only removes what it crossed
+    assert up.kind == "carve" and up.removed == [0, 1] and up.carved == [0, 1]
+    assert 2 in m.ids and set(up.added) == set(m.ids) - {2}
+    pieces = m.triangles[np.isin(m.ids, up.added)]
+    assert set(np.round(pieces[:, :, 2], 9).ravel()) == {0.0, 0.01}
+    assert np.all(m.uncertainty[np.isin(m.ids, up.added)] == 5e-3)
+    # no piece left within the tube; the axis's own point is no longer covered, points
+    # a centimetre and more from it still are
+    c = pieces.mean(axis=1)
+    assert np.all(np.linalg.norm(c[:, :2] - 0.02, axis=1) > PROBE_RADIUS)
+    flat = pieces[pieces[:, 0, 2] == 0.0]
+    assert point_triangle_distance(np.array([0.02, 0.02, 0.0]), flat).min() > 1e-4
+    for far in ([0.03, 0.02, 0.0], [0.08, 0.01, 0.0], [0.01, 0.06, 0.0]):
+        assert point_triangle_distance(np.array(far), flat).min() < 1e-12
+    # the hole: pieces are at most 3 mm long, removed when their centroid is within 3 mm,
+    # so it holds the disc of 1 mm and lies within the disc of 3 + 2 = 5 mm around the
+    # axis (a piece's corners are within 2/3 of its 3 mm edges of its centroid)
+    area = 0.5 * 0.1 * 0.1
+    kept = 0.5 * np.linalg.norm(np.cross(flat[:, 1] - flat[:, 0], flat[:, 2] - flat[:, 0]),
+                                axis=1).sum()
+    assert area - np.pi * 0.005 ** 2 <= kept <= area - np.pi * 0.001 ** 2
+    # the seed's rule (radius None) removes both crossed patches whole
+    m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01]]), 5e-3)
+    m.add(beside, 1e-3)
+    up = integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.5, radius=None)
+    assert up.removed == [0, 1] and not up.added and m.ids.tolist() == [2]
+    # a shorter travel (0.195 m: it ends above z = 0.005) only carves what it crossed
     m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.01]]), 5e-3)
     assert integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.195).removed == [1]
     assert integrate_miss(PatchModel(np.zeros((0, 3, 3)), 0.0), [0, 0, 1], [0, 0, -1],
                           1.0).removed == []
+
+
+def test_a_miss_that_would_carve_everything_may_be_told_to_keep_the_model():
+    # a 2 mm triangle centred on the probe's axis lies wholly inside its 3 mm tube
+    tiny = np.array([[[0.019, 0.019, 0.0], [0.021, 0.019, 0.0], [0.02, 0.021, 0.0]]])
+    m = PatchModel(tiny, 1e-3)
+    up = integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.5, keep_some=True)
+    assert up.removed == [] and len(m) == 1
+    up = integrate_miss(m, [0.02, 0.02, 0.2], [0, 0, -1], 0.5)
+    assert up.removed == [0] and up.added == [] and len(m) == 0
 
 
 def test_miss_validation():
@@ -112,6 +150,8 @@ def test_miss_validation():
         integrate_miss(m, [0, 0, 1], [0, 0, 0], 0.5)
     with pytest.raises(ValueError, match="reach must be positive"):
         integrate_miss(m, [0, 0, 1], [0, 0, -1], 0.0)
+    with pytest.raises(ValueError, match="probe radius must be positive or None"):
+        integrate_miss(m, [0.02, 0.02, 1], [0, 0, -1], 2.0, radius=0.0)
 
 
 def test_the_way_to_a_touched_point_carves_what_lies_well_before_it():
@@ -120,7 +160,8 @@ def test_the_way_to_a_touched_point_carves_what_lies_well_before_it():
     # (> 5 mm + 1 mm): gone; TRI, crossed at the point itself, stays for the touch rules
     m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.02]]), np.array([3e-3, 5e-3]))
     up = integrate_miss(m, [0.02, 0.02, 0.1], [0, 0, -1], 1.0, hit_point=[0.02, 0.02, 0.0])
-    assert up.removed == [1] and up.carved == [1] and m.ids.tolist() == [0]
+    assert up.removed == [1] and up.carved == [1] and m.ids[0] == 0
+    assert np.all(m.triangles[1:, :, 2] == 0.02) and len(up.added) == len(m) - 1
     # a patch only 4 mm before the point is within its own 5 mm uncertainty: it stays
     m = PatchModel(np.concatenate([TRI, TRI + [0, 0, 0.004]]), np.array([3e-3, 5e-3]))
     up = integrate_miss(m, [0.02, 0.02, 0.1], [0, 0, -1], 1.0, hit_point=[0.02, 0.02, 0.0])
