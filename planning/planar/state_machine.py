@@ -19,8 +19,8 @@ state               behaviour
 Transitions fire on events (``START``, ``CONVERGED``, ``HARMONICS_RAISED``,
 ``GOAL_REACHED``, ``DEFICIENT``, ``STALLED``, ``CONSTRAINT_HIT``, ``RELOCATED``,
 ``RESTARTED``, ``BUDGET_SPENT``); every transition is appended to the trace with the
-contacts, errors and harmonics at that moment. Each state has a precondition checked on entry and a
-postcondition checked on exit; a violation is a planner bug and raises
+contacts, errors and harmonics at that moment. Each state has a precondition checked on
+entry and a postcondition checked on exit; a violation is a planner bug and raises
 :class:`StateMachineError`. A balanced grasp of deficient rank is never reported as
 sufficient: DONE requires the goal on the true geometry.
 """
@@ -143,6 +143,7 @@ class _Machine(Machine):
         self.restarts = 0
         self.relocations = 0
         self._lifted = -1  # the contact relocated last: not lifted again next time
+        self._nothing_to_lift = False
         self.subtask_rounds = 0
         self.hand_poses: list = []
         self._qcache: dict = {}
@@ -293,7 +294,7 @@ class _Machine(Machine):
 
     def _stalled(self, q):
         """Stalled short of the goal: a placed restart, else a drawn one, else give up."""
-        if self.relocations < self.cfg.max_relocations:
+        if self.relocations < self.cfg.max_relocations and not self._nothing_to_lift:
             self._record("STALLED", "RELOCATE", q)
         elif self.restarts < self.cfg.max_restarts:
             self._record("STALLED", "RESTART", q)
@@ -317,13 +318,13 @@ class _Machine(Machine):
         self._record("CONVERGED", "CONTACT_GEOMETRY", q)
 
     def _relocate(self):
-        self.relocations += 1
         move = relocate(self.p, self.us, exclude=(self._lifted,),
                         samples=self.cfg.relocation_samples)
         if move is None:  # nothing may be lifted: a drawn restart, or the end
-            self.relocations = self.cfg.max_relocations
+            self._nothing_to_lift = True
             self._stalled(self._quality(self.us))
             return
+        self.relocations += 1
         self._lifted = move.contact
         self.subtask_rounds = 0
         self.stage = 0  # descend again from the coarsest model, as from any start
@@ -336,6 +337,7 @@ class _Machine(Machine):
     def _restart(self):
         self.restarts += 1
         self._lifted = -1
+        self._nothing_to_lift = False
         self.subtask_rounds = 0
         self.stage = 0
         self.us = self._random_start()

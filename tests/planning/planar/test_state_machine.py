@@ -167,3 +167,16 @@ def test_a_stalled_grasp_is_relocated_not_redrawn():
     assert sum(int(np.isnan(path).sum()) for path in r.paths) == r.relocations
     q = p.evaluate(r.us)
     assert q.covered and q.sufficient
+
+
+def test_with_nothing_left_to_lift_the_machine_draws_its_restarts():
+    # one frictionless contact can never cover the hypercube: the first stall relocates
+    # it; the next may not lift it again (the contact lifted last stays), so every later
+    # stall in that start draws a restart, and the machine ends FAILED, anytime
+    p = _problem("square", "frictionless")
+    r = plan_grasp(p, PlannerConfig(n_contacts=1, max_restarts=2, seed=0), init=[0.3])
+    assert not r.goal and r.trace[-1]["next"] == "FAILED"
+    assert r.restarts == 2 and r.relocations == 3  # one in each of the three starts
+    _check_trace(r.trace)
+    events = [(t["state"], t["event"], t["next"]) for t in r.trace]
+    assert ("RELOCATE", "STALLED", "RESTART") in events
