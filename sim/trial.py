@@ -88,8 +88,9 @@ class TrialConfig:
     guarded : bool
         Close in two legs: to the contact postures (not past them), then, once every
         fingertip touches (or ``guard_timeout_s`` after the first leg ends), on to the
-        squeeze; else straight to the squeeze. A light object (a 14 g slab) is pushed
-        away by the first fingertip driven past its contact before the others arrive.
+        squeeze; else straight to the squeeze. Driven straight past its contact, the first
+        fingertip to arrive presses before the others touch: a 5 g development object
+        turned 24 degrees (it holds now; 73 of 80 development runs held, 72 before).
     guard_timeout_s : float
         See ``guarded``.
     close_s, hold_s, push_s : float
