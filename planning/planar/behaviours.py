@@ -484,8 +484,6 @@ def assign_subtasks(problem: PlanarProblem, us, task: Task | None = None,
     return out
 
 
-
-
 @dataclass(frozen=True)
 class Relocation:
     """Where :func:`relocate` puts one contact.
@@ -532,9 +530,7 @@ def relocate(problem: PlanarProblem, us, exclude=(), samples: int = 256) -> Relo
     us = np.atleast_1d(np.asarray(us, dtype=np.float64))
     grid, bp_grid, bm_grid = problem.surface_extents(samples)
     task = problem.task
-    proj = problem.exact.wrench(us) @ task.directions.T  # (n, G, N)
-    own_p = np.clip(proj, 0.0, None).sum(axis=1)  # (n, N): each contact's beta+ share
-    own_m = np.clip(proj, None, 0.0).sum(axis=1)
+    own_p, own_m = problem.extents(us)  # (n, N): each contact's share of beta+ and beta-
     skip = set(int(j) for j in exclude)
     best = None
     for j in range(len(us)):

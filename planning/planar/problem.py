@@ -273,6 +273,13 @@ class PlanarProblem:
                 return False
         return True
 
+    def extents(self, us) -> tuple[np.ndarray, np.ndarray]:
+        """What contacts at ``us`` (m,) each add to the task's ``beta+`` and ``beta-`` on the
+        true geometry: their generators' positive and negative projections on each task
+        direction, summed, two arrays of shape (m, N). Extents add over contacts."""
+        p = self.exact.wrench(np.atleast_1d(np.asarray(us, dtype=np.float64))) @ self._dirs_t
+        return np.clip(p, 0.0, None).sum(axis=1), np.clip(p, None, 0.0).sum(axis=1)
+
     def surface_extents(self, samples: int = 256) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The true geometry's extents at evenly spaced surface positions, cached.
 
@@ -287,15 +294,13 @@ class PlanarProblem:
         u : ndarray, shape (m,)
             The positions, arc length.
         beta_plus, beta_minus : ndarray, shape (m, N)
-            What a contact there adds to the task's ``beta+`` and ``beta-`` (its
-            generators' positive and negative projections on each task direction).
+            What a contact there adds to the task's ``beta+`` and ``beta-``
+            (:meth:`extents`).
         """
         hit = self._grid.get(samples)
         if hit is None:
             u = (np.arange(samples) + 0.5) * (self.length / samples)
-            p = self.exact.wrench(u) @ self._dirs_t  # (m, G, N)
-            hit = self._grid[samples] = (u, np.clip(p, 0.0, None).sum(axis=1),
-                                         np.clip(p, None, 0.0).sum(axis=1))
+            hit = self._grid[samples] = (u, *self.extents(u))
         return hit
 
     def covered(self, us) -> bool:

@@ -138,3 +138,6 @@ def test_surface_extents_of_the_square_by_hand():
     np.testing.assert_allclose(bp, want_p, atol=1e-12)
     np.testing.assert_allclose(bm, want_m, atol=1e-12)
     assert p.surface_extents(8) is p.surface_extents(8)  # cached
+    one_p, one_m = p.extents([4.5])  # any coordinates: the -x edge pushes +x
+    np.testing.assert_allclose(one_p, [[1, 0]], atol=1e-12)
+    np.testing.assert_allclose(one_m, [[0, 0]], atol=1e-12)
