@@ -242,12 +242,11 @@ def integrate_miss(model: PatchModel, origin, direction, reach: float,
             for r in rows]
     if keep_some and len(rows) == len(model) and not any(len(k) for k in keep):
         return TouchUpdate("carve")
-    meta = [(model.uncertainty[r], model.tilt[r], model.provenance[r]) for r in rows]
+    owner = np.repeat(rows, [len(k) for k in keep])  # each piece's crossed patch
+    pieces = np.concatenate(keep) if len(keep) else np.zeros((0, 3, 3))
+    h, tilt, prov = model.uncertainty[owner], model.tilt[owner], model.provenance[owner]
     removed = model.remove_rows(rows)
-    added = []
-    for pieces, (h, tilt, prov) in zip(keep, meta, strict=True):
-        if len(pieces):
-            added += model.add(pieces, h, tilt, prov).tolist()
+    added = model.add(pieces, h, tilt, prov).tolist() if len(pieces) else []
     return TouchUpdate("carve", removed=removed, added=added, carved=list(removed))
 
 
