@@ -362,11 +362,15 @@ def plan_grasp(problem: PlanarProblem, config: PlannerConfig | None = None,
     Raises
     ------
     ValueError
-        If ``init`` has the wrong length or puts a contact on inaccessible surface.
+        If ``init`` has the wrong length or puts a contact on inaccessible surface, or the
+        relocation settings are out of range.
     """
     cfg = config or PlannerConfig()
     if cfg.n_contacts < 1:
         raise ValueError(f"need at least one contact, got {cfg.n_contacts}")
+    if cfg.relocation_samples < 1 or cfg.max_relocations < 0:
+        raise ValueError(f"relocation_samples must be >= 1 and max_relocations >= 0, got "
+                         f"{cfg.relocation_samples} and {cfg.max_relocations}")
     if problem.constraints.ranges is not None and len(problem.constraints.ranges) != cfg.n_contacts:
         raise ValueError(
             f"{len(problem.constraints.ranges)} contact ranges given for {cfg.n_contacts} contacts"

@@ -119,6 +119,11 @@ def test_init_validation():
         plan_grasp(p, PlannerConfig(n_contacts=2), init=[0.0, 1.5])
     with pytest.raises(ValueError, match="at least one contact"):
         plan_grasp(p, PlannerConfig(n_contacts=0))
+    with pytest.raises(ValueError, match="relocation_samples must be >= 1 and "
+                                         "max_relocations >= 0, got 0 and 8"):
+        plan_grasp(p, PlannerConfig(n_contacts=2, relocation_samples=0))
+    with pytest.raises(ValueError, match="got 256 and -1"):
+        plan_grasp(p, PlannerConfig(n_contacts=2, max_relocations=-1))
     ranged = _problem(constraints=Constraints(8.0, [], ranges=[(0, 1)]))
     with pytest.raises(ValueError, match="1 contact ranges given for 2 contacts"):
         plan_grasp(ranged, PlannerConfig(n_contacts=2))
