@@ -516,22 +516,3 @@ def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff=0.0,
             if s.reachable or s.residual <= sols[f].residual:
                 sols[f] = s
     return sols
-    targets, approaches, slots = _finger_targets(spec, [(X_WH, assign)], points_W,
-                                                 normals_W, standoff)
-    warm = [(k, f) for k, (_, f) in enumerate(slots) if q0[f] is not None]
-    if not warm:
-        return sols
-    Q = np.array([np.clip(np.asarray(q0[f], dtype=np.float64), spec.lower, spec.upper)
-                  for _, f in warm])
-    T = np.array([targets[k] for k, _ in warm])
-    A = np.array([approaches[k] for k, _ in warm])
-    got = ik_batch(spec, T, A, q0=Q)
-    p, d, _, _ = _fk_batch(_arrays(spec)[0], Q)
-    res = np.linalg.norm(T - p, axis=1)
-    for j, ((_, f), s) in enumerate(zip(warm, got, strict=True)):
-        if res[j] < IK_TOL:  # as it is
-            mis = float(np.arccos(np.clip(d[j] @ A[j], -1, 1)))
-            s = IKResult(Q[j].copy(), float(res[j]), mis, True)
-        if s.reachable or s.residual <= sols[f].residual:
-            sols[f] = s
-    return sols

@@ -250,12 +250,41 @@ class _Machine(Machine):
         _, uv, q = (None, self.uv.copy(), self._consider(self.uv)) if self.state == "DONE" \
             else self.best
         h = self.p.surface(uv)
-        reach_used = self.reach if self.state == "DONE" else self.best_reach
+        reach_used = self.reach if self.state == "DONE" else self._final_reach(h)
         self.p.reach = None
         return Plan3DResult(uv, h.points, h.normals, q, bool(q.goal), self.steps,
                             self.restarts, time.perf_counter() - self.t0, self.time_to_goal,
                             self.trace, self.paths, self.hand_pose, reach_used,
                             self.hand_index, self.hand_index_trace)
+
+    def _final_reach(self, h):
+        """The palm for the best contacts of a run that ended short of its goal.
+
+        ``best_reach`` was solved for the contacts Contact Geometry started from; it kept
+        each moved contact where its finger's tip reaches, but not the closing: from the
+        approach posture of a moved contact the tip may start inside the object (on a
+        2 cm slab a fingertip set 2 cm back from one face lies in the other) and knock it
+        over before any finger touches. So the fingers are solved again for ``h`` from that
+        palm and its closing checked (:func:`planning.spatial.reach.closes_clear`); when
+        it fails, the best palm pose that closes clear (:func:`planning.spatial.reach.reach`),
+        unreachable when there is none. None without a hand or a palm.
+        """
+        r = self.best_reach
+        if self.cfg.hand is None or r is None:
+            return r
+        from graspsense.modeling.hand import solve_hand
+        from graspsense.planning.spatial.reach import Reach, closes_clear, reach
+
+        if not h.valid.all():
+            return Reach(False, r.X_OH, r.assignment, r.residuals, r.joints)
+        hand = self.cfg.hand
+        sols = solve_hand(hand, r.X_OH, h.points, -h.normals, r.assignment, q0=r.joints)
+        joints = [None if x is None else x.q for x in sols]
+        if all(x is None or x.reachable for x in sols) and closes_clear(
+                hand, r.X_OH, r.assignment, h.points, h.normals, joints, self.p.triangles):
+            return Reach(True, r.X_OH, r.assignment,
+                         [None if x is None else float(x.residual) for x in sols], joints)
+        return reach(h.points, h.normals, hand, triangles=self.p.triangles)
 
     def _pregrasp(self):
         p = self.p

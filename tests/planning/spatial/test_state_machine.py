@@ -74,6 +74,31 @@ def test_an_impossible_task_fails_but_returns_the_best_grasp():
     assert np.isfinite(r.quality.residual2)
 
 
+def test_a_failed_run_returns_a_palm_solved_for_its_own_contacts():
+    # The run ends short of its goal (three frictionless contacts, 6-D task) with the best
+    # contacts Contact Geometry moved to; the palm it returns must have each finger's tip
+    # on its contact (the tip centre one tip radius out along the normal, within the IK
+    # tolerance) and close clear. The palm of the start it kept them reachable from had, on
+    # seed 1, a fingertip 2.4 mm off its moved contact.
+    from graspsense.modeling.hand import IK_TOL, finger_base, finger_points
+    from graspsense.planning.spatial.reach import closes_clear
+
+    hand = HandSpec()
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("frictionless"),
+                       hypercube(6))
+    r = plan_grasp_3d(P, Planner3DConfig(seed=1, max_restarts=1, hand=hand))
+    assert not r.goal and r.reach is not None and r.reach.reachable
+    for f, c in enumerate(r.reach.assignment):
+        if c < 0:
+            continue
+        X = r.reach.X_OH @ finger_base(hand, f)
+        tip = finger_points(hand, r.reach.joints[f])[-1] @ X[:3, :3].T + X[:3, 3]
+        want = r.points[c] - hand.tip_radius * r.normals[c]
+        assert np.linalg.norm(tip - want) <= IK_TOL
+    assert closes_clear(hand, r.reach.X_OH, r.reach.assignment, r.points, r.normals,
+                        r.reach.joints, P.triangles)
+
+
 def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
     # by hand: 1 / (4 min(M, N)), floored at 1/16
     assert stage_step((1, 1)) == 0.25
