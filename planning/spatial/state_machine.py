@@ -162,6 +162,7 @@ class _Machine(Machine):
         self.best = None
         self.best_reach = None
         self._blocked: set = set()  # goals the hand cannot close on (their uv bytes)
+        self._per_palm: dict = {}  # id(reach) -> [(key, uv, quality, reach)], best first
         self.hand_pose = None
         self.hand_index = None
         self.hand_index_trace: list = []
@@ -224,6 +225,12 @@ class _Machine(Machine):
         if self.best is None or key > self.best[0]:
             self.best = (key, uv.copy(), q)
             self.best_reach = self.reach
+        if key[2] > -np.inf and self.reach is not None:  # the best per palm (_fallback)
+            kept = self._per_palm.setdefault(id(self.reach), [])
+            if uv.tobytes() not in {c[1].tobytes() for c in kept}:
+                kept.append((key, uv.copy(), q, self.reach))
+                kept.sort(key=lambda c: c[0], reverse=True)
+                del kept[self.FALLBACK_PER_PALM:]
         if q.goal and self.time_to_goal is None:
             self.time_to_goal = time.perf_counter() - self.t0
         return q
@@ -247,36 +254,63 @@ class _Machine(Machine):
     def run(self) -> Plan3DResult:
         self._record("START", self.state, self._consider(self.uv))
         self._run_states()
-        _, uv, q = (None, self.uv.copy(), self._consider(self.uv)) if self.state == "DONE" \
-            else self.best
+        if self.state == "DONE":
+            uv, q, reach_used = self.uv.copy(), self._consider(self.uv), self.reach
+        else:
+            uv, q, reach_used = self._fallback()
         h = self.p.surface(uv)
-        reach_used = self.reach if self.state == "DONE" else self._final_reach(h)
         self.p.reach = None
         return Plan3DResult(uv, h.points, h.normals, q, bool(q.goal), self.steps,
                             self.restarts, time.perf_counter() - self.t0, self.time_to_goal,
                             self.trace, self.paths, self.hand_pose, reach_used,
                             self.hand_index, self.hand_index_trace)
 
-    def _final_reach(self, h):
-        """The palm for the best contacts of a run that ended short of its goal.
+    #: A run that ended short of its goal keeps the best contacts of each palm (so many
+    #: per palm) and tries so many of them, best first (:meth:`_fallback`).
+    FALLBACK_PER_PALM = 3
+    FALLBACK_TRIES = 4
 
-        ``best_reach`` was solved for the contacts Contact Geometry started from; it kept
-        each moved contact where its finger's tip reaches, but not the closing: from the
-        approach posture of a moved contact the tip may start inside the object (on a
-        2 cm slab a fingertip set 2 cm back from one face lies in the other) and knock it
-        over before any finger touches. So the fingers are solved again for ``h`` from that
-        palm and its closing checked (:func:`planning.spatial.reach.closes_clear`); when
-        it fails, the best palm pose that closes clear (:func:`planning.spatial.reach.reach`),
-        unreachable when there is none. None without a hand or a palm.
+    def _fallback(self):
+        """``(uv, quality, reach)`` of a run that ended short of its goal.
+
+        Without a hand: the best contacts seen. With one, each palm (one per start the hand
+        reached) kept its contacts where the fingertips reach, but not their closing: from
+        the approach posture of a moved contact a tip may start inside the object (on a
+        2 cm slab, a fingertip set 2 cm back from one face lies in the other) and knock it
+        over before any finger touches. So the best contacts of each palm, best first (at
+        most :attr:`FALLBACK_TRIES`), get their fingers solved again from that palm and
+        their closing checked, else the best palm pose that closes clear
+        (:meth:`_closing_reach`); the first that closes is returned, though the best be a
+        goal the hand could not close on (set aside). When none does: the best contacts,
+        unreachable.
         """
+        _, uv, q = self.best
+        if self.cfg.hand is None:
+            return uv, q, self.best_reach
+        from graspsense.planning.spatial.reach import Reach
+
+        cands = sorted((c for kept in self._per_palm.values() for c in kept
+                        if c[1].tobytes() not in self._blocked),
+                       key=lambda c: c[0], reverse=True)
+        for _, cuv, cq, r in cands[:self.FALLBACK_TRIES]:
+            got = self._closing_reach(cuv, r)
+            if got is not None and got.reachable:
+                return cuv, cq, got
         r = self.best_reach
-        if self.cfg.hand is None or r is None:
-            return r
+        return uv, q, None if r is None else Reach(False, r.X_OH, r.assignment, r.residuals,
+                                                   r.joints)
+
+    def _closing_reach(self, uv, r):
+        """The palm ``r``'s fingers solved again for contacts ``uv`` when they close clear
+        (:func:`planning.spatial.reach.closes_clear`), else the best palm pose that does
+        (:func:`planning.spatial.reach.reach`, unreachable when none); None when a contact
+        misses the surface."""
         from graspsense.modeling.hand import solve_hand
         from graspsense.planning.spatial.reach import Reach, closes_clear, reach
 
+        h = self.p.surface(uv)
         if not h.valid.all():
-            return Reach(False, r.X_OH, r.assignment, r.residuals, r.joints)
+            return None
         hand = self.cfg.hand
         sols = solve_hand(hand, r.X_OH, h.points, -h.normals, r.assignment, q0=r.joints)
         joints = [None if x is None else x.q for x in sols]

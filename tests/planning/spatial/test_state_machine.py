@@ -99,6 +99,45 @@ def test_a_failed_run_returns_a_palm_solved_for_its_own_contacts():
                         r.reach.joints, P.triangles)
 
 
+def test_a_failed_run_falls_back_to_the_next_contacts_the_hand_closes_on(monkeypatch):
+    # The fallback's order by hand: the candidates are tried best first; the first whose
+    # closing clears is returned with its own quality; when none clears, the best contacts
+    # come back unreachable.
+    import graspsense.planning.spatial.state_machine as sm
+    from graspsense.planning.spatial.reach import Reach
+
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("frictionless"),
+                       hypercube(6))
+    real = sm._Machine._closing_reach
+    tried = []
+
+    def refuse_first(self, uv, r):
+        tried.append(uv.copy())
+        got = real(self, uv, r)
+        if len(tried) == 1:
+            return Reach(False, got.X_OH, got.assignment, got.residuals, got.joints)
+        return got
+
+    monkeypatch.setattr(sm._Machine, "_closing_reach", refuse_first)
+    cfg = Planner3DConfig(seed=0, max_restarts=1, hand=HandSpec())
+    r = plan_grasp_3d(P, cfg)
+    assert len(tried) == 2 and r.reach.reachable
+    assert np.array_equal(r.uv, tried[1]) and not np.array_equal(tried[0], tried[1])
+    assert r.quality.residual2 == pytest.approx(P.evaluate(tried[1]).residual2)
+    def key(q):  # the machine's order: goal, then sufficient, then the smaller residual
+        return (q.goal, q.sufficient, -q.residual2)
+
+    assert key(P.evaluate(tried[0])) >= key(r.quality)  # the better went first
+
+    def refuse_all(self, uv, r):
+        got = real(self, uv, r)
+        return Reach(False, got.X_OH, got.assignment, got.residuals, got.joints)
+
+    monkeypatch.setattr(sm._Machine, "_closing_reach", refuse_all)
+    r = plan_grasp_3d(P, cfg)
+    assert not r.reach.reachable and np.array_equal(r.uv, tried[0])
+
+
 def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
     # by hand: 1 / (4 min(M, N)), floored at 1/16
     assert stage_step((1, 1)) == 0.25
