@@ -153,18 +153,28 @@ def _hull(run_dir, cam, frames, work_box, voxel, warnings, t):
     return masks, hull, hull_pts
 
 
-def _fuse(patches, hull, cam, frames, masks, say, t):
-    """Vision fused with the visual hull (:mod:`perception.hull.fuse`), or None without
-    a hull."""
+def _fuse(patches, hull, cam, frames, masks, say, t, contours: bool = True):
+    """Vision fused with the visual hull (:mod:`perception.hull.fuse`), with the contour
+    generators' strips (:mod:`perception.contours.strips`, when ``contours`` and the
+    frames are a closed path of at least 3 views), or None without a hull."""
     if hull is None or not hull.occupied.any():
         return None
     from graspsense.perception.hull.fuse import fuse_with_hull
 
+    poses = [f.X_WC for f in frames]
+    strips = None
     t0 = time.perf_counter()
-    model = fuse_with_hull(patches, hull, cam.K, [f.X_WC for f in frames], masks)
+    if contours and len(frames) >= 3:
+        from graspsense.perception.contours.strips import contour_strips
+
+        strips = contour_strips(cam.K, poses, masks)
+    t["contours_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    model = fuse_with_hull(patches, hull, cam.K, poses, masks, strips=strips)
     t["fuse_s"] = time.perf_counter() - t0
     say(f"perceive: model of {len(model)} triangles, {int(model.from_hull.sum())} of them "
-        f"the hull's ({model.vision_dropped} pieces of vision off the hull left out)")
+        f"the hull's, {int(model.from_contours.sum())} the contour generators' "
+        f"({model.vision_dropped} pieces of vision off the hull left out)")
     return model
 
 
@@ -172,7 +182,7 @@ def perceive(run_dir, line_params: LineParams | None = None,
              match_params: MatchParams | None = None, voxel: float = 0.002,
              work_box=((-0.15, -0.15, 0.0), (0.15, 0.15, 0.2)),
              support_plane=(0.0, 0.0, 1.0, 0.0), neighbours: int = 1,
-             progress=None) -> PerceptionResult:
+             contours: bool = True, progress=None) -> PerceptionResult:
     """Run the built stages on a run directory (``frames.json``, or a NeRF-style
     ``transforms.json`` when there is no ``frames.json``; silhouettes need the
     ``background/`` plates).
@@ -192,6 +202,9 @@ def perceive(run_dir, line_params: LineParams | None = None,
         bridged tracks let short stretches of the cylinder's sliding contours pass as
         fixed lines (3 of 8 contour lines extremal, against 4 of 4 with 1), so 1 is the
         default.
+    contours : bool
+        Mesh the contour generators of the silhouettes' outlines
+        (:func:`perception.contours.strips.contour_strips`) into the model.
     """
     if int(neighbours) != neighbours or neighbours < 1:
         raise ValueError(f"neighbours must be a whole number >= 1, got {neighbours}")
@@ -226,7 +239,7 @@ def perceive(run_dir, line_params: LineParams | None = None,
     patches = build_patches(lines, hull, support_plane)
     t["patches_s"] = time.perf_counter() - t0
     say(f"perceive: {len(patches.faces)} faces, {len(patches)} triangle patches")
-    model = _fuse(patches, hull, cam, frames, masks, say, t)
+    model = _fuse(patches, hull, cam, frames, masks, say, t, contours)
     t["total_s"] = sum(v for k, v in t.items() if k != "lines_s_per_frame") + \
         t["lines_s_per_frame"] * len(frames)
     return PerceptionResult(cam, frames, segs, matches, lines, hull, hull_pts, masks=masks,

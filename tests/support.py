@@ -165,3 +165,42 @@ def view_run(tmp_path, steps=4):
     X_WO[2, 3] = 1.0
     write_json(run / "ground_truth" / "pose.json", {"X_WO": X_WO.tolist()})
     return run
+
+
+#: The camera of the synthetic silhouette tests: 640 x 480 pixels, focal length 600 px.
+SILHOUETTE_K = ((600.0, 0.0, 319.5), (0.0, 600.0, 239.5), (0.0, 0.0, 1.0))
+
+
+def orbit_poses(views=24, radius=0.3, elevation_deg=25.0):
+    """``X_WC`` (views, 4, 4) of cameras on a circle about the world z axis, ``elevation_deg``
+    up, each aimed at the origin (OpenCV axes: z forward, y down the image)."""
+    import numpy as np
+
+    e = np.radians(elevation_deg)
+    out = []
+    for t in 2 * np.pi * np.arange(views) / views:
+        eye = radius * np.array([np.cos(t) * np.cos(e), np.sin(t) * np.cos(e), np.sin(e)])
+        z = -eye / np.linalg.norm(eye)
+        x = np.cross(z, [0, 0, 1.0])
+        x /= np.linalg.norm(x)
+        X = np.eye(4)
+        X[:3, 0], X[:3, 1], X[:3, 2], X[:3, 3] = x, np.cross(z, x), z, eye
+        out.append(X)
+    return np.array(out)
+
+
+def ellipsoid_mask(X_WC, axes, K=SILHOUETTE_K, size=(640, 480)):
+    """The silhouette (H, W) bool of the ellipsoid ``sum (x_i / a_i)^2 = 1`` at the origin:
+    a pixel is in it when its ray meets the ellipsoid (the ray's quadratic has a root)."""
+    import numpy as np
+
+    W, H = size
+    S = 1 / np.asarray(axes, dtype=float)
+    v, u = np.mgrid[0:H, 0:W]
+    d = np.c_[u.ravel(), v.ravel(), np.ones(u.size)] @ np.linalg.inv(np.asarray(K)).T \
+        @ X_WC[:3, :3].T
+    c = X_WC[:3, 3]
+    A = ((d * S) ** 2).sum(1)
+    B = 2 * ((d * S) * (c * S)).sum(1)
+    C = ((c * S) ** 2).sum() - 1
+    return (B * B - 4 * A * C >= 0).reshape(H, W)

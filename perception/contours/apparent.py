@@ -46,7 +46,7 @@ from graspsense.modeling.base.checks import check_array
 from graspsense.modeling.base.reprs import short_repr
 
 __all__ = ["Outline", "ContourPoints", "outline_from_mask", "outline_rays",
-           "tangent_planes", "match_along_epipolar", "apparent_contour"]
+           "tangent_planes", "match_along_epipolar", "path_neighbours", "apparent_contour"]
 
 
 @dataclass
@@ -94,6 +94,10 @@ class ContourPoints:
         ``|depth_m - motion_depth_m|`` (m): how far the two estimates disagree.
     px : ndarray, shape (m, 2), float64
         The outline points (pixels) they come from.
+    index : ndarray, shape (m,), int
+        Their indices on the view's outline (in its order).
+    samples : int
+        How many points that outline has.
     view : int
         The view.
     """
@@ -108,6 +112,8 @@ class ContourPoints:
     radius_m: np.ndarray
     spread_m: np.ndarray
     px: np.ndarray
+    index: np.ndarray
+    samples: int
     view: int
 
 
@@ -259,8 +265,61 @@ def _check_poses(poses) -> np.ndarray:
     return X
 
 
+def path_neighbours(poses, max_step: float = 0.25, min_opposite: float = 0.8) -> list:
+    """Each view's neighbours on the camera path, whatever the order of the views.
+
+    A view's first neighbour is the view whose camera centre is nearest; its second the
+    nearest of those on the other side (their offsets from the view's centre point
+    against each other, cosine below ``-min_opposite``), so that the two straddle the view
+    as central differences want. Views from several circles, or in any order, are paired
+    along their own circle.
+
+    Parameters
+    ----------
+    poses : ndarray, shape (n, 4, 4)
+        ``X_WC`` per view.
+    max_step : float
+        Neighbours farther than this (m) are not neighbours.
+
+    Returns
+    -------
+    list of (int, int) or None
+        Per view ``(before, after)``, ``after`` the one counterclockwise about the path's
+        axis (the centres' least spread direction, its sign as the SVD gives it: the same
+        sense for every view), or None when it has no such pair.
+    """
+    X = _check_poses(poses)
+    c = X[:, :3, 3]
+    n = len(c)
+    d = np.linalg.norm(c[:, None] - c[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    mid = c.mean(axis=0)
+    # the path's axis: the least spread direction of the centres (a circle's normal; the
+    # common axis of circles stacked at several elevations)
+    axis = np.linalg.svd(c - mid)[2][-1] if n >= 3 else np.array([0.0, 0.0, 1.0])
+    pairs = []
+    for v in range(n):
+        j1 = int(np.argmin(d[v]))
+        if not np.isfinite(d[v, j1]) or d[v, j1] > max_step:
+            pairs.append(None)
+            continue
+        off = c - c[v]
+        cos = off @ off[j1] / np.maximum(np.linalg.norm(off, axis=1) * d[v, j1], 1e-12)
+        other = np.flatnonzero((cos < -min_opposite) & (d[v] <= max_step))
+        if not len(other):
+            pairs.append(None)
+            continue
+        j2 = int(other[np.argmin(d[v, other])])
+        # oriented the same way round the axis for every view
+        if np.cross(c[v] - mid, c[j1] - c[v]) @ axis >= 0:
+            pairs.append((j2, j1))
+        else:
+            pairs.append((j1, j2))
+    return pairs
+
+
 def apparent_contour(K, poses, outlines, view: int, spacing: int = 1,
-                     min_crossing_deg: float = 20.0) -> ContourPoints:
+                     min_crossing_deg: float = 20.0, neighbours=None) -> ContourPoints:
     """One view's contour generator from its outline and its neighbours'.
 
     Parameters
@@ -279,6 +338,9 @@ def apparent_contour(K, poses, outlines, view: int, spacing: int = 1,
     min_crossing_deg : float
         Points whose epipolar plane meets a neighbour's outline within this angle of its
         tangent plane are left out (ill-conditioned matches).
+    neighbours : (int, int), optional
+        The views before and after ``view`` on the camera path (:func:`path_neighbours`),
+        instead of ``view -+ spacing``.
 
     Returns
     -------
@@ -303,6 +365,11 @@ def apparent_contour(K, poses, outlines, view: int, spacing: int = 1,
     if spacing < 1 or 2 * spacing >= n:
         raise ValueError(f"spacing must be 1..{(n - 1) // 2} for {n} views, got {spacing}")
     lo, hi = (view - spacing) % n, (view + spacing) % n
+    if neighbours is not None:
+        lo, hi = (int(x) for x in neighbours)
+        if not (0 <= lo < n and 0 <= hi < n) or view in (lo, hi) or lo == hi:
+            raise ValueError(f"neighbours must be two other views in 0..{n - 1}, got "
+                             f"{neighbours}")
     o = outlines[view]
     p0, n0 = tangent_planes(K, X[view], o.points_px, o.tangents_px, o.outward_px)
     pm, nm, xm = match_along_epipolar(K, X[view], p0, n0, X[lo], outlines[lo])
@@ -322,7 +389,8 @@ def apparent_contour(K, poses, outlines, view: int, spacing: int = 1,
     lam, lam_c, rad = lam[good], lam_c[good], rad[good]
     p0, n0 = p0[good], n0[good]
     return ContourPoints(c0 + lam_c[:, None] * p0, n0, p0, lam_c, lam, rad,
-                         np.abs(lam - lam_c), o.points_px[good], int(view))
+                         np.abs(lam - lam_c), o.points_px[good], np.flatnonzero(good),
+                         len(o.points_px), int(view))
 
 
 def _three_view_circle(p0, n0, c0, normals, centres, c_t):

@@ -212,6 +212,8 @@ class FusedModel:
         The triangles that are the hull's surface (the rest are vision's patches).
     vision_dropped : int
         Vision triangles (after splitting) that disagreed with the hull.
+    from_contours : ndarray, shape (n,), bool, or None
+        The triangles that are contour generators' strips (None: all False).
     """
 
     triangles: np.ndarray
@@ -219,6 +221,11 @@ class FusedModel:
     uncertainty: np.ndarray
     from_hull: np.ndarray
     vision_dropped: int = 0
+    from_contours: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.from_contours is None:
+            self.from_contours = np.zeros(len(self.triangles), bool)
 
     def __len__(self) -> int:
         return len(self.triangles)
@@ -261,6 +268,17 @@ def inward_extent(hull: VoxelHull, points: np.ndarray, normals: np.ndarray,
     return np.r_[0.0, steps][first_out]
 
 
+def _near(H, tris, gap):
+    """Which triangles of ``H`` (n,) bool have their centroid, or all their corners,
+    within ``gap`` of ``tris``."""
+    from graspsense.perception.hull.mesh import distance_to_triangles
+
+    if not len(tris):
+        return np.zeros(len(H), bool)
+    d = distance_to_triangles(np.concatenate([H.mean(axis=1), H.reshape(-1, 3)]), tris)
+    return (d[:len(H)] <= gap) | np.all(d[len(H):].reshape(-1, 3) <= gap, axis=1)
+
+
 def _explained(H, hull, vision, vision_normals, gap):
     """Which hull triangles (n,) vision explains (module doc, step 4): along the inward
     normal, within the hull, only a patch facing the same way counts (one facing the other
@@ -282,7 +300,8 @@ def _explained(H, hull, vision, vision_normals, gap):
 
 def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
-                   depth_voxels: float = 2.0, unseen_deg: float = 15.0) -> FusedModel:
+                   depth_voxels: float = 2.0, unseen_deg: float = 15.0,
+                   strips=None, strip_gap: float = 1e-3) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -303,6 +322,18 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         How deep inside the hull (voxels) a vision patch may lie ...
     unseen_deg : float
         ... unless no view sees it within this angle (degrees) of edge-on.
+    strips : ContourStrips, optional
+        The contour generators' strips (:func:`perception.contours.strips.contour_strips`):
+        surface the outlines saw directly, where the hull touches the object. Those that
+        agree with the hull are kept beside vision's patches.
+    strip_gap : float
+        A hull triangle whose centroid, or every corner, is this close (m) to a kept strip
+        is explained by it. Only nearness counts for strips, not the inward normal as for
+        vision's patches: the strips are narrow bands all round the object, so nearly
+        every hull triangle's inward normal meets one, and the hull between them went
+        (on four development objects, hull and strips alone lost 0.02-0.12 of recall).
+        Half a voxel: on those four the model's F@2% was 0.001-0.004 higher than at 2 mm
+        and its Chamfer 0.01-0.04% of the diagonal lower.
 
     Returns
     -------
@@ -324,8 +355,20 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         else:
             V, Vn, Vu = patches.triangles, patches.normals, patches.uncertainty
     keep = ~_explained(H, hull, V, Vn, gap) if len(V) and len(H) else np.ones(len(H), bool)
+    n_vision = len(V)
+    if strips is not None and len(strips) and len(H):
+        ok = agree_with_hull(strips.triangles, hull_fields(hull), 1.5 * hull.voxel,
+                             depth_voxels * hull.voxel)
+        V = np.concatenate([V, strips.triangles[ok]])
+        Vn = np.concatenate([Vn, strips.normals[ok]])
+        Vu = np.concatenate([Vu, strips.uncertainty[ok]])
+        keep &= ~_near(H, strips.triangles[ok], strip_gap)
+    n_hull = int(keep.sum())
     return FusedModel(np.concatenate([V, H[keep]]),
                       np.concatenate([Vn, triangle_normals(H[keep])]),
                       np.concatenate([Vu, prism[keep]]),
-                      np.r_[np.zeros(len(V), bool), np.ones(int(keep.sum()), bool)],
-                      vision_dropped=dropped)
+                      np.r_[np.zeros(len(V), bool), np.ones(n_hull, bool)],
+                      vision_dropped=dropped,
+                      from_contours=np.r_[np.zeros(n_vision, bool),
+                                          np.ones(len(V) - n_vision, bool),
+                                          np.zeros(n_hull, bool)])

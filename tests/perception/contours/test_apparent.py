@@ -10,6 +10,7 @@ normal is ``S^2 r`` normalised; the normal curvature along the unit tangent ``p`
 
 import numpy as np
 import pytest
+from support import SILHOUETTE_K, ellipsoid_mask, orbit_poses
 
 from graspsense.perception.contours.apparent import (
     Outline,
@@ -19,37 +20,15 @@ from graspsense.perception.contours.apparent import (
     tangent_planes,
 )
 
-W, H = 640, 480
-K = np.array([[600.0, 0, 319.5], [0, 600.0, 239.5], [0, 0, 1.0]])
-
-
-def _look_at(eye, target=(0.0, 0.0, 0.0)):
-    z = np.asarray(target, float) - eye
-    z /= np.linalg.norm(z)
-    x = np.cross(z, [0, 0, 1.0])
-    x /= np.linalg.norm(x)
-    X = np.eye(4)
-    X[:3, 0], X[:3, 1], X[:3, 2], X[:3, 3] = x, np.cross(z, x), z, eye
-    return X
+K = np.array(SILHOUETTE_K)
 
 
 def _orbit(views=24, radius=0.3, elevation_deg=25.0):
-    e = np.radians(elevation_deg)
-    a = 2 * np.pi * np.arange(views) / views
-    return np.array([_look_at(radius * np.array([np.cos(t) * np.cos(e), np.sin(t) * np.cos(e),
-                                                  np.sin(e)])) for t in a])
+    return orbit_poses(views, radius, elevation_deg)
 
 
 def _mask(X, axes):
-    """The ellipsoid's silhouette: a pixel is in it when its ray meets the ellipsoid."""
-    S = 1 / np.asarray(axes)
-    v, u = np.mgrid[0:H, 0:W]
-    d = np.c_[u.ravel(), v.ravel(), np.ones(u.size)] @ np.linalg.inv(K).T @ X[:3, :3].T
-    c = X[:3, 3]
-    A = ((d * S) ** 2).sum(1)
-    B = 2 * ((d * S) * (c * S)).sum(1)
-    C = ((c * S) ** 2).sum() - 1
-    return (B * B - 4 * A * C >= 0).reshape(H, W)
+    return ellipsoid_mask(X, axes)
 
 
 def _truth(c, p, axes):

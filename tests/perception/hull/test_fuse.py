@@ -168,6 +168,35 @@ def test_fusion_without_vision_is_the_hull_and_validates_its_sizes():
         fuse_with_hull(None, _box_hull(), np.eye(3), [], [], piece=0.0)
 
 
+def test_contour_strips_replace_the_hull_they_lie_on_and_those_off_it_are_refused():
+    # Strips on the box's -x face (the outlines' grazing points there) and one 8 mm off
+    # the hull: the first are kept, marked from_contours, and the hull triangles within
+    # strip_gap of them are dropped; the one off the hull is left out.
+    from graspsense.perception.contours.strips import ContourStrips
+
+    box = _box_triangles()
+    face = box[triangle_normals(box)[:, 0] < -0.9]  # the -x face
+    off = np.array([[[-A - 0.008, -B, 0.0], [-A - 0.008, B, 0.0], [-A - 0.008, 0.0, H]]])
+    T = np.concatenate([face, off])
+    strips = ContourStrips(T, triangle_normals(T), np.full(len(T), 6e-4), 12)
+    plain = fuse_with_hull(None, _box_hull(), np.eye(3), [], [], target=300)
+    m = fuse_with_hull(None, _box_hull(), np.eye(3), [], [], target=300, strips=strips,
+                       strip_gap=VOX)
+    assert m.from_contours.sum() == len(face)
+    assert np.allclose(m.triangles[m.from_contours], face)
+    assert np.allclose(m.uncertainty[m.from_contours], 6e-4)
+    assert not (m.from_contours & m.from_hull).any()
+    # no hull triangle is left within a voxel of the -x face (the rim's bend aside)
+    hc = m.triangles[m.from_hull].mean(1)
+    near = (hc[:, 0] < -A + 1e-3) & (np.abs(hc[:, 1]) < B - VOX) & \
+        (hc[:, 2] > VOX) & (hc[:, 2] < H - VOX)
+    pc = plain.triangles.mean(1)
+    assert not near.any()
+    assert ((pc[:, 0] < -A + 1e-3) & (np.abs(pc[:, 1]) < B - VOX) & (pc[:, 2] > VOX)
+            & (pc[:, 2] < H - VOX)).any()  # the plain hull had them
+    assert m.from_hull.sum() < plain.from_hull.sum()
+
+
 def test_unambiguous_faces_share_no_line_with_a_third_face():
     # Three seen faces: two polyhedral ones (their lines each in two faces), one whose
     # lines three faces claim (planes proposed through a curved surface), and an unseen
