@@ -332,8 +332,8 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         vision's patches: the strips are narrow bands all round the object, so nearly
         every hull triangle's inward normal meets one, and the hull between them went
         (on four development objects, hull and strips alone lost 0.02-0.12 of recall).
-        Half a voxel: on those four the model's F@2% was 0.001-0.004 higher than at 2 mm
-        and its Chamfer 0.01-0.04% of the diagonal lower.
+        Half a voxel: on those four the model's F@2% was from 0.001 lower to 0.004 higher
+        than at 2 mm, its Chamfer the same to 0.04% of the diagonal lower.
 
     Returns
     -------
