@@ -268,6 +268,29 @@ def inward_extent(hull: VoxelHull, points: np.ndarray, normals: np.ndarray,
     return np.r_[0.0, steps][first_out]
 
 
+def _behind_strips(V, Vn, S, Sn, offset, radius=8e-3, within_deg=30.0):
+    """Which vision triangles (n,) bool lie behind the contour strips: the strips within
+    ``radius`` of the centroid facing within ``within_deg`` of its normal lie, on median,
+    more than ``offset`` (m) out along that normal from its plane (a plane proposed
+    through the object, under the surface the outlines saw)."""
+    from scipy.spatial import cKDTree
+
+    c, sc = V.mean(axis=1), S.mean(axis=1)
+    out = np.zeros(len(V), bool)
+    if not len(sc):
+        return out
+    near = cKDTree(sc).query_ball_point(c, radius)
+    cos = np.cos(np.radians(within_deg))
+    for i, idx in enumerate(near):
+        if not idx:
+            continue
+        idx = np.asarray(idx)
+        same = idx[Sn[idx] @ Vn[i] > cos]
+        if len(same):
+            out[i] = np.median((sc[same] - c[i]) @ Vn[i]) > offset
+    return out
+
+
 def _near(H, tris, gap):
     """Which triangles of ``H`` (n,) bool have their centroid, or all their corners,
     within ``gap`` of ``tris``."""
@@ -301,7 +324,8 @@ def _explained(H, hull, vision, vision_normals, gap):
 def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
                    depth_voxels: float = 2.0, unseen_deg: float = 15.0,
-                   strips=None, strip_gap: float = 1e-3) -> FusedModel:
+                   strips=None, strip_gap: float = 1e-3,
+                   strip_veto: float | None = 1.5e-3) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -334,6 +358,15 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         (on four development objects, hull and strips alone lost 0.02-0.12 of recall).
         Half a voxel: on those four the model's F@2% was from 0.001 lower to 0.004 higher
         than at 2 mm, its Chamfer the same to 0.04% of the diagonal lower.
+    strip_veto : float or None
+        A vision piece gives way to the strips when those near it (8 mm) facing its way
+        (30 degrees) lie, on median, more than this (m) out along its normal from its
+        plane: a plane proposed through the object, under the surface the outlines saw.
+        On four development objects, of the vision area more than 2% of the diagonal off
+        the truth 13-96% had its strips more than 1.5 mm out, of the rest 4-33% (the
+        33% mostly within 2-3 mm of the truth, where the hull does as well); the model's
+        F@2% went from 0.953, 0.971, 0.981, 0.946 to 0.954, 0.974, 0.993, 0.958 (0.953,
+        0.974, 0.991, 0.954 at 2.5 mm; 0.952, 0.973, 0.993, 0.958 at 1 mm). None: no veto.
 
     Returns
     -------
@@ -354,15 +387,21 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                                               eyes, unseen_deg)
         else:
             V, Vn, Vu = patches.triangles, patches.normals, patches.uncertainty
-    keep = ~_explained(H, hull, V, Vn, gap) if len(V) and len(H) else np.ones(len(H), bool)
-    n_vision = len(V)
+    S = None
     if strips is not None and len(strips) and len(H):
         ok = agree_with_hull(strips.triangles, hull_fields(hull), 1.5 * hull.voxel,
                              depth_voxels * hull.voxel)
-        V = np.concatenate([V, strips.triangles[ok]])
-        Vn = np.concatenate([Vn, strips.normals[ok]])
-        Vu = np.concatenate([Vu, strips.uncertainty[ok]])
-        keep &= ~_near(H, strips.triangles[ok], strip_gap)
+        S = (strips.triangles[ok], strips.normals[ok], strips.uncertainty[ok])
+        if strip_veto is not None and len(V):
+            behind = _behind_strips(V, Vn, S[0], S[1], strip_veto)
+            dropped += int(behind.sum())
+            V, Vn, Vu = V[~behind], Vn[~behind], Vu[~behind]
+    keep = ~_explained(H, hull, V, Vn, gap) if len(V) and len(H) else np.ones(len(H), bool)
+    n_vision = len(V)
+    if S is not None:
+        V, Vn, Vu = (np.concatenate([V, S[0]]), np.concatenate([Vn, S[1]]),
+                     np.concatenate([Vu, S[2]]))
+        keep &= ~_near(H, S[0], strip_gap)
     n_hull = int(keep.sum())
     return FusedModel(np.concatenate([V, H[keep]]),
                       np.concatenate([Vn, triangle_normals(H[keep])]),

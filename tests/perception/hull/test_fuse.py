@@ -197,6 +197,29 @@ def test_contour_strips_replace_the_hull_they_lie_on_and_those_off_it_are_refuse
     assert m.from_hull.sum() < plain.from_hull.sum()
 
 
+def test_a_vision_plane_behind_the_contour_strips_gives_way():
+    # Strips on the -x face; vision proposes the -x face itself (kept) and a plane 3 mm
+    # inside it, facing the same way (two voxels deep: the hull alone would keep it).
+    # With strip_veto = 1.5 mm the plane behind the strips goes and the face stays.
+    from graspsense.modeling.base.geometry import split_long_edges
+    from graspsense.perception.contours.strips import ContourStrips
+
+    box = _box_triangles()
+    face = box[triangle_normals(box)[:, 0] < -0.9]
+    inside = face + np.array([0.003, 0.0, 0.0])
+    small = split_long_edges(face, 3e-3)[0]  # strips are narrow: pieces of 3 mm
+    strips = ContourStrips(small, triangle_normals(small), np.full(len(small), 6e-4), 12)
+    for vision, kept in ((face, True), (inside, False)):
+        m = fuse_with_hull(_Patches(vision), _box_hull(), np.eye(3), [], [], target=300,
+                           unseen_deg=90.0, strips=strips, strip_veto=1.5e-3)
+        mine = ~m.from_hull & ~m.from_contours
+        assert mine.any() == kept
+        plain = fuse_with_hull(_Patches(vision), _box_hull(), np.eye(3), [], [],
+                               target=300, unseen_deg=90.0, strips=strips, strip_veto=None)
+        assert (~plain.from_hull & ~plain.from_contours).any()  # no veto: kept either way
+    assert m.vision_dropped >= len(inside)
+
+
 def test_unambiguous_faces_share_no_line_with_a_third_face():
     # Three seen faces: two polyhedral ones (their lines each in two faces), one whose
     # lines three faces claim (planes proposed through a curved surface), and an unseen
