@@ -265,21 +265,24 @@ def _check_poses(poses) -> np.ndarray:
     return X
 
 
-def path_neighbours(poses, max_step: float = 0.25, min_opposite: float = 0.8) -> list:
+def path_neighbours(poses, max_deg: float = 35.0, min_opposite: float = 0.8) -> list:
     """Each view's neighbours on the camera path, whatever the order of the views.
 
     A view's first neighbour is the view whose camera centre is nearest; its second the
     nearest of those on the other side (their offsets from the view's centre point
     against each other, cosine below ``-min_opposite``), so that the two straddle the view
     as central differences want. Views from several circles, or in any order, are paired
-    along their own circle.
+    along their own circle. A neighbour must look within ``max_deg`` of the view's own
+    direction (its optical axis): the estimates' error grows as the square of the spacing
+    (0.1-0.3 mm at 15 degrees on the synthetic ellipsoid), and 8 views 45 degrees apart
+    are too far for them.
 
     Parameters
     ----------
     poses : ndarray, shape (n, 4, 4)
         ``X_WC`` per view.
-    max_step : float
-        Neighbours farther than this (m) are not neighbours.
+    max_deg : float
+        The largest angle between a view's optical axis and a neighbour's (degrees).
 
     Returns
     -------
@@ -290,8 +293,10 @@ def path_neighbours(poses, max_step: float = 0.25, min_opposite: float = 0.8) ->
     """
     X = _check_poses(poses)
     c = X[:, :3, 3]
+    z = X[:, :3, 2]
     n = len(c)
     d = np.linalg.norm(c[:, None] - c[None], axis=2)
+    d[z @ z.T < np.cos(np.radians(max_deg))] = np.inf
     np.fill_diagonal(d, np.inf)
     mid = c.mean(axis=0)
     # the path's axis: the least spread direction of the centres (a circle's normal; the
@@ -300,12 +305,12 @@ def path_neighbours(poses, max_step: float = 0.25, min_opposite: float = 0.8) ->
     pairs = []
     for v in range(n):
         j1 = int(np.argmin(d[v]))
-        if not np.isfinite(d[v, j1]) or d[v, j1] > max_step:
+        if not np.isfinite(d[v, j1]):
             pairs.append(None)
             continue
         off = c - c[v]
         cos = off @ off[j1] / np.maximum(np.linalg.norm(off, axis=1) * d[v, j1], 1e-12)
-        other = np.flatnonzero((cos < -min_opposite) & (d[v] <= max_step))
+        other = np.flatnonzero((cos < -min_opposite) & np.isfinite(d[v]))
         if not len(other):
             pairs.append(None)
             continue

@@ -22,7 +22,8 @@ def _agent_config(args):
 
     return AgentConfig(touches=args.touches, policy=args.policy, trust=args.trust_mm * 1e-3,
                        trials=args.trials, fingers=args.fingers, task=args.task,
-                       seed=args.seed, touch_rules=args.touch_rules)
+                       seed=args.seed, touch_rules=args.touch_rules,
+                       contours=not args.no_contours)
 
 
 def _wrapped(text: str, indent: str = "  ") -> str:
@@ -114,6 +115,8 @@ def cmd_sweep(args):
     settings = {"touches": args.touches, "views": args.views, "size": list(parse_size(args.size)),
                 "trust": args.trust_mm * 1e-3, "task": args.task,
                 "touch_rules": args.touch_rules}
+    if args.no_contours:  # only then, so that the default's run names stay as they were
+        settings["contours"] = False
     r = sweep(objects, args.seeds, policies, out=args.out, workers=args.workers, ray=args.ray,
               settings=settings, progress=_stderr_progress(args))
     lines = [f"sweep: {len(r['rows'])} runs ({r['backend']}) in {args.out}/"]
@@ -140,6 +143,9 @@ def add_parsers(sub) -> None:
                        help="how a touch changes the model: local (a surface estimate in a "
                             "window around the touch) or literal (the seed's reposition, "
                             "subdivide and new-triangle rules: the baseline)")
+        x.add_argument("--no-contours", action="store_true",
+                       help="perceive without the silhouettes' contour generators (the "
+                            "model as before they were meshed into it)")
         x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=1.0,
                        help="model uncertainty at the contacts under which a plan is "
                             "trusted (mm)")

@@ -117,6 +117,9 @@ class AgentConfig:
         Spend the whole probe budget even after the plan is trusted (the protocol of
         touch-only reconstruction benchmarks, which compare the model after k touches);
         off, touching stops at a trusted plan.
+    contours : bool
+        Perception meshes the silhouettes' contour generators into the model
+        (:mod:`perception.contours.strips`); runs recorded before replay without.
     seed : int
     """
 
@@ -137,6 +140,7 @@ class AgentConfig:
     probe_reach: float = 0.5
     touch_rules: str = "local"
     touch_all: bool = False
+    contours: bool = True
     seed: int = 0
 
     def check(self) -> AgentConfig:
@@ -173,6 +177,8 @@ class AgentConfig:
             raise ValueError(f"param must be prism or spherical, got '{self.param}'")
         if not isinstance(self.touch_all, bool):
             raise ValueError(f"touch_all must be true or false, got '{str(self.touch_all)[:40]}'")
+        if not isinstance(self.contours, bool):
+            raise ValueError(f"contours must be true or false, got '{str(self.contours)[:40]}'")
         return self
 
     def to_json(self) -> dict:

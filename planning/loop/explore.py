@@ -197,7 +197,7 @@ def explore(obj: str = DEFAULT_OBJECT, out=None, views: int = 12, seed: int = 0,
                 progress(msg)
 
         world = LiveWorld(obj, tmp, views=views, seed=seed, size=size, progress=say,
-                          probe_reach=cfg.probe_reach, frame=frame)
+                          probe_reach=cfg.probe_reach, frame=frame, contours=cfg.contours)
         try:
             rec = RunRecorder(tmp)
             result = explore_loop(world, cfg, rec, say)
@@ -331,8 +331,9 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
         raise ValueError(f"{run}/run.json: missing the agent's configuration "
                          "('config' -> 'agent')")
     _check_manifest(manifest, run / "run.json")
-    # a run recorded before the local surface estimate used the rules as written
-    agent = {"touch_rules": "literal", **agent}
+    # a run recorded before the local surface estimate used the rules as written, and
+    # one recorded before the contour generators perceived without them
+    agent = {"touch_rules": "literal", "contours": False, **agent}
     try:
         cfg = AgentConfig(**agent)
     except TypeError as exc:
@@ -347,7 +348,7 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
     t0 = time.perf_counter()
     with build_dir(final, "replay", force=force, inputs=[run]) as built:
         tmp = built.path
-        world = RecordedWorld(run, progress)
+        world = RecordedWorld(run, progress, contours=cfg.contours)
         rec = RunRecorder(tmp, check=run)
         result = explore_loop(world, cfg, rec, progress)
         n_rec = len(read_jsonl(run / "steps.jsonl"))

@@ -18,19 +18,19 @@ from graspsense.planning.loop.recorder import same_numbers
 
 __all__ = ["perceive_model", "framed_poses", "LiveWorld", "RecordedWorld"]
 
-def perceive_model(run_dir, progress=None, hole_fill: bool = True):
+def perceive_model(run_dir, progress=None, hole_fill: bool = True, contours: bool = True):
     """Perceive a run (:func:`perception.pipeline.perceive`) and return ``(Observation,
     result)``: the patch model (world frame) with the visual cones, and perception's full
     result. The model is perception's fusion of vision with the visual hull
-    (:mod:`perception.hull.fuse`); with ``hole_fill`` False, or without a hull, vision's
-    patches alone."""
+    (:mod:`perception.hull.fuse`), with the contour generators' strips when ``contours``;
+    with ``hole_fill`` False, or without a hull, vision's patches alone."""
     from graspsense.modeling.spatial.patches import PatchModel
     from graspsense.modeling.spatial.touch import VisualCones
     from graspsense.perception.hull.silhouettes import silhouette_polygons
     from graspsense.perception.pipeline import perceive
 
     t0 = time.perf_counter()
-    res = perceive(run_dir, progress=progress)
+    res = perceive(run_dir, progress=progress, contours=contours)
     fused = res.model if hole_fill else None
     mesh = fused if fused is not None else res.patches
     model = None
@@ -106,10 +106,12 @@ class LiveWorld:
 
     def __init__(self, obj: str, run_dir: Path, views: int = 12, seed: int = 0,
                  size=(640, 480), probe_mode: str = "contact", probe_noise=None,
-                 progress=None, probe_reach: float = 0.5, frame: float | None = None):
+                 progress=None, probe_reach: float = 0.5, frame: float | None = None,
+                 contours: bool = True):
         from graspsense.sim.objects import make_object
 
         self.frame, self.framing = frame, None
+        self.contours = bool(contours)
 
         self.obj, self.spec = obj, make_object(obj)
         self.run_dir, self.views, self.seed, self.size = Path(run_dir), views, seed, size
@@ -138,7 +140,8 @@ class LiveWorld:
         from graspsense.perception.dataset.runs import read_pose
 
         self.X_WO = read_pose(self.run_dir)
-        obs, self.perception = perceive_model(self.run_dir, self.progress)
+        obs, self.perception = perceive_model(self.run_dir, self.progress,
+                                              contours=self.contours)
         obs.info["render_s"] = self.render_s
         if self.framing is not None:
             obs.info["framing"] = self.framing.to_json()
@@ -273,17 +276,19 @@ class RecordedWorld:
     again, each touch the agent asks for is checked against the recorded request and
     answered with the recorded datum, each trial with the recorded result."""
 
-    def __init__(self, run_dir: Path, progress=None):
+    def __init__(self, run_dir: Path, progress=None, contours: bool = True):
         from graspsense.perception.dataset.touches import read_touches
 
         self.run_dir = Path(run_dir)
         self.progress = progress
+        self.contours = bool(contours)
         path = self.run_dir / "touches.jsonl"
         self.touches = read_touches(path) if path.exists() else []
         self.trials = _recorded_trials(self.run_dir / "trial.json")
 
     def sense(self) -> Observation:
-        obs, self.perception = perceive_model(self.run_dir, self.progress)
+        obs, self.perception = perceive_model(self.run_dir, self.progress,
+                                              contours=self.contours)
         return obs
 
     def probe(self, k, origin, toward, reason):

@@ -81,13 +81,16 @@ def test_path_neighbours_of_two_circles():
     assert inv is not None
 
 
-def test_a_lone_view_has_no_neighbours():
-    poses = orbit_poses(24)[:3]
-    far = poses[0].copy()
-    far[:3, 3] += [2.0, 0.0, 0.0]
-    pairs = path_neighbours(np.concatenate([poses, far[None]]))
-    assert pairs[3] is None and pairs[0] is None  # an end of the arc has one side only
-    assert pairs[1] is not None
+def test_views_too_far_apart_are_not_neighbours():
+    # within 35 degrees of each other's optical axis only: 12 views 30 degrees apart are
+    # each other's neighbours, 8 views 45 degrees apart are not; on an arc of three views
+    # and one 90 degrees round, only the arc's middle view has both sides
+    assert all(p is not None for p in path_neighbours(orbit_poses(12)))
+    assert all(p is None for p in path_neighbours(orbit_poses(8)))
+    arc = np.concatenate([orbit_poses(24)[:3], orbit_poses(4)[1:2]])
+    pairs = path_neighbours(arc)
+    assert pairs[1] in ((0, 2), (2, 0))
+    assert pairs[0] is None and pairs[2] is None and pairs[3] is None
 
 
 def test_an_empty_view_leaves_its_generator_out(views):

@@ -84,6 +84,7 @@ class ListRecorder:
     ({"contact": None}, "contact must be frictionless, friction or soft"),
     ({"policy": {"a": 1}}, "unknown policy"),
     ({"touch_all": "yes"}, "touch_all must be true or false, got 'yes'"),
+    ({"contours": 1}, "contours must be true or false, got '1'"),
 ])
 def test_config_validation(kw, match):
     with pytest.raises(ValueError, match=match):

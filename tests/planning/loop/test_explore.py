@@ -93,6 +93,33 @@ def test_replay_reproduces_the_run(loop_runs, tmp_path):
         np.testing.assert_allclose(a["F"], b["F"], atol=1e-12)
 
 
+def test_a_run_recorded_before_the_contour_generators_replays_without_them(loop_runs,
+                                                                          tmp_path,
+                                                                          monkeypatch):
+    # The run's manifest says it was perceived with them (the default); a manifest without
+    # the key is read as a run from before them, perceived again without them.
+    import graspsense.planning.loop.explore as ex
+
+    seen = []
+    real = ex.RecordedWorld
+
+    def spy(run, progress=None, contours=True):
+        seen.append(contours)
+        return real(run, progress, contours=contours)
+
+    monkeypatch.setattr(ex, "RecordedWorld", spy)
+    root, _ = loop_runs
+    dst = tmp_path / "older"
+    shutil.copytree(_run(root, "cube", 1), dst)
+    assert replay(dst, out=tmp_path / "now")["reproduced"]
+    m = json.loads((dst / "run.json").read_text())
+    assert m["config"]["agent"]["contours"] is True
+    del m["config"]["agent"]["contours"]
+    (dst / "run.json").write_text(json.dumps(m))
+    replay(dst, out=tmp_path / "before")  # 8 views 45 degrees apart: no strips either way
+    assert seen == [True, False]
+
+
 def _tampered(loop_runs, tmp_path, edit, which):
     """A copy of the cube-1 run with the last touch that ``which`` accepts edited;
     returns (the copy, that touch's index)."""
