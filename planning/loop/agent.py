@@ -445,8 +445,11 @@ class _Exploration:
         the surface."""
         cfg, P = self.cfg, self.P
         t = time.perf_counter()
+        # no fallback: the loop executes only goals and resumes from the best contacts
+        # (with it, the loop held 23 of the 40 development objects, 28 before)
         pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
-                             seed=cfg.seed + self.rounds, max_restarts=cfg.max_restarts)
+                             seed=cfg.seed + self.rounds, max_restarts=cfg.max_restarts,
+                             fallback=False)
         if init is not None and not P.accessible(init).all():
             init = None  # a contact fell off the surface: start afresh
         self.result = plan_grasp_3d(P, pc, init=init)

@@ -81,6 +81,11 @@ class Planner3DConfig:
     refine : {"manipulability", "pka"}
         With a hand, the palm refinement after a goal: the best hand index, or the PKA
         wrenches best aligned with the task (:func:`planning.spatial.pka.align_pka`).
+    fallback : bool
+        With a hand, a run that ends short of its goal returns the best contacts the hand
+        closes on (``_Machine._fallback``); off, the best contacts seen and the palm of
+        the start they came from, its closing unchecked (for a caller that resumes the
+        search from them and executes only goals, as the closed loop does).
     seed : int
     """
 
@@ -94,6 +99,7 @@ class Planner3DConfig:
     use_pregrasp: bool = True
     hand: object = None
     refine: str = "manipulability"
+    fallback: bool = True
     seed: int = 0
 
 
@@ -281,30 +287,35 @@ class _Machine(Machine):
         most :attr:`FALLBACK_TRIES`), get their fingers solved again from that palm and
         their closing checked, else the best palm pose that closes clear
         (:meth:`_closing_reach`); the first that closes is returned, though the best be a
-        goal the hand could not close on (set aside). When none does: the best contacts,
+        goal the hand could not close on (set aside). When none closes clear, the same
+        again with the fingertips let graze (a tip may start within half its radius of the
+        object, its centre never inside: on a perceived model, whose hull over-claims a
+        few millimetres, none of five development objects' loop runs that had held with
+        the start's palm closed clear). When none does even so: the best contacts,
         unreachable.
         """
         _, uv, q = self.best
-        if self.cfg.hand is None:
+        if self.cfg.hand is None or not self.cfg.fallback:
             return uv, q, self.best_reach
         from graspsense.planning.spatial.reach import Reach
 
         cands = sorted((c for kept in self._per_palm.values() for c in kept
                         if c[1].tobytes() not in self._blocked),
                        key=lambda c: c[0], reverse=True)
-        for _, cuv, cq, r in cands[:self.FALLBACK_TRIES]:
-            got = self._closing_reach(cuv, r)
-            if got is not None and got.reachable:
-                return cuv, cq, got
+        for clearance in (0.0, -0.5 * self.cfg.hand.tip_radius):
+            for _, cuv, cq, r in cands[:self.FALLBACK_TRIES]:
+                got = self._closing_reach(cuv, r, clearance)
+                if got is not None and got.reachable:
+                    return cuv, cq, got
         r = self.best_reach
         return uv, q, None if r is None else Reach(False, r.X_OH, r.assignment, r.residuals,
                                                    r.joints)
 
-    def _closing_reach(self, uv, r):
-        """The palm ``r``'s fingers solved again for contacts ``uv`` when they close clear
-        (:func:`planning.spatial.reach.closes_clear`), else the best palm pose that does
-        (:func:`planning.spatial.reach.reach`, unreachable when none); None when a contact
-        misses the surface."""
+    def _closing_reach(self, uv, r, clearance: float = 0.0):
+        """The palm ``r``'s fingers solved again for contacts ``uv`` when they close
+        ``clearance`` (m) clear (:func:`planning.spatial.reach.closes_clear`), else the best
+        palm pose that does (:func:`planning.spatial.reach.reach`, unreachable when none);
+        None when a contact misses the surface."""
         from graspsense.modeling.hand import solve_hand
         from graspsense.planning.spatial.reach import Reach, closes_clear, reach
 
@@ -315,10 +326,12 @@ class _Machine(Machine):
         sols = solve_hand(hand, r.X_OH, h.points, -h.normals, r.assignment, q0=r.joints)
         joints = [None if x is None else x.q for x in sols]
         if all(x is None or x.reachable for x in sols) and closes_clear(
-                hand, r.X_OH, r.assignment, h.points, h.normals, joints, self.p.triangles):
+                hand, r.X_OH, r.assignment, h.points, h.normals, joints, self.p.triangles,
+                clearance):
             return Reach(True, r.X_OH, r.assignment,
                          [None if x is None else float(x.residual) for x in sols], joints)
-        return reach(h.points, h.normals, hand, triangles=self.p.triangles)
+        return reach(h.points, h.normals, hand, triangles=self.p.triangles,
+                     clearance=clearance)
 
     def _pregrasp(self):
         p = self.p
@@ -517,6 +530,8 @@ def plan_grasp_3d(problem: SpatialProblem, config: Planner3DConfig | None = None
         raise ValueError(f"refine must be manipulability or pka, got '{cfg.refine}'")
     if not cfg.stage_tol > 0:
         raise ValueError(f"stage_tol must be > 0, got {cfg.stage_tol}")
+    if not isinstance(cfg.fallback, bool):
+        raise ValueError(f"fallback must be true or false, got '{str(cfg.fallback)[:40]}'")
     if cfg.n_contacts < 2:
         raise ValueError(f"a spatial grasp needs at least 2 contacts, got {cfg.n_contacts}")
     if problem.ranges is not None and len(problem.ranges) != cfg.n_contacts:

@@ -111,9 +111,9 @@ def test_a_failed_run_falls_back_to_the_next_contacts_the_hand_closes_on(monkeyp
     real = sm._Machine._closing_reach
     tried = []
 
-    def refuse_first(self, uv, r):
+    def refuse_first(self, uv, r, clearance=0.0):
         tried.append(uv.copy())
-        got = real(self, uv, r)
+        got = real(self, uv, r, clearance)
         if len(tried) == 1:
             return Reach(False, got.X_OH, got.assignment, got.residuals, got.joints)
         return got
@@ -122,6 +122,7 @@ def test_a_failed_run_falls_back_to_the_next_contacts_the_hand_closes_on(monkeyp
     cfg = Planner3DConfig(seed=0, max_restarts=1, hand=HandSpec())
     r = plan_grasp_3d(P, cfg)
     assert len(tried) == 2 and r.reach.reachable
+    refuse_order = [x.copy() for x in tried]
     assert np.array_equal(r.uv, tried[1]) and not np.array_equal(tried[0], tried[1])
     assert r.quality.residual2 == pytest.approx(P.evaluate(tried[1]).residual2)
     def key(q):  # the machine's order: goal, then sufficient, then the smaller residual
@@ -129,13 +130,21 @@ def test_a_failed_run_falls_back_to_the_next_contacts_the_hand_closes_on(monkeyp
 
     assert key(P.evaluate(tried[0])) >= key(r.quality)  # the better went first
 
-    def refuse_all(self, uv, r):
-        got = real(self, uv, r)
+    def refuse_all(self, uv, r, clearance=0.0):
+        got = real(self, uv, r, clearance)
         return Reach(False, got.X_OH, got.assignment, got.residuals, got.joints)
 
     monkeypatch.setattr(sm._Machine, "_closing_reach", refuse_all)
     r = plan_grasp_3d(P, cfg)
     assert not r.reach.reachable and np.array_equal(r.uv, tried[0])
+    # without the fallback: the best contacts and the start's palm, nothing re-solved
+    monkeypatch.setattr(sm._Machine, "_closing_reach", refuse_first)
+    tried.clear()
+    r = plan_grasp_3d(P, Planner3DConfig(seed=0, max_restarts=1, hand=HandSpec(),
+                                         fallback=False))
+    assert not tried and r.reach.reachable and np.array_equal(r.uv, refuse_order[0])
+    with pytest.raises(ValueError, match="fallback must be true or false"):
+        plan_grasp_3d(P, Planner3DConfig(fallback="no"))
 
 
 def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
