@@ -245,17 +245,20 @@ def unambiguous(patches) -> np.ndarray:
 
 def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg):
     """The vision patches that agree with the hull: ``(triangles, normals, heights,
-    dropped)``, a parent kept whole when all of its pieces agree."""
+    dropped, sure)``, a parent kept whole when all of its pieces agree; ``sure`` marks
+    those of unambiguous faces (:func:`unambiguous`)."""
     T, parent = split_long_edges(patches.triangles, piece)
+    sure = unambiguous(patches)
     ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg,
-                         unambiguous(patches)[parent])
+                         sure[parent])
     n_kids = np.bincount(parent, minlength=len(patches))
     n_ok = np.bincount(parent[ok], minlength=len(patches))
     whole = n_ok == n_kids
     part = ok & ~whole[parent]
     tris = np.concatenate([patches.triangles[whole], T[part]])
     src = np.concatenate([np.flatnonzero(whole), parent[part]])
-    return tris, patches.normals[src], patches.uncertainty[src], int((~ok).sum())
+    return (tris, patches.normals[src], patches.uncertainty[src], int((~ok).sum()),
+            sure[src])
 
 
 def inward_extent(hull: VoxelHull, points: np.ndarray, normals: np.ndarray,
@@ -325,7 +328,8 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
                    depth_voxels: float = 2.0, unseen_deg: float = 15.0,
                    strips=None, strip_gap: float = 1e-3,
-                   strip_veto: float | None = 1.5e-3) -> FusedModel:
+                   strip_veto: float | None = 1.5e-3,
+                   strip_redundant: float | None = 2e-3) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -367,6 +371,16 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         33% mostly within 2-3 mm of the truth, where the hull does as well); the model's
         F@2% went from 0.953, 0.971, 0.981, 0.946 to 0.954, 0.974, 0.993, 0.958 (0.953,
         0.974, 0.991, 0.954 at 2.5 mm; 0.952, 0.973, 0.993, 0.958 at 1 mm). None: no veto.
+    strip_redundant : float or None
+        A strip this close (m) to a kept piece of an unambiguous face (:func:`unambiguous`:
+        a polyhedron's) is left out: the face is the better surface there, and on a
+        polyhedron the outlines' corners slide from edge to edge between views, so the
+        strips cut across them. On the catalogue's square prism, hexagonal prism and box
+        the strips took the Chamfer from 0.050, 0.064, 0.066% of the diagonal to 0.057,
+        0.091, 0.081%; with this rule at one voxel it stays 0.050, 0.063, 0.066%, the
+        cylinder keeps its gain (0.722 to 0.697%) and four development objects most of
+        theirs (their faces are mostly ambiguous: planes through curved surfaces).
+        None: every strip stays.
 
     Returns
     -------
@@ -379,12 +393,14 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
     prism = hull_bound(hull, H, K, poses, masks) if len(H) else np.zeros(0)
     V, Vn, Vu, dropped = np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0
+    sure = np.zeros(0, bool)
     if patches is not None and len(patches):
         if len(H):
             eyes = np.array([X[:3, 3] for X in poses]).reshape(-1, 3)
-            V, Vn, Vu, dropped = _kept_vision(patches, hull_fields(hull), piece,
-                                              1.5 * hull.voxel, depth_voxels * hull.voxel,
-                                              eyes, unseen_deg)
+            V, Vn, Vu, dropped, sure = _kept_vision(patches, hull_fields(hull), piece,
+                                                    1.5 * hull.voxel,
+                                                    depth_voxels * hull.voxel, eyes,
+                                                    unseen_deg)
         else:
             V, Vn, Vu = patches.triangles, patches.normals, patches.uncertainty
     S = None
@@ -395,10 +411,13 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         if strip_veto is not None and len(V):
             behind = _behind_strips(V, Vn, S[0], S[1], strip_veto)
             dropped += int(behind.sum())
-            V, Vn, Vu = V[~behind], Vn[~behind], Vu[~behind]
+            V, Vn, Vu, sure = V[~behind], Vn[~behind], Vu[~behind], sure[~behind]
     keep = ~_explained(H, hull, V, Vn, gap) if len(V) and len(H) else np.ones(len(H), bool)
     n_vision = len(V)
     if S is not None:
+        if strip_redundant is not None and sure.any():  # a polyhedron's face stays
+            own = ~_near(S[0], V[sure], strip_redundant)
+            S = (S[0][own], S[1][own], S[2][own])
         V, Vn, Vu = (np.concatenate([V, S[0]]), np.concatenate([Vn, S[1]]),
                      np.concatenate([Vu, S[2]]))
         keep &= ~_near(H, S[0], strip_gap)

@@ -220,6 +220,31 @@ def test_a_vision_plane_behind_the_contour_strips_gives_way():
     assert m.vision_dropped >= len(inside)
 
 
+def test_a_strip_on_a_polyhedron_s_face_is_left_out(monkeypatch):
+    # Vision's -x face, its face unambiguous, and strips on it and on the +x face (which
+    # vision did not see):
+    # those within strip_redundant (2 mm) of the face are left out, the others stay.
+    import graspsense.perception.hull.fuse as fu
+    from graspsense.modeling.base.geometry import split_long_edges
+    from graspsense.perception.contours.strips import ContourStrips
+
+    box = _box_triangles()
+    n = triangle_normals(box)
+    face = box[n[:, 0] < -0.9]
+    other = split_long_edges(box[n[:, 0] > 0.9], 3e-3)[0]
+    small = split_long_edges(face, 3e-3)[0]
+    T = np.concatenate([small, other])
+    strips = ContourStrips(T, triangle_normals(T), np.full(len(T), 6e-4), 12)
+    monkeypatch.setattr(fu, "unambiguous", lambda patches: np.ones(len(patches), bool))
+    m = fuse_with_hull(_Patches(face), _box_hull(), np.eye(3), [], [], target=300,
+                       unseen_deg=90.0, strips=strips)
+    kept = m.triangles[m.from_contours]
+    assert len(kept) == len(other) and np.allclose(kept, other)
+    every = fuse_with_hull(_Patches(face), _box_hull(), np.eye(3), [], [], target=300,
+                           unseen_deg=90.0, strips=strips, strip_redundant=None)
+    assert every.from_contours.sum() == len(T)
+
+
 def test_unambiguous_faces_share_no_line_with_a_third_face():
     # Three seen faces: two polyhedral ones (their lines each in two faces), one whose
     # lines three faces claim (planes proposed through a curved surface), and an unseen
