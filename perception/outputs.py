@@ -24,11 +24,13 @@ def _save_model(M, out, truth) -> None:
     if M is None:
         return
     save_npz(out / "model" / "patches_model.npz", triangles=M.triangles,
-             normals=M.normals, uncertainty=M.uncertainty, from_hull=M.from_hull)
+             normals=M.normals, uncertainty=M.uncertainty, from_hull=M.from_hull,
+             from_contours=M.from_contours)
+    hull, contours = int(M.from_hull.sum()), int(M.from_contours.sum())
     patches_figure(M.triangles, M.uncertainty, out / "figures" / "model.png",
                    truth=truth, truth_beside=truth is not None,
-                   title=f"model: {len(M) - int(M.from_hull.sum())} vision triangles, "
-                         f"{int(M.from_hull.sum())} of the visual hull")
+                   title=f"model: {len(M) - hull - contours} vision triangles, {contours} of "
+                         f"the contour generators, {hull} of the visual hull")
 
 
 def _evaluate(res, tris, diag) -> dict:

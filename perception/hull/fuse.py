@@ -61,7 +61,7 @@ from graspsense.modeling.base.geometry import split_long_edges, triangle_normals
 from graspsense.perception.hull.silhouettes import VoxelHull
 
 __all__ = ["HullFields", "hull_fields", "hull_bound", "grazing_deg", "agree_with_hull",
-           "inward_extent", "fuse_with_hull", "FusedModel"]
+           "inward_extent", "fuse_with_hull", "FusedModel", "StripRules"]
 
 
 @dataclass
@@ -324,12 +324,50 @@ def _explained(H, hull, vision, vision_normals, gap):
     return out
 
 
+@dataclass(frozen=True)
+class StripRules:
+    """How the contour generators' strips join the model (:func:`fuse_with_hull`).
+
+    Attributes
+    ----------
+    gap : float
+        A hull triangle whose centroid, or every corner, is this close (m) to a kept strip
+        is explained by it. Only nearness counts for strips, not the inward normal as for
+        vision's patches: the strips are narrow bands all round the object, so nearly
+        every hull triangle's inward normal meets one, and the hull between them went
+        (on four development objects, hull and strips alone lost 0.02-0.12 of recall).
+        Half a voxel: on those four the model's F@2% was from 0.001 lower to 0.004 higher
+        than at 2 mm, its Chamfer the same to 0.04% of the diagonal lower.
+    veto : float or None
+        A vision piece gives way to the strips when those near it (8 mm) facing its way
+        (30 degrees) lie, on median, more than this (m) out along its normal from its
+        plane: a plane proposed through the object, under the surface the outlines saw.
+        On four development objects, of the vision area more than 2% of the diagonal off
+        the truth 13-96% had its strips more than 1.5 mm out, of the rest 4-33% (the
+        33% mostly within 2-3 mm of the truth, where the hull does as well); the model's
+        F@2% went from 0.953, 0.971, 0.981, 0.946 to 0.954, 0.974, 0.993, 0.958 (0.953,
+        0.974, 0.991, 0.954 at 2.5 mm; 0.952, 0.973, 0.993, 0.958 at 1 mm). None: no veto.
+    redundant : float or None
+        A strip this close (m) to a kept piece of an unambiguous face (:func:`unambiguous`:
+        a polyhedron's) is left out: the face is the better surface there, and on a
+        polyhedron the outlines' corners slide from edge to edge between views, so the
+        strips cut across them. On the catalogue's square prism, hexagonal prism and box
+        the strips took the Chamfer from 0.050, 0.064, 0.066% of the diagonal to 0.057,
+        0.091, 0.081%; with this rule at one voxel it stays 0.050, 0.063, 0.066%, the
+        cylinder keeps its gain (0.722 to 0.697%) and four development objects most of
+        theirs (their faces are mostly ambiguous: planes through curved surfaces).
+        None: every strip stays.
+    """
+
+    gap: float = 1e-3
+    veto: float | None = 1.5e-3
+    redundant: float | None = 2e-3
+
+
 def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
                    depth_voxels: float = 2.0, unseen_deg: float = 15.0,
-                   strips=None, strip_gap: float = 1e-3,
-                   strip_veto: float | None = 1.5e-3,
-                   strip_redundant: float | None = 2e-3) -> FusedModel:
+                   strips=None, strip_rules: StripRules | None = None) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -353,34 +391,9 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     strips : ContourStrips, optional
         The contour generators' strips (:func:`perception.contours.strips.contour_strips`):
         surface the outlines saw directly, where the hull touches the object. Those that
-        agree with the hull are kept beside vision's patches.
-    strip_gap : float
-        A hull triangle whose centroid, or every corner, is this close (m) to a kept strip
-        is explained by it. Only nearness counts for strips, not the inward normal as for
-        vision's patches: the strips are narrow bands all round the object, so nearly
-        every hull triangle's inward normal meets one, and the hull between them went
-        (on four development objects, hull and strips alone lost 0.02-0.12 of recall).
-        Half a voxel: on those four the model's F@2% was from 0.001 lower to 0.004 higher
-        than at 2 mm, its Chamfer the same to 0.04% of the diagonal lower.
-    strip_veto : float or None
-        A vision piece gives way to the strips when those near it (8 mm) facing its way
-        (30 degrees) lie, on median, more than this (m) out along its normal from its
-        plane: a plane proposed through the object, under the surface the outlines saw.
-        On four development objects, of the vision area more than 2% of the diagonal off
-        the truth 13-96% had its strips more than 1.5 mm out, of the rest 4-33% (the
-        33% mostly within 2-3 mm of the truth, where the hull does as well); the model's
-        F@2% went from 0.953, 0.971, 0.981, 0.946 to 0.954, 0.974, 0.993, 0.958 (0.953,
-        0.974, 0.991, 0.954 at 2.5 mm; 0.952, 0.973, 0.993, 0.958 at 1 mm). None: no veto.
-    strip_redundant : float or None
-        A strip this close (m) to a kept piece of an unambiguous face (:func:`unambiguous`:
-        a polyhedron's) is left out: the face is the better surface there, and on a
-        polyhedron the outlines' corners slide from edge to edge between views, so the
-        strips cut across them. On the catalogue's square prism, hexagonal prism and box
-        the strips took the Chamfer from 0.050, 0.064, 0.066% of the diagonal to 0.057,
-        0.091, 0.081%; with this rule at one voxel it stays 0.050, 0.063, 0.066%, the
-        cylinder keeps its gain (0.722 to 0.697%) and four development objects most of
-        theirs (their faces are mostly ambiguous: planes through curved surfaces).
-        None: every strip stays.
+        agree with the hull join the model by ``strip_rules``.
+    strip_rules : StripRules, optional
+        How (:class:`StripRules`; its defaults when None).
 
     Returns
     -------
@@ -390,6 +403,7 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
 
     if piece <= 0 or gap <= 0:
         raise ValueError(f"piece and gap must be positive, got {piece} and {gap}")
+    rules = strip_rules or StripRules()
     H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
     prism = hull_bound(hull, H, K, poses, masks) if len(H) else np.zeros(0)
     V, Vn, Vu, dropped = np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0
@@ -405,22 +419,15 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
             V, Vn, Vu = patches.triangles, patches.normals, patches.uncertainty
     S = None
     if strips is not None and len(strips) and len(H):
-        ok = agree_with_hull(strips.triangles, hull_fields(hull), 1.5 * hull.voxel,
-                             depth_voxels * hull.voxel)
-        S = (strips.triangles[ok], strips.normals[ok], strips.uncertainty[ok])
-        if strip_veto is not None and len(V):
-            behind = _behind_strips(V, Vn, S[0], S[1], strip_veto)
-            dropped += int(behind.sum())
-            V, Vn, Vu, sure = V[~behind], Vn[~behind], Vu[~behind], sure[~behind]
+        S, behind = _agreeing_strips(strips, hull, depth_voxels, V, Vn, sure, rules)
+        dropped += int(behind.sum())
+        V, Vn, Vu = V[~behind], Vn[~behind], Vu[~behind]
     keep = ~_explained(H, hull, V, Vn, gap) if len(V) and len(H) else np.ones(len(H), bool)
     n_vision = len(V)
     if S is not None:
-        if strip_redundant is not None and sure.any():  # a polyhedron's face stays
-            own = ~_near(S[0], V[sure], strip_redundant)
-            S = (S[0][own], S[1][own], S[2][own])
         V, Vn, Vu = (np.concatenate([V, S[0]]), np.concatenate([Vn, S[1]]),
                      np.concatenate([Vu, S[2]]))
-        keep &= ~_near(H, S[0], strip_gap)
+        keep &= ~_near(H, S[0], rules.gap)
     n_hull = int(keep.sum())
     return FusedModel(np.concatenate([V, H[keep]]),
                       np.concatenate([Vn, triangle_normals(H[keep])]),
@@ -430,3 +437,20 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                       from_contours=np.r_[np.zeros(n_vision, bool),
                                           np.ones(len(V) - n_vision, bool),
                                           np.zeros(n_hull, bool)])
+
+
+def _agreeing_strips(strips, hull, depth_voxels, V, Vn, sure, rules):
+    """The strips that agree with the hull, less those ``rules.redundant`` leaves out
+    (``(triangles, normals, heights)``), and which vision triangles (n,) bool lie behind
+    them (``rules.veto``)."""
+    ok = agree_with_hull(strips.triangles, hull_fields(hull), 1.5 * hull.voxel,
+                         depth_voxels * hull.voxel)
+    S = (strips.triangles[ok], strips.normals[ok], strips.uncertainty[ok])
+    behind = np.zeros(len(V), bool)
+    if rules.veto is not None and len(V):
+        behind = _behind_strips(V, Vn, S[0], S[1], rules.veto)
+    face = sure & ~behind
+    if rules.redundant is not None and face.any():  # a polyhedron's face stays
+        own = ~_near(S[0], V[face], rules.redundant)
+        S = (S[0][own], S[1][own], S[2][own])
+    return S, behind

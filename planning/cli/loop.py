@@ -87,7 +87,8 @@ def cmd_replay(args):
                 f"\n  written to {s['out']}/")
     else:
         text = (f"replay of the dataset {args.run}: {s['frames']} frames, {s['patches']} "
-                f"patches ({s['hull_patches']} from the hull)\n  written to {s['out']}/")
+                f"patches ({s.get('contour_patches', 0)} from the contour generators, "
+                f"{s['hull_patches']} from the hull)\n  written to {s['out']}/")
     _emit(args, s, text)
 
 

@@ -38,6 +38,7 @@ def perceive_model(run_dir, progress=None, hole_fill: bool = True, contours: boo
         prov = np.where(fused.from_hull, 2, 0) if fused is not None else 0
         model = PatchModel(mesh.triangles, mesh.uncertainty, mesh.normals, provenance=prov)
     from_hull = int(fused.from_hull.sum()) if fused is not None else 0
+    from_contours = int(fused.from_contours.sum()) if fused is not None else 0
     cones = None
     if res.masks:
         polys = [silhouette_polygons(m) for m in res.masks]
@@ -45,13 +46,15 @@ def perceive_model(run_dir, progress=None, hole_fill: bool = True, contours: boo
             cones = VisualCones(res.camera.K, np.array([f.X_WC for f in res.frames]), polys)
     info = {"frames": len(res.frames), "lines3d": len(res.lines),
             "faces": 0 if res.patches is None else len(res.patches.faces),
-            "vision_patches": 0 if model is None else len(model) - from_hull,
+            "vision_patches": 0 if model is None else len(model) - from_hull - from_contours,
+            "contour_patches": from_contours,
             "hull_patches": from_hull,
             "vision_dropped": 0 if fused is None else fused.vision_dropped,
             "warnings": res.warnings,
             "timings": dict(res.timings, total_s=time.perf_counter() - t0)}
     if progress:
-        progress(f"model: {info['vision_patches']} vision patches, {from_hull} from the hull")
+        progress(f"model: {info['vision_patches']} vision patches, {from_contours} from the "
+                 f"contour generators, {from_hull} from the hull")
     return Observation(model, cones, info), res
 
 

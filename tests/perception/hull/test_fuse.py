@@ -6,6 +6,7 @@ import pytest
 
 from graspsense.modeling.base.geometry import triangle_normals
 from graspsense.perception.hull.fuse import (
+    StripRules,
     agree_with_hull,
     fuse_with_hull,
     grazing_deg,
@@ -171,7 +172,7 @@ def test_fusion_without_vision_is_the_hull_and_validates_its_sizes():
 def test_contour_strips_replace_the_hull_they_lie_on_and_those_off_it_are_refused():
     # Strips on the box's -x face (the outlines' grazing points there) and one 8 mm off
     # the hull: the first are kept, marked from_contours, and the hull triangles within
-    # strip_gap of them are dropped; the one off the hull is left out.
+    # StripRules.gap of them are dropped; the one off the hull is left out.
     from graspsense.perception.contours.strips import ContourStrips
 
     box = _box_triangles()
@@ -181,7 +182,7 @@ def test_contour_strips_replace_the_hull_they_lie_on_and_those_off_it_are_refuse
     strips = ContourStrips(T, triangle_normals(T), np.full(len(T), 6e-4), 12)
     plain = fuse_with_hull(None, _box_hull(), np.eye(3), [], [], target=300)
     m = fuse_with_hull(None, _box_hull(), np.eye(3), [], [], target=300, strips=strips,
-                       strip_gap=VOX)
+                       strip_rules=StripRules(gap=VOX))
     assert m.from_contours.sum() == len(face)
     assert np.allclose(m.triangles[m.from_contours], face)
     assert np.allclose(m.uncertainty[m.from_contours], 6e-4)
@@ -200,7 +201,7 @@ def test_contour_strips_replace_the_hull_they_lie_on_and_those_off_it_are_refuse
 def test_a_vision_plane_behind_the_contour_strips_gives_way():
     # Strips on the -x face; vision proposes the -x face itself (kept) and a plane 3 mm
     # inside it, facing the same way (two voxels deep: the hull alone would keep it).
-    # With strip_veto = 1.5 mm the plane behind the strips goes and the face stays.
+    # With StripRules.veto = 1.5 mm the plane behind the strips goes and the face stays.
     from graspsense.modeling.base.geometry import split_long_edges
     from graspsense.perception.contours.strips import ContourStrips
 
@@ -211,11 +212,12 @@ def test_a_vision_plane_behind_the_contour_strips_gives_way():
     strips = ContourStrips(small, triangle_normals(small), np.full(len(small), 6e-4), 12)
     for vision, kept in ((face, True), (inside, False)):
         m = fuse_with_hull(_Patches(vision), _box_hull(), np.eye(3), [], [], target=300,
-                           unseen_deg=90.0, strips=strips, strip_veto=1.5e-3)
+                           unseen_deg=90.0, strips=strips, strip_rules=StripRules(veto=1.5e-3))
         mine = ~m.from_hull & ~m.from_contours
         assert mine.any() == kept
         plain = fuse_with_hull(_Patches(vision), _box_hull(), np.eye(3), [], [],
-                               target=300, unseen_deg=90.0, strips=strips, strip_veto=None)
+                               target=300, unseen_deg=90.0, strips=strips,
+                               strip_rules=StripRules(veto=None))
         assert (~plain.from_hull & ~plain.from_contours).any()  # no veto: kept either way
     assert m.vision_dropped >= len(inside)
 
@@ -223,7 +225,7 @@ def test_a_vision_plane_behind_the_contour_strips_gives_way():
 def test_a_strip_on_a_polyhedron_s_face_is_left_out(monkeypatch):
     # Vision's -x face, its face unambiguous, and strips on it and on the +x face (which
     # vision did not see):
-    # those within strip_redundant (2 mm) of the face are left out, the others stay.
+    # those within StripRules.redundant (2 mm) of the face are left out, the others stay.
     import graspsense.perception.hull.fuse as fu
     from graspsense.modeling.base.geometry import split_long_edges
     from graspsense.perception.contours.strips import ContourStrips
@@ -241,7 +243,8 @@ def test_a_strip_on_a_polyhedron_s_face_is_left_out(monkeypatch):
     kept = m.triangles[m.from_contours]
     assert len(kept) == len(other) and np.allclose(kept, other)
     every = fuse_with_hull(_Patches(face), _box_hull(), np.eye(3), [], [], target=300,
-                           unseen_deg=90.0, strips=strips, strip_redundant=None)
+                           unseen_deg=90.0, strips=strips,
+                           strip_rules=StripRules(redundant=None))
     assert every.from_contours.sum() == len(T)
 
 
