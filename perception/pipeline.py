@@ -155,8 +155,8 @@ def _hull(run_dir, cam, frames, work_box, voxel, warnings, t):
 
 def _fuse(patches, hull, cam, frames, masks, say, t, contours: bool = True):
     """Vision fused with the visual hull (:mod:`perception.hull.fuse`), with the contour
-    generators' strips (:mod:`perception.contours.strips`, when ``contours`` and the
-    frames are a closed path of at least 3 views), or None without a hull."""
+    generators' strips (:mod:`perception.contours.strips`, when ``contours``; a view with
+    no neighbour on either side within 35 degrees gives none), or None without a hull."""
     if hull is None or not hull.occupied.any():
         return None
     from graspsense.perception.hull.fuse import fuse_with_hull

@@ -288,11 +288,10 @@ class _Machine(Machine):
         their closing checked, else the best palm pose that closes clear
         (:meth:`_closing_reach`); the first that closes is returned, though the best be a
         goal the hand could not close on (set aside). When none closes clear, the same
-        again with the fingertips let graze (a tip may start within half its radius of the
-        object, its centre never inside: on a perceived model, whose hull over-claims a
-        few millimetres, none of five development objects' loop runs that had held with
-        the start's palm closed clear). When none does even so: the best contacts,
-        unreachable.
+        again with the fingertips let graze (a tip's sphere may start up to half its radius
+        into the surface, its centre outside: on the 40 development objects' ground truth,
+        two seeds, 3 runs found no palm closing clear, and with grazing all 80 held). When
+        none does even so: the best contacts, unreachable.
         """
         _, uv, q = self.best
         if self.cfg.hand is None or not self.cfg.fallback:
