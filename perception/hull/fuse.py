@@ -48,6 +48,10 @@ the hull outward:
    all of its corners, or when its inward normal, before it leaves the hull
    (:func:`inward_extent`), meets a kept vision patch facing the same way (vision has
    seen the surface the hull over-estimates there).
+5. **The contour generators' strips** (:class:`StripRules`, from
+   :mod:`perception.contours.strips`), where the outlines grazed the object: those that
+   agree with the hull are kept, the hull triangles within half a voxel of them give way,
+   a vision piece behind them gives way, and a strip on an unambiguous face is left out.
 """
 
 from __future__ import annotations
@@ -211,7 +215,8 @@ class FusedModel:
     from_hull : ndarray, shape (n,), bool
         The triangles that are the hull's surface (the rest are vision's patches).
     vision_dropped : int
-        Vision triangles (after splitting) that disagreed with the hull.
+        Vision triangles (after splitting) that disagreed with the hull or lay behind the
+        contour strips.
     from_contours : ndarray, shape (n,), bool, or None
         The triangles that are contour generators' strips (None: all False).
     """
