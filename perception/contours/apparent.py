@@ -13,8 +13,8 @@ along its epipolar plane (the plane through both camera centres and the ray): in
 outline; the one whose tangent plane faces the same way). Along this correspondence the
 surface point moves along the ray, and differentiating ``n . (r - c) = 0`` gives the
 depth ``lambda = -(c_t . n) / (p_t . n)`` (``c_t``, ``p_t``: the camera centre's and the
-ray's derivatives along the path, here central differences over views ``i - 1`` and
-``i + 1``).
+ray's derivatives along the path, here central differences over the views before and
+after, :func:`path_neighbours`).
 
 *Curvature from three views.* In the epipolar plane of view ``i`` the three tangent planes
 cut three lines; the circle tangent to all three (its centre inside every plane) is the
@@ -23,10 +23,10 @@ of curvature, and by Meusnier the normal radius of curvature along the ray is
 ``R / cos(phi)``, ``phi`` the angle between the surface normal and the epipolar plane.
 The circle's tangent point is the depth the surface point takes (the discrete form of the
 formula above, from three tangent planes in the epipolar plane: on synthetic silhouettes
-of a sphere and an ellipsoid it is the nearer of the two, 0.1-0.2 mm against 0.2-0.4 mm
-median at 24 views); the two depths agree on a smooth surface and their difference is
-kept as the estimate's spread.
-A fixed feature (a crease) has radius 0 and is for the line tracks, not this module.
+of a sphere and an ellipsoid it is the nearer of the two, a median 0.16-0.28 mm against
+0.2-0.5 mm at 24 views); the two depths agree on a smooth surface and their difference is
+kept as the estimate's spread. A fixed feature (a crease) comes out with a radius near 0
+and its point on the crease.
 
 *Where it fails.* Where the epipolar plane is nearly tangent to the outline (the frontier
 points, at the top and bottom of an outline under an orbit about a vertical axis) the
