@@ -24,7 +24,7 @@ of curvature, and by Meusnier the normal radius of curvature along the ray is
 The circle's tangent point is the depth the surface point takes (the discrete form of the
 formula above, from three tangent planes in the epipolar plane: on synthetic silhouettes
 of a sphere and an ellipsoid it is the nearer of the two, a median 0.16-0.28 mm against
-0.2-0.5 mm at 24 views); the two depths agree on a smooth surface and their difference is
+0.2-1 mm at 24 views); the two depths agree on a smooth surface and their difference is
 kept as the estimate's spread. A fixed feature (a crease) comes out with a radius near 0
 and its point on the crease.
 
