@@ -173,20 +173,10 @@ SILHOUETTE_K = ((600.0, 0.0, 319.5), (0.0, 600.0, 239.5), (0.0, 0.0, 1.0))
 
 def orbit_poses(views=24, radius=0.3, elevation_deg=25.0):
     """``X_WC`` (views, 4, 4) of cameras on a circle about the world z axis, ``elevation_deg``
-    up, each aimed at the origin (OpenCV axes: z forward, y down the image)."""
-    import numpy as np
+    up, each aimed at the origin (``sim.camera.orbit``, OpenCV axes)."""
+    from graspsense.sim.camera import orbit
 
-    e = np.radians(elevation_deg)
-    out = []
-    for t in 2 * np.pi * np.arange(views) / views:
-        eye = radius * np.array([np.cos(t) * np.cos(e), np.sin(t) * np.cos(e), np.sin(e)])
-        z = -eye / np.linalg.norm(eye)
-        x = np.cross(z, [0, 0, 1.0])
-        x /= np.linalg.norm(x)
-        X = np.eye(4)
-        X[:3, 0], X[:3, 1], X[:3, 2], X[:3, 3] = x, np.cross(z, x), z, eye
-        out.append(X)
-    return np.array(out)
+    return orbit((0.0, 0.0, 0.0), radius, views, (elevation_deg,))
 
 
 def ellipsoid_mask(X_WC, axes, K=SILHOUETTE_K, size=(640, 480)):

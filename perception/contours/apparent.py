@@ -43,6 +43,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from graspsense.modeling.base.checks import check_array
+from graspsense.modeling.base.geometry import polygon_signed_area
 from graspsense.modeling.base.reprs import short_repr
 
 __all__ = ["Outline", "ContourPoints", "outline_from_mask", "outline_rays",
@@ -82,6 +83,9 @@ class ContourPoints:
         Outward unit surface normals (world).
     ray_W : ndarray, shape (m, 3), float64
         Unit viewing rays (world).
+    after_ray_W : ndarray, shape (m, 3), float64
+        Each point's match in the view after (world rays): where its epipolar plane
+        crosses that view's outline (the strips join the generators there).
     depth_m : ndarray, shape (m,), float64
         Depth along the ray (m): the three-view circle's tangent point.
     motion_depth_m : ndarray, shape (m,), float64
@@ -107,6 +111,7 @@ class ContourPoints:
     p_W: np.ndarray
     n_W: np.ndarray
     ray_W: np.ndarray
+    after_ray_W: np.ndarray
     depth_m: np.ndarray
     motion_depth_m: np.ndarray
     radius_m: np.ndarray
@@ -165,9 +170,8 @@ def outline_from_mask(mask, smooth_px: float = 3.0) -> Outline:
     x = _smooth_closed(c, smooth_px)
     d = np.roll(x, -1, axis=0) - np.roll(x, 1, axis=0)
     t = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
-    area2 = float(np.sum(x[:, 0] * np.roll(x[:, 1], -1) - np.roll(x[:, 0], -1) * x[:, 1]))
-    # interior on the left of the tangent when the shoelace area is positive
-    out = np.c_[t[:, 1], -t[:, 0]] if area2 > 0 else np.c_[-t[:, 1], t[:, 0]]
+    # interior on the left of the tangent when the outline runs counterclockwise
+    out = np.c_[t[:, 1], -t[:, 0]] if polygon_signed_area(x) > 0 else np.c_[-t[:, 1], t[:, 0]]
     return Outline(x + 0.5 * out, t, out)
 
 
@@ -393,7 +397,7 @@ def apparent_contour(K, poses, outlines, view: int, spacing: int = 1,
     good &= np.isfinite(lam) & np.isfinite(lam_c) & (lam_c > 0)
     lam, lam_c, rad = lam[good], lam_c[good], rad[good]
     p0, n0 = p0[good], n0[good]
-    return ContourPoints(c0 + lam_c[:, None] * p0, n0, p0, lam_c, lam, rad,
+    return ContourPoints(c0 + lam_c[:, None] * p0, n0, p0, pp[good], lam_c, lam, rad,
                          np.abs(lam - lam_c), o.points_px[good], np.flatnonzero(good),
                          len(o.points_px), int(view))
 

@@ -118,14 +118,12 @@ def _project(K, X_WC, rays_W) -> np.ndarray:
         return uvw[:, :2] / uvw[:, 2:]
 
 
-def _pairs(K, X_a, a, X_b, outline_b, b, ok_a, ok_b, pair_px):
-    """For each point of generator a, its partner in generator b (-1: none)."""
+def _pairs(K, X_b, a, b, ok_a, ok_b, pair_px):
+    """For each point of generator a, its partner in generator b, the view after a's
+    (-1: none): the point of b nearest, in b's image, to a's match there."""
     from scipy.spatial import cKDTree
 
-    from graspsense.perception.contours.apparent import match_along_epipolar
-
-    q, _, _ = match_along_epipolar(K, X_a, a.ray_W, a.n_W, X_b, outline_b)
-    land = np.nan_to_num(_project(K, X_b, q), nan=1e9)
+    land = np.nan_to_num(_project(K, X_b, a.after_ray_W), nan=1e9)
     keep_b = np.flatnonzero(ok_b)
     d, idx = cKDTree(b.px[keep_b]).query(land, k=1)
     return np.where(ok_a & (d <= pair_px), keep_b[np.minimum(idx, len(keep_b) - 1)], -1)
@@ -162,8 +160,7 @@ def contour_strips(K, poses, masks, step_px: int = 4, pair_px: float = 6.0,
     """
     K = np.asarray(K, dtype=np.float64)
     X = np.asarray(poses, dtype=np.float64)
-    gens, outlines, pairs = contour_generators(K, X, masks, step_px=step_px,
-                                               **generator_args)
+    gens, _, pairs = contour_generators(K, X, masks, step_px=step_px, **generator_args)
     T, C, U = [], [], []
     for i, a in enumerate(gens):
         if a is None:
@@ -175,7 +172,7 @@ def contour_strips(K, poses, masks, step_px: int = 4, pair_px: float = 6.0,
         ok_a, ok_b = a.spread_m <= max_spread, b.spread_m <= max_spread
         if ok_a.sum() < 2 or ok_b.sum() < 2:
             continue
-        partner = _pairs(K, X[i], a, X[j], outlines[j], b, ok_a, ok_b, pair_px)
+        partner = _pairs(K, X[j], a, b, ok_a, ok_b, pair_px)
         k, k1, p1, p = _quads(a, b, partner)
         quad = np.stack([a.p_W[k], a.p_W[k1], b.p_W[p1], b.p_W[p]], axis=1)  # (q, 4, 3)
         qn = np.stack([a.n_W[k], a.n_W[k1], b.n_W[p1], b.n_W[p]], axis=1)

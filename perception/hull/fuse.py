@@ -315,11 +315,9 @@ def _explained(H, hull, vision, vision_normals, gap):
     normal, within the hull, only a patch facing the same way counts (one facing the other
     way is the far side of the object)."""
     from graspsense.modeling.base.rays import TrianglePlanes
-    from graspsense.perception.hull.mesh import distance_to_triangles
 
     c = H.mean(axis=1)
-    d = distance_to_triangles(np.concatenate([c, H.reshape(-1, 3)]), vision)
-    out = (d[:len(H)] <= gap) | np.all(d[len(H):].reshape(-1, 3) <= gap, axis=1)
+    out = _near(H, vision, gap)
     idx = np.flatnonzero(~out)
     if len(idx):
         n = triangle_normals(H[idx])

@@ -23,14 +23,6 @@ from graspsense.perception.contours.apparent import (
 K = np.array(SILHOUETTE_K)
 
 
-def _orbit(views=24, radius=0.3, elevation_deg=25.0):
-    return orbit_poses(views, radius, elevation_deg)
-
-
-def _mask(X, axes):
-    return ellipsoid_mask(X, axes)
-
-
 def _truth(c, p, axes):
     S = 1 / np.asarray(axes)
     t = -((S * c) * (S * p)).sum(1) / ((S * p) ** 2).sum(1)
@@ -42,8 +34,8 @@ def _truth(c, p, axes):
 
 
 def _from_masks(axes, views=24):
-    poses = _orbit(views)
-    return poses, [outline_from_mask(_mask(X, axes)) for X in poses]
+    poses = orbit_poses(views)
+    return poses, [outline_from_mask(ellipsoid_mask(X, axes)) for X in poses]
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +115,7 @@ def test_three_tangent_planes_of_a_sphere_fix_its_surface():
     # circle puts every point on the ball (to rounding) and the radius is a to the
     # interpolation between outline samples (down to 10 degrees from the frontier, where
     # the epipolar plane nears the tangent plane and the radius R / cos(phi) blows up).
-    poses = _orbit(24)
+    poses = orbit_poses(24)
     outlines = [_exact_outline(X, (0.04,) * 3) for X in poses]
     cp = apparent_contour(K, poses, outlines, 0, min_crossing_deg=10.0)
     assert np.allclose(cp.radius_m, 0.04, rtol=1e-3)
@@ -137,7 +129,7 @@ def test_on_an_ellipsoid_the_error_falls_as_the_square_of_the_view_spacing():
     axes = (0.05, 0.03, 0.04)
     med = {}
     for views in (48, 96):
-        poses = _orbit(views)
+        poses = orbit_poses(views)
         v = views // 8
         outlines = [_exact_outline(X, axes) for X in poses]
         cp = apparent_contour(K, poses, outlines, v)
