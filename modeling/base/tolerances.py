@@ -59,6 +59,11 @@ IN_PLANE_DEG = 5.0
 PARALLEL_DEG = 5.0
 CROSS_DEG = 20.0
 
+#: Two views are matched (lines, apparent contours) only when their optical axes are
+#: within this angle (degrees): wider apart, the epipolar bands admit wrong segments and
+#: the contour's motion is no longer differential.
+PAIR_MAX_DEG = 35.0
+
 #: Two lines meet at a corner when their intersection is this close to an end of each (m).
 CORNER_REACH = 8e-3
 
@@ -83,6 +88,12 @@ FACE_RASTER = 1e-3
 #: corners and line ends (m).
 OUTLINE_EPS = 2e-3
 VERTEX_SNAP = 6e-3
+
+#: A face's bound (its convex hull, or the loop its lines close) is taken as it is when
+#: this share of it lies in the dilated visual hull; the ends of a face's lines within
+#: ``LOOP_REACH`` (m) of each other are one corner of the loop they close.
+BOUND_INSIDE_SHARE = 0.98
+LOOP_REACH = 2e-3
 
 #: A fixed line is a crease when the faces on either side meet at more than this dihedral
 #: angle (degrees); a line this far inside a single face (m) is a marking on it.

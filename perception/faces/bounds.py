@@ -14,7 +14,7 @@ from graspsense.perception.faces.planes import Face
 
 __all__ = ["bound_face", "clip_lines", "meeting_edges", "orient_face", "face_triangles",
            "overlaps", "outline", "raster", "snap", "convex_hull", "simplify",
-           "boundary_distance"]
+           "boundary_distance", "chain_loop", "loop_inside"]
 
 
 # -- bounding faces --------------------------------------------------------------------
@@ -85,6 +85,74 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
     return points[np.argmin(d, axis=0)]
 
 
+def chain_loop(seg2: np.ndarray, reach: float) -> np.ndarray | None:
+    """The closed outline (k, 2) that segments (m, 2, 2) in a plane (m) make end to end,
+    or None when they make none.
+
+    Ends within ``reach`` (m) of each other are one corner (their mean). The segments must
+    then form one simple cycle: every corner the end of exactly two of them, all joined,
+    no two crossing. A face's lines that run all the way round it give its outline
+    exactly, concave corners included, where the raster of the visual hull gives a
+    staircase. Two segments between the same two corners are one edge (a line and the
+    crease inferred along it); gaps, lines inside the face or a branch give None.
+    """
+    seg2 = np.asarray(seg2, dtype=np.float64).reshape(-1, 2, 2)
+    if len(seg2) < 3:
+        return None
+    ends = seg2.reshape(-1, 2)
+    label = -np.ones(len(ends), np.int64)
+    for i in range(len(ends)):  # ends within reach of a labelled one join its corner
+        if label[i] < 0:
+            near = np.linalg.norm(ends - ends[i], axis=1) <= reach
+            label[near & (label < 0)] = label.max() + 1
+    k = label.max() + 1
+    corner = np.array([ends[label == c].mean(axis=0) for c in range(k)])
+    edge = np.unique(np.sort(label.reshape(-1, 2), axis=1), axis=0)  # one edge, seen twice
+    if k != len(edge) or np.any(edge[:, 0] == edge[:, 1]) or \
+            np.any(np.bincount(edge.ravel(), minlength=k) != 2):
+        return None
+    order, used, at = [int(edge[0, 0])], {0}, int(edge[0, 1])
+    while at != order[0]:
+        order.append(at)
+        nxt = [j for j in np.flatnonzero((edge == at).any(axis=1)) if j not in used]
+        if not nxt:
+            return None
+        used.add(int(nxt[0]))
+        e = edge[nxt[0]]
+        at = int(e[1] if e[0] == at else e[0])
+    if len(order) != k:
+        return None  # more than one cycle
+    poly = corner[order]
+    a, b = poly, np.roll(poly, -1, axis=0)
+    for i in range(k):  # no two edges that share no corner may cross
+        for j in range(i + 2, k):
+            if (j + 1) % k == i:
+                continue
+            if _crosses(a[i], b[i], a[j], b[j]):
+                return None
+    return poly
+
+
+def _crosses(p, q, r, s) -> bool:
+    """Whether 2-D segments pq and rs cross (properly or touching)."""
+    def side(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    d1, d2 = side(r, s, p), side(r, s, q)
+    d3, d4 = side(p, q, r), side(p, q, s)
+    return (d1 * d2 <= 0) and (d3 * d4 <= 0)
+
+
+def loop_inside(poly2: np.ndarray, o, e1, e2, dilated, step: float) -> float:
+    """The share (0-1) of a plane polygon's raster (``poly2`` (k, 2) in the plane's
+    coordinates: origin ``o``, axes ``e1``, ``e2``, m) inside the dilated visual hull."""
+    lo, _, ij = raster(poly2, step)
+    if not len(ij):
+        return 0.0
+    q2 = lo + ij * step
+    return float(np.mean(dilated(o + q2[:, :1] * e1 + q2[:, 1:] * e2)))
+
+
 def outline(region: np.ndarray, origin: np.ndarray, step: float) -> np.ndarray | None:
     """Simplified outline (k, 2) of the largest region of a raster (plane coordinates)."""
     import cv2
@@ -144,7 +212,13 @@ def bound_face(face: Face, lines, contains, dilated, voxel: float,
         both = contains(q3[keep] + off) & contains(q3[keep] - off)
         if both.mean() > tol.FACE_BOTH_SHARE:
             return False  # through the inside
-        if keep.mean() < 0.98:
+        loop = chain_loop(np.stack([snap(seg2[:, 0], corners, tol.CORNER_REACH),
+                                    snap(seg2[:, 1], corners, tol.CORNER_REACH)], axis=1),
+                          tol.LOOP_REACH) if keep.mean() < tol.BOUND_INSIDE_SHARE else None
+        if loop is not None and loop_inside(loop, o, e1, e2, dilated, step) >= \
+                tol.BOUND_INSIDE_SHARE:
+            poly2 = simplify(loop)  # the face's own lines go all the way round it
+        elif keep.mean() < tol.BOUND_INSIDE_SHARE:
             region = np.zeros_like(img)
             region[tuple(ij[keep].T)] = True
             out = outline(region, lo, step)

@@ -1,8 +1,15 @@
 """perception.faces.bounds: the small polygon steps of bounding a face, by hand."""
 
 import numpy as np
+import pytest
 
-from graspsense.perception.faces.bounds import convex_hull, simplify, snap
+from graspsense.perception.faces.bounds import (
+    chain_loop,
+    convex_hull,
+    loop_inside,
+    simplify,
+    snap,
+)
 
 SQUARE = np.array([[0, 0], [0.04, 0], [0.04, 0.04], [0, 0.04]], dtype=float)
 
@@ -27,3 +34,48 @@ def test_snap_moves_only_points_within_reach():
     out = snap(pts, SQUARE, reach=0.002)
     assert out[0].tolist() == [0.0, 0.0] and out[1].tolist() == [0.02, 0.02]
     assert snap(pts, np.zeros((0, 2)), 0.002) is pts
+
+
+L_OUTLINE = np.array([[0, 0], [0.1, 0], [0.1, 0.05], [0.05, 0.05], [0.05, 0.1], [0, 0.1]])
+
+
+def _edges(poly):
+    return np.stack([poly, np.roll(poly, -1, axis=0)], axis=1)
+
+
+def test_chain_loop_closes_a_concave_outline_from_shuffled_reversed_segments():
+    rng = np.random.default_rng(3)
+    seg = _edges(L_OUTLINE)[rng.permutation(6)]
+    seg[::2] = seg[::2, ::-1]  # half of them run the other way
+    seg = seg + rng.uniform(-5e-4, 5e-4, seg.shape)  # ends 1 mm apart at most: one corner
+    loop = chain_loop(np.r_[seg, seg[:2]], reach=2e-3)  # two edges seen twice: one each
+    assert loop is not None and len(loop) == 6
+    # the same corners, in the outline's cyclic order one way or the other
+    k = int(np.argmin(np.linalg.norm(loop - L_OUTLINE[0], axis=1)))
+    loop = np.roll(loop, -k, axis=0)
+    if np.linalg.norm(loop[1] - L_OUTLINE[1]) > 1e-3:
+        loop = np.r_[loop[:1], loop[1:][::-1]]
+    np.testing.assert_allclose(loop, L_OUTLINE, atol=5e-4)
+
+
+def test_chain_loop_refuses_what_is_no_simple_loop():
+    edges = _edges(L_OUTLINE)
+    assert chain_loop(edges[:5], 2e-3) is None  # a gap: one edge unseen
+    inside = np.array([[[0.01, 0.01], [0.03, 0.03]]])
+    assert chain_loop(np.r_[edges, inside], 2e-3) is None  # a line inside the face
+    # two separate squares: every corner has two ends, but they are two cycles
+    sq = np.array([[0, 0], [0.01, 0], [0.01, 0.01], [0, 0.01]])
+    assert chain_loop(np.r_[_edges(sq), _edges(sq + 0.05)], 2e-3) is None
+    # a bow tie: a cycle whose edges cross
+    bow = np.array([[0, 0], [0.04, 0.04], [0.04, 0], [0, 0.04]])
+    assert chain_loop(_edges(bow), 2e-3) is None
+    assert chain_loop(edges[:2], 2e-3) is None  # fewer than three segments
+    assert chain_loop(np.array([[[0, 0], [1e-4, 0]]] * 3), 2e-3) is None  # all one corner
+
+
+def test_loop_inside_is_the_share_of_the_raster_in_the_hull():
+    o, e1, e2 = np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    # the hull: x <= 0.05. The 4 x 4 cm square from x = 0.03 has half its area inside
+    share = loop_inside(SQUARE + [0.03, 0.0], o, e1, e2, lambda q: q[:, 0] <= 0.05, 1e-3)
+    assert share == pytest.approx(0.5, abs=0.05)
+    assert loop_inside(SQUARE, o, e1, e2, lambda q: q[:, 0] <= 1.0, 1e-3) == 1.0

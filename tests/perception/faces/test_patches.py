@@ -119,6 +119,92 @@ def test_an_l_prism_has_a_concave_top_and_a_concave_closed_bottom():
     assert not any(L.label == "fixed" for L in lines)
 
 
+def _halfspaces(tris):
+    """Outward unit normals (k, 3) and offsets (k,) of a convex solid's faces (k, 3, 3),
+    wound either way: each normal is turned away from the centroid."""
+    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    c = tris.reshape(-1, 3).mean(axis=0)
+    n *= np.sign(np.einsum("ij,ij->i", tris[:, 0] - c, n))[:, None]
+    return n, -np.einsum("ij,ij->i", n, tris[:, 0])
+
+
+def _union_hull(pieces, lo, hi):
+    """A voxel hull of a union of convex solids (each its faces (k, 3, 3)): a voxel is in
+    when its centre is within half a voxel of a piece's every face plane."""
+    planes = [_halfspaces(t) for t in pieces]
+
+    def inside(p, m):
+        return np.any([np.all(p @ n.T + d <= m, axis=1) for n, d in planes], axis=0)
+
+    return _hull(inside, lo, hi)
+
+
+def _prism(poly2, top):
+    """The faces (k, 3, 3) of a prism over a plane polygon ``poly2`` (counterclockwise),
+    from z = 0 up to the plane ``z = top(x, y)``: vertical sides, a sloped top."""
+    from graspsense.modeling.base.geometry import triangulate_polygon
+
+    b, t = np.c_[poly2, np.zeros(len(poly2))], np.c_[poly2, top(poly2)]
+    side = [[b[i], b[i - 1], t[i - 1]] for i in range(len(poly2))] + \
+        [[b[i], t[i - 1], t[i]] for i in range(len(poly2))]
+    cap = np.asarray(triangulate_polygon(poly2))
+    cap = poly2[cap] if cap.ndim == 2 else cap
+    tops = [np.c_[c, top(c)] for c in cap]
+    bottoms = [np.c_[c[::-1], np.zeros(3)] for c in cap]
+    return np.array(side + tops + bottoms, dtype=np.float64)
+
+
+def _exact(P, tris, n_faces):
+    """The patches are the solid: as many faces, every patch point on the true surface
+    and the true surface covered (to Open3D's float32 distances)."""
+    assert len(P.faces) == n_faces
+    assert mesh_distance(P.sample(5000), tris).max() < 1e-6
+    truth = sample_surface(tris, 5000, np.random.default_rng(0))
+    assert mesh_distance(truth, P.triangles).max() < 1e-6
+
+
+def test_an_oblique_tetrahedron_from_its_edges_is_the_tetrahedron():
+    """No face aligned with an axis or another face; the apex leans out over an edge."""
+    v = np.array([[0.0, 0, 0], [0.09, 0.01, 0], [0.03, 0.075, 0], [0.065, 0.05, 0.07]])
+    tris = v[np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]])]
+    lines = [_line(a, b) for a, b in true_edges(true_creases(tris))]
+    assert len(lines) == 6
+    P = build_patches(lines, _union_hull([tris], (-0.01, -0.01, 0.0), (0.1, 0.09, 0.08)))
+    _exact(P, tris, 4)
+    assert sum(not f.seen for f in P.faces) == 1 and all(L.label == "crease" for L in lines)
+    for f in P.faces:  # the outward normal of each face: away from the centroid
+        assert (f.polygon.mean(axis=0) - v.mean(axis=0)) @ f.plane[:3] > 0
+
+
+def test_a_non_convex_polyhedron_from_its_edges_is_the_polyhedron():
+    """The L-prism turned 27 degrees about z, under a top sloping 14 and 6 degrees: the
+    top and the closed bottom are concave hexagons across the voxel grid. Their outlines
+    are the loops their edges close, not the hull's staircase (2.8 mm off before)."""
+    c, s = np.cos(np.radians(27)), np.sin(np.radians(27))
+    turn = np.array([[c, s], [-s, c]])
+
+    def top(xy):
+        return 0.04 + 0.25 * xy[:, 0] + 0.1 * xy[:, 1]
+
+    tris = _prism(L_POLY @ turn, top)
+    lines = [_line(a, b) for a, b in true_edges(true_creases(tris))]
+    assert len(lines) == 18
+    arms = [np.array([[0, 0], [0.1, 0], [0.1, 0.05], [0, 0.05]]),
+            np.array([[0, 0], [0.05, 0], [0.05, 0.1], [0, 0.1]])]
+    hull = _union_hull([_prism(a @ turn, top) for a in arms], (-0.06, -0.01, 0.0),
+                       (0.1, 0.12, 0.07))
+    P = build_patches(lines, hull)
+    _exact(P, tris, 8)
+    concave = [f for f in P.faces if abs(f.plane[2]) > 0.9]
+    assert len(concave) == 2 and [len(f.polygon) for f in concave] == [6, 6]
+    for f in concave:  # the L's area, 0.0075 m^2, over the plane's cosine to z
+        area = 0.5 * np.linalg.norm(np.cross(f.polygon - f.polygon[0],
+                                             np.roll(f.polygon, -1, 0) - f.polygon[0]).sum(0))
+        assert area == pytest.approx(0.0075 / abs(f.plane[2]), rel=1e-6)
+    assert not any(L.label == "fixed" for L in lines)
+
+
 def test_envelopes_get_a_cap_on_their_coplanar_free_ends():
     L = _envelope()
     P = build_patches([L], None)
