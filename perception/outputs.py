@@ -100,7 +100,7 @@ def write_outputs(run, res, out) -> dict:
         P.save_obj(out / "model" / "patches_vision.obj")
     f0 = res.frames[0]
     lines_figure(f0.image, res.segments[0], out / "figures" / "lines.png")
-    if len(res.frames) > 1:
+    if (0, 1) in res.matches:  # (views too far apart are not matched)
         F = fundamental(res.camera.K, res.frames[0].X_WC, res.frames[1].X_WC)
         matches_figure(res.frames[0].image, res.frames[1].image, res.segments[0],
                        res.segments[1], res.matches[(0, 1)], F, out / "figures" / "matches.png")

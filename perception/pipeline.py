@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspsense.modeling.base import tolerances as tol
 from graspsense.modeling.base.reprs import short_repr
 from graspsense.perception.dataset.runs import read_background, read_frames, read_transforms
 from graspsense.perception.faces import build_patches
@@ -117,12 +118,17 @@ def _read(run_dir):
 
 
 def _lines3d(cam, frames, segs, match_params, neighbours, support_plane, t):
-    """Matches of each frame with its next ``neighbours`` frames, and the 3-D lines of
+    """Matches of each frame with its next ``neighbours`` frames (those whose optical
+    axes are within ``PAIR_MAX_DEG`` of its own: a path may jump), and the 3-D lines of
     their tracks, clipped to the support and classified."""
     t0 = time.perf_counter()
     matches = {}
+    axes = np.array([f.X_WC[:3, 2] for f in frames]).reshape(-1, 3)
+    near = axes @ axes.T >= np.cos(np.radians(tol.PAIR_MAX_DEG))
     for i in range(len(frames) - 1):
         for j in range(i + 1, min(i + 1 + neighbours, len(frames))):
+            if not near[i, j]:
+                continue
             F = fundamental(cam.K, frames[i].X_WC, frames[j].X_WC)
             matches[(i, j)] = match_segments(F, segs[i], segs[j], match_params)
     t["matching_s"] = time.perf_counter() - t0

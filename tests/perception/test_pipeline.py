@@ -155,7 +155,11 @@ def test_images_without_lines_give_an_empty_result_and_warnings(run, tmp_path):
 
 
 def test_matching_more_neighbours_and_its_validation(run):
-    res = perceive(run, neighbours=2)
+    # the views are 15 degrees apart on a circle 25 degrees up: the optical axes of views
+    # k apart meet at acos(cos^2 25 cos 15k + sin^2 25), 13.6, 27.1 and 40.6 degrees for
+    # k = 1, 2, 3; views more than PAIR_MAX_DEG = 35 apart are not matched
+    res = perceive(run, neighbours=3)
     assert (0, 2) in res.matches and (0, 1) in res.matches and len(res.lines) >= 20
+    assert (0, 3) not in res.matches and len(res.matches) == 23 + 22
     with pytest.raises(ValueError, match="neighbours must be"):
         perceive(run, neighbours=0)
