@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspsense.modeling.base import tolerances as tol
 from graspsense.modeling.base.checks import check_array
 from graspsense.modeling.base.geometry import polygon_signed_area
 from graspsense.modeling.base.reprs import short_repr
@@ -269,7 +270,8 @@ def _check_poses(poses) -> np.ndarray:
     return X
 
 
-def path_neighbours(poses, max_deg: float = 35.0, min_opposite: float = 0.8) -> list:
+def path_neighbours(poses, max_deg: float = tol.PAIR_MAX_DEG,
+                    min_opposite: float = 0.8) -> list:
     """Each view's neighbours on the camera path, whatever the order of the views.
 
     A view's first neighbour is the view whose camera centre is nearest; its second the
