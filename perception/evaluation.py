@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graspsense.modeling.base.geometry import sample_surface
+from graspsense.modeling.base.geometry import sample_surface, surface_quadrature, triangle_areas
 from graspsense.modeling.base.metrics import mesh_distance, object_diagonal
 
 __all__ = ["mesh_edges", "true_creases", "true_edges", "object_diagonal",
@@ -243,6 +243,13 @@ def near_metrics(recon: np.ndarray, tris: np.ndarray, centers: np.ndarray,
     reconstruction (completeness). Where a grasp's contacts sit is where the model has to
     be right.
 
+    The truth's ``n`` samples are drawn with ``seed``; the reconstruction is integrated
+    triangle by triangle at the truth's sample density
+    (:func:`~graspsense.modeling.base.geometry.surface_quadrature`), so two models that
+    differ only locally (before and after a touch) are measured on the same points
+    wherever they agree, and the difference of their Chamfers is the change, not
+    resampling noise.
+
     Parameters
     ----------
     recon : ndarray, shape (r, 3, 3)
@@ -256,15 +263,18 @@ def near_metrics(recon: np.ndarray, tris: np.ndarray, centers: np.ndarray,
     rng = np.random.default_rng(seed)
 
     def near(p):
-        d = np.min(np.linalg.norm(p[:, None] - c[None], axis=2), axis=1)
-        return p[d <= radius]
+        return np.min(np.linalg.norm(p[:, None] - c[None], axis=2), axis=1) <= radius
 
-    truth = near(sample_surface(tris, n, rng))
-    pts = near(sample_surface(recon, n, rng))
+    truth = sample_surface(tris, n, rng)
+    truth = truth[near(truth)]
     if len(truth) == 0:
         return {"chamfer_m": float("inf"), "radius_m": float(radius), "samples": 0}
+    pts, w = surface_quadrature(recon, n / triangle_areas(
+        np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)).sum())
+    keep = near(pts)
+    pts, w = pts[keep], w[keep]
     comp = mesh_distance(truth, recon)
-    acc = mesh_distance(pts, tris) if len(pts) else np.full(1, np.inf)
-    return {"chamfer_m": float(acc.mean() + comp.mean()), "accuracy_m": float(acc.mean()),
+    acc = float(w @ mesh_distance(pts, tris) / w.sum()) if len(pts) else np.inf
+    return {"chamfer_m": float(acc + comp.mean()), "accuracy_m": acc,
             "completeness_m": float(comp.mean()), "radius_m": float(radius),
             "samples": int(len(truth) + len(pts))}

@@ -30,6 +30,7 @@ __all__ = [
     "triangle_normals",
     "triangle_areas",
     "sample_surface",
+    "surface_quadrature",
     "point_triangle_distance",
     "tangent_basis",
     "triangulate_polygon",
@@ -154,6 +155,52 @@ def sample_surface(tris: np.ndarray, n: int, rng: np.random.Generator,
     w = np.stack([1 - s, s * (1 - r2), s * r2], 1)
     pts = np.einsum("nk,nkd->nd", w, tris[k])
     return (pts, k) if return_index else pts
+
+
+#: The R2 sequence's steps (the plastic number's inverse powers): a low-discrepancy set
+#: of points in the unit square, each prefix spread evenly.
+_R2 = (0.7548776662466927, 0.5698402909980532)
+
+
+def surface_quadrature(tris: np.ndarray, density: float) -> tuple[np.ndarray, np.ndarray]:
+    """Points and weights that integrate over triangles (k, 3, 3), each triangle on its
+    own: ``ceil(area x density)`` points (at least one) at the first terms of the R2
+    sequence folded into it, each weighted by the triangle's area over its count.
+
+    A triangle's points depend on nothing but its corners, so two meshes that share most
+    triangles share most points: a difference between their integrals (a Chamfer before
+    and after a local change, say) has none of the noise that drawing every point afresh
+    gives it.
+
+    Parameters
+    ----------
+    tris : ndarray, shape (k, 3, 3)
+        m.
+    density : float
+        Points per m^2, > 0.
+
+    Returns
+    -------
+    points : ndarray, shape (s, 3)
+        m.
+    weights : ndarray, shape (s,)
+        m^2; they sum to the triangles' area.
+    """
+    T = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+    if not (np.isfinite(density) and density > 0):
+        raise ValueError(f"density must be a positive number of points per m^2, got "
+                         f"{density}")
+    a = triangle_areas(T)
+    count = np.maximum(np.ceil(a * density), 1).astype(np.int64)
+    owner = np.repeat(np.arange(len(T)), count)
+    j = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+    u = (0.5 + j * _R2[0]) % 1.0
+    v = (0.5 + j * _R2[1]) % 1.0
+    fold = u + v > 1
+    u[fold], v[fold] = 1 - u[fold], 1 - v[fold]
+    t = T[owner]
+    pts = t[:, 0] + u[:, None] * (t[:, 1] - t[:, 0]) + v[:, None] * (t[:, 2] - t[:, 0])
+    return pts, (a / count)[owner]
 
 
 def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:

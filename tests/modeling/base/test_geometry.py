@@ -117,3 +117,35 @@ def test_split_long_edges_by_hand_and_validation():
     assert np.allclose(triangle_areas(P), 0.125)
     with pytest.raises(ValueError, match="max_edge must be positive"):
         split_long_edges(TRI, 0.0)
+
+
+def test_surface_quadrature_integrates_each_triangle_on_its_own():
+    from graspsense.modeling.base.geometry import surface_quadrature
+
+    # a 2 x 1 cm right triangle (area 1 cm^2) and a 1 cm^2 square as two triangles: at
+    # 1e6 points per m^2 each triangle gets ceil(area x 1e6) points: 100, 50 and 50
+    tri = np.array([[[0.0, 0, 0], [0.02, 0, 0], [0, 0.01, 0]]])
+    sq = np.array([[[0.1, 0, 0], [0.11, 0, 0], [0.11, 0.01, 0]],
+                   [[0.1, 0, 0], [0.11, 0.01, 0], [0.1, 0.01, 0]]])
+    pts, w = surface_quadrature(np.r_[tri, sq], 1e6)
+    assert pts.shape == (200, 3) and w.shape == (200,)
+    assert w.sum() == pytest.approx(2e-4) and np.allclose(w, 1e-6)
+    # every point on its triangle (barycentric coordinates in [0, 1])
+    x, y = pts[:100, 0], pts[:100, 1]
+    assert np.all((x >= 0) & (y >= 0) & (x / 0.02 + y / 0.01 <= 1 + 1e-12))
+    # the centroid integral: the weighted mean of x over the right triangle is 2/3 cm (a
+    # third of the way along its 2 cm leg), to the sequence's evenness: 5% at 100 points,
+    # 0.5% at 1,000
+    assert w[:100] @ x / w[:100].sum() == pytest.approx(0.02 / 3, rel=0.06)
+    fine, wf = surface_quadrature(tri, 1e7)
+    assert len(fine) == 1000 and wf @ fine[:, 0] / wf.sum() == pytest.approx(0.02 / 3,
+                                                                             rel=0.006)
+    # a triangle's points do not depend on the others: drop the square, keep its points
+    alone, _ = surface_quadrature(tri, 1e6)
+    np.testing.assert_array_equal(alone, pts[:100])
+    # a sliver gets one point with its whole area
+    sliver = np.array([[[0.0, 0, 0], [1e-4, 0, 0], [0, 1e-4, 0]]])
+    p1, w1 = surface_quadrature(sliver, 1e6)
+    assert len(p1) == 1 and w1[0] == pytest.approx(5e-9)
+    with pytest.raises(ValueError, match="density must be a positive number of points"):
+        surface_quadrature(tri, 0.0)
