@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["bench_perception", "BENCH_OBJECTS"]
+__all__ = ["bench_perception", "side_by_side", "BENCH_OBJECTS"]
 
 #: (object spec, painted stripes): the four polyhedra of the geometric targets, then the
 #: cylinder (extremal contours, radius) and the striped box (markings).
@@ -63,6 +63,35 @@ def _summary(rows) -> dict:
                 r["model"]["fscore_2pct"] >= r["visual_hull"]["fscore_2pct"] for r in both),
             "hull_within_prism_median": finite_median(
                 [r["model"]["hull_within_prism"] for r in both])}
+
+
+def side_by_side(runs: dict) -> dict:
+    """Camera paths compared on the same objects: ``runs`` maps a path's name to its
+    :func:`bench_perception` result. Per object, each path's model F@2%, Chamfer (% of
+    the diagonal) and visual hull F@2%; and per path after the first, on how many objects
+    its model's F@2% and Chamfer are at least as good as the first path's."""
+    names = list(runs)
+
+    def cell(row):
+        m, h = row["model"], row["visual_hull"]
+        return {"model_fscore_2pct": m["fscore_2pct"] if m else None,
+                "model_chamfer_pct": 100 * m["chamfer_m"] / m["diagonal_m"] if m else None,
+                "hull_fscore_2pct": h["fscore_2pct"] if h else None}
+
+    rows = [{"object": rs[0]["object"], **{n: cell(r) for n, r in zip(names, rs,
+                                                                        strict=True)}}
+            for rs in zip(*(runs[n]["objects"] for n in names), strict=True)]
+    first = names[0]
+    out = {"first": first, "objects": rows,
+           "summary": {n: runs[n]["summary"] for n in names}}
+    for n in names[1:]:
+        ok = [r for r in rows if r[n]["model_fscore_2pct"] is not None
+              and r[first]["model_fscore_2pct"] is not None]
+        out[f"{n}_fscore_2pct_at_least_{first}"] = sum(
+            r[n]["model_fscore_2pct"] >= r[first]["model_fscore_2pct"] for r in ok)
+        out[f"{n}_chamfer_at_most_{first}"] = sum(
+            r[n]["model_chamfer_pct"] <= r[first]["model_chamfer_pct"] for r in ok)
+    return out
 
 
 def bench_perception(objects=BENCH_OBJECTS, views: int = 24, size=(640, 480),

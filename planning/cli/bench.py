@@ -114,36 +114,74 @@ def novel_trial(obj, points, normals, palm):
             "slipped_in": slipped[0] if slipped else None}
 
 
+#: bench perception's camera paths: the fixed orbit, framed (``--frame``), next-best views
+#: (``--nbv``).
+PATHS = ("fixed", "framed", "nbv")
+
+
+def _perception_paths(args) -> list:
+    """The --paths list (default: ``framed`` with --frame, else ``fixed``), checked."""
+    if args.paths is None:
+        return ["framed" if args.frame is not None else "fixed"]
+    paths = [p.strip() for p in args.paths.split(",") if p.strip()]
+    bad = [p for p in paths if p not in PATHS]
+    if bad or not paths or len(set(paths)) != len(paths):
+        raise UsageError(f"--paths: expected a comma list of distinct {', '.join(PATHS)}, "
+                         f"got '{args.paths[:60]}'")
+    return paths
+
+
 def cmd_bench_perception(args, progress):
     """bench perception: the catalogue's renders, or with --objects / --set / --count an
-    object set (unpainted), 24 views over the --elevation circles."""
-    from graspsense.perception.bench import BENCH_OBJECTS, bench_perception
+    object set (unpainted), 24 views over the --elevation circles, along each of the
+    --paths side by side."""
+    from graspsense.perception.bench import BENCH_OBJECTS, bench_perception, side_by_side
     from graspsense.planning.cli.sim import parse_elevations
     from graspsense.sim.record import render_run
 
     elevations = parse_elevations(args.elevation)
-    if args.frame is not None:
-        from graspsense.perception.hull.framing import check_fill
+    paths = _perception_paths(args)
+    fill = 0.5 if args.frame is None else args.frame
+    from graspsense.perception.hull.framing import check_fill
 
-        check_fill(args.frame, "--frame")
+    check_fill(fill, "--frame")
     if 24 % len(elevations):
         raise UsageError(f"--elevation: 24 views do not share evenly over "
                          f"{len(elevations)} circles; give 1, 2, 3, 4, 6 or 8 elevations")
+    if "nbv" in paths and (args.nbv >= 24 or (24 - args.nbv) % len(elevations)):
+        raise UsageError(f"--nbv: {args.nbv} next-best views leave {24 - args.nbv} of the "
+                         f"24 to share evenly over {len(elevations)} circle(s)")
+    chosen = {}
 
-    def render(obj, d, views, size, markings):
-        poses = None
-        if args.frame is not None:
-            from graspsense.planning.loop.worlds import framed_poses
+    def render_along(path):
+        def render(obj, d, views, size, markings):
+            poses = None
+            if path == "framed":
+                from graspsense.planning.loop.worlds import framed_poses
 
-            poses, _ = framed_poses(obj, views // len(elevations), elevations, size,
-                                    fill=args.frame)
-        render_run(obj, d, views=views // len(elevations), size=size, seed=0,
-                   markings=markings, elevations=elevations, poses=poses)
+                poses, _ = framed_poses(obj, views // len(elevations), elevations, size,
+                                        fill=fill)
+            elif path == "nbv":
+                from graspsense.planning.loop.worlds import nbv_poses
 
-    chosen = args.objects or args.set != "development" or args.count_given
-    objects = tuple((o, False) for o in _novel_objects(args)) if chosen else BENCH_OBJECTS
-    return dict(bench_perception(objects=objects, render=render, progress=progress),
-                elevations=list(elevations), frame=args.frame)
+                poses, choice = nbv_poses(obj, views // len(elevations), args.nbv,
+                                          elevations, size, progress=progress)
+                chosen[obj] = choice.to_json()
+            render_run(obj, d, views=views // len(elevations), size=size, seed=0,
+                       markings=markings, elevations=elevations, poses=poses)
+        return render
+
+    picked = args.objects or args.set != "development" or args.count_given
+    objects = tuple((o, False) for o in _novel_objects(args)) if picked else BENCH_OBJECTS
+    runs = {p: bench_perception(objects=objects, render=render_along(p), progress=progress)
+            for p in paths}
+    if len(paths) == 1:
+        return dict(runs[paths[0]], elevations=list(elevations), path=paths[0],
+                    frame=fill if paths[0] == "framed" else None,
+                    nbv=args.nbv if paths[0] == "nbv" else None, chosen_views=chosen or None)
+    return {"benchmark": "perception", "paths": runs, "side_by_side": side_by_side(runs),
+            "elevations": list(elevations), "frame": fill, "nbv": args.nbv,
+            "chosen_views": chosen or None}
 
 
 def _novel_objects(args) -> tuple:
@@ -239,6 +277,14 @@ def add_parsers(sub) -> None:
     b.add_argument("--frame", type=float, default=None, metavar="FILL",
                    help="bench perception: frame each object first (the orbit placed so "
                         "that it spans FILL of the frame), in (0, 1]")
+    b.add_argument("--paths", default=None,
+                   help="bench perception: camera paths side by side at the same 24 views, "
+                        "a comma list of fixed, framed (--frame, default fill 0.5) and nbv "
+                        "(--nbv of them next-best views); default fixed, or framed with "
+                        "--frame")
+    b.add_argument("--nbv", type=Bounded("nbv"), default=8,
+                   help="bench perception --paths ...nbv: how many of the 24 views are "
+                        "next-best views")
     b.add_argument("--set", choices=["development", "held-out"], default="development",
                    help="bench novel, touch and perception: the object set (held-out: "
                         "for judging only, never for tuning)")

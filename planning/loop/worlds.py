@@ -16,7 +16,11 @@ import numpy as np
 from graspsense.planning.loop.agent import Divergence, Observation
 from graspsense.planning.loop.recorder import same_numbers
 
-__all__ = ["perceive_model", "framed_poses", "LiveWorld", "RecordedWorld"]
+__all__ = ["perceive_model", "framed_poses", "nbv_poses", "NBV_ELEVATIONS", "LiveWorld",
+           "RecordedWorld"]
+
+#: The candidate next-best views' elevations (degrees): 12 azimuths on each circle.
+NBV_ELEVATIONS = (5.0, 15.0, 30.0, 45.0, 60.0, 75.0)
 
 def perceive_model(run_dir, progress=None, hole_fill: bool = True, contours: bool = True):
     """Perceive a run (:func:`perception.pipeline.perceive`) and return ``(Observation,
@@ -100,6 +104,68 @@ def framed_poses(obj: str, views: int, elevations=(25.0,), size=(640, 480),
             break
         dist *= 2
     return orbit(framing.centre_W, framing.radius, views, elevations), framing
+
+
+def nbv_poses(obj: str, views: int, extra: int, elevations=(25.0,), size=(640, 480),
+              fov: float = 45.0, seed: int = 0, radius: float = 0.35, progress=None):
+    """A camera path of ``views`` per elevation whose last ``extra`` views are next-best
+    views (:mod:`perception.hull.views`), against the fixed orbit at the same budget.
+
+    The first ``views x len(elevations) - extra`` views are the default orbit (as
+    ``sim render`` places it, ``radius`` out), shared evenly over the circles; they are
+    rendered and perceived, and the ``extra`` views whose silhouettes would bound the
+    model's uncertain volume most are chosen from candidates at the same distance: 12
+    azimuths on each of the :data:`NBV_ELEVATIONS` circles, offset by 15 degrees, none
+    within 10 degrees of a first view. The chosen views follow the first in order of
+    elevation and azimuth, so that neighbours in the sequence are neighbours in space.
+
+    Returns
+    -------
+    poses : ndarray, shape (views * len(elevations), 4, 4)
+        ``X_WC`` of the path.
+    choice : ViewChoice
+        What was chosen, and the predicted uncertain volume before and after.
+    """
+    import tempfile
+
+    from graspsense.perception.hull.views import next_best_views
+    from graspsense.perception.pipeline import perceive
+    from graspsense.sim.camera import orbit
+    from graspsense.sim.objects import make_object
+    from graspsense.sim.record import render_run
+
+    total = int(views) * len(elevations)
+    if int(extra) != extra or not 1 <= extra < total or (total - extra) % len(elevations):
+        raise ValueError(f"next-best views: expected a whole number from 1 to {total - 1} "
+                         f"that leaves the first views shared evenly over "
+                         f"{len(elevations)} circle(s), got {extra}")
+    tris = make_object(obj).triangles
+    centre = np.array([0.0, 0.0, float(np.ptp(tris[..., 2])) / 2])  # as render_run aims
+    base = orbit(centre, radius, (total - extra) // len(elevations), elevations)
+    cand = orbit(centre, radius, 12, NBV_ELEVATIONS, start_deg=15.0)
+    u_base = base[:, :3, 3] - centre
+    u_cand = cand[:, :3, 3] - centre
+    cos = (u_cand / np.linalg.norm(u_cand, axis=1, keepdims=True)) @ (
+        u_base / np.linalg.norm(u_base, axis=1, keepdims=True)).T
+    cand = cand[cos.max(axis=1) < np.cos(np.radians(10.0))]
+    with tempfile.TemporaryDirectory() as tmp:
+        first = Path(tmp) / "first"
+        render_run(obj, first, poses=base, size=size, fov=fov, seed=seed)
+        res = perceive(first)
+    if res.model is None:
+        raise ValueError(f"next-best views: the first {len(base)} views of {obj} gave no "
+                         "visual hull to choose by")
+    choice = next_best_views(res.hull, res.model.triangles, res.model.uncertainty,
+                             cand[:, :3, 3], int(extra))
+    picked = cand[choice.chosen]
+    rel = picked[:, :3, 3] - centre
+    el = np.round(np.degrees(np.arcsin(rel[:, 2] / np.linalg.norm(rel, axis=1))), 3)
+    az = np.arctan2(rel[:, 1], rel[:, 0]) % (2 * np.pi)
+    if progress:
+        progress(f"next-best views of {obj}: {len(picked)} views, predicted uncertain "
+                 f"volume {choice.volume_before_m3 * 1e6:.2f} -> "
+                 f"{choice.volume_after_m3 * 1e6:.2f} cm^3")
+    return np.concatenate([base, picked[np.lexsort((az, el))]]), choice
 
 
 class LiveWorld:

@@ -49,3 +49,26 @@ def test_summary_by_hand():
 def test_bench_needs_a_renderer():
     with pytest.raises(ValueError, match="render"):
         bench_perception(objects=("cube",))
+
+
+def test_side_by_side_by_hand():
+    # two paths on two objects: nbv's F@2% 0.95 and 0.85 against fixed's 0.9 and 0.9 (at
+    # least on one); its Chamfer 1 mm and 3 mm against 2 mm on a 0.1 m diagonal (1% and
+    # 3% against 2%: at most on one)
+    from graspsense.perception.bench import side_by_side
+
+    def run(fs, chs):
+        rows = [{"object": o, "model": {"fscore_2pct": f, "chamfer_m": c, "diagonal_m": 0.1},
+                 "visual_hull": {"fscore_2pct": 0.8}}
+                for o, f, c in zip("ab", fs, chs, strict=True)]
+        return {"objects": rows, "summary": {"objects": 2}}
+
+    out = side_by_side({"fixed": run([0.9, 0.9], [0.002, 0.002]),
+                        "nbv": run([0.95, 0.85], [0.001, 0.003])})
+    assert out["first"] == "fixed" and [r["object"] for r in out["objects"]] == ["a", "b"]
+    a = out["objects"][0]
+    assert a["nbv"] == {"model_fscore_2pct": 0.95, "model_chamfer_pct": pytest.approx(1.0),
+                        "hull_fscore_2pct": 0.8}
+    assert out["nbv_fscore_2pct_at_least_fixed"] == 1
+    assert out["nbv_chamfer_at_most_fixed"] == 1
+    assert out["summary"] == {"fixed": {"objects": 2}, "nbv": {"objects": 2}}

@@ -54,3 +54,18 @@ def test_bench_perception_refuses_bad_elevations_before_any_render(capsys):
     assert code == 2 and "24 views do not share evenly over 5 circles" in err
     code, _, err = run(capsys, "bench", "perception", "--elevation", "95")
     assert code == 2 and "--elevation must be degrees from" in err
+
+
+def test_bench_perception_refuses_bad_paths_before_any_render(capsys):
+    for paths in ("fixed,exact", "fixed,fixed", ","):
+        code, _, err = run(capsys, "bench", "perception", "--objects", "cube", "--paths",
+                           paths)
+        assert code == 2 and "--paths: expected a comma list of distinct fixed, framed, " \
+            "nbv" in err
+    # 24 - 5 next-best views leave 19, which two circles cannot share
+    code, _, err = run(capsys, "bench", "perception", "--objects", "cube", "--paths", "nbv",
+                       "--nbv", "5", "--elevation", "20,50")
+    assert code == 2 and "--nbv: 5 next-best views leave 19 of the 24 to share evenly " \
+        "over 2 circle(s)" in err
+    code, _, err = run(capsys, "bench", "perception", "--paths", "nbv", "--nbv", "24")
+    assert code == 2 and "expected a whole number from 1 to 23, got '24'" in err

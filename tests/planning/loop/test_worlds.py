@@ -58,3 +58,34 @@ def test_a_recorded_trial_is_checked_field_by_field(tmp_path, trial, match):
     (tmp_path / "trial.json").write_text(json.dumps({"trials": [trial]}))
     with pytest.raises(ValueError, match=re.escape(match)):
         RecordedWorld(tmp_path)
+
+
+@pytest.mark.parametrize("extra", [0, 8, 3, 2.5])
+def test_nbv_poses_refuses_a_budget_it_cannot_share(extra):
+    # 4 views on each of 2 circles: 1 to 7 next-best views, leaving an even number
+    from graspsense.planning.loop.worlds import nbv_poses
+
+    with pytest.raises(ValueError, match="next-best views: expected a whole number from 1 to 7"):
+        nbv_poses("cube", 4, extra, elevations=(20.0, 50.0))
+
+
+@pytest.mark.slow
+def test_nbv_poses_end_to_end_on_the_cube():
+    """Six views on the default orbit, then two chosen among the candidates: all at the
+    orbit's distance from its centre, none within 10 degrees of a first view, and a
+    choice that predicts no more uncertain volume than before."""
+    from graspsense.planning.loop.worlds import NBV_ELEVATIONS, nbv_poses
+    from graspsense.sim.camera import orbit
+
+    poses, choice = nbv_poses("cube", 8, 2, size=(320, 240))
+    assert poses.shape == (8, 4, 4)
+    centre = np.array([0.0, 0.0, 0.03])  # the 6 cm cube's middle, where render_run aims
+    np.testing.assert_allclose(poses[:6], orbit(centre, 0.35, 6, (25.0,)), atol=1e-12)
+    d = poses[:, :3, 3] - centre
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 0.35, atol=1e-9)
+    u = d / 0.35
+    assert np.all((u[6:] @ u[:6].T).max(axis=1) < np.cos(np.radians(10.0)))
+    el = np.degrees(np.arcsin(u[6:, 2]))
+    assert all(min(abs(e - c) for c in NBV_ELEVATIONS) < 1e-6 for e in el)
+    assert len(choice.chosen) == 2 and np.all(choice.gains >= 0)
+    assert 0 <= choice.volume_after_m3 <= choice.volume_before_m3
