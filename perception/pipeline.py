@@ -34,7 +34,7 @@ from graspsense.perception.lines.lines3d import grow_tracks
 from graspsense.perception.lines.matching import MatchParams, fundamental, match_segments
 from graspsense.perception.lines.segments import LineParams, detect_lines
 
-__all__ = ["PerceptionResult", "perceive", "classify", "clip_to_support"]
+__all__ = ["PerceptionResult", "perceive", "classify", "clip_to_support", "matched_pairs"]
 
 
 @dataclass
@@ -117,20 +117,25 @@ def _read(run_dir):
     return read_frames(run_dir)
 
 
+def matched_pairs(poses, neighbours: int = 1,
+                  max_deg: float = tol.MATCH_MAX_DEG) -> list[tuple[int, int]]:
+    """The frame pairs whose segments are matched: each frame ``i`` with the next
+    ``neighbours`` frames ``j``, where their optical axes (the third column of ``X_WC``
+    (4, 4) in ``poses``) are within ``max_deg`` degrees (a path may jump)."""
+    z = np.array([np.asarray(X)[:3, 2] for X in poses]).reshape(-1, 3)
+    near = z @ z.T >= np.cos(np.radians(max_deg))
+    return [(i, j) for i in range(len(z) - 1)
+            for j in range(i + 1, min(i + 1 + neighbours, len(z))) if near[i, j]]
+
+
 def _lines3d(cam, frames, segs, match_params, neighbours, support_plane, t):
-    """Matches of each frame with its next ``neighbours`` frames (those whose optical
-    axes are within ``PAIR_MAX_DEG`` of its own: a path may jump), and the 3-D lines of
+    """Matches of the frame pairs :func:`matched_pairs` gives, and the 3-D lines of
     their tracks, clipped to the support and classified."""
     t0 = time.perf_counter()
     matches = {}
-    axes = np.array([f.X_WC[:3, 2] for f in frames]).reshape(-1, 3)
-    near = axes @ axes.T >= np.cos(np.radians(tol.PAIR_MAX_DEG))
-    for i in range(len(frames) - 1):
-        for j in range(i + 1, min(i + 1 + neighbours, len(frames))):
-            if not near[i, j]:
-                continue
-            F = fundamental(cam.K, frames[i].X_WC, frames[j].X_WC)
-            matches[(i, j)] = match_segments(F, segs[i], segs[j], match_params)
+    for i, j in matched_pairs([f.X_WC for f in frames], neighbours):
+        F = fundamental(cam.K, frames[i].X_WC, frames[j].X_WC)
+        matches[(i, j)] = match_segments(F, segs[i], segs[j], match_params)
     t["matching_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     lines = grow_tracks(cam.K, [f.X_WC for f in frames], segs, matches)

@@ -59,9 +59,12 @@ IN_PLANE_DEG = 5.0
 PARALLEL_DEG = 5.0
 CROSS_DEG = 20.0
 
-#: Two views are matched (lines, apparent contours) only when their optical axes are
-#: within this angle (degrees): wider apart, the epipolar bands admit wrong segments and
-#: the contour's motion is no longer differential.
+#: Two views' segments are matched only when their optical axes are within
+#: ``MATCH_MAX_DEG`` (degrees): wider apart (a path that jumps), the epipolar bands admit
+#: wrong segments; an orbit of 8 views (41 degrees between axes) still matches. Apparent
+#: contours pair views within ``PAIR_MAX_DEG``: their depth is a differential of the
+#: contour's motion, whose error grows as the square of the spacing.
+MATCH_MAX_DEG = 60.0
 PAIR_MAX_DEG = 35.0
 
 #: Two lines meet at a corner when their intersection is this close to an end of each (m).

@@ -102,6 +102,26 @@ def test_painted_stripes_are_markings(tmp_path_factory):
     assert patches["chamfer_m"] < 0.01 * diag
 
 
+def test_matched_pairs_skip_views_too_far_apart():
+    """On a circle 25 degrees up the optical axes of views an azimuth ``a`` apart meet at
+    ``acos(cos^2 25 cos a + sin^2 25)``: 40.6 degrees at a = 45 (an orbit of 8, matched
+    under MATCH_MAX_DEG = 60), 67.0 at a = 75 and 79.7 at a = 90 (not); a jump to a view
+    from above (65 degrees from every view of the circle) is not matched either."""
+    from graspsense.modeling.base import tolerances as tol
+    from graspsense.perception.pipeline import matched_pairs
+    from graspsense.sim.camera import look_at, orbit
+
+    assert tol.MATCH_MAX_DEG == 60.0
+    eight = orbit([0, 0, 0.03], 0.35, 8, (25.0,))
+    assert matched_pairs(eight) == [(i, i + 1) for i in range(7)]
+    assert matched_pairs(eight, neighbours=2) == [(i, i + 1) for i in range(7)]
+    five = orbit([0, 0, 0.03], 0.35, 24, (25.0,))[::5]  # 75 degrees apart
+    assert matched_pairs(five) == []
+    top = look_at([0, 0, 0.5], [0, 0, 0.03])
+    assert matched_pairs(np.r_[eight[:2], top[None]]) == [(0, 1)]
+    assert matched_pairs(eight, max_deg=35.0) == []
+
+
 def test_classification_rule():
     a = Line3D(np.zeros((2, 3)), np.array([1.0, 0, 0]), spread=1e-4, plane_residual=1e-5)
     b = Line3D(np.zeros((2, 3)), np.array([1.0, 0, 0]), spread=0.01, plane_residual=1e-5)
@@ -155,11 +175,7 @@ def test_images_without_lines_give_an_empty_result_and_warnings(run, tmp_path):
 
 
 def test_matching_more_neighbours_and_its_validation(run):
-    # the views are 15 degrees apart on a circle 25 degrees up: the optical axes of views
-    # k apart meet at acos(cos^2 25 cos 15k + sin^2 25), 13.6, 27.1 and 40.6 degrees for
-    # k = 1, 2, 3; views more than PAIR_MAX_DEG = 35 apart are not matched
-    res = perceive(run, neighbours=3)
+    res = perceive(run, neighbours=2)
     assert (0, 2) in res.matches and (0, 1) in res.matches and len(res.lines) >= 20
-    assert (0, 3) not in res.matches and len(res.matches) == 23 + 22
     with pytest.raises(ValueError, match="neighbours must be"):
         perceive(run, neighbours=0)
