@@ -165,8 +165,9 @@ def cmd_bench_perception(args, progress):
                 from graspsense.planning.loop.worlds import nbv_poses
 
                 poses, choice = nbv_poses(obj, views // len(elevations), args.nbv,
-                                          elevations, size, progress=progress)
-                chosen[obj] = choice.to_json()
+                                          elevations, size, markings=markings,
+                                          progress=progress)
+                chosen[obj + (" (stripes)" if markings else "")] = choice.to_json()
             render_run(obj, d, views=views // len(elevations), size=size, seed=0,
                        markings=markings, elevations=elevations, poses=poses)
         return render

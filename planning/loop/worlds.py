@@ -107,7 +107,8 @@ def framed_poses(obj: str, views: int, elevations=(25.0,), size=(640, 480),
 
 
 def nbv_poses(obj: str, views: int, extra: int, elevations=(25.0,), size=(640, 480),
-              fov: float = 45.0, seed: int = 0, radius: float = 0.35, progress=None):
+              fov: float = 45.0, seed: int = 0, radius: float = 0.35,
+              markings: bool = False, progress=None):
     """A camera path of ``views`` per elevation whose last ``extra`` views are next-best
     views (:mod:`perception.hull.views`), against the fixed orbit at the same budget.
 
@@ -118,6 +119,8 @@ def nbv_poses(obj: str, views: int, extra: int, elevations=(25.0,), size=(640, 4
     azimuths on each of the :data:`NBV_ELEVATIONS` circles, offset by 15 degrees, none
     within 10 degrees of a first view. The chosen views follow the first in order of
     elevation and azimuth, so that neighbours in the sequence are neighbours in space.
+    The first views are rendered as the path will be (``size``, ``fov``, ``seed``,
+    ``markings``).
 
     Returns
     -------
@@ -150,7 +153,8 @@ def nbv_poses(obj: str, views: int, extra: int, elevations=(25.0,), size=(640, 4
     cand = cand[cos.max(axis=1) < np.cos(np.radians(10.0))]
     with tempfile.TemporaryDirectory() as tmp:
         first = Path(tmp) / "first"
-        render_run(obj, first, poses=base, size=size, fov=fov, seed=seed)
+        render_run(obj, first, poses=base, size=size, fov=fov, seed=seed,
+                   markings=markings)
         res = perceive(first)
     if res.model is None:
         raise ValueError(f"next-best views: the first {len(base)} views of {obj} gave no "
