@@ -21,7 +21,13 @@ from graspsense.sim.camera import orbit, render
 from graspsense.sim.engine import SETTINGS, Session
 from graspsense.sim.objects import make_object, spawn, spawn_table
 
-__all__ = ["render_run", "stripe_texture", "contact_sheet"]
+__all__ = ["render_run", "orbit_centre", "stripe_texture", "contact_sheet"]
+
+
+def orbit_centre(triangles) -> np.ndarray:
+    """Where :func:`render_run`'s orbit aims (world, m): above the table's centre at half
+    the object's height (its triangles (k, 3, 3) as it rests, m)."""
+    return np.array([0.0, 0.0, float(np.ptp(np.asarray(triangles)[..., 2])) / 2])
 
 
 def stripe_texture(session, path: Path, stripes: int = 6) -> int:
@@ -105,8 +111,7 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
     yaw = float(rng.uniform(-np.pi, np.pi))
     X_WO = np.eye(4)
     X_WO[:2, :2] = [[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]]
-    height = float(np.ptp(spec.triangles[..., 2]))
-    center = np.array([0.0, 0.0, height / 2])
+    center = orbit_centre(spec.triangles)
     X_all = np.asarray(poses) if poses is not None else orbit(center, radius, views,
                                                               elevations)
     # a camera inside the object would see nothing but its inside
@@ -133,7 +138,8 @@ def render_run(obj: str, out, views: int = 12, radius: float = 0.35, elevations=
                 progress(f"render: frame {k + 1}/{len(X_all)}")
         if touches:
             w.write_touches(_survey(s, body, spec.triangles.reshape(-1, 3) @ X_WO[:3, :3].T,
-                                    int(touches), height, rng, probe_mode, probe_noise))
+                                    int(touches), 2 * center[2],  # the height
+                                    rng, probe_mode, probe_noise))
         # the known background: every view again without the object
         s.call("removeBody", body)
         for k, X in enumerate(X_all):

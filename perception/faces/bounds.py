@@ -212,9 +212,8 @@ def bound_face(face: Face, lines, contains, dilated, voxel: float,
         both = contains(q3[keep] + off) & contains(q3[keep] - off)
         if both.mean() > tol.FACE_BOTH_SHARE:
             return False  # through the inside
-        loop = chain_loop(np.stack([snap(seg2[:, 0], corners, tol.CORNER_REACH),
-                                    snap(seg2[:, 1], corners, tol.CORNER_REACH)], axis=1),
-                          tol.LOOP_REACH) if keep.mean() < tol.BOUND_INSIDE_SHARE else None
+        loop = chain_loop(ends.reshape(-1, 2, 2), tol.LOOP_REACH) \
+            if keep.mean() < tol.BOUND_INSIDE_SHARE else None
         if loop is not None and loop_inside(loop, o, e1, e2, dilated, step) >= \
                 tol.BOUND_INSIDE_SHARE:
             poly2 = simplify(loop)  # the face's own lines go all the way round it

@@ -106,6 +106,17 @@ def _inside_along(hull: VoxelHull, points: np.ndarray, dirs: np.ndarray,
     return hull.contains(S.reshape(-1, 3)).reshape(S.shape[:2])
 
 
+def extent_along(hull: VoxelHull, points: np.ndarray, dirs: np.ndarray,
+                 reach: float) -> np.ndarray:
+    """How far (m) the lines through ``points`` (n, 3) along unit ``dirs`` (n, 3) run
+    inside the hull from each point: the largest ``|s|`` (both ways, at most ``reach``,
+    every voxel) at which ``points + s dirs`` is occupied; 0 where only the point is:
+    (n,)."""
+    steps = np.arange(-int(reach / hull.voxel), int(reach / hull.voxel) + 1) * hull.voxel
+    inside = _inside_along(hull, points, dirs, steps)
+    return np.where(inside, np.abs(steps)[None, :], 0.0).max(axis=1)
+
+
 def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, masks,
                reach: float = 0.12) -> np.ndarray:
     """How far the true surface may be from each hull triangle (module doc, step 2).
@@ -138,7 +149,6 @@ def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, mas
                          f"and {len(masks)} masks")
     c = T.mean(axis=1)
     best = np.full(len(c), float(reach))
-    steps = np.arange(-int(reach / hull.voxel), int(reach / hull.voxel) + 1) * hull.voxel
     for X_WC, m in zip(poses, masks, strict=True):
         m = np.asarray(m, dtype=bool)
         signed = np.where(m, ndimage.distance_transform_edt(m),
@@ -156,9 +166,7 @@ def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, mas
             continue
         d = c[on] - X_WC[:3, 3]
         d /= np.linalg.norm(d, axis=1, keepdims=True)
-        inside = _inside_along(hull, c[on], d, steps)
-        extent = np.where(inside, np.abs(steps)[None, :], 0.0).max(axis=1)
-        best[on] = np.minimum(best[on], extent)
+        best[on] = np.minimum(best[on], extent_along(hull, c[on], d, reach))
     return best + hull.voxel
 
 

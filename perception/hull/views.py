@@ -85,17 +85,15 @@ def ray_extents(hull, points: np.ndarray, eyes: np.ndarray, reach: float = 0.12)
     -------
     ndarray, shape (c, n), float64
     """
-    from graspsense.perception.hull.fuse import _inside_along
+    from graspsense.perception.hull.fuse import extent_along
 
     p = check_array(points, "points", (None, 3))
     e = check_array(eyes, "eyes", (None, 3))
-    steps = np.arange(-int(reach / hull.voxel), int(reach / hull.voxel) + 1) * hull.voxel
     out = np.zeros((len(e), len(p)))
     for i, eye in enumerate(e):
         d = p - eye
         d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
-        inside = _inside_along(hull, p, d, steps)
-        out[i] = np.where(inside, np.abs(steps)[None, :], 0.0).max(axis=1)
+        out[i] = extent_along(hull, p, d, reach)
     return out
 
 

@@ -148,7 +148,7 @@ def cmd_bench_perception(args, progress):
     if 24 % len(elevations):
         raise UsageError(f"--elevation: 24 views do not share evenly over "
                          f"{len(elevations)} circles; give 1, 2, 3, 4, 6 or 8 elevations")
-    if "nbv" in paths and (args.nbv >= 24 or (24 - args.nbv) % len(elevations)):
+    if "nbv" in paths and (24 - args.nbv) % len(elevations):
         raise UsageError(f"--nbv: {args.nbv} next-best views leave {24 - args.nbv} of the "
                          f"24 to share evenly over {len(elevations)} circle(s)")
     chosen = {}

@@ -135,15 +135,14 @@ def nbv_poses(obj: str, views: int, extra: int, elevations=(25.0,), size=(640, 4
     from graspsense.perception.pipeline import perceive
     from graspsense.sim.camera import orbit
     from graspsense.sim.objects import make_object
-    from graspsense.sim.record import render_run
+    from graspsense.sim.record import orbit_centre, render_run
 
     total = int(views) * len(elevations)
     if int(extra) != extra or not 1 <= extra < total or (total - extra) % len(elevations):
         raise ValueError(f"next-best views: expected a whole number from 1 to {total - 1} "
                          f"that leaves the first views shared evenly over "
                          f"{len(elevations)} circle(s), got {extra}")
-    tris = make_object(obj).triangles
-    centre = np.array([0.0, 0.0, float(np.ptp(tris[..., 2])) / 2])  # as render_run aims
+    centre = orbit_centre(make_object(obj).triangles)  # where render_run aims
     base = orbit(centre, radius, (total - extra) // len(elevations), elevations)
     cand = orbit(centre, radius, 12, NBV_ELEVATIONS, start_deg=15.0)
     u_base = base[:, :3, 3] - centre

@@ -58,3 +58,11 @@ def test_touches_are_recorded_and_identical_for_a_seed(tmp_path):
     assert len(ta) == 5 and sum(t.hit for t in ta) >= 3
     for x, y in zip(ta, tb, strict=True):
         assert x.hit == y.hit and (not x.hit or np.array_equal(x.point, y.point))
+
+
+def test_orbit_centre_is_half_the_height_above_the_table():
+    from graspsense.modeling.meshes import box_mesh
+    from graspsense.sim.record import orbit_centre
+
+    # a 4 cm tall box resting on z = 0: the orbit aims 2 cm up over the table's centre
+    np.testing.assert_allclose(orbit_centre(box_mesh((0.1, 0.06, 0.04))), [0, 0, 0.02])
