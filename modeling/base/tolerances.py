@@ -109,9 +109,12 @@ MIN_PRISM = 5e-4
 UNSEEN_PRISM = 1e-2
 
 #: The model fused from vision and the visual hull (perception.hull.fuse): a hull
-#: triangle within HOLE_GAP (m) of a vision patch that agrees with the hull is that
-#: patch's surface, not a hole (its prism height is the hull's own error bound there).
-HOLE_GAP = 4e-3
+#: triangle all of whose corners are within HOLE_GAP (m) of a vision patch that agrees
+#: with the hull is that patch's surface, not a hole (its prism height is the hull's own
+#: error bound there). At 4 mm, and the centroid alone, the hull gave way over a band
+#: round every patch wider than F@2%'s 2 mm: 2-5% of the true surface was left further
+#: than that from the model on development objects where the hull alone had it.
+HOLE_GAP = 2e-3
 
 #: Inverse kinematics: a fingertip reaches its target when its centre is within this (m).
 IK_TOL = 1e-3

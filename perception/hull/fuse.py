@@ -1,15 +1,16 @@
 """The patch model built from the visual hull outward, so that it is not worse than the
 hull where vision is wrong or silent (docs/design.md section 8, stage 7; measured in
-docs/benchmarks.md: on twelve development objects its Chamfer beat the hull's on 11, its
-F@2% on 3).
+docs/benchmarks.md: on 24 development objects its F@2% at least the hull's on 19, its
+Chamfer below the hull's on all).
 
 Perception's faces and strips are right where they exist, but they stop where the lines
 stop, and a face proposed from lines can run through the inside of the object. The
 visual hull is there everywhere and the object lies inside it. So the model is built from
 the hull outward:
 
-1. **The hull's surface** (:func:`~graspsense.perception.hull.mesh.hull_triangles`) is
-   the model wherever vision says nothing.
+1. **The hull's surface** (:func:`~graspsense.perception.hull.mesh.hull_triangles`, a
+   quarter of a voxel inside its half-way surface) is the model wherever vision says
+   nothing.
 2. **How far the hull may be off** (:func:`hull_bound`). A point ``c`` of the hull's
    surface lies on the boundary of some view's silhouette cone. That view's ray through
    ``c`` grazes the object (the pixel is on the silhouette's outline), so the object
@@ -20,38 +21,51 @@ the hull outward:
    or a top seen only from low elevations. It is the hull triangles' prism height, plus a
    voxel.
 3. **Vision where it agrees with the hull** (:func:`agree_with_hull`). The vision patches
-   are split to edges of at most ``piece`` and each piece is kept when its centroid is
-   inside the hull (within ``slack`` of it) and two thirds of its corners are within
-   ``2 slack`` of it (nothing of the object is outside the hull), and when it is at most
-   ``depth`` deep, or deeper where no view sees it within ``unseen_deg`` of edge-on. A
-   face deep inside the hull is mostly a plane through the object: on twelve development
-   objects (24 views, 2 mm voxels), 37-96% of the pieces 4-8 mm deep were more than 2%
-   of the diagonal from the true surface, against 2-27% of those at most 4 mm (two
-   voxels) deep. Where some view sees a piece nearly edge-on, that view's cone is tight
-   over the true surface there and a deep piece contradicts it: of the deep pieces on
-   those objects, those some view saw within 10 degrees of edge-on were 89% wrong (6,552
-   pieces), within 10 to 20 degrees 93% (661), and beyond 20 degrees 1% (100). Where no
-   view does, the cones leave an excess over the face that no outline bounds (the top
-   of a box seen from above). ``unseen_deg`` is 15 degrees because the default orbit
-   (25 degrees up, around the object's mid-height) sees the top of a catalogue box
-   18-25 degrees from edge-on: at 20, half of the cube's top was dropped. A face of a
-   polyhedron may lie deep and be seen edge-on too, in a concavity the cones cannot see
-   into (the L-prism's notch); what tells it from a plane through a curved object is its
-   lines: each is the crease between two faces, while the planes proposed through a
-   curved surface share lines among three to five (:func:`unambiguous`, from
-   ``Face.shared``). Such a face is kept at any depth inside the hull (on the L-prism's
-   renders the model's F@2% went from 0.93 to 0.99; on the twelve development objects
-   from 0.919 to 0.915, a few of their planes being unambiguous too). A parent
-   triangle all of whose pieces agree is kept whole.
-4. **The hull where vision does not explain it** (:func:`fuse_with_hull`): a hull
-   triangle is dropped when a kept vision patch is within ``gap`` of its centroid or of
-   all of its corners, or when its inward normal, before it leaves the hull
-   (:func:`inward_extent`), meets a kept vision patch facing the same way (vision has
-   seen the surface the hull over-estimates there).
+   are split to edges of at most ``piece`` and each piece is kept when it lies in a band
+   about the hull's half-way surface, measured by the hull's signed distance
+   (:meth:`HullFields.signed`, interpolated between voxel centres): its centroid at most
+   ``slack`` (half a voxel) outside and two thirds of its corners at most ``2 slack``
+   (nothing of the object is outside the hull), and its centroid at most ``depth`` (one
+   voxel) deep. On 24 development objects (24 views, 2 mm voxels) 3-7% of the pieces'
+   area in that band was more than 2% of the diagonal from the true surface, against 27%
+   of the area 1-2 mm outside, 35% of that 2-3 mm deep and 55-80% deeper: a piece deep
+   inside the hull is mostly a plane through the object.
+
+   Deeper pieces stay in two cases, each only where some view sees the piece's front
+   (:func:`facing`: a face no camera faces, under the object, was never seen as a
+   surface; on two development objects such faces 4 mm deep were wrong over 90% of
+   their area):
+
+   - *No view sees it within ``unseen_deg`` of edge-on*, and it is no deeper than the
+     nearest hull triangle's bound: the cones leave an excess over such a face that no
+     outline bounds (the top of a box seen from above), unless an outline does.
+     ``unseen_deg`` is 15 degrees because the default orbit (25 degrees up, around the
+     object's mid-height) sees the top of a catalogue box 18-25 degrees from edge-on:
+     at 20, half of the cube's top was dropped. Where some view sees a piece nearly
+     edge-on, that view's cone is tight over the true surface and a deep piece
+     contradicts it.
+   - *Its face is unambiguous* (:func:`unambiguous`, from ``Face.shared``): a face of a
+     polyhedron may lie deep and be seen edge-on too, in a concavity the cones cannot
+     see into (the L-prism's notch); what tells it from a plane through a curved object
+     is its lines: each is the crease between two faces, while the planes proposed
+     through a curved surface share lines among three to five. On the L-prism's renders
+     the model's F@2% went from 0.93 to 0.99 with this rule.
+
+   A parent triangle all of whose pieces agree is kept whole.
+4. **The hull where vision does not explain it** (:func:`_explained`): a hull triangle
+   gives way when all of its corners are within ``gap`` of a kept vision patch, or when
+   the inward rays from its centroid and its corners, before they leave the hull
+   (:func:`inward_extent`), all meet a kept vision patch facing the same way (vision has
+   seen the surface the hull over-estimates there); a triangle only partly over vision
+   is cut into pieces and only those over it give way. With the centroid alone, and
+   4 mm, hull triangles gave way over a band round every patch wider than F@2%'s 2 mm:
+   2-5% of the true surface was left further than that from the model where the hull
+   alone had it.
 5. **The contour generators' strips** (:class:`StripRules`, from
    :mod:`perception.contours.strips`), where the outlines grazed the object: those that
-   agree with the hull are kept, the hull triangles within half a voxel of them give way,
-   a vision piece behind them gives way, and a strip on an unambiguous face is left out.
+   agree with the hull (in the same band) are kept, the hull triangles within
+   ``StripRules.gap`` of them give way, a vision piece behind them gives way, and a
+   strip on an unambiguous face is left out.
 """
 
 from __future__ import annotations
@@ -64,8 +78,8 @@ from graspsense.modeling.base import tolerances as tol
 from graspsense.modeling.base.geometry import split_long_edges, triangle_normals
 from graspsense.perception.hull.silhouettes import VoxelHull
 
-__all__ = ["HullFields", "hull_fields", "hull_bound", "grazing_deg", "agree_with_hull",
-           "inward_extent", "fuse_with_hull", "FusedModel", "StripRules"]
+__all__ = ["HullFields", "hull_fields", "hull_bound", "grazing_deg", "facing",
+           "agree_with_hull", "inward_extent", "fuse_with_hull", "FusedModel", "StripRules"]
 
 
 @dataclass
@@ -76,6 +90,17 @@ class HullFields:
     hull: VoxelHull
     outside: np.ndarray
     inside: np.ndarray
+
+    def signed(self, points: np.ndarray) -> np.ndarray:
+        """The signed distance (m) of points (n, 3) to the hull's half-way surface
+        (:func:`perception.hull.mesh.signed_distance`), positive inside, interpolated
+        trilinearly between voxel centres (off the grid: its nearest face): (n,)."""
+        from scipy import ndimage
+
+        h = self.hull
+        grid = np.where(h.occupied, self.inside - h.voxel / 2, h.voxel / 2 - self.outside)
+        idx = (np.asarray(points, dtype=np.float64).reshape(-1, 3) - h.origin) / h.voxel
+        return ndimage.map_coordinates(grid, idx.T, order=1, mode="nearest")
 
     def at(self, grid: np.ndarray, points: np.ndarray) -> np.ndarray:
         """``grid`` (one of the two fields) at the nearest voxel centre of each point
@@ -182,30 +207,45 @@ def grazing_deg(points: np.ndarray, normals: np.ndarray, eyes: np.ndarray) -> np
     return np.degrees(np.arcsin(np.clip(s, 0.0, 1.0)))
 
 
+def facing(points: np.ndarray, normals: np.ndarray, eyes: np.ndarray) -> np.ndarray:
+    """Whether some camera centre of ``eyes`` (k, 3) sees the front of each surface
+    element (points (n, 3) with unit outward normals (n, 3), m): (n,) bool."""
+    d = np.asarray(eyes).reshape(1, -1, 3) - np.asarray(points)[:, None, :]
+    return (np.einsum("nk,nvk->nv", np.asarray(normals), d) > 0).any(axis=1)
+
+
 def agree_with_hull(tris: np.ndarray, fields: HullFields, slack: float, depth: float,
                     normals=None, eyes=None, unseen_deg: float = 90.0,
-                    sure=None) -> np.ndarray:
+                    sure=None, bound=None) -> np.ndarray:
     """Which triangles (n,) bool agree with the hull (module doc, step 3).
 
-    A triangle agrees when its centroid is at most ``slack`` (m) outside the hull, two
-    thirds of its corners at most ``2 slack``, and its centroid at most ``depth`` (m)
-    deep inside it, or deeper where no view sees it within ``unseen_deg`` of edge-on
-    (:func:`grazing_deg` of its ``normals`` (n, 3) from the camera centres ``eyes``
-    (k, 3)): the cones leave an excess there that no outline bounds; or at any depth
-    where ``sure`` (n,) bool says vision's face is unambiguous.
+    Depths are :meth:`HullFields.signed` distances (m) to the hull's half-way surface.
+    A triangle agrees when its centroid is at most ``slack`` outside it, two thirds of
+    its corners at most ``2 slack``, and its centroid at most ``depth`` deep; or deeper
+    where no view sees it within ``unseen_deg`` of edge-on (:func:`grazing_deg` of its
+    ``normals`` (n, 3) from the camera centres ``eyes`` (k, 3)), some view sees its
+    front (:func:`facing`), and it is no deeper than ``bound`` (n,) (m; the hull's own
+    error bound there, when given): the cones leave an excess there that no outline
+    bounds; or at any depth where ``sure`` (n,) bool says vision's face is unambiguous
+    and (with ``normals`` and ``eyes``) some view sees its front.
     """
     T = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
     if slack < 0 or depth < 0:
         raise ValueError(f"slack and depth must be >= 0 m, got {slack} and {depth}")
     c = T.mean(axis=1)
-    out_c = fields.at(fields.outside, c)
-    out_v = fields.at(fields.outside, T.reshape(-1, 3)).reshape(-1, 3)
-    shallow = fields.at(fields.inside, c) <= depth
-    if normals is not None and eyes is not None and unseen_deg < 90.0:
-        shallow |= grazing_deg(c, normals, np.asarray(eyes).reshape(-1, 3)) >= unseen_deg
+    s_c = fields.signed(c)
+    s_v = fields.signed(T.reshape(-1, 3)).reshape(-1, 3)
+    shallow = s_c <= depth
+    seen = eyes is not None and normals is not None
+    front = facing(c, normals, eyes) if seen else np.ones(len(T), bool)
+    if seen and unseen_deg < 90.0:
+        unseen = grazing_deg(c, normals, np.asarray(eyes).reshape(-1, 3)) >= unseen_deg
+        if bound is not None:
+            unseen &= s_c <= np.asarray(bound, dtype=np.float64)
+        shallow |= unseen & front
     if sure is not None:
-        shallow |= np.asarray(sure, dtype=bool)
-    return (out_c <= slack) & ((out_v <= 2 * slack).mean(axis=1) >= 2 / 3) & shallow
+        shallow |= np.asarray(sure, dtype=bool) & front
+    return (s_c >= -slack) & ((s_v >= -2 * slack).mean(axis=1) >= 2 / 3) & shallow
 
 
 @dataclass
@@ -256,14 +296,18 @@ def unambiguous(patches) -> np.ndarray:
     return (fid >= 0) & good[np.clip(fid, 0, len(faces) - 1)]
 
 
-def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg):
+def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, prism):
     """The vision patches that agree with the hull: ``(triangles, normals, heights,
     dropped, sure)``, a parent kept whole when all of its pieces agree; ``sure`` marks
-    those of unambiguous faces (:func:`unambiguous`)."""
+    those of unambiguous faces (:func:`unambiguous`). An unseen piece may lie as deep as
+    the ``prism`` (n,) of the hull triangle ``H`` (n, 3, 3) nearest its centroid."""
+    from scipy.spatial import cKDTree
+
     T, parent = split_long_edges(patches.triangles, piece)
     sure = unambiguous(patches)
+    bound = prism[cKDTree(H.mean(axis=1)).query(T.mean(axis=1))[1]]
     ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg,
-                         sure[parent])
+                         sure[parent], bound)
     n_kids = np.bincount(parent, minlength=len(patches))
     n_ok = np.bincount(parent[ok], minlength=len(patches))
     whole = n_ok == n_kids
@@ -308,31 +352,60 @@ def _behind_strips(V, Vn, S, Sn, offset, radius=8e-3, within_deg=30.0):
 
 
 def _near(H, tris, gap):
-    """Which triangles of ``H`` (n,) bool have their centroid, or all their corners,
-    within ``gap`` of ``tris``."""
+    """Which triangles of ``H`` (n,) bool have all three corners within ``gap`` of
+    ``tris`` (one whose centroid alone is near overhangs the patch's border: dropping it
+    opens a hole there)."""
     from graspsense.perception.hull.mesh import distance_to_triangles
 
     if not len(tris):
         return np.zeros(len(H), bool)
-    d = distance_to_triangles(np.concatenate([H.mean(axis=1), H.reshape(-1, 3)]), tris)
-    return (d[:len(H)] <= gap) | np.all(d[len(H):].reshape(-1, 3) <= gap, axis=1)
+    return np.all(distance_to_triangles(H.reshape(-1, 3), tris).reshape(-1, 3) <= gap,
+                  axis=1)
+
+
+def _inward_hits(H, hull, vision, vision_normals, gap, points):
+    """How many of the ``points`` (n, k, 3) of each hull triangle of ``H`` (n, 3, 3) meet,
+    along the triangle's inward normal and within the hull, a vision patch facing the
+    same way (one facing the other way is the far side of the object): (n,) int."""
+    from graspsense.modeling.base.rays import TrianglePlanes
+
+    n = triangle_normals(H)
+    reach = np.maximum(inward_extent(hull, H.mean(axis=1), n), gap)
+    k = points.shape[1]
+    N = np.repeat(n, k, axis=0)
+    P = points.reshape(-1, 3)
+    cross, _ = TrianglePlanes(vision).crossings(P + 1e-4 * N,
+                                                P - np.repeat(reach, k)[:, None] * N)
+    return (cross & (N @ vision_normals.T > 0)).any(axis=1).reshape(-1, k).sum(axis=1)
 
 
 def _explained(H, hull, vision, vision_normals, gap):
-    """Which hull triangles (n,) vision explains (module doc, step 4): along the inward
-    normal, within the hull, only a patch facing the same way counts (one facing the other
-    way is the far side of the object)."""
-    from graspsense.modeling.base.rays import TrianglePlanes
-
-    c = H.mean(axis=1)
+    """The hull's surface less what vision explains (module doc, step 4), and how far
+    each piece of it may be off: ``(triangles, index)``, ``index`` (m,) the hull triangle
+    each comes from. A triangle goes when all its corners are within ``gap`` of vision,
+    or when the inward rays from its centroid and its corners (drawn a tenth of the way
+    in) all meet a vision patch; one only partly over vision is split to pieces of
+    ``2 gap`` and those whose centroid's ray meets none stay (left whole, it would stand
+    in front of vision; dropped, a hole would open beside it)."""
     out = _near(H, vision, gap)
     idx = np.flatnonzero(~out)
+    part = np.zeros(len(H), bool)
     if len(idx):
-        n = triangle_normals(H[idx])
-        reach = np.maximum(inward_extent(hull, c[idx], n), gap)[:, None]
-        cross, _ = TrianglePlanes(vision).crossings(c[idx] + 1e-4 * n, c[idx] - reach * n)
-        out[idx] = (cross & (n @ vision_normals.T > 0)).any(axis=1)
-    return out
+        c = H[idx].mean(axis=1, keepdims=True)
+        hits = _inward_hits(H[idx], hull, vision, vision_normals, gap,
+                            np.concatenate([c, 0.9 * H[idx] + 0.1 * c], axis=1))
+        out[idx] = hits == 4
+        part[idx] = (hits > 0) & (hits < 4)
+    whole = ~out & ~part
+    pieces, parent = split_long_edges(H[part], 2 * gap)
+    if len(pieces):
+        parent = np.flatnonzero(part)[parent]
+        stay = ~_near(pieces, vision, gap)
+        stay[stay] = _inward_hits(pieces[stay], hull, vision, vision_normals, gap,
+                                  pieces[stay].mean(axis=1, keepdims=True)) == 0
+        pieces, parent = pieces[stay], parent[stay]
+    return (np.concatenate([H[whole], pieces]),
+            np.concatenate([np.flatnonzero(whole), parent]).astype(np.int64))
 
 
 @dataclass(frozen=True)
@@ -377,8 +450,9 @@ class StripRules:
 
 def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
-                   depth_voxels: float = 2.0, unseen_deg: float = 15.0,
-                   strips=None, strip_rules: StripRules | None = None) -> FusedModel:
+                   depth_voxels: float = 1.0, unseen_deg: float = 15.0,
+                   strips=None, strip_rules: StripRules | None = None,
+                   slack_voxels: float = 0.5) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -394,11 +468,16 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     piece : float
         Longest edge (m) vision patches are split to before the test.
     gap : float
-        A hull triangle this close (m) to a kept vision patch is explained by it.
+        A hull triangle all of whose corners are this close (m) to a kept vision patch
+        is explained by it.
     depth_voxels : float
-        How deep inside the hull (voxels) a vision patch may lie ...
+        How deep inside the hull's half-way surface (voxels) a vision patch or a strip
+        may lie ...
     unseen_deg : float
-        ... unless no view sees it within this angle (degrees) of edge-on.
+        ... unless no view sees it within this angle (degrees) of edge-on (and some view
+        sees its front, and it is within the nearest hull triangle's bound).
+    slack_voxels : float
+        How far outside that surface (voxels) they may lie.
     strips : ContourStrips, optional
         The contour generators' strips (:func:`perception.contours.strips.contour_strips`):
         surface the outlines saw directly, where the hull touches the object. Those that
@@ -414,48 +493,61 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
 
     if piece <= 0 or gap <= 0:
         raise ValueError(f"piece and gap must be positive, got {piece} and {gap}")
+    if slack_voxels < 0 or depth_voxels < 0:
+        raise ValueError(f"slack_voxels and depth_voxels must be >= 0, got {slack_voxels} "
+                         f"and {depth_voxels}")
     rules = strip_rules or StripRules()
     H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
     prism = hull_bound(hull, H, K, poses, masks) if len(H) else np.zeros(0)
     V, Vn, Vu, dropped = np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0
     sure = np.zeros(0, bool)
+    band = (slack_voxels * hull.voxel, depth_voxels * hull.voxel)
+    fields = hull_fields(hull) if len(H) else None
     if patches is not None and len(patches):
         if len(H):
             eyes = np.array([X[:3, 3] for X in poses]).reshape(-1, 3)
-            V, Vn, Vu, dropped, sure = _kept_vision(patches, hull_fields(hull), piece,
-                                                    1.5 * hull.voxel,
-                                                    depth_voxels * hull.voxel, eyes,
-                                                    unseen_deg)
+            V, Vn, Vu, dropped, sure = _kept_vision(patches, fields, piece, *band, eyes,
+                                                    unseen_deg, H, prism)
         else:
             V, Vn, Vu = patches.triangles, patches.normals, patches.uncertainty
     S = None
     if strips is not None and len(strips) and len(H):
-        S, behind = _agreeing_strips(strips, hull, depth_voxels, V, Vn, sure, rules)
+        S, behind = _agreeing_strips(strips, fields, band, V, Vn, sure, rules)
         dropped += int(behind.sum())
         V, Vn, Vu = V[~behind], Vn[~behind], Vu[~behind]
-    keep = ~_explained(H, hull, V, Vn, gap) if len(V) and len(H) else np.ones(len(H), bool)
+    Hk, src = _hull_left(H, hull, V, Vn, gap, S, rules)
     n_vision = len(V)
     if S is not None:
         V, Vn, Vu = (np.concatenate([V, S[0]]), np.concatenate([Vn, S[1]]),
                      np.concatenate([Vu, S[2]]))
-        keep &= ~_near(H, S[0], rules.gap)
-    n_hull = int(keep.sum())
-    return FusedModel(np.concatenate([V, H[keep]]),
-                      np.concatenate([Vn, triangle_normals(H[keep])]),
-                      np.concatenate([Vu, prism[keep]]),
-                      np.r_[np.zeros(len(V), bool), np.ones(n_hull, bool)],
+    return FusedModel(np.concatenate([V, Hk]),
+                      np.concatenate([Vn, triangle_normals(Hk)]),
+                      np.concatenate([Vu, prism[src]]),
+                      np.r_[np.zeros(len(V), bool), np.ones(len(Hk), bool)],
                       vision_dropped=dropped,
                       from_contours=np.r_[np.zeros(n_vision, bool),
                                           np.ones(len(V) - n_vision, bool),
-                                          np.zeros(n_hull, bool)])
+                                          np.zeros(len(Hk), bool)])
 
 
-def _agreeing_strips(strips, hull, depth_voxels, V, Vn, sure, rules):
-    """The strips that agree with the hull, less those ``rules.redundant`` leaves out
-    (``(triangles, normals, heights)``), and which vision triangles (n,) bool lie behind
-    them (``rules.veto``)."""
-    ok = agree_with_hull(strips.triangles, hull_fields(hull), 1.5 * hull.voxel,
-                         depth_voxels * hull.voxel)
+def _hull_left(H, hull, V, Vn, gap, S, rules):
+    """The hull's surface that neither vision ``V`` (:func:`_explained`) nor the kept
+    strips ``S`` (within ``rules.gap``) explain: ``(triangles, index into H)``."""
+    if len(V) and len(H):
+        Hk, src = _explained(H, hull, V, Vn, gap)
+    else:
+        Hk, src = H, np.arange(len(H))
+    if S is not None:
+        far = ~_near(Hk, S[0], rules.gap)
+        Hk, src = Hk[far], src[far]
+    return Hk, src
+
+
+def _agreeing_strips(strips, fields, band, V, Vn, sure, rules):
+    """The strips that agree with the hull (within ``band``, ``(slack, depth)`` m), less
+    those ``rules.redundant`` leaves out (``(triangles, normals, heights)``), and which
+    vision triangles (n,) bool lie behind them (``rules.veto``)."""
+    ok = agree_with_hull(strips.triangles, fields, *band)
     S = (strips.triangles[ok], strips.normals[ok], strips.uncertainty[ok])
     behind = np.zeros(len(V), bool)
     if rules.veto is not None and len(V):

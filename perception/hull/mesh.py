@@ -1,10 +1,11 @@
 """The visual hull as triangles (docs/design.md section 8, stage 6), and distances to a
 triangle set; :mod:`graspsense.perception.hull.fuse` builds the model from them.
 
-:func:`hull_triangles` runs the occupied voxels (a float grid, lightly smoothed so that
-the stair steps of the carving do not become the normals) through marching cubes at the
-half level and decimates them to a set number of triangles; outward, counterclockwise
-seen from outside, world frame (m). :func:`distance_to_triangles` measures how far points
+:func:`hull_triangles` runs the hull's signed distance (:func:`signed_distance`, lightly
+smoothed so that the stair steps of the carving do not become the normals) through
+marching cubes a quarter of a voxel inside the hull's half-way surface, and decimates them
+to a set number of triangles; outward, counterclockwise seen from outside, world frame
+(m). :func:`distance_to_triangles` measures how far points
 are from a triangle set (through dense samples of it).
 """
 
@@ -15,10 +16,26 @@ import numpy as np
 from graspsense.modeling.base.geometry import sample_surface, triangle_areas
 from graspsense.perception.hull.silhouettes import VoxelHull
 
-__all__ = ["hull_triangles", "distance_to_triangles"]
+__all__ = ["hull_triangles", "signed_distance", "distance_to_triangles"]
 
 
-def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> np.ndarray:
+def signed_distance(occupied: np.ndarray) -> np.ndarray:
+    """The signed distance (voxels) of every voxel centre of ``occupied`` (a bool grid)
+    to the surface half-way between its occupied and its empty centres: positive inside,
+    ``d - 1/2`` for an occupied centre ``d`` voxels from the nearest empty one, and
+    ``-(d - 1/2)`` for an empty centre ``d`` voxels from the nearest occupied one. Beyond
+    the grid is empty. Same shape as ``occupied``, float64."""
+    from scipy import ndimage
+
+    occ = np.pad(np.asarray(occupied, dtype=bool), 1)
+    inner = (slice(1, -1),) * occ.ndim
+    inside = ndimage.distance_transform_edt(occ)[inner]
+    outside = ndimage.distance_transform_edt(~occ)[inner]
+    return np.where(occ[inner], inside - 0.5, 0.5 - outside)
+
+
+def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.5,
+                   inset: float = 0.25) -> np.ndarray:
     """Triangles (n, 3, 3) of the hull's surface, outward (world, m).
 
     Parameters
@@ -27,7 +44,13 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> n
     target : int
         Triangle count to decimate to (quadric decimation, Open3D).
     smooth : float
-        Gaussian sigma (voxels) applied to the occupancy before the iso-surface.
+        Gaussian sigma (voxels) applied to the signed distance before the iso-surface.
+    inset : float
+        How far inside the half-way surface (voxels) the iso-surface is taken. The object
+        lies inside its hull, so a surface a little inside is nearer it: on the renders of
+        24 development objects the F@2% of the hull's surface alone had a median of 0.942
+        at 0, 0.966 at 0.25 and 0.961 at 0.45 voxels (the surface points of the hull, the
+        centres of its outer voxels, half a voxel in: 0.969, but points, not a surface).
 
     Returns
     -------
@@ -39,6 +62,8 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> n
 
     if target < 4:
         raise ValueError(f"target must be at least 4 triangles, got {target}")
+    if not 0.0 <= inset < 0.5:
+        raise ValueError(f"inset must be in [0, 0.5) voxels, got {inset}")
     occ = np.asarray(hull.occupied, dtype=bool)
     if not occ.any():
         return np.zeros((0, 3, 3))
@@ -46,10 +71,12 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> n
     lo = np.maximum(idx.min(0) - 3, 0)
     hi = np.minimum(idx.max(0) + 4, np.array(occ.shape))
     # padded with empty voxels all round, so the surface closes (also on the table)
-    sub = np.pad(occ[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]], 2).astype(np.float64)
-    field = gaussian_filter(sub, smooth) if smooth > 0 else sub
-    verts, faces, _, _ = marching_cubes(field, level=0.5)
-    verts = hull.origin + (verts - 2 + lo) * hull.voxel
+    sub = np.pad(occ[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]], 3)
+    field = signed_distance(sub)
+    if smooth > 0:
+        field = gaussian_filter(field, smooth)
+    verts, faces, _, _ = marching_cubes(field, level=float(inset))
+    verts = hull.origin + (verts - 3 + lo) * hull.voxel
     tris = verts[faces]
     import open3d as o3d
 
@@ -61,7 +88,7 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 1.0) -> n
         mesh.remove_unreferenced_vertices()
         tris = np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]
     tris = tris[triangle_areas(tris) > 1e-10]
-    # orient outward: the occupancy gradient points in, the normal must point out
+    # orient outward: the signed distance falls outward, the normal must point out
     c = tris.mean(1)
     n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     n /= np.linalg.norm(n, axis=1, keepdims=True)

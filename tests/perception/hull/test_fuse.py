@@ -8,6 +8,7 @@ from graspsense.modeling.base.geometry import triangle_normals
 from graspsense.perception.hull.fuse import (
     StripRules,
     agree_with_hull,
+    facing,
     fuse_with_hull,
     grazing_deg,
     hull_bound,
@@ -120,6 +121,60 @@ def test_a_deep_piece_no_view_sees_edge_on_agrees():
     assert agree_with_hull(deep, f, eyes=level, **kw).tolist() == [False]
 
 
+def test_signed_distance_to_the_hull_by_hand():
+    # The box's top centres are at z = H, the first empty ones at H + VOX: the half-way
+    # surface is at H + VOX/2. Over the middle of the top the signed distance is linear in
+    # z between centres: VOX/2 at H, 0 at H + VOX/2, -VOX/2 at H + VOX, and at
+    # H - 0.3 VOX, 0.3 of the way to the next centre in (1.5 VOX), 0.8 VOX.
+    f = hull_fields(_box_hull())
+    z = np.array([H, H + VOX / 2, H + VOX, H - 0.3 * VOX])
+    got = f.signed(np.c_[0 * z, 0 * z, z])
+    assert got == pytest.approx([VOX / 2, 0.0, -VOX / 2, 0.8 * VOX], abs=1e-12)
+
+
+def test_a_deep_piece_must_face_a_view_and_stay_within_the_hull_s_bound():
+    # A horizontal piece 1 cm deep, seen from 25 degrees up (unseen at 20): facing up it
+    # agrees, as deep as the hull's bound allows (11 mm deep: a bound of 2 cm lets it, one
+    # of 5 mm does not); facing down no camera sees its front, so neither being unseen nor
+    # its face being sure keeps it.
+    f = hull_fields(_box_hull())
+    deep = _tri_at([0, 0, H / 2])
+    az = np.radians(np.arange(0, 360, 30))
+    el = np.radians(25.0)
+    eyes = np.c_[0.3 * np.cos(el) * np.cos(az), 0.3 * np.cos(el) * np.sin(az),
+                 H / 2 + 0.3 * np.sin(el) + 0 * az]
+    up, down = np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.0, -1.0]])
+    kw = dict(slack=VOX / 2, depth=VOX, eyes=eyes, unseen_deg=20.0)
+    assert agree_with_hull(deep, f, normals=up, **kw).tolist() == [True]
+    assert agree_with_hull(deep, f, normals=up, bound=[0.02], **kw).tolist() == [True]
+    assert agree_with_hull(deep, f, normals=up, bound=[0.005], **kw).tolist() == [False]
+    assert agree_with_hull(deep, f, normals=down, **kw).tolist() == [False]
+    assert agree_with_hull(deep, f, normals=down, sure=[True], **kw).tolist() == [False]
+    assert agree_with_hull(deep, f, normals=up, sure=[True], bound=[0.005],
+                           **kw).tolist() == [True]
+    assert facing(deep.mean(1), np.r_[up, down][:1], eyes).tolist() == [True]
+
+
+def test_no_hole_opens_beside_a_vision_patch():
+    # Vision saw half of the box's top (x <= 0); the hull gives the rest. Every point of
+    # the true top is within a voxel (2 mm) of the model: a hull triangle gives way only
+    # where all of its corners are within HOLE_GAP of the patch, or the inward rays from
+    # its centroid and every corner meet it. (With 4 mm, and the centroid alone for both,
+    # a point beside the patch's border was 3.4 mm from the model.)
+    from graspsense.modeling.base.geometry import sample_surface
+    from graspsense.perception.hull.mesh import distance_to_triangles
+
+    half = np.array([[[-A, -B, H], [0.0, -B, H], [0.0, B, H]],
+                     [[-A, -B, H], [0.0, B, H], [-A, B, H]]])
+    m = fuse_with_hull(_Patches(half), _box_hull(), np.eye(3), [], [], target=300,
+                       unseen_deg=90.0)
+    assert (~m.from_hull).sum() == 2 and m.from_hull.any()
+    top = np.array([[[-A, -B, H], [A, -B, H], [A, B, H]], [[-A, -B, H], [A, B, H], [-A, B, H]]])
+    pts = sample_surface(top, 3000, np.random.default_rng(0))
+    pts = pts[(np.abs(pts[:, 0]) < A - 2 * VOX) & (np.abs(pts[:, 1]) < B - 2 * VOX)]
+    assert distance_to_triangles(pts, m.triangles).max() < VOX
+
+
 class _Patches:
     """The part of a PatchMesh the fusion reads."""
 
@@ -199,25 +254,27 @@ def test_contour_strips_replace_the_hull_they_lie_on_and_those_off_it_are_refuse
 
 
 def test_a_vision_plane_behind_the_contour_strips_gives_way():
-    # Strips on the -x face; vision proposes the -x face itself (kept) and a plane 3 mm
-    # inside it, facing the same way (two voxels deep: the hull alone would keep it).
-    # With StripRules.veto = 1.5 mm the plane behind the strips goes and the face stays.
+    # Strips on the -x face; vision proposes the -x face itself (kept) and a plane 2.5 mm
+    # inside it, facing the same way: 3.5 mm inside the hull's half-way surface (half a
+    # voxel out of the face), which two voxels' depth lets the hull alone keep. With
+    # StripRules.veto = 1.5 mm the plane behind the strips goes and the face stays.
     from graspsense.modeling.base.geometry import split_long_edges
     from graspsense.perception.contours.strips import ContourStrips
 
     box = _box_triangles()
     face = box[triangle_normals(box)[:, 0] < -0.9]
-    inside = face + np.array([0.003, 0.0, 0.0])
+    inside = face + np.array([0.0025, 0.0, 0.0])
     small = split_long_edges(face, 3e-3)[0]  # strips are narrow: pieces of 3 mm
     strips = ContourStrips(small, triangle_normals(small), np.full(len(small), 6e-4), 12)
     for vision, kept in ((face, True), (inside, False)):
         m = fuse_with_hull(_Patches(vision), _box_hull(), np.eye(3), [], [], target=300,
-                           unseen_deg=90.0, strips=strips, strip_rules=StripRules(veto=1.5e-3))
+                           unseen_deg=90.0, strips=strips, strip_rules=StripRules(veto=1.5e-3),
+                           depth_voxels=2.0)
         mine = ~m.from_hull & ~m.from_contours
         assert mine.any() == kept
         plain = fuse_with_hull(_Patches(vision), _box_hull(), np.eye(3), [], [],
                                target=300, unseen_deg=90.0, strips=strips,
-                               strip_rules=StripRules(veto=None))
+                               strip_rules=StripRules(veto=None), depth_voxels=2.0)
         assert (~plain.from_hull & ~plain.from_contours).any()  # no veto: kept either way
     assert m.vision_dropped >= len(inside)
 

@@ -52,3 +52,28 @@ def test_distance_to_triangles_of_a_unit_square():
     d = distance_to_triangles(np.array([[0.01, 0.01, 0.005], [0.023, 0.01, 0.0]]), sq)
     assert d[0] == pytest.approx(0.005, abs=5e-4) and d[1] == pytest.approx(0.003, abs=5e-4)
     assert np.isinf(distance_to_triangles(np.zeros((1, 3)), np.zeros((0, 3, 3)))).all()
+
+
+def test_signed_distance_by_hand():
+    # Beyond the grid is empty. A full 5 x 5 x 5 block: along its middle line the centres
+    # are 1, 2, 3, 2, 1 voxels from the nearest empty one, so d - 1/2. A row of five with
+    # only the first occupied: the empty ones are 1 to 4 voxels from it, so -(d - 1/2).
+    from graspsense.perception.hull.mesh import signed_distance
+
+    assert signed_distance(np.ones((5, 5, 5), bool))[2, 2].tolist() == \
+        [0.5, 1.5, 2.5, 1.5, 0.5]
+    occ = np.array([[[True, False, False, False, False]]])
+    assert signed_distance(occ)[0, 0].tolist() == [0.5, -0.5, -1.5, -2.5, -3.5]
+
+
+def test_hull_triangles_lie_a_quarter_voxel_inside_the_half_way_surface():
+    # The box's top centres are at z = 0.02, the first empty ones at 0.022: the half-way
+    # surface is at 0.021 and the iso-surface a quarter voxel in, at 0.0205 (the signed
+    # distance is linear in z over the middle of the top, so the smoothing keeps it)
+    t = hull_triangles(_box_hull(), target=10_000)  # not decimated: the top keeps vertices
+    v = t.reshape(-1, 3)
+    mid = v[(np.abs(v[:, 0]) < 0.01) & (np.abs(v[:, 1]) < 0.005) & (v[:, 2] > 0.015)]
+    assert len(mid) > 0
+    assert np.allclose(mid[:, 2], 0.02 + VOX / 2 - 0.25 * VOX, atol=1e-4)
+    with pytest.raises(ValueError, match=r"inset must be in \[0, 0.5\) voxels, got 0.5"):
+        hull_triangles(_box_hull(), inset=0.5)
