@@ -1,7 +1,8 @@
 """The patch model built from the visual hull outward, so that it is not worse than the
 hull where vision is wrong or silent (docs/design.md section 8, stage 7; measured in
-docs/benchmarks.md: on 24 development objects its F@2% at least the hull's on 19, its
-Chamfer below the hull's on all).
+docs/benchmarks.md: on 12 development objects its F@2% at least the hull's on 9 and its
+Chamfer below the hull's on all; on a draw of 24, on 14 and 23. What is left is planes
+through the object that pass rule 3's second case).
 
 Perception's faces and strips are right where they exist, but they stop where the lines
 stop, and a face proposed from lines can run through the inside of the object. The
@@ -49,7 +50,12 @@ the hull outward:
      see into (the L-prism's notch); what tells it from a plane through a curved object
      is its lines: each is the crease between two faces, while the planes proposed
      through a curved surface share lines among three to five. On the L-prism's renders
-     the model's F@2% went from 0.93 to 0.99 with this rule.
+     the model's F@2% went from 0.93 to 0.99 with this rule. It too is held to the
+     nearest hull triangle's bound. It is the weak rule: on procedurally generated
+     objects planes through the object pass it (flat objects whose faces share lines
+     with two faces at most), and of the area it alone kept, 46-100% was wrong on 12 of
+     24 development objects; without it the model is at least the hull on 17 of them
+     (14 with it), but the L-prism's notch goes.
 
    A parent triangle all of whose pieces agree is kept whole.
 4. **The hull where vision does not explain it** (:func:`_explained`): a hull triangle
@@ -226,8 +232,8 @@ def agree_with_hull(tris: np.ndarray, fields: HullFields, slack: float, depth: f
     ``normals`` (n, 3) from the camera centres ``eyes`` (k, 3)), some view sees its
     front (:func:`facing`), and it is no deeper than ``bound`` (n,) (m; the hull's own
     error bound there, when given): the cones leave an excess there that no outline
-    bounds; or at any depth where ``sure`` (n,) bool says vision's face is unambiguous
-    and (with ``normals`` and ``eyes``) some view sees its front.
+    bounds; or where ``sure`` (n,) bool says vision's face is unambiguous, (with
+    ``normals`` and ``eyes``) some view sees its front, and it is within ``bound`` too.
     """
     T = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
     if slack < 0 or depth < 0:
@@ -238,10 +244,10 @@ def agree_with_hull(tris: np.ndarray, fields: HullFields, slack: float, depth: f
     shallow = s_c <= depth
     seen = eyes is not None and normals is not None
     front = facing(c, normals, eyes) if seen else np.ones(len(T), bool)
+    if bound is not None:  # no deeper than the hull's own error there
+        front &= s_c <= np.asarray(bound, dtype=np.float64)
     if seen and unseen_deg < 90.0:
         unseen = grazing_deg(c, normals, np.asarray(eyes).reshape(-1, 3)) >= unseen_deg
-        if bound is not None:
-            unseen &= s_c <= np.asarray(bound, dtype=np.float64)
         shallow |= unseen & front
     if sure is not None:
         shallow |= np.asarray(sure, dtype=bool) & front

@@ -150,8 +150,12 @@ def test_a_deep_piece_must_face_a_view_and_stay_within_the_hull_s_bound():
     assert agree_with_hull(deep, f, normals=up, bound=[0.005], **kw).tolist() == [False]
     assert agree_with_hull(deep, f, normals=down, **kw).tolist() == [False]
     assert agree_with_hull(deep, f, normals=down, sure=[True], **kw).tolist() == [False]
+    # Sure of its face, it may be deep under the hull's unseen excess, but not deeper
+    # than the hull's bound says the hull can be off (so not where no view is unseen).
+    assert agree_with_hull(deep, f, normals=up, sure=[True], bound=[0.02],
+                           **dict(kw, unseen_deg=90.0)).tolist() == [True]
     assert agree_with_hull(deep, f, normals=up, sure=[True], bound=[0.005],
-                           **kw).tolist() == [True]
+                           **dict(kw, unseen_deg=90.0)).tolist() == [False]
     assert facing(deep.mean(1), np.r_[up, down][:1], eyes).tolist() == [True]
 
 
