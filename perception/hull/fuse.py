@@ -305,8 +305,9 @@ def unambiguous(patches) -> np.ndarray:
 def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, prism):
     """The vision patches that agree with the hull: ``(triangles, normals, heights,
     dropped, sure)``, a parent kept whole when all of its pieces agree; ``sure`` marks
-    those of unambiguous faces (:func:`unambiguous`). An unseen piece may lie as deep as
-    the ``prism`` (n,) of the hull triangle ``H`` (n, 3, 3) nearest its centroid."""
+    those of unambiguous faces (:func:`unambiguous`). A piece deeper than the band (unseen,
+    or of an unambiguous face) may lie as deep as the ``prism`` (n,) of the hull triangle
+    ``H`` (n, 3, 3) nearest its centroid."""
     from scipy.spatial import cKDTree
 
     T, parent = split_long_edges(patches.triangles, piece)

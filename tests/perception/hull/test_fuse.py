@@ -226,6 +226,9 @@ def test_fusion_without_vision_is_the_hull_and_validates_its_sizes():
     assert len(m) > 0 and m.from_hull.all()
     with pytest.raises(ValueError, match="piece and gap must be positive"):
         fuse_with_hull(None, _box_hull(), np.eye(3), [], [], piece=0.0)
+    with pytest.raises(ValueError, match="slack_voxels and depth_voxels must be >= 0, got "
+                                         "-0.5 and 1.0"):
+        fuse_with_hull(None, _box_hull(), np.eye(3), [], [], slack_voxels=-0.5)
 
 
 def test_contour_strips_replace_the_hull_they_lie_on_and_those_off_it_are_refused():
