@@ -164,10 +164,23 @@ def _hull(run_dir, cam, frames, work_box, voxel, warnings, t):
     return masks, hull, hull_pts
 
 
-def _fuse(patches, hull, cam, frames, masks, say, t, contours: bool = True):
+def _table_z(support_plane) -> float | None:
+    """The height (m) of a horizontal support plane ``(n, d)``, or None (none, or tilted)."""
+    if support_plane is None:
+        return None
+    n, d = np.asarray(support_plane[:3], dtype=np.float64), float(support_plane[3])
+    norm = float(np.linalg.norm(n))
+    if norm == 0 or abs(n[2]) / norm < 1 - 1e-9:
+        return None
+    return -d / n[2]
+
+
+def _fuse(patches, hull, cam, frames, masks, say, t, contours: bool = True,
+          table_z: float | None = None):
     """Vision fused with the visual hull (:mod:`perception.hull.fuse`), with the contour
     generators' strips (:mod:`perception.contours.strips`, when ``contours``; a view with
-    no neighbour on either side within 35 degrees gives none), or None without a hull."""
+    no neighbour on either side within 35 degrees gives none), or None without a hull.
+    ``table_z``: the table's height (m), which bounds the hull's face on it."""
     if hull is None or not hull.occupied.any():
         return None
     from graspsense.perception.hull.fuse import fuse_with_hull
@@ -181,7 +194,8 @@ def _fuse(patches, hull, cam, frames, masks, say, t, contours: bool = True):
         strips = contour_strips(cam.K, poses, masks)
     t["contours_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    model = fuse_with_hull(patches, hull, cam.K, poses, masks, strips=strips)
+    model = fuse_with_hull(patches, hull, cam.K, poses, masks, strips=strips,
+                           table_z=table_z)
     t["fuse_s"] = time.perf_counter() - t0
     say(f"perceive: model of {len(model)} triangles, {int(model.from_hull.sum())} of them "
         f"the hull's, {int(model.from_contours.sum())} the contour generators' "
@@ -250,7 +264,8 @@ def perceive(run_dir, line_params: LineParams | None = None,
     patches = build_patches(lines, hull, support_plane)
     t["patches_s"] = time.perf_counter() - t0
     say(f"perceive: {len(patches.faces)} faces, {len(patches)} triangle patches")
-    model = _fuse(patches, hull, cam, frames, masks, say, t, contours)
+    model = _fuse(patches, hull, cam, frames, masks, say, t, contours,
+                  _table_z(support_plane))
     t["total_s"] = sum(v for k, v in t.items() if k != "lines_s_per_frame") + \
         t["lines_s_per_frame"] * len(frames)
     return PerceptionResult(cam, frames, segs, matches, lines, hull, hull_pts, masks=masks,

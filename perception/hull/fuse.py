@@ -149,7 +149,7 @@ def extent_along(hull: VoxelHull, points: np.ndarray, dirs: np.ndarray,
 
 
 def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, masks,
-               reach: float = 0.12) -> np.ndarray:
+               reach: float = 0.12, table_z: float | None = None) -> np.ndarray:
     """How far the true surface may be from each hull triangle (module doc, step 2).
 
     Parameters
@@ -165,12 +165,19 @@ def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, mas
         The silhouettes the hull was carved with.
     reach : float
         How far along each ray (m, both ways) the hull is searched.
+    table_z : float, optional
+        Height (m, world) of the table the object stands on. A triangle facing down
+        (within 30 degrees) with all its corners within a voxel of it is bounded by the
+        voxel alone: no outline passes under the object, but the object's bottom is on
+        the table, so along the triangle's normal the truth is there or nowhere (where
+        the hull's footprint is wider than the object's the error is sideways, which no
+        prism height describes).
 
     Returns
     -------
     ndarray, shape (n,), float64
         The bound (m) plus one voxel; ``reach`` plus a voxel where no view's outline
-        passes through the triangle's centroid.
+        passes through the triangle's centroid (and it is not on the table).
     """
     from scipy import ndimage
 
@@ -198,6 +205,10 @@ def hull_bound(hull: VoxelHull, hull_tris: np.ndarray, K: np.ndarray, poses, mas
         d = c[on] - X_WC[:3, 3]
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         best[on] = np.minimum(best[on], extent_along(hull, c[on], d, reach))
+    if table_z is not None and len(T):
+        down = triangle_normals(T)[:, 2] <= -np.cos(np.radians(30.0))
+        on_table = np.all(np.abs(T[:, :, 2] - float(table_z)) <= hull.voxel, axis=1)
+        best[down & on_table] = 0.0
     return best + hull.voxel
 
 
@@ -459,7 +470,7 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
                    depth_voxels: float = 1.0, unseen_deg: float = 15.0,
                    strips=None, strip_rules: StripRules | None = None,
-                   slack_voxels: float = 0.5) -> FusedModel:
+                   slack_voxels: float = 0.5, table_z: float | None = None) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -468,8 +479,9 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         Perception's faces, strips and closed support face (world, m).
     hull : VoxelHull
         The visual hull they are checked against.
-    K, poses, masks
-        The camera, ``X_WC`` per view and the silhouettes (for :func:`hull_bound`).
+    K, poses, masks, table_z
+        The camera, ``X_WC`` per view, the silhouettes and the table's height (m, world;
+        optional) for :func:`hull_bound`.
     target : int
         Triangles of the hull's surface (decimated marching cubes).
     piece : float
@@ -481,8 +493,7 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         How deep inside the hull's half-way surface (voxels) a vision patch or a strip
         may lie ...
     unseen_deg : float
-        ... unless no view sees it within this angle (degrees) of edge-on (and some view
-        sees its front, and it is within the nearest hull triangle's bound).
+        ... unless no view sees it within this angle (degrees) of edge-on (module doc).
     slack_voxels : float
         How far outside that surface (voxels) they may lie.
     strips : ContourStrips, optional
@@ -505,7 +516,7 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                          f"and {depth_voxels}")
     rules = strip_rules or StripRules()
     H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
-    prism = hull_bound(hull, H, K, poses, masks) if len(H) else np.zeros(0)
+    prism = hull_bound(hull, H, K, poses, masks, table_z=table_z) if len(H) else np.zeros(0)
     V, Vn, Vu, dropped = np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0
     sure = np.zeros(0, bool)
     band = (slack_voxels * hull.voxel, depth_voxels * hull.voxel)

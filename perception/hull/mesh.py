@@ -34,7 +34,7 @@ def signed_distance(occupied: np.ndarray) -> np.ndarray:
     return np.where(occ[inner], inside - 0.5, 0.5 - outside)
 
 
-def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.5,
+def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.75,
                    inset: float = 0.25) -> np.ndarray:
     """Triangles (n, 3, 3) of the hull's surface, outward (world, m).
 
@@ -44,7 +44,14 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.5,
     target : int
         Triangle count to decimate to (quadric decimation, Open3D).
     smooth : float
-        Gaussian sigma (voxels) applied to the signed distance before the iso-surface.
+        Gaussian sigma (voxels) applied to the signed distance before the iso-surface. The
+        distance transform of a carved grid is itself stepped, and at 0.5 its steps came
+        through as creases: on the 12-view renders of four development objects the hull's
+        800 triangles had 71-107 concave creases (over 30 degrees) at 0.5, 12-25 at 0.75
+        and 5-15 at 1.0; the grasp planner keeps a fingertip's radius from each, and on
+        two of those objects no start was left. At 0.75 and 1.0 the model's F@2% on 12
+        development objects was the same as at 0.5 (median 0.973), its Chamfer 0.92% and
+        0.94% of the diagonal against 0.89%.
     inset : float
         How far inside the half-way surface (voxels) the iso-surface is taken. The object
         lies inside its hull, so a surface a little inside is nearer it: on the renders of
@@ -88,12 +95,16 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.5,
         mesh.remove_unreferenced_vertices()
         tris = np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]
     tris = tris[triangle_areas(tris) > 1e-10]
-    # orient outward: the signed distance falls outward, the normal must point out
-    c = tris.mean(1)
+    # orient outward: the signed distance falls outward, so the normal must point down
+    # its gradient (interpolated at the centroid; probing the hull a voxel and a half
+    # out and in left rounded corners facing in)
+    from scipy.ndimage import map_coordinates
+
     n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    probe = c + 1.5 * hull.voxel * n
-    flip = hull.contains(probe) & ~hull.contains(c - 1.5 * hull.voxel * n)
+    at = ((tris.mean(1) - hull.origin) / hull.voxel + 3 - lo).T
+    grad = np.stack([map_coordinates(g, at, order=1, mode="nearest")
+                     for g in np.gradient(field)], axis=1)
+    flip = np.einsum("ij,ij->i", n, grad) > 0
     tris[flip] = tris[flip][:, ::-1]
     return tris
 

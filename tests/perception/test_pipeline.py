@@ -12,7 +12,7 @@ from graspsense.modeling.base.metrics import object_diagonal, surface_metrics
 from graspsense.perception.dataset.runs import read_ground_truth
 from graspsense.perception.evaluation import edge_metrics, line_metrics, recovered_edges
 from graspsense.perception.lines.lines3d import Line3D
-from graspsense.perception.pipeline import classify, clip_to_support, perceive
+from graspsense.perception.pipeline import _table_z, classify, clip_to_support, perceive
 from graspsense.sim.record import render_run
 
 
@@ -130,6 +130,15 @@ def test_classification_rule():
     classify([a, b, c])
     assert (a.label, b.label, c.label) == ("fixed", "extremal", "extremal")
     assert c.evidence["radius_m"] == 0.04 and a.evidence["spread_m"] == 1e-4
+
+
+def test_the_table_height_of_a_support_plane():
+    # n . x + d = 0 with n = (0, 0, 2), d = -0.02: z = 0.01; a tilted plane has no one
+    # height, and no plane none.
+    assert _table_z((0.0, 0.0, 1.0, 0.0)) == 0.0
+    assert _table_z((0.0, 0.0, 2.0, -0.02)) == pytest.approx(0.01)
+    assert _table_z((0.0, 0.1, 1.0, 0.0)) is None
+    assert _table_z(None) is None
 
 
 def test_lines_are_clipped_to_the_support_plane():

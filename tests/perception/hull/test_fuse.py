@@ -81,6 +81,21 @@ def test_hull_bound_is_the_rays_extent_inside_the_hull():
     assert b[2] == pytest.approx(0.1 + VOX, abs=1e-9)
 
 
+def test_hull_bound_on_the_table_is_a_voxel():
+    # The box's hull rests on the grid's floor: its bottom's half-way surface is at
+    # z = -VOX/2. With no view's outline through it its bound is the reach; with the
+    # table at z = 0 (within a voxel of every corner, facing down) it is the voxel
+    # alone. A triangle there facing up, and one a voxel and a half above the table
+    # facing down, are not on the table: the reach.
+    tris = np.concatenate([_tri_at([A / 2, 0, -VOX / 2], n=(0, 0, -1)),
+                           _tri_at([A / 2, 0, -VOX / 2], n=(0, 0, 1)),
+                           _tri_at([A / 2, 0, 1.5 * VOX], n=(0, 0, -1))])
+    free = hull_bound(_box_hull(), tris, np.eye(3), [], [], reach=0.1)
+    on = hull_bound(_box_hull(), tris, np.eye(3), [], [], reach=0.1, table_z=0.0)
+    assert free == pytest.approx([0.1 + VOX] * 3, abs=1e-9)
+    assert on == pytest.approx([VOX, 0.1 + VOX, 0.1 + VOX], abs=1e-9)
+
+
 def test_hull_bound_needs_a_mask_per_pose():
     K, X_WC, mask = _side_view()
     with pytest.raises(ValueError, match="one mask per pose, got 1 poses and 2 masks"):
