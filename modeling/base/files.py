@@ -12,7 +12,9 @@ renamed, so that an interrupted write never leaves a half-written file; JSON is 
 - :func:`read_json`: a small user-written JSON file, with one-line errors naming the
   file (polygon vertices, tasks, camera poses, grasps); each caller checks its own
   structure after it;
-- :func:`read_mesh`: a mesh file's triangles, checked before a simulator sees them.
+- :func:`read_mesh`: a mesh file's triangles, checked before a simulator sees them;
+- :func:`source_fingerprint`: a hash of the package's own source, so that results kept
+  for reuse (a sweep's finished runs) are reused only by the code that made them.
 """
 
 from __future__ import annotations
@@ -23,7 +25,10 @@ from contextlib import contextmanager
 from pathlib import Path
 
 __all__ = ["atomic_path", "read_json", "read_mesh", "write_text", "write_json", "save_npz",
-           "write_obj", "append_jsonl", "read_jsonl", "clean_json"]
+           "write_obj", "append_jsonl", "read_jsonl", "clean_json", "source_fingerprint"]
+
+#: The package's top-level folders (``graspsense.*``) whose source the fingerprint covers.
+PACKAGE_PARTS = ("modeling", "perception", "planning", "sim")
 
 
 @contextmanager
@@ -208,3 +213,29 @@ def read_mesh(path, metres: bool = True, allow_shell: bool = False):
         raise ValueError(f"mesh file {path} has no usable triangles")
     return check_mesh(np.asarray(m.vertices)[np.asarray(m.faces)], f"mesh file {path}",
                       allow_shell=allow_shell, metres=metres)
+
+
+def source_fingerprint(root=None) -> str:
+    """Twelve hex digits of a SHA-256 over the package's Python source: every ``.py``
+    file under ``root``'s :data:`PACKAGE_PARTS`, by relative path and bytes, in sorted
+    order. ``root`` defaults to the installed package's folder. Any edit to the code
+    changes it; nothing else (data, caches, docs) does.
+
+    Raises
+    ------
+    ValueError
+        ``root`` holds none of the package's folders.
+    """
+    import hashlib
+
+    root = Path(__file__).resolve().parents[2] if root is None else Path(root)
+    files = sorted(f for part in PACKAGE_PARTS if (root / part).is_dir()
+                   for f in (root / part).rglob("*.py"))
+    if not files:
+        raise ValueError(f"{root}: none of the package's folders "
+                         f"({', '.join(PACKAGE_PARTS)}) with Python source in it")
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.relative_to(root).as_posix().encode() + b"\0")
+        h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()[:12]

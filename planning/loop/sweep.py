@@ -2,8 +2,11 @@
 
 :func:`sweep` runs :func:`planning.loop.explore.explore` for every (object, seed, policy) into
 ``OUT/runs/<object>-<seed>-<policy>-<key>/``, where ``key`` is a hash of everything the run
-depends on (the object spec and, for a mesh file, its bytes; the seed, the policy and the
-settings), so a changed setting or another file of the same name is a new run. It is
+depends on (the object spec and, for a mesh file, its bytes; the seed, the policy, the
+settings, and the package's own source,
+:func:`graspsense.modeling.base.files.source_fingerprint`), so a changed setting, another
+file of the same name or changed code is a new run (a sweep of other code in the same
+folder once counted the first code's runs as its own). It is
 resumable: a finished run (its directory exists; runs are written atomically) is kept
 and read, not run again; a run that fails, a finished run whose ``run.json`` is damaged,
 and a run whose process dies (pybullet can crash the interpreter on a bad mesh) are
@@ -25,6 +28,7 @@ by one give the same rows (timings aside).
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 from pathlib import Path
@@ -45,16 +49,26 @@ ROW_KEYS = ("name", "object", "seed", "policy", "status", "held", "trusted", "to
 
 def run_key(obj, seed, policy, settings) -> str:
     """Ten hex digits of a hash of what the run depends on: the object spec (and a mesh
-    file's bytes), the seed, the policy and the settings."""
+    file's bytes), the seed, the policy, the settings and the code
+    (:func:`_code`)."""
     import hashlib
 
     h = hashlib.sha256()
     h.update(json.dumps({"object": obj, "seed": int(seed), "policy": policy,
-                         "settings": settings}, sort_keys=True, default=str).encode())
+                         "settings": settings, "code": _code()}, sort_keys=True,
+                        default=str).encode())
     path = Path(obj)
     if path.suffix.lower() in (".obj", ".stl") and path.is_file():
         h.update(path.read_bytes())
     return h.hexdigest()[:10]
+
+
+@functools.lru_cache(maxsize=1)
+def _code() -> str:
+    """The package's source fingerprint, once per process."""
+    from graspsense.modeling.base.files import source_fingerprint
+
+    return source_fingerprint()
 
 
 def _name(obj, seed, policy, settings=None) -> str:

@@ -67,3 +67,33 @@ def test_strict_json_jsonl_and_obj(tmp_path):
         tmp.write_text("half")
         raise RuntimeError("interrupted")
     assert keep.read_text() == "old" and not list(tmp_path.glob(".*"))
+
+
+def test_source_fingerprint_follows_the_code_and_only_the_code(tmp_path):
+    from graspsense.modeling.base.files import source_fingerprint
+
+    (tmp_path / "sim").mkdir()
+    (tmp_path / "planning" / "loop").mkdir(parents=True)
+    (tmp_path / "sim" / "a.py").write_text("x = 1\n")
+    (tmp_path / "planning" / "loop" / "b.py").write_text("y = 2\n")
+    first = source_fingerprint(tmp_path)
+    assert len(first) == 12 and first == source_fingerprint(tmp_path)
+    # data, docs and folders outside the package leave it as it is
+    (tmp_path / "sim" / "notes.md").write_text("not code")
+    (tmp_path / "datasets").mkdir()
+    (tmp_path / "datasets" / "c.py").write_text("z = 3\n")
+    assert source_fingerprint(tmp_path) == first
+    # one byte of code, or the same bytes under another name, changes it
+    (tmp_path / "sim" / "a.py").write_text("x = 2\n")
+    edited = source_fingerprint(tmp_path)
+    (tmp_path / "sim" / "a.py").rename(tmp_path / "sim" / "a2.py")
+    assert len({first, edited, source_fingerprint(tmp_path)}) == 3
+    # the installed package has one
+    assert len(source_fingerprint()) == 12
+
+
+def test_source_fingerprint_needs_the_package_s_folders(tmp_path):
+    with pytest.raises(ValueError, match="none of the package's folders"):
+        from graspsense.modeling.base.files import source_fingerprint
+
+        source_fingerprint(tmp_path)

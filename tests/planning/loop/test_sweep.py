@@ -193,6 +193,15 @@ def test_runs_are_keyed_by_their_settings_and_object_not_their_name(tmp_path):
     assert len(keys) == 5
     assert run_key("cube", 0, "task", dict(LOOP_SETTINGS)) == run_key(
         "cube", 0, "task", dict(reversed(list(LOOP_SETTINGS.items()))))
+    # other code is another run: a sweep of it in the same folder does not count the
+    # first code's runs as its own
+    import graspsense.planning.loop.sweep as sw
+
+    before = run_key("cube", 0, "task", LOOP_SETTINGS)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sw, "_code", lambda: "0123456789ab")
+        assert run_key("cube", 0, "task", LOOP_SETTINGS) != before
+    assert run_key("cube", 0, "task", LOOP_SETTINGS) == before
     # a finished run (as a sweep would have left it) whose run.json is since damaged
     from graspsense.planning.loop.sweep import _name, _sweep_root
 
