@@ -171,7 +171,8 @@ def test_a_deep_piece_must_face_a_view_and_stay_within_the_hull_s_bound():
                            **dict(kw, unseen_deg=90.0)).tolist() == [True]
     assert agree_with_hull(deep, f, normals=up, sure=[True], bound=[0.005],
                            **dict(kw, unseen_deg=90.0)).tolist() == [False]
-    assert facing(deep.mean(1), np.r_[up, down][:1], eyes).tolist() == [True]
+    assert facing(deep.mean(1), up, eyes).tolist() == [True]
+    assert facing(deep.mean(1), down, eyes).tolist() == [False]
 
 
 def test_no_hole_opens_beside_a_vision_patch():
