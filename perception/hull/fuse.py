@@ -90,43 +90,30 @@ __all__ = ["HullFields", "hull_fields", "hull_bound", "grazing_deg", "facing",
 
 @dataclass
 class HullFields:
-    """Distances (m) from every voxel centre of a hull's grid to the hull: ``outside``
-    (0 inside) and ``inside`` (0 outside), each shaped like ``hull.occupied``."""
+    """The signed distance (m) of every voxel centre of a hull's grid to its half-way
+    surface (:func:`perception.hull.mesh.signed_distance`, positive inside), shaped like
+    ``hull.occupied``."""
 
     hull: VoxelHull
-    outside: np.ndarray
-    inside: np.ndarray
+    grid: np.ndarray
 
     def signed(self, points: np.ndarray) -> np.ndarray:
-        """The signed distance (m) of points (n, 3) to the hull's half-way surface
-        (:func:`perception.hull.mesh.signed_distance`), positive inside, interpolated
-        trilinearly between voxel centres (off the grid: its nearest face): (n,)."""
+        """The signed distance (m) of points (n, 3) to the hull's half-way surface,
+        interpolated trilinearly between voxel centres (off the grid: its nearest face):
+        (n,)."""
         from scipy import ndimage
 
         h = self.hull
-        grid = np.where(h.occupied, self.inside - h.voxel / 2, h.voxel / 2 - self.outside)
         idx = (np.asarray(points, dtype=np.float64).reshape(-1, 3) - h.origin) / h.voxel
-        return ndimage.map_coordinates(grid, idx.T, order=1, mode="nearest")
-
-    def at(self, grid: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """``grid`` (one of the two fields) at the nearest voxel centre of each point
-        (n, 3), m; points off the grid take the nearest grid voxel's value."""
-        h = self.hull
-        idx = np.rint((np.asarray(points, dtype=np.float64) - h.origin) / h.voxel)
-        idx = np.clip(idx.astype(np.int64), 0, np.array(grid.shape) - 1)
-        return grid[tuple(idx.T)]
+        return ndimage.map_coordinates(self.grid, idx.T, order=1, mode="nearest")
 
 
 def hull_fields(hull: VoxelHull) -> HullFields:
-    """Euclidean distance transforms of the hull and of its complement (m); beyond the
-    grid is empty (the hull was carved in it), so the hull's face on the grid's floor
-    (the table) is its surface too."""
-    from scipy import ndimage
+    """The hull's signed distance grid (m); beyond the grid is empty (the hull was carved
+    in it), so the hull's face on the grid's floor (the table) is its surface too."""
+    from graspsense.perception.hull.mesh import signed_distance
 
-    occ = np.pad(np.asarray(hull.occupied, dtype=bool), 1)
-    inner = (slice(1, -1),) * 3
-    return HullFields(hull, ndimage.distance_transform_edt(~occ)[inner] * hull.voxel,
-                      ndimage.distance_transform_edt(occ)[inner] * hull.voxel)
+    return HullFields(hull, signed_distance(hull.occupied) * hull.voxel)
 
 
 def _inside_along(hull: VoxelHull, points: np.ndarray, dirs: np.ndarray,
