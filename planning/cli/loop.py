@@ -23,7 +23,7 @@ def _agent_config(args):
     return AgentConfig(touches=args.touches, policy=args.policy, trust=args.trust_mm * 1e-3,
                        trials=args.trials, fingers=args.fingers, task=args.task,
                        seed=args.seed, touch_rules=args.touch_rules,
-                       contours=not args.no_contours)
+                       contours=not args.no_contours, fallback=not args.no_fallback)
 
 
 def _wrapped(text: str, indent: str = "  ") -> str:
@@ -118,6 +118,8 @@ def cmd_sweep(args):
                 "touch_rules": args.touch_rules}
     if args.no_contours:  # only then, so that the default's run names stay as they were
         settings["contours"] = False
+    if args.no_fallback:
+        settings["fallback"] = False
     r = sweep(objects, args.seeds, policies, out=args.out, workers=args.workers, ray=args.ray,
               settings=settings, progress=_stderr_progress(args))
     lines = [f"sweep: {len(r['rows'])} runs ({r['backend']}) in {args.out}/"]
@@ -147,6 +149,10 @@ def add_parsers(sub) -> None:
         x.add_argument("--no-contours", action="store_true",
                        help="perceive without the silhouettes' contour generators (the "
                             "model as before they were meshed into it)")
+        x.add_argument("--no-fallback", action="store_true",
+                       help="send only a plan that is covered and sufficient on the model "
+                            "(by default, when none is, the planner's best contacts that "
+                            "the hand closes on are sent, as 'graspsense grasp' does)")
         x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=1.0,
                        help="model uncertainty at the contacts under which a plan is "
                             "trusted (mm)")

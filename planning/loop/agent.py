@@ -120,6 +120,13 @@ class AgentConfig:
     contours : bool
         Perception meshes the silhouettes' contour generators into the model
         (:mod:`perception.contours.strips`); runs recorded before replay without.
+    fallback : bool
+        When a trial is due and the plan is no reachable goal (not covered and sufficient
+        on the model, or the hand does not close on it), plan once more with the
+        planner's fallback (:class:`planning.spatial.state_machine.Planner3DConfig`: the
+        best contacts seen that the hand closes clear on) and send that, as
+        ``graspsense grasp`` does; off, such a run sends nothing. Runs recorded before
+        replay without.
     seed : int
     """
 
@@ -141,6 +148,7 @@ class AgentConfig:
     touch_rules: str = "local"
     touch_all: bool = False
     contours: bool = True
+    fallback: bool = True
     seed: int = 0
 
     def check(self) -> AgentConfig:
@@ -177,8 +185,10 @@ class AgentConfig:
             raise ValueError(f"param must be prism or spherical, got '{self.param}'")
         if not isinstance(self.touch_all, bool):
             raise ValueError(f"touch_all must be true or false, got '{str(self.touch_all)[:40]}'")
-        if not isinstance(self.contours, bool):
-            raise ValueError(f"contours must be true or false, got '{str(self.contours)[:40]}'")
+        for name in ("contours", "fallback"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got "
+                                 f"'{str(getattr(self, name))[:40]}'")
         return self
 
     def to_json(self) -> dict:
@@ -440,16 +450,18 @@ class _Exploration:
             self.rec.model(0, self.patches, self.P.force_model)
         self.log({"kind": "sense", "patches": len(self.patches), "info": self.obs.info})
 
-    def plan(self, init=None, why: str = "start") -> None:
+    def plan(self, init=None, why: str = "start", fallback: bool = False) -> None:
         """A planning round, resumed from ``init`` (k, 2) when its contacts still lie on
-        the surface."""
+        the surface; with the planner's ``fallback`` only for the last word before a
+        trial (:meth:`execute`)."""
         cfg, P = self.cfg, self.P
         t = time.perf_counter()
-        # no fallback: the loop executes only goals and resumes from the best contacts
-        # (with it, the loop held 23 of the 40 development objects, 28 before)
+        # rounds between touches plan without the fallback: they resume from the best
+        # contacts, not from a fallback's (with it in every round the loop held 23 of the
+        # 40 development objects, 28 without)
         pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
                              seed=cfg.seed + self.rounds, max_restarts=cfg.max_restarts,
-                             fallback=False)
+                             fallback=fallback)
         if init is not None and not P.accessible(init).all():
             init = None  # a contact fell off the surface: start afresh
         self.result = plan_grasp_3d(P, pc, init=init)
@@ -458,7 +470,8 @@ class _Exploration:
         if self.rec is not None:
             self.rec.plan(self.rounds, self.result, self.summ)
         self.log({"kind": "plan", "round": self.rounds, "why": why,
-                  "resumed": init is not None, **self.summ})
+                  "resumed": init is not None, **({"fallback": True} if fallback else {}),
+                  **self.summ})
         self.rounds += 1
 
     def trusted(self) -> bool:
@@ -514,7 +527,8 @@ class _Exploration:
 
     def trial(self, k: int) -> bool:
         """Physics trial ``k`` of the current plan; the fingers' contacts are folded in.
-        Returns whether the grasp held."""
+        Returns whether the grasp held. The trial's record says whether the plan sent was
+        a goal on the model (``goal``) or the fallback's best."""
         summ, result = self.summ, self.result
         t = time.perf_counter()
         pts = np.asarray(summ["points"])
@@ -525,7 +539,8 @@ class _Exploration:
                                              next_touch=len(self.touches),
                                              joints=result.reach.joints)
         self.timings["trial_s"] += time.perf_counter() - t
-        trial = dict(trial, grasp_points_W=pts.tolist(), grasp_contacts=len(contacts))
+        trial = dict(trial, grasp_points_W=pts.tolist(), grasp_contacts=len(contacts),
+                     goal=bool(summ["goal"]))
         self.trials.append(trial)
         if self.rec is not None:
             self.rec.trial(k, trial)
@@ -539,9 +554,13 @@ class _Exploration:
 
     def execute(self) -> tuple[bool, int | None]:
         """Trials while they last, re-planning after one that did not hold: (held,
-        probes used before the trial that held)."""
+        probes used before the trial that held). A plan that is no reachable goal when
+        its trial is due is planned once more with the fallback (``cfg.fallback``), and
+        sent when the hand closes on it."""
         for k in range(self.cfg.trials):
-            if not (self.summ["goal"] and self.summ["reachable"]):
+            if self.cfg.fallback and not (self.summ["goal"] and self.summ["reachable"]):
+                self.plan(self.result.uv, why=f"fallback for trial {k}", fallback=True)
+            if not (self.summ["reachable"] and (self.summ["goal"] or self.cfg.fallback)):
                 self.trials.append({"held": False, "sent": False,
                                     "reason": "no reachable sufficient grasp on the model"})
                 self.log({"kind": "trial", "trial": k, "held": False, "sent": False})

@@ -333,7 +333,7 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
     _check_manifest(manifest, run / "run.json")
     # a run recorded before the local surface estimate used the rules as written, and
     # one recorded before the contour generators perceived without them
-    agent = {"touch_rules": "literal", "contours": False, **agent}
+    agent = {"touch_rules": "literal", "contours": False, "fallback": False, **agent}
     try:
         cfg = AgentConfig(**agent)
     except TypeError as exc:

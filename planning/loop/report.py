@@ -161,6 +161,9 @@ def headline(summary: dict, trials=()) -> str:
                      + (f" (epsilon {eps:.3f})." if isinstance(eps, float) else "."))
     elif not sent:
         parts.append("The planner found no reachable sufficient grasp on the model.")
+    else:
+        parts.append("No grasp the hand closes on was covered and sufficient on the model; "
+                     "the one sent was the planner's best that it closes on.")
     if not sent and trials:
         note = trials[0].get("reason")
         parts.append("No grasp was sent to the hand" + (f": {note}." if note else "."))

@@ -127,7 +127,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
                           trust=settings.get("trust", 1e-3),
                           touch_rules=settings.get("touch_rules", "local"),
                           touch_all=settings.get("touch_all", False),
-                          contours=settings.get("contours", True))
+                          contours=settings.get("contours", True),
+                          fallback=settings.get("fallback", True))
         summary = explore(obj, out=run_dir, views=settings.get("views", 12), seed=seed,
                           config=cfg, size=tuple(settings.get("size", (640, 480))),
                           report=settings.get("report", True))

@@ -4,7 +4,8 @@ tests/planning/loop/)."""
 import pytest
 from support import run
 
-from graspsense.planning.cli.loop import _object_list
+from graspsense.planning.cli import build_parser
+from graspsense.planning.cli.loop import _agent_config, _object_list
 
 
 def test_object_lists_keep_the_numbers_of_a_spec():
@@ -22,3 +23,10 @@ def test_object_lists_keep_the_numbers_of_a_spec():
 def test_loop_usage_errors_are_one_line(capsys, argv, match):
     code, _, err = run(capsys, *argv)
     assert code == 2 and err.count("\n") == 1 and match in err
+
+
+def test_explore_sends_the_fallback_unless_told_not_to():
+    parse = build_parser().parse_args
+    assert _agent_config(parse(["explore"])).fallback is True
+    cfg = _agent_config(parse(["explore", "--no-fallback", "--no-contours"]))
+    assert cfg.fallback is False and cfg.contours is False

@@ -85,6 +85,7 @@ class ListRecorder:
     ({"policy": {"a": 1}}, "unknown policy"),
     ({"touch_all": "yes"}, "touch_all must be true or false, got 'yes'"),
     ({"contours": 1}, "contours must be true or false, got '1'"),
+    ({"fallback": "no"}, "fallback must be true or false, got 'no'"),
 ])
 def test_config_validation(kw, match):
     with pytest.raises(ValueError, match=match):
@@ -158,6 +159,28 @@ def test_no_budget_executes_the_untrusted_best_plan():
     r = explore_loop(w, AgentConfig(touches=0))
     assert not r.trusted and r.probes_used == 0 and r.held
     assert len(w.grasps) == 1
+
+
+def test_a_plan_short_of_its_goal_is_sent_as_the_fallback_or_not_at_all():
+    # two frictionless fingertips can press only along their two normals: no such grasp
+    # resists a torque about the line through both contacts, so the hypercube task is out
+    # of reach on any model (no plan is a goal). With the fallback the loop plans once
+    # more and sends the best contacts the hand closes on; without it nothing is sent.
+    cfg = {"touches": 0, "contact": "frictionless", "fingers": 2}
+    w = FakeWorld(uncertainty=5e-4)
+    rec = ListRecorder()
+    r = explore_loop(w, AgentConfig(**cfg), rec)
+    assert not r.plan.goal and len(w.grasps) == 1 and r.held
+    assert rec.trials[0]["goal"] is False
+    plans = [s for s in r.steps if s["kind"] == "plan"]
+    assert [s.get("fallback", False) for s in plans] == [False, True]
+    assert plans[-1]["why"] == "fallback for trial 0" and plans[-1]["reachable"]
+    w = FakeWorld(uncertainty=5e-4)
+    r = explore_loop(w, AgentConfig(**cfg, fallback=False))
+    assert not r.held and w.grasps == []
+    assert r.trials == [{"held": False, "sent": False,
+                         "reason": "no reachable sufficient grasp on the model"}]
+    assert [s["kind"] for s in r.steps] == ["sense", "plan", "trial"]
 
 
 def test_a_world_with_no_surface_is_an_error():

@@ -93,3 +93,11 @@ def test_headline_of_a_grasp_that_slipped_in_both_trials():
     s = headline(_summary(held=False, stop_reason="budget"),
                  [{"held": False}, {"held": False}])
     assert s.endswith("It did not hold in 2 physics trials.")
+
+
+def test_headline_of_a_fallback_grasp_that_was_not_sufficient_on_the_model():
+    s = headline(_summary(held=True, sufficient=False, trusted=False, stop_reason="budget"),
+                 [{"held": True, "sent": True, "goal": False}])
+    assert "No grasp the hand closes on was covered and sufficient on the model; the one " \
+           "sent was the planner's best that it closes on." in s
+    assert s.endswith("In the physics trial it held (trial 1 of 1).")
