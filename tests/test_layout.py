@@ -15,7 +15,8 @@ FLOOR = "modeling.base"
 # line and the closed loop's composition root (the live workcell and the recorded run as
 # the agent's worlds) are the places that wire the stages together, so they alone of
 # planning may import perception and sim; the viewer reads a whole recorded run (its
-# touches and ground truth, in perception's run format) beside the models.
+# touches and ground truth, in perception's run format) beside the models, and so does
+# the refold bench, which measures a run's models as explore does.
 FORBIDDEN = {
     "perception": {"sim", "planning", "modeling"},
     "modeling": {"sim", "planning", "perception"},
@@ -23,7 +24,7 @@ FORBIDDEN = {
     "sim": {"planning"},
 }
 ORCHESTRATION = ("planning/cli", "planning/loop/explore.py", "planning/loop/worlds.py",
-                 "planning/loop/viewer.py")
+                 "planning/loop/viewer.py", "planning/loop/refold.py")
 
 
 def _modules(pkg: str):

@@ -12,9 +12,12 @@ surface along the measured outward normal ``n`` has the squared-exponential cova
 with ``s`` the prior standard deviation, ``l`` the length scale and distances taken
 across ``n`` (along the surface: the offset itself is what is unknown). A touch observes the
 offset at its point ``p``: the residual ``r`` (signed distance, along ``n``, from the
-model's surface to ``p``) with the probe's noise ``sigma_t``. The patches are separate
-estimates (vision fits each face on its own), so each window patch takes its own
-residual ``r_k``, the distance along ``n`` at which its plane passes ``p``, and its own
+model's surface to ``p``) with the probe's noise ``sigma_t``. Vision's facets are
+separate estimates (vision fits each face on its own), so each takes its own residual
+``r_k``, the distance along ``n`` at which its plane passes ``p``. The hull's triangles
+and touch-born pieces are one surface meshed finely, not separate estimates: each takes
+the residual ``r`` measured at the touch (a triangle's own plane, carried a centimetre
+over a curved surface to ``p``, passes millimetres from it). Each patch keeps its own
 prior. The posterior is the textbook one-observation update:
 
     mean shift   delta(x) = s_p^2 rho(|x - p|) / (s_p^2 + sigma_t^2) * r
@@ -255,9 +258,11 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     if abs(r) > est.length:  # a model off by r is off over at least r around
         rows, lengths = _window(model, p, n, abs(r), est, agree_deg)
     sigma_t = max(noise, 0.0) / SIGMAS
-    # each window patch's own residual: how far along n its plane passes from p
+    # each vision facet's own residual: how far along n its plane passes from p; the
+    # hull's and the touches' pieces share the one measured at the touch (module doc)
     r_k = np.einsum("ij,ij->i", p - model.triangles[rows, 0], model.normals[rows]) / \
         np.maximum(model.normals[rows] @ n, 1e-9)
+    r_k = np.where(model.provenance[rows] == 0, r_k, r)
     # the pieces: a patch longer than its piece size is subdivided (one at a time: few
     # are, on any model); the rest, as on a fine model, are their own piece
     tris = model.triangles[rows]

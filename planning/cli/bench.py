@@ -13,7 +13,8 @@ from graspsense.planning.cli.common import (
 )
 
 #: every benchmark ``graspsense bench`` runs
-BENCHES = ("planar", "model", "sim", "perception", "grasp", "loop", "novel", "touch")
+BENCHES = ("planar", "model", "sim", "perception", "grasp", "loop", "novel", "touch",
+           "refold")
 
 RUNS_DEFAULT = "runs/bench_loop"
 
@@ -60,6 +61,14 @@ def cmd_bench(args):
         result = cmd_bench_novel(args, None if args.quiet else progress)
     elif args.what == "touch":
         result = cmd_bench_touch(args, None if args.quiet else progress)
+    elif args.what == "refold":
+        from graspsense.planning.loop.refold import bench_refold
+
+        if args.runs == RUNS_DEFAULT and not Path(args.runs).is_dir():
+            raise UsageError("bench refold needs --runs: a folder of recorded closed-loop "
+                             "runs (a sweep's, say)")
+        variants = [v.strip() for v in args.variants.split(";") if v.strip()]
+        result = bench_refold(args.runs, variants, progress=None if args.quiet else progress)
     elif args.what == "loop":
         from graspsense.planning.loop.bench import bench_loop
 
@@ -271,7 +280,8 @@ def add_parsers(sub) -> None:
                    help="bench loop: worker processes")
     b.add_argument("--runs", default=RUNS_DEFAULT,
                    help="bench loop (and bench novel --loop, default runs/bench_novel; bench "
-                        "touch, default runs/bench_touch): the sweep directory (resumable)")
+                        "touch, default runs/bench_touch): the sweep directory (resumable); "
+                        "bench refold: the recorded runs it reads")
     b.add_argument("--elevation", default="25",
                    help="bench perception: the camera circles' elevations, DEG,... (24 "
                         "views shared among them)")
@@ -301,6 +311,11 @@ def add_parsers(sub) -> None:
     b.add_argument("--touch-rules", default="local,literal",
                    help="bench novel --loop and bench touch: the touch rules compared, "
                         "comma-separated (local, literal)")
+    b.add_argument("--variants", default="local;literal",
+                   help="bench refold: what folds the recorded touches again, ';' between "
+                        "variants, each RULES[:NAME=VALUE,...] (rules local or literal; "
+                        "for local, settings of the local estimate, e.g. "
+                        "'local;local:length=0.0075,window=3')")
     b.add_argument("--no-catalogue", action="store_true",
                    help="bench novel: leave out the catalogue's table")
     b.add_argument("--out", help="also write the JSON here")

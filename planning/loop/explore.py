@@ -53,7 +53,7 @@ from graspsense.planning.loop.figures import grasp_figures, loop_figures
 from graspsense.planning.loop.recorder import RunRecorder
 from graspsense.planning.loop.worlds import LiveWorld, RecordedWorld, perceive_model
 
-__all__ = ["explore", "replay", "run_name", "DEFAULT_OBJECT"]
+__all__ = ["explore", "replay", "run_name", "share_in_prisms", "DEFAULT_OBJECT"]
 
 DEFAULT_OBJECT = "cube"
 
@@ -94,11 +94,11 @@ def _metrics(run_dir: Path, before, after, contacts_W, probe_models=()) -> dict:
         out["near_contacts_before"] = near_metrics(before.triangles, tris, contacts_W)
         out["near_contacts_after"] = near_metrics(after.triangles, tris, contacts_W)
         for key, model in (("near_contacts_before", before), ("near_contacts_after", after)):
-            out[key]["in_prisms"] = _in_prisms(model, tris, contacts_W)
+            out[key]["in_prisms"] = share_in_prisms(model, tris, contacts_W)
     return out
 
 
-def _in_prisms(model, tris, centres, radius: float = 0.02, n: int = 20000) -> float | None:
+def share_in_prisms(model, tris, centres, radius: float = 0.02, n: int = 20000) -> float | None:
     """Calibration: the share of the true surface within ``radius`` (m) of the contacts
     (k, 3) that lies inside the model's prisms (their heights claim two standard
     deviations: about 0.95 if honest); None with no true surface there."""

@@ -108,6 +108,45 @@ def test_one_touch_on_a_sphere_moves_toward_it_within_the_window_only():
     assert np.all(np.linalg.norm(m.triangles[~kept].mean(axis=1) - p, axis=1) < 0.03)
 
 
+def test_hull_pieces_share_the_residual_measured_at_the_touch():
+    """The hull's triangles over a sphere are one surface: every corner in the window
+    moves along the touch normal by gain * r * rho(d), r the residual at the touch
+    (-1 mm here: hull radius 41 mm, truth 40 mm) and d the corner's distance from the
+    touch across the normal (unchanged by a move along it). gain = s^2 / (s^2 + sigma_t^2)
+    with s = max(h, |r|) / 2 = 1 mm and sigma_t = 0.25 mm: 1 / 1.0625. Undoing that move
+    puts each corner back on the hull as it was, to rounding; with each triangle's own
+    plane carried to the touch (up to 1.8 mm at 11 degrees from the top) it would not."""
+    import trimesh
+
+    from graspsense.modeling.base.geometry import point_triangle_distance
+
+    ico = trimesh.creation.icosphere(subdivisions=3, radius=0.041)
+    tris = np.asarray(ico.vertices)[np.asarray(ico.faces)]
+    m = PatchModel(tris, 2e-3, provenance="hull")
+    before = m.copy()
+    p, n = np.array([0.0, 0.0, 0.04]), np.array([0.0, 0.0, 1.0])
+    out = fuse_touch(m, p, n, noise=5e-4, estimate=EST)
+    r = out["residual_m"]
+    assert r == pytest.approx(-1e-3, abs=1e-4)
+    new = m.triangles[~np.isin(m.ids, before.ids)].reshape(-1, 3)
+    d = np.linalg.norm(new[:, :2], axis=1)
+    back = new - ((1 / 1.0625) * r * kernel(d, 0.005))[:, None] * n
+    gap = np.array([point_triangle_distance(c, before.triangles).min() for c in back])
+    assert gap.max() < 1e-12
+    # vision's facets are separate estimates: beside the facet touched (1 mm too high)
+    # a second one 2 mm too high, in the window, moves by its own plane's -2 mm
+    a = np.array([[[-0.01, -0.01, 1e-3], [0.0, -0.01, 1e-3], [0.0, 0.01, 1e-3]]])
+    b = np.array([[[0.0, -0.01, 2e-3], [0.01, -0.01, 2e-3], [0.0, 0.01, 2e-3]]])
+    v = PatchModel(np.concatenate([a, b]), 2e-3, provenance="vision")
+    out = fuse_touch(v, [-0.003, 0.0, 0.0], n, noise=5e-4, estimate=EST)
+    assert out["residual_m"] == pytest.approx(-1e-3)
+    c = v.triangles.reshape(-1, 3)
+    on_b = c[:, 0] > 1e-9
+    shift = (1 / 1.0625) * -2e-3 * kernel(np.linalg.norm(c[on_b, :2] - [-0.003, 0], axis=1),
+                                          0.005)
+    np.testing.assert_allclose(c[on_b, 2], 2e-3 + shift, atol=1e-12)
+
+
 def test_one_touch_beside_a_crease_moves_its_face_and_not_the_other():
     """Two faces of a box edge: the top (normal +z) 1 mm too high, the side (normal +x)
     right; a touch on the true top 3 mm from the edge moves the top only."""

@@ -69,3 +69,23 @@ def test_bench_perception_refuses_bad_paths_before_any_render(capsys):
         "over 2 circle(s)" in err
     code, _, err = run(capsys, "bench", "perception", "--paths", "nbv", "--nbv", "24")
     assert code == 2 and "expected a whole number from 1 to 23, got '24'" in err
+
+
+def test_bench_refold_command(capsys, tmp_path, monkeypatch):
+    from pathlib import Path
+
+    dataset = Path(__file__).resolve().parents[3] / "datasets" / "cube-12"
+    (tmp_path / "sweep").mkdir()
+    (tmp_path / "sweep" / "cube-12").symlink_to(dataset, target_is_directory=True)
+    code, out, err = run(capsys, "bench", "refold", "--runs", str(tmp_path / "sweep"),
+                         "--variants", "local;local:length=0.01")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["runs"] == 1 and d["variants"] == ["local", "local:length=0.01"]
+    assert "bench refold: 1 cube-12: local near" in err
+    monkeypatch.chdir(tmp_path)  # no runs/bench_loop here
+    code, _, err = run(capsys, "bench", "refold")
+    assert code == 2 and err.count("\n") == 1 and "bench refold needs --runs" in err
+    code, _, err = run(capsys, "bench", "refold", "--runs", str(tmp_path / "sweep"),
+                       "--variants", "local:size=1")
+    assert code == 2 and "'size=1' is not NAME=VALUE" in err
