@@ -304,7 +304,8 @@ class _Exploration:
             self.rec.model(0, self.patches, self.P.force_model)
         self.log({"kind": "sense", "patches": len(self.patches), "info": self.obs.info})
 
-    def plan(self, init=None, why: str = "start", fallback: bool = False) -> None:
+    def plan(self, init=None, why: str = "start", fallback: bool = False,
+             restarts: int | None = None) -> None:
         """A planning round, resumed from ``init`` (k, 2) when its contacts still lie on
         the surface; with the planner's ``fallback`` only for the last word before a
         trial (:meth:`execute`)."""
@@ -314,7 +315,8 @@ class _Exploration:
         # contacts, not from a fallback's (with it in every round the loop held 23 of the
         # 40 development objects, 28 without)
         pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
-                             seed=cfg.seed + self.rounds, max_restarts=cfg.max_restarts,
+                             seed=cfg.seed + self.rounds,
+                             max_restarts=cfg.max_restarts if restarts is None else restarts,
                              fallback=fallback)
         if init is not None and not P.accessible(init).all():
             init = None  # a contact fell off the surface: start afresh
@@ -409,11 +411,13 @@ class _Exploration:
     def execute(self) -> tuple[bool, int | None]:
         """Trials while they last, re-planning after one that did not hold: (held,
         probes used before the trial that held). A plan that is no reachable goal when
-        its trial is due is planned once more with the fallback (``cfg.fallback``), and
-        sent when the hand closes on it."""
+        its trial is due is planned once more with the fallback (``cfg.fallback``), with
+        four times the restarts (the last search before a trial), and sent when the hand
+        closes on it."""
         for k in range(self.cfg.trials):
             if self.cfg.fallback and not (self.summ["goal"] and self.summ["reachable"]):
-                self.plan(self.result.uv, why=f"fallback for trial {k}", fallback=True)
+                self.plan(self.result.uv, why=f"fallback for trial {k}", fallback=True,
+                          restarts=4 * self.cfg.max_restarts)
             if not (self.summ["reachable"] and (self.summ["goal"] or self.cfg.fallback)):
                 self.trials.append({"held": False, "sent": False,
                                     "reason": "no reachable sufficient grasp on the model"})

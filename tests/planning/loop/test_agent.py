@@ -157,6 +157,8 @@ def test_a_plan_short_of_its_goal_is_sent_as_the_fallback_or_not_at_all():
     plans = [s for s in r.steps if s["kind"] == "plan"]
     assert [s.get("fallback", False) for s in plans] == [False, True]
     assert plans[-1]["why"] == "fallback for trial 0" and plans[-1]["reachable"]
+    # no goal to stop at: each round spends its restarts, the fallback's four times as many
+    assert [s["restarts"] for s in plans] == [4, 16]
     w = FakeWorld(uncertainty=5e-4)
     r = explore_loop(w, AgentConfig(**cfg, fallback=False))
     assert not r.held and w.grasps == []
