@@ -54,9 +54,9 @@ from graspsense.modeling.base.reprs import short_repr
 from graspsense.planning.loop.policies import (
     POLICIES,
     TouchRequest,
-    _patch_rows,
-    _Tried,
+    TriedTargets,
     contact_uncertainty,
+    patch_rows,
     select_touch,
 )
 from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
@@ -246,7 +246,7 @@ class ExploreResult:
 
 def _plan_summary(plan, problem, patches) -> dict:
     h = problem.surface(plan.uv)
-    rows = _patch_rows(patches, problem, h.triangle)
+    rows = patch_rows(patches, problem, h.triangle)
     unc = contact_uncertainty(patches, rows, np.nan_to_num(h.points))
     q = problem.evaluate(plan.uv) if len(plan.uv) else plan.quality
     return {"uv": plan.uv.tolist(), "points": h.points.tolist(),
@@ -361,7 +361,7 @@ class _Exploration:
         """Touch where the policy asks while the plan is not trusted and the budget lasts,
         re-planning after each touch."""
         cfg = self.cfg
-        tried = _Tried()
+        tried = TriedTargets()
         rng = np.random.default_rng(cfg.seed + 7919)
         self.stop_reason = "budget"
         while (cfg.touch_all or not self.trusted()) and self.probes < cfg.touches:

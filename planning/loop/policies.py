@@ -23,7 +23,8 @@ import numpy as np
 from graspsense.modeling.base.geometry import sample_surface
 from graspsense.planning.spatial.problem import SpatialProblem
 
-__all__ = ["POLICIES", "TouchRequest", "contact_uncertainty", "select_touch"]
+__all__ = ["POLICIES", "TouchRequest", "TriedTargets", "contact_uncertainty", "patch_rows",
+           "select_touch"]
 
 POLICIES = ("task", "uncertainty", "random", "even")
 
@@ -54,7 +55,7 @@ def contact_uncertainty(patches, rows: np.ndarray, points: np.ndarray) -> np.nda
     return out
 
 
-class _Tried:
+class TriedTargets:
     """Targets already asked for (a target within ``tol`` of one is not asked again)."""
 
     def __init__(self, tol: float = 2e-3):
@@ -80,7 +81,7 @@ def _request(p, n_out, cfg, reason, contact=None) -> TouchRequest:
 
 
 def select_touch(policy: str, patches, problem: SpatialProblem, plan, cfg,
-                 tried: _Tried, rng: np.random.Generator, cones=None) -> TouchRequest | None:
+                 tried: TriedTargets, rng: np.random.Generator, cones=None) -> TouchRequest | None:
     """The next touch of ``policy`` (module doc), or None when it has nothing to ask."""
     if len(patches) == 0:
         return None
@@ -88,7 +89,7 @@ def select_touch(policy: str, patches, problem: SpatialProblem, plan, cfg,
     cen = patches.centroids
     if policy == "task":
         h = problem.surface(plan.uv)
-        rows = _patch_rows(patches, problem, h.triangle)
+        rows = patch_rows(patches, problem, h.triangle)
         unc = contact_uncertainty(patches, rows, np.nan_to_num(h.points))
         for j in np.argsort(-unc, kind="stable"):
             if not (unc[j] > cfg.trust and h.valid[j]):
@@ -157,7 +158,7 @@ def _surface_samples(patches, ok, rng, n):
     return p, patches.normals[rows[k]]
 
 
-def _patch_rows(patches, problem: SpatialProblem, tri_rows) -> np.ndarray:
+def patch_rows(patches, problem: SpatialProblem, tri_rows) -> np.ndarray:
     """Patch-model rows of the problem's triangle rows (-1 stays -1)."""
     tri_rows = np.asarray(tri_rows, dtype=np.int64)
     out = np.full(len(tri_rows), -1, dtype=np.int64)

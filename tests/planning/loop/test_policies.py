@@ -8,7 +8,7 @@ from graspsense.modeling.meshes import box_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.patches import PatchModel
 from graspsense.planning.loop.agent import AgentConfig
-from graspsense.planning.loop.policies import _Tried, contact_uncertainty, select_touch
+from graspsense.planning.loop.policies import TriedTargets, contact_uncertainty, select_touch
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.tasks import parse_task
 
@@ -43,7 +43,7 @@ def test_uncertainty_policy_takes_the_largest_prism_it_can_reach():
     want = int(np.flatnonzero(n[:, 0] > 0.9)[0])
     unc[want] = 0.009  # the largest a probe can reach: a triangle of the +x side
     m, P, plan = _setup(unc)
-    req = select_touch("uncertainty", m, P, plan, AgentConfig(), _Tried(),
+    req = select_touch("uncertainty", m, P, plan, AgentConfig(), TriedTargets(),
                        np.random.default_rng(0))
     np.testing.assert_allclose(req.target, m.centroids[want])
     assert req.reason.startswith("uncertainty")
@@ -54,26 +54,26 @@ def test_uncertainty_policy_takes_the_largest_prism_it_can_reach():
 def test_random_and_even_policies():
     m, P, plan = _setup(5e-3)
     cfg = AgentConfig()
-    tried = _Tried()
+    tried = TriedTargets()
     rng = np.random.default_rng(3)
     a = select_touch("random", m, P, plan, cfg, tried, rng)
     b = select_touch("random", m, P, plan, cfg, tried, rng)
     assert a.reason == "random" and np.linalg.norm(a.target - b.target) > 0
     # even: each next target is the sample farthest from every earlier one, so the
     # second is farther from the first than any other sample of the same draw would be
-    tried = _Tried()
+    tried = TriedTargets()
     e1 = select_touch("even", m, P, plan, cfg, tried, np.random.default_rng(5))
     tried.add(e1.target)
     e2 = select_touch("even", m, P, plan, cfg, tried, np.random.default_rng(5))
     assert e2.reason.startswith("even")
     assert np.linalg.norm(e2.target - e1.target) > 0.06  # across a 10 x 6 x 4 cm box
     with pytest.raises(ValueError, match="unknown policy"):
-        select_touch("nearest", m, P, plan, cfg, _Tried(), np.random.default_rng(0))
+        select_touch("nearest", m, P, plan, cfg, TriedTargets(), np.random.default_rng(0))
 
 
 def test_a_tried_target_is_not_asked_again():
     m, P, plan = _setup(5e-3)
-    tried = _Tried()
+    tried = TriedTargets()
     cfg = AgentConfig()
     seen = []
     for _ in range(3):
