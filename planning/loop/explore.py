@@ -53,7 +53,8 @@ from graspsense.planning.loop.figures import grasp_figures, loop_figures
 from graspsense.planning.loop.recorder import RunRecorder
 from graspsense.planning.loop.worlds import LiveWorld, RecordedWorld, perceive_model
 
-__all__ = ["explore", "replay", "run_name", "share_in_prisms", "DEFAULT_OBJECT"]
+__all__ = ["explore", "replay", "run_name", "model_metrics", "share_in_prisms",
+           "true_surface_W", "DEFAULT_OBJECT"]
 
 DEFAULT_OBJECT = "cube"
 
@@ -75,26 +76,45 @@ def _metrics(run_dir: Path, before, after, contacts_W, probe_models=()) -> dict:
     """Reconstruction against the run's ground truth: the whole model before and after
     touch, near the final contacts, and ``chamfer_by_probe_m``, the Chamfer (m) of the
     model after each probe (``probe_models``: vision's, then after probe 1, 2, ...)."""
-    from graspsense.modeling.base.metrics import object_diagonal, surface_metrics
-    from graspsense.perception.dataset.runs import read_ground_truth
-    from graspsense.perception.evaluation import near_metrics
-
     if not (run_dir / RUN_FILES["pose"]).exists():
         return {}
-    gt = read_ground_truth(run_dir)
-    tris = gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3]
-    diag = object_diagonal(gt["triangles"])
-    out = {"before_touch": surface_metrics(before.triangles, tris, n=8000, diagonal=diag),
-           "after_touch": surface_metrics(after.triangles, tris, n=8000, diagonal=diag)}
+    tris, diag = true_surface_W(run_dir)
+    b = model_metrics(before, tris, diag, contacts_W)
+    a = model_metrics(after, tris, diag, contacts_W)
+    out = {"before_touch": b["whole"], "after_touch": a["whole"]}
     out["chamfer_by_probe_m"] = [
-        out["before_touch"]["chamfer_m"] if k == 0 else
-        surface_metrics(m.triangles, tris, n=8000, diagonal=diag)["chamfer_m"]
+        b["whole"]["chamfer_m"] if k == 0 else
+        model_metrics(m, tris, diag)["whole"]["chamfer_m"]
         for k, m in enumerate(probe_models)]
+    if "near" in b:
+        out["near_contacts_before"], out["near_contacts_after"] = b["near"], a["near"]
+    return out
+
+
+def true_surface_W(run_dir) -> tuple[np.ndarray, float]:
+    """A recorded run's true mesh in the world frame, (n, 3, 3) float64 (m), and the
+    object's diagonal (m)."""
+    from graspsense.modeling.base.metrics import object_diagonal
+    from graspsense.perception.dataset.runs import read_ground_truth
+
+    gt = read_ground_truth(run_dir)
+    return (gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3],
+            object_diagonal(gt["triangles"]))
+
+
+def model_metrics(model, tris, diagonal: float, contacts_W=()) -> dict:
+    """One patch model against the true surface ``tris`` (n, 3, 3) (world, m):
+    ``whole``, its surface metrics (8000 samples, F-scores at ``diagonal``), and with
+    contacts (k, 3) (world, m) ``near``, the metrics near them
+    (:func:`perception.evaluation.near_metrics`) with ``in_prisms``
+    (:func:`share_in_prisms`)."""
+    from graspsense.modeling.base.metrics import surface_metrics
+    from graspsense.perception.evaluation import near_metrics
+
+    out = {"whole": surface_metrics(model.triangles, tris, n=8000, diagonal=diagonal)}
     if len(contacts_W):
-        out["near_contacts_before"] = near_metrics(before.triangles, tris, contacts_W)
-        out["near_contacts_after"] = near_metrics(after.triangles, tris, contacts_W)
-        for key, model in (("near_contacts_before", before), ("near_contacts_after", after)):
-            out[key]["in_prisms"] = share_in_prisms(model, tris, contacts_W)
+        out["near"] = dict(near_metrics(model.triangles, tris, contacts_W),
+                           in_prisms=share_in_prisms(model, tris, contacts_W))
     return out
 
 

@@ -84,16 +84,14 @@ def find_runs(folder) -> list[Path]:
 
 def _recorded(run: Path) -> dict:
     from graspsense.modeling.base.files import read_jsonl
-    from graspsense.modeling.base.metrics import object_diagonal
     from graspsense.modeling.spatial.patches import PatchModel
-    from graspsense.perception.dataset.runs import read_ground_truth
     from graspsense.perception.dataset.touches import read_touches
+    from graspsense.planning.loop.explore import true_surface_W
 
-    gt = read_ground_truth(run)
+    truth, diagonal = true_surface_W(run)
     plans = [e for e in read_jsonl(run / "steps.jsonl") if e.get("kind") == "plan"]
     contacts = np.asarray(plans[-1]["points"] if plans else np.zeros((0, 3)), float)
-    return {"truth": gt["triangles"] @ gt["X_WO"][:3, :3].T + gt["X_WO"][:3, 3],
-            "diagonal": object_diagonal(gt["triangles"]),
+    return {"truth": truth, "diagonal": diagonal,
             "contacts": contacts.reshape(-1, 3)[np.isfinite(contacts.reshape(-1, 3)).all(1)],
             "touches": read_touches(run / "touches.jsonl"),
             "vision": PatchModel.load(run / "model" / "step_000.npz")}
@@ -103,21 +101,22 @@ def refold_run(run, variants, noise: float = 5e-4, reach: float = 0.5) -> dict:
     """One recorded run's touches folded into its vision model once per variant
     (``(rules, settings)`` pairs, :func:`parse_variant`): per variant the near-contact
     and whole-model Chamfer after over before, the share of the true surface near the
-    contacts inside the prisms before and after, and the median time per fold (s)."""
-    from graspsense.modeling.base.metrics import surface_metrics
+    contacts inside the prisms before and after, and the median time per fold (s). Each
+    model is measured as the loop measures its own
+    (:func:`planning.loop.explore.model_metrics`)."""
     from graspsense.modeling.spatial.refine import fold_touch
     from graspsense.modeling.spatial.surface_estimate import LocalEstimate
-    from graspsense.perception.evaluation import near_metrics
-    from graspsense.planning.loop.explore import share_in_prisms
+    from graspsense.planning.loop.explore import model_metrics
 
     rec = _recorded(Path(run))
     m0, truth, C = rec["vision"], rec["truth"], rec["contacts"]
     floor_z = float(m0.triangles[..., 2].min()) if len(m0) else 0.0
-    whole0 = surface_metrics(m0.triangles, truth, n=8000, diagonal=rec["diagonal"])
-    near0 = near_metrics(m0.triangles, truth, C)["chamfer_m"] if len(C) else None
+    b = model_metrics(m0, truth, rec["diagonal"], C)
+    near0 = b["near"]["chamfer_m"] if "near" in b else None
     out = {"run": str(run), "touches": len(rec["touches"]), "patches": len(m0),
-           "near_chamfer_before_m": near0, "chamfer_before_m": whole0["chamfer_m"],
-           "in_prisms_before": share_in_prisms(m0, truth, C) if len(C) else None, "variants": {}}
+           "near_chamfer_before_m": near0, "chamfer_before_m": b["whole"]["chamfer_m"],
+           "in_prisms_before": b["near"]["in_prisms"] if "near" in b else None,
+           "variants": {}}
     for rules, settings in variants:
         m, times = m0.copy(), []
         est = LocalEstimate(**settings) if rules == "local" else None
@@ -127,12 +126,12 @@ def refold_run(run, variants, noise: float = 5e-4, reach: float = 0.5) -> dict:
             fold_touch(m, t, carve=not grasp, reach=reach, floor_z=floor_z, noise=noise,
                        rules=rules, estimate=est)
             times.append(time.perf_counter() - t0)
-        near = near_metrics(m.triangles, truth, C)["chamfer_m"] if len(C) else None
-        whole = surface_metrics(m.triangles, truth, n=8000, diagonal=rec["diagonal"])
+        a = model_metrics(m, truth, rec["diagonal"], C)
+        near = a["near"]["chamfer_m"] if "near" in a else None
         out["variants"][_name(rules, settings)] = {
             "near_ratio": None if near is None or not near0 else near / near0,
-            "whole_ratio": whole["chamfer_m"] / whole0["chamfer_m"],
-            "in_prisms_after": share_in_prisms(m, truth, C) if len(C) else None,
+            "whole_ratio": a["whole"]["chamfer_m"] / b["whole"]["chamfer_m"],
+            "in_prisms_after": a["near"]["in_prisms"] if "near" in a else None,
             "patches": len(m), "fold_s": float(np.median(times)) if times else None}
     return out
 
