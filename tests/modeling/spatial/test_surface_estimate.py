@@ -80,9 +80,10 @@ def test_the_prisms_shrink_near_the_touch_only():
     assert np.all(m.uncertainty[c > 0.03] > 0.99 * 2e-3)
 
 
-def test_one_touch_on_a_sphere_moves_toward_it_within_the_window_only():
-    """Hull-like triangles of a sphere of radius 41 mm over a true sphere of 40 mm: a touch
-    on the truth at the top pulls the triangles near it toward the truth; the rest stay."""
+def _touched_hull_sphere():
+    """Hull triangles of a sphere of radius 41 mm (an icosphere, 2 mm prisms) touched at
+    the top of the true sphere of 40 mm: ``(model after, model before, point, normal,
+    fuse_touch's answer)``."""
     import trimesh
 
     ico = trimesh.creation.icosphere(subdivisions=3, radius=0.041)
@@ -90,7 +91,13 @@ def test_one_touch_on_a_sphere_moves_toward_it_within_the_window_only():
     m = PatchModel(tris, 2e-3, provenance="hull")
     before = m.copy()
     p, n = np.array([0.0, 0.0, 0.04]), np.array([0.0, 0.0, 1.0])
-    out = fuse_touch(m, p, n, noise=5e-4, estimate=EST)
+    return m, before, p, n, fuse_touch(m, p, n, noise=5e-4, estimate=EST)
+
+
+def test_one_touch_on_a_sphere_moves_toward_it_within_the_window_only():
+    """Hull-like triangles of a sphere of radius 41 mm over a true sphere of 40 mm: a touch
+    on the truth at the top pulls the triangles near it toward the truth; the rest stay."""
+    m, before, p, n, out = _touched_hull_sphere()
     assert out is not None and out["removed"]
     err_before = np.abs(np.linalg.norm(before.triangles, axis=2) - 0.04)
     err_after = np.abs(np.linalg.norm(m.triangles, axis=2) - 0.04)
@@ -116,16 +123,9 @@ def test_hull_pieces_share_the_residual_measured_at_the_touch():
     with s = max(h, |r|) / 2 = 1 mm and sigma_t = 0.25 mm: 1 / 1.0625. Undoing that move
     puts each corner back on the hull as it was, to rounding; with each triangle's own
     plane carried to the touch (up to 1.8 mm at 11 degrees from the top) it would not."""
-    import trimesh
-
     from graspsense.modeling.base.geometry import point_triangle_distance
 
-    ico = trimesh.creation.icosphere(subdivisions=3, radius=0.041)
-    tris = np.asarray(ico.vertices)[np.asarray(ico.faces)]
-    m = PatchModel(tris, 2e-3, provenance="hull")
-    before = m.copy()
-    p, n = np.array([0.0, 0.0, 0.04]), np.array([0.0, 0.0, 1.0])
-    out = fuse_touch(m, p, n, noise=5e-4, estimate=EST)
+    m, before, p, n, out = _touched_hull_sphere()
     r = out["residual_m"]
     assert r == pytest.approx(-1e-3, abs=1e-4)
     new = m.triangles[~np.isin(m.ids, before.ids)].reshape(-1, 3)
