@@ -90,9 +90,14 @@ def _recorded(run: Path) -> dict:
 
     truth, diagonal = true_surface_W(run)
     plans = [e for e in read_jsonl(run / "steps.jsonl") if e.get("kind") == "plan"]
-    contacts = np.asarray(plans[-1]["points"] if plans else np.zeros((0, 3)), float)
+    try:  # a contact off the surface is recorded as null: NaN here, then left out
+        contacts = np.asarray(plans[-1]["points"] if plans else np.zeros((0, 3)),
+                              float).reshape(-1, 3)
+    except (KeyError, TypeError, ValueError):
+        raise ValueError(f"{run / 'steps.jsonl'}: the last plan's 'points' must be a list "
+                         "of (x, y, z) numbers") from None
     return {"truth": truth, "diagonal": diagonal,
-            "contacts": contacts.reshape(-1, 3)[np.isfinite(contacts.reshape(-1, 3)).all(1)],
+            "contacts": contacts[np.isfinite(contacts).all(1)],
             "touches": read_touches(run / "touches.jsonl"),
             "vision": PatchModel.load(run / "model" / "step_000.npz")}
 

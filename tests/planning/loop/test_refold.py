@@ -76,3 +76,19 @@ def test_folders_without_recorded_runs_are_refused(tmp_path):
     with pytest.raises(ValueError, match="no closed-loop run with its touches"):
         find_runs(tmp_path / "empty")
     assert find_runs(DATASET) == [DATASET]
+
+
+def test_a_run_whose_last_plan_has_no_contacts_is_refused(tmp_path):
+    import shutil
+
+    run = tmp_path / "cube-12"
+    shutil.copytree(DATASET, run)
+    steps = (run / "steps.jsonl").read_text().splitlines()
+    last = max(i for i, line in enumerate(steps) if json.loads(line)["kind"] == "plan")
+    entry = json.loads(steps[last])
+    entry["points"] = [[0.0, "a", 0.0]]
+    steps[last] = json.dumps(entry)
+    (run / "steps.jsonl").write_text("\n".join(steps) + "\n")
+    with pytest.raises(ValueError, match="steps.jsonl: the last plan's 'points' must be a "
+                                         "list of"):
+        refold_run(run, [parse_variant("local")])
