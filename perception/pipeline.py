@@ -186,6 +186,8 @@ def _fuse(patches, hull, cam, frames, masks, say, t, contours: bool = True,
     from graspsense.perception.hull.fuse import fuse_with_hull
 
     poses = [f.X_WC for f in frames]
+    images = [f.image for f in frames]
+    images = None if any(im is None for im in images) else images
     strips = None
     t0 = time.perf_counter()
     if contours and len(frames) >= 3:
@@ -195,7 +197,7 @@ def _fuse(patches, hull, cam, frames, masks, say, t, contours: bool = True,
     t["contours_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     model = fuse_with_hull(patches, hull, cam.K, poses, masks, strips=strips,
-                           table_z=table_z)
+                           table_z=table_z, images=images)
     t["fuse_s"] = time.perf_counter() - t0
     say(f"perceive: model of {len(model)} triangles, {int(model.from_hull.sum())} of them "
         f"the hull's, {int(model.from_contours.sum())} the contour generators' "

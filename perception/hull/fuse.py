@@ -1,8 +1,6 @@
 """The patch model built from the visual hull outward, so that it is not worse than the
 hull where vision is wrong or silent (docs/design.md section 8, stage 7; measured in
-docs/benchmarks.md: on 12 development objects its F@2% at least the hull's on 9 and its
-Chamfer below the hull's on all; on a draw of 24, on 14 and 23. What is left is planes
-through the object that pass rule 3's second case).
+docs/benchmarks.md, "Perception against its visual hull").
 
 Perception's faces and strips are right where they exist, but they stop where the lines
 stop, and a face proposed from lines can run through the inside of the object. The
@@ -51,11 +49,16 @@ the hull outward:
      is its lines: each is the crease between two faces, while the planes proposed
      through a curved surface share lines among three to five. On the L-prism's renders
      the model's F@2% went from 0.93 to 0.99 with this rule. It too is held to the
-     nearest hull triangle's bound. It is the weak rule: on procedurally generated
-     objects planes through the object pass it (flat objects whose faces share lines
-     with two faces at most), and of the area it alone kept, 46-100% was wrong on 12 of
-     24 development objects; without it the model is at least the hull on 17 of them
-     (14 with it), but the L-prism's notch goes.
+     nearest hull triangle's bound. It is the weak rule: planes through flat
+     procedurally generated objects pass it, and of the area it alone kept 46-100% was
+     wrong on 12 of 24 development objects (before the photo test below).
+
+   Given the images, a deeper piece must also look the same in the views (five or more,
+   :data:`perception.hull.photo.MIN_VIEWS`) that see it past the kept pieces and strips
+   (:func:`perception.hull.photo.photo_spread` at most ``photo``): a plane through the
+   object shows each view a different piece of the true surface. On 24 development
+   objects the model's F@2% median went from 0.964 to 0.971, at least the hull on 16
+   (14 before).
 
    A parent triangle all of whose pieces agree is kept whole.
 4. **The hull where vision does not explain it** (:func:`_explained`): a hull triangle
@@ -300,12 +303,15 @@ def unambiguous(patches) -> np.ndarray:
     return (fid >= 0) & good[np.clip(fid, 0, len(faces) - 1)]
 
 
-def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, prism):
+def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, prism,
+                 photo=None):
     """The vision patches that agree with the hull: ``(triangles, normals, heights,
     dropped, sure)``, a parent kept whole when all of its pieces agree; ``sure`` marks
     those of unambiguous faces (:func:`unambiguous`). A piece deeper than the band (unseen,
     or of an unambiguous face) may lie as deep as the ``prism`` (n,) of the hull triangle
-    ``H`` (n, 3, 3) nearest its centroid."""
+    ``H`` (n, 3, 3) nearest its centroid, and with ``photo`` ``(K, poses, images, masks,
+    spread, occluders)`` only where its grey-level spread is at most ``spread``, seen past
+    the other kept pieces and the ``occluders`` (m, 3, 3)."""
     from scipy.spatial import cKDTree
 
     T, parent = split_long_edges(patches.triangles, piece)
@@ -313,6 +319,14 @@ def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, pris
     bound = prism[cKDTree(H.mean(axis=1)).query(T.mean(axis=1))[1]]
     ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg,
                          sure[parent], bound)
+    deep = ok & (fields.signed(T.mean(axis=1)) > depth)
+    if photo is not None and deep.any():
+        from graspsense.perception.hull.photo import photo_spread
+
+        K, poses, images, masks, limit, more = photo
+        spread, _ = photo_spread(T[deep].mean(axis=1), patches.normals[parent[deep]], K,
+                                 poses, images, masks, occluders=np.concatenate([T[ok], more]))
+        ok[np.flatnonzero(deep)[spread > limit]] = False
     n_kids = np.bincount(parent, minlength=len(patches))
     n_ok = np.bincount(parent[ok], minlength=len(patches))
     whole = n_ok == n_kids
@@ -457,7 +471,8 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    target: int = 800, piece: float = 12e-3, gap: float = tol.HOLE_GAP,
                    depth_voxels: float = 1.0, unseen_deg: float = 15.0,
                    strips=None, strip_rules: StripRules | None = None,
-                   slack_voxels: float = 0.5, table_z: float | None = None) -> FusedModel:
+                   slack_voxels: float = 0.5, table_z: float | None = None,
+                   images=None, photo: float = 3.0) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -474,8 +489,7 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     piece : float
         Longest edge (m) vision patches are split to before the test.
     gap : float
-        A hull triangle all of whose corners are this close (m) to a kept vision patch
-        is explained by it.
+        A hull triangle with all its corners this close (m) to kept vision gives way.
     depth_voxels : float
         How deep inside the hull's half-way surface (voxels) a vision patch or a strip
         may lie ...
@@ -485,10 +499,13 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
         How far outside that surface (voxels) they may lie.
     strips : ContourStrips, optional
         The contour generators' strips (:func:`perception.contours.strips.contour_strips`):
-        surface the outlines saw directly, where the hull touches the object. Those that
-        agree with the hull join the model by ``strip_rules``.
+        surface the outlines saw directly. Those that agree join by ``strip_rules``.
     strip_rules : StripRules, optional
         How (:class:`StripRules`; its defaults when None).
+    images : sequence of ndarray (H, W, 3), optional
+        The views' images: with them a vision piece deeper than the band needs a grey
+        level spread of at most ``photo`` (0-255; module doc, step 3; at 2 the
+        cylinder's F@2% fell from 1.000 to 0.982, at 3 the catalogue's stayed).
 
     Returns
     -------
@@ -498,23 +515,20 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
 
     if piece <= 0 or gap <= 0:
         raise ValueError(f"piece and gap must be positive, got {piece} and {gap}")
+    if images is not None and (not photo >= 0 or len(images) != len(poses)):
+        raise ValueError(f"photo must be >= 0 grey levels with one image per pose, got "
+                         f"{photo} and {len(images)} images for {len(poses)} poses")
     if slack_voxels < 0 or depth_voxels < 0:
         raise ValueError(f"slack_voxels and depth_voxels must be >= 0, got {slack_voxels} "
                          f"and {depth_voxels}")
     rules = strip_rules or StripRules()
     H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
     prism = hull_bound(hull, H, K, poses, masks, table_z=table_z) if len(H) else np.zeros(0)
-    V, Vn, Vu, dropped = np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0
-    sure = np.zeros(0, bool)
     band = (slack_voxels * hull.voxel, depth_voxels * hull.voxel)
     fields = hull_fields(hull) if len(H) else None
-    if patches is not None and len(patches):
-        if len(H):
-            eyes = np.array([X[:3, 3] for X in poses]).reshape(-1, 3)
-            V, Vn, Vu, dropped, sure = _kept_vision(patches, fields, piece, *band, eyes,
-                                                    unseen_deg, H, prism)
-        else:
-            V, Vn, Vu = patches.triangles, patches.normals, patches.uncertainty
+    test = None if images is None else (K, poses, images, masks, photo)
+    V, Vn, Vu, dropped, sure = _vision(patches, fields, piece, band, poses, unseen_deg, H,
+                                       prism, test, strips)
     S = None
     if strips is not None and len(strips) and len(H):
         S, behind = _agreeing_strips(strips, fields, band, V, Vn, sure, rules)
@@ -533,6 +547,23 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                       from_contours=np.r_[np.zeros(n_vision, bool),
                                           np.ones(len(V) - n_vision, bool),
                                           np.zeros(len(Hk), bool)])
+
+
+def _vision(patches, fields, piece, band, poses, unseen_deg, H, prism, test, strips):
+    """The vision patches kept (:func:`_kept_vision`, the photo ``test`` seeing past the
+    strips that agree; all of them without a hull): ``(triangles, normals, heights,
+    dropped, sure)``."""
+    if patches is None or not len(patches):
+        return np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0, np.zeros(0, bool)
+    if not len(H):
+        return (patches.triangles, patches.normals, patches.uncertainty, 0,
+                np.zeros(len(patches), bool))
+    if test is not None:
+        S0 = (strips.triangles[agree_with_hull(strips.triangles, fields, *band)]
+              if strips is not None and len(strips) else np.zeros((0, 3, 3)))
+        test = (*test, S0)
+    eyes = np.array([X[:3, 3] for X in poses]).reshape(-1, 3)
+    return _kept_vision(patches, fields, piece, *band, eyes, unseen_deg, H, prism, test)
 
 
 def _hull_left(H, hull, V, Vn, gap, S, rules):

@@ -344,3 +344,60 @@ def test_unambiguous_faces_share_no_line_with_a_third_face():
     assert unambiguous(P).tolist() == [True, True, False, False, False]
     P.face_id = None
     assert not unambiguous(P).any()
+
+
+def _box_views(n=12, elev_deg=25.0):
+    """n cameras 0.3 m from the box's mid-height, elev_deg up, looking at it; the box's
+    silhouette in each and two images: a flat grey, and the top painted with a ramp
+    (128 + 3 levels per mm of x) over sides of grey 60, each found by casting every
+    pixel's ray at the box (slabs)."""
+    K = np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 1]])
+    c = np.array([0.0, 0.0, H / 2])
+    az, el = np.radians(np.arange(n) * 360.0 / n), np.radians(elev_deg)
+    poses, masks, flat, ramp = [], [], [], []
+    v, u = np.mgrid[0:480, 0:640]
+    d_C = np.stack([(u - 320.0) / 500.0, (v - 240.0) / 500.0, np.ones(u.shape)], -1)
+    lo, hi = np.array([-A, -B, 0.0]), np.array([A, B, H])
+    for a in az:
+        eye = c + 0.3 * np.array([np.cos(el) * np.cos(a), np.cos(el) * np.sin(a), np.sin(el)])
+        z = (c - eye) / np.linalg.norm(c - eye)
+        x = np.cross(z, [0.0, 0.0, 1.0])
+        x /= np.linalg.norm(x)
+        X = np.eye(4)
+        X[:3, :3], X[:3, 3] = np.c_[x, np.cross(z, x), z], eye
+        d = d_C @ X[:3, :3].T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1, t2 = (lo - eye) / d, (hi - eye) / d
+        t_in = np.minimum(t1, t2).max(-1)
+        hit = t_in < np.maximum(t1, t2).min(-1)
+        p = eye + t_in[..., None] * d
+        top = hit & (np.abs(p[..., 2] - H) < 1e-9)
+        poses.append(X)
+        masks.append(hit)
+        flat.append(np.where(hit, 100.0, 0.0))
+        ramp.append(np.where(top, 128.0 + 3e3 * p[..., 0], np.where(hit, 60.0, 0.0)))
+    return K, poses, masks, flat, ramp
+
+
+def test_a_deep_piece_stays_only_where_the_views_that_see_it_agree():
+    # A piece 6 mm under the box's top, facing up, seen only from 25 degrees up (no view
+    # within 20 degrees of edge-on: the unseen rule lets it lie deep). Each view sees it
+    # through the top, about 6 mm / tan(26 deg) = 12 mm toward the camera: on a flat grey
+    # object every view shows the same grey there and nothing refutes the piece; with the
+    # ramp on the top the views show 128 + 3 * 12 cos(a) levels about the piece, a spread
+    # of about 1.48 * 36 * 0.71 = 38 levels (41 computed), and it goes. Without images
+    # nothing is tested.
+    K, poses, masks, flat, ramp = _box_views()
+    piece = _tri_at([0.0, 0.0, H - 3 * VOX], size=1.5e-3)
+    kw = dict(target=300, unseen_deg=20.0)
+    plain = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, **kw)
+    same = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat, **kw)
+    seen = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=ramp, **kw)
+    assert (~plain.from_hull).sum() == 1 and (~same.from_hull).sum() == 1
+    assert (~seen.from_hull).sum() == 0 and seen.vision_dropped == 1
+    with pytest.raises(ValueError, match="photo must be >= 0 grey levels with one image per "
+                                         "pose, got 3.0 and 2 images for 12 poses"):
+        fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat[:2], **kw)
+    with pytest.raises(ValueError, match="photo must be >= 0 grey levels"):
+        fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat,
+                       photo=-1.0, **kw)
