@@ -53,12 +53,13 @@ the hull outward:
      procedurally generated objects pass it, and of the area it alone kept 46-100% was
      wrong on 12 of 24 development objects (before the photo test below).
 
-   Given the images, a deeper piece must also look the same in the views (five or more,
-   :data:`perception.hull.photo.MIN_VIEWS`) that see it past the kept pieces and strips
-   (:func:`perception.hull.photo.photo_spread` at most ``photo``): a plane through the
-   object shows each view a different piece of the true surface. On 24 development
-   objects the model's F@2% median went from 0.964 to 0.971, at least the hull on 16
-   (14 before).
+   Given the images, a piece deeper than the band (``photo_voxels``) must also look the
+   same in the views (five or more, :data:`perception.hull.photo.MIN_VIEWS`) that see
+   it past the kept pieces and strips (:func:`perception.hull.photo.photo_spread` at
+   most ``photo``, 3 grey levels; at 2 the cylinder's F@2% fell from 1.000 to 0.982): a
+   plane through the object shows each view a different piece of the true surface. On
+   24 development objects the model is at least the hull on 16 (14 before); testing
+   from half a voxel down made it 19, but the loop (12 views) held 32 of 40, not 36.
 
    A parent triangle all of whose pieces agree is kept whole.
 4. **The hull where vision does not explain it** (:func:`_explained`): a hull triangle
@@ -66,10 +67,8 @@ the hull outward:
    the inward rays from its centroid and its corners, before they leave the hull
    (:func:`inward_extent`), all meet a kept vision patch facing the same way (vision has
    seen the surface the hull over-estimates there); a triangle only partly over vision
-   is cut into pieces and only those over it give way. With the centroid alone, and
-   4 mm, hull triangles gave way over a band round every patch wider than F@2%'s 2 mm:
-   2-5% of the true surface was left further than that from the model where the hull
-   alone had it.
+   is cut into pieces and only those over it give way (with the centroid alone, and
+   4 mm, 2-5% of the true surface was left more than 2 mm from the model).
 5. **The contour generators' strips** (:class:`StripRules`, from
    :mod:`perception.contours.strips`), where the outlines grazed the object: those that
    agree with the hull (in the same band) are kept, the hull triangles within
@@ -309,9 +308,10 @@ def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, pris
     dropped, sure)``, a parent kept whole when all of its pieces agree; ``sure`` marks
     those of unambiguous faces (:func:`unambiguous`). A piece deeper than the band (unseen,
     or of an unambiguous face) may lie as deep as the ``prism`` (n,) of the hull triangle
-    ``H`` (n, 3, 3) nearest its centroid, and with ``photo`` ``(K, poses, images, masks,
-    spread, occluders)`` only where its grey-level spread is at most ``spread``, seen past
-    the other kept pieces and the ``occluders`` (m, 3, 3)."""
+    ``H`` (n, 3, 3) nearest its centroid. With ``photo`` ``(K, poses, images, masks,
+    spread, below, occluders)`` a piece more than ``below`` (m) deep stays only where its
+    grey-level spread, seen past the other kept pieces and the ``occluders`` (m, 3, 3),
+    is at most ``spread``."""
     from scipy.spatial import cKDTree
 
     T, parent = split_long_edges(patches.triangles, piece)
@@ -319,11 +319,11 @@ def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, pris
     bound = prism[cKDTree(H.mean(axis=1)).query(T.mean(axis=1))[1]]
     ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg,
                          sure[parent], bound)
-    deep = ok & (fields.signed(T.mean(axis=1)) > depth)
-    if photo is not None and deep.any():
+    if photo is not None and ok.any():
         from graspsense.perception.hull.photo import photo_spread
 
-        K, poses, images, masks, limit, more = photo
+        K, poses, images, masks, limit, below, more = photo
+        deep = ok & (fields.signed(T.mean(axis=1)) > below)
         spread, _ = photo_spread(T[deep].mean(axis=1), patches.normals[parent[deep]], K,
                                  poses, images, masks, occluders=np.concatenate([T[ok], more]))
         ok[np.flatnonzero(deep)[spread > limit]] = False
@@ -472,7 +472,7 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    depth_voxels: float = 1.0, unseen_deg: float = 15.0,
                    strips=None, strip_rules: StripRules | None = None,
                    slack_voxels: float = 0.5, table_z: float | None = None,
-                   images=None, photo: float = 3.0) -> FusedModel:
+                   images=None, photo: float = 3.0, photo_voxels: float = 1.0) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -503,9 +503,8 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     strip_rules : StripRules, optional
         How (:class:`StripRules`; its defaults when None).
     images : sequence of ndarray (H, W, 3), optional
-        The views' images: with them a vision piece deeper than the band needs a grey
-        level spread of at most ``photo`` (0-255; module doc, step 3; at 2 the
-        cylinder's F@2% fell from 1.000 to 0.982, at 3 the catalogue's stayed).
+        The views' images: a vision piece more than ``photo_voxels`` deep (the band's
+        depth) then needs a grey level spread of at most ``photo`` (module doc, step 3).
 
     Returns
     -------
@@ -513,20 +512,13 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     """
     from graspsense.perception.hull.mesh import hull_triangles
 
-    if piece <= 0 or gap <= 0:
-        raise ValueError(f"piece and gap must be positive, got {piece} and {gap}")
-    if images is not None and (not photo >= 0 or len(images) != len(poses)):
-        raise ValueError(f"photo must be >= 0 grey levels with one image per pose, got "
-                         f"{photo} and {len(images)} images for {len(poses)} poses")
-    if slack_voxels < 0 or depth_voxels < 0:
-        raise ValueError(f"slack_voxels and depth_voxels must be >= 0, got {slack_voxels} "
-                         f"and {depth_voxels}")
+    _check_sizes(piece, gap, slack_voxels, depth_voxels, images, photo, photo_voxels, poses)
     rules = strip_rules or StripRules()
     H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
     prism = hull_bound(hull, H, K, poses, masks, table_z=table_z) if len(H) else np.zeros(0)
     band = (slack_voxels * hull.voxel, depth_voxels * hull.voxel)
     fields = hull_fields(hull) if len(H) else None
-    test = None if images is None else (K, poses, images, masks, photo)
+    test = None if images is None else (K, poses, images, masks, photo, photo_voxels * hull.voxel)
     V, Vn, Vu, dropped, sure = _vision(patches, fields, piece, band, poses, unseen_deg, H,
                                        prism, test, strips)
     S = None
@@ -547,6 +539,19 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                       from_contours=np.r_[np.zeros(n_vision, bool),
                                           np.ones(len(V) - n_vision, bool),
                                           np.zeros(len(Hk), bool)])
+
+
+def _check_sizes(piece, gap, slack_voxels, depth_voxels, images, photo, photo_voxels, poses):
+    """:func:`fuse_with_hull`'s sizes, or a ValueError naming the one that is wrong."""
+    if piece <= 0 or gap <= 0:
+        raise ValueError(f"piece and gap must be positive, got {piece} and {gap}")
+    if images is not None and (not photo >= 0 or not photo_voxels >= 0
+                               or len(images) != len(poses)):
+        raise ValueError(f"photo and photo_voxels must be >= 0 with one image per pose, got "
+                         f"{photo}, {photo_voxels} and {len(images)} images for {len(poses)} poses")
+    if slack_voxels < 0 or depth_voxels < 0:
+        raise ValueError(f"slack_voxels and depth_voxels must be >= 0, got {slack_voxels} "
+                         f"and {depth_voxels}")
 
 
 def _vision(patches, fields, piece, band, poses, unseen_deg, H, prism, test, strips):

@@ -395,9 +395,25 @@ def test_a_deep_piece_stays_only_where_the_views_that_see_it_agree():
     seen = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=ramp, **kw)
     assert (~plain.from_hull).sum() == 1 and (~same.from_hull).sum() == 1
     assert (~seen.from_hull).sum() == 0 and seen.vision_dropped == 1
-    with pytest.raises(ValueError, match="photo must be >= 0 grey levels with one image per "
-                                         "pose, got 3.0 and 2 images for 12 poses"):
+    # Inside the band (a voxel under the hull's half-way surface, which lies half a voxel
+    # over the top) nothing is tested by default; with photo_voxels=0.5, from half a
+    # voxel down: 0.8 mm under the top (1.8 mm deep) a piece is seen 0.8 / tan(26 deg) =
+    # 1.6 mm off, a spread of about 5 levels (6 computed), and goes; 0.8 mm over the top
+    # (0.2 mm deep) it is not tested, though its views disagree as much (8 computed).
+    band = np.concatenate([_tri_at([0.0, 0.0, H - 0.8e-3], size=1.5e-3),
+                           _tri_at([0.01, 0.0, H + 0.8e-3], size=1.5e-3)])
+    m = fuse_with_hull(_Patches(band), _box_hull(), K, poses, masks, images=ramp, **kw)
+    assert (~m.from_hull).sum() == 2
+    m = fuse_with_hull(_Patches(band), _box_hull(), K, poses, masks, images=ramp,
+                       photo_voxels=0.5, **kw)
+    v = m.triangles[~m.from_hull].mean(axis=1)
+    assert len(v) == 1 and v[0] == pytest.approx([0.01, 0.0, H + 0.8e-3])
+    with pytest.raises(ValueError, match="photo and photo_voxels must be >= 0 with one "
+                                         "image per pose, got 3.0, 1.0 and 2 images for 12"):
         fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat[:2], **kw)
-    with pytest.raises(ValueError, match="photo must be >= 0 grey levels"):
+    with pytest.raises(ValueError, match="got -1.0, 1.0 and 12 images"):
         fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat,
                        photo=-1.0, **kw)
+    with pytest.raises(ValueError, match="got 3.0, nan and 12 images"):
+        fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat,
+                       photo_voxels=float("nan"), **kw)
