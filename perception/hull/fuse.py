@@ -305,13 +305,11 @@ def unambiguous(patches) -> np.ndarray:
 def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, prism,
                  photo=None):
     """The vision patches that agree with the hull: ``(triangles, normals, heights,
-    dropped, sure)``, a parent kept whole when all of its pieces agree; ``sure`` marks
-    those of unambiguous faces (:func:`unambiguous`). A piece deeper than the band (unseen,
-    or of an unambiguous face) may lie as deep as the ``prism`` (n,) of the hull triangle
-    ``H`` (n, 3, 3) nearest its centroid. With ``photo`` ``(K, poses, images, masks,
-    spread, below, occluders)`` a piece more than ``below`` (m) deep stays only where its
-    grey-level spread, seen past the other kept pieces and the ``occluders`` (m, 3, 3),
-    is at most ``spread``."""
+    dropped, sure)``, a parent kept whole when all its pieces agree; ``sure`` marks those
+    of unambiguous faces. A piece deeper than the band may lie as deep as the ``prism``
+    (n,) of the hull triangle ``H`` (n, 3, 3) nearest its centroid. With ``photo`` a
+    piece more than ``below`` (m) deep stays only where its grey-level spread, seen past
+    the other kept pieces and the ``occluders`` (m, 3, 3), is at most ``limit``."""
     from scipy.spatial import cKDTree
 
     T, parent = split_long_edges(patches.triangles, piece)
@@ -319,11 +317,13 @@ def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, pris
     bound = prism[cKDTree(H.mean(axis=1)).query(T.mean(axis=1))[1]]
     ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg,
                          sure[parent], bound)
-    if photo is not None and ok.any():
+    deep = np.zeros(len(T), bool)
+    if photo is not None:  # (K, poses, images, masks, limit, below, occluders)
+        deep = ok & (fields.signed(T.mean(axis=1)) > photo[5])
+    if deep.any():
         from graspsense.perception.hull.photo import photo_spread
 
-        K, poses, images, masks, limit, below, more = photo
-        deep = ok & (fields.signed(T.mean(axis=1)) > below)
+        K, poses, images, masks, limit, _, more = photo
         spread, _ = photo_spread(T[deep].mean(axis=1), patches.normals[parent[deep]], K,
                                  poses, images, masks, occluders=np.concatenate([T[ok], more]))
         ok[np.flatnonzero(deep)[spread > limit]] = False

@@ -11,9 +11,9 @@ model (``occluders``); the fusion (:mod:`perception.hull.fuse`, step 3) keeps a 
 piece deeper than its band about the hull only where the spread is small.
 
 Measured on 24 development objects (24 views at 640x480; docs/benchmarks.md): of the
-deep pieces the fusion kept before this test, the correct ones (within 2% of the
-diagonal of the truth) had a median grey-level standard deviation of 1.8 where no
-concavity hides them, the wrong ones 4.9. The spread is the median absolute deviation
+deep pieces the fusion's unseen rule kept before this test (seen from all 24 views), the
+correct ones (within 2% of the diagonal of the truth) had a median grey-level standard
+deviation of 1.8, the wrong ones 4.9. The spread is the median absolute deviation
 (scaled by 1.4826 to a standard deviation for Gaussian noise), which a few views that
 see a stripe's edge or a highlight do not move: the standard deviation cut the striped
 box's top.
@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["grey_levels", "photo_spread", "MIN_VIEWS"]
+__all__ = ["grey_levels", "photo_spread", "MIN_VIEWS", "MAD_TO_SD"]
 
 #: Scale of the median absolute deviation to a standard deviation (Gaussian noise).
 MAD_TO_SD = 1.4826
