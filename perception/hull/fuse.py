@@ -519,11 +519,14 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     band = (slack_voxels * hull.voxel, depth_voxels * hull.voxel)
     fields = hull_fields(hull) if len(H) else None
     test = None if images is None else (K, poses, images, masks, photo, photo_voxels * hull.voxel)
-    V, Vn, Vu, dropped, sure = _vision(patches, fields, piece, band, poses, unseen_deg, H,
-                                       prism, test, strips)
+    has_strips = bool(strips is not None and len(strips) and len(H))
+    strip_ok = agree_with_hull(strips.triangles, fields, *band) if has_strips else None
+    V, Vn, Vu, dropped, sure = _vision(
+        patches, fields, piece, band, poses, unseen_deg, H, prism, test,
+        strips.triangles[strip_ok] if has_strips else np.zeros((0, 3, 3)))
     S = None
-    if strips is not None and len(strips) and len(H):
-        S, behind = _agreeing_strips(strips, fields, band, V, Vn, sure, rules)
+    if has_strips:
+        S, behind = _agreeing_strips(strips, strip_ok, V, Vn, sure, rules)
         dropped += int(behind.sum())
         V, Vn, Vu = V[~behind], Vn[~behind], Vu[~behind]
     Hk, src = _hull_left(H, hull, V, Vn, gap, S, rules)
@@ -554,19 +557,16 @@ def _check_sizes(piece, gap, slack_voxels, depth_voxels, images, photo, photo_vo
                          f"and {depth_voxels}")
 
 
-def _vision(patches, fields, piece, band, poses, unseen_deg, H, prism, test, strips):
+def _vision(patches, fields, piece, band, poses, unseen_deg, H, prism, test, seen_strips):
     """The vision patches kept (:func:`_kept_vision`, the photo ``test`` seeing past the
-    strips that agree; all of them without a hull): ``(triangles, normals, heights,
-    dropped, sure)``."""
+    strips that agree, ``seen_strips`` (m, 3, 3); all of them without a hull):
+    ``(triangles, normals, heights, dropped, sure)``."""
     if patches is None or not len(patches):
         return np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0), 0, np.zeros(0, bool)
     if not len(H):
         return (patches.triangles, patches.normals, patches.uncertainty, 0,
                 np.zeros(len(patches), bool))
-    if test is not None:
-        S0 = (strips.triangles[agree_with_hull(strips.triangles, fields, *band)]
-              if strips is not None and len(strips) else np.zeros((0, 3, 3)))
-        test = (*test, S0)
+    test = None if test is None else (*test, seen_strips)
     eyes = np.array([X[:3, 3] for X in poses]).reshape(-1, 3)
     return _kept_vision(patches, fields, piece, *band, eyes, unseen_deg, H, prism, test)
 
@@ -584,11 +584,10 @@ def _hull_left(H, hull, V, Vn, gap, S, rules):
     return Hk, src
 
 
-def _agreeing_strips(strips, fields, band, V, Vn, sure, rules):
-    """The strips that agree with the hull (within ``band``, ``(slack, depth)`` m), less
-    those ``rules.redundant`` leaves out (``(triangles, normals, heights)``), and which
-    vision triangles (n,) bool lie behind them (``rules.veto``)."""
-    ok = agree_with_hull(strips.triangles, fields, *band)
+def _agreeing_strips(strips, ok, V, Vn, sure, rules):
+    """The strips that agree with the hull (``ok`` (m,) bool, :func:`agree_with_hull` in
+    the band), less those ``rules.redundant`` leaves out (``(triangles, normals,
+    heights)``), and which vision triangles (n,) bool lie behind them (``rules.veto``)."""
     S = (strips.triangles[ok], strips.normals[ok], strips.uncertainty[ok])
     behind = np.zeros(len(V), bool)
     if rules.veto is not None and len(V):
