@@ -6,8 +6,10 @@ they are, a tenth to a third of their surface lies inside another part: it is no
 anyone can see or touch, yet a Chamfer distance samples it as truth, and its volume counts
 twice in the mass.
 
-- :func:`convex_parts` splits a soup into its connected shells and says whether every one
-  is closed and convex (then each is exactly a collision hull);
+- :func:`convex_parts` splits a soup into its shells (triangles connected across edges
+  that two triangles share, so that shells meeting at a corner or an edge stay apart)
+  and says whether every one is closed and convex (then each is exactly a collision
+  hull);
 - :func:`union_surface` keeps of every part's triangles what lies outside every other
   part: each triangle is clipped against the other parts' planes, and the pieces outside
   (convex polygons) are fanned into triangles. Faces where two parts touch, coplanar and
@@ -37,18 +39,29 @@ def _corner_ids(tris: np.ndarray, tol: float) -> np.ndarray:
 
 
 def _components(tris: np.ndarray, tol: float) -> np.ndarray:
-    """A component label per triangle (n,): triangles sharing a corner (merged to
-    ``tol`` m) are connected."""
+    """A shell label per triangle (n,): triangles are connected across an edge that
+    exactly two triangles share (corners merged to ``tol`` m).
+
+    A closed shell is a 2-manifold, so each of its edges has two triangles; where two
+    shells touch at a corner or along an edge, that corner joins them in no edge, and the
+    edge has four triangles: they stay apart. (Connected by shared corners, two convex
+    shells meeting at one corner made one shell that is not convex.)
+    """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
     vid = _corner_ids(tris, tol)
-    n = int(vid.max()) + 1
-    rows = np.r_[vid[:, 0], vid[:, 1]]
-    cols = np.r_[vid[:, 1], vid[:, 2]]
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-    _, label = connected_components(graph, directed=False)
-    return label[vid[:, 0]]
+    n = len(vid)
+    edges = np.sort(np.stack([vid[:, [0, 1]], vid[:, [1, 2]], vid[:, [2, 0]]], axis=1),
+                    axis=2).reshape(-1, 2)  # (3n, 2), triangle k's at rows 3k .. 3k + 2
+    _, edge, count = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    edge = edge.reshape(-1)
+    owner = np.repeat(np.arange(n), 3)
+    two = count[edge] == 2
+    order = np.argsort(edge[two], kind="stable")  # an edge's two triangles side by side
+    pairs = owner[two][order].reshape(-1, 2)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
 
 
 def _closed(tris: np.ndarray, tol: float) -> bool:

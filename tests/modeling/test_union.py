@@ -50,6 +50,20 @@ def test_one_shell_or_apart_is_unchanged():
     assert len(parts) == 2 and triangle_areas(u).sum() == pytest.approx(48e-4)
 
 
+@pytest.mark.parametrize("offset", [(0.02, 0.02, 0.02), (0.02, 0.02, 0.0)],
+                         ids=["a corner", "an edge"])
+def test_shells_that_meet_at_a_corner_or_an_edge_are_two_convex_parts(offset):
+    """Two 2 cm cubes that meet at one corner, or along one 2 cm edge, share corners but
+    no face: two convex shells (joined by their shared corners they made one shell that
+    is not convex), and their union is both cubes whole: 48 cm^2, 16 cm^3."""
+    parts, convex = convex_parts(np.r_[CUBE, CUBE + offset])
+    assert len(parts) == 2 and convex
+    assert [len(p) for p in parts] == [len(CUBE), len(CUBE)]
+    u = union_surface(parts)
+    assert triangle_areas(u).sum() == pytest.approx(48e-4, rel=5e-4)
+    assert _volume(u) == pytest.approx(16e-6, rel=5e-4)
+
+
 def test_a_concave_or_open_shell_is_not_convex():
     lshape = prism_mesh(make_contour("lshape"), 0.05, 0.06)
     assert convex_parts(lshape)[1] is False
