@@ -108,9 +108,9 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     the local surface estimate (:func:`modeling.spatial.surface_estimate.fuse_touch`:
     the patches in a window around it subdivided, moved toward it by a Gaussian process's
     posterior mean, their prisms its posterior spread; kind ``local``); a touch in a prism
-    whose normal disagrees still subdivides it (an edge runs there), and one with no
-    agreeing patch near still makes a touch-born triangle, as does one the fused surface
-    does not cover.
+    whose normal disagrees still subdivides it (an edge runs there) when it lies within
+    ``new_size`` of that patch's triangle, and one with no agreeing patch near still
+    makes a touch-born triangle, as does one the fused surface does not cover.
 
     Parameters
     ----------
@@ -148,6 +148,12 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     consistent = None if cones is None else bool(cones.contains(p[None])[0])
     rows = model.prisms_containing(p) if len(model) else np.zeros(0, int)
     agree = np.cos(np.radians(agree_deg))
+    if rules == "local" and len(rows):
+        # an edge runs between the touch and a disagreeing patch only where the touch is
+        # at that patch: a tall prism (the hull's, up to a concavity's depth) also holds
+        # points of the surface across the object, facing the other way
+        near = point_triangle_distance(p, model.triangles[rows]) <= new_size
+        rows = rows[near | (model.normals[rows] @ n >= agree)]
     row = None
     if len(rows):
         # the patch whose plane is closest to the touch

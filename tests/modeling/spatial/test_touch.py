@@ -168,6 +168,24 @@ def test_the_way_to_a_touched_point_carves_what_lies_well_before_it():
     assert up.removed == []
 
 
+def test_a_tall_prism_across_the_object_is_no_edge_for_the_local_rules():
+    """A hull-like patch (normal +z, prism 44 mm) holds in its prism a point 30 mm below
+    it on the object's underside, facing -z. The literal rules subdivide the patch
+    through that point (two of the pieces then reach 30 mm down); the local rules see no
+    edge there, since the touch is 30 mm from the patch's triangle, more than a
+    touch-born triangle's 4 mm: the patch stays whole, and the touch makes a new one."""
+    p, n = [0.02, 0.02, -0.03], [0, 0, -1]
+    literal = integrate_touch(PatchModel(TRI, 0.044), p, n, rules="literal")
+    assert literal.kind == "subdivide"
+    m = PatchModel(TRI, 0.044)
+    up = integrate_touch(m, p, n)
+    assert up.kind == "new" and up.removed == [] and len(m) == 2
+    np.testing.assert_array_equal(m.triangles[0], TRI[0])
+    # within 4 mm of the triangle, across its edge, it is one still (a crease runs there)
+    near = integrate_touch(PatchModel(TRI, 0.044), [0.03, 0.03, -0.003], [1.0, 0, 0.2])
+    assert near.kind == "subdivide"
+
+
 def test_the_local_rules_fuse_an_agreeing_touch_and_unknown_rules_are_refused():
     # the square's patch is 1 mm above the touch (its prism 3 mm): the local estimate
     # takes it, subdividing the patch around the touch (modeling.spatial.surface_estimate)
