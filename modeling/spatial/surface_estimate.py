@@ -47,6 +47,29 @@ that the posterior's prisms are honest, not the vision's claim; and a model off 
 window and the pieces) is at least ``|r|``: the correction is a bump no steeper than the
 kernel's own slope.
 
+*Right or off.* The errors of a model are not one Gaussian: most of vision's facets lie
+within a few tenths of a millimetre of the truth, a few are off by as much as their prism
+allows, and the hull's triangles are right on the object's flat sides and off at its
+concavities (on the 40 development runs of the loop, vision's patches were a median
+0.31 mm off under prisms of 1.5 mm, the hull's 0.68 mm under 9 mm). Each window patch is
+therefore either *right*, within the least prism any patch claims (``right_height``, the
+cameras' floor ``MIN_PRISM``: ``a = min(right_height, h) / k``), with prior probability
+``right``, or *off* as its prism says (``s_p``). The touch's residual weighs the two:
+
+    P(right | r) = right N(r; a^2 + sigma_t^2) / (right N(r; a^2 + sigma_t^2)
+                   + (1 - right) N(r; s_p^2 + sigma_t^2)),
+
+the shift is the mixture's mean, ``(P g_a + (1 - P) g_s) r rho`` with
+``g_c = c^2 / (c^2 + sigma_t^2)``, and the spread is bounded from above by the off
+posterior's plus the two means' disagreement, ``v_s + P (1 - P) ((g_a - g_s) r rho)^2``
+(the right posterior's own spread is the smaller), and never above the prior's; the two
+terms are taken where each is largest on a piece, its farthest corner from the touch and
+its nearest. So a residual within the probe's noise of a patch that is likely right
+moves it little (a touch 0.4 mm off a facet that was 0.1 mm from the truth had moved the
+whole facet by 0.3 mm), one far beyond it moves the patch as the single Gaussian does,
+and nothing is claimed that the mixture does not hold. ``right = 0`` is the single
+Gaussian above.
+
 Successive touches compose: each uses the current pieces and heights as its prior (the
 cross-covariance that a full process would carry between touches is dropped, which makes
 nearby second touches slightly over-confident). The cost depends on the window, not on the
@@ -61,6 +84,7 @@ import numpy as np
 
 from graspsense.modeling.base.geometry import point_triangle_distance
 from graspsense.modeling.base.rays import TrianglePlanes
+from graspsense.modeling.base.tolerances import MIN_PRISM
 from graspsense.modeling.spatial.patches import PatchModel
 
 __all__ = ["LocalEstimate", "SIGMAS", "kernel", "posterior_std", "subdivide_near",
@@ -97,6 +121,11 @@ class LocalEstimate:
     max_pieces : int
         At most this many pieces per subdivided patch (the splitting stops a level early
         rather than exceed it).
+    right : float
+        Prior probability that a patch lies where it is, within ``right_height``, and not
+        off as far as its prism allows (module doc, "Right or off"); 0: one Gaussian.
+    right_height : float
+        The prism height (m, ``SIGMAS`` standard deviations) of a patch that is right.
     """
 
     length: float = 0.005
@@ -105,6 +134,8 @@ class LocalEstimate:
     facet: float = 1.0
     gate: float = 2.0
     max_pieces: int = 1024
+    right: float = 0.5
+    right_height: float = MIN_PRISM
 
     def __post_init__(self):
         for name in ("length", "window"):
@@ -118,6 +149,12 @@ class LocalEstimate:
         if self.piece is not None and not (np.isfinite(self.piece) and self.piece > 0):
             raise ValueError(f"LocalEstimate.piece must be a positive number or None, "
                              f"got {self.piece}")
+        if not (np.isfinite(self.right) and 0 <= self.right < 1):
+            raise ValueError(f"LocalEstimate.right must be a probability in [0, 1), got "
+                             f"{self.right}")
+        if not (np.isfinite(self.right_height) and self.right_height > 0):
+            raise ValueError(f"LocalEstimate.right_height must be a positive number, got "
+                             f"{self.right_height}")
         if int(self.max_pieces) != self.max_pieces or self.max_pieces < 4:
             raise ValueError(f"LocalEstimate.max_pieces must be a whole number >= 4, got "
                              f"{self.max_pieces}")
@@ -222,6 +259,23 @@ def _window(model: PatchModel, p, n, base: float, est: LocalEstimate,
     return agree[near], lengths[near]
 
 
+def _right_or_off(h, s_p, r, sigma_t: float, est: LocalEstimate):
+    """Per piece, the posterior probability that its patch is right (module doc, "Right
+    or off") and the gains of the two hypotheses: ``(P, g_a, g_s)``, each (m,), from the
+    prism heights ``h`` (m,), the off prior's spread at the touch ``s_p`` (m,), the
+    residuals ``r`` (m,) and the touch's noise ``sigma_t`` (all m)."""
+    a = np.minimum(est.right_height, h) / SIGMAS
+    va, vs = a**2 + sigma_t**2, s_p**2 + sigma_t**2
+    g_a = np.where(a > 0, a**2 / np.maximum(va, 1e-300), 0.0)
+    g_s = np.where(s_p > 0, s_p**2 / np.maximum(vs, 1e-300), 0.0)
+    if est.right == 0:
+        return np.zeros_like(g_s), g_a, g_s
+    # the likelihoods' ratio in logs: a residual many spreads out must not underflow
+    log_a = np.log(est.right) - 0.5 * (r**2 / np.maximum(va, 1e-300) + np.log(va))
+    log_s = np.log1p(-est.right) - 0.5 * (r**2 / np.maximum(vs, 1e-300) + np.log(vs))
+    return 1.0 / (1.0 + np.exp(np.clip(log_s - log_a, -700, 700))), g_a, g_s
+
+
 def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
                agree_deg: float = 20.0, estimate: LocalEstimate | None = None):
     """Fuse one touch into ``model`` (in place) as the local estimate (module doc).
@@ -281,11 +335,16 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     h, rk = model.uncertainty[rows][owner], r_k[owner]
     # the prior at the touch, widened to the evidence when the touch is outside it
     s_p = np.maximum(h, np.abs(rk)) / SIGMAS
-    gain = np.where(s_p > 0, s_p**2 / np.maximum(s_p**2 + sigma_t**2, 1e-300), 0.0)
+    right, g_a, g_s = _right_or_off(h, s_p, rk, sigma_t, est)
+    gain = right * g_a + (1 - right) * g_s
     moved = sub + ((gain * rk)[:, None] * rho)[..., None] * n
-    # each piece's prior: the patch's, widened as far as the evidence reaches it
+    # each piece's prior: the patch's, widened as far as the evidence reaches it; its
+    # spread the off posterior's and the means' disagreement where it is largest
     s_k = np.maximum(h, np.abs(rk) * rho.max(axis=1)) / SIGMAS
-    heights = SIGMAS * posterior_std(s_k, s_p, sigma_t, rho.min(axis=1))
+    apart = (g_a - g_s) * rk * rho.max(axis=1)
+    spread = np.sqrt(posterior_std(s_k, s_p, sigma_t, rho.min(axis=1)) ** 2
+                     + right * (1 - right) * apart**2)
+    heights = SIGMAS * np.minimum(spread, s_k)  # a touch never widens the prior
     keep = np.linalg.norm(np.cross(moved[:, 1] - moved[:, 0], moved[:, 2] - moved[:, 0]),
                           axis=1) > 1e-14
     tilt, prov = model.tilt[rows][owner], model.provenance[rows][owner]

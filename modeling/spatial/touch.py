@@ -146,20 +146,8 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
         raise ValueError("touch point must be finite")
     n = _unit(normal)
     consistent = None if cones is None else bool(cones.contains(p[None])[0])
-    rows = model.prisms_containing(p) if len(model) else np.zeros(0, int)
     agree = np.cos(np.radians(agree_deg))
-    if rules == "local" and len(rows):
-        # an edge runs between the touch and a disagreeing patch only where the touch is
-        # at that patch: a tall prism (the hull's, up to a concavity's depth) also holds
-        # points of the surface across the object, facing the other way
-        near = point_triangle_distance(p, model.triangles[rows]) <= new_size
-        rows = rows[near | (model.normals[rows] @ n >= agree)]
-    row = None
-    if len(rows):
-        # the patch whose plane is closest to the touch
-        d = np.abs(np.einsum("ij,j->i", model.normals[rows], p) -
-                   np.einsum("ij,ij->i", model.normals[rows], model.triangles[rows, 0]))
-        row = int(rows[np.argmin(d)])
+    row = _touched_row(model, p, n, agree, edge=new_size if rules == "local" else None)
     if rules == "local" and (row is None or float(model.normals[row] @ n) >= agree):
         return _local(model, p, n, noise, agree_deg, new_size, new_tilt_deg, consistent,
                       estimate)
@@ -183,6 +171,25 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     tri = touch_triangle(p, n, new_size)
     added = model.add(tri[None], noise, np.radians(new_tilt_deg), 1).tolist()
     return TouchUpdate("new", added=added, consistent=consistent)
+
+
+def _touched_row(model: PatchModel, p: np.ndarray, n: np.ndarray, agree: float,
+                 edge: float | None) -> int | None:
+    """The row of the patch whose prism holds the touch at ``p`` (3,) with normal ``n``
+    and whose plane passes closest to it, or None. With ``edge`` (m), a patch whose normal
+    disagrees (cosine below ``agree``) counts only within ``edge`` of its triangle: an
+    edge runs between the touch and that patch only where the touch is at it, and a tall
+    prism (the hull's, up to a concavity's depth) also holds points of the surface across
+    the object, facing the other way."""
+    rows = model.prisms_containing(p) if len(model) else np.zeros(0, int)
+    if edge is not None and len(rows):
+        near = point_triangle_distance(p, model.triangles[rows]) <= edge
+        rows = rows[near | (model.normals[rows] @ n >= agree)]
+    if not len(rows):
+        return None
+    d = np.abs(np.einsum("ij,j->i", model.normals[rows], p) -
+               np.einsum("ij,ij->i", model.normals[rows], model.triangles[rows, 0]))
+    return int(rows[np.argmin(d)])
 
 
 def _local(model, p, n, noise, agree_deg, new_size, new_tilt_deg, consistent, estimate):

@@ -8,6 +8,7 @@ from graspsense.modeling.base.metrics import surface_metrics
 from graspsense.modeling.fixtures import in_notch, object_mesh, synthetic_touches, vision_like_model
 from graspsense.modeling.spatial.force_model import ForceModel3D
 from graspsense.modeling.spatial.refine import build_force_model3d, parse_pair, refine
+from graspsense.modeling.spatial.surface_estimate import LocalEstimate
 
 
 def _chamfer(m, truth):
@@ -97,9 +98,10 @@ def test_fold_touch_carves_the_path_then_applies_the_rules():
     assert fold_touch(m2, t, carve=False).carved == [] and set(ids[2:]) <= set(m2.ids)
     # the local estimate carves the same and then moves the top toward the touch: the
     # prior's sigma is h / 2 = 0.5 mm, the probe's 0.25 mm, so at the touch the surface
-    # moves 0.25 / (0.25 + 0.0625) = 0.8 of the 0.5 mm residual, 0.4 mm
+    # moves 0.25 / (0.25 + 0.0625) = 0.8 of the 0.5 mm residual, 0.4 mm (one Gaussian:
+    # the "right or off" mixture is surface_estimate's own test)
     m3 = PatchModel(np.concatenate([top, phantom]), 1e-3)
-    upd = fold_touch(m3, t, noise=5e-4)
+    upd = fold_touch(m3, t, noise=5e-4, estimate=LocalEstimate(right=0.0))
     assert upd.kind == "local" and sorted(upd.carved) == ids[2:] and len(m3) > 2
     high3 = m3.triangles[:, :, 2].max(axis=1) > 0.025  # what is left of the phantom
     assert high3.any() and np.all(m3.triangles[high3, :, 2] == pytest.approx(0.03))

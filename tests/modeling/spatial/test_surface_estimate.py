@@ -18,7 +18,8 @@ from graspsense.modeling.spatial.surface_estimate import (
     subdivide_near,
 )
 
-EST = LocalEstimate(length=0.005, window=2.5, facet=0.0)  # every patch at 5 mm
+# every patch at 5 mm, one Gaussian (no "right or off" mixture): the textbook update
+EST = LocalEstimate(length=0.005, window=2.5, facet=0.0, right=0.0)
 
 
 def _square(z=0.0, half=0.05, provenance=2):
@@ -78,6 +79,36 @@ def test_the_prisms_shrink_near_the_touch_only():
     assert m.uncertainty[np.argmin(c)] < 1e-3 < 2e-3  # near the touch: below the prior
     assert np.all(m.uncertainty <= 2e-3 + 1e-15)  # nowhere above it
     assert np.all(m.uncertainty[c > 0.03] > 0.99 * 2e-3)
+
+
+@pytest.mark.parametrize("z, p_right, gain", [
+    # the square 1 mm above the true plane (h = 2 mm: s_p = 1 mm), sigma_t = 0.25 mm,
+    # a = min(0.5 mm, h) / 2 = 0.25 mm: variances a^2 + sigma_t^2 = 0.125 mm^2 and
+    # s_p^2 + sigma_t^2 = 1.0625 mm^2. With r = -1 mm the log ratio off / right is
+    # -(1 / 1.0625 - 1 / 0.125) / 2 - ln(1.0625 / 0.125) / 2 = 2.459378, P = 0.078757,
+    # and the gain P 0.5 + (1 - P) / 1.0625 = 0.906431 (the Gaussian's: 0.941176)
+    (1e-3, 0.078757, 0.906431),
+    # 0.2 mm above: (0.04 / 0.125 - 0.04 / 1.0625) / 2 - 1.070033 = -0.928857,
+    # P = 0.716846, gain 0.624921: a residual near the probe's noise moves the plane less
+    (2e-4, 0.716846, 0.624921),
+])
+def test_right_or_off_by_hand(z, p_right, gain):
+    m = _square(z=z)
+    fuse_touch(m, [0.0, 0.0, 0.0], [0, 0, 1.0], noise=5e-4,
+               estimate=LocalEstimate(length=0.005, window=2.5, facet=0.0))
+    corners = m.triangles.reshape(-1, 3)
+    d = np.linalg.norm(corners[:, :2], axis=1)
+    # (to 1 nm: the hand values carry six digits)
+    np.testing.assert_allclose(corners[:, 2], z - gain * z * np.exp(-0.5 * (d / 0.005) ** 2),
+                               rtol=0, atol=1e-9)
+    # the spread: the off posterior's at the farthest corner, plus P (1 - P) times the
+    # two means' difference (g_a - g_s) r rho at the nearest, squared; at most the prior
+    dist = np.linalg.norm(m.triangles[:, :, :2], axis=2)
+    apart = (0.5 - 1 / 1.0625) * z * kernel(dist.min(axis=1), 0.005)
+    want = SIGMAS * np.minimum(np.sqrt(posterior_std(1e-3, 1e-3, 2.5e-4, kernel(
+        dist.max(axis=1), 0.005)) ** 2 + p_right * (1 - p_right) * apart**2), 1e-3)
+    np.testing.assert_allclose(m.uncertainty, want, rtol=2e-5)
+    assert np.all(m.uncertainty <= 2e-3 + 1e-12)
 
 
 def _touched_hull_sphere():
@@ -222,6 +253,9 @@ def test_subdivide_near_tiles_the_triangle():
     ({"facet": -1.0}, "LocalEstimate.facet must be a number >= 0"),
     ({"gate": 0.0}, "LocalEstimate.gate must be a positive number"),
     ({"max_pieces": 2}, "LocalEstimate.max_pieces must be a whole number >= 4"),
+    ({"right": 1.0}, r"LocalEstimate.right must be a probability in \[0, 1\), got 1.0"),
+    ({"right": -0.1}, r"LocalEstimate.right must be a probability in \[0, 1\)"),
+    ({"right_height": 0.0}, "LocalEstimate.right_height must be a positive number, got 0.0"),
 ])
 def test_settings_validation(kw, match):
     with pytest.raises(ValueError, match=match):
