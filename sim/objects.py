@@ -51,11 +51,33 @@ from graspsense.modeling.base.limits import MESH_EXTENT_M
 from graspsense.sim.object_sets import DATA_MESHES, DEFAULT_SIZE
 
 __all__ = ["ObjectSpec", "make_object", "spawn", "spawn_table", "CATALOGUE", "catalogue",
-           "COLLISION_MARGIN"]
+           "COLLISION_MARGIN", "on_surface"]
 
 #: pybullet pads convex shapes by a margin (1 mm here by default), which would put every
 #: contact that far off the true surface; 0.1 mm keeps contacts stable and true.
 COLLISION_MARGIN = 1e-4
+
+
+def on_surface(point_W, normal_W) -> np.ndarray:
+    """A contact point pybullet reports on an object, moved onto the object's surface.
+
+    pybullet's contacts and ray hits lie on the collision shape padded by its margin, so
+    they are ``COLLISION_MARGIN`` outside the surface (measured: 0.10 mm along the
+    normal at 0.1 mm, 0.05 at 0.05); a touch sensor is calibrated for that.
+
+    Parameters
+    ----------
+    point_W : array_like, shape (3,)
+        The reported point (m, world).
+    normal_W : array_like, shape (3,)
+        The outward unit normal there.
+
+    Returns
+    -------
+    ndarray, shape (3,), float64
+    """
+    return (np.asarray(point_W, dtype=np.float64).reshape(3)
+            - COLLISION_MARGIN * np.asarray(normal_W, dtype=np.float64).reshape(3))
 
 #: The most vertices pybullet takes for a visual mesh (2**17; more is a SystemError).
 VISUAL_VERTICES = 2**17

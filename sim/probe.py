@@ -26,6 +26,7 @@ import numpy as np
 from graspsense.modeling.base.geometry import tangent_basis
 from graspsense.modeling.spatial.touch import PROBE_RADIUS
 from graspsense.perception.dataset.touches import Touch
+from graspsense.sim.objects import on_surface
 
 __all__ = ["ProbeNoise", "probe", "PROBE_RADIUS"]
 
@@ -103,6 +104,7 @@ def probe(session, body: int, origin, toward, mode: str = "contact", reach: floa
         if not isinstance(res, tuple):
             return Touch(t, o, d, False, None, None, 0.0, reason, float(res))
         point, normal, fn = res
+    point = on_surface(point, _unit(normal, "contact normal"))  # off pybullet's margin
     point = point + rng.normal(0, noise.sigma_p, 3) if noise.sigma_p else point
     normal = _tilt(_unit(normal, "contact normal"), noise.sigma_n, rng)
     fn = fn * (1 + rng.normal(0, noise.sigma_f)) if noise.sigma_f else fn

@@ -38,7 +38,7 @@ from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.hand import APPROACH_STANDOFF
 from graspsense.sim.engine import SETTINGS, Session
 from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
-from graspsense.sim.objects import make_object, spawn, spawn_table
+from graspsense.sim.objects import make_object, on_surface, spawn, spawn_table
 
 __all__ = ["TrialConfig", "TrialResult", "run_trial", "UnreachableGrasp", "read_grasp",
            "trial_figure", "grip_torque"]
@@ -489,6 +489,7 @@ def _tip_contacts(session, h, body, X_WO_now) -> list:
         # contactNormalOnB points from the object (B) toward the fingertip (A): outward
         n = np.sum([np.asarray(c[7]) * max(c[9], 1e-9) for c in mine], axis=0)
         n /= max(np.linalg.norm(n), 1e-12)
+        p = on_surface(p, n)  # pybullet's contacts lie on the margin, outside the surface
         out.append({"finger": f, "point_W": p.tolist(), "normal_W": n.tolist(),
                     "point_O": (X_OW[:3, :3] @ p + X_OW[:3, 3]).tolist(),
                     "normal_O": (X_OW[:3, :3] @ n).tolist(),

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from graspsense.sim.engine import Session
-from graspsense.sim.objects import catalogue, make_object, spawn
+from graspsense.sim.objects import COLLISION_MARGIN, catalogue, make_object, on_surface, spawn
 
 
 @pytest.mark.parametrize("spec, volume", [
@@ -221,3 +221,11 @@ def test_a_solid_that_does_not_stand_is_turned_onto_a_face_it_rests_on():
     assert np.linalg.norm(X1[:3, 3] - X0[:3, 3]) < 5e-4
     cos = (np.trace(X0[:3, :3].T @ X1[:3, :3]) - 1) / 2
     assert np.degrees(np.arccos(np.clip(cos, -1, 1))) < 0.5
+
+
+def test_on_surface_takes_the_margin_off_along_the_normal():
+    # a point reported 0.1 mm above a face whose outward normal is +z lies on the face
+    np.testing.assert_allclose(on_surface([0.01, 0.02, 0.04 + COLLISION_MARGIN], [0, 0, 1]),
+                               [0.01, 0.02, 0.04], atol=1e-15)
+    np.testing.assert_allclose(on_surface([0, 0, 0], [0.6, 0.8, 0]),
+                               [-0.6e-4, -0.8e-4, 0], atol=1e-15)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from graspsense.sim.engine import Session
-from graspsense.sim.objects import COLLISION_MARGIN, make_object, spawn
+from graspsense.sim.objects import make_object, spawn
 from graspsense.sim.probe import ProbeNoise, probe
 
 
@@ -25,7 +25,9 @@ def test_box_faces(box_session, mode, origin, toward, point, normal):
     s, b = box_session
     t = probe(s, b, origin, toward, mode=mode)
     assert t.hit
-    np.testing.assert_allclose(t.point, point, atol=COLLISION_MARGIN + 5e-5)
+    # on the face itself: pybullet reports it on the margin, 0.1 mm out, and the probe
+    # takes the margin off (sim.objects.on_surface)
+    np.testing.assert_allclose(t.point, point, atol=2e-5)
     np.testing.assert_allclose(t.normal, normal, atol=1e-6)
     if mode == "contact":
         assert t.force == pytest.approx(2.0, rel=0.05)
@@ -86,3 +88,4 @@ def test_validation(box_session):
         probe(s, b, [0, 0, 1], [0, 0, 1])
     with pytest.raises(ValueError, match=">= 0"):
         ProbeNoise(sigma_p=-1)
+
