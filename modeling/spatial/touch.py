@@ -36,7 +36,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from graspsense.modeling.base.geometry import point_triangle_distance, tangent_basis
+from graspsense.modeling.base.geometry import (
+    point_triangle_distance,
+    tangent_basis,
+    triangle_normals,
+)
 from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.modeling.spatial.patches import PatchModel
 
@@ -109,8 +113,11 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     the patches in a window around it subdivided, moved toward it by a Gaussian process's
     posterior mean, their prisms its posterior spread; kind ``local``); a touch in a prism
     whose normal disagrees still subdivides it (an edge runs there) when it lies within
-    ``new_size`` of that patch's triangle, and one with no agreeing patch near still
-    makes a touch-born triangle, as does one the fused surface does not cover.
+    ``new_size`` of that patch's triangle and no piece of the subdivision turns further
+    from the patch than the touch's normal does (else the touch goes to the estimate),
+    and one with no agreeing
+    patch near still makes a touch-born triangle, as does one the fused surface does not
+    cover.
 
     Parameters
     ----------
@@ -159,18 +166,39 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
             shift = float((p - model.triangles[row, 0]) @ nr)
             model.replace(row, model.triangles[row] + shift * nr, max(noise, 0.0))
             return TouchUpdate("reposition", modified=[pid], consistent=consistent, row=row)
-        a, b, c = model.triangles[row]
-        h, tilt, prov = model.uncertainty[row], model.tilt[row], model.provenance[row]
-        pieces = np.array([[a, b, p], [b, c, p], [c, a, p]])
-        nrm = np.cross(pieces[:, 1] - pieces[:, 0], pieces[:, 2] - pieces[:, 0])
-        ok = np.linalg.norm(nrm, axis=1) > 1e-14
-        model.remove(row)
-        added = model.add(pieces[ok], h, tilt, prov).tolist()
+        added = _subdivide(model, row, p, cosang if rules == "local" else None)
+        if added is None:
+            return _local(model, p, n, noise, agree_deg, new_size, new_tilt_deg,
+                          consistent, estimate)
         return TouchUpdate("subdivide", removed=[pid], added=added, consistent=consistent,
                            row=row)
     tri = touch_triangle(p, n, new_size)
     added = model.add(tri[None], noise, np.radians(new_tilt_deg), 1).tolist()
     return TouchUpdate("new", added=added, consistent=consistent)
+
+
+def _subdivide(model: PatchModel, row: int, p: np.ndarray, turn: float | None):
+    """Split the patch at ``row`` at the touch ``p`` (3,) into three (in place); its new
+    ids. With ``turn``, the cosine of the angle between the patch's normal and the
+    touch's, nothing is done (None) when a piece would turn further from the patch than
+    the touch does: no edge runs so (random:630: a hull triangle 25 degrees off the touch
+    and 1.4 mm from it became slivers 73 and 82 degrees off)."""
+    pieces = _tent(model.triangles[row], p)
+    if turn is not None and np.any(triangle_normals(pieces) @ model.normals[row]
+                                   < turn - 1e-9):
+        return None
+    h, tilt, prov = model.uncertainty[row], model.tilt[row], model.provenance[row]
+    model.remove(row)
+    return model.add(pieces, h, tilt, prov).tolist()
+
+
+def _tent(tri: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """A triangle (3, 3) split at ``p`` (3,) into the three pieces (k, 3, 3) that have
+    ``p`` as a corner, wound as the triangle; pieces of no area are left out."""
+    a, b, c = tri
+    pieces = np.array([[a, b, p], [b, c, p], [c, a, p]])
+    nrm = np.cross(pieces[:, 1] - pieces[:, 0], pieces[:, 2] - pieces[:, 0])
+    return pieces[np.linalg.norm(nrm, axis=1) > 1e-14]
 
 
 def _touched_row(model: PatchModel, p: np.ndarray, n: np.ndarray, agree: float,

@@ -186,6 +186,22 @@ def test_a_tall_prism_across_the_object_is_no_edge_for_the_local_rules():
     assert near.kind == "subdivide"
 
 
+def test_the_local_rules_do_not_tent_a_patch_steeper_than_the_touch_turns():
+    """A 4 mm hull-like triangle (normal +z, prism 6 mm) and a touch 1.4 mm above it near
+    its edge from (0, 0) to (4, 0) mm, its normal 25 degrees off (no agreement at 20).
+    Split there, the piece on that edge would have the normal of (4, 0, 0) x (2, 0.2, 1.4)
+    = (0, -5.6, 0.8): 82 degrees from the patch's, more than the touch's 25. The literal
+    rules split it; the local ones leave it and start a touch-born triangle."""
+    tri = np.array([[[0, 0, 0], [0.004, 0, 0], [0, 0.004, 0]]], dtype=float)
+    p = [0.002, 0.0002, 0.0014]
+    n = [0, np.sin(np.radians(25)), np.cos(np.radians(25))]
+    assert integrate_touch(PatchModel(tri, 6e-3), p, n, rules="literal").kind == "subdivide"
+    m = PatchModel(tri, 6e-3)
+    up = integrate_touch(m, p, n)
+    assert up.kind == "new" and up.removed == [] and len(m) == 2
+    np.testing.assert_array_equal(m.triangles[0], tri[0])
+
+
 def test_the_local_rules_fuse_an_agreeing_touch_and_unknown_rules_are_refused():
     # the square's patch is 1 mm above the touch (its prism 3 mm): the local estimate
     # takes it, subdividing the patch around the touch (modeling.spatial.surface_estimate)
