@@ -79,6 +79,7 @@ def on_surface(point_W, normal_W) -> np.ndarray:
     return (np.asarray(point_W, dtype=np.float64).reshape(3)
             - COLLISION_MARGIN * np.asarray(normal_W, dtype=np.float64).reshape(3))
 
+
 #: The most vertices pybullet takes for a visual mesh (2**17; more is a SystemError).
 VISUAL_VERTICES = 2**17
 

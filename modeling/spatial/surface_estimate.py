@@ -271,8 +271,9 @@ def _right_or_off(h, s_p, r, sigma_t: float, est: LocalEstimate):
     if est.right == 0:
         return np.zeros_like(g_s), g_a, g_s
     # the likelihoods' ratio in logs: a residual many spreads out must not underflow
-    log_a = np.log(est.right) - 0.5 * (r**2 / np.maximum(va, 1e-300) + np.log(va))
-    log_s = np.log1p(-est.right) - 0.5 * (r**2 / np.maximum(vs, 1e-300) + np.log(vs))
+    va, vs = np.maximum(va, 1e-300), np.maximum(vs, 1e-300)  # a prism of 0, no noise
+    log_a = np.log(est.right) - 0.5 * (r**2 / va + np.log(va))
+    log_s = np.log1p(-est.right) - 0.5 * (r**2 / vs + np.log(vs))
     return 1.0 / (1.0 + np.exp(np.clip(log_s - log_a, -700, 700))), g_a, g_s
 
 
@@ -335,15 +336,15 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     h, rk = model.uncertainty[rows][owner], r_k[owner]
     # the prior at the touch, widened to the evidence when the touch is outside it
     s_p = np.maximum(h, np.abs(rk)) / SIGMAS
-    right, g_a, g_s = _right_or_off(h, s_p, rk, sigma_t, est)
-    gain = right * g_a + (1 - right) * g_s
+    p_right, g_a, g_s = _right_or_off(h, s_p, rk, sigma_t, est)
+    gain = p_right * g_a + (1 - p_right) * g_s
     moved = sub + ((gain * rk)[:, None] * rho)[..., None] * n
     # each piece's prior: the patch's, widened as far as the evidence reaches it; its
     # spread the off posterior's and the means' disagreement where it is largest
     s_k = np.maximum(h, np.abs(rk) * rho.max(axis=1)) / SIGMAS
     apart = (g_a - g_s) * rk * rho.max(axis=1)
     spread = np.sqrt(posterior_std(s_k, s_p, sigma_t, rho.min(axis=1)) ** 2
-                     + right * (1 - right) * apart**2)
+                     + p_right * (1 - p_right) * apart**2)
     heights = SIGMAS * np.minimum(spread, s_k)  # a touch never widens the prior
     keep = np.linalg.norm(np.cross(moved[:, 1] - moved[:, 0], moved[:, 2] - moved[:, 0]),
                           axis=1) > 1e-14

@@ -115,9 +115,8 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     whose normal disagrees still subdivides it (an edge runs there) when it lies within
     ``new_size`` of that patch's triangle and no piece of the subdivision turns further
     from the patch than the touch's normal does (else the touch goes to the estimate),
-    and one with no agreeing
-    patch near still makes a touch-born triangle, as does one the fused surface does not
-    cover.
+    and one with no agreeing patch near still makes a touch-born triangle, as does one
+    the fused surface does not cover.
 
     Parameters
     ----------
@@ -177,9 +176,10 @@ def integrate_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     return TouchUpdate("new", added=added, consistent=consistent)
 
 
-def _subdivide(model: PatchModel, row: int, p: np.ndarray, turn: float | None):
-    """Split the patch at ``row`` at the touch ``p`` (3,) into three (in place); its new
-    ids. With ``turn``, the cosine of the angle between the patch's normal and the
+def _subdivide(model: PatchModel, row: int, p: np.ndarray,
+               turn: float | None) -> list | None:
+    """Split the patch at ``row`` at the touch ``p`` (3,) into three (in place) and return
+    the pieces' ids. With ``turn``, the cosine of the angle between the patch's normal and the
     touch's, nothing is done (None) when a piece would turn further from the patch than
     the touch does: no edge runs so (random:630: a hull triangle 25 degrees off the touch
     and 1.4 mm from it became slivers 73 and 82 degrees off)."""
