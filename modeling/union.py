@@ -52,9 +52,8 @@ def _components(tris: np.ndarray, tol: float) -> np.ndarray:
 
     vid = _corner_ids(tris, tol)
     n = len(vid)
-    edges = np.sort(np.stack([vid[:, [0, 1]], vid[:, [1, 2]], vid[:, [2, 0]]], axis=1),
-                    axis=2).reshape(-1, 2)  # (3n, 2), triangle k's at rows 3k .. 3k + 2
-    _, edge, count = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    _, edge, count = np.unique(_edges(vid), axis=0, return_inverse=True,
+                               return_counts=True)
     edge = edge.reshape(-1)
     owner = np.repeat(np.arange(n), 3)
     two = count[edge] == 2
@@ -64,11 +63,16 @@ def _components(tris: np.ndarray, tol: float) -> np.ndarray:
     return connected_components(graph, directed=False)[1]
 
 
+def _edges(vid: np.ndarray) -> np.ndarray:
+    """The edges (3n, 2) of triangles given by corner ids (n, 3), each as its two ids in
+    order; triangle k's at rows 3k to 3k + 2."""
+    return np.sort(np.stack([vid[:, [0, 1]], vid[:, [1, 2]], vid[:, [2, 0]]], axis=1),
+                   axis=2).reshape(-1, 2)
+
+
 def _closed(tris: np.ndarray, tol: float) -> bool:
     """Every edge shared by exactly two triangles (corners merged to ``tol`` m)."""
-    vid = _corner_ids(tris, tol)
-    e = np.sort(np.r_[vid[:, [0, 1]], vid[:, [1, 2]], vid[:, [2, 0]]], axis=1)
-    _, counts = np.unique(e, axis=0, return_counts=True)
+    _, counts = np.unique(_edges(_corner_ids(tris, tol)), axis=0, return_counts=True)
     return bool(np.all(counts == 2))
 
 

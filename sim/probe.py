@@ -104,9 +104,10 @@ def probe(session, body: int, origin, toward, mode: str = "contact", reach: floa
         if not isinstance(res, tuple):
             return Touch(t, o, d, False, None, None, 0.0, reason, float(res))
         point, normal, fn = res
-    point = on_surface(point, _unit(normal, "contact normal"))  # off pybullet's margin
+    normal = _unit(normal, "contact normal")
+    point = on_surface(point, normal)  # off pybullet's margin
     point = point + rng.normal(0, noise.sigma_p, 3) if noise.sigma_p else point
-    normal = _tilt(_unit(normal, "contact normal"), noise.sigma_n, rng)
+    normal = _tilt(normal, noise.sigma_n, rng)
     fn = fn * (1 + rng.normal(0, noise.sigma_f)) if noise.sigma_f else fn
     return Touch(t, o, d, True, point, normal, float(fn), reason)
 

@@ -31,13 +31,12 @@ def mesh_distance(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     for an empty mesh)."""
     import open3d as o3d
 
+    from graspsense.modeling.base.rays import open3d_scene
+
     points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if len(tris) == 0:
         return np.full(len(points), np.inf)
-    v = np.asarray(tris, dtype=np.float32).reshape(-1, 3)
-    f = np.arange(len(v), dtype=np.uint32).reshape(-1, 3)
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(f))
+    scene = open3d_scene(tris)
     if len(points) == 0:
         return np.zeros(0)
     q = o3d.core.Tensor(points.astype(np.float32))

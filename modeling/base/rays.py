@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["TrianglePlanes", "EDGE_EPS", "PARALLEL_EPS"]
+__all__ = ["TrianglePlanes", "EDGE_EPS", "PARALLEL_EPS", "open3d_scene"]
 
 #: Barycentric slack of a hit (a ray through a shared edge hits one of the two).
 EDGE_EPS = 1e-12
@@ -135,3 +135,18 @@ class TrianglePlanes:
         t, hit = self._project(starts, ends - starts, eps)
         within = (t >= s_min) & (t <= s_max) if closed else (t > s_min) & (t < s_max)
         return (hit & within).T, t.T
+
+
+def open3d_scene(triangles):
+    """An open3d raycasting scene (``o3d.t.geometry.RaycastingScene``) of triangles
+    (n, 3, 3) (m, float32 inside), for distances and ray casts against many points at
+    once; None when there are none."""
+    if triangles is None or not len(triangles):
+        return None
+    import open3d as o3d
+
+    v = np.asarray(triangles, dtype=np.float32).reshape(-1, 3)
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor(v),
+                        o3d.core.Tensor(np.arange(len(v), dtype=np.uint32).reshape(-1, 3)))
+    return scene

@@ -65,20 +65,6 @@ def _visible_to(points, normals, eye, occluders_scene, offset):
     return front & ~(t < dist - offset)
 
 
-def _scene(triangles):
-    """An open3d raycasting scene of the triangles (n, 3, 3), or None when there are
-    none."""
-    if triangles is None or not len(triangles):
-        return None
-    import open3d as o3d
-
-    V = np.asarray(triangles, dtype=np.float32).reshape(-1, 3)
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(V),
-                        o3d.core.Tensor(np.arange(len(V), dtype=np.uint32).reshape(-1, 3)))
-    return scene
-
-
 def photo_spread(points: np.ndarray, normals: np.ndarray, K: np.ndarray, poses, images,
                  masks, occluders=None, min_views: int = MIN_VIEWS,
                  offset: float = 5e-4) -> tuple[np.ndarray, np.ndarray]:
@@ -126,8 +112,10 @@ def photo_spread(points: np.ndarray, normals: np.ndarray, K: np.ndarray, poses, 
                          f"poses, {len(images)} images and {len(masks)} masks")
     if min_views < 1:
         raise ValueError(f"min_views must be at least 1, got {min_views}")
+    from graspsense.modeling.base.rays import open3d_scene
+
     grey = grey_levels(images)
-    scene = _scene(occluders)
+    scene = open3d_scene(occluders)
     G = np.full((len(P), len(poses)), np.nan)
     for i, (X, g, m) in enumerate(zip(poses, grey, masks, strict=True)):
         if g.shape != np.shape(m):

@@ -62,3 +62,16 @@ def test_parallel_rays_degenerate_and_empty_triangles_miss():
     assert np.isinf(t).all() and (k == -1).all()
     hit, s = TrianglePlanes(np.zeros((0, 3, 3))).crossings(np.zeros(3), np.ones((2, 3)))
     assert hit.shape == (2, 0)
+
+
+def test_open3d_scene_of_triangles_and_of_none():
+    import open3d as o3d
+
+    from graspsense.modeling.base.rays import open3d_scene
+
+    # the unit right triangle in z = 0: a point 0.3 above its corner (0.1, 0.1) is 0.3
+    # from it, and one at (2, 0, 0) is 1 from its corner (1, 0, 0)
+    scene = open3d_scene(np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]]], dtype=float))
+    q = o3d.core.Tensor(np.array([[0.1, 0.1, 0.3], [2.0, 0, 0]], dtype=np.float32))
+    np.testing.assert_allclose(scene.compute_distance(q).numpy(), [0.3, 1.0], atol=1e-6)
+    assert open3d_scene(None) is None and open3d_scene(np.zeros((0, 3, 3))) is None
