@@ -30,7 +30,7 @@ from graspsense.perception.faces.bounds import (
 from graspsense.perception.faces.curved import cap_face, sagitta, strips
 from graspsense.perception.faces.planes import Face, find_faces, in_plane, same_face
 
-__all__ = ["PatchMesh", "build_patches", "label_fixed"]
+__all__ = ["PatchMesh", "build_patches", "label_fixed", "unambiguous"]
 
 
 @dataclass
@@ -283,3 +283,15 @@ def build_patches(lines, hull=None, support_plane=(0.0, 0.0, 1.0, 0.0)) -> Patch
     label_fixed(lines, faces)
     T, N, U, S = pieces.arrays()
     return PatchMesh(T, N, U, S != 2, S, faces, pieces.face_ids())
+
+
+def unambiguous(patches) -> np.ndarray:
+    """Which vision triangles (n,) bool belong to a seen face none of whose lines is in
+    more than two faces (``Face.shared``): on a polyhedron each line is the crease
+    between two faces; the planes proposed through a curved surface share lines among
+    three to five."""
+    fid, faces = patches.face_id, patches.faces
+    if fid is None or not faces:
+        return np.zeros(len(patches), bool)
+    good = np.array([f.seen and len(f.members) >= 2 and f.shared <= 2 for f in faces])
+    return (fid >= 0) & good[np.clip(fid, 0, len(faces) - 1)]

@@ -43,23 +43,24 @@ the hull outward:
      at 20, half of the cube's top was dropped. Where some view sees a piece nearly
      edge-on, that view's cone is tight over the true surface and a deep piece
      contradicts it.
-   - *Its face is unambiguous* (:func:`unambiguous`, from ``Face.shared``): a face of a
-     polyhedron may lie deep and be seen edge-on too, in a concavity the cones cannot
-     see into (the L-prism's notch); what tells it from a plane through a curved object
-     is its lines: each is the crease between two faces, while the planes proposed
-     through a curved surface share lines among three to five. On the L-prism's renders
-     the model's F@2% went from 0.93 to 0.99 with this rule. It too is held to the
-     nearest hull triangle's bound. It is the weak rule: planes through flat
-     procedurally generated objects pass it, and of the area it alone kept 46-100% was
-     wrong on 12 of 24 development objects (before the photo test below).
+   - *Its face is unambiguous* (:func:`perception.faces.patches.unambiguous`): a face
+     of a polyhedron may lie deep and be seen edge-on too, in a concavity the cones
+     cannot see into (the L-prism's notch); what tells it from a plane through a curved
+     object is its lines: each is the crease between two faces, while the planes
+     proposed through a curved surface share lines among three to five. On the L-prism's
+     renders the model's F@2% went from 0.93 to 0.99 with this rule. It too is held to
+     the nearest hull triangle's bound. It is the weak rule (planes through flat
+     procedurally generated objects pass it), which the images' test below checks.
 
-   Given the images, a piece deeper than the band (``photo_voxels``) must also look the
-   same in the views (five or more, :data:`perception.hull.photo.MIN_VIEWS`) that see
-   it past the kept pieces and strips (:func:`perception.hull.photo.photo_spread` at
-   most ``photo``, 3 grey levels; at 2 the cylinder's F@2% fell from 1.000 to 0.982): a
-   plane through the object shows each view a different piece of the true surface. On
-   24 development objects the model is at least the hull on 16 (14 before); testing
-   from half a voxel down made it 19, but the loop (12 views) held 32 of 40, not 36.
+   Given the images, the views judge a piece more than half a voxel deep
+   (``compare_voxels``) against the hull (:func:`perception.hull.photo.prefer_vision`):
+   it stays where, in the views that see it past the kept pieces and strips, it looks
+   more consistent than the hull's surface straight out along its normal (on an
+   unambiguous face: not less so by more than a grey level); one deeper than the band
+   (``photo_voxels``) must also look the same in five views or more (a spread of at most
+   ``photo``, 3 grey levels; at 2 the cylinder's F@2% fell from 1.000 to 0.982). Under
+   the hull 24 views carve the wrong pieces were mostly planes 1-2 mm inside it, where
+   the truth was on its surface (docs/benchmarks.md, "Vision judged against the hull").
 
    A parent triangle all of whose pieces agree is kept whole.
 4. **The hull where vision does not explain it** (:func:`_explained`): a hull triangle
@@ -84,6 +85,7 @@ import numpy as np
 
 from graspsense.modeling.base import tolerances as tol
 from graspsense.modeling.base.geometry import split_long_edges, triangle_normals
+from graspsense.perception.faces.patches import unambiguous
 from graspsense.perception.hull.silhouettes import VoxelHull
 
 __all__ = ["HullFields", "hull_fields", "hull_bound", "grazing_deg", "facing",
@@ -290,26 +292,16 @@ class FusedModel:
         return len(self.triangles)
 
 
-def unambiguous(patches) -> np.ndarray:
-    """Which vision triangles (n,) bool belong to a seen face none of whose lines is in
-    more than two faces (``Face.shared``): on a polyhedron each line is the crease
-    between two faces; the planes proposed through a curved surface share lines among
-    three to five."""
-    fid, faces = patches.face_id, patches.faces
-    if fid is None or not faces:
-        return np.zeros(len(patches), bool)
-    good = np.array([f.seen and len(f.members) >= 2 and f.shared <= 2 for f in faces])
-    return (fid >= 0) & good[np.clip(fid, 0, len(faces) - 1)]
-
-
 def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, prism,
                  photo=None):
     """The vision patches that agree with the hull: ``(triangles, normals, heights,
     dropped, sure)``, a parent kept whole when all its pieces agree; ``sure`` marks those
     of unambiguous faces. A piece deeper than the band may lie as deep as the ``prism``
     (n,) of the hull triangle ``H`` (n, 3, 3) nearest its centroid. With ``photo`` a
-    piece more than ``below`` (m) deep stays only where its grey-level spread, seen past
-    the other kept pieces and the ``occluders`` (m, 3, 3), is at most ``limit``."""
+    piece more than ``compare`` (m) deep stays only where the images prefer it to the
+    hull (:func:`perception.hull.photo.prefer_vision`, seen past the other kept pieces
+    and the ``occluders`` (m, 3, 3)), one more than ``below`` deep also only where its
+    grey-level spread is at most ``limit``."""
     from scipy.spatial import cKDTree
 
     T, parent = split_long_edges(patches.triangles, piece)
@@ -317,16 +309,16 @@ def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, pris
     bound = prism[cKDTree(H.mean(axis=1)).query(T.mean(axis=1))[1]]
     ok = agree_with_hull(T, fields, slack, depth, patches.normals[parent], eyes, unseen_deg,
                          sure[parent], bound)
-    deep = np.zeros(len(T), bool)
-    if photo is not None:  # (K, poses, images, masks, limit, below, occluders)
-        deep = ok & (fields.signed(T.mean(axis=1)) > photo[5])
-    if deep.any():
-        from graspsense.perception.hull.photo import photo_spread
+    if photo is not None:  # (K, poses, images, masks, limit, below, compare, occluders)
+        from graspsense.perception.hull.photo import prefer_vision
 
-        K, poses, images, masks, limit, _, more = photo
-        spread, _ = photo_spread(T[deep].mean(axis=1), patches.normals[parent[deep]], K,
-                                 poses, images, masks, occluders=np.concatenate([T[ok], more]))
-        ok[np.flatnonzero(deep)[spread > limit]] = False
+        K, poses, images, masks, limit, below, compare, more = photo
+        s = fields.signed(T.mean(axis=1))
+        test = np.flatnonzero(ok & (s > compare))
+        ok[test] = prefer_vision(T[test].mean(axis=1), patches.normals[parent[test]], s[test],
+                                 sure[parent[test]], K, poses, images, masks,
+                                 occluders=np.concatenate([T[ok], more]),
+                                 limit=np.where(s[test] > below, limit, np.inf))
     n_kids = np.bincount(parent, minlength=len(patches))
     n_ok = np.bincount(parent[ok], minlength=len(patches))
     whole = n_ok == n_kids
@@ -451,15 +443,15 @@ class StripRules:
         F@2% went from 0.953, 0.971, 0.981, 0.946 to 0.954, 0.974, 0.993, 0.958 (0.953,
         0.974, 0.991, 0.954 at 2.5 mm; 0.952, 0.973, 0.993, 0.958 at 1 mm). None: no veto.
     redundant : float or None
-        A strip this close (m) to a kept piece of an unambiguous face (:func:`unambiguous`:
-        a polyhedron's) is left out: the face is the better surface there, and on a
-        polyhedron the outlines' corners slide from edge to edge between views, so the
-        strips cut across them. On the catalogue's square prism, hexagonal prism and box
-        the strips took the Chamfer from 0.050, 0.064, 0.066% of the diagonal to 0.057,
-        0.091, 0.081%; with this rule at one voxel it stays 0.050, 0.063, 0.066%, the
-        cylinder keeps its gain (0.722 to 0.697%) and four development objects most of
-        theirs (their faces are mostly ambiguous: planes through curved surfaces).
-        None: every strip stays.
+        A strip this close (m) to a kept piece of an unambiguous face (a polyhedron's,
+        :func:`~graspsense.perception.faces.patches.unambiguous`) is left out: the face is
+        the better surface there, and on a polyhedron the outlines' corners slide from
+        edge to edge between views, so the strips cut across them. On the catalogue's
+        square prism, hexagonal prism and box the strips took the Chamfer from 0.050,
+        0.064, 0.066% of the diagonal to 0.057, 0.091, 0.081%; with this rule at one voxel
+        it stays 0.050, 0.063, 0.066%, the cylinder keeps its gain (0.722 to 0.697%) and
+        four development objects most of theirs (their faces are mostly ambiguous: planes
+        through curved surfaces). None: every strip stays.
     """
 
     gap: float = 1e-3
@@ -472,7 +464,8 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                    depth_voxels: float = 1.0, unseen_deg: float = 15.0,
                    strips=None, strip_rules: StripRules | None = None,
                    slack_voxels: float = 0.5, table_z: float | None = None,
-                   images=None, photo: float = 3.0, photo_voxels: float = 1.0) -> FusedModel:
+                   images=None, photo: float = 3.0, photo_voxels: float = 1.0,
+                   compare_voxels: float = 0.5) -> FusedModel:
     """The hull's surface with vision's patches where they agree with it (module doc).
 
     Parameters
@@ -503,8 +496,9 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     strip_rules : StripRules, optional
         How (:class:`StripRules`; its defaults when None).
     images : sequence of ndarray (H, W, 3), optional
-        The views' images: a vision piece more than ``photo_voxels`` deep (the band's
-        depth) then needs a grey level spread of at most ``photo`` (module doc, step 3).
+        The views' images: a vision piece more than ``compare_voxels`` deep then needs
+        them to prefer it to the hull, and one more than ``photo_voxels`` deep (the
+        band's depth) a grey level spread of at most ``photo`` (module doc, step 3).
 
     Returns
     -------
@@ -512,13 +506,15 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
     """
     from graspsense.perception.hull.mesh import hull_triangles
 
-    _check_sizes(piece, gap, slack_voxels, depth_voxels, images, photo, photo_voxels, poses)
+    _check_sizes(piece, gap, slack_voxels, depth_voxels, images,
+                 (photo, photo_voxels, compare_voxels), poses)
     rules = strip_rules or StripRules()
     H = hull_triangles(hull, target=target) if hull.occupied.any() else np.zeros((0, 3, 3))
     prism = hull_bound(hull, H, K, poses, masks, table_z=table_z) if len(H) else np.zeros(0)
     band = (slack_voxels * hull.voxel, depth_voxels * hull.voxel)
     fields = hull_fields(hull) if len(H) else None
-    test = None if images is None else (K, poses, images, masks, photo, photo_voxels * hull.voxel)
+    test = None if images is None else (K, poses, images, masks, photo, photo_voxels * hull.voxel,
+                                        compare_voxels * hull.voxel)
     has_strips = bool(strips is not None and len(strips) and len(H))
     strip_ok = agree_with_hull(strips.triangles, fields, *band) if has_strips else None
     V, Vn, Vu, dropped, sure = _vision(
@@ -544,14 +540,14 @@ def fuse_with_hull(patches, hull: VoxelHull, K: np.ndarray, poses, masks,
                                           np.zeros(len(Hk), bool)])
 
 
-def _check_sizes(piece, gap, slack_voxels, depth_voxels, images, photo, photo_voxels, poses):
+def _check_sizes(piece, gap, slack_voxels, depth_voxels, images, photos, poses):
     """:func:`fuse_with_hull`'s sizes, or a ValueError naming the one that is wrong."""
     if piece <= 0 or gap <= 0:
         raise ValueError(f"piece and gap must be positive, got {piece} and {gap}")
-    if images is not None and (not photo >= 0 or not photo_voxels >= 0
-                               or len(images) != len(poses)):
-        raise ValueError(f"photo and photo_voxels must be >= 0 with one image per pose, got "
-                         f"{photo}, {photo_voxels} and {len(images)} images for {len(poses)} poses")
+    if images is not None and (not all(x >= 0 for x in photos) or len(images) != len(poses)):
+        raise ValueError(f"photo, photo_voxels and compare_voxels must be >= 0 with one image "
+                         f"per pose, got {', '.join(map(str, photos))} and {len(images)} "
+                         f"images for {len(poses)} poses")
     if slack_voxels < 0 or depth_voxels < 0:
         raise ValueError(f"slack_voxels and depth_voxels must be >= 0, got {slack_voxels} "
                          f"and {depth_voxels}")

@@ -17,13 +17,23 @@ deviation of 1.8, the wrong ones 4.9. The spread is the median absolute deviatio
 (scaled by 1.4826 to a standard deviation for Gaussian noise), which a few views that
 see a stripe's edge or a highlight do not move: the standard deviation cut the striped
 box's top.
+
+A spread alone cannot tell a plane through the object from the surface where the
+object's faces are uniformly grey: each view then sees the same grey whatever lies in
+front. :func:`prefer_vision` therefore asks the images the comparative question, where
+the hull is the other answer: does the piece look more consistent where vision puts it
+than at the hull's surface straight out along its normal? Where they tie (nothing in
+the images tells the two places apart, or, for a face's piece, less than a grey level)
+the face's own evidence decides: an unambiguous face of a polyhedron
+(:func:`perception.faces.patches.unambiguous`) keeps its piece, a plane proposed through
+a curved surface gives way to the hull.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["grey_levels", "photo_spread", "MIN_VIEWS", "MAD_TO_SD"]
+__all__ = ["grey_levels", "photo_spread", "prefer_vision", "MIN_VIEWS", "MAD_TO_SD"]
 
 #: Scale of the median absolute deviation to a standard deviation (Gaussian noise).
 MAD_TO_SD = 1.4826
@@ -143,3 +153,52 @@ def photo_spread(points: np.ndarray, normals: np.ndarray, K: np.ndarray, poses, 
         med = np.nanmedian(Gs, axis=1)
         spread[seen] = MAD_TO_SD * np.nanmedian(np.abs(Gs - med[:, None]), axis=1)
     return spread, views
+
+
+def prefer_vision(points: np.ndarray, normals: np.ndarray, depths: np.ndarray,
+                  sure: np.ndarray, K: np.ndarray, poses, images, masks, occluders=None,
+                  limit: float = np.inf, margin: float = 1.0) -> np.ndarray:
+    """Which vision pieces the images keep against the hull (module doc).
+
+    Parameters
+    ----------
+    points, normals : ndarray, shape (n, 3)
+        The pieces' centroids (world, m) and outward unit normals.
+    depths : ndarray, shape (n,)
+        How far (m) inside the hull's surface each lies: the hull's answer there is
+        ``points + depths * normals``.
+    sure : ndarray, shape (n,), bool
+        Whether each is a piece of an unambiguous face (ties keep it, and near-ties:
+        ``margin``).
+    K, poses, images, masks, occluders
+        As for :func:`photo_spread`.
+    limit : float or ndarray, shape (n,)
+        Besides, a piece whose own spread is above this (grey levels) goes.
+    margin : float
+        A piece of an unambiguous face goes only where the hull's point looks more
+        consistent by more than this (grey levels): the median absolute deviation of
+        whole grey levels moves in steps of 0.74, and at 0 the catalogue's polyhedra lost
+        face pieces to differences of one step (the 6 cm cube's Chamfer, 12 views, from
+        0.214 to 0.232 mm).
+
+    Returns
+    -------
+    ndarray, shape (n,), bool
+        Kept: the piece's spread is below the hull point's, or (``sure``) not above it by
+        more than ``margin``; and at most ``limit``. A piece fewer than
+        :data:`MIN_VIEWS` views see has an infinite spread: the images cannot judge it,
+        and only a finite ``limit`` takes it out (the fewer views of a short orbit see a
+        true face in a concavity past the rest less often than five times).
+    """
+    P = np.asarray(points, dtype=np.float64)
+    N = np.asarray(normals, dtype=np.float64)
+    d = np.asarray(depths, dtype=np.float64)
+    s = np.asarray(sure, dtype=bool)
+    if d.shape != (len(P),) or s.shape != (len(P),):
+        raise ValueError(f"depths and sure must have shape ({len(P)},) like points, got "
+                         f"{d.shape} and {s.shape}")
+    here, _ = photo_spread(P, N, K, poses, images, masks, occluders=occluders)
+    there, _ = photo_spread(P + d[:, None] * N, N, K, poses, images, masks,
+                            occluders=occluders)
+    keep = np.where(s, ~(there < here - margin), here < there) | np.isinf(here)
+    return keep & (here <= limit)

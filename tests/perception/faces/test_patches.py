@@ -16,6 +16,7 @@ from graspsense.modeling.base.metrics import mesh_distance
 from graspsense.modeling.meshes import box_mesh
 from graspsense.perception.evaluation import true_creases, true_edges
 from graspsense.perception.faces import build_patches, label_fixed
+from graspsense.perception.faces.patches import unambiguous
 from graspsense.perception.hull.silhouettes import VoxelHull
 from graspsense.perception.lines.lines3d import Line3D
 
@@ -234,3 +235,27 @@ def test_label_fixed_leaves_other_labels_alone():
     ext = _line([0, 0, 0], [0, 0, 0.05], label="extremal")
     label_fixed([ext], [])
     assert ext.label == "extremal" and ext.evidence == {}
+
+
+def test_unambiguous_faces_share_no_line_with_a_third_face():
+    # Three seen faces: two polyhedral ones (their lines each in two faces), one whose
+    # lines three faces claim (planes proposed through a curved surface), and an unseen
+    # face; a triangle of each, and a strip (face -1). Only the first two are sure; a
+    # mesh that does not know its triangles' faces is sure of none.
+    from types import SimpleNamespace
+
+    from graspsense.perception.faces.planes import Face
+
+    faces = [Face(np.r_[0, 0, 1.0, 0], np.zeros((3, 3)), [0, 1], shared=2),
+             Face(np.r_[1.0, 0, 0, 0], np.zeros((3, 3)), [1, 2, 3], shared=1),
+             Face(np.r_[0, 1.0, 0, 0], np.zeros((3, 3)), [4, 5], shared=3),
+             Face(np.r_[0, 0, -1.0, 0], np.zeros((3, 3)), [], seen=False)]
+
+    class _Mesh(SimpleNamespace):  # the part of a PatchMesh unambiguous reads
+        def __len__(self):
+            return len(self.triangles)
+
+    P = _Mesh(triangles=np.zeros((5, 3, 3)), faces=faces, face_id=np.array([0, 1, 2, 3, -1]))
+    assert unambiguous(P).tolist() == [True, True, False, False, False]
+    P.face_id = None
+    assert not unambiguous(P).any()

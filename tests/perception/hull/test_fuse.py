@@ -13,7 +13,6 @@ from graspsense.perception.hull.fuse import (
     grazing_deg,
     hull_bound,
     hull_fields,
-    unambiguous,
 )
 from graspsense.perception.hull.silhouettes import VoxelHull
 
@@ -328,24 +327,6 @@ def test_a_strip_on_a_polyhedron_s_face_is_left_out(monkeypatch):
     assert every.from_contours.sum() == len(T)
 
 
-def test_unambiguous_faces_share_no_line_with_a_third_face():
-    # Three seen faces: two polyhedral ones (their lines each in two faces), one whose
-    # lines three faces claim (planes proposed through a curved surface), and an unseen
-    # face; triangles of each, and a strip (face -1). Only the first two are sure; a
-    # mesh that does not know its triangles' faces is sure of none.
-    from graspsense.perception.faces.planes import Face
-
-    faces = [Face(np.r_[0, 0, 1.0, 0], np.zeros((3, 3)), [0, 1], shared=2),
-             Face(np.r_[1.0, 0, 0, 0], np.zeros((3, 3)), [1, 2, 3], shared=1),
-             Face(np.r_[0, 1.0, 0, 0], np.zeros((3, 3)), [4, 5], shared=3),
-             Face(np.r_[0, 0, -1.0, 0], np.zeros((3, 3)), [], seen=False)]
-    P = _Patches(np.repeat(_tri_at([0, 0, 0]), 5, axis=0))
-    P.faces, P.face_id = faces, np.array([0, 1, 2, 3, -1])
-    assert unambiguous(P).tolist() == [True, True, False, False, False]
-    P.face_id = None
-    assert not unambiguous(P).any()
-
-
 def _box_views(n=12, elev_deg=25.0):
     """n cameras 0.3 m from the box's mid-height, elev_deg up, looking at it; the box's
     silhouette in each and two images: a flat grey, and the top painted with a ramp
@@ -379,26 +360,36 @@ def _box_views(n=12, elev_deg=25.0):
     return K, poses, masks, flat, ramp
 
 
-def test_a_deep_piece_stays_only_where_the_views_that_see_it_agree():
-    # A piece 6 mm under the box's top, facing up, seen only from 25 degrees up (no view
-    # within 20 degrees of edge-on: the unseen rule lets it lie deep). Each view sees it
-    # through the top, about 6 mm / tan(26 deg) = 12 mm toward the camera: on a flat grey
-    # object every view shows the same grey there and nothing refutes the piece; with the
-    # ramp on the top the views show 128 + 3 * 12 cos(a) levels about the piece, a spread
-    # of about 1.48 * 36 * 0.71 = 38 levels (41 computed), and it goes. Without images
-    # nothing is tested.
+def test_a_deep_piece_stays_only_where_the_views_prefer_it_to_the_hull():
+    # A piece 6 mm under the box's top (7 mm under the hull's half-way surface, half a
+    # voxel over the top), facing up, seen only from 25 degrees up (no view within 20
+    # degrees of edge-on: the unseen rule lets it lie deep). Each view sees it through
+    # the top, about 6 mm / tan(26 deg) = 12 mm toward the camera: with the ramp on the
+    # top the views show 128 + 3 * 12 cos(a) levels about the piece, a spread of about
+    # 1.48 * 36 * 0.71 = 38 levels (41 computed), against 7.7 at the hull's surface 7 mm
+    # out (1 mm over the top): it goes. On a flat grey object both places show one grey:
+    # a tie, which gives a piece of no known face to the hull and keeps one of an
+    # unambiguous face. Without images nothing is tested.
+    from graspsense.perception.faces.planes import Face
+
     K, poses, masks, flat, ramp = _box_views()
     piece = _tri_at([0.0, 0.0, H - 3 * VOX], size=1.5e-3)
     kw = dict(target=300, unseen_deg=20.0)
     plain = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, **kw)
     same = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat, **kw)
     seen = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=ramp, **kw)
-    assert (~plain.from_hull).sum() == 1 and (~same.from_hull).sum() == 1
+    assert (~plain.from_hull).sum() == 1 and (~same.from_hull).sum() == 0
     assert (~seen.from_hull).sum() == 0 and seen.vision_dropped == 1
-    # Inside the band (a voxel under the hull's half-way surface, which lies half a voxel
-    # over the top) nothing is tested by default; with photo_voxels=0.5, from half a
-    # voxel down: 0.8 mm under the top (1.8 mm deep) a piece is seen 0.8 / tan(26 deg) =
-    # 1.6 mm off, a spread of about 5 levels (6 computed), and goes; 0.8 mm over the top
+    face = _Patches(piece)
+    face.faces = [Face(np.r_[0, 0, 1.0, -H], np.zeros((3, 3)), [0, 1])]  # two lines
+    face.face_id = np.array([0])
+    sure = fuse_with_hull(face, _box_hull(), K, poses, masks, images=flat, **kw)
+    assert (~sure.from_hull).sum() == 1
+    # In the band (at most a voxel under the half-way surface) a piece more than half a
+    # voxel deep is compared with the hull too: 0.8 mm under the top (1.8 mm deep) a
+    # piece is seen 0.8 / tan(26 deg) = 1.6 mm off, a spread of about 5 levels (6.0
+    # computed), against 7.7 at the hull's point 1.8 mm out: it stays. Held to the
+    # spread of 3 from half a voxel down (photo_voxels=0.5) it goes; 0.8 mm over the top
     # (0.2 mm deep) it is not tested, though its views disagree as much (8 computed).
     band = np.concatenate([_tri_at([0.0, 0.0, H - 0.8e-3], size=1.5e-3),
                            _tri_at([0.01, 0.0, H + 0.8e-3], size=1.5e-3)])
@@ -408,12 +399,16 @@ def test_a_deep_piece_stays_only_where_the_views_that_see_it_agree():
                        photo_voxels=0.5, **kw)
     v = m.triangles[~m.from_hull].mean(axis=1)
     assert len(v) == 1 and v[0] == pytest.approx([0.01, 0.0, H + 0.8e-3])
-    with pytest.raises(ValueError, match="photo and photo_voxels must be >= 0 with one "
-                                         "image per pose, got 3.0, 1.0 and 2 images for 12"):
+    with pytest.raises(ValueError, match="photo, photo_voxels and compare_voxels must be >= 0 "
+                                         "with one image per pose, got 3.0, 1.0, 0.5 and 2 "
+                                         "images for 12"):
         fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat[:2], **kw)
-    with pytest.raises(ValueError, match="got -1.0, 1.0 and 12 images"):
+    with pytest.raises(ValueError, match="got -1.0, 1.0, 0.5 and 12 images"):
         fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat,
                        photo=-1.0, **kw)
-    with pytest.raises(ValueError, match="got 3.0, nan and 12 images"):
+    with pytest.raises(ValueError, match="got 3.0, nan, 0.5 and 12 images"):
         fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat,
                        photo_voxels=float("nan"), **kw)
+    with pytest.raises(ValueError, match="got 3.0, 1.0, -0.5 and 12 images"):
+        fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=flat,
+                       compare_voxels=-0.5, **kw)

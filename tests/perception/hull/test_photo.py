@@ -4,7 +4,7 @@ a point behind the surface does not."""
 import numpy as np
 import pytest
 
-from graspsense.perception.hull.photo import MAD_TO_SD, grey_levels, photo_spread
+from graspsense.perception.hull.photo import MAD_TO_SD, grey_levels, photo_spread, prefer_vision
 
 K = np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 1]])
 SLOPE = 2.0  # grey levels per mm of world x: the ramp painted on the table z = 0
@@ -90,6 +90,53 @@ def test_occluders_faces_and_silhouettes_decide_which_views_see_a_point():
     half = [m if k < 2 else np.zeros_like(m) for k, m in enumerate(masks)]
     spread, views = photo_spread(p, up, K, poses, images, half, min_views=3)
     assert views.tolist() == [2] and np.isinf(spread[0])
+
+
+def test_the_images_keep_a_piece_only_where_they_prefer_it_to_the_hull():
+    # The ramped table of the first test: a point z under or over the table (facing up)
+    # is seen |z| toward or away from each camera, a spread of 1.4826 * 2 * 0.7071 = 2.10
+    # levels per mm (computed at x = 3 mm: 8.5 at 4 mm under, 1.8 at 1 mm over, 4.3 at
+    # 2 mm under, 9.9 at 5 mm over). A piece 4 mm under the table with the hull's surface
+    # 1 mm over it (5 mm out) looks worse than the hull's point: it goes, from a face
+    # sure or not. One 2 mm under with the hull 5 mm over (7 mm out) looks better: it
+    # stays, unless its own spread must be at most 3.
+    poses = _views()
+    rendered = [_render_ramp(X) for X in poses]
+    images, masks = [r[0] for r in rendered], [r[1] for r in rendered]
+    pts = np.array([[0.003, 0.0, -0.004], [0.003, 0.0, -0.002]])
+    up = np.tile([0.0, 0.0, 1.0], (2, 1))
+    depths = np.array([0.005, 0.007])
+    for sure in (False, True):
+        keep = prefer_vision(pts, up, depths, np.array([sure, sure]), K, poses, images, masks)
+        assert keep.tolist() == [False, True]
+    keep = prefer_vision(pts, up, depths, np.zeros(2, bool), K, poses, images, masks,
+                         limit=np.array([np.inf, 3.0]))
+    assert keep.tolist() == [False, False]
+    # 1 mm under the table (2.2 levels) with the hull 1 mm over it (1.8): the hull's point
+    # looks a little more consistent, by less than the margin of a grey level. A piece of
+    # no known face goes; one of an unambiguous face stays (at margin 0 it too goes).
+    near = np.array([[0.003, 0.0, -0.001]] * 2)
+    keep = prefer_vision(near, up, np.full(2, 0.002), np.array([False, True]), K, poses,
+                         images, masks)
+    assert keep.tolist() == [False, True]
+    keep = prefer_vision(near, up, np.full(2, 0.002), np.array([False, True]), K, poses,
+                         images, masks, margin=0.0)
+    assert keep.tolist() == [False, False]
+    # On a flat grey table both places look the same (spread 0): the tie keeps a piece of
+    # an unambiguous face and gives a plane proposed through a curved surface to the hull
+    flat = [np.full_like(im, 100.0) for im in images]
+    keep = prefer_vision(pts, up, depths, np.array([True, False]), K, poses, flat, masks)
+    assert keep.tolist() == [True, False]
+    # seen in four views only, the images cannot judge them: kept, unless held to a limit
+    four = [m if k < 4 else np.zeros_like(m) for k, m in enumerate(masks)]
+    keep = prefer_vision(pts, up, depths, np.zeros(2, bool), K, poses, images, four)
+    assert keep.tolist() == [True, True]
+    keep = prefer_vision(pts, up, depths, np.zeros(2, bool), K, poses, images, four,
+                         limit=np.array([np.inf, 3.0]))
+    assert keep.tolist() == [True, False]
+    with pytest.raises(ValueError, match=r"depths and sure must have shape \(2,\) like "
+                                         r"points, got \(1,\) and \(2,\)"):
+        prefer_vision(pts, up, depths[:1], np.zeros(2, bool), K, poses, images, masks)
 
 
 def test_photo_spread_and_grey_levels_validate_their_inputs():
