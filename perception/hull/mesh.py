@@ -35,7 +35,7 @@ def signed_distance(occupied: np.ndarray) -> np.ndarray:
 
 
 def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.75,
-                   inset: float = 0.25) -> np.ndarray:
+                   inset: float = 0.25, thin: float = 1.5) -> np.ndarray:
     """Triangles (n, 3, 3) of the hull's surface, outward (world, m).
 
     Parameters
@@ -58,19 +58,31 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.75,
         24 development objects the F@2% of the hull's surface alone had a median of 0.942
         at 0, 0.966 at 0.25 and 0.961 at 0.45 voxels (the surface points of the hull, the
         centres of its outer voxels, half a voxel in: 0.969, but points, not a surface).
+    thin : float
+        The smoothing erases parts of the hull thinner than its kernel (a fin one voxel
+        thick falls below the iso level). Where no voxel within two of an occupied one is
+        more than ``thin`` (voxels) inside, the field there is kept at least half way from
+        the iso level to its own unsmoothed value, so the part stays. On the 12-view
+        renders of 40 development objects the hull's surface had lost parts that its
+        voxels held (on random:135 8% of the true surface was more than 2% of the diagonal
+        from it, 0.7% from the voxels); with this the model is at least the hull's F@2% on
+        30 of the 40, not 24. It brings back steps where it acts: a median of 46 concave
+        creases over 30 degrees on 800 triangles, not 24 (the loop held 72 of 80 runs
+        either way). 0: off.
 
     Returns
     -------
     ndarray, shape (n, 3, 3), float64
         Empty (0, 3, 3) when the hull is empty.
     """
-    from scipy.ndimage import gaussian_filter
     from skimage.measure import marching_cubes
 
     if target < 4:
         raise ValueError(f"target must be at least 4 triangles, got {target}")
     if not 0.0 <= inset < 0.5:
         raise ValueError(f"inset must be in [0, 0.5) voxels, got {inset}")
+    if not thin >= 0:
+        raise ValueError(f"thin must be >= 0 voxels, got {thin}")
     occ = np.asarray(hull.occupied, dtype=bool)
     if not occ.any():
         return np.zeros((0, 3, 3))
@@ -79,9 +91,7 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.75,
     hi = np.minimum(idx.max(0) + 4, np.array(occ.shape))
     # padded with empty voxels all round, so the surface closes (also on the table)
     sub = np.pad(occ[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]], 3)
-    field = signed_distance(sub)
-    if smooth > 0:
-        field = gaussian_filter(field, smooth)
+    field = _smoothed(signed_distance(sub), smooth, inset, thin)
     verts, faces, _, _ = marching_cubes(field, level=float(inset))
     verts = hull.origin + (verts - 3 + lo) * hull.voxel
     tris = verts[faces]
@@ -95,18 +105,36 @@ def hull_triangles(hull: VoxelHull, target: int = 200, smooth: float = 0.75,
         mesh.remove_unreferenced_vertices()
         tris = np.asarray(mesh.vertices)[np.asarray(mesh.triangles)]
     tris = tris[triangle_areas(tris) > 1e-10]
-    # orient outward: the signed distance falls outward, so the normal must point down
-    # its gradient (interpolated at the centroid; probing the hull a voxel and a half
-    # out and in left rounded corners facing in)
+    return _outward(tris, field, (tris.mean(1) - hull.origin) / hull.voxel + 3 - lo)
+
+
+def _outward(tris: np.ndarray, field: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """``tris`` (n, 3, 3) turned to face outward: the signed distance ``field`` falls
+    outward, so each normal must point down its gradient, interpolated at ``at`` (n, 3),
+    the centroids in the field's voxel coordinates (probing the hull a voxel and a half
+    out and in left rounded corners facing in)."""
     from scipy.ndimage import map_coordinates
 
     n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    at = ((tris.mean(1) - hull.origin) / hull.voxel + 3 - lo).T
-    grad = np.stack([map_coordinates(g, at, order=1, mode="nearest")
+    grad = np.stack([map_coordinates(g, at.T, order=1, mode="nearest")
                      for g in np.gradient(field)], axis=1)
     flip = np.einsum("ij,ij->i", n, grad) > 0
     tris[flip] = tris[flip][:, ::-1]
     return tris
+
+
+def _smoothed(field: np.ndarray, smooth: float, inset: float, thin: float) -> np.ndarray:
+    """The signed distance grid (voxels) smoothed by a Gaussian of ``smooth`` voxels,
+    its thin parts held (:func:`hull_triangles`' ``thin``)."""
+    if smooth <= 0:
+        return field
+    from scipy.ndimage import gaussian_filter, maximum_filter
+
+    out = gaussian_filter(field, smooth)
+    if thin > 0:
+        part = (field > 0) & (maximum_filter(field, size=5) <= thin)
+        out[part] = np.maximum(out[part], 0.5 * (inset + field[part]))
+    return out
 
 
 def distance_to_triangles(points: np.ndarray, tris: np.ndarray) -> np.ndarray:

@@ -77,3 +77,28 @@ def test_hull_triangles_lie_a_quarter_voxel_inside_the_half_way_surface():
     assert np.allclose(mid[:, 2], 0.02 + VOX / 2 - 0.25 * VOX, atol=1e-4)
     with pytest.raises(ValueError, match=r"inset must be in \[0, 0.5\) voxels, got 0.5"):
         hull_triangles(_box_hull(), inset=0.5)
+
+
+def test_a_fin_one_voxel_thick_survives_the_smoothing():
+    # A box with a fin: one layer of voxel centres (z = 10 mm) from its +x face (x = 20
+    # mm) out to x = 36 mm, 20 mm wide. Across the layer the signed distance is 1/2 at
+    # its centres and -1/2 above and below; a Gaussian of 0.75 voxels weighs the offsets
+    # -1, 0, 1 by 0.22, 0.53, 0.22 (and +-2 by 0.015), so the fin's centres fall to about
+    # 0.5 * 0.53 - 0.5 * 0.47 = 0.03, under the iso level of 0.25: without the thin rule
+    # the fin is gone and its tip is 12 mm from the surface (the box's face). With it
+    # the fin's centres stay at half way from 0.25 to 0.5 (0.375): its tip is within a
+    # voxel of the triangles. The box alone (at least 10 voxels thick everywhere) comes
+    # out the same either way.
+    box = _box_hull()
+    g = box.centres(np.ones_like(box.occupied)).reshape(box.occupied.shape + (3,))
+    fin = (np.abs(g[..., 2] - 0.01) < VOX / 2) & (g[..., 0] > 0.02) & \
+        (g[..., 0] <= 0.036 + 1e-9) & (np.abs(g[..., 1]) <= 0.01 + 1e-9)
+    finned = VoxelHull(box.origin, VOX, box.occupied | fin)
+    tip = np.array([[0.034, 0.0, 0.01]])
+    gone = distance_to_triangles(tip, hull_triangles(finned, target=2000, thin=0.0))
+    kept = distance_to_triangles(tip, hull_triangles(finned, target=2000))
+    assert gone[0] > 0.01 and kept[0] < VOX
+    np.testing.assert_array_equal(hull_triangles(box, target=200, thin=0.0),
+                                  hull_triangles(box, target=200))
+    with pytest.raises(ValueError, match="thin must be >= 0 voxels, got -1.0"):
+        hull_triangles(box, thin=-1.0)
