@@ -178,8 +178,8 @@ def prefer_vision(points: np.ndarray, normals: np.ndarray, depths: np.ndarray,
         A piece of an unambiguous face goes only where the hull's point looks more
         consistent by more than this (grey levels): the median absolute deviation of
         whole grey levels moves in steps of 0.74, and at 0 the catalogue's polyhedra lost
-        face pieces to differences of one step (the 6 cm cube's Chamfer, 12 views, from
-        0.214 to 0.232 mm).
+        face pieces to differences of one step (the shipped 12-view run of the 6 cm cube:
+        its Chamfer before touch from 0.211 to 0.229 mm).
 
     Returns
     -------
