@@ -314,11 +314,12 @@ def _kept_vision(patches, fields, piece, slack, depth, eyes, unseen_deg, H, pris
 
         K, poses, images, masks, limit, below, compare, more = photo
         s = fields.signed(T.mean(axis=1))
-        test = np.flatnonzero(ok & (s > compare))
+        test = np.flatnonzero(ok & (s > min(compare, below)))
         ok[test] = prefer_vision(T[test].mean(axis=1), patches.normals[parent[test]], s[test],
                                  sure[parent[test]], K, poses, images, masks,
                                  occluders=np.concatenate([T[ok], more]),
-                                 limit=np.where(s[test] > below, limit, np.inf))
+                                 limit=np.where(s[test] > below, limit, np.inf),
+                                 compare=s[test] > compare)
     n_kids = np.bincount(parent, minlength=len(patches))
     n_ok = np.bincount(parent[ok], minlength=len(patches))
     whole = n_ok == n_kids

@@ -157,7 +157,8 @@ def photo_spread(points: np.ndarray, normals: np.ndarray, K: np.ndarray, poses, 
 
 def prefer_vision(points: np.ndarray, normals: np.ndarray, depths: np.ndarray,
                   sure: np.ndarray, K: np.ndarray, poses, images, masks, occluders=None,
-                  limit: float = np.inf, margin: float = 1.0) -> np.ndarray:
+                  limit: float = np.inf, margin: float = 1.0,
+                  compare: np.ndarray | None = None) -> np.ndarray:
     """Which vision pieces the images keep against the hull (module doc).
 
     Parameters
@@ -180,6 +181,9 @@ def prefer_vision(points: np.ndarray, normals: np.ndarray, depths: np.ndarray,
         whole grey levels moves in steps of 0.74, and at 0 the catalogue's polyhedra lost
         face pieces to differences of one step (the shipped 12-view run of the 6 cm cube:
         its Chamfer before touch from 0.211 to 0.229 mm).
+    compare : ndarray, shape (n,), bool, optional
+        Which pieces are compared with the hull (all when None); the others only face
+        ``limit``.
 
     Returns
     -------
@@ -187,18 +191,22 @@ def prefer_vision(points: np.ndarray, normals: np.ndarray, depths: np.ndarray,
         Kept: the piece's spread is below the hull point's, or (``sure``) not above it by
         more than ``margin``; and at most ``limit``. A piece fewer than
         :data:`MIN_VIEWS` views see has an infinite spread: the images cannot judge it,
-        and only a finite ``limit`` takes it out (the fewer views of a short orbit see a
-        true face in a concavity past the rest less often than five times).
+        and only a finite ``limit`` takes it out (a short orbit sees a true face in a
+        concavity past the rest from fewer than five views).
     """
     P = np.asarray(points, dtype=np.float64)
     N = np.asarray(normals, dtype=np.float64)
     d = np.asarray(depths, dtype=np.float64)
     s = np.asarray(sure, dtype=bool)
-    if d.shape != (len(P),) or s.shape != (len(P),):
-        raise ValueError(f"depths and sure must have shape ({len(P)},) like points, got "
-                         f"{d.shape} and {s.shape}")
+    c = np.ones(len(P), bool) if compare is None else np.asarray(compare, dtype=bool)
+    if d.shape != (len(P),) or s.shape != (len(P),) or c.shape != (len(P),):
+        raise ValueError(f"depths, sure and compare must have shape ({len(P)},) like "
+                         f"points, got {d.shape}, {s.shape} and {c.shape}")
+    if not margin >= 0:
+        raise ValueError(f"margin must be >= 0 grey levels, got {margin}")
     here, _ = photo_spread(P, N, K, poses, images, masks, occluders=occluders)
-    there, _ = photo_spread(P + d[:, None] * N, N, K, poses, images, masks,
-                            occluders=occluders)
-    keep = np.where(s, ~(there < here - margin), here < there) | np.isinf(here)
+    there = np.full(len(P), np.inf)
+    there[c], _ = photo_spread(P[c] + d[c, None] * N[c], N[c], K, poses, images, masks,
+                               occluders=occluders)
+    keep = np.where(s, ~(there < here - margin), here < there) | np.isinf(here) | ~c
     return keep & (here <= limit)

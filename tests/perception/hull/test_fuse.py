@@ -385,6 +385,12 @@ def test_a_deep_piece_stays_only_where_the_views_prefer_it_to_the_hull():
     face.face_id = np.array([0])
     sure = fuse_with_hull(face, _box_hull(), K, poses, masks, images=flat, **kw)
     assert (~sure.from_hull).sum() == 1
+    # compared only from 10 mm deep, the piece faces the spread limit alone: it stays on
+    # the flat grey (spread 0) and goes under the ramp (41)
+    for images, kept in ((flat, 1), (ramp, 0)):
+        m = fuse_with_hull(_Patches(piece), _box_hull(), K, poses, masks, images=images,
+                           compare_voxels=5.0, **kw)
+        assert (~m.from_hull).sum() == kept
     # In the band (at most a voxel under the half-way surface) a piece more than half a
     # voxel deep is compared with the hull too: 0.8 mm under the top (1.8 mm deep) a
     # piece is seen 0.8 / tan(26 deg) = 1.6 mm off, a spread of about 5 levels (6.0

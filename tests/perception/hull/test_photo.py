@@ -134,9 +134,19 @@ def test_the_images_keep_a_piece_only_where_they_prefer_it_to_the_hull():
     keep = prefer_vision(pts, up, depths, np.zeros(2, bool), K, poses, images, four,
                          limit=np.array([np.inf, 3.0]))
     assert keep.tolist() == [True, False]
-    with pytest.raises(ValueError, match=r"depths and sure must have shape \(2,\) like "
-                                         r"points, got \(1,\) and \(2,\)"):
+    # left out of the comparison, a piece faces only the limit: the first stays
+    keep = prefer_vision(pts, up, depths, np.zeros(2, bool), K, poses, images, masks,
+                         limit=np.array([np.inf, 3.0]), compare=np.zeros(2, bool))
+    assert keep.tolist() == [True, False]
+    with pytest.raises(ValueError, match=r"depths, sure and compare must have shape \(2,\) "
+                                         r"like points, got \(1,\), \(2,\) and \(2,\)"):
         prefer_vision(pts, up, depths[:1], np.zeros(2, bool), K, poses, images, masks)
+    with pytest.raises(ValueError, match=r"got \(2,\), \(2,\) and \(3,\)"):
+        prefer_vision(pts, up, depths, np.zeros(2, bool), K, poses, images, masks,
+                      compare=np.ones(3, bool))
+    with pytest.raises(ValueError, match="margin must be >= 0 grey levels, got -1.0"):
+        prefer_vision(pts, up, depths, np.zeros(2, bool), K, poses, images, masks,
+                      margin=-1.0)
 
 
 def test_photo_spread_and_grey_levels_validate_their_inputs():
