@@ -204,9 +204,10 @@ def prefer_vision(points: np.ndarray, normals: np.ndarray, depths: np.ndarray,
                          f"points, got {d.shape}, {s.shape} and {c.shape}")
     if not margin >= 0:
         raise ValueError(f"margin must be >= 0 grey levels, got {margin}")
-    here, _ = photo_spread(P, N, K, poses, images, masks, occluders=occluders)
+    grey = grey_levels(images)  # once: photo_spread takes grey (H, W) floats as they are
+    here, _ = photo_spread(P, N, K, poses, grey, masks, occluders=occluders)
     there = np.full(len(P), np.inf)
-    there[c], _ = photo_spread(P[c] + d[c, None] * N[c], N[c], K, poses, images, masks,
+    there[c], _ = photo_spread(P[c] + d[c, None] * N[c], N[c], K, poses, grey, masks,
                                occluders=occluders)
     keep = np.where(s, ~(there < here - margin), here < there) | np.isinf(here) | ~c
     return keep & (here <= limit)
