@@ -459,6 +459,11 @@ def spawn(session, obj: ObjectSpec, X_WO=None, fixed: bool = False, texture=None
     session.call("changeDynamics", body, -1, **dyn)
     if texture is not None:
         session.call("changeVisualShape", body, -1, textureUniqueId=texture)
+    # Bullet keeps the body's broadphase box where its collision shape sat before the
+    # inertial frame's offset was applied, until a collision pass: a ray cast before the
+    # first step missed whatever lay outside that stale box (the upper half of an object
+    # standing on z = 0), so a probe went through the object and reported free space
+    session.call("performCollisionDetection")
     return body
 
 

@@ -40,6 +40,19 @@ def test_miss_is_reported(box_session):
         assert not t.hit and t.travel == 0.5  # nothing in the way: its whole reach
 
 
+@pytest.mark.parametrize("mode", ["ray", "contact"])
+def test_the_upper_half_is_hit_before_any_step(mode):
+    # The box stands on z = 0 with its centre of mass 2 cm up. Before spawn refreshed
+    # the broadphase, Bullet's box for the new body lay 2 cm low (the shape before the
+    # inertial offset), so a ray above z = 0.02 missed the box entirely, in a session
+    # that had not stepped yet (every probe of the loop's first touches).
+    with Session() as s:
+        b = spawn(s, make_object("box:0.1,0.06,0.04"), fixed=True)
+        t = probe(s, b, [0.2, 0.0, 0.035], [0.0, 0.0, 0.035], mode=mode)
+        assert t.hit
+        np.testing.assert_allclose(t.point, [0.05, 0.0, 0.035], atol=2e-5)
+
+
 def test_a_miss_stopped_by_something_else_reports_how_far_it_went():
     # a wall 10 cm along the ray (not the probed body): free space only up to it
     with Session() as s:
