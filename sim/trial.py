@@ -41,7 +41,7 @@ from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
 from graspsense.sim.objects import make_object, on_surface, spawn, spawn_table
 
 __all__ = ["TrialConfig", "TrialResult", "run_trial", "UnreachableGrasp", "read_grasp",
-           "trial_figure", "grip_torque"]
+           "trial_figure", "grip_torque", "strongest_region"]
 
 
 class UnreachableGrasp(ValueError):
@@ -485,16 +485,61 @@ def _tip_contacts(session, h, body, X_WO_now) -> list:
         mine = [c for c in cps if c[3] == link]
         if not mine:
             continue
-        p = np.mean([c[6] for c in mine], axis=0)
         # contactNormalOnB points from the object (B) toward the fingertip (A): outward
-        n = np.sum([np.asarray(c[7]) * max(c[9], 1e-9) for c in mine], axis=0)
-        n /= max(np.linalg.norm(n), 1e-12)
+        p, n, force = strongest_region(np.array([c[6] for c in mine], dtype=np.float64),
+                                       np.array([c[7] for c in mine], dtype=np.float64),
+                                       np.array([c[9] for c in mine], dtype=np.float64))
         p = on_surface(p, n)  # pybullet's contacts lie on the margin, outside the surface
         out.append({"finger": f, "point_W": p.tolist(), "normal_W": n.tolist(),
                     "point_O": (X_OW[:3, :3] @ p + X_OW[:3, 3]).tolist(),
                     "normal_O": (X_OW[:3, :3] @ n).tolist(),
-                    "force_N": float(sum(c[9] for c in mine))})
+                    "force_N": force})
     return out
+
+
+def strongest_region(points, normals, forces) -> tuple[np.ndarray, np.ndarray, float]:
+    """One fingertip's contact with the object: the region that presses hardest.
+
+    A fingertip over an edge or in a crease touches the object at places on different
+    faces; their mean lies off the surface (on random:591 a fingertip touched 1 cm apart
+    on two faces, and the mean was 4 mm from the truth). So the contact points whose
+    normals lie within :data:`~graspsense.modeling.base.tolerances.CREASE_DEG` of the
+    most loaded point's normal make the region (the manifold points of one face, or of
+    faces meeting at less than a crease), and it is reported alone.
+
+    Parameters
+    ----------
+    points : ndarray, shape (k, 3)
+        Contact points on the object (m, world).
+    normals : ndarray, shape (k, 3)
+        Unit outward normals there (world).
+    forces : ndarray, shape (k,)
+        Normal forces (N), non-negative.
+
+    Returns
+    -------
+    point : ndarray, shape (3,)
+        The region's force-weighted mean point (m, world).
+    normal : ndarray, shape (3,)
+        Its force-weighted unit normal (world).
+    force : float
+        Its summed normal force (N).
+    """
+    from graspsense.modeling.base.checks import check_array
+    from graspsense.modeling.base.tolerances import CREASE_DEG
+
+    p = check_array(points, "points", (None, 3))
+    n = check_array(normals, "normals", (len(p), 3))
+    w = check_array(forces, "forces", (len(p),))
+    if len(p) == 0:
+        raise ValueError("a fingertip region needs at least one contact point, got none")
+    if np.any(w < 0):
+        raise ValueError("contact forces must be non-negative")
+    same = n @ n[int(np.argmax(w))] >= np.cos(np.radians(CREASE_DEG))
+    wt = np.maximum(w[same], 1e-9)
+    normal = wt @ n[same]
+    return (wt @ p[same] / wt.sum(), normal / max(float(np.linalg.norm(normal)), 1e-12),
+            float(w[same].sum()))
 
 
 def _floor(session) -> int:
