@@ -68,6 +68,7 @@ OPTIONS = {
     "count": (1, 900),
     "nbv": (1, 23),
     "polygons": (0, 1_000),
+    "first-polygon": (0, 1_000_000),
 }
 
 

@@ -36,6 +36,7 @@ def cmd_bench(args):
 
         result = bench_planar(seeds=args.seeds, bins=args.bins, time_limit=args.time_limit,
                               repeats=args.repeats, polygons=args.polygons,
+                              first_polygon=args.first_polygon,
                               progress=None if args.quiet else progress)
     elif args.what == "sim":
         result = cmd_bench_sim(args)
@@ -276,6 +277,8 @@ def add_parsers(sub) -> None:
     b.add_argument("--polygons", type=Bounded("polygons"), default=30,
                    help="bench planar: seeded random polygons beside the named shapes, one "
                         "start each with 3 contacts with friction and 4 frictionless")
+    b.add_argument("--first-polygon", type=Bounded("first-polygon"), default=0,
+                   help="bench planar: the first random polygon's seed (randpoly:N, default 0)")
     b.add_argument("--workers", type=Bounded("workers"), default=2,
                    help="bench loop: worker processes")
     b.add_argument("--runs", default=RUNS_DEFAULT,

@@ -123,7 +123,8 @@ POLYGON_CONTACTS = (("friction", 3), ("frictionless", 4))
 
 def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
                  configs=PLANAR_CONFIGS, repeats: int = 3, polygons: int = 0,
-                 polygon_contacts=POLYGON_CONTACTS, progress=None) -> dict:
+                 polygon_contacts=POLYGON_CONTACTS, progress=None,
+                 first_polygon: int = 0) -> dict:
     """Run the planar benchmark; returns a JSON-ready dict.
 
     Parameters
@@ -142,6 +143,8 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
         with every ``polygon_contacts`` model (``(kind, contacts)`` pairs, by default
         :data:`POLYGON_CONTACTS`), beside the named shapes (0, the default: none; the
         command line asks for 30).
+    first_polygon : int
+        The first random polygon's seed: ``randpoly:first_polygon`` onward (default 0).
     progress : callable(str), optional
         Receives one line per run.
     """
@@ -162,10 +165,13 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
     astar_plan(warm, [0.0, 2.5, 5.0], bins=16, max_expansions=50)
     if int(polygons) != polygons or polygons < 0:
         raise ValueError(f"polygons must be a whole number >= 0, got {polygons}")
+    if int(first_polygon) != first_polygon or first_polygon < 0:
+        raise ValueError(f"first_polygon must be a whole number >= 0, got {first_polygon}")
+    first = int(first_polygon)
     rows = []
     runs = [(c, seeds) for c in configs] + [
         ((f"randpoly:{k}", kind, n, "hypercube"), 1)
-        for kind, n in polygon_contacts for k in range(int(polygons))]
+        for kind, n in polygon_contacts for k in range(first, first + int(polygons))]
     for (shape, kind, n, task), starts in runs:
         def fresh(shape=shape, kind=kind, task=task):
             return PlanarProblem(make_contour(shape), ContactModel(kind), parse_task(task))
@@ -193,7 +199,7 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
         and r["contacts"] == n] for kind, n in polygon_contacts}
     return {
         "benchmark": "planar", "bins": bins, "seeds": seeds, "astar_time_limit_s": time_limit,
-        "repeats": repeats, "polygons": int(polygons),
+        "repeats": repeats, "polygons": int(polygons), "first_polygon": first,
         "random_polygons": {k: _summary(v) for k, v in random_rows.items() if v},
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
         "overall": _summary(named) if named else None,

@@ -48,6 +48,16 @@ def test_random_polygons_beside_the_named_shapes():
                                             for r in out["runs"]])
 
 
+def test_random_polygons_from_a_later_seed():
+    # first_polygon=7, polygons=1: the one row is randpoly:7, and the output says so
+    out = bench_planar(seeds=1, time_limit=1.0, repeats=1, configs=(), polygons=1,
+                       first_polygon=7, polygon_contacts=(("friction", 3),))
+    assert [r["shape"] for r in out["runs"]] == ["randpoly:7"]
+    assert out["first_polygon"] == 7
+
+
 def test_bench_rejects_bad_polygon_counts():
     with pytest.raises(ValueError, match="polygons must be a whole number >= 0"):
         bench_planar(seeds=1, polygons=-1)
+    with pytest.raises(ValueError, match="first_polygon must be a whole number >= 0"):
+        bench_planar(seeds=1, polygons=1, first_polygon=-2)
