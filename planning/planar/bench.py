@@ -121,6 +121,18 @@ def _bench_run(fresh, n, s, init, bins, time_limit, repeats) -> dict:
 POLYGON_CONTACTS = (("friction", 3), ("frictionless", 4))
 
 
+def _check_counts(seeds, repeats, polygons, first_polygon) -> None:
+    """Refuse bench_planar's counts out of range, each with what was expected."""
+    if seeds < 1:
+        raise ValueError(f"seeds must be >= 1, got {seeds}")
+    if repeats < 1:
+        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    if int(polygons) != polygons or polygons < 0:
+        raise ValueError(f"polygons must be a whole number >= 0, got {polygons}")
+    if int(first_polygon) != first_polygon or first_polygon < 0:
+        raise ValueError(f"first_polygon must be a whole number >= 0, got {first_polygon}")
+
+
 def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
                  configs=PLANAR_CONFIGS, repeats: int = 3, polygons: int = 0,
                  polygon_contacts=POLYGON_CONTACTS, progress=None,
@@ -155,18 +167,11 @@ def bench_planar(seeds: int = 10, bins: int = 64, time_limit: float = 60.0,
     from graspsense.planning.planar.state_machine import PlannerConfig, plan_grasp
     from graspsense.planning.tasks import parse_task
 
-    if seeds < 1:
-        raise ValueError(f"seeds must be >= 1, got {seeds}")
-    if repeats < 1:
-        raise ValueError(f"repeats must be >= 1, got {repeats}")
+    _check_counts(seeds, repeats, polygons, first_polygon)
     # warm-up: imports and first-call costs must not land on the first timed run
     warm = PlanarProblem(make_contour("square"), ContactModel("friction"), parse_task("hypercube"))
     plan_grasp(warm, PlannerConfig(n_contacts=3))
     astar_plan(warm, [0.0, 2.5, 5.0], bins=16, max_expansions=50)
-    if int(polygons) != polygons or polygons < 0:
-        raise ValueError(f"polygons must be a whole number >= 0, got {polygons}")
-    if int(first_polygon) != first_polygon or first_polygon < 0:
-        raise ValueError(f"first_polygon must be a whole number >= 0, got {first_polygon}")
     first = int(first_polygon)
     rows = []
     runs = [(c, seeds) for c in configs] + [
