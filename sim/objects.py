@@ -33,7 +33,8 @@ convex meshes collide as their hull; a data mesh made of closed convex shells (e
 surface of their union (the walls where shells touch or overlap, a sixth to a third of
 the file's area, are inside the object: no one sees or touches them, so they are not
 truth for a Chamfer distance); other meshes go through pybullet's V-HACD convex
-decomposition. Mass is density x volume (default 600 kg/m^3), inertia from the mesh
+decomposition, except held in place (``spawn(fixed=True)``, as for probing), where they
+collide as their own triangles. Mass is density x volume (default 600 kg/m^3), inertia from the mesh
 (trimesh), friction 0.8 lateral, 0.002 spinning, 0.0005 rolling.
 """
 
@@ -380,8 +381,19 @@ def catalogue() -> dict:
     return dict(CATALOGUE)
 
 
-def _collision_shape(session, obj: ObjectSpec) -> int:
+def _collision_shape(session, obj: ObjectSpec, fixed: bool = False) -> int:
     p = session.p
+    if fixed and not obj.pieces:
+        # Held in place (probing), a body may collide as its own triangles: V-HACD's
+        # hulls lie millimetres off a curved surface (the duck's 2.7 mm at the median),
+        # and a probe would report them. Bullet casts rays and sweeps contacts against a
+        # triangle mesh without its margin, so the mesh is padded by it (each vertex out
+        # along its normal) and reports as a convex shape does (on_surface).
+        tm = obj._trimesh()
+        verts = np.asarray(tm.vertices) + COLLISION_MARGIN * np.asarray(tm.vertex_normals)
+        return session.call("createCollisionShape", p.GEOM_MESH, vertices=verts.tolist(),
+                            indices=np.asarray(tm.faces).reshape(-1).tolist(),
+                            flags=p.GEOM_FORCE_CONCAVE_TRIMESH)
     if obj.pieces:
         # one OBJ object per convex piece: pybullet loads it as a compound of hulls
         from scipy.spatial import ConvexHull
@@ -417,7 +429,8 @@ def spawn(session, obj: ObjectSpec, X_WO=None, fixed: bool = False, texture=None
     X_WO : ndarray, shape (4, 4), optional
         Pose of the object frame in the world (default: identity).
     fixed : bool
-        Mass zero (held in place), as for probing.
+        Mass zero (held in place), as for probing. A mesh without exact convex pieces
+        then collides as its own triangles (a static concave mesh), not V-HACD's hulls.
     texture : int, optional
         A pybullet texture id for surface markings.
     """
@@ -437,7 +450,7 @@ def spawn(session, obj: ObjectSpec, X_WO=None, fixed: bool = False, texture=None
         vis_kw = {"rgbaColor": [1, 1, 1, 1], "uvs": uv.tolist()}
     vis = session.call("createVisualShape", p.GEOM_MESH, vertices=verts.tolist(),
                        indices=idx.tolist(), **vis_kw)
-    col = _collision_shape(session, obj)
+    col = _collision_shape(session, obj, fixed)
     tm = obj._trimesh()
     com = np.asarray(tm.center_mass) if tm.is_volume else verts.mean(0)
     mass = 0.0 if fixed else obj.mass

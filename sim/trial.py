@@ -37,11 +37,12 @@ import numpy as np
 from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.hand import APPROACH_STANDOFF
 from graspsense.sim.engine import SETTINGS, Session
+from graspsense.sim.fingertips import tip_contacts
 from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
-from graspsense.sim.objects import make_object, on_surface, spawn, spawn_table
+from graspsense.sim.objects import make_object, spawn, spawn_table
 
 __all__ = ["TrialConfig", "TrialResult", "run_trial", "UnreachableGrasp", "read_grasp",
-           "trial_figure", "grip_torque", "strongest_region"]
+           "trial_figure", "grip_torque"]
 
 
 class UnreachableGrasp(ValueError):
@@ -455,8 +456,9 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
             if name == "close":
                 watch.X_ref = X_end
                 # the object frame now: the base frame's motion applied to X_WO
-                grasp_contacts = _tip_contacts(s, h, body,
-                                               X_end @ np.linalg.inv(X_start) @ X_WO)
+                grasp_contacts = tip_contacts(s, h, body,
+                                              X_end @ np.linalg.inv(X_start) @ X_WO,
+                                              None if spec.pieces else spec)
             X_ref = watch.X_ref
             phases.append({
                 "phase": name, "duration_s": dur,
@@ -470,76 +472,6 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
         phases=phases, X_WH=X_WH.tolist(), assignment=[int(a) for a in assign],
         ik_residual_m=float(max(x.residual for x in sols if x is not None)), sim_time_s=t_sim,
         wall_time_s=time.perf_counter() - t_wall, trace=watch.trace, contacts=grasp_contacts)
-
-
-def _tip_contacts(session, h, body, X_WO_now) -> list:
-    """The fingertips' contacts with the object at the end of the squeeze, one per
-    touching finger: mean point on the object and mean outward normal in the world
-    (``point_W``, ``normal_W``) and in the object's frame at that moment (``point_O``,
-    ``normal_O``: the squeeze may have shifted the object; the workcell knows its pose),
-    summed normal force (N). This is the grasp's own touch (opportunistic touch)."""
-    X_OW = np.linalg.inv(X_WO_now)
-    out = []
-    cps = [c for c in session.call("getContactPoints", h.body, body) if c[3] in h.tips]
-    for f, link in enumerate(h.tips):
-        mine = [c for c in cps if c[3] == link]
-        if not mine:
-            continue
-        # contactNormalOnB points from the object (B) toward the fingertip (A): outward
-        p, n, force = strongest_region(np.array([c[6] for c in mine], dtype=np.float64),
-                                       np.array([c[7] for c in mine], dtype=np.float64),
-                                       np.array([c[9] for c in mine], dtype=np.float64))
-        p = on_surface(p, n)  # pybullet's contacts lie on the margin, outside the surface
-        out.append({"finger": f, "point_W": p.tolist(), "normal_W": n.tolist(),
-                    "point_O": (X_OW[:3, :3] @ p + X_OW[:3, 3]).tolist(),
-                    "normal_O": (X_OW[:3, :3] @ n).tolist(),
-                    "force_N": force})
-    return out
-
-
-def strongest_region(points, normals, forces) -> tuple[np.ndarray, np.ndarray, float]:
-    """One fingertip's contact with the object: the region that presses hardest.
-
-    A fingertip over an edge or in a crease touches the object at places on different
-    faces; their mean lies off the surface (on random:591 a fingertip touched 1 cm apart
-    on two faces, and the mean was 4 mm from the truth). So the contact points whose
-    normals lie within :data:`~graspsense.modeling.base.tolerances.CREASE_DEG` of the
-    most loaded point's normal make the region (the manifold points of one face, or of
-    faces meeting at less than a crease), and it is reported alone.
-
-    Parameters
-    ----------
-    points : ndarray, shape (k, 3)
-        Contact points on the object (m, world).
-    normals : ndarray, shape (k, 3)
-        Unit outward normals there (world).
-    forces : ndarray, shape (k,)
-        Normal forces (N), non-negative.
-
-    Returns
-    -------
-    point : ndarray, shape (3,)
-        The region's force-weighted mean point (m, world).
-    normal : ndarray, shape (3,)
-        Its force-weighted unit normal (world).
-    force : float
-        Its summed normal force (N).
-    """
-    from graspsense.modeling.base.checks import check_array
-    from graspsense.modeling.base.tolerances import CREASE_DEG
-
-    p = check_array(points, "points", (None, 3))
-    n = check_array(normals, "normals", (len(p), 3))
-    w = check_array(forces, "forces", (len(p),))
-    if len(p) == 0:
-        raise ValueError("a fingertip region needs at least one contact point, got none")
-    if np.any(w < 0):
-        raise ValueError("contact forces must be non-negative")
-    same = n @ n[int(np.argmax(w))] >= np.cos(np.radians(CREASE_DEG))
-    wt = np.maximum(w[same], 1e-9)
-    normal = wt @ n[same]
-    return (wt @ p[same] / wt.sum(), normal / max(float(np.linalg.norm(normal)), 1e-12),
-            float(w[same].sum()))
 
 
 def _floor(session) -> int:

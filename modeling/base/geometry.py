@@ -223,6 +223,51 @@ def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
     return best
 
 
+def closest_point_on_triangles(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, int]:
+    """The point of a triangle soup nearest to one point.
+
+    Parameters
+    ----------
+    p : ndarray, shape (3,)
+        The query point (m).
+    tris : ndarray, shape (n, 3, 3)
+        Triangles (m), n >= 1.
+
+    Returns
+    -------
+    point : ndarray, shape (3,)
+        The nearest point on any triangle (m).
+    index : int
+        The triangle it lies on (the first of those at the least distance).
+    """
+    p = np.asarray(p, dtype=np.float64).reshape(3)
+    tris = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
+    if len(tris) == 0:
+        raise ValueError("closest_point_on_triangles needs at least one triangle, got none")
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    nrm = np.cross(b - a, c - a)
+    nn = np.linalg.norm(nrm, axis=1)
+    nhat = nrm / np.where(nn > 0, nn, 1.0)[:, None]
+    d_plane = np.einsum("ij,ij->i", p - a, nhat)
+    q = p - d_plane[:, None] * nhat  # (n, 3): the projection onto each plane
+    inside = nn > 0
+    for x, y in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), nhat) >= 0
+    best = np.where(inside, np.abs(d_plane), np.inf)
+    where = q.copy()
+    for x, y in ((a, b), (b, c), (c, a)):
+        e = y - x
+        t = np.clip(np.einsum("ij,ij->i", p - x, e) / np.maximum(np.einsum("ij,ij->i", e, e),
+                                                                  1e-300), 0, 1)
+        on_edge = x + t[:, None] * e
+        d = np.linalg.norm(p - on_edge, axis=1)
+        closer = d < best
+        best = np.where(closer, d, best)
+        where[closer] = on_edge[closer]
+    k = int(np.argmin(best))
+    return where[k], k
+
+
 def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit tangents ``t1, t2`` (3,) with ``(t1, t2, n)`` right-handed, for a unit
     ``n`` (3,). ``t1 = n x a / |n x a|`` with ``a`` the x axis, or the y axis when ``n``

@@ -53,6 +53,28 @@ def test_the_upper_half_is_hit_before_any_step(mode):
         np.testing.assert_allclose(t.point, [0.05, 0.0, 0.035], atol=2e-5)
 
 
+@pytest.mark.parametrize("mode", ["ray", "contact"])
+def test_a_curved_mesh_is_probed_on_its_own_surface(mode):
+    # The duck has no exact convex pieces. Held in place it collides as its own
+    # triangles (padded by the margin), not V-HACD's hulls, whose probes lay a median
+    # 2.7 mm off its surface: a probe along a face's normal toward its centroid lands on
+    # the true surface, where the face is the first thing the ray meets.
+    from graspsense.perception.evaluation import mesh_distance
+
+    spec = make_object("duck")
+    tris = spec.triangles
+    nrm = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    idx = np.random.default_rng(0).integers(0, len(tris), 12)
+    with Session() as s:
+        b = spawn(s, spec, fixed=True)
+        hits = [probe(s, b, tris[k].mean(0) + 0.1 * nrm[k], tris[k].mean(0), mode=mode)
+                for k in idx]
+    pts = np.array([t.point for t in hits if t.hit])
+    assert len(pts) >= 9  # a few faces lie in folds other faces cover
+    assert mesh_distance(pts, tris).max() < 1e-4
+
+
 def test_a_miss_stopped_by_something_else_reports_how_far_it_went():
     # a wall 10 cm along the ray (not the probed body): free space only up to it
     with Session() as s:

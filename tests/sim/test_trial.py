@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from support import mutated_json, survives
 
 from graspsense.sim.bench import HAND_GRASPS
-from graspsense.sim.trial import UnreachableGrasp, read_grasp, run_trial, strongest_region
+from graspsense.sim.trial import UnreachableGrasp, read_grasp, run_trial
 
 GOOD = {f"{o} #{k}": (o, p, n) for k, (o, kind, p, n) in enumerate(HAND_GRASPS)
         if kind == "good" and o in ("cube", "box:0.1,0.06,0.04", "square", "cylinder")}
@@ -226,40 +226,3 @@ def test_the_grip_torque_follows_the_weight_by_hand():
     assert grip_torque(cfg, hand, 10.0) == pytest.approx(1.0)
     assert grip_torque(TrialConfig(grip_torque=0.7), hand, 10.0) == pytest.approx(0.7)
 
-
-def test_a_fingertip_over_an_edge_reports_the_face_it_presses_hardest():
-    # Two contact points 1 cm apart on faces at 90 degrees (an edge the fingertip wraps):
-    # their mean, (0.005, 0, 0.005), lies 5 mm inside the object, on neither face. The
-    # stronger (3 N, on the +x face) is reported alone.
-    p = np.array([[0.01, 0.0, 0.0], [0.0, 0.0, 0.01]])
-    n = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    point, normal, force = strongest_region(p, n, np.array([3.0, 1.0]))
-    np.testing.assert_allclose(point, [0.01, 0.0, 0.0])
-    np.testing.assert_allclose(normal, [1.0, 0.0, 0.0])
-    assert force == 3.0
-
-
-def test_the_manifold_points_of_one_face_are_averaged_by_force():
-    # Three points on the face z = 0.02 with forces 1, 2, 3 N: the mean weighted by
-    # force is (1*0 + 2*0.003 + 3*0.006) / 6 = 0.004 in x, 0.02 in z; a fourth point on a
-    # face 60 degrees away (past the 20 degree crease) is left out.
-    p = np.array([[0.0, 0.0, 0.02], [0.003, 0.0, 0.02], [0.006, 0.0, 0.02],
-                  [0.02, 0.0, 0.01]])
-    tilt = np.radians(60)
-    n = np.array([[0, 0, 1.0]] * 3 + [[np.sin(tilt), 0.0, np.cos(tilt)]])
-    point, normal, force = strongest_region(p, n, np.array([1.0, 2.0, 3.0, 2.5]))
-    np.testing.assert_allclose(point, [0.004, 0.0, 0.02])
-    np.testing.assert_allclose(normal, [0.0, 0.0, 1.0])
-    assert force == pytest.approx(6.0)
-
-
-def test_strongest_region_validation():
-    n = np.array([[0, 0, 1.0]])
-    with pytest.raises(ValueError, match="at least one contact point"):
-        strongest_region(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0))
-    with pytest.raises(ValueError, match="non-negative"):
-        strongest_region(np.zeros((1, 3)), n, np.array([-1.0]))
-    with pytest.raises(ValueError, match=r"normals: expected an array of shape \(1, 3\)"):
-        strongest_region(np.zeros((1, 3)), np.zeros((2, 3)), np.array([1.0]))
-    with pytest.raises(ValueError, match=r"points: expected an array of shape \(n, 3\)"):
-        strongest_region(np.zeros((1, 2)), n, np.array([1.0]))

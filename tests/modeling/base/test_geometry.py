@@ -11,6 +11,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from graspsense.modeling.base.geometry import (
+    closest_point_on_triangles,
     point_triangle_distance,
     polygon_signed_area,
     sample_surface,
@@ -36,6 +37,33 @@ def test_point_triangle_distance_by_hand():
     # beside the hypotenuse: the foot on the edge x + y = 1 at (0.5, 0.5)
     d = point_triangle_distance(np.array([1.0, 1.0, 0.0]), TRI)[0]
     assert d == pytest.approx(np.sqrt(0.5))
+
+
+def test_closest_point_on_triangles_by_hand():
+    # the same three places as above: over the interior (its foot), beside a corner (the
+    # corner), beside the hypotenuse (its foot (0.5, 0.5)); with a second triangle 3
+    # above, the point 2 above the first still picks the first (index 0)
+    two = np.concatenate([TRI, TRI + [0, 0, 3.0]])
+    q, k = closest_point_on_triangles(np.array([0.25, 0.25, 1.0]), two)
+    np.testing.assert_allclose(q, [0.25, 0.25, 0.0])
+    assert k == 0
+    q, k = closest_point_on_triangles(np.array([0.25, 0.25, 2.5]), two)
+    np.testing.assert_allclose(q, [0.25, 0.25, 3.0])
+    assert k == 1
+    np.testing.assert_allclose(closest_point_on_triangles(np.array([-1.0, -1, 0]), TRI)[0],
+                               [0, 0, 0])
+    np.testing.assert_allclose(closest_point_on_triangles(np.array([1.0, 1, 0]), TRI)[0],
+                               [0.5, 0.5, 0])
+    with pytest.raises(ValueError, match="at least one triangle"):
+        closest_point_on_triangles(np.zeros(3), np.zeros((0, 3, 3)))
+
+
+@given(st.lists(st.floats(-3, 3), min_size=3, max_size=3))
+def test_closest_point_is_as_far_as_the_distance(xyz):
+    p = np.array(xyz)
+    q, _ = closest_point_on_triangles(p, TRI)
+    assert np.linalg.norm(p - q) == pytest.approx(point_triangle_distance(p, TRI)[0],
+                                                  abs=1e-12)
 
 
 def test_sampling_is_seeded_uniform_and_on_the_surface(rng):
