@@ -274,7 +274,8 @@ def near_metrics(recon: np.ndarray, tris: np.ndarray, centers: np.ndarray,
     keep = near(pts)
     pts, w = pts[keep], w[keep]
     comp = mesh_distance(truth, recon)
-    acc = float(w @ mesh_distance(pts, tris) / w.sum()) if len(pts) else np.inf
+    # np.sum, not a BLAS dot, whose sum depends on BLAS's threads (one in a Ray worker)
+    acc = float(np.sum(w * mesh_distance(pts, tris)) / np.sum(w)) if len(pts) else np.inf
     return {"chamfer_m": float(acc + comp.mean()), "accuracy_m": acc,
             "completeness_m": float(comp.mean()), "radius_m": float(radius),
             "samples": int(len(truth) + len(pts))}

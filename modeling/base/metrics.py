@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from graspsense.modeling.base.geometry import sample_surface
+from graspsense.modeling.base.geometry import sample_surface, surface_quadrature, triangle_areas
 
 __all__ = ["mesh_distance", "object_diagonal", "surface_metrics", "fscore", "finite_median"]
 
@@ -48,15 +48,21 @@ def object_diagonal(tris_object: np.ndarray) -> float:
     return float(np.linalg.norm(np.ptp(np.asarray(tris_object).reshape(-1, 3), axis=0)))
 
 
-def fscore(d_recon: np.ndarray, d_truth: np.ndarray, tau: float) -> float:
+def fscore(d_recon: np.ndarray, d_truth: np.ndarray, tau: float,
+           w_recon: np.ndarray | None = None) -> float:
     """F-score at ``tau`` (m) from the reconstruction's distances to the truth (n,) and
-    the truth's distances to the reconstruction (m,)."""
-    p, r = float(np.mean(d_recon < tau)), float(np.mean(d_truth < tau))
+    the truth's distances to the reconstruction (m,); ``w_recon`` (n,), optional, weighs
+    the reconstruction's points (a quadrature's areas)."""
+    near = d_recon < tau
+    # np.sum, not a BLAS dot: its sum does not depend on how many threads BLAS runs
+    p = float(np.mean(near)) if w_recon is None else \
+        min(1.0, float(np.sum(w_recon * near) / np.sum(w_recon)))
+    r = float(np.mean(d_truth < tau))
     return 0.0 if p + r == 0 else 2 * p * r / (p + r)
 
 
 def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: int = 0,
-                    diagonal: float | None = None) -> dict:
+                    diagonal: float | None = None, quadrature: bool = False) -> dict:
     """Chamfer (m) and F-score at 1% and 2% of the diagonal, reconstruction vs truth.
 
     Parameters
@@ -72,6 +78,13 @@ def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: i
         Seed of the sampling.
     diagonal : float, optional
         The object's bounding-box diagonal (m) in its own frame; from ``tris`` otherwise.
+    quadrature : bool
+        For a mesh: integrate it triangle by triangle at the truth's sample density
+        (:func:`~graspsense.modeling.base.geometry.surface_quadrature`) instead of
+        drawing ``n`` points from it, so that two meshes that differ locally (a model
+        before and after a touch) are measured on the same points wherever they agree.
+        Drawn afresh, 8000 points put a standard deviation of 1-2.4% on the loop's
+        whole-model Chamfer.
 
     Returns
     -------
@@ -82,9 +95,17 @@ def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: i
     """
     rng = np.random.default_rng(seed)
     recon = np.asarray(recon, dtype=np.float64)
+    if quadrature and recon.ndim != 3:
+        raise ValueError(f"quadrature needs a triangle mesh (k, 3, 3), got points of shape "
+                         f"{recon.shape}")
     truth = sample_surface(tris, n, rng)
+    w = None
     if recon.ndim == 3:
-        pts = sample_surface(recon, n, rng) if len(recon) else np.zeros((0, 3))
+        if quadrature and len(recon):
+            pts, w = surface_quadrature(
+                recon, n / triangle_areas(np.asarray(tris, dtype=np.float64)).sum())
+        else:
+            pts = sample_surface(recon, n, rng) if len(recon) else np.zeros((0, 3))
         d2 = mesh_distance(truth, recon)
     else:
         from scipy.spatial import cKDTree
@@ -96,10 +117,13 @@ def surface_metrics(recon: np.ndarray, tris: np.ndarray, n: int = 20000, seed: i
     if len(pts) == 0:
         return {"chamfer_m": float("inf"), "diagonal_m": diag, "fscore_1pct": 0.0,
                 "fscore_2pct": 0.0}
-    out = {"chamfer_m": float(d1.mean() + d2.mean()), "diagonal_m": diag,
-           "accuracy_m": float(d1.mean()), "completeness_m": float(d2.mean())}
+    # np.sum, not a BLAS dot: a run must measure the same in any worker (Ray's run BLAS
+    # on one thread, and a dot's sum then differs in the last bits)
+    acc = float(d1.mean()) if w is None else float(np.sum(w * d1) / np.sum(w))
+    out = {"chamfer_m": acc + float(d2.mean()), "diagonal_m": diag,
+           "accuracy_m": acc, "completeness_m": float(d2.mean())}
     for pct in (1, 2):
-        out[f"fscore_{pct}pct"] = fscore(d1, d2, pct / 100 * diag)
+        out[f"fscore_{pct}pct"] = fscore(d1, d2, pct / 100 * diag, w)
     return out
 
 

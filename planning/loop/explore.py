@@ -104,14 +104,17 @@ def true_surface_W(run_dir) -> tuple[np.ndarray, float]:
 
 def model_metrics(model, tris, diagonal: float, contacts_W=()) -> dict:
     """One patch model against the true surface ``tris`` (n, 3, 3) (world, m):
-    ``whole``, its surface metrics (8000 samples, F-scores at ``diagonal``), and with
+    ``whole``, its surface metrics (8000 true samples, the model integrated at their
+    density, so that models before and after a touch are measured on the same points
+    wherever they agree; F-scores at ``diagonal``), and with
     contacts (k, 3) (world, m) ``near``, the metrics near them
     (:func:`perception.evaluation.near_metrics`) with ``in_prisms``
     (:func:`share_in_prisms`)."""
     from graspsense.modeling.base.metrics import surface_metrics
     from graspsense.perception.evaluation import near_metrics
 
-    out = {"whole": surface_metrics(model.triangles, tris, n=8000, diagonal=diagonal)}
+    out = {"whole": surface_metrics(model.triangles, tris, n=8000, diagonal=diagonal,
+                                    quadrature=True)}
     if len(contacts_W):
         out["near"] = dict(near_metrics(model.triangles, tris, contacts_W),
                            in_prisms=share_in_prisms(model, tris, contacts_W))

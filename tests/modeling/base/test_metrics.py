@@ -27,6 +27,31 @@ def test_two_parallel_squares():
     assert same["chamfer_m"] < 1e-6 and same["fscore_1pct"] == 1.0
 
 
+def test_quadrature_gives_the_same_exact_values_and_ignores_subdivision():
+    # the two squares again, the reconstruction integrated instead of drawn: 2 cm, and F
+    # 1 at 2% (1.6 cm), 0 at 1%, exactly as above
+    m = surface_metrics(SQUARE + [0, 0, 0.01], SQUARE, n=4000, seed=0, diagonal=0.8,
+                        quadrature=True)
+    assert m["chamfer_m"] == pytest.approx(0.02, abs=1e-9)
+    assert m["fscore_2pct"] == 1.0 and m["fscore_1pct"] == 0.0
+    # A tilted square z = 0.05 x against the flat one, and the same surface with one
+    # triangle split in four: the mean distance is 0.05 * 1/2 = 0.025 exactly (x uniform
+    # over the square). Integrated at 500 points per square metre, both come within 2% of
+    # it and within 0.5% of each other: the split changes the points, not the integral
+    # (drawn afresh at seeds 0-2 the two differ by 2.4-10%)
+    tilt = SQUARE.copy()
+    tilt[..., 2] = 0.05 * tilt[..., 0]
+    a, b, c = tilt[0]
+    ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
+    split = np.concatenate([tilt[1:], [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]])
+    quad = [surface_metrics(x, SQUARE, n=500, seed=3, quadrature=True)["accuracy_m"]
+            for x in (tilt, split)]
+    assert quad == pytest.approx([0.025, 0.025], rel=0.02)
+    assert quad[1] == pytest.approx(quad[0], rel=0.005)
+    with pytest.raises(ValueError, match="quadrature needs a triangle mesh"):
+        surface_metrics(np.zeros((5, 3)), SQUARE, quadrature=True)
+
+
 def test_points_are_reached_by_their_nearest_point_and_empty_is_infinite():
     pts = np.c_[np.random.default_rng(2).random((3000, 2)), np.zeros(3000)]
     m = surface_metrics(pts, SQUARE, n=3000)

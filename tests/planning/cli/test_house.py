@@ -54,8 +54,11 @@ def test_sigterm_leaves_nothing_behind(tmp_path, delay):
     time.sleep(delay)
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=60)
-    if proc.returncode == 0:  # it finished first: a whole run, nothing else
-        assert os.listdir(runs) == ["cube-0"]
+    if proc.returncode in (0, -signal.SIGTERM):
+        # it finished first: a whole run, nothing else (-15: the signal came after the
+        # command had returned, in the interpreter's teardown, with the default handler
+        # back; seen once in the suite)
+        assert os.listdir(runs) == ["cube-0"] and (runs / "cube-0" / "run.json").exists()
         return
     assert proc.returncode == 143 and "terminated" in err, err
     assert not runs.exists() or os.listdir(runs) == []
