@@ -203,24 +203,36 @@ def surface_quadrature(tris: np.ndarray, density: float) -> tuple[np.ndarray, np
     return pts, (a / count)[owner]
 
 
-def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Euclidean distance from one point (3,) to each triangle of (n, 3, 3): (n,), m."""
+def _nearest_on_each(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For one point (3,), the nearest point (n, 3) of each triangle of (n, 3, 3) and its
+    distance (n,): the foot on the plane when it falls inside the triangle, else the
+    nearest point of its edges (a triangle of no area has only its edges)."""
     a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
     nrm = np.cross(b - a, c - a)
     nn = np.linalg.norm(nrm, axis=1)
     nhat = nrm / np.where(nn > 0, nn, 1.0)[:, None]
     d_plane = np.einsum("ij,ij->i", p - a, nhat)
-    q = p - d_plane[:, None] * nhat
-    inside = np.ones(len(tris), dtype=bool)
+    where = p - d_plane[:, None] * nhat  # the projection onto each plane
+    inside = nn > 0
     for x, y in ((a, b), (b, c), (c, a)):
-        inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), nhat) >= 0
+        inside &= np.einsum("ij,ij->i", np.cross(y - x, where - x), nhat) >= 0
     best = np.where(inside, np.abs(d_plane), np.inf)
     for x, y in ((a, b), (b, c), (c, a)):
         e = y - x
         t = np.clip(np.einsum("ij,ij->i", p - x, e) / np.maximum(np.einsum("ij,ij->i", e, e),
                                                                   1e-300), 0, 1)
-        best = np.minimum(best, np.linalg.norm(p - (x + t[:, None] * e), axis=1))
-    return best
+        on_edge = x + t[:, None] * e
+        d = np.linalg.norm(p - on_edge, axis=1)
+        closer = d < best
+        best = np.where(closer, d, best)
+        where[closer] = on_edge[closer]
+    return where, best
+
+
+def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Euclidean distance from one point (3,) to each triangle of (n, 3, 3): (n,), m."""
+    return _nearest_on_each(np.asarray(p, dtype=np.float64).reshape(3),
+                            np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3))[1]
 
 
 def closest_point_on_triangles(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, int]:
@@ -244,27 +256,8 @@ def closest_point_on_triangles(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndar
     tris = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
     if len(tris) == 0:
         raise ValueError("closest_point_on_triangles needs at least one triangle, got none")
-    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
-    nrm = np.cross(b - a, c - a)
-    nn = np.linalg.norm(nrm, axis=1)
-    nhat = nrm / np.where(nn > 0, nn, 1.0)[:, None]
-    d_plane = np.einsum("ij,ij->i", p - a, nhat)
-    q = p - d_plane[:, None] * nhat  # (n, 3): the projection onto each plane
-    inside = nn > 0
-    for x, y in ((a, b), (b, c), (c, a)):
-        inside &= np.einsum("ij,ij->i", np.cross(y - x, q - x), nhat) >= 0
-    best = np.where(inside, np.abs(d_plane), np.inf)
-    where = q.copy()
-    for x, y in ((a, b), (b, c), (c, a)):
-        e = y - x
-        t = np.clip(np.einsum("ij,ij->i", p - x, e) / np.maximum(np.einsum("ij,ij->i", e, e),
-                                                                  1e-300), 0, 1)
-        on_edge = x + t[:, None] * e
-        d = np.linalg.norm(p - on_edge, axis=1)
-        closer = d < best
-        best = np.where(closer, d, best)
-        where[closer] = on_edge[closer]
-    k = int(np.argmin(best))
+    where, dist = _nearest_on_each(p, tris)
+    k = int(np.argmin(dist))
     return where[k], k
 
 

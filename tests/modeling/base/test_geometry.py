@@ -56,6 +56,12 @@ def test_closest_point_on_triangles_by_hand():
                                [0.5, 0.5, 0])
     with pytest.raises(ValueError, match="at least one triangle"):
         closest_point_on_triangles(np.zeros(3), np.zeros((0, 3, 3)))
+    # a triangle of no area (three points on the x axis) has only its edges: (0.5, 1, 0)
+    # is 1 from it, at (0.5, 0, 0) (its zero normal once made every point 0 from it)
+    flat = np.array([[[0.0, 0, 0], [1, 0, 0], [2, 0, 0]]])
+    assert point_triangle_distance(np.array([0.5, 1.0, 0.0]), flat)[0] == pytest.approx(1.0)
+    np.testing.assert_allclose(closest_point_on_triangles(np.array([0.5, 1.0, 0]), flat)[0],
+                               [0.5, 0, 0])
 
 
 @given(st.lists(st.floats(-3, 3), min_size=3, max_size=3))
