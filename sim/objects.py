@@ -381,7 +381,8 @@ def catalogue() -> dict:
     return dict(CATALOGUE)
 
 
-def _collision_shape(session, obj: ObjectSpec, fixed: bool = False) -> int:
+def _collision_shape(session, obj: ObjectSpec, tm, fixed: bool = False) -> int:
+    """The collision shape of ``obj``, whose merged trimesh is ``tm``."""
     p = session.p
     if fixed and not obj.pieces:
         # Held in place (probing), a body may collide as its own triangles: V-HACD's
@@ -389,7 +390,6 @@ def _collision_shape(session, obj: ObjectSpec, fixed: bool = False) -> int:
         # and a probe would report them. Bullet casts rays and sweeps contacts against a
         # triangle mesh without its margin, so the mesh is padded by it (each vertex out
         # along its normal) and reports as a convex shape does (on_surface).
-        tm = obj._trimesh()
         verts = np.asarray(tm.vertices) + COLLISION_MARGIN * np.asarray(tm.vertex_normals)
         return session.call("createCollisionShape", p.GEOM_MESH, vertices=verts.tolist(),
                             indices=np.asarray(tm.faces).reshape(-1).tolist(),
@@ -450,8 +450,8 @@ def spawn(session, obj: ObjectSpec, X_WO=None, fixed: bool = False, texture=None
         vis_kw = {"rgbaColor": [1, 1, 1, 1], "uvs": uv.tolist()}
     vis = session.call("createVisualShape", p.GEOM_MESH, vertices=verts.tolist(),
                        indices=idx.tolist(), **vis_kw)
-    col = _collision_shape(session, obj, fixed)
     tm = obj._trimesh()
+    col = _collision_shape(session, obj, tm, fixed)
     com = np.asarray(tm.center_mass) if tm.is_volume else verts.mean(0)
     mass = 0.0 if fixed else obj.mass
     quat = _quat_from_matrix(X[:3, :3])
