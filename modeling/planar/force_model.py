@@ -20,6 +20,7 @@ Channels are flattened generator-major for tables: ``g0.fx, g0.fy, g0.mz, g1.fx,
 
 from __future__ import annotations
 
+import math
 from bisect import bisect_right
 from dataclasses import dataclass, field
 
@@ -143,6 +144,41 @@ class ExactForceModel:
             w0, w1 = self._affine[:2]
             return w0[k] + along * w1[k], w1[k].copy()
         return self.wrench([u])[0], self.dwrench([u])[0]
+
+    def summed(self, proj: np.ndarray):
+        """What a planner moving one contact needs at one coordinate, in plain floats.
+
+        Parameters
+        ----------
+        proj : ndarray, shape (3, 3)
+            A projector ``P`` (the task's, symmetric) applied to the derivative.
+
+        Returns
+        -------
+        callable(float) -> (list of 3 float, list of 3 float)
+            ``u`` to the generators' summed wrench ``sum_g w_g(u)`` and the projected
+            summed derivative ``P sum_g dw_g/du`` (a row times ``P``), the same as
+            :meth:`wrench_and_derivative` summed and projected. On a polygon both come from
+            per-edge tables (no array is made per call); cached per projector.
+        """
+        return _summed_cache(self, proj, self._make_summed)
+
+    def _make_summed(self, proj):
+        if self._affine is None:
+            def at(u):
+                w, dw = self.wrench_and_derivative(u)
+                return w.sum(axis=0).tolist(), (dw.sum(axis=0) @ proj).tolist()
+            return at
+        w0, w1 = self._affine[:2]
+        start, slope = w0.sum(axis=1).tolist(), w1.sum(axis=1).tolist()  # (E, 3) each
+        drive = (w1.sum(axis=1) @ proj).tolist()  # (E, 3): constant along an edge
+        edge_at = self._edge_at
+
+        def at(u):
+            k, along = edge_at(float(u))
+            (a0, a1, a2), (b0, b1, b2) = start[k], slope[k]
+            return [a0 + along * b0, a1 + along * b1, a2 + along * b2], list(drive[k])
+        return at
 
     def wrench(self, u) -> np.ndarray:
         """Generator wrenches at ``u``; returns (m, G, 3)."""
@@ -293,6 +329,32 @@ class FourierForceModel:
         c = self.A.shape[1]
         return v[:c].reshape(self.n_generators, 3), v[c:].reshape(self.n_generators, 3)
 
+    def summed(self, proj: np.ndarray):
+        """:meth:`ExactForceModel.summed` for the series: one basis ``cos(m theta)``,
+        ``sin(m theta)`` against the summed and projected coefficients (K+1, 6)."""
+        return _summed_cache(self, proj, self._make_summed)
+
+    def _make_summed(self, proj):
+        g, c = self.n_generators, self.A.shape[1]
+
+        def rows(value, slope):  # (K+1, 3G) value and derivative coefficients -> (K+1, 6)
+            k = value.shape[0]
+            return np.concatenate([value.reshape(k, g, 3).sum(axis=1),
+                                   slope.reshape(k, g, 3).sum(axis=1) @ proj], axis=1)
+
+        cos_rows, sin_rows = rows(self.A, self._dA), rows(self.B, self._dB)
+        offset = np.concatenate([self._offset[:c].reshape(g, 3).sum(axis=0), np.zeros(3)])
+        m, omega = self._m, 2.0 * np.pi / self.length
+        if self.harmonics <= _FLOAT_HARMONICS:
+            return _float_series(omega, (cos_rows[0] - offset).tolist(), cos_rows[1:].tolist(),
+                                 sin_rows[1:].tolist())
+
+        def at(u):
+            mt = (omega * float(u)) * m
+            v = (np.cos(mt) @ cos_rows + np.sin(mt) @ sin_rows - offset).tolist()
+            return v[:3], v[3:]
+        return at
+
     def wrench(self, u) -> np.ndarray:
         """Generator wrenches at ``u``: (m, G, 3)."""
         v = self.evaluate(u)
@@ -302,6 +364,42 @@ class FourierForceModel:
         """Derivative of the generator wrenches at ``u``: (m, G, 3)."""
         v = self.derivative(u)
         return v.reshape(v.shape[0], self.n_generators, 3)
+
+
+#: Up to this many harmonics a one-point series is summed in plain floats (numpy's
+#: per-call cost exceeds the arithmetic of a few harmonics).
+_FLOAT_HARMONICS = 4
+
+
+def _float_series(omega: float, row0: list, cos_rows: list, sin_rows: list):
+    """``u`` to ``row0 + sum_m cos(m theta) c_m + sin(m theta) s_m`` split 3 + 3, in plain
+    floats; ``cos(m theta)``, ``sin(m theta)`` by the recurrence
+    ``x_{m+1} = 2 cos(theta) x_m - x_{m-1}`` from one ``cos`` and one ``sin``."""
+    def at(u):
+        th = omega * float(u)
+        c1, s1 = math.cos(th), math.sin(th)
+        two_c = 2.0 * c1
+        cm, sm, cp, sp = c1, s1, 1.0, 0.0
+        v = row0
+        for cr, sr in zip(cos_rows, sin_rows, strict=True):
+            v = [a + cm * b + sm * d for a, b, d in zip(v, cr, sr, strict=True)]
+            cm, cp = two_c * cm - cp, cm
+            sm, sp = two_c * sm - sp, sm
+        return v[:3], v[3:]
+    return at
+
+
+def _summed_cache(model, proj, make):
+    """``make(proj)`` for a model, kept per projector (the planners ask at every stage)."""
+    proj = np.asarray(proj, dtype=np.float64)
+    if proj.shape != (3, 3):
+        raise ValueError(f"projector must have shape (3, 3), got {proj.shape}")
+    cache = model.__dict__.setdefault("_summed_by_proj", {})
+    key = proj.tobytes()
+    at = cache.get(key)
+    if at is None:
+        at = cache[key] = make(proj)
+    return at
 
 
 def build_force_model(exact: ExactForceModel, samples: int = 64,

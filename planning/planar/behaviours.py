@@ -271,6 +271,19 @@ def _at(model, u: float) -> tuple[np.ndarray, np.ndarray]:
     return model.wrench([u])[0], model.dwrench([u])[0]
 
 
+def _summed_at(model, proj: np.ndarray):
+    """``u`` to the model's summed generators and ``P dW/du`` at one coordinate, two lists
+    of 3 floats (the models' :meth:`summed`; from :func:`_at` for a model without it)."""
+    summed = getattr(model, "summed", None)
+    if summed is not None:
+        return summed(proj)
+
+    def at(u):
+        w, dw = _at(model, u)
+        return w.sum(axis=0).tolist(), (dw.sum(axis=0) @ proj).tolist()
+    return at
+
+
 def _own_s(subs, k, w, x, y, z):
     """Contact k's S from the common S (x, y, z) and its summed generators w (3,): each
     subtask replaces S's component along its direction by k's uncovered one-sided part."""
@@ -340,10 +353,12 @@ def _cg_floats(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtas
     m = (dirs.T @ dirs).tolist()
     subs = [(*(float(x) for x in sub.direction), sub.signs.tolist(), sub.targets.tolist())
             for sub in subtasks or ()]
-    proj = task.projector
-    gens = model.wrench(us)
-    wsum = gens.sum(axis=1).tolist()  # (n, 3): each contact's summed generators
-    pdw = (model.dwrench(us).sum(axis=1) @ proj).tolist()  # (n, 3): P dW_j/du
+    at = _summed_at(model, task.projector)
+    wsum, pdw = [], []  # (n, 3) each: every contact's summed generators and P dW_j/du
+    for u0 in us.tolist():
+        ws0, pd0 = at(u0)
+        wsum.append(ws0)
+        pdw.append(pd0)
     denom = [x * x + y * y + z * z for x, y, z in pdw]
     w = [sum(r[i] for r in wsum) for i in range(3)]
     s = tuple(a - (mi[0] * w[0] + mi[1] * w[1] + mi[2] * w[2])
@@ -362,14 +377,13 @@ def _cg_floats(problem: PlanarProblem, model, us: np.ndarray, task: Task, subtas
             trust[j] = 0.0  # pressed against a constraint: this contact is done
             hits += 1
             continue
-        w_new, dw_new = _at(model, u_new)
-        ws_new = w_new.sum(axis=0).tolist()
+        ws_new, pd_new = at(u_new)
         t, before, after = _judged(s, m, wsum[j], ws_new, subs, j)
         if after <= before + 1e-15:
             u[j] = u_new
             wsum[j] = ws_new
             s = t
-            x, y, z = pdw[j] = (dw_new.sum(axis=0) @ proj).tolist()
+            x, y, z = pdw[j] = pd_new
             denom[j] = x * x + y * y + z * z
             steps += 1
             hits += int(hit)

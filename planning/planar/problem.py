@@ -93,6 +93,8 @@ class Constraints:
 
     def allows(self, u: float, j: int) -> bool:
         """:meth:`allowed` for one coordinate, in plain floats (the planners' per-step check)."""
+        if not self.inaccessible and self.ranges is None:
+            return True
         u = float(u)
         for a, b in self.forbidden_arcs(j):
             d = (u - a) % self.length
@@ -109,6 +111,8 @@ class Constraints:
             The new coordinate (wrapped) and whether a constraint stopped the move.
         """
         u, du = float(u), float(du)
+        if not self.inaccessible and self.ranges is None:  # nothing in the way
+            return (u + du) % self.length, False
         limit = abs(du)
         hit = False
         for a, b in self.forbidden_arcs(j):
@@ -139,21 +143,53 @@ class Constraints:
         raise ValueError(f"contact {j} has no accessible surface left")
 
 
-@dataclass(frozen=True)
 class Judgement:
     """A grasp as the planners judge it: total and uncovered squared task error,
     coverage and sufficiency (the fields of :class:`~planning.wrench.GraspQuality`
-    they share)."""
+    they share).
 
-    error2: float
-    residual2: float
-    covered: bool
-    sufficient: bool
+    The sufficiency test (a small least-squares programme, the costliest of the four) runs
+    on first use: a planner asks it of every covered grasp (the goal is covered and
+    sufficient), and of an uncovered one only when it must rank grasps that missed the
+    goal or report the flag.
+
+    Parameters
+    ----------
+    error2, residual2 : float
+    covered : bool
+    sufficient : bool, optional
+        Known already; else ``gens`` and ``task`` say how to find it.
+    gens : callable() -> ndarray, shape (M, 3), optional
+        Makes the grasp's generators on the true geometry (called at most once).
+    task : Task, optional
+    """
+
+    __slots__ = ("error2", "residual2", "covered", "_sufficient", "_gens", "_task")
+
+    def __init__(self, error2: float, residual2: float, covered: bool,
+                 sufficient: bool | None = None, gens=None, task: Task | None = None):
+        if sufficient is None and (not callable(gens) or task is None):
+            raise ValueError("a judgement needs its sufficiency, or the generators and the "
+                             "task to test it on")
+        self.error2, self.residual2, self.covered = error2, residual2, covered
+        self._sufficient, self._gens, self._task = sufficient, gens, task
+
+    @property
+    def sufficient(self) -> bool:
+        if self._sufficient is None:
+            self._sufficient = sufficiency(self._gens(), self._task).sufficient
+            self._gens = self._task = None
+        return self._sufficient
 
     @property
     def goal(self) -> bool:
         """Covered and sufficient."""
         return self.covered and self.sufficient
+
+    def __repr__(self) -> str:
+        s = "untested" if self._sufficient is None else self._sufficient
+        return (f"Judgement(error2={self.error2:.6g}, residual2={self.residual2:.6g}, "
+                f"covered={self.covered}, sufficient={s})")
 
 
 class PlanarProblem:
@@ -197,6 +233,11 @@ class PlanarProblem:
         self.moment_scale = contour.max_radius(self.exact.origin)
         self.normal_weights = contact.normal_weights
         self._exact_cache: dict = {}
+        self._edge_proj = None
+        if self.exact._affine is not None:  # a polygon: projections affine along each edge
+            w0, w1 = self.exact._affine[:2]  # (E, G, 3) each
+            dirs_t = task.directions.T
+            self._edge_proj = ((w0 @ dirs_t).tolist(), (w1 @ dirs_t).tolist())  # (E, G, N)
         self._truncated: dict = {}
         self._grid: dict = {}
         self._alpha = (task.alpha_plus.tolist(), task.alpha_minus.tolist())
@@ -237,12 +278,27 @@ class PlanarProblem:
         the exact wrenches are cached per surface coordinate, so only the moved contact is
         evaluated (the exact model is a pure function of ``u``).
         """
-        return np.concatenate([e[0] for e in self._entries(us)]).reshape(-1, 3)
+        return self._gens(self._entries(us))
+
+    def _gens(self, entries) -> np.ndarray:
+        """The generators (n*G, 3) of cached entries, each made on first use: a planner
+        needs them only for the sufficiency test, which runs on covered grasps."""
+        ws = []
+        for e in entries:
+            if e[0] is None:
+                w0, w1 = self.exact._affine[:2]
+                e[0] = w0[e[3]] + e[4] * w1[e[3]]
+            ws.append(e[0])
+        return np.concatenate(ws).reshape(-1, 3)
 
     def _entries(self, us) -> list:
-        """Per contact: its exact generators (G, 3), and the extents they add to the task's
-        ``beta+`` and ``beta-`` (two lists of N floats), cached per surface coordinate."""
-        keys = np.atleast_1d(np.asarray(us, dtype=np.float64)).tolist()
+        """Per contact: its exact generators (G, 3) or None until asked for (:meth:`_gens`),
+        and the extents they add to the task's ``beta+`` and ``beta-`` (two lists of N
+        floats), cached per surface coordinate."""
+        if type(us) is np.ndarray and us.ndim == 1 and us.dtype == np.float64:
+            keys = us.tolist()
+        else:
+            keys = np.atleast_1d(np.asarray(us, dtype=np.float64)).tolist()
         cache = self._exact_cache
         if len(cache) + len(keys) > self.CACHE_SIZE:
             cache.clear()
@@ -250,18 +306,29 @@ class PlanarProblem:
         for k in keys:
             e = cache.get(k)
             if e is None:
-                w = self.exact.wrench_and_derivative(k)[0]  # (G, 3)
-                p = (w @ self._dirs_t).tolist()  # G lists of N projections
-                if len(p) == 1:
-                    e = (w, [x if x > 0.0 else 0.0 for x in p[0]],
-                         [x if x < 0.0 else 0.0 for x in p[0]])
-                else:
-                    cols = list(zip(*p, strict=True))
-                    e = (w, [sum([x for x in c if x > 0.0]) for c in cols],
-                         [sum([x for x in c if x < 0.0]) for c in cols])
-                cache[k] = e
+                e = cache[k] = self._entry(k)
             out.append(e)
         return out
+
+    def _entry(self, u: float) -> list:
+        """One contact's cache entry ``[w, beta+ parts, beta- parts, edge, along]``."""
+        if self._edge_proj is not None:  # from the edge's tables, in plain floats
+            k, along = self.exact._edge_at(u)
+            n = len(self._alpha[0])
+            plus, minus = [0.0] * n, [0.0] * n
+            for p0, p1 in zip(self._edge_proj[0][k], self._edge_proj[1][k], strict=True):
+                for i in range(n):
+                    x = p0[i] + along * p1[i]
+                    if x > 0.0:
+                        plus[i] += x
+                    elif x < 0.0:
+                        minus[i] += x
+            return [None, plus, minus, k, along]
+        w = self.exact.wrench_and_derivative(u)[0]  # (G, 3)
+        p = (w @ self._dirs_t).tolist()  # G lists of N projections
+        cols = list(zip(*p, strict=True))
+        return [w, [sum([x for x in c if x > 0.0]) for c in cols],
+                [sum([x for x in c if x < 0.0]) for c in cols], -1, 0.0]
 
     def _covered(self, entries) -> bool:
         """:func:`is_covered` of the grasp whose cached entries these are, in plain floats."""
@@ -315,8 +382,7 @@ class PlanarProblem:
         entries = self._entries(us)
         if not self._covered(entries):
             return False
-        g = np.concatenate([e[0] for e in entries]).reshape(-1, 3)
-        return sufficiency(g, self.task).sufficient
+        return sufficiency(self._gens(entries), self.task).sufficient
 
     def sufficient(self, us) -> bool:
         return sufficiency(self.generators(us), self.task).sufficient
@@ -338,8 +404,7 @@ class PlanarProblem:
             if em < 0.0:
                 r2 += em * em
             covered = covered and ep <= COVER_TOL and em >= -COVER_TOL
-        g = np.concatenate([e[0] for e in entries]).reshape(-1, 3)
-        return Judgement(e2, r2, covered, sufficiency(g, self.task).sufficient)
+        return Judgement(e2, r2, covered, gens=lambda: self._gens(entries), task=self.task)
 
     def evaluate(self, us, task: Task | None = None, with_efficiency: bool = True) -> GraspQuality:
         """Every quality measure of the grasp on the true geometry."""

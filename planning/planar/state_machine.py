@@ -163,7 +163,9 @@ class _Machine(Machine):
         self.paths = [[float(u)] for u in self.us]
         self.schedule = problem.schedule() if config.graduated else [problem.harmonics]
         self.stage = 0
-        self.best = None
+        self._best_goal = None  # (us, judgement): the goal grasp with least residual
+        self._missed: list = []  # (us, judgement) of grasps seen before any goal
+        self._unflagged: list = []  # (trace row, judgement): sufficiency filled in at the end
         self._consider(self.us)
 
     # -- helpers ----------------------------------------------------------------------
@@ -186,13 +188,32 @@ class _Machine(Machine):
         return q
 
     def _consider(self, us):
+        """Remember a grasp seen on the way (anytime). A goal is ranked at once (its
+        sufficiency test has run); grasps that missed it are ranked only if no goal is
+        found (:attr:`best`), so that their sufficiency tests run only then."""
         q = self._quality(us)
-        key = (q.goal, q.sufficient, -q.residual2)
-        if self.best is None or key > self.best[0]:
-            self.best = (key, np.array(us, dtype=np.float64), q)
-        if q.goal and self.time_to_goal is None:
-            self.time_to_goal = time.perf_counter() - self.t0
+        if q.covered and q.sufficient:
+            if self._best_goal is None or q.residual2 < self._best_goal[1].residual2:
+                self._best_goal = (np.array(us, dtype=np.float64), q)
+            if self.time_to_goal is None:
+                self.time_to_goal = time.perf_counter() - self.t0
+        elif self._best_goal is None:
+            self._missed.append((np.array(us, dtype=np.float64), q))
         return q
+
+    @property
+    def best(self):
+        """The best grasp seen, ``(us, judgement)``: the goal grasp with the least uncovered
+        error, else the first sufficient grasp with the least, else the first with the
+        least (the ranking ``(goal, sufficient, -residual2)``, the first of equals)."""
+        if self._best_goal is not None:
+            return self._best_goal
+        best = None
+        for us, q in self._missed:
+            key = (q.sufficient, -q.residual2)
+            if best is None or key > best[0]:
+                best = (key, us, q)
+        return best[1], best[2]
 
     def _record(self, event: str, nxt: str, q=None):
         q = self._quality(self.us) if q is None else q
@@ -200,9 +221,10 @@ class _Machine(Machine):
         self.trace.append({
             "step": self.steps, "state": self.state, "event": event, "next": nxt,
             "contacts": [float(u) for u in self.us], "error2": q.error2,
-            "residual2": q.residual2, "covered": q.covered, "sufficient": q.sufficient,
+            "residual2": q.residual2, "covered": q.covered, "sufficient": None,
             "harmonics": h, "t": time.perf_counter() - self.t0,
         })
+        self._unflagged.append((self.trace[-1], q))
         self._post(self.state)
         self.state = nxt
         self._pre(nxt)
@@ -232,7 +254,9 @@ class _Machine(Machine):
         if self.state == "DONE":  # the converged grasp: it met the goal
             us, q = self.us.copy(), self._quality(self.us)
         else:  # anytime: the best grasp seen on the way
-            _, us, q = self.best
+            us, q = self.best
+        for row, judged in self._unflagged:  # the trace's sufficiency flags, tested now
+            row["sufficient"] = judged.sufficient
         return PlanResult(
             us=us, goal=q.goal, steps=self.steps, time_s=time.perf_counter() - self.t0,
             time_to_goal_s=self.time_to_goal, trace=self.trace, paths=self.paths,
@@ -281,9 +305,9 @@ class _Machine(Machine):
         if q.goal:
             self._record("GOAL_REACHED", "DONE", q)
             return
-        if self.best[2].goal:  # converged past a goal grasp: anytime, keep the goal
-            self.us = self.best[1].copy()
-            self._record("GOAL_REACHED", "DONE", self.best[2])
+        if self._best_goal is not None:  # converged past a goal grasp: anytime, keep it
+            self.us = self._best_goal[0].copy()
+            self._record("GOAL_REACHED", "DONE", self._best_goal[1])
             return
         subtasks = assign_subtasks(self.p, self.us)
         if subtasks and self.subtask_rounds < self.cfg.max_subtask_rounds:

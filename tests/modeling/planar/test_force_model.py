@@ -188,3 +188,39 @@ def test_one_point_value_and_derivative_equal_the_vectorised_ones(shape, kind, u
     np.testing.assert_allclose(w, model.wrench([u])[0], atol=1e-12)
     np.testing.assert_allclose(dw, model.dwrench([u])[0], atol=1e-12)
     assert w.shape == dw.shape == (exact.n_generators, 3)
+
+
+@given(st.sampled_from(["square", "lshape", "ngon:5", "ellipse:2,1"]),
+       st.sampled_from(["frictionless", "friction"]),
+       st.floats(-20, 20, allow_nan=False), st.sampled_from([1, 2, 4, 5, 31, "exact"]))
+def test_summed_float_evaluation_equals_the_arrays(shape, kind, u, k):
+    # the planners' one-point evaluation in plain floats (per-edge tables on a polygon,
+    # the cos/sin recurrence up to 4 harmonics, numpy above) must equal the generators'
+    # wrenches summed and the derivative summed and projected
+    exact = ExactForceModel(make_contour(shape), ContactModel(kind))
+    model = exact if k == "exact" else build_force_model(exact, 64, k)
+    proj = np.diag([1.0, 1.0, 0.0])  # a projector that drops the moment
+    ws, pdw = model.summed(proj)(u)
+    w, dw = model.wrench_and_derivative(u)
+    np.testing.assert_allclose(ws, w.sum(axis=0), atol=1e-12)
+    np.testing.assert_allclose(pdw, dw.sum(axis=0) @ proj, atol=1e-12)
+    assert pdw[2] == 0.0 and len(ws) == len(pdw) == 3
+    assert model.summed(proj) is model.summed(proj.copy())  # built once per projector
+
+
+def test_summed_of_the_square_by_hand():
+    # frictionless square of side 2 (u = 0 at the +x edge's midpoint, inward normals): at
+    # u = 0.5 the contact is at (1, 0.5) pushing (-1, 0), moment x fy - y fx = 0.5, and
+    # moving along the edge (+y) raises the moment by 1 per unit of u
+    exact = ExactForceModel(make_contour("square"), ContactModel("frictionless"))
+    ws, pdw = exact.summed(np.eye(3))(0.5)
+    np.testing.assert_allclose(ws, [-1.0, 0.0, 0.5], atol=1e-12)
+    np.testing.assert_allclose(pdw, [0.0, 0.0, 1.0], atol=1e-12)
+
+
+def test_summed_rejects_a_projector_of_the_wrong_shape():
+    exact = ExactForceModel(make_contour("square"), ContactModel())
+    with pytest.raises(ValueError, match=r"projector must have shape \(3, 3\), got \(2, 2\)"):
+        exact.summed(np.eye(2))
+    with pytest.raises(ValueError, match=r"projector must have shape \(3, 3\)"):
+        build_force_model(exact, 16, 2).summed(np.eye(4))

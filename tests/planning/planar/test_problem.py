@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 
 from graspsense.modeling.planar.contacts import ContactModel
 from graspsense.modeling.planar.contours import make_contour
-from graspsense.planning.planar.problem import Constraints, PlanarProblem, parse_arcs
+from graspsense.planning.planar.problem import Constraints, Judgement, PlanarProblem, parse_arcs
 from graspsense.planning.tasks import hypercube, parse_task
 
 
@@ -38,6 +38,17 @@ def test_move_stops_at_the_first_forbidden_arc():
     assert c.move(4.0, -2.0, 0) == (3.0, True)
     u, hit = c.move(7.0, 2.0, 0)  # wraps past L = 8 to 1
     assert (u, hit) == (pytest.approx(1.0), False)
+
+
+@given(st.floats(-20, 20, allow_nan=False), st.floats(-9, 9, allow_nan=False))
+def test_an_unconstrained_surface_moves_and_allows_everywhere(u, du):
+    # nothing forbidden: a move goes the whole way round (wrapped) and every u is allowed,
+    # as the general rule would say with no arc to stop at
+    c = Constraints(8.0)
+    moved, hit = c.move(u, du, 0)
+    assert moved == pytest.approx((u + du) % 8.0, abs=1e-12) and not hit
+    assert 0.0 <= moved < 8.0 or moved == pytest.approx(8.0)
+    assert c.allows(u, 0) and c.allowed(u, 0)[0]
 
 
 def test_contact_ranges():
@@ -141,3 +152,26 @@ def test_surface_extents_of_the_square_by_hand():
     one_p, one_m = p.extents([4.5])  # any coordinates: the -x edge pushes +x
     np.testing.assert_allclose(one_p, [[1, 0]], atol=1e-12)
     np.testing.assert_allclose(one_m, [[0, 0]], atol=1e-12)
+
+
+def test_a_judgement_tests_sufficiency_once_and_only_when_asked():
+    # the planners rank grasps that missed the goal only at the end of a run: the
+    # sufficiency test runs on first use, once, on the generators it was given
+    p = PlanarProblem(make_contour("square"), ContactModel("frictionless"), hypercube(3))
+    calls = []
+
+    def gens():
+        calls.append(1)
+        return p.generators([0.0, 2.0, 4.0, 6.0])
+
+    j = Judgement(1.0, 0.5, False, gens=gens, task=p.task)
+    assert calls == [] and "untested" in repr(j)
+    # the balanced midpoints of the square's four edges: four normals, no moment about
+    # the centre, so the moment axis has no extent: rank 2 of 3, not sufficient
+    assert j.sufficient is False and not j.goal
+    assert j.sufficient is False and calls == [1]
+    assert Judgement(0.0, 0.0, True, True).goal
+    with pytest.raises(ValueError, match="needs its sufficiency, or the generators"):
+        Judgement(0.0, 0.0, True)
+    with pytest.raises(ValueError, match="needs its sufficiency, or the generators"):
+        Judgement(0.0, 0.0, True, gens=np.zeros((4, 3)), task=p.task)

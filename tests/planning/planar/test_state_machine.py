@@ -185,3 +185,28 @@ def test_with_nothing_left_to_lift_the_machine_draws_its_restarts():
     _check_trace(r.trace)
     events = [(t["state"], t["event"], t["next"]) for t in r.trace]
     assert ("RELOCATE", "STALLED", "RESTART") in events
+
+
+def test_the_anytime_grasp_is_the_goal_else_the_best_sufficient_miss():
+    # the ranking (goal, sufficient, -residual2), the first of equals: the misses are
+    # ranked only when no goal was found; once one is, later misses are not kept
+    from graspsense.planning.planar.problem import Judgement
+    from graspsense.planning.planar.state_machine import _Machine
+
+    m = _Machine(_problem(), PlannerConfig(n_contacts=4), [0.0, 2.0, 4.0, 6.0])
+    table = {1.0: Judgement(1.0, 0.3, False, False), 2.0: Judgement(1.0, 0.2, False, True),
+             3.0: Judgement(1.0, 0.2, False, True), 4.0: Judgement(1.0, 0.1, False, False),
+             5.0: Judgement(0.5, 1e-9, True, True), 6.0: Judgement(0.4, 0.0, True, True),
+             7.0: Judgement(0.3, 0.0, True, True), 8.0: Judgement(1.0, 0.0, False, True)}
+    m._quality = lambda us: table[float(us[0])]
+    m._missed.clear()
+    for u in (1.0, 2.0, 3.0, 4.0):
+        m._consider([u, 2.0, 4.0, 6.0])
+    us, q = m.best
+    assert us[0] == 2.0 and q is table[2.0]  # sufficient beats less residual; first of equals
+    assert m.time_to_goal is None
+    for u in (5.0, 6.0, 7.0, 8.0):
+        m._consider([u, 2.0, 4.0, 6.0])
+    us, q = m.best
+    assert us[0] == 6.0 and m.time_to_goal is not None  # the goal with least residual, first
+    assert len(m._missed) == 4  # the miss after the goal was not kept
