@@ -32,6 +32,9 @@ __all__ = [
     "sample_surface",
     "surface_quadrature",
     "point_triangle_distance",
+    "closest_point_on_triangles",
+    "segment_columns",
+    "nearest_segment_distance",
     "tangent_basis",
     "triangulate_polygon",
     "polygon_signed_area",
@@ -260,6 +263,52 @@ def closest_point_on_triangles(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndar
     k = int(np.argmin(dist))
     return where[k], k
 
+
+
+def segment_columns(segs: np.ndarray) -> tuple:
+    """Segments as the columns :func:`nearest_segment_distance` reads.
+
+    Parameters
+    ----------
+    segs : ndarray, shape (k, 2, 3)
+        Each segment's two ends (m, any one frame).
+
+    Returns
+    -------
+    tuple of 7 ndarrays, shape (k,)
+        The starts' x, y, z, the directions' (end minus start) x, y, z and the squared
+        lengths (at least 1e-300, so that a point segment divides safely).
+    """
+    segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 3)
+    a, d = segs[:, 0], segs[:, 1] - segs[:, 0]
+    dd = np.maximum((d * d).sum(axis=1), 1e-300)
+    return (*(np.ascontiguousarray(a[:, k]) for k in range(3)),
+            *(np.ascontiguousarray(d[:, k]) for k in range(3)), dd)
+
+
+def nearest_segment_distance(p: np.ndarray, cols: tuple) -> np.ndarray:
+    """Distance of each point to the nearest of some segments.
+
+    Parameters
+    ----------
+    p : ndarray, shape (n, 3)
+        Points (m), in the segments' frame.
+    cols : tuple
+        The segments as :func:`segment_columns` gives them.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Distances (m); ``inf`` for every point when there is no segment.
+    """
+    ax, ay, az, dx, dy, dz, dd = cols
+    if len(ax) == 0:
+        return np.full(len(p), np.inf)
+    rx, ry, rz = (p[:, k, None] - c for k, c in enumerate((ax, ay, az)))  # (n, k) each
+    # np.minimum/maximum: np.clip's dispatch costs more than the work on few rows
+    t = np.minimum(np.maximum((rx * dx + ry * dy + rz * dz) / dd, 0.0), 1.0)
+    ex, ey, ez = rx - t * dx, ry - t * dy, rz - t * dz
+    return np.sqrt((ex * ex + ey * ey + ez * ez).min(axis=1))
 
 def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit tangents ``t1, t2`` (3,) with ``(t1, t2, n)`` right-handed, for a unit

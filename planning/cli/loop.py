@@ -16,6 +16,9 @@ from graspsense.planning.cli.common import (
     parse_size,
 )
 
+#: ``--known-surface-mm``'s default: the agent's (the fingertip's radius), in mm.
+KNOWN_SURFACE_MM = 8.0
+
 
 def _agent_config(args):
     from graspsense.planning.loop.agent import AgentConfig
@@ -23,7 +26,8 @@ def _agent_config(args):
     return AgentConfig(touches=args.touches, policy=args.policy, trust=args.trust_mm * 1e-3,
                        trials=args.trials, fingers=args.fingers, task=args.task,
                        seed=args.seed, touch_rules=args.touch_rules,
-                       contours=not args.no_contours, fallback=not args.no_fallback)
+                       contours=not args.no_contours, fallback=not args.no_fallback,
+                       known_surface=args.known_surface_mm * 1e-3)
 
 
 def _wrapped(text: str, indent: str = "  ") -> str:
@@ -120,6 +124,8 @@ def cmd_sweep(args):
         settings["contours"] = False
     if args.no_fallback:
         settings["fallback"] = False
+    if args.known_surface_mm != KNOWN_SURFACE_MM:
+        settings["known_surface"] = args.known_surface_mm * 1e-3
     r = sweep(objects, args.seeds, policies, out=args.out, workers=args.workers, ray=args.ray,
               settings=settings, progress=_stderr_progress(args))
     lines = [f"sweep: {len(r['rows'])} runs ({r['backend']}) in {args.out}/"]
@@ -153,6 +159,12 @@ def add_parsers(sub) -> None:
                        help="send only a plan that is covered and sufficient on the model "
                             "(by default, when none is, the planner's best contacts that "
                             "the hand closes on are sent, as 'graspsense grasp' does)")
+        x.add_argument("--known-surface-mm", type=Bounded("known-surface-mm", True),
+                       default=KNOWN_SURFACE_MM,
+                       help="before a trial, a plan with a contact where the model is "
+                            "uncertain by more than this (mm) is planned once more on the "
+                            "surface known within it, and sent if it is a reachable goal "
+                            "(default: the fingertip's radius; 0 turns it off)")
         x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=1.0,
                        help="model uncertainty at the contacts under which a plan is "
                             "trusted (mm)")

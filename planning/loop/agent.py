@@ -45,6 +45,7 @@ it was asked for, each plan round's trace, each trial; the same steps in order a
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -113,6 +114,15 @@ class AgentConfig:
     contours : bool
         Perception meshes the silhouettes' contour generators into the model
         (:mod:`perception.contours.strips`); runs recorded before replay without.
+    known_surface : float
+        Before a trial, a plan with a contact where the model's uncertainty
+        (:func:`planning.loop.policies.contact_uncertainty`) exceeds this (m) is planned
+        once more on the surface known within it (:meth:`_Exploration.on_known_surface`),
+        and that plan is sent when it is a reachable goal; 0 turns it off (runs recorded
+        before replay without). The default is the fingertip's radius: a contact whose
+        surface may lie further off than the fingertip is wide closes on air or on the
+        wrong face (in the 80 development runs of the loop every grasp that slipped had
+        a contact 12-44 mm uncertain).
     fallback : bool
         When a trial is due and the plan is no reachable goal (not covered and sufficient
         on the model, or the hand does not close on it), plan once more with the
@@ -141,6 +151,7 @@ class AgentConfig:
     touch_rules: str = "local"
     touch_all: bool = False
     contours: bool = True
+    known_surface: float = 0.008
     fallback: bool = True
     seed: int = 0
 
@@ -163,7 +174,8 @@ class AgentConfig:
         self.max_restarts = check_int(self.max_restarts, "max_restarts", 0, 100)
         self.trust = check_number(self.trust, "trust (m)", 1e-6, 1.0)
         self.mu = check_number(self.mu, "mu", *REALS["mu"])
-        for name in ("standoff", "near", "probe_min_height", "touch_noise", "probe_reach"):
+        for name in ("standoff", "near", "probe_min_height", "touch_noise", "probe_reach",
+                     "known_surface"):
             setattr(self, name, check_number(getattr(self, name), f"{name} (m)", 0.0, 10.0))
         self.task = check_str(self.task, "task", 4096)
         from graspsense.planning.tasks import parse_task
@@ -320,14 +332,17 @@ class _Exploration:
                              fallback=fallback)
         if init is not None and not P.accessible(init).all():
             init = None  # a contact fell off the surface: start afresh
-        self.result = plan_grasp_3d(P, pc, init=init)
+        result = plan_grasp_3d(P, pc, init=init)
         self.timings["plan_s"] += time.perf_counter() - t
-        self.summ = _plan_summary(self.result, P, self.patches)
+        self._planned(result, _plan_summary(result, P, self.patches), why,
+                      resumed=init is not None, **({"fallback": True} if fallback else {}))
+
+    def _planned(self, result, summ: dict, why: str, **extra) -> None:
+        """Take a planning round's result: recorded, logged, the round counted."""
+        self.result, self.summ = result, summ
         if self.rec is not None:
-            self.rec.plan(self.rounds, self.result, self.summ)
-        self.log({"kind": "plan", "round": self.rounds, "why": why,
-                  "resumed": init is not None, **({"fallback": True} if fallback else {}),
-                  **self.summ})
+            self.rec.plan(self.rounds, result, summ)
+        self.log({"kind": "plan", "round": self.rounds, "why": why, **extra, **summ})
         self.rounds += 1
 
     def trusted(self) -> bool:
@@ -408,6 +423,48 @@ class _Exploration:
             self.integrate(c, c.reason, carve_path=False)
         return bool(trial.get("held"))
 
+    def on_known_surface(self, k: int) -> None:
+        """Before trial ``k``: when a contact of the plan lies where the model is
+        uncertain by more than ``cfg.known_surface``, plan once more with every contact
+        held to where it is not (the problem's ``surface_ok``), from fresh starts with
+        four times the restarts, and take that plan if it is a reachable goal; else the
+        plan stays as it was (logged as ``known_surface``, the plan not recorded)."""
+        cfg, P, patches = self.cfg, self.P, self.patches
+        thr = cfg.known_surface
+        if thr <= 0 or max(self.summ["uncertainty_m"], default=0.0) <= thr:
+            return
+        rows = patch_rows(patches, P, np.arange(len(P.triangles))).tolist()
+        unc, cen = patches.uncertainty.tolist(), patches.centroids.tolist()
+        slope = np.tan(np.minimum(patches.tilt, 1.5)).tolist()
+
+        def known(p, tri) -> bool:  # contact_uncertainty at one point, in plain floats
+            r = rows[tri]
+            return r >= 0 and unc[r] + math.dist(p, cen[r]) * slope[r] <= thr
+
+        pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
+                             seed=cfg.seed + self.rounds, max_restarts=4 * cfg.max_restarts)
+        from graspsense.planning.spatial.problem import NoAccessibleSurface
+
+        t = time.perf_counter()
+        P.surface_ok = known
+        try:
+            result = plan_grasp_3d(P, pc)
+        except NoAccessibleSurface:  # too little of the surface is known for a start
+            result = None
+        finally:
+            P.surface_ok = None
+        self.timings["plan_s"] += time.perf_counter() - t
+        why = f"trial {k} on the surface known within {thr * 1e3:g} mm"
+        summ = None if result is None else _plan_summary(result, P, patches)
+        if summ is not None and summ["goal"] and summ["reachable"] \
+                and max(summ["uncertainty_m"]) <= thr:
+            self._planned(result, summ, why, resumed=False)
+            return
+        self.log({"kind": "known_surface", "round": self.rounds, "why": why, "taken": False,
+                  **({"start": False} if summ is None else
+                     {"goal": summ["goal"], "reachable": summ["reachable"],
+                      "uncertainty_m": summ["uncertainty_m"]})})
+
     def execute(self) -> tuple[bool, int | None]:
         """Trials while they last, re-planning after one that did not hold: (held,
         probes used before the trial that held). A plan that is no reachable goal when
@@ -418,6 +475,7 @@ class _Exploration:
             if self.cfg.fallback and not (self.summ["goal"] and self.summ["reachable"]):
                 self.plan(self.result.uv, why=f"fallback for trial {k}", fallback=True,
                           restarts=4 * self.cfg.max_restarts)
+            self.on_known_surface(k)
             if not (self.summ["reachable"] and (self.summ["goal"] or self.cfg.fallback)):
                 self.trials.append({"held": False, "sent": False,
                                     "reason": "no reachable sufficient grasp on the model"})

@@ -354,9 +354,10 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
         raise ValueError(f"{run}/run.json: missing the agent's configuration "
                          "('config' -> 'agent')")
     _check_manifest(manifest, run / "run.json")
-    # a run recorded before the local surface estimate used the rules as written, and
-    # one recorded before the contour generators perceived without them
-    agent = {"touch_rules": "literal", "contours": False, "fallback": False, **agent}
+    # a run recorded before the local surface estimate used the rules as written, one
+    # recorded before the contour generators perceived without them, and so on
+    agent = {"touch_rules": "literal", "contours": False, "fallback": False,
+             "known_surface": 0.0, **agent}
     try:
         cfg = AgentConfig(**agent)
     except TypeError as exc:

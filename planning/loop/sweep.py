@@ -128,6 +128,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
                           touch_rules=settings.get("touch_rules", "local"),
                           touch_all=settings.get("touch_all", False),
                           contours=settings.get("contours", True),
+                          known_surface=settings.get("known_surface",
+                                                     AgentConfig.known_surface),
                           fallback=settings.get("fallback", True))
         summary = explore(obj, out=run_dir, views=settings.get("views", 12), seed=seed,
                           config=cfg, size=tuple(settings.get("size", (640, 480))),

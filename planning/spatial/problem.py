@@ -27,7 +27,8 @@ of that radius would press on the other face too) and ``ridge_margin`` from any 
 convex one: a fingertip touches a face however near its ridge, so the margin only
 absorbs the error of its placing), when contact ranges are given
 inside its ``(u, v)`` box, and when a hand reach is set
-(:class:`planning.spatial.reach.FingerReach`) where its finger reaches.
+(:class:`planning.spatial.reach.FingerReach`) where its finger reaches, and when a
+surface judge is set (``surface_ok``) where it allows.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from graspsense.modeling.base.geometry import nearest_segment_distance, segment_columns
 from graspsense.modeling.base.rays import TrianglePlanes
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.surface_coords import make_param, tangent_frame
@@ -49,30 +51,12 @@ from graspsense.planning.wrench import (
     task_errors,
 )
 
-__all__ = ["SpatialProblem", "SurfaceHits", "axis_rotation", "pose_moves"]
-
-#: Catalogue objects that are extrusions along z: they get prism coordinates.
-def _segment_columns(segs: np.ndarray) -> tuple:
-    """Segments (k, 2, 3) as their start and direction components and squared lengths:
-    seven (k,) arrays for :func:`_nearest_segment`."""
-    segs = np.asarray(segs, dtype=np.float64).reshape(-1, 2, 3)
-    a, d = segs[:, 0], segs[:, 1] - segs[:, 0]
-    dd = np.maximum((d * d).sum(axis=1), 1e-300)
-    return (*(np.ascontiguousarray(a[:, k]) for k in range(3)),
-            *(np.ascontiguousarray(d[:, k]) for k in range(3)), dd)
+__all__ = ["NoAccessibleSurface", "SpatialProblem", "SurfaceHits", "axis_rotation",
+           "pose_moves"]
 
 
-def _nearest_segment(p: np.ndarray, cols: tuple) -> np.ndarray:
-    """Distance (n,) of points (n, 3) to the nearest segment given by its columns."""
-    ax, ay, az, dx, dy, dz, dd = cols
-    if len(ax) == 0:
-        return np.full(len(p), np.inf)
-    rx, ry, rz = (p[:, k, None] - c for k, c in enumerate((ax, ay, az)))  # (n, k) each
-    # np.minimum/maximum: np.clip's dispatch costs more than the work on few rows
-    t = np.minimum(np.maximum((rx * dx + ry * dy + rz * dz) / dd, 0.0), 1.0)
-    ex, ey, ez = rx - t * dx, ry - t * dy, rz - t * dz
-    return np.sqrt((ex * ex + ey * ey + ez * ez).min(axis=1))
-
+class NoAccessibleSurface(ValueError):
+    """No coordinate a contact may take was found (:meth:`SpatialProblem.sample`)."""
 
 def axis_rotation(axis: int, angle: float) -> np.ndarray:
     """Rotation (3, 3) by ``angle`` (rad) about coordinate axis 0 (x), 1 (y) or 2 (z)."""
@@ -201,6 +185,9 @@ class SpatialProblem:
         self._ext_task = None  # ... for this task
         #: Optional hand reach ``(j, points, normals) -> bool``: see planning.spatial.reach.
         self.reach = None
+        #: Optional ``(point (3,), triangle row) -> bool``: a contact is accessible only
+        #: where it says yes (planning.loop.agent keeps a trial's on the known surface).
+        self.surface_ok = None
 
     def update_surface(self, removed=(), added_ids=(), added_triangles=None) -> dict:
         """Apply a change of the surface (a touch's): triangles ``removed`` (ids) leave,
@@ -262,8 +249,8 @@ class SpatialProblem:
         """The triangles' planes for casting (:class:`TrianglePlanes`) and the valleys'
         and ridges' columns for the margins."""
         self._planes = TrianglePlanes(self.triangles)
-        self._valley_cols = _segment_columns(self._valleys)
-        self._ridge_cols = _segment_columns(self._ridges)
+        self._valley_cols = segment_columns(self._valleys)
+        self._ridge_cols = segment_columns(self._ridges)
 
     # -- geometry -------------------------------------------------------------------------
     @property
@@ -347,8 +334,8 @@ class SpatialProblem:
             th, tri = self.cast_rays(rays)
             hit = tri >= 0
             pts = rays[:, :3] + np.where(hit, th, 0.0)[:, None] * rays[:, 3:]
-            dist = np.minimum(_nearest_segment(pts, self._valley_cols) - self.edge_margin,
-                              _nearest_segment(pts, self._ridge_cols)
+            dist = np.minimum(nearest_segment_distance(pts, self._valley_cols) - self.edge_margin,
+                              nearest_segment_distance(pts, self._ridge_cols)
                               - self.ridge_margin).tolist()
             if len(cache) > 200_000:
                 cache.clear()
@@ -389,6 +376,8 @@ class SpatialProblem:
                 if not (in_u and v0 <= v <= v1):
                     continue
             if reach is not None and not reach(j, h[0][None], h[1][None])[0]:
+                continue
+            if self.surface_ok is not None and not self.surface_ok(h[0], h[2]):
                 continue
             out[i] = True
         return out
@@ -444,7 +433,7 @@ class SpatialProblem:
                 uv = np.array([(u0 + rng.uniform(0, span)) % pu, rng.uniform(v0, v1)])
             if self.accessible(uv[None], [j])[0]:
                 return uv
-        raise ValueError(f"contact {j} has no accessible surface")
+        raise NoAccessibleSurface(f"contact {j} has no accessible surface")
 
     # -- wrenches -------------------------------------------------------------------------
     def contact_wrenches(self, points, normals_in) -> np.ndarray:

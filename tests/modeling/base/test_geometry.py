@@ -183,3 +183,16 @@ def test_surface_quadrature_integrates_each_triangle_on_its_own():
     assert len(p1) == 1 and w1[0] == pytest.approx(5e-9)
     with pytest.raises(ValueError, match="density must be a positive number of points"):
         surface_quadrature(tri, 0.0)
+
+
+def test_nearest_segment_by_hand():
+    from graspsense.modeling.base.geometry import nearest_segment_distance, segment_columns
+
+    segs = np.array([[[-1, 0, 0], [1, 0, 0]], [[0, 0, 5], [0, 0, 5]]], float)  # a point too
+    p = np.array([[0, 0, 1.0],   # above the middle of the first: 1
+                  [3, 0, 0],     # beyond its end (1, 0, 0): 2
+                  [0, 1, 4.0],   # nearest the degenerate one at (0, 0, 5): sqrt(2)
+                  [0.5, 0, 0]])  # on it: 0
+    np.testing.assert_allclose(nearest_segment_distance(p, segment_columns(segs)),
+                               [1, 2, np.sqrt(2), 0], atol=1e-15)
+    assert np.isinf(nearest_segment_distance(p, segment_columns(np.zeros((0, 2, 3))))).all()

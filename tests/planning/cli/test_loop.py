@@ -19,6 +19,10 @@ def test_object_lists_keep_the_numbers_of_a_spec():
     (["explore", "--views", "2"], "--views: expected a whole number from 3 to 360, got '2'"),
     (["explore", "--size", "64"], "--size must be WxH"),
     (["replay", "/nonexistent-run"], "no run directory"),
+    (["explore", "--known-surface-mm", "-1"],
+     "--known-surface-mm: expected a number from 0 to 1000, got '-1'"),
+    (["sweep", "--objects", "cube", "--known-surface-mm", "nan"],
+     "--known-surface-mm: expected a number from 0 to 1000, got 'nan'"),
 ])
 def test_loop_usage_errors_are_one_line(capsys, argv, match):
     code, _, err = run(capsys, *argv)
@@ -30,3 +34,16 @@ def test_explore_sends_the_fallback_unless_told_not_to():
     assert _agent_config(parse(["explore"])).fallback is True
     cfg = _agent_config(parse(["explore", "--no-fallback", "--no-contours"]))
     assert cfg.fallback is False and cfg.contours is False
+
+
+def test_explore_plans_a_trial_on_the_known_surface_unless_told_not_to():
+    # by default within the fingertip's radius (8 mm), the agent's own default; 0 is off
+    from graspsense.modeling.hand import HandSpec
+    from graspsense.planning.loop.agent import AgentConfig
+
+    parse = build_parser().parse_args
+    assert _agent_config(parse(["explore"])).known_surface == pytest.approx(
+        HandSpec().tip_radius) == AgentConfig().known_surface
+    assert _agent_config(parse(["explore", "--known-surface-mm", "0"])).known_surface == 0.0
+    assert _agent_config(parse(["explore", "--known-surface-mm", "5"])).known_surface == \
+        pytest.approx(0.005)

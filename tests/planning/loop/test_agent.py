@@ -79,6 +79,7 @@ class ListRecorder:
     ({"touch_all": "yes"}, "touch_all must be true or false, got 'yes'"),
     ({"contours": 1}, "contours must be true or false, got '1'"),
     ({"fallback": "no"}, "fallback must be true or false, got 'no'"),
+    ({"known_surface": -0.001}, r"known_surface \(m\): expected a number in \[0, 10\]"),
 ])
 def test_config_validation(kw, match):
     with pytest.raises(ValueError, match=match):
@@ -202,3 +203,51 @@ def test_a_miss_carves_what_the_probe_passed_through(travel, carved):
     pid = first_plan["patch_ids"][j]
     assert (pid in upd.removed) == carved
     assert (len(upd.removed) > 0) == carved
+
+
+def _faces_uncertain(axis: int, mm: float = 20.0) -> PatchModel:
+    """The box with its two faces across ``axis`` uncertain by ``mm``, the rest 0.5 mm."""
+    from graspsense.modeling.base.geometry import triangle_normals
+
+    n = triangle_normals(BOX)
+    return PatchModel(BOX, np.where(np.abs(n[:, axis]) > 0.9, mm * 1e-3, 5e-4))
+
+
+def test_a_trial_is_planned_again_on_the_surface_the_model_knows():
+    # the end faces (across x) uncertain by 20 mm: the first plan puts a contact there
+    # (the box's best grasp squeezes its length), so before the trial the loop plans once
+    # more with every contact where the model is known within the fingertip's 8 mm, finds
+    # a reachable goal off the end faces, and sends that plan
+    w = FakeWorld(model=_faces_uncertain(0))
+    rec = ListRecorder()
+    r = explore_loop(w, AgentConfig(touches=0), rec)
+    plans = [s for s in r.steps if s["kind"] == "plan"]
+    assert max(plans[0]["uncertainty_m"]) == pytest.approx(0.02)
+    assert plans[-1]["why"] == "trial 0 on the surface known within 8 mm"
+    assert plans[-1]["goal"] and plans[-1]["reachable"] and not plans[-1]["resumed"]
+    assert max(plans[-1]["uncertainty_m"]) <= 0.008
+    np.testing.assert_allclose(w.grasps[0], plans[-1]["points"])  # the plan sent
+    assert rec.plans[-1] == {k: v for k, v in plans[-1].items()
+                             if k not in ("kind", "round", "why", "resumed", "step")}
+    # off (0), the first plan is sent as it was
+    w0 = FakeWorld(model=_faces_uncertain(0))
+    r0 = explore_loop(w0, AgentConfig(touches=0, known_surface=0.0))
+    assert [s["why"] for s in r0.steps if s["kind"] == "plan"] == ["start"]
+    np.testing.assert_allclose(w0.grasps[0], plans[0]["points"])
+
+
+def test_a_plan_stays_when_the_known_surface_has_no_reachable_goal():
+    # the long faces (across y) uncertain: on the ends and the top alone there is no
+    # reachable goal, so the plan stays and the search is logged, not recorded as a plan;
+    # all of it uncertain: no start at all on the known surface
+    for model, detail in ((_faces_uncertain(1), {"goal"}), (PatchModel(BOX, 0.02), {"start"})):
+        w = FakeWorld(model=model)
+        rec = ListRecorder()
+        r = explore_loop(w, AgentConfig(touches=0), rec)
+        kinds = [s["kind"] for s in r.steps]
+        assert kinds == ["sense", "plan", "known_surface", "trial"]
+        ks = r.steps[2]
+        assert ks["taken"] is False and detail <= set(ks)
+        assert len(rec.plans) == 1 and r.held
+        np.testing.assert_allclose(w.grasps[0], rec.plans[0]["points"])
+    assert ks["start"] is False

@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 
 from graspsense.modeling.meshes import box_mesh, prism_mesh, sphere_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
-from graspsense.planning.spatial.problem import SpatialProblem
+from graspsense.planning.spatial.problem import NoAccessibleSurface, SpatialProblem
 from graspsense.planning.tasks import hypercube
 
 CUBE = box_mesh((0.06, 0.06, 0.06))  # base at z = 0, centre (0, 0, 0.03)
@@ -261,19 +261,6 @@ def test_ray_casts_equal_moller_trumbore_one_ray_and_many(mesh):
     np.testing.assert_allclose([t[0] for t, _ in one], th, rtol=1e-12)
 
 
-def test_nearest_segment_by_hand():
-    from graspsense.planning.spatial.problem import _nearest_segment, _segment_columns
-
-    segs = np.array([[[-1, 0, 0], [1, 0, 0]], [[0, 0, 5], [0, 0, 5]]], float)  # a point too
-    p = np.array([[0, 0, 1.0],   # above the middle of the first: 1
-                  [3, 0, 0],     # beyond its end (1, 0, 0): 2
-                  [0, 1, 4.0],   # nearest the degenerate one at (0, 0, 5): sqrt(2)
-                  [0.5, 0, 0]])  # on it: 0
-    np.testing.assert_allclose(_nearest_segment(p, _segment_columns(segs)),
-                               [1, 2, np.sqrt(2), 0], atol=1e-15)
-    assert np.isinf(_nearest_segment(p, _segment_columns(np.zeros((0, 2, 3))))).all()
-
-
 def test_textbook_spatial_grasps():
     def q(P, pts):
         return P.evaluate(_uv_of(P, pts))
@@ -312,8 +299,35 @@ def test_validation():
         SpatialProblem(CUBE, ContactModel3D(), hypercube(3))
     P = _cube()
     P.min_height = 1.0
-    with pytest.raises(ValueError, match="no accessible surface"):
+    with pytest.raises(NoAccessibleSurface, match="contact 0 has no accessible surface"):
         P.sample(np.random.default_rng(0), 0, tries=20)
+
+
+def test_a_surface_judge_keeps_contacts_off_the_triangles_it_refuses():
+    # the judge sees each hit's point and triangle row: refusing the +x face's two
+    # triangles makes a contact there inaccessible and leaves the -x face as it was;
+    # refusing every triangle leaves no start
+    P = _cube()
+    uv = np.array([[0.0, 0.5], [np.pi, 0.5]])  # mid +x face, mid -x face
+    assert P.accessible(uv).all()
+    h = P.surface(uv)
+    plus_x = set(np.flatnonzero(P.outward[:, 0] > 0.9).tolist())
+    assert h.triangle[0] in plus_x and h.triangle[1] not in plus_x
+    seen = []
+
+    def judge(p, tri):
+        seen.append((np.array(p), int(tri)))
+        return tri not in plus_x
+
+    P.surface_ok = judge
+    assert P.accessible(uv).tolist() == [False, True]
+    np.testing.assert_allclose([p for p, _ in seen], h.points)  # mid-face: (+-0.03, 0, 0.03)
+    assert [t for _, t in seen] == h.triangle.tolist()
+    P.surface_ok = lambda p, tri: False
+    with pytest.raises(NoAccessibleSurface, match="contact 1 has no accessible surface"):
+        P.sample(np.random.default_rng(0), 1, tries=20)
+    P.surface_ok = None
+    assert P.accessible(uv).all()
 
 
 def test_update_surface_is_the_batch_model_of_the_new_surface():
