@@ -286,6 +286,7 @@ class _Exploration:
         self.trials: list = []
         self.rounds = 0
         self.probes = 0
+        self.why = ""  # why the current plan was made (its round's reason)
 
     def log(self, entry) -> None:
         entry = dict(entry, step=len(self.steps))
@@ -339,7 +340,7 @@ class _Exploration:
 
     def _planned(self, result, summ: dict, why: str, **extra) -> None:
         """Take a planning round's result: recorded, logged, the round counted."""
-        self.result, self.summ = result, summ
+        self.result, self.summ, self.why = result, summ, why
         if self.rec is not None:
             self.rec.plan(self.rounds, result, summ)
         self.log({"kind": "plan", "round": self.rounds, "why": why, **extra, **summ})
@@ -399,7 +400,8 @@ class _Exploration:
     def trial(self, k: int) -> bool:
         """Physics trial ``k`` of the current plan; the fingers' contacts are folded in.
         Returns whether the grasp held. The trial's record says whether the plan sent was
-        a goal on the model (``goal``) or the fallback's best."""
+        a goal on the model (``goal``) or the fallback's best, and why it was planned
+        (``planned``: the planning round's reason, e.g. on the known surface)."""
         summ, result = self.summ, self.result
         t = time.perf_counter()
         pts = np.asarray(summ["points"])
@@ -411,7 +413,7 @@ class _Exploration:
                                              joints=result.reach.joints)
         self.timings["trial_s"] += time.perf_counter() - t
         trial = dict(trial, grasp_points_W=pts.tolist(), grasp_contacts=len(contacts),
-                     goal=bool(summ["goal"]))
+                     goal=bool(summ["goal"]), planned=self.why)
         self.trials.append(trial)
         if self.rec is not None:
             self.rec.trial(k, trial)

@@ -164,6 +164,9 @@ def headline(summary: dict, trials=()) -> str:
     else:
         parts.append("No grasp the hand closes on was covered and sufficient on the model; "
                      "the one sent was the planner's best that it closes on.")
+    if any("surface known" in str(t.get("planned", "")) for t in sent):
+        parts.append("Before its trial the grasp was planned again with every contact where "
+                     "the model knew the surface within a fingertip's radius.")
     if not sent and trials:
         note = trials[0].get("reason")
         parts.append("No grasp was sent to the hand" + (f": {note}." if note else "."))

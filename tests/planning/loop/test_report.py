@@ -101,3 +101,13 @@ def test_headline_of_a_fallback_grasp_that_was_not_sufficient_on_the_model():
     assert "No grasp the hand closes on was covered and sufficient on the model; the one " \
            "sent was the planner's best that it closes on." in s
     assert s.endswith("In the physics trial it held (trial 1 of 1).")
+
+
+def test_headline_says_a_trial_was_planned_on_the_known_surface():
+    planned = {"held": True, "sent": True,
+               "planned": "trial 0 on the surface known within 8 mm"}
+    s = headline(_summary(held=True), [planned])
+    assert "Before its trial the grasp was planned again with every contact where the " \
+           "model knew the surface within a fingertip's radius." in s
+    assert "planned again" not in headline(_summary(held=True),
+                                           [{"held": True, "planned": "after touch 1"}])
