@@ -45,7 +45,6 @@ it was asked for, each plan round's trace, each trial; the same steps in order a
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -59,6 +58,7 @@ from graspsense.planning.loop.policies import (
     contact_uncertainty,
     patch_rows,
     select_touch,
+    uncertainty_at,
 )
 from graspsense.planning.spatial.state_machine import Planner3DConfig, plan_grasp_3d
 
@@ -435,13 +435,10 @@ class _Exploration:
         thr = cfg.known_surface
         if thr <= 0 or max(self.summ["uncertainty_m"], default=0.0) <= thr:
             return
-        rows = patch_rows(patches, P, np.arange(len(P.triangles))).tolist()
-        unc, cen = patches.uncertainty.tolist(), patches.centroids.tolist()
-        slope = np.tan(np.minimum(patches.tilt, 1.5)).tolist()
+        at = uncertainty_at(patches, P)
 
-        def known(p, tri) -> bool:  # contact_uncertainty at one point, in plain floats
-            r = rows[tri]
-            return r >= 0 and unc[r] + math.dist(p, cen[r]) * slope[r] <= thr
+        def known(p, tri) -> bool:
+            return at(p, tri) <= thr
 
         pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
                              seed=cfg.seed + self.rounds, max_restarts=4 * cfg.max_restarts)

@@ -16,6 +16,7 @@ come at (at least ``probe_min_height`` above the support, not facing down) are c
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,7 @@ from graspsense.modeling.base.geometry import sample_surface
 from graspsense.planning.spatial.problem import SpatialProblem
 
 __all__ = ["POLICIES", "TouchRequest", "TriedTargets", "contact_uncertainty", "patch_rows",
-           "select_touch"]
+           "select_touch", "uncertainty_at"]
 
 POLICIES = ("task", "uncertainty", "random", "even")
 
@@ -53,6 +54,26 @@ def contact_uncertainty(patches, rows: np.ndarray, points: np.ndarray) -> np.nda
         d = np.linalg.norm(points[ok] - patches.centroids[r], axis=1)
         out[ok] = patches.uncertainty[r] + d * np.tan(np.minimum(patches.tilt[r], 1.5))
     return out
+
+
+def uncertainty_at(patches, problem: SpatialProblem):
+    """:func:`contact_uncertainty` one hit at a time, in plain floats, for a judge asked at
+    every ray hit (``SpatialProblem.surface_ok``).
+
+    Returns
+    -------
+    callable(point (3,), triangle row of ``problem``) -> float
+        The uncertainty (m) there; ``inf`` on a triangle with no patch. Valid while the
+        problem's triangles and the patches stay as they were.
+    """
+    rows = patch_rows(patches, problem, np.arange(len(problem.triangles))).tolist()
+    unc, cen = patches.uncertainty.tolist(), patches.centroids.tolist()
+    slope = np.tan(np.minimum(patches.tilt, 1.5)).tolist()
+
+    def at(p, tri) -> float:
+        r = rows[tri]
+        return math.inf if r < 0 else unc[r] + math.dist(p, cen[r]) * slope[r]
+    return at
 
 
 class TriedTargets:

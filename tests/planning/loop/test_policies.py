@@ -8,7 +8,13 @@ from graspsense.modeling.meshes import box_mesh
 from graspsense.modeling.spatial.contacts import ContactModel3D
 from graspsense.modeling.spatial.patches import PatchModel
 from graspsense.planning.loop.agent import AgentConfig
-from graspsense.planning.loop.policies import TriedTargets, contact_uncertainty, select_touch
+from graspsense.planning.loop.policies import (
+    TriedTargets,
+    contact_uncertainty,
+    patch_rows,
+    select_touch,
+    uncertainty_at,
+)
 from graspsense.planning.spatial.problem import SpatialProblem
 from graspsense.planning.tasks import parse_task
 
@@ -24,6 +30,24 @@ def test_contact_uncertainty_is_prism_plus_tilt_times_distance():
     u = contact_uncertainty(m, np.array([0, -1]), np.array([c + [0.003, 0, 0], c]))
     assert u[0] == pytest.approx(5e-4 + 0.003 * np.tan(np.radians(10)))
     assert u[1] == np.inf  # no patch under the contact
+
+
+def test_uncertainty_at_one_hit_is_contact_uncertainty():
+    # the one-point form the loop's surface judge asks at every ray hit must give what
+    # the vectorised one gives, on tilted patches of different heights (hand reference:
+    # the test above), and inf on a triangle that has no patch
+    rng = np.random.default_rng(3)
+    m = PatchModel(BOX, rng.uniform(1e-4, 2e-2, 12), tilt=rng.uniform(0, 1.6, 12))
+    P = SpatialProblem(m.triangles, ContactModel3D("friction"), parse_task("hypercube", 6),
+                       ids=m.ids)
+    tri = rng.integers(0, 12, 20)
+    pts = BOX[tri].mean(axis=1) + rng.normal(0, 0.01, (20, 3))
+    at = uncertainty_at(m, P)
+    ref = contact_uncertainty(m, patch_rows(m, P, tri), pts)
+    np.testing.assert_allclose([at(p, t) for p, t in zip(pts, tri.tolist(), strict=True)],
+                               ref, rtol=1e-12)
+    P.ids = P.ids + 100  # no triangle of the problem is a patch now
+    assert uncertainty_at(m, P)(pts[0], 0) == np.inf
 
 
 def _setup(unc):
