@@ -264,7 +264,6 @@ def closest_point_on_triangles(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndar
     return where[k], k
 
 
-
 def segment_columns(segs: np.ndarray) -> tuple:
     """Segments as the columns :func:`nearest_segment_distance` reads.
 
@@ -309,6 +308,7 @@ def nearest_segment_distance(p: np.ndarray, cols: tuple) -> np.ndarray:
     t = np.minimum(np.maximum((rx * dx + ry * dy + rz * dz) / dd, 0.0), 1.0)
     ex, ey, ez = rx - t * dx, ry - t * dy, rz - t * dz
     return np.sqrt((ex * ex + ey * ey + ez * ez).min(axis=1))
+
 
 def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit tangents ``t1, t2`` (3,) with ``(t1, t2, n)`` right-handed, for a unit
