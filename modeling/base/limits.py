@@ -79,6 +79,7 @@ REALS = {
     "time-limit": (1e-3, 86_400.0),
     "trust-mm": (1e-3, 1_000.0),
     "known-surface-mm": (0.0, 1_000.0),
+    "touch-floor-mm": (0.0, 1_000.0),
     "perturb": (0.0, 100.0),
     "fixed": (-1e6, 1e6),
     "radius": (0.02, 10.0),

@@ -18,6 +18,9 @@ from graspsense.planning.cli.common import (
 
 #: ``--known-surface-mm``'s default: the agent's (the fingertip's radius), in mm.
 KNOWN_SURFACE_MM = 8.0
+#: ``--trust-mm`` and ``--touch-floor-mm``'s defaults: the agent's, in mm.
+TRUST_MM = 2.5
+TOUCH_FLOOR_MM = 1.0
 
 
 def _agent_config(args):
@@ -27,7 +30,8 @@ def _agent_config(args):
                        trials=args.trials, fingers=args.fingers, task=args.task,
                        seed=args.seed, touch_rules=args.touch_rules,
                        contours=not args.no_contours, fallback=not args.no_fallback,
-                       known_surface=args.known_surface_mm * 1e-3)
+                       known_surface=args.known_surface_mm * 1e-3,
+                       touch_floor=args.touch_floor_mm * 1e-3)
 
 
 def _wrapped(text: str, indent: str = "  ") -> str:
@@ -126,6 +130,8 @@ def cmd_sweep(args):
         settings["fallback"] = False
     if args.known_surface_mm != KNOWN_SURFACE_MM:
         settings["known_surface"] = args.known_surface_mm * 1e-3
+    if args.touch_floor_mm != TOUCH_FLOOR_MM:
+        settings["touch_floor"] = args.touch_floor_mm * 1e-3
     r = sweep(objects, args.seeds, policies, out=args.out, workers=args.workers, ray=args.ray,
               settings=settings, progress=_stderr_progress(args))
     lines = [f"sweep: {len(r['rows'])} runs ({r['backend']}) in {args.out}/"]
@@ -165,9 +171,14 @@ def add_parsers(sub) -> None:
                             "uncertain by more than this (mm) is planned once more on the "
                             "surface known within it, and sent if it is a reachable goal "
                             "(default: the fingertip's radius; 0 turns it off)")
-        x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=1.0,
+        x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=TRUST_MM,
                        help="model uncertainty at the contacts under which a plan is "
-                            "trusted (mm)")
+                            "trusted and goes to its trial without more touches (mm)")
+        x.add_argument("--touch-floor-mm", type=Bounded("touch-floor-mm", True),
+                       default=TOUCH_FLOOR_MM,
+                       help="the task policy touches a planned contact, or a patch near "
+                            "the contacts, only where the model's uncertainty is above "
+                            "this (mm)")
 
     ex = sub.add_parser("explore", aliases=["demo"],
                         help="the main job: sense, model, plan and touch until a grasp "

@@ -80,7 +80,16 @@ class AgentConfig:
     policy : str
         One of :data:`POLICIES`.
     trust : float
-        Uncertainty (m) under which a contact's model is trusted.
+        Uncertainty (m) under which a contact's model is trusted: a plan whose every
+        contact is below it goes to its trial without further touches. The default,
+        2.5 mm, is the prism height of a face vision saw well (0.6-2.5 mm on the
+        development objects); in their 80 runs of the loop, all 26 plans trusted at it
+        held (``docs/benchmarks.md``).
+    touch_floor : float
+        The ``task`` policy touches a planned contact, or a patch near the contacts, only
+        where the model's uncertainty is above this (m): below it a probe (whose touch
+        leaves ``touch_noise``) has little left to mend. Runs recorded before it was
+        apart from ``trust`` replay with it equal to their ``trust``.
     trials : int
         Physics trials (a failed one is re-planned with the grasp's contacts integrated).
     fingers : int
@@ -135,7 +144,8 @@ class AgentConfig:
 
     touches: int = 8
     policy: str = "task"
-    trust: float = 1e-3
+    trust: float = 2.5e-3
+    touch_floor: float = 1e-3
     trials: int = 2
     fingers: int = 3
     contact: str = "friction"
@@ -173,6 +183,7 @@ class AgentConfig:
             setattr(self, name, check_int(getattr(self, name), name, *OPTIONS[name]))
         self.max_restarts = check_int(self.max_restarts, "max_restarts", 0, 100)
         self.trust = check_number(self.trust, "trust (m)", 1e-6, 1.0)
+        self.touch_floor = check_number(self.touch_floor, "touch_floor (m)", 0.0, 1.0)
         self.mu = check_number(self.mu, "mu", *REALS["mu"])
         for name in ("standoff", "near", "probe_min_height", "touch_noise", "probe_reach",
                      "known_surface"):

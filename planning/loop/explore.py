@@ -53,7 +53,7 @@ from graspsense.planning.loop.figures import grasp_figures, loop_figures
 from graspsense.planning.loop.recorder import RunRecorder
 from graspsense.planning.loop.worlds import LiveWorld, RecordedWorld, perceive_model
 
-__all__ = ["explore", "replay", "run_name", "model_metrics", "share_in_prisms",
+__all__ = ["explore", "replay", "recorded_agent", "run_name", "model_metrics", "share_in_prisms",
            "true_surface_W", "DEFAULT_OBJECT"]
 
 DEFAULT_OBJECT = "cube"
@@ -320,6 +320,18 @@ def _finish(tmp, run: ExploreRun, world, result, cfg, rec, t_wall: float, progre
 
 
 # -- replay -----------------------------------------------------------------------------------
+
+def recorded_agent(agent: dict) -> dict:
+    """A recorded run's agent settings (``run.json``'s ``config.agent``) with what the
+    loop did before each newer setting filled in: a run recorded before the local surface
+    estimate used the rules as written, one before the contour generators perceived
+    without them, one before the fallback sent nothing, one before the known surface
+    planned no trial again, and one before the task policy's floor was apart from the
+    trust level touched above its ``trust``."""
+    return {"touch_rules": "literal", "contours": False, "fallback": False,
+            "known_surface": 0.0, "touch_floor": agent.get("trust", 1e-3), **agent}
+
+
 def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
     """Re-run perception, modeling and planning of a recorded run without pybullet (the
     agent asks for the same touches in the same order); raises :class:`Divergence` naming
@@ -354,12 +366,8 @@ def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:
         raise ValueError(f"{run}/run.json: missing the agent's configuration "
                          "('config' -> 'agent')")
     _check_manifest(manifest, run / "run.json")
-    # a run recorded before the local surface estimate used the rules as written, one
-    # recorded before the contour generators perceived without them, and so on
-    agent = {"touch_rules": "literal", "contours": False, "fallback": False,
-             "known_surface": 0.0, **agent}
     try:
-        cfg = AgentConfig(**agent)
+        cfg = AgentConfig(**recorded_agent(agent))
     except TypeError as exc:
         raise ValueError(f"{run}/run.json: bad agent configuration ({exc})") from exc
     if isinstance(cfg.task, str):

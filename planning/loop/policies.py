@@ -1,7 +1,7 @@
 """Where the exploration agent touches (docs/design.md section 8, "Where to touch"): the
 touch policies and what they share (:mod:`planning.loop.agent` runs them).
 
-- ``task``: at the planned contacts whose uncertainty is above ``trust`` (the most
+- ``task``: at the planned contacts whose uncertainty is above ``touch_floor`` (the most
   uncertain first); then around them (the most uncertain patch within ``near`` of a
   contact); then patches inconsistent with the visual cones; then the largest prism;
 - ``uncertainty``: the largest prism anywhere;
@@ -113,7 +113,7 @@ def select_touch(policy: str, patches, problem: SpatialProblem, plan, cfg,
         rows = patch_rows(patches, problem, h.triangle)
         unc = contact_uncertainty(patches, rows, np.nan_to_num(h.points))
         for j in np.argsort(-unc, kind="stable"):
-            if not (unc[j] > cfg.trust and h.valid[j]):
+            if not (unc[j] > cfg.touch_floor and h.valid[j]):
                 continue
             if not tried.has(h.points[j]):
                 return _request(h.points[j], -h.normals[j], cfg,
@@ -126,7 +126,7 @@ def select_touch(policy: str, patches, problem: SpatialProblem, plan, cfg,
         pts = h.points[h.valid]
         if len(pts):
             d = np.min(np.linalg.norm(cen[:, None] - pts[None], axis=2), axis=1)
-            cand = np.flatnonzero(ok & (d < cfg.near) & (patches.uncertainty > cfg.trust))
+            cand = np.flatnonzero(ok & (d < cfg.near) & (patches.uncertainty > cfg.touch_floor))
             for r in cand[np.argsort(-patches.uncertainty[cand], kind="stable")]:
                 if not tried.has(cen[r]):
                     return _request(cen[r], patches.normals[r], cfg,

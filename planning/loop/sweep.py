@@ -124,7 +124,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
     try:
         cfg = AgentConfig(policy=policy, seed=seed, touches=settings.get("touches", 8),
                           task=settings.get("task", "hypercube"),
-                          trust=settings.get("trust", 1e-3),
+                          trust=settings.get("trust", AgentConfig.trust),
+                          touch_floor=settings.get("touch_floor", AgentConfig.touch_floor),
                           touch_rules=settings.get("touch_rules", "local"),
                           touch_all=settings.get("touch_all", False),
                           contours=settings.get("contours", True),

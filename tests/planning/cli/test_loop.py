@@ -23,6 +23,10 @@ def test_object_lists_keep_the_numbers_of_a_spec():
      "--known-surface-mm: expected a number from 0 to 1000, got '-1'"),
     (["sweep", "--objects", "cube", "--known-surface-mm", "nan"],
      "--known-surface-mm: expected a number from 0 to 1000, got 'nan'"),
+    (["explore", "--touch-floor-mm", "-0.5"],
+     "--touch-floor-mm: expected a number from 0 to 1000, got '-0.5'"),
+    (["sweep", "--objects", "cube", "--trust-mm", "0"],
+     "--trust-mm: expected a number from 0.001 to 1000, got '0'"),
 ])
 def test_loop_usage_errors_are_one_line(capsys, argv, match):
     code, _, err = run(capsys, *argv)
@@ -47,3 +51,14 @@ def test_explore_plans_a_trial_on_the_known_surface_unless_told_not_to():
     assert _agent_config(parse(["explore", "--known-surface-mm", "0"])).known_surface == 0.0
     assert _agent_config(parse(["explore", "--known-surface-mm", "5"])).known_surface == \
         pytest.approx(0.005)
+
+
+def test_explore_trusts_at_the_agents_level_and_touches_above_its_floor():
+    # the command line's defaults are the agent's (2.5 mm and 1 mm), in mm
+    from graspsense.planning.loop.agent import AgentConfig
+
+    parse = build_parser().parse_args
+    cfg = _agent_config(parse(["explore"]))
+    assert (cfg.trust, cfg.touch_floor) == (AgentConfig().trust, AgentConfig().touch_floor)
+    cfg = _agent_config(parse(["explore", "--trust-mm", "1", "--touch-floor-mm", "0.5"]))
+    assert cfg.trust == pytest.approx(1e-3) and cfg.touch_floor == pytest.approx(5e-4)

@@ -80,6 +80,8 @@ class ListRecorder:
     ({"contours": 1}, "contours must be true or false, got '1'"),
     ({"fallback": "no"}, "fallback must be true or false, got 'no'"),
     ({"known_surface": -0.001}, r"known_surface \(m\): expected a number in \[0, 10\]"),
+    ({"touch_floor": -0.001}, r"touch_floor \(m\): expected a number in \[0, 1\]"),
+    ({"touch_floor": "1"}, r"touch_floor \(m\): expected a number, got str"),
 ])
 def test_config_validation(kw, match):
     with pytest.raises(ValueError, match=match):
@@ -107,10 +109,24 @@ def test_touch_all_spends_the_whole_budget_on_a_model_it_already_trusts():
     assert short.stop_reason == "budget" and not short.trusted
 
 
+def test_a_plan_is_trusted_below_the_trust_level_and_touched_above_it():
+    # every patch of the box 2 mm uncertain: under the default trust (2.5 mm, the prism
+    # of a face vision saw well) the first plan goes to its trial untouched; with the
+    # trust at 1 mm the task policy touches its contacts, which are above its 1 mm floor
+    assert AgentConfig().trust == 2.5e-3 and AgentConfig().touch_floor == 1e-3
+    r = explore_loop(FakeWorld(uncertainty=2e-3), AgentConfig(touches=4))
+    assert r.trusted and r.probes_used == 0 and r.touches_to_hold == 0
+    w = FakeWorld(uncertainty=2e-3)
+    strict = explore_loop(w, AgentConfig(touches=4, trust=1e-3))
+    assert strict.probes_used >= 1 and w.probes[0][2].startswith("task: contact")
+    assert strict.trusted and strict.touches_to_hold == strict.probes_used
+
+
 def test_task_policy_touches_the_planned_contacts_until_trusted():
     w = FakeWorld(uncertainty=5e-3)
     rec = ListRecorder()
-    r = explore_loop(w, AgentConfig(touches=8, policy="task"), rec)
+    cfg = AgentConfig(touches=8, policy="task")
+    r = explore_loop(w, cfg, rec)
     assert r.trusted and r.held
     assert 1 <= r.probes_used <= 8
     first_plan = rec.plans[0]
@@ -121,7 +137,7 @@ def test_task_policy_touches_the_planned_contacts_until_trusted():
     # the model after each touch: one more step each, and the touched patches shrank to
     # the probe's noise; the trusted contacts sit on them
     assert [k for k, _, _ in rec.models] == list(range(r.probes_used + 1))
-    assert all(u <= 1e-3 for u in rec.plans[-1]["uncertainty_m"])
+    assert all(u <= cfg.trust for u in rec.plans[-1]["uncertainty_m"])
     # the local estimate took every touch (modeling.spatial.surface_estimate)
     assert all(t[2].kind == "local" for t in rec.touches)
 

@@ -17,8 +17,8 @@ from support import LOOP_SETTINGS
 
 from graspsense.perception.dataset.runs import RUN_FORMAT
 from graspsense.planning.cli import main
-from graspsense.planning.loop.agent import Divergence
-from graspsense.planning.loop.explore import replay, run_name
+from graspsense.planning.loop.agent import AgentConfig, Divergence
+from graspsense.planning.loop.explore import recorded_agent, replay, run_name
 
 pytestmark = pytest.mark.slow
 
@@ -118,6 +118,17 @@ def test_a_run_recorded_before_the_contour_generators_replays_without_them(loop_
     (dst / "run.json").write_text(json.dumps(m))
     replay(dst, out=tmp_path / "before")  # 8 views 45 degrees apart: no strips either way
     assert seen == [True, False]
+
+
+def test_a_run_recorded_before_the_touch_floor_touches_above_its_trust():
+    # the task policy's floor was the trust level before the two were apart: a manifest
+    # without it replays with its own trust as the floor; the other missing settings
+    # are what the loop did before them; a recorded value is kept as it is
+    old = recorded_agent({"trust": 1e-3, "policy": "task"})
+    assert old["touch_floor"] == 1e-3 and old["known_surface"] == 0.0
+    assert old["touch_rules"] == "literal" and old["fallback"] is False
+    assert recorded_agent({"trust": 2.5e-3, "touch_floor": 1e-3})["touch_floor"] == 1e-3
+    assert AgentConfig(**recorded_agent({"trust": 2e-3})).check().touch_floor == 2e-3
 
 
 def _tampered(loop_runs, tmp_path, edit, which):

@@ -75,6 +75,19 @@ def test_uncertainty_policy_takes_the_largest_prism_it_can_reach():
     np.testing.assert_allclose(req.origin - req.target, 0.05 * m.normals[want], atol=1e-15)
 
 
+def test_task_policy_touches_a_contact_only_above_its_floor():
+    # every patch 2 mm uncertain, so every planned contact is (a patch's centroid is 0
+    # tilt away): above the default 1 mm floor the task policy asks for contact 0 or 1;
+    # with the floor at 3 mm no contact or patch near them is worth a probe, and it
+    # falls to the largest prism anywhere (the uncertainty policy)
+    m, P, plan = _setup(2e-3)
+    rng = np.random.default_rng(0)
+    req = select_touch("task", m, P, plan, AgentConfig(), TriedTargets(), rng)
+    assert req.reason == "task: contact 0 uncertain (2.0 mm)" and req.contact == 0
+    req = select_touch("task", m, P, plan, AgentConfig(touch_floor=3e-3), TriedTargets(), rng)
+    assert req.reason.startswith("uncertainty: largest prism") and req.contact is None
+
+
 def test_random_and_even_policies():
     m, P, plan = _setup(5e-3)
     cfg = AgentConfig()
