@@ -30,6 +30,7 @@ def _agent_config(args):
                        trials=args.trials, fingers=args.fingers, task=args.task,
                        seed=args.seed, touch_rules=args.touch_rules,
                        contours=not args.no_contours, fallback=not args.no_fallback,
+                       trusted_first=not args.no_trusted_first,
                        known_surface=args.known_surface_mm * 1e-3,
                        touch_floor=args.touch_floor_mm * 1e-3)
 
@@ -128,6 +129,8 @@ def cmd_sweep(args):
         settings["contours"] = False
     if args.no_fallback:
         settings["fallback"] = False
+    if args.no_trusted_first:
+        settings["trusted_first"] = False
     if args.known_surface_mm != KNOWN_SURFACE_MM:
         settings["known_surface"] = args.known_surface_mm * 1e-3
     if args.touch_floor_mm != TOUCH_FLOOR_MM:
@@ -146,40 +149,47 @@ def cmd_sweep(args):
     _emit(args, r, "\n".join(lines))
 
 
+def loop_options(x, touches: int = 8) -> None:
+    """The options explore and sweep share, added to the parser ``x``."""
+    x.add_argument("--task", default="hypercube", help=TASK_HELP)
+    x.add_argument("--views", type=Bounded("orbit_views"), default=12,
+                   help="camera views (one orbit)")
+    x.add_argument("--touches", type=Bounded("touches"), default=touches, help="probe budget")
+    x.add_argument("--size", default="640x480", help="image width x height, pixels")
+    x.add_argument("--touch-rules", choices=["local", "literal"], default="local",
+                   help="how a touch changes the model: local (a surface estimate in a "
+                        "window around the touch) or literal (the seed's reposition, "
+                        "subdivide and new-triangle rules: the baseline)")
+    x.add_argument("--no-contours", action="store_true",
+                   help="perceive without the silhouettes' contour generators (the "
+                        "model as before they were meshed into it)")
+    x.add_argument("--no-fallback", action="store_true",
+                   help="send only a plan that is covered and sufficient on the model "
+                        "(by default, when none is, the planner's best contacts that "
+                        "the hand closes on are sent, as 'graspsense grasp' does)")
+    x.add_argument("--no-trusted-first", action="store_true",
+                   help="touch before trying a plan on the surface the model already "
+                        "knows within --trust-mm (by default an untrusted first plan "
+                        "is planned once more there, and a reachable goal there goes "
+                        "to its trial untouched)")
+    x.add_argument("--known-surface-mm", type=Bounded("known-surface-mm", True),
+                   default=KNOWN_SURFACE_MM,
+                   help="before a trial, a plan with a contact where the model is "
+                        "uncertain by more than this (mm) is planned once more on the "
+                        "surface known within it, and sent if it is a reachable goal "
+                        "(default: the fingertip's radius; 0 turns it off)")
+    x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=TRUST_MM,
+                   help="model uncertainty at the contacts under which a plan is "
+                        "trusted and goes to its trial without more touches (mm)")
+    x.add_argument("--touch-floor-mm", type=Bounded("touch-floor-mm", True),
+                   default=TOUCH_FLOOR_MM,
+                   help="the task policy touches a planned contact, or a patch near "
+                        "the contacts, only where the model's uncertainty is above "
+                        "this (mm)")
+
+
 def add_parsers(sub) -> None:
     """Add the subcommands explore, replay and sweep to the subparsers ``sub``."""
-    def loop_options(x, touches=8):
-        x.add_argument("--task", default="hypercube", help=TASK_HELP)
-        x.add_argument("--views", type=Bounded("orbit_views"), default=12,
-                       help="camera views (one orbit)")
-        x.add_argument("--touches", type=Bounded("touches"), default=touches, help="probe budget")
-        x.add_argument("--size", default="640x480", help="image width x height, pixels")
-        x.add_argument("--touch-rules", choices=["local", "literal"], default="local",
-                       help="how a touch changes the model: local (a surface estimate in a "
-                            "window around the touch) or literal (the seed's reposition, "
-                            "subdivide and new-triangle rules: the baseline)")
-        x.add_argument("--no-contours", action="store_true",
-                       help="perceive without the silhouettes' contour generators (the "
-                            "model as before they were meshed into it)")
-        x.add_argument("--no-fallback", action="store_true",
-                       help="send only a plan that is covered and sufficient on the model "
-                            "(by default, when none is, the planner's best contacts that "
-                            "the hand closes on are sent, as 'graspsense grasp' does)")
-        x.add_argument("--known-surface-mm", type=Bounded("known-surface-mm", True),
-                       default=KNOWN_SURFACE_MM,
-                       help="before a trial, a plan with a contact where the model is "
-                            "uncertain by more than this (mm) is planned once more on the "
-                            "surface known within it, and sent if it is a reachable goal "
-                            "(default: the fingertip's radius; 0 turns it off)")
-        x.add_argument("--trust-mm", type=Bounded("trust-mm", True), default=TRUST_MM,
-                       help="model uncertainty at the contacts under which a plan is "
-                            "trusted and goes to its trial without more touches (mm)")
-        x.add_argument("--touch-floor-mm", type=Bounded("touch-floor-mm", True),
-                       default=TOUCH_FLOOR_MM,
-                       help="the task policy touches a planned contact, or a patch near "
-                            "the contacts, only where the model's uncertainty is above "
-                            "this (mm)")
-
     ex = sub.add_parser("explore", aliases=["demo"],
                         help="the main job: sense, model, plan and touch until a grasp "
                              "holds, into a run directory (also: demo)")

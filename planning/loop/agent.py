@@ -132,6 +132,12 @@ class AgentConfig:
         surface may lie further off than the fingertip is wide closes on air or on the
         wrong face (in the 80 development runs of the loop every grasp that slipped had
         a contact 12-44 mm uncertain).
+    trusted_first : bool
+        Before the first touch, a plan that is not trusted is planned once more with every
+        contact on the surface the model knows within ``trust``
+        (:meth:`_Exploration.plan_within`); a reachable goal there is trusted, and goes to
+        its trial untouched (off: the loop touches first, as runs recorded before it,
+        which replay without).
     fallback : bool
         When a trial is due and the plan is no reachable goal (not covered and sufficient
         on the model, or the hand does not close on it), plan once more with the
@@ -162,6 +168,7 @@ class AgentConfig:
     touch_all: bool = False
     contours: bool = True
     known_surface: float = 0.008
+    trusted_first: bool = True
     fallback: bool = True
     seed: int = 0
 
@@ -201,7 +208,7 @@ class AgentConfig:
             raise ValueError(f"param must be prism or spherical, got '{self.param}'")
         if not isinstance(self.touch_all, bool):
             raise ValueError(f"touch_all must be true or false, got '{str(self.touch_all)[:40]}'")
-        for name in ("contours", "fallback"):
+        for name in ("contours", "fallback", "trusted_first"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false, got "
                                  f"'{str(getattr(self, name))[:40]}'")
@@ -391,6 +398,9 @@ class _Exploration:
         tried = TriedTargets()
         rng = np.random.default_rng(cfg.seed + 7919)
         self.stop_reason = "budget"
+        if cfg.trusted_first and not cfg.touch_all and not self.trusted():
+            self.plan_within(cfg.trust, f"on the surface trusted within {cfg.trust * 1e3:g} mm",
+                             4 * cfg.max_restarts)
         while (cfg.touch_all or not self.trusted()) and self.probes < cfg.touches:
             req = select_touch(cfg.policy, self.patches, self.P, self.result, cfg, tried, rng,
                                self.obs.cones)
@@ -438,21 +448,28 @@ class _Exploration:
 
     def on_known_surface(self, k: int) -> None:
         """Before trial ``k``: when a contact of the plan lies where the model is
-        uncertain by more than ``cfg.known_surface``, plan once more with every contact
-        held to where it is not (the problem's ``surface_ok``), from fresh starts with
-        four times the restarts, and take that plan if it is a reachable goal; else the
-        plan stays as it was (logged as ``known_surface``, the plan not recorded)."""
-        cfg, P, patches = self.cfg, self.P, self.patches
-        thr = cfg.known_surface
+        uncertain by more than ``cfg.known_surface``, plan once more on the surface known
+        within it (:meth:`plan_within`)."""
+        thr = self.cfg.known_surface
         if thr <= 0 or max(self.summ["uncertainty_m"], default=0.0) <= thr:
             return
+        self.plan_within(thr, f"trial {k} on the surface known within {thr * 1e3:g} mm",
+                         4 * self.cfg.max_restarts)
+
+    def plan_within(self, thr: float, why: str, restarts: int) -> bool:
+        """Plan once more with every contact held to where the model's uncertainty is at
+        most ``thr`` (m) (the problem's ``surface_ok``), from fresh starts with
+        ``restarts`` restarts, and take that plan if it is a reachable goal there; else
+        the plan stays as it was (logged as ``known_surface``, the plan not recorded).
+        Returns whether the plan was taken."""
+        cfg, P, patches = self.cfg, self.P, self.patches
         at = uncertainty_at(patches, P)
 
         def known(p, tri) -> bool:
             return at(p, tri) <= thr
 
         pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
-                             seed=cfg.seed + self.rounds, max_restarts=4 * cfg.max_restarts)
+                             seed=cfg.seed + self.rounds, max_restarts=restarts)
         from graspsense.planning.spatial.problem import NoAccessibleSurface
 
         t = time.perf_counter()
@@ -464,16 +481,16 @@ class _Exploration:
         finally:
             P.surface_ok = None
         self.timings["plan_s"] += time.perf_counter() - t
-        why = f"trial {k} on the surface known within {thr * 1e3:g} mm"
         summ = None if result is None else _plan_summary(result, P, patches)
         if summ is not None and summ["goal"] and summ["reachable"] \
                 and max(summ["uncertainty_m"]) <= thr:
             self._planned(result, summ, why, resumed=False)
-            return
+            return True
         self.log({"kind": "known_surface", "round": self.rounds, "why": why, "taken": False,
                   **({"start": False} if summ is None else
                      {"goal": summ["goal"], "reachable": summ["reachable"],
                       "uncertainty_m": summ["uncertainty_m"]})})
+        return False
 
     def execute(self) -> tuple[bool, int | None]:
         """Trials while they last, re-planning after one that did not hold: (held,

@@ -326,10 +326,12 @@ def recorded_agent(agent: dict) -> dict:
     loop did before each newer setting filled in: a run recorded before the local surface
     estimate used the rules as written, one before the contour generators perceived
     without them, one before the fallback sent nothing, one before the known surface
-    planned no trial again, and one before the task policy's floor was apart from the
-    trust level touched above its ``trust``."""
+    planned no trial again, one before the task policy's floor was apart from the trust
+    level touched above its ``trust``, and one before the trusted surface was tried first
+    touched first."""
     return {"touch_rules": "literal", "contours": False, "fallback": False,
-            "known_surface": 0.0, "touch_floor": agent.get("trust", 1e-3), **agent}
+            "known_surface": 0.0, "touch_floor": agent.get("trust", 1e-3),
+            "trusted_first": False, **agent}
 
 
 def replay(run_dir, out=None, progress=None, force: bool = False) -> dict:

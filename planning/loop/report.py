@@ -164,6 +164,9 @@ def headline(summary: dict, trials=()) -> str:
     else:
         parts.append("No grasp the hand closes on was covered and sufficient on the model; "
                      "the one sent was the planner's best that it closes on.")
+    if any("surface trusted" in str(t.get("planned", "")) for t in sent):
+        parts.append("Before any touch, the first plan was planned again with every contact "
+                     "where the model was within the trust level; that plan was trusted.")
     if any("surface known" in str(t.get("planned", "")) for t in sent):
         parts.append("Before its trial the grasp was planned again with every contact where "
                      "the model knew the surface within a fingertip's radius.")

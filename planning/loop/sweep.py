@@ -131,7 +131,8 @@ def run_one(obj: str, seed: int, policy: str, out: str, settings: dict) -> dict:
                           contours=settings.get("contours", True),
                           known_surface=settings.get("known_surface",
                                                      AgentConfig.known_surface),
-                          fallback=settings.get("fallback", True))
+                          fallback=settings.get("fallback", True),
+                          trusted_first=settings.get("trusted_first", True))
         summary = explore(obj, out=run_dir, views=settings.get("views", 12), seed=seed,
                           config=cfg, size=tuple(settings.get("size", (640, 480))),
                           report=settings.get("report", True))

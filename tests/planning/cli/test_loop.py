@@ -37,7 +37,8 @@ def test_explore_sends_the_fallback_unless_told_not_to():
     parse = build_parser().parse_args
     assert _agent_config(parse(["explore"])).fallback is True
     cfg = _agent_config(parse(["explore", "--no-fallback", "--no-contours"]))
-    assert cfg.fallback is False and cfg.contours is False
+    assert cfg.fallback is False and cfg.contours is False and cfg.trusted_first is True
+    assert _agent_config(parse(["explore", "--no-trusted-first"])).trusted_first is False
 
 
 def test_explore_plans_a_trial_on_the_known_surface_unless_told_not_to():

@@ -79,6 +79,7 @@ class ListRecorder:
     ({"touch_all": "yes"}, "touch_all must be true or false, got 'yes'"),
     ({"contours": 1}, "contours must be true or false, got '1'"),
     ({"fallback": "no"}, "fallback must be true or false, got 'no'"),
+    ({"trusted_first": 0}, "trusted_first must be true or false, got '0'"),
     ({"known_surface": -0.001}, r"known_surface \(m\): expected a number in \[0, 10\]"),
     ({"touch_floor": -0.001}, r"touch_floor \(m\): expected a number in \[0, 1\]"),
     ({"touch_floor": "1"}, r"touch_floor \(m\): expected a number, got str"),
@@ -165,7 +166,7 @@ def test_a_plan_short_of_its_goal_is_sent_as_the_fallback_or_not_at_all():
     # resists a torque about the line through both contacts, so the hypercube task is out
     # of reach on any model (no plan is a goal). With the fallback the loop plans once
     # more and sends the best contacts the hand closes on; without it nothing is sent.
-    cfg = {"touches": 0, "contact": "frictionless", "fingers": 2}
+    cfg = {"touches": 0, "contact": "frictionless", "fingers": 2, "trusted_first": False}
     w = FakeWorld(uncertainty=5e-4)
     rec = ListRecorder()
     r = explore_loop(w, AgentConfig(**cfg), rec)
@@ -234,9 +235,11 @@ def test_a_trial_is_planned_again_on_the_surface_the_model_knows():
     # (the box's best grasp squeezes its length), so before the trial the loop plans once
     # more with every contact where the model is known within the fingertip's 8 mm, finds
     # a reachable goal off the end faces, and sends that plan
+    # (the trusted surface not tried first, which would find that plan before any touch:
+    # the test below)
     w = FakeWorld(model=_faces_uncertain(0))
     rec = ListRecorder()
-    r = explore_loop(w, AgentConfig(touches=0), rec)
+    r = explore_loop(w, AgentConfig(touches=0, trusted_first=False), rec)
     plans = [s for s in r.steps if s["kind"] == "plan"]
     assert max(plans[0]["uncertainty_m"]) == pytest.approx(0.02)
     assert plans[-1]["why"] == "trial 0 on the surface known within 8 mm"
@@ -247,7 +250,7 @@ def test_a_trial_is_planned_again_on_the_surface_the_model_knows():
                              if k not in ("kind", "round", "why", "resumed", "step")}
     # off (0), the first plan is sent as it was
     w0 = FakeWorld(model=_faces_uncertain(0))
-    r0 = explore_loop(w0, AgentConfig(touches=0, known_surface=0.0))
+    r0 = explore_loop(w0, AgentConfig(touches=0, known_surface=0.0, trusted_first=False))
     assert [s["why"] for s in r0.steps if s["kind"] == "plan"] == ["start"]
     np.testing.assert_allclose(w0.grasps[0], plans[0]["points"])
 
@@ -259,7 +262,7 @@ def test_a_plan_stays_when_the_known_surface_has_no_reachable_goal():
     for model, detail in ((_faces_uncertain(1), {"goal"}), (PatchModel(BOX, 0.02), {"start"})):
         w = FakeWorld(model=model)
         rec = ListRecorder()
-        r = explore_loop(w, AgentConfig(touches=0), rec)
+        r = explore_loop(w, AgentConfig(touches=0, trusted_first=False), rec)
         kinds = [s["kind"] for s in r.steps]
         assert kinds == ["sense", "plan", "known_surface", "trial"]
         ks = r.steps[2]
@@ -267,3 +270,27 @@ def test_a_plan_stays_when_the_known_surface_has_no_reachable_goal():
         assert len(rec.plans) == 1 and r.held
         np.testing.assert_allclose(w.grasps[0], rec.plans[0]["points"])
     assert ks["start"] is False
+
+
+def test_the_surface_the_model_trusts_is_tried_before_any_touch():
+    # the end faces 20 mm uncertain, the rest 0.5 mm: the first plan squeezes the box's
+    # length, on the end faces; before touching, the loop plans once more with every
+    # contact where the model is within the trust level (2.5 mm), finds a reachable goal
+    # on the long faces, trusts it and sends it with no probe. Not tried first (off), the
+    # task policy touches the end faces' contact
+    w = FakeWorld(model=_faces_uncertain(0))
+    r = explore_loop(w, AgentConfig(touches=4))
+    plans = [s for s in r.steps if s["kind"] == "plan"]
+    assert max(plans[0]["uncertainty_m"]) == pytest.approx(0.02)
+    assert [p["why"] for p in plans] == ["start", "on the surface trusted within 2.5 mm"]
+    assert r.trusted and r.stop_reason == "trusted" and r.probes_used == 0 and r.held
+    assert max(plans[-1]["uncertainty_m"]) <= 2.5e-3 and w.probes == []
+    np.testing.assert_allclose(w.grasps[0], plans[-1]["points"])
+    w = FakeWorld(model=_faces_uncertain(0))
+    r = explore_loop(w, AgentConfig(touches=4, trusted_first=False))
+    assert r.probes_used >= 1 and w.probes[0][2].startswith("task: contact")
+    # a run that spends its whole budget (touch_all) touches first as well
+    w = FakeWorld(model=_faces_uncertain(0))
+    r = explore_loop(w, AgentConfig(touches=1, touch_all=True))
+    assert r.probes_used == 1 and r.steps[2]["kind"] == "touch"
+    assert not any(s.get("why", "").startswith("on the surface trusted") for s in r.steps)

@@ -127,6 +127,7 @@ def test_a_run_recorded_before_the_touch_floor_touches_above_its_trust():
     old = recorded_agent({"trust": 1e-3, "policy": "task"})
     assert old["touch_floor"] == 1e-3 and old["known_surface"] == 0.0
     assert old["touch_rules"] == "literal" and old["fallback"] is False
+    assert old["trusted_first"] is False
     assert recorded_agent({"trust": 2.5e-3, "touch_floor": 1e-3})["touch_floor"] == 1e-3
     assert AgentConfig(**recorded_agent({"trust": 2e-3})).check().touch_floor == 2e-3
 

@@ -111,3 +111,8 @@ def test_headline_says_a_trial_was_planned_on_the_known_surface():
            "model knew the surface within a fingertip's radius." in s
     assert "planned again" not in headline(_summary(held=True),
                                            [{"held": True, "planned": "after touch 1"}])
+    first = {"held": True, "sent": True, "planned": "on the surface trusted within 2.5 mm"}
+    s = headline(_summary(held=True), [first])
+    assert "Before any touch, the first plan was planned again with every contact where " \
+           "the model was within the trust level; that plan was trusted." in s
+    assert "fingertip's radius" not in s
