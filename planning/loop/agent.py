@@ -83,8 +83,8 @@ class AgentConfig:
         Uncertainty (m) under which a contact's model is trusted: a plan whose every
         contact is below it goes to its trial without further touches. The default,
         2.5 mm, is the prism height of a face vision saw well (0.6-2.5 mm on the
-        development objects); in their 80 runs of the loop, all 26 plans trusted at it
-        held (``docs/benchmarks.md``).
+        development objects); in their 80 runs of the loop, the 24 plans trusted at it
+        before the trusted surface was tried first all held (``docs/benchmarks.md``).
     touch_floor : float
         The ``task`` policy touches a planned contact, or a patch near the contacts, only
         where the model's uncertainty is above this (m): below it a probe (whose touch
