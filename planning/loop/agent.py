@@ -399,8 +399,7 @@ class _Exploration:
         rng = np.random.default_rng(cfg.seed + 7919)
         self.stop_reason = "budget"
         if cfg.trusted_first and not cfg.touch_all and not self.trusted():
-            self.plan_within(cfg.trust, f"on the surface trusted within {cfg.trust * 1e3:g} mm",
-                             4 * cfg.max_restarts)
+            self.plan_within(cfg.trust, f"on the surface trusted within {cfg.trust * 1e3:g} mm")
         while (cfg.touch_all or not self.trusted()) and self.probes < cfg.touches:
             req = select_touch(cfg.policy, self.patches, self.P, self.result, cfg, tried, rng,
                                self.obs.cones)
@@ -453,15 +452,13 @@ class _Exploration:
         thr = self.cfg.known_surface
         if thr <= 0 or max(self.summ["uncertainty_m"], default=0.0) <= thr:
             return
-        self.plan_within(thr, f"trial {k} on the surface known within {thr * 1e3:g} mm",
-                         4 * self.cfg.max_restarts)
+        self.plan_within(thr, f"trial {k} on the surface known within {thr * 1e3:g} mm")
 
-    def plan_within(self, thr: float, why: str, restarts: int) -> bool:
+    def plan_within(self, thr: float, why: str) -> None:
         """Plan once more with every contact held to where the model's uncertainty is at
-        most ``thr`` (m) (the problem's ``surface_ok``), from fresh starts with
-        ``restarts`` restarts, and take that plan if it is a reachable goal there; else
-        the plan stays as it was (logged as ``known_surface``, the plan not recorded).
-        Returns whether the plan was taken."""
+        most ``thr`` (m) (the problem's ``surface_ok``), from fresh starts with four times
+        the restarts, and take that plan if it is a reachable goal there; else the plan
+        stays as it was (logged as ``known_surface``, the plan not recorded)."""
         cfg, P, patches = self.cfg, self.P, self.patches
         at = uncertainty_at(patches, P)
 
@@ -469,7 +466,7 @@ class _Exploration:
             return at(p, tri) <= thr
 
         pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
-                             seed=cfg.seed + self.rounds, max_restarts=restarts)
+                             seed=cfg.seed + self.rounds, max_restarts=4 * cfg.max_restarts)
         from graspsense.planning.spatial.problem import NoAccessibleSurface
 
         t = time.perf_counter()
@@ -485,12 +482,11 @@ class _Exploration:
         if summ is not None and summ["goal"] and summ["reachable"] \
                 and max(summ["uncertainty_m"]) <= thr:
             self._planned(result, summ, why, resumed=False)
-            return True
+            return
         self.log({"kind": "known_surface", "round": self.rounds, "why": why, "taken": False,
                   **({"start": False} if summ is None else
                      {"goal": summ["goal"], "reachable": summ["reachable"],
                       "uncertainty_m": summ["uncertainty_m"]})})
-        return False
 
     def execute(self) -> tuple[bool, int | None]:
         """Trials while they last, re-planning after one that did not hold: (held,
