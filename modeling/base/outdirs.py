@@ -34,7 +34,7 @@ from pathlib import Path
 
 __all__ = ["Terminated", "OUTPUT_MARKER", "PARTIAL_MARKER", "OUTPUT_FORMAT", "output_kind",
            "check_out", "build_dir", "BuiltDir", "stale_leftovers", "clean", "safe_name",
-           "run_name"]
+           "run_name", "signals_held"]
 
 OUTPUT_FORMAT = "graspsense.output/1"
 OUTPUT_MARKER = ".graspsense-output.json"
@@ -63,6 +63,35 @@ _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.(?P<what>partial|tmp)-(?P<pid>\d+)(?:\
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where the process is (as Ctrl-C raises KeyboardInterrupt) so that
     it unwinds the same way: the folder being built is removed on the way out."""
+
+
+@contextmanager
+def signals_held():
+    """Hold SIGINT and SIGTERM back while the block runs (on the main thread, where Python
+    takes them); one that arrives meanwhile is raised again when the block ends, to the
+    handler that was there. For clean-up that a second signal must not cut short: a
+    sweep's run gets the group's Ctrl-C and then its parent's SIGTERM, and the second
+    used to land inside the removal of the first's partial folder and leave half of it.
+    (The handlers are swapped, not the signal mask: a process with native threads, as
+    numpy's BLAS starts, has the kernel hand a blocked signal to one of those.)"""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got = []
+    old = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(sig) is not None:  # None: a handler Python did not install
+            old[sig] = signal.signal(sig, lambda signum, frame: got.append(signum))
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+        for sig in dict.fromkeys(got):
+            signal.raise_signal(sig)
 
 
 def _start_time(pid: int) -> str | None:
@@ -232,7 +261,8 @@ def build_dir(final, kind: str, force: bool = False, inputs=(), what: str = "--o
         os.replace(built.path, final)
     finally:
         if built.path.exists():
-            shutil.rmtree(built.path, ignore_errors=True)
+            with signals_held():
+                shutil.rmtree(built.path, ignore_errors=True)
 
 
 #: what an unmarked partial folder of an older release holds (it is a run being built)

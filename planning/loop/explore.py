@@ -137,7 +137,8 @@ def share_in_prisms(model, tris, centres, radius: float = 0.02, n: int = 20000) 
 class _Interrupts:
     """Ctrl-C (or SIGTERM) during a run: raised as usual and also remembered, so that one Python
     swallows (an exception in a weakref callback or ``__del__`` is only printed) still
-    stops the run before its directory is committed."""
+    stops the run before its directory is committed. A signal the process ignores (a
+    sweep's run ignores Ctrl-C: its parent decides) stays ignored."""
 
     def __enter__(self):
         import signal
@@ -147,7 +148,8 @@ class _Interrupts:
         self.old = {}
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
-                self.old[sig] = signal.signal(sig, self._handler)
+                if signal.getsignal(sig) is not signal.SIG_IGN:  # ignored stays ignored
+                    self.old[sig] = signal.signal(sig, self._handler)
         return self
 
     def _handler(self, signum, frame):

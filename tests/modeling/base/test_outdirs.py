@@ -15,6 +15,7 @@ from graspsense.modeling.base.outdirs import (
     check_out,
     clean,
     output_kind,
+    signals_held,
     stale_leftovers,
 )
 
@@ -115,6 +116,57 @@ def test_an_error_or_interrupt_inside_leaves_the_target_as_it_was(tmp_path):
             raise exc
     assert (tmp_path / "run" / "result.txt").read_text() == "first"
     assert sorted(os.listdir(tmp_path)) == ["run"]
+
+
+def test_a_signal_while_held_is_taken_when_the_block_ends():
+    import signal
+
+    seen = []
+    old = signal.signal(signal.SIGTERM, lambda *_: seen.append("taken"))
+    try:
+        with signals_held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):  # Python would run a pending handler between these
+                pass
+            seen.append("block ended")
+        assert seen == ["block ended", "taken"]
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
+def test_a_second_signal_during_clean_up_does_not_leave_half_a_partial_folder(tmp_path,
+                                                                             monkeypatch):
+    """A sweep's run gets the group's Ctrl-C, and while it removes its partial folder its
+    parent's SIGTERM: the removal finishes before the second signal is raised. (This
+    suite has numpy's native threads, which is why the signal mask would not do.)"""
+    import shutil
+    import signal
+
+    import graspsense.modeling.base.outdirs as outdirs
+
+    class Second(Exception):
+        pass
+
+    def second(*_):
+        raise Second
+
+    real = shutil.rmtree
+
+    def rmtree_hit_midway(path, *args, **kwargs):
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):  # where an unheld handler would raise
+            pass
+        real(path, *args, **kwargs)
+
+    monkeypatch.setattr(outdirs.shutil, "rmtree", rmtree_hit_midway)
+    old = signal.signal(signal.SIGTERM, second)
+    try:
+        with pytest.raises(Second), build_dir(tmp_path / "run", "explore") as b:
+            (b.path / "frames").mkdir()
+            raise KeyboardInterrupt
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert os.listdir(tmp_path) == []
 
 
 def test_partials_of_dead_processes_go_and_live_ones_stay(tmp_path):

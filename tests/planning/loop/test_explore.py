@@ -296,3 +296,18 @@ def test_replay_refuses_a_recorded_run_of_the_wrong_shape(loop_runs, tmp_path, c
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and match in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_signal_the_process_ignores_stays_ignored_during_a_run():
+    """A sweep's run ignores Ctrl-C (its parent decides, and ends it with SIGTERM); the run's
+    own handlers must not take the group's Ctrl-C back."""
+    from graspsense.planning.loop.explore import _Interrupts
+
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with _Interrupts():
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            assert signal.getsignal(signal.SIGTERM) not in (signal.SIG_IGN, signal.SIG_DFL)
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, old)
