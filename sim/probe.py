@@ -26,9 +26,14 @@ import numpy as np
 from graspsense.modeling.base.geometry import tangent_basis
 from graspsense.modeling.spatial.touch import PROBE_RADIUS
 from graspsense.perception.dataset.touches import Touch
+from graspsense.sim.engine import SETTINGS
 from graspsense.sim.objects import on_surface
 
 __all__ = ["ProbeNoise", "probe", "PROBE_RADIUS"]
+
+#: the probe's sphere (kg) and its speed (m/s) until it touches: 0.5 mm a step at 480 Hz
+PROBE_MASS = 0.01
+APPROACH_SPEED = 0.24
 
 
 @dataclass(frozen=True)
@@ -112,6 +117,16 @@ def probe(session, body: int, origin, toward, mode: str = "contact", reach: floa
     return Touch(t, o, d, True, point, normal, float(fn), reason)
 
 
+def _quat_x_to(d: np.ndarray) -> list:
+    """A quaternion (x, y, z, w) turning the x axis onto the unit vector ``d`` (3,)."""
+    from scipy.spatial.transform import Rotation
+
+    x = np.asarray(d, dtype=np.float64)
+    y = np.cross([0.0, 0.0, 1.0] if abs(x[2]) < 0.9 else [1.0, 0.0, 0.0], x)
+    y /= np.linalg.norm(y)
+    return Rotation.from_matrix(np.c_[x, y, np.cross(x, y)]).as_quat().tolist()
+
+
 def _contact_probe(session, body, o, d, reach, force):
     p = session.p
     # the ray cast tells where contact will happen; start the sphere 1 cm before that
@@ -121,27 +136,38 @@ def _contact_probe(session, body, o, d, reach, force):
     dist = float(np.linalg.norm(np.asarray(first[3]) - o))
     start = o + max(0.0, dist - 0.01 - PROBE_RADIUS) * d
     col = session.call("createCollisionShape", p.GEOM_SPHERE, radius=PROBE_RADIUS)
-    sphere = session.call("createMultiBody", baseMass=0.01, baseCollisionShapeIndex=col,
-                          basePosition=start.tolist())
-    cons = session.call("createConstraint", sphere, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0],
-                        [0, 0, 0], start.tolist())
+    # the arm: a fixed base on the approach line and the sphere on a prismatic joint
+    # along it, driven at a set speed by a motor whose force is capped at the push. The
+    # joint holds the sphere on the line (an arm is stiff across its approach); a
+    # constraint capped at the push instead caps each of its world axes, so on an object
+    # turned about z its push leaned off the line and the sphere slid along the surface
+    # (2 mm at the median of the development objects' touches) and pushed harder than set
+    sphere = session.call(
+        "createMultiBody", baseMass=0.0, baseCollisionShapeIndex=-1,
+        basePosition=start.tolist(), baseOrientation=_quat_x_to(d),
+        linkMasses=[PROBE_MASS], linkCollisionShapeIndices=[col], linkVisualShapeIndices=[-1],
+        linkPositions=[[0.0, 0.0, 0.0]], linkOrientations=[[0.0, 0.0, 0.0, 1.0]],
+        linkInertialFramePositions=[[0.0, 0.0, 0.0]],
+        linkInertialFrameOrientations=[[0.0, 0.0, 0.0, 1.0]], linkParentIndices=[0],
+        linkJointTypes=[p.JOINT_PRISMATIC], linkJointAxis=[[1.0, 0.0, 0.0]])
     try:
-        session.call("changeDynamics", sphere, -1, lateralFriction=0.0, linearDamping=0.9)
-        target = start.copy()
-        step = 0.0005  # m per step: 0.24 m/s at 480 Hz
+        session.call("changeDynamics", sphere, 0, lateralFriction=0.0, linearDamping=0.9,
+                     jointDamping=0.0)
+        session.call("setJointMotorControl2", sphere, 0, p.VELOCITY_CONTROL,
+                     targetVelocity=APPROACH_SPEED, force=force)
+        lift = [0.0, 0.0, -PROBE_MASS * SETTINGS["gravity"]]  # the arm carries its weight
         samples = []
         for _ in range(2000):
-            target = target + step * d
-            session.call("changeConstraint", cons, target.tolist(), maxForce=force)
+            session.call("applyExternalForce", sphere, 0, lift, [0.0, 0.0, 0.0],
+                         p.LINK_FRAME)
             session.step()
-            cps = session.call("getContactPoints", sphere, body)
+            cps = session.call("getContactPoints", sphere, body, 0)
             if cps:
-                step = 0.0  # hold the target: the constraint now pushes with `force`
                 c = max(cps, key=lambda c: c[9])
                 samples.append((np.asarray(c[6]), np.asarray(c[7]), float(c[9])))
                 if len(samples) >= 60:
                     break
-            elif np.linalg.norm(target - o) > reach:
+            elif session.call("getJointState", sphere, 0)[0] + float((start - o) @ d) > reach:
                 return 0.0  # the ray met the object but the sphere did not: travel unknown
         if not samples:
             return 0.0
@@ -152,5 +178,4 @@ def _contact_probe(session, body, o, d, reach, force):
         fn = float(np.mean([s[2] for s in last]))
         return point, normal, fn
     finally:
-        session.call("removeConstraint", cons)
         session.call("removeBody", sphere)

@@ -33,6 +33,46 @@ def test_box_faces(box_session, mode, origin, toward, point, normal):
         assert t.force == pytest.approx(2.0, rel=0.05)
 
 
+@pytest.mark.parametrize("yaw_deg", [10.0, 30.0, 49.0])
+def test_a_probe_on_a_turned_object_touches_where_it_was_aimed(yaw_deg):
+    """A box turned about z, probed square to its +x face at the face's centre line: the
+    touch is the aimed point (the sphere meets a face square to its approach on the
+    approach line), its normal the face's. The sphere had slid along the face, by 0.44,
+    1.44 and 2.16 mm at these turns (none unturned): the constraint that drives it, its
+    force capped at the push, held nothing across the approach once the push took it all."""
+    a = np.radians(yaw_deg)
+    R = np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1]])
+    X_WO = np.eye(4)
+    X_WO[:3, :3] = R
+    aimed, n = R @ [0.05, 0.01, 0.02], R @ [1.0, 0.0, 0.0]
+    with Session() as s:
+        b = spawn(s, make_object("box:0.1,0.06,0.04"), X_WO, fixed=True)
+        t = probe(s, b, aimed + 0.1 * n, aimed)
+    assert t.hit
+    np.testing.assert_allclose(t.point, aimed, atol=2e-5)
+    np.testing.assert_allclose(t.normal, n, atol=1e-4)
+    assert t.force == pytest.approx(2.0, rel=0.05)
+
+
+def test_a_probe_meets_a_tilted_face_where_its_sphere_is_tangent():
+    """The sphere's centre stays on the approach line, so on a face tilted by theta from
+    square it touches R sin(theta) beside the line (R the tip's radius, 3 mm): with the
+    box turned 10 degrees and the probe along x toward (0, 0, 0.02), the touch is on the
+    turned face, 3 mm x sin(10 deg) = 0.52 mm from the line (by the sphere's geometry)."""
+    from graspsense.sim.probe import PROBE_RADIUS
+
+    a = np.radians(10.0)
+    X_WO = np.eye(4)
+    X_WO[:2, :2] = [[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]
+    with Session() as s:
+        b = spawn(s, make_object("box:0.1,0.06,0.04"), X_WO, fixed=True)
+        t = probe(s, b, [0.2, 0.0, 0.02], [0.0, 0.0, 0.02])
+    assert t.hit
+    off = np.hypot(t.point[1], t.point[2] - 0.02)
+    assert off == pytest.approx(PROBE_RADIUS * np.sin(a), abs=2e-5)
+    assert (X_WO[:3, :3].T @ t.point)[0] == pytest.approx(0.05, abs=2e-5)  # on the face
+
+
 def test_miss_is_reported(box_session):
     s, b = box_session
     for mode in ("contact", "ray"):
