@@ -142,9 +142,10 @@ def _contact_probe(session, body, o, d, reach, force):
     # constraint capped at the push instead caps each of its world axes, so on an object
     # turned about z its push leaned off the line and the sphere slid along the surface
     # (2 mm at the median of the development objects' touches) and pushed harder than set
+    q_WL = _quat_x_to(d)
     sphere = session.call(
         "createMultiBody", baseMass=0.0, baseCollisionShapeIndex=-1,
-        basePosition=start.tolist(), baseOrientation=_quat_x_to(d),
+        basePosition=start.tolist(), baseOrientation=q_WL,
         linkMasses=[PROBE_MASS], linkCollisionShapeIndices=[col], linkVisualShapeIndices=[-1],
         linkPositions=[[0.0, 0.0, 0.0]], linkOrientations=[[0.0, 0.0, 0.0, 1.0]],
         linkInertialFramePositions=[[0.0, 0.0, 0.0]],
@@ -155,7 +156,10 @@ def _contact_probe(session, body, o, d, reach, force):
                      jointDamping=0.0)
         session.call("setJointMotorControl2", sphere, 0, p.VELOCITY_CONTROL,
                      targetVelocity=APPROACH_SPEED, force=force)
-        lift = [0.0, 0.0, -PROBE_MASS * SETTINGS["gravity"]]  # the arm carries its weight
+        # the arm carries the sphere's weight (a force in the link's frame, which is the
+        # base's: x along the approach)
+        R_WL = np.asarray(session.call("getMatrixFromQuaternion", q_WL)).reshape(3, 3)
+        lift = (R_WL.T @ [0.0, 0.0, -PROBE_MASS * SETTINGS["gravity"]]).tolist()
         samples = []
         for _ in range(2000):
             session.call("applyExternalForce", sphere, 0, lift, [0.0, 0.0, 0.0],

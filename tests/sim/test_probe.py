@@ -29,8 +29,8 @@ def test_box_faces(box_session, mode, origin, toward, point, normal):
     # takes the margin off (sim.objects.on_surface)
     np.testing.assert_allclose(t.point, point, atol=2e-5)
     np.testing.assert_allclose(t.normal, normal, atol=1e-6)
-    if mode == "contact":
-        assert t.force == pytest.approx(2.0, rel=0.05)
+    if mode == "contact":  # the push, whichever way it goes (the arm carries the weight)
+        assert t.force == pytest.approx(2.0, rel=0.01)
 
 
 @pytest.mark.parametrize("yaw_deg", [10.0, 30.0, 49.0])
@@ -71,6 +71,18 @@ def test_a_probe_meets_a_tilted_face_where_its_sphere_is_tangent():
     off = np.hypot(t.point[1], t.point[2] - 0.02)
     assert off == pytest.approx(PROBE_RADIUS * np.sin(a), abs=2e-5)
     assert (X_WO[:3, :3].T @ t.point)[0] == pytest.approx(0.05, abs=2e-5)  # on the face
+
+
+def test_an_oblique_push_is_taken_by_the_arm_across_it(box_session):
+    """Probing the top face (normal +z) along (-1, 0, -1) / sqrt 2: the arm pushes 2 N along
+    the approach and holds the sphere across it, so the face presses back with
+    2 / cos 45 deg = 2 sqrt 2 N along its normal (the balance along the approach)."""
+    s, b = box_session
+    t = probe(s, b, [0.1, 0.0, 0.1], [0.03, 0.0, 0.03])
+    assert t.hit
+    np.testing.assert_allclose(t.normal, [0, 0, 1], atol=1e-4)
+    assert t.point[2] == pytest.approx(0.04, abs=2e-5)
+    assert t.force == pytest.approx(2.0 * np.sqrt(2.0), rel=0.01)
 
 
 def test_miss_is_reported(box_session):
