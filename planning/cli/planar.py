@@ -131,7 +131,7 @@ def cmd_plan(args):
         us, steps, t, trace, paths = res.us, res.steps, res.time_s, res.trace, res.paths
         extra = {"method": "behaviours", "steps": steps, "time_s": t,
                  "time_to_goal_s": res.time_to_goal_s, "restarts": res.restarts,
-                 "relocations": res.relocations,
+                 "relocations": res.relocations, "slides": res.slides,
                  "trace": trace}
     else:
         if init is None:

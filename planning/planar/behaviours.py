@@ -19,9 +19,9 @@ deficient axis ``t_i`` each contact gets one side, ``(alpha_i+, 0)`` or ``(0, al
 and is driven by the uncovered part of that side only; a covered grasp of deficient rank
 gets the same along the direction its generators miss.
 
-*Relocate* is the placed restart: when Contact Geometry and the subtasks stall short of
-the goal, one contact is lifted and put down where, the others kept, the true geometry
-leaves the least uncovered task error.
+When Contact Geometry and the subtasks stall short of the goal, the state machine slides
+or relocates one contact on the true geometry
+(:mod:`graspsense.planning.planar.placement`).
 
 *Pregrasp* (its own module) moves the hand frame with the same model.
 """
@@ -46,8 +46,6 @@ __all__ = [
     "assign_subtasks",
     "Subtask",
     "SELECTION_RULES",
-    "Relocation",
-    "relocate",
 ]
 
 SELECTION_RULES = ("steepest", "least")
@@ -496,69 +494,3 @@ def assign_subtasks(problem: PlanarProblem, us, task: Task | None = None,
             targets = np.where(signs > 0, mag / n_plus, -mag / (n - n_plus))
             out.append(Subtask(d, signs, targets))
     return out
-
-
-@dataclass(frozen=True)
-class Relocation:
-    """Where :func:`relocate` puts one contact.
-
-    Attributes
-    ----------
-    contact : int
-        The contact lifted.
-    u : float
-        Its new surface coordinate, arc length.
-    residual2 : float
-        The uncovered squared task error of the grasp with it there (true geometry).
-    """
-
-    contact: int
-    u: float
-    residual2: float
-
-
-def relocate(problem: PlanarProblem, us, exclude=(), samples: int = 256) -> Relocation | None:
-    """The placed restart: lift one contact and put it where the grasp is least uncovered.
-
-    Every contact not in ``exclude`` is tried at ``samples`` evenly spaced positions of the
-    surface it may reach, the others kept where they are; the pair whose grasp leaves the
-    least uncovered squared task error ``sum max(e+, 0)^2 + min(e-, 0)^2`` on the true
-    geometry wins. Extents add over contacts, so this is one array expression over
-    ``contacts x samples`` positions (the positions' extents are cached on the problem).
-
-    Parameters
-    ----------
-    us : array_like, shape (n,)
-        The stalled grasp's surface coordinates.
-    exclude : iterable of int
-        Contacts not to lift (say, the one lifted last, so that two do not take turns).
-    samples : int
-        Positions tried per contact.
-
-    Returns
-    -------
-    Relocation or None
-        None when no contact may be lifted, or none has an allowed position that is not
-        its own.
-    """
-    us = np.atleast_1d(np.asarray(us, dtype=np.float64))
-    grid, bp_grid, bm_grid = problem.surface_extents(samples)
-    task = problem.task
-    own_p, own_m = problem.extents(us)  # (n, N): each contact's share of beta+ and beta-
-    skip = set(int(j) for j in exclude)
-    best = None
-    for j in range(len(us)):
-        if j in skip:
-            continue
-        ok = problem.constraints.allowed(grid, j)
-        ok &= np.abs((grid - us[j] + 0.5 * problem.length) % problem.length
-                     - 0.5 * problem.length) > 0.5 * problem.length / samples
-        if not ok.any():
-            continue
-        ep = task.alpha_plus - (own_p.sum(axis=0) - own_p[j] + bp_grid[ok])  # (m', N)
-        em = task.alpha_minus - (own_m.sum(axis=0) - own_m[j] + bm_grid[ok])
-        r2 = (np.maximum(ep, 0.0) ** 2).sum(axis=1) + (np.minimum(em, 0.0) ** 2).sum(axis=1)
-        i = int(np.argmin(r2))
-        if best is None or r2[i] < best.residual2:
-            best = Relocation(j, float(grid[ok][i]), float(r2[i]))
-    return best

@@ -63,6 +63,7 @@ def _summary(sel) -> dict:
         "astar_median_error2": finite_median([r["astar"]["error2"] for r in sel]),
         "restart_rate": float(np.mean([r["behaviours"]["restarts"] > 0 for r in sel])),
         "relocation_rate": float(np.mean([r["behaviours"]["relocations"] > 0 for r in sel])),
+        "slide_rate": float(np.mean([r["behaviours"]["slides"] > 0 for r in sel])),
         "restart_or_relocation_rate": float(np.mean([
             r["behaviours"]["restarts"] + r["behaviours"]["relocations"] > 0 for r in sel])),
     }
@@ -107,6 +108,7 @@ def _bench_run(fresh, n, s, init, bins, time_limit, repeats) -> dict:
         "init": [float(u) for u in init],
         "behaviours": {"goal": bool(r.goal), "time_s": tb, "steps": r.steps,
                        "restarts": r.restarts, "relocations": r.relocations,
+                       "slides": r.slides,
                        "error2": qb.error2,
                        "residual2": qb.residual2},
         "astar": {"goal": bool(a.found), "time_s": ta, "expansions": a.expansions,

@@ -10,14 +10,16 @@ state               behaviour
                     stage's harmonics; ``HARMONICS_RAISED`` moves to the next stage
 ``CHECK``           judge the grasp on the true geometry: covered and sufficient?
 ``SUBTASK``         one-sided subtasks on the deficient axes (the rule's blind spot)
-``RELOCATE``        the placed restart: one contact lifted and put down where the true
-                    geometry leaves the least uncovered error, the others kept (bounded)
+``SLIDE``           one contact slid along the surface to where the true geometry leaves
+                    the least uncovered error, the others kept (bounded); then CHECK
+``RELOCATE``        the placed restart, once no slide helps: one contact lifted and put
+                    down where the true geometry leaves the least uncovered error (bounded)
 ``RESTART``         a fresh, seeded random start, once the relocations are spent (bounded)
 ``DONE`` / ``FAILED`` terminal; FAILED still returns the best grasp seen (anytime)
 ==================  ===========================================================================
 
 Transitions fire on events (``START``, ``CONVERGED``, ``HARMONICS_RAISED``,
-``GOAL_REACHED``, ``DEFICIENT``, ``STALLED``, ``CONSTRAINT_HIT``, ``RELOCATED``,
+``GOAL_REACHED``, ``DEFICIENT``, ``STALLED``, ``CONSTRAINT_HIT``, ``SLID``, ``RELOCATED``,
 ``RESTARTED``, ``BUDGET_SPENT``); every transition is appended to the trace with the
 contacts, errors and harmonics at that moment. Each state has a precondition checked on
 entry and a postcondition checked on exit; a violation is a planner bug and raises
@@ -35,16 +37,17 @@ import numpy as np
 from graspsense.modeling.base.reprs import short_repr
 from graspsense.modeling.base.tolerances import COARSE_GAIN_TOL, COARSE_STEP_TOL
 from graspsense.planning.machine import Machine, StateMachineError
-from graspsense.planning.planar.behaviours import assign_subtasks, contact_geometry, relocate
+from graspsense.planning.planar.behaviours import assign_subtasks, contact_geometry
+from graspsense.planning.planar.placement import relocate, slide
 from graspsense.planning.planar.pregrasp import PlanarHand, pregrasp
 from graspsense.planning.planar.problem import PlanarProblem
 
 __all__ = ["PlannerConfig", "PlanResult", "StateMachineError", "plan_grasp", "STATES", "EVENTS"]
 
-STATES = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "SUBTASK", "RELOCATE", "RESTART", "DONE",
-          "FAILED")
+STATES = ("PREGRASP", "CONTACT_GEOMETRY", "CHECK", "SUBTASK", "SLIDE", "RELOCATE", "RESTART",
+          "DONE", "FAILED")
 EVENTS = ("START", "CONVERGED", "HARMONICS_RAISED", "GOAL_REACHED", "DEFICIENT", "STALLED",
-          "CONSTRAINT_HIT", "RELOCATED", "RESTARTED", "BUDGET_SPENT")
+          "CONSTRAINT_HIT", "SLID", "RELOCATED", "RESTARTED", "BUDGET_SPENT")
 
 
 @dataclass
@@ -62,8 +65,14 @@ class PlannerConfig:
         End as soon as the grasp is covered and sufficient (anytime: the first goal).
     max_restarts : int
         Drawn (random) restarts, once the relocations are spent.
+    max_slides : int
+        Slides (``SLIDE``) in the whole run.
+    slide_reach : float
+        How far a slide may move a contact each way, as a fraction of the perimeter.
+    slide_samples : int
+        Positions a slide tries on each side of each contact.
     max_relocations : int
-        Placed restarts (``RELOCATE``) in the whole run.
+        Placed restarts (``RELOCATE``) in the whole run, once no slide helps.
     relocation_samples : int
         Positions a relocation tries per contact.
     max_subtask_rounds : int
@@ -82,6 +91,9 @@ class PlannerConfig:
     graduated: bool = True
     stop_at_goal: bool = True
     max_restarts: int = 8
+    max_slides: int = 16
+    slide_reach: float = 0.25
+    slide_samples: int = 64
     max_relocations: int = 8
     relocation_samples: int = 256
     max_subtask_rounds: int = 3
@@ -115,6 +127,8 @@ class PlanResult:
         Drawn restarts.
     relocations : int
         Placed restarts (one contact relocated).
+    slides : int
+        Contacts slid along the surface by the true geometry's uncovered error.
     """
 
     __repr__ = short_repr
@@ -129,6 +143,7 @@ class PlanResult:
     restarts: int = 0
     hand_poses: list = field(default_factory=list)
     relocations: int = 0
+    slides: int = 0
 
 
 class _Machine(Machine):
@@ -142,6 +157,8 @@ class _Machine(Machine):
         self.time_to_goal = None
         self.restarts = 0
         self.relocations = 0
+        self.slides = 0
+        self._nothing_to_slide = False
         self._lifted = -1  # the contact relocated last: not lifted again next time
         self._nothing_to_lift = False
         self.subtask_rounds = 0
@@ -234,7 +251,7 @@ class _Machine(Machine):
             self.paths[j].append(u)
 
     def _pre(self, state):
-        if state in ("CONTACT_GEOMETRY", "SUBTASK", "CHECK"):
+        if state in ("CONTACT_GEOMETRY", "SUBTASK", "CHECK", "SLIDE"):
             for j, u in enumerate(self.us):
                 if not self.p.constraints.allows(u, j):
                     raise StateMachineError(f"{state}: contact {j} starts inaccessible")
@@ -242,7 +259,7 @@ class _Machine(Machine):
             raise StateMachineError("CONTACT_GEOMETRY entered past the harmonic schedule")
 
     def _post(self, state):
-        if state in ("CONTACT_GEOMETRY", "SUBTASK", "PREGRASP"):
+        if state in ("CONTACT_GEOMETRY", "SUBTASK", "PREGRASP", "SLIDE"):
             for j, u in enumerate(self.us):
                 if not self.p.constraints.allows(u, j):
                     raise StateMachineError(f"{state}: left contact {j} on inaccessible surface")
@@ -261,6 +278,7 @@ class _Machine(Machine):
             us=us, goal=q.goal, steps=self.steps, time_s=time.perf_counter() - self.t0,
             time_to_goal_s=self.time_to_goal, trace=self.trace, paths=self.paths,
             restarts=self.restarts, hand_poses=self.hand_poses, relocations=self.relocations,
+            slides=self.slides,
         )
 
     def _pregrasp(self):
@@ -317,8 +335,11 @@ class _Machine(Machine):
             self._stalled(q)
 
     def _stalled(self, q):
-        """Stalled short of the goal: a placed restart, else a drawn one, else give up."""
-        if self.relocations < self.cfg.max_relocations and not self._nothing_to_lift:
+        """Stalled short of the goal: a slide, else a placed restart, else a drawn one,
+        else give up."""
+        if self.slides < self.cfg.max_slides and not self._nothing_to_slide:
+            self._record("STALLED", "SLIDE", q)
+        elif self.relocations < self.cfg.max_relocations and not self._nothing_to_lift:
             self._record("STALLED", "RELOCATE", q)
         elif self.restarts < self.cfg.max_restarts:
             self._record("STALLED", "RESTART", q)
@@ -341,6 +362,22 @@ class _Machine(Machine):
         self.stage = len(self.schedule) - 1
         self._record("CONVERGED", "CONTACT_GEOMETRY", q)
 
+    def _slide(self):
+        move = slide(self.p, self.us, reach=self.cfg.slide_reach,
+                     samples=self.cfg.slide_samples)
+        if move is None:  # no slide lowers the uncovered error: lift a contact instead
+            self._nothing_to_slide = True
+            self._stalled(self._quality(self.us))
+            return
+        self.slides += 1
+        self.steps += 1
+        self.us = self.us.copy()
+        self.us[move.contact] = move.u
+        self.paths[move.contact].append(move.u)  # the finger stays on the surface
+        # judged again at once; the subtask rounds spent stay spent, so a slide that leaves
+        # the grasp short leads to the next slide, not back into the same cycle
+        self._record("SLID", "CHECK", self._consider(self.us))
+
     def _relocate(self):
         move = relocate(self.p, self.us, exclude=(self._lifted,),
                         samples=self.cfg.relocation_samples)
@@ -350,6 +387,7 @@ class _Machine(Machine):
             return
         self.relocations += 1
         self._lifted = move.contact
+        self._nothing_to_slide = False
         self.subtask_rounds = 0
         self.stage = 0  # descend again from the coarsest model, as from any start
         self.us = self.us.copy()
@@ -361,7 +399,7 @@ class _Machine(Machine):
     def _restart(self):
         self.restarts += 1
         self._lifted = -1
-        self._nothing_to_lift = False
+        self._nothing_to_lift = self._nothing_to_slide = False
         self.subtask_rounds = 0
         self.stage = 0
         self.us = self._random_start()
@@ -387,7 +425,7 @@ def plan_grasp(problem: PlanarProblem, config: PlannerConfig | None = None,
     ------
     ValueError
         If ``init`` has the wrong length or puts a contact on inaccessible surface, or the
-        relocation settings are out of range.
+        relocation or slide settings are out of range.
     """
     cfg = config or PlannerConfig()
     if cfg.n_contacts < 1:
@@ -395,6 +433,10 @@ def plan_grasp(problem: PlanarProblem, config: PlannerConfig | None = None,
     if cfg.relocation_samples < 1 or cfg.max_relocations < 0:
         raise ValueError(f"relocation_samples must be >= 1 and max_relocations >= 0, got "
                          f"{cfg.relocation_samples} and {cfg.max_relocations}")
+    if cfg.max_slides < 0 or cfg.slide_samples < 1 or not 0.0 < cfg.slide_reach <= 0.5:
+        raise ValueError(f"max_slides must be >= 0, slide_samples >= 1 and slide_reach in "
+                         f"(0, 0.5], got {cfg.max_slides}, {cfg.slide_samples} and "
+                         f"{cfg.slide_reach}")
     if problem.constraints.ranges is not None and len(problem.constraints.ranges) != cfg.n_contacts:
         raise ValueError(
             f"{len(problem.constraints.ranges)} contact ranges given for {cfg.n_contacts} contacts"

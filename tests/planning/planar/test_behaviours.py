@@ -1,5 +1,4 @@
-"""planning.planar.behaviours: Contact Geometry, its migration field, subtasks, relocation
-and Pregrasp."""
+"""planning.planar.behaviours: Contact Geometry, its migration field and subtasks."""
 
 import numpy as np
 import pytest
@@ -15,7 +14,6 @@ from graspsense.planning.planar.behaviours import (
     assign_subtasks,
     contact_geometry,
     migration_field,
-    relocate,
 )
 from graspsense.planning.planar.problem import Constraints
 
@@ -145,72 +143,3 @@ def test_float_contact_geometry_equals_the_general_update(kind):
                                            atol=1e-12)
                 walked += a.steps
     assert walked > 50  # the runs moved: the comparison had something to compare
-
-
-def _fxfy_square():
-    from graspsense.modeling.planar.contacts import ContactModel
-    from graspsense.modeling.planar.contours import make_contour
-    from graspsense.planning.planar.problem import PlanarProblem
-    from graspsense.planning.tasks import parse_task
-
-    return PlanarProblem(make_contour("square"), ContactModel("frictionless"),
-                         parse_task("fx,fy"))
-
-
-def test_relocate_lifts_a_redundant_contact_onto_the_missing_side():
-    # By hand. The square (side 2, u = 0 at the +x edge's midpoint, each edge 2 long),
-    # frictionless unit normals, the task fx, fy at +-1. Contacts at u = 0 (+x edge,
-    # pushes -x) and u = 4, 4.5 (-x edge, push +x): fx has beta+ = 2, beta- = -1
-    # (covered), fy nothing, so the uncovered error is 1^2 + 1^2 = 2.
-    # - Lifting a +x pusher onto the +y or -y edge keeps fx covered and covers one side
-    #   of fy: 1.
-    # - Lifting the only -x pusher (contact 0) uncovers fx- as it covers one fy side: 2.
-    # The first grid position on an edge of fy is u = 1 + 1/64 (positions (k + 1/2) 8/256,
-    # k = 32), on the +y edge (inward normal -y).
-    p = _fxfy_square()
-    us = [0.0, 4.0, 4.5]
-    assert p.evaluate(us).residual2 == pytest.approx(2.0)
-    move = relocate(p, us)
-    assert (move.contact, move.u, move.residual2) == (1, pytest.approx(1 + 1 / 64), 1.0)
-    assert relocate(p, us, exclude=(1,)).contact == 2
-    rest = relocate(p, us, exclude=(1, 2))
-    assert rest.contact == 0 and rest.residual2 == pytest.approx(2.0)
-    assert relocate(p, us, exclude=(0, 1, 2)) is None
-
-
-def test_relocate_respects_inaccessible_surface():
-    # the +y and -y edges (u in (1, 3) and (5, 7)) closed: no move covers fy any more, so
-    # the best is a move that leaves the error as it is (a +x pusher along its own edge)
-    p = _fxfy_square()
-    p.constraints = Constraints(8.0, [(1.0, 3.0), (5.0, 7.0)])
-    move = relocate(p, [0.0, 4.0, 4.5])
-    assert move.residual2 == pytest.approx(2.0)
-    assert p.constraints.allows(move.u, move.contact)
-
-
-@given(st.integers(0, 40), st.lists(st.floats(0.0, 0.999), min_size=3, max_size=3))
-def test_relocate_is_the_brute_force_best_single_move(seed, fractions):
-    # reference: every (contact, grid position) grasp evaluated on its own with the full
-    # grasp evaluation (extents summed from all generators afresh)
-    from graspsense.modeling.planar.contacts import ContactModel
-    from graspsense.modeling.planar.contours import make_contour
-    from graspsense.planning.planar.problem import PlanarProblem
-    from graspsense.planning.tasks import parse_task
-
-    p = PlanarProblem(make_contour(f"randpoly:{seed}"), ContactModel("friction"),
-                      parse_task("hypercube"))
-    us = np.array(fractions) * p.length
-    move = relocate(p, us, samples=32)
-    grid = (np.arange(32) + 0.5) * p.length / 32
-    best = np.inf
-    for j in range(3):
-        for u in grid:
-            if abs((u - us[j] + p.length / 2) % p.length - p.length / 2) <= p.length / 64:
-                continue  # its own place is not a move
-            trial = us.copy()
-            trial[j] = u
-            best = min(best, p.evaluate(trial, with_efficiency=False).residual2)
-    trial = us.copy()
-    trial[move.contact] = move.u
-    assert move.residual2 == pytest.approx(best, abs=1e-9)
-    assert p.evaluate(trial, with_efficiency=False).residual2 == pytest.approx(best, abs=1e-9)

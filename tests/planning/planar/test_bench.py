@@ -46,6 +46,8 @@ def test_random_polygons_beside_the_named_shapes():
     assert summ["runs"] == 2 and 0.0 <= summ["restart_rate"] <= 1.0
     assert summ["restart_rate"] == np.mean([r["behaviours"]["restarts"] > 0
                                             for r in out["runs"]])
+    for key, field in (("relocation_rate", "relocations"), ("slide_rate", "slides")):
+        assert summ[key] == np.mean([r["behaviours"][field] > 0 for r in out["runs"]])
 
 
 def test_random_polygons_from_a_later_seed():

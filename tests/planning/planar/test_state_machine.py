@@ -44,11 +44,11 @@ def test_a_plans_repr_is_one_short_line_not_its_trace():
 
 
 def test_a_deficient_grasp_is_never_reported_sufficient():
-    # on the exact model alone, with neither subtasks nor restarts, nothing moves the
-    # balanced midpoint grasp: the machine must end FAILED, not DONE
+    # on the exact model alone, with neither subtasks, slides nor restarts, nothing moves
+    # the balanced midpoint grasp: the machine must end FAILED, not DONE
     p = _problem()
     cfg = PlannerConfig(n_contacts=4, max_restarts=0, max_relocations=0, max_subtask_rounds=0,
-                        graduated=False)
+                        max_slides=0, graduated=False)
     r = plan_grasp(p, cfg, init=[0.0, 2.0, 4.0, 6.0])
     assert not r.goal
     assert r.trace[-1]["next"] == "FAILED"
@@ -151,18 +151,34 @@ def test_rigid_motion_leaves_sufficiency_and_epsilon_unchanged(seed, angle, tx, 
     assert qa.epsilon == pytest.approx(qb.epsilon, abs=1e-9)
 
 
-def test_a_stalled_grasp_is_relocated_not_redrawn():
+def test_a_stalled_grasp_is_slid_else_relocated_not_redrawn():
     # randpoly:11 from the bench's start (seed 1000): Contact Geometry and the subtasks
-    # cycle between two grasps short of coverage (uncovered error 0.03). Without
-    # relocations the machine draws fresh starts (3 of them before a goal); with them one
-    # contact at a time is put where the true grasp is least uncovered, and it gets there
-    # with no drawn start.
+    # cycle between two grasps short of coverage (uncovered error 0.03). With neither
+    # slides nor relocations the machine draws fresh starts (3 of them before a goal);
+    # with relocations alone one contact at a time is lifted and put where the true grasp
+    # is least uncovered, and it gets there with no drawn start; with slides (the
+    # default) contacts slide along the surface to the goal and none is lifted.
     p = _problem("randpoly:11", "friction")
     rng = np.random.default_rng(1000)
     init = [p.constraints.sample(rng, j) for j in range(3)]
-    drawn = plan_grasp(p, PlannerConfig(n_contacts=3, max_relocations=0), init=init)
-    assert drawn.restarts > 0 and drawn.relocations == 0
-    r = plan_grasp(_problem("randpoly:11", "friction"), PlannerConfig(n_contacts=3), init=init)
+    drawn = plan_grasp(p, PlannerConfig(n_contacts=3, max_relocations=0, max_slides=0),
+                       init=init)
+    assert drawn.restarts > 0 and drawn.relocations == 0 and drawn.slides == 0
+    slid = plan_grasp(_problem("randpoly:11", "friction"), PlannerConfig(n_contacts=3),
+                      init=init)
+    assert slid.goal and slid.slides > 0 and slid.relocations == slid.restarts == 0
+    _check_trace(slid.trace)
+    moves = [t for t in slid.trace if t["event"] == "SLID"]
+    assert len(moves) == slid.slides
+    assert all(t["state"] == "SLIDE" and t["next"] == "CHECK" for t in moves)
+    # each slide is judged on the true geometry at once and lowers the uncovered error
+    for before, after in zip(slid.trace[:-1], slid.trace[1:], strict=True):
+        if after["event"] == "SLID":
+            assert before["event"] == "STALLED" and before["next"] == "SLIDE"
+            assert after["residual2"] < before["residual2"]
+    assert not any(np.isnan(path).any() for path in slid.paths)  # no contact lifted
+    r = plan_grasp(_problem("randpoly:11", "friction"), PlannerConfig(n_contacts=3,
+                   max_slides=0), init=init)
     assert r.goal and r.restarts == 0 and r.relocations > 0
     _check_trace(r.trace)
     moved = [t for t in r.trace if t["event"] == "RELOCATED"]
