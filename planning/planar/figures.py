@@ -83,6 +83,25 @@ def policy_figure(u, du, zeros, path, title: str = "", fixed: float | None = Non
     return save(fig, path)
 
 
+def _path_along_contour(ax, problem, us, j: int) -> None:
+    """Draw contact j's migration path: the positions it visited (dots), joined along the
+    contour the shorter way round (a contact that moves stays on the surface, so a move
+    round a corner is drawn round it, not as a chord), as a band over the outline (each
+    contact's band narrower than the one before, so that shared stretches show both)."""
+    length = problem.length
+    u = np.asarray(us, dtype=np.float64)
+    d = (np.diff(u) + 0.5 * length) % length - 0.5 * length  # signed, the shorter way
+    n = 1 + (np.abs(d) / (length / 256)).astype(int)
+    way = np.concatenate([u[:1]] + [u[k] + d[k] * np.arange(1, n[k] + 1) / n[k]
+                                    for k in range(len(d))])
+    line = problem.contour.evaluate(problem.contour.wrap(way)).points
+    dots = problem.contour.evaluate(problem.contour.wrap(u)).points
+    color = f"C{j % 10}"
+    ax.plot(line[:, 0], line[:, 1], "-", color=color, lw=6.0 - 1.5 * (j % 4), alpha=0.45,
+            solid_capstyle="round")
+    ax.plot(dots[:, 0], dots[:, 1], ".", color=color, ms=3)
+
+
 def _shape_panel(ax, problem, us, paths=None, title=""):
     poly = problem.contour.polyline(720)
     closed = np.vstack([poly, poly[:1]])
@@ -100,11 +119,9 @@ def _shape_panel(ax, problem, us, paths=None, title=""):
         for j, path in enumerate(paths):
             seg = []
             for u in list(path) + [np.nan]:
-                if np.isnan(u):
+                if np.isnan(u):  # a lifted contact: its path breaks
                     if len(seg) > 1:
-                        pts = problem.contour.evaluate(seg).points
-                        ax.plot(pts[:, 0], pts[:, 1], ".-", color=f"C{j % 10}", ms=2, lw=0.8,
-                                alpha=0.7)
+                        _path_along_contour(ax, problem, seg, j)
                     seg = []
                 else:
                     seg.append(u)

@@ -60,3 +60,27 @@ def test_bench_figure(tmp_path):
     res = bench_planar(seeds=1, time_limit=10.0, configs=(("square", "friction", 3, "hypercube"),))
     bench_figure(res, tmp_path / "bench.png")
     assert _is_png(tmp_path / "bench.png")
+
+
+def test_a_migration_path_is_drawn_along_the_contour_not_as_a_chord():
+    # The square (side 2, u = 0 at (1, 0), the corner (1, 1) at u = 1): a contact that
+    # moved from u = 0.5 to 1.5 and then to 7.5 (across u = 0, the shorter way: -2) is
+    # drawn on the outline, |x| = 1 or |y| = 1 at every point, past the corner (1, 1)
+    # within a drawing step (L / 256), and never inside the square the way the chord from
+    # (1, 0.5) to (0.5, 1) would be.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from graspsense.planning.planar.figures import _path_along_contour
+
+    p = PlanarProblem(make_contour("square"), ContactModel(), hypercube())
+    fig, ax = plt.subplots()
+    _path_along_contour(ax, p, [0.5, 1.5, 7.5], 0)
+    band, dots = (np.asarray(line.get_xydata()) for line in ax.lines)
+    plt.close(fig)
+    assert np.allclose(np.max(np.abs(band), axis=1), 1.0)
+    assert np.min(np.linalg.norm(band - [1.0, 1.0], axis=1)) < 8 / 256  # a drawing step
+    assert band[:, 0].min() > 0.49  # 1.5 to 7.5 went back through u = 0, not round -x
+    np.testing.assert_allclose(dots, [[1.0, 0.5], [0.5, 1.0], [1.0, -0.5]], atol=1e-12)
