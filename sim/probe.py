@@ -3,10 +3,11 @@
 Two modes:
 
 ``contact``
-    a sphere of radius 3 mm is driven along the ray by a constraint of bounded force
+    a sphere of radius 3 mm on an arm is driven along the ray by a motor of bounded force
     (``force`` N) through the physics engine until it touches the (held) object; the
-    engine's contact gives the point, the normal and the normal force, averaged over the
-    last steps once the push has settled.
+    engine's contact gives the point and the normal, and the normal force is the one that
+    balances the arm's push there (:func:`_normal_force`), averaged over the last steps
+    once the push has settled.
 ``ray``
     a ray cast: the first surface point along the ray and its normal, no force: fast.
 
@@ -127,6 +128,26 @@ def _quat_x_to(d: np.ndarray) -> list:
     return Rotation.from_matrix(np.c_[x, y, np.cross(x, y)]).as_quat().tolist()
 
 
+#: The flattest a contact may meet the approach and still have its normal force read off
+#: the arm's push (degrees between the surface and the approach line): at most
+#: ``push / sin(WEDGE_DEG)``, 57 times the push.
+WEDGE_DEG = 1.0
+
+
+def _normal_force(push: float, normal, d: np.ndarray) -> float:
+    """The normal force (N) at a contact of outward ``normal`` (3,) that balances the
+    arm's ``push`` (N, the motor's force along its axis) on the approach ``d`` (3,):
+    ``push / cos(angle between normal and -d)``, the cosine floored at ``sin(WEDGE_DEG)``.
+
+    The arm holds the sphere rigidly across its line, so a surface the approach meets at
+    a small angle wedges it, and the normal force that balances the push grows as
+    ``1 / sin``: 57 N for 2 N at 2 degrees, as the engine has it. Flatter than a degree
+    the engine's own figure is its solver's (5e9 N on one development object, a ledge
+    the line ran along 3 mm above), which no arm would bear."""
+    facing = max(-float(np.dot(normal, d)), np.sin(np.radians(WEDGE_DEG)))
+    return push / facing
+
+
 def _contact_probe(session, body, o, d, reach, force):
     p = session.p
     # the ray cast tells where contact will happen; start the sphere 1 cm before that
@@ -168,7 +189,8 @@ def _contact_probe(session, body, o, d, reach, force):
             cps = session.call("getContactPoints", sphere, body, 0)
             if cps:
                 c = max(cps, key=lambda c: c[9])
-                samples.append((np.asarray(c[6]), np.asarray(c[7]), float(c[9])))
+                push = abs(float(session.call("getJointState", sphere, 0)[3]))
+                samples.append((np.asarray(c[6]), np.asarray(c[7]), _normal_force(push, c[7], d)))
                 if len(samples) >= 60:
                     break
             elif session.call("getJointState", sphere, 0)[0] + float((start - o) @ d) > reach:

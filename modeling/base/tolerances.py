@@ -20,6 +20,10 @@ MIN_AREA_FRACTION = 1e-9
 #: Unit vectors: a basis vector whose norm is below this cannot be normalised.
 MIN_NORM = 1e-12
 
+#: Triangles in space: one whose doubled area ``|(b - a) x (c - a)|`` (m^2) is at most this
+#: is degenerate (a patch model refuses it; a face's triangulation leaves it out).
+MIN_TRIANGLE_AREA2 = 1e-18
+
 #: Coverage: a task direction is covered when ``e+ <= COVER_TOL`` and ``e- >= -COVER_TOL``.
 COVER_TOL = 1e-9
 

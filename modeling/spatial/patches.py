@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from graspsense.modeling.base.geometry import point_triangle_distance
+from graspsense.modeling.base.tolerances import MIN_TRIANGLE_AREA2
 
 __all__ = ["PatchModel", "PROVENANCE", "point_triangle_distance"]
 
@@ -68,7 +69,7 @@ class PatchModel:
         n = len(t)
         cross = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
         twice = np.linalg.norm(cross, axis=1)
-        if n and np.min(twice) <= 1e-18:
+        if n and np.min(twice) <= MIN_TRIANGLE_AREA2:
             raise ValueError(f"triangle {int(np.argmin(twice))} is degenerate (zero area)")
         wn = cross / np.where(twice > 0, twice, 1.0)[:, None]
         if normals is None:

@@ -345,13 +345,22 @@ def orient_face(face: Face, contains, voxel: float, centroid: np.ndarray) -> Non
 
 
 def face_triangles(face: Face) -> np.ndarray:
+    """The face's polygon triangulated, (t, 3, 3) (world, m), each counterclockwise seen
+    from outside; a corner repeated in a row is taken once, and triangles of zero area
+    (collinear corners) carry no surface and are left out."""
     n = face.plane[:3]
     e1, e2 = _basis(n)
     p = face.polygon
+    # a corner repeated in a row (snapped corners that coincide) stalls the ear clipping,
+    # which then returns part of the face: drop the repeats first
+    p = p[np.linalg.norm(p - np.roll(p, 1, axis=0), axis=1) > tol.MIN_NORM] if len(p) > 1 else p
     tri = triangulate_polygon(np.c_[p @ e1, p @ e2], strict=False)
-    t = p[tri]
+    t = p[tri].reshape(-1, 3, 3)
     if len(t):
-        wrong = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) @ n < 0
+        cross = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        real = np.linalg.norm(cross, axis=1) > tol.MIN_TRIANGLE_AREA2
+        t, cross = t[real], cross[real]
+        wrong = cross @ n < 0
         t[wrong] = t[wrong][:, ::-1]
     return t
 

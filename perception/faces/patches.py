@@ -25,6 +25,7 @@ from graspsense.perception.faces.bounds import (
     outline,
     overlaps,
     raster,
+    simplify,
     snap,
 )
 from graspsense.perception.faces.curved import cap_face, sagitta, strips
@@ -124,7 +125,9 @@ def _support_face(support_plane, seen_tris, seen_normals, dilated_contains, boun
     out = outline(region, lo, step)
     if out is None:
         return None
-    poly2 = snap(out, q2all, tol.VERTEX_SNAP)
+    poly2 = simplify(snap(out, q2all, tol.VERTEX_SNAP))  # snapped corners may coincide
+    if len(poly2) < 3:
+        return None
     poly3 = o + poly2[:, :1] * e1 + poly2[:, 1:] * e2
     f = Face(np.r_[n, -n @ o], poly3, [], 0.0, seen=False)
     c = poly3.mean(axis=0)

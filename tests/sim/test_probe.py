@@ -176,3 +176,44 @@ def test_validation(box_session):
     with pytest.raises(ValueError, match=">= 0"):
         ProbeNoise(sigma_p=-1)
 
+
+
+@pytest.mark.parametrize(("slope_deg", "force"), [
+    (2.0, 2.0 / np.sin(np.radians(2.0))),  # the wedge's balance, as the engine has it
+    (0.5, 2.0 / np.sin(np.radians(1.0))),  # flatter than a degree: the floor
+])
+def test_a_probe_wedged_on_a_ledge_reports_the_force_that_balances_its_push(slope_deg, force):
+    """The L-prism's notch: its floor y = 1/120 m (normal +y) and its riser x = 1/120 m.
+    The probe runs along the floor, sloping into it by slope_deg, aimed at the riser 0.2 mm
+    less than the tip's radius above the floor, so the sphere meets the floor first. The
+    arm holds the sphere on its line, so the floor wedges it: along the approach the
+    floor's normal force N balances the 2 N push as N sin(slope) = 2 (by hand). The
+    touch is on the floor, its normal +y. At 0.5 degrees the engine's 229 N is still
+    the balance, but the probe floors the angle at 1 degree (sim.probe.WEDGE_DEG): near
+    parallel the engine's figure is its solver's (5e9 N on one development object)."""
+    from graspsense.sim.probe import PROBE_RADIUS
+
+    floor = riser = 0.05 / 6
+    a = np.radians(slope_deg)
+    d = np.array([-np.cos(a), -np.sin(a), 0.0])
+    aimed = np.array([riser, floor + PROBE_RADIUS - 0.2e-3, 0.03])
+    with Session() as s:
+        b = spawn(s, make_object("lshape"), fixed=True)
+        t = probe(s, b, aimed - 0.09 * d, aimed)
+    assert t.hit
+    np.testing.assert_allclose(t.normal, [0, 1, 0], atol=1e-3)
+    assert t.point[1] == pytest.approx(floor, abs=2e-5)
+    assert riser < t.point[0] < aimed[0] - 0.09 * d[0]  # on the floor, short of the riser
+    assert t.force == pytest.approx(force, rel=0.02)
+
+
+def test_the_normal_force_is_the_push_over_the_contacts_cosine():
+    # by hand: head-on the push itself; at 45 degrees 2 / cos 45; along the approach the
+    # cosine is floored at sin(1 deg), so the figure stays 2 / sin(1 deg)
+    from graspsense.sim.probe import _normal_force
+
+    d = np.array([-1.0, 0.0, 0.0])
+    assert _normal_force(2.0, [1.0, 0.0, 0.0], d) == pytest.approx(2.0)
+    assert _normal_force(2.0, [np.sqrt(0.5), 0.0, np.sqrt(0.5)], d) == pytest.approx(
+        2.0 * np.sqrt(2.0))
+    assert _normal_force(2.0, [0.0, 0.0, 1.0], d) == pytest.approx(2.0 / np.sin(np.radians(1)))

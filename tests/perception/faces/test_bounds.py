@@ -6,10 +6,12 @@ import pytest
 from graspsense.perception.faces.bounds import (
     chain_loop,
     convex_hull,
+    face_triangles,
     loop_inside,
     simplify,
     snap,
 )
+from graspsense.perception.faces.planes import Face
 
 SQUARE = np.array([[0, 0], [0.04, 0], [0.04, 0.04], [0, 0.04]], dtype=float)
 
@@ -79,3 +81,20 @@ def test_loop_inside_is_the_share_of_the_raster_in_the_hull():
     share = loop_inside(SQUARE + [0.03, 0.0], o, e1, e2, lambda q: q[:, 0] <= 0.05, 1e-3)
     assert share == pytest.approx(0.5, abs=0.05)
     assert loop_inside(SQUARE, o, e1, e2, lambda q: q[:, 0] <= 1.0, 1e-3) == 1.0
+
+
+def test_face_triangles_leave_out_what_has_no_area():
+    # The table's face of random:212 as perception closed it: an outline whose snapped
+    # corners coincided (two equal vertices in a row), which triangulated into a triangle
+    # of zero area that the patch model refuses. A square (4 cm, on z = 0, seen from
+    # below: normal -z) with its third corner repeated and a collinear midpoint: its
+    # triangles cover the square's 16 cm2, each of non-zero area, each counterclockwise
+    # seen from outside (the winding's normal is the face's).
+    sq = np.c_[SQUARE, np.zeros(4)][::-1]  # clockwise seen from above: -z outward
+    poly = np.array([sq[0], [0.02, 0.04, 0.0], sq[1], sq[2], sq[2], sq[3]])
+    face = Face(np.array([0.0, 0.0, -1.0, 0.0]), poly, [], 0.0, seen=False)
+    tris = face_triangles(face)
+    cross = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    assert np.all(np.linalg.norm(cross, axis=1) > 1e-12)
+    assert np.all(cross @ [0.0, 0.0, -1.0] > 0)
+    assert 0.5 * np.linalg.norm(cross, axis=1).sum() == pytest.approx(0.04 ** 2)
