@@ -118,14 +118,15 @@ def probe(session, body: int, origin, toward, mode: str = "contact", reach: floa
     return Touch(t, o, d, True, point, normal, float(fn), reason)
 
 
-def _quat_x_to(d: np.ndarray) -> list:
-    """A quaternion (x, y, z, w) turning the x axis onto the unit vector ``d`` (3,)."""
+def _frame_x_to(d: np.ndarray) -> tuple[np.ndarray, list]:
+    """A right-handed frame whose x axis is the unit vector ``d`` (3,): its rotation
+    matrix (3, 3), columns ``d, t1, t2`` (:func:`tangent_basis`), and the same as a
+    quaternion (x, y, z, w) for pybullet."""
     from scipy.spatial.transform import Rotation
 
     x = np.asarray(d, dtype=np.float64)
-    y = np.cross([0.0, 0.0, 1.0] if abs(x[2]) < 0.9 else [1.0, 0.0, 0.0], x)
-    y /= np.linalg.norm(y)
-    return Rotation.from_matrix(np.c_[x, y, np.cross(x, y)]).as_quat().tolist()
+    R = np.c_[x, *tangent_basis(x)]
+    return R, Rotation.from_matrix(R).as_quat().tolist()
 
 
 #: The flattest a contact may meet the approach and still have its normal force read off
@@ -163,7 +164,7 @@ def _contact_probe(session, body, o, d, reach, force):
     # constraint capped at the push instead caps each of its world axes, so on an object
     # turned about z its push leaned off the line and the sphere slid along the surface
     # (2 mm at the median of the development objects' touches) and pushed harder than set
-    q_WL = _quat_x_to(d)
+    R_WL, q_WL = _frame_x_to(d)
     sphere = session.call(
         "createMultiBody", baseMass=0.0, baseCollisionShapeIndex=-1,
         basePosition=start.tolist(), baseOrientation=q_WL,
@@ -179,7 +180,6 @@ def _contact_probe(session, body, o, d, reach, force):
                      targetVelocity=APPROACH_SPEED, force=force)
         # the arm carries the sphere's weight (a force in the link's frame, which is the
         # base's: x along the approach)
-        R_WL = np.asarray(session.call("getMatrixFromQuaternion", q_WL)).reshape(3, 3)
         lift = (R_WL.T @ [0.0, 0.0, -PROBE_MASS * SETTINGS["gravity"]]).tolist()
         samples = []
         for _ in range(2000):

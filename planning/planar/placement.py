@@ -49,20 +49,15 @@ class Placement:
 def _uncovered(problem: PlanarProblem, us: np.ndarray):
     """The uncovered squared task error of ``us`` with one contact moved: a function of
     ``(j, bp, bm)`` giving it (m,) for contact ``j`` replaced by one at each of m
-    positions whose extents are ``bp`` and ``bm`` (m, N); with no arguments, the error of
-    ``us`` itself (a float)."""
+    positions whose extents are ``bp`` and ``bm`` (m, N)."""
     task = problem.task
     own_p, own_m = problem.extents(us)  # (n, N): each contact's share of beta+ and beta-
     tot_p, tot_m = own_p.sum(axis=0), own_m.sum(axis=0)
 
-    def r2(j=None, bp=None, bm=None):
-        if j is None:
-            ep, em = (task.alpha_plus - tot_p)[None], (task.alpha_minus - tot_m)[None]
-        else:
-            ep = task.alpha_plus - (tot_p - own_p[j] + bp)  # (m, N)
-            em = task.alpha_minus - (tot_m - own_m[j] + bm)
-        out = (np.maximum(ep, 0.0) ** 2).sum(axis=1) + (np.minimum(em, 0.0) ** 2).sum(axis=1)
-        return float(out[0]) if j is None else out
+    def r2(j, bp, bm):
+        ep = task.alpha_plus - (tot_p - own_p[j] + bp)  # (m, N)
+        em = task.alpha_minus - (tot_m - own_m[j] + bm)
+        return (np.maximum(ep, 0.0) ** 2).sum(axis=1) + (np.minimum(em, 0.0) ** 2).sum(axis=1)
 
     return r2
 
@@ -101,7 +96,7 @@ def slide(problem: PlanarProblem, us, reach: float = 0.25, samples: int = 64
         raise ValueError(f"samples must be a whole number >= 1, got {samples}")
     us = np.atleast_1d(np.asarray(us, dtype=np.float64))
     uncovered = _uncovered(problem, us)
-    here = uncovered()
+    here = problem.judge(us).residual2
     offsets = np.arange(1, int(samples) + 1) * (reach * problem.length / samples)
     best = None
     for j in range(len(us)):
