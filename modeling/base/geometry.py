@@ -32,6 +32,7 @@ __all__ = [
     "sample_surface",
     "surface_quadrature",
     "point_triangle_distance",
+    "points_triangle_distances",
     "closest_point_on_triangles",
     "segment_columns",
     "nearest_segment_distance",
@@ -207,25 +208,26 @@ def surface_quadrature(tris: np.ndarray, density: float) -> tuple[np.ndarray, np
 
 
 def _nearest_on_each(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For one point (3,), the nearest point (n, 3) of each triangle of (n, 3, 3) and its
-    distance (n,): the foot on the plane when it falls inside the triangle, else the
+    """For points (k, 3), the nearest point (k, n, 3) of each triangle of (n, 3, 3) and
+    its distance (k, n): the foot on the plane when it falls inside the triangle, else the
     nearest point of its edges (a triangle of no area has only its edges)."""
+    p = p[:, None, :]
     a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
     nrm = np.cross(b - a, c - a)
     nn = np.linalg.norm(nrm, axis=1)
     nhat = nrm / np.where(nn > 0, nn, 1.0)[:, None]
-    d_plane = np.einsum("ij,ij->i", p - a, nhat)
-    where = p - d_plane[:, None] * nhat  # the projection onto each plane
-    inside = nn > 0
+    d_plane = np.einsum("kij,ij->ki", p - a, nhat)
+    where = p - d_plane[..., None] * nhat  # the projection onto each plane
+    inside = np.broadcast_to(nn > 0, d_plane.shape).copy()
     for x, y in ((a, b), (b, c), (c, a)):
-        inside &= np.einsum("ij,ij->i", np.cross(y - x, where - x), nhat) >= 0
+        inside &= np.einsum("kij,ij->ki", np.cross(y - x, where - x), nhat) >= 0
     best = np.where(inside, np.abs(d_plane), np.inf)
     for x, y in ((a, b), (b, c), (c, a)):
         e = y - x
-        t = np.clip(np.einsum("ij,ij->i", p - x, e) / np.maximum(np.einsum("ij,ij->i", e, e),
-                                                                  1e-300), 0, 1)
-        on_edge = x + t[:, None] * e
-        d = np.linalg.norm(p - on_edge, axis=1)
+        t = np.clip(np.einsum("kij,ij->ki", p - x, e)
+                    / np.maximum(np.einsum("ij,ij->i", e, e), 1e-300), 0, 1)
+        on_edge = x + t[..., None] * e
+        d = np.linalg.norm(p - on_edge, axis=-1)
         closer = d < best
         best = np.where(closer, d, best)
         where[closer] = on_edge[closer]
@@ -234,7 +236,14 @@ def _nearest_on_each(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndarray, np.nd
 
 def point_triangle_distance(p: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """Euclidean distance from one point (3,) to each triangle of (n, 3, 3): (n,), m."""
-    return _nearest_on_each(np.asarray(p, dtype=np.float64).reshape(3),
+    return _nearest_on_each(np.asarray(p, dtype=np.float64).reshape(1, 3),
+                            np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3))[1][0]
+
+
+def points_triangle_distances(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Euclidean distance from each point of (k, 3) to each triangle of (n, 3, 3):
+    (k, n), m (:func:`point_triangle_distance` for k points at once)."""
+    return _nearest_on_each(np.asarray(points, dtype=np.float64).reshape(-1, 3),
                             np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3))[1]
 
 
@@ -259,9 +268,9 @@ def closest_point_on_triangles(p: np.ndarray, tris: np.ndarray) -> tuple[np.ndar
     tris = np.asarray(tris, dtype=np.float64).reshape(-1, 3, 3)
     if len(tris) == 0:
         raise ValueError("closest_point_on_triangles needs at least one triangle, got none")
-    where, dist = _nearest_on_each(p, tris)
-    k = int(np.argmin(dist))
-    return where[k], k
+    where, dist = _nearest_on_each(p[None], tris)
+    k = int(np.argmin(dist[0]))
+    return where[0, k], k
 
 
 def segment_columns(segs: np.ndarray) -> tuple:

@@ -104,14 +104,14 @@ def _tip_gap(centres: np.ndarray, tris: np.ndarray, radius: float) -> float:
     """The least distance (m) from tip spheres of ``radius`` centred at (k, 3) to the
     triangles (n, 3, 3), or ``radius`` (clear) when none lies within it: only triangles
     whose bounding boxes come that near the centres are measured."""
-    from graspsense.modeling.base.geometry import point_triangle_distance
+    from graspsense.modeling.base.geometry import points_triangle_distances
 
     lo, hi = centres.min(axis=0) - radius, centres.max(axis=0) + radius
     near = np.all((tris.max(axis=1) >= lo) & (tris.min(axis=1) <= hi), axis=1)
     if not near.any():
         return radius
     t = tris[near]
-    return min(float(point_triangle_distance(c, t).min()) for c in centres) - radius
+    return float(points_triangle_distances(centres, t).min()) - radius
 
 
 def closes_clear(hand: HandSpec, X_OH, assignment, points, normals_in, joints, triangles,

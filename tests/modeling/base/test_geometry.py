@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from graspsense.modeling.base.geometry import (
     closest_point_on_triangles,
     point_triangle_distance,
+    points_triangle_distances,
     polygon_signed_area,
     sample_surface,
     split_long_edges,
@@ -37,6 +38,21 @@ def test_point_triangle_distance_by_hand():
     # beside the hypotenuse: the foot on the edge x + y = 1 at (0.5, 0.5)
     d = point_triangle_distance(np.array([1.0, 1.0, 0.0]), TRI)[0]
     assert d == pytest.approx(np.sqrt(0.5))
+
+
+def test_points_triangle_distances_by_hand_and_as_one_point_each():
+    # the three places above at once, against a second triangle 3 above: (k=3, n=2), the
+    # first column 2, 1 and sqrt(1/2) as by hand, the second the hypotenuse of that and 3
+    two = np.concatenate([TRI, TRI + [0, 0, 3.0]])
+    pts = np.array([[0.25, 0.25, 2.0], [-1.0, 0, 0], [1.0, 1.0, 0.0]])
+    d = points_triangle_distances(pts, two)
+    assert d.shape == (3, 2)
+    np.testing.assert_allclose(d[:, 0], [2.0, 1.0, np.sqrt(0.5)])
+    np.testing.assert_allclose(d[:, 1], [1.0, np.sqrt(10.0), np.sqrt(9.5)])
+    rng = np.random.default_rng(3)
+    tris, many = rng.normal(size=(20, 3, 3)), rng.normal(size=(7, 3))
+    np.testing.assert_allclose(points_triangle_distances(many, tris),
+                               [point_triangle_distance(p, tris) for p in many])
 
 
 def test_closest_point_on_triangles_by_hand():
