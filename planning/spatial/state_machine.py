@@ -275,6 +275,11 @@ class _Machine(Machine):
     #: per palm) and tries so many of them, best first (:meth:`_fallback`).
     FALLBACK_PER_PALM = 3
     FALLBACK_TRIES = 4
+    #: Random contact sets the fallback draws when no sufficient contacts of its palms
+    #: close, and how many of the sufficient ones (largest epsilon first) it tries
+    #: (:meth:`_fallback`).
+    FALLBACK_SAMPLES = 300
+    FALLBACK_SAMPLE_TRIES = 10
 
     def _fallback(self):
         """``(uv, quality, reach)`` of a run that ended short of its goal.
@@ -283,15 +288,23 @@ class _Machine(Machine):
         reached) kept its contacts where the fingertips reach, but not their closing: from
         the approach posture of a moved contact a tip may start inside the object (on a
         2 cm slab, a fingertip set 2 cm back from one face lies in the other) and knock it
-        over before any finger touches. So the best contacts of each palm, best first (at
-        most :attr:`FALLBACK_TRIES`), get their fingers solved again from that palm and
-        their closing checked, else the best palm pose that closes clear
-        (:meth:`_closing_reach`); the first that closes is returned, though the best be a
-        goal the hand could not close on (set aside). When none closes clear, the same
-        again with the fingertips let graze (a tip's sphere may start up to half its radius
-        into the surface, its centre outside: on the 40 development objects' ground truth,
-        two seeds, 3 runs found no palm closing clear, and with grazing all 80 held). When
-        none does even so: the best contacts, unreachable.
+        over before any finger touches. So candidates get their fingers solved again and
+        their closing checked (:meth:`_closing_reach`), in this order, and the first that
+        closes is returned:
+
+        1. the palms' sufficient contacts (force closure on the true geometry), best first
+           (at most :attr:`FALLBACK_TRIES`);
+        2. else sufficient sets drawn at random (:meth:`_sufficient_samples`), the largest
+           epsilon first, each at the best palm pose that closes on it. Contact Geometry
+           descends the task's summed projections, which can be nearly covered with every
+           contact pushing one way: on 64 development objects' ground truth, 10 of the 11
+           grasps that failed in the trial were such fallbacks, with epsilon 0;
+        3. else the palms' other contacts, best first (:attr:`FALLBACK_TRIES`).
+
+        Each pass runs with the fingertips closing clear, then letting them graze (a tip's
+        sphere may start up to half its radius into the surface: on the 40 development
+        objects, two seeds, 3 runs found no palm closing clear, and grazing all 80 held).
+        When none closes even so: the best contacts, unreachable.
         """
         _, uv, q = self.best
         if self.cfg.hand is None or not self.cfg.fallback:
@@ -301,8 +314,22 @@ class _Machine(Machine):
         cands = sorted((c for kept in self._per_palm.values() for c in kept
                         if c[1].tobytes() not in self._blocked),
                        key=lambda c: c[0], reverse=True)
+        sufficient = [c for c in cands if c[0][1]][:self.FALLBACK_TRIES]
+        others = [c for c in cands if not c[0][1]][:self.FALLBACK_TRIES]
+        sampled = None
         for clearance in (0.0, -0.5 * self.cfg.hand.tip_radius):
-            for _, cuv, cq, r in cands[:self.FALLBACK_TRIES]:
+            for _, cuv, cq, r in sufficient:
+                got = self._closing_reach(cuv, r, clearance)
+                if got is not None and got.reachable:
+                    return cuv, cq, got
+            if sampled is None:
+                sampled = self._sufficient_samples()
+            for suv in sampled:
+                got = self._closing_reach(suv, None, clearance)
+                if got is not None and got.reachable:
+                    return suv, self._quality(suv), got
+        for clearance in (0.0, -0.5 * self.cfg.hand.tip_radius):
+            for _, cuv, cq, r in others:
                 got = self._closing_reach(cuv, r, clearance)
                 if got is not None and got.reachable:
                     return cuv, cq, got
@@ -310,11 +337,42 @@ class _Machine(Machine):
         return uv, q, None if r is None else Reach(False, r.X_OH, r.assignment, r.residuals,
                                                    r.joints)
 
+    def _sufficient_samples(self) -> list:
+        """The :attr:`FALLBACK_SAMPLE_TRIES` sufficient sets of largest epsilon among
+        :attr:`FALLBACK_SAMPLES` random sets shaped like the hand (as its starts are: the
+        contacts ``2 pi / F`` apart in azimuth at one height, each jittered by up to 0.1
+        rad and 2% of the height's period) and as many drawn uniformly
+        (:func:`planning.spatial.sampling.ranked_samples`), those with a contact out of
+        reach dropped. Any palm may take them: the last palm's finger ranges are lifted
+        first."""
+        from graspsense.planning.spatial.sampling import ranked_samples
+        from graspsense.planning.wrench import ferrari_canny, sufficiency
+
+        self.p.reach = None
+        n, f = self.cfg.n_contacts, self.cfg.hand.fingers
+        pu, pv = self.p.periods
+        v0, v1 = self.p.v_range if self.p.v_range is not None else (0.0, pv)
+        rng = np.random.default_rng([self.cfg.seed, 1])
+        ranked = []
+        for _ in range(self.FALLBACK_SAMPLES):
+            u0, v = rng.uniform(0, pu), rng.uniform(v0, v1)
+            uv = np.c_[u0 + 2 * np.pi * np.arange(n) / f + rng.uniform(-0.1, 0.1, n),
+                       v + rng.uniform(-0.02, 0.02, n) * pv]
+            uv = self.p.wrap(uv)
+            if not self.p.accessible(uv).all():
+                continue
+            g = self.p.generators(uv)
+            if len(g) and sufficiency(g, self.p.task).sufficient:
+                ranked.append((ferrari_canny(g, 1.0), uv))
+        ranked += ranked_samples(self.p, n, self.FALLBACK_SAMPLES, rng, keep="sufficient")[0]
+        ranked.sort(key=lambda c: -c[0])
+        return [uv for _, uv in ranked[:self.FALLBACK_SAMPLE_TRIES]]
+
     def _closing_reach(self, uv, r, clearance: float = 0.0):
         """The palm ``r``'s fingers solved again for contacts ``uv`` when they close
-        ``clearance`` (m) clear (:func:`planning.spatial.reach.closes_clear`), else the best
-        palm pose that does (:func:`planning.spatial.reach.reach`, unreachable when none);
-        None when a contact misses the surface."""
+        ``clearance`` (m) clear (:func:`planning.spatial.reach.closes_clear`), else (or
+        with ``r`` None) the best palm pose that does (:func:`planning.spatial.reach.reach`,
+        unreachable when none); None when a contact misses the surface."""
         from graspsense.modeling.hand import solve_hand
         from graspsense.planning.spatial.reach import Reach, closes_clear, reach
 
@@ -322,6 +380,9 @@ class _Machine(Machine):
         if not h.valid.all():
             return None
         hand = self.cfg.hand
+        if r is None:
+            return reach(h.points, h.normals, hand, triangles=self.p.triangles,
+                         clearance=clearance)
         sols = solve_hand(hand, r.X_OH, h.points, -h.normals, r.assignment, q0=r.joints)
         joints = [None if x is None else x.q for x in sols]
         if all(x is None or x.reachable for x in sols) and closes_clear(

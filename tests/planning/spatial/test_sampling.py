@@ -31,3 +31,28 @@ def test_with_a_hand_the_chosen_set_is_reachable(cube):
 def test_validation(cube):
     with pytest.raises(ValueError, match="samples must be >= 1"):
         sample_grasp(cube, 3, samples=0)
+
+
+def test_ranked_samples_keep_force_closure_sets_by_epsilon_whether_or_not_covered(cube):
+    # A task fifty times the unit hypercube is out of any three fingertips' reach at unit
+    # normal force (no sample covers it), yet force closure does not depend on the task's
+    # magnitudes: the sufficient sets are kept all the same, ranked by epsilon.
+    from graspsense.planning.spatial.problem import SpatialProblem
+    from graspsense.planning.spatial.sampling import ranked_samples
+    from graspsense.planning.tasks import hypercube
+    from graspsense.planning.wrench import sufficiency
+
+    big = SpatialProblem(cube.triangles, cube.contact, hypercube(6, magnitude=50.0),
+                         param=cube.param.name)
+    big.v_range = cube.v_range
+    goals, _ = ranked_samples(big, 3, 60, np.random.default_rng(3), keep="goal")
+    kept, first = ranked_samples(big, 3, 60, np.random.default_rng(3), keep="sufficient")
+    assert goals == [] and len(kept) > 0 and first is not None
+    eps = [e for e, _ in kept]
+    assert eps == sorted(eps, reverse=True)
+    for e, uv in kept:
+        g = big.generators(uv)
+        assert sufficiency(g, big.task).sufficient and not big.goal_of(g)
+        assert e == pytest.approx(ferrari_canny(g, 1.0))
+    with pytest.raises(ValueError, match="keep must be one of goal, sufficient"):
+        ranked_samples(big, 3, 1, np.random.default_rng(0), keep="covered")

@@ -147,6 +147,57 @@ def test_a_failed_run_falls_back_to_the_next_contacts_the_hand_closes_on(monkeyp
         plan_grasp_3d(P, Planner3DConfig(fallback="no"))
 
 
+def test_a_failed_run_falls_back_to_force_closure_before_contacts_without_it(monkeypatch):
+    # Fifty times the unit hypercube is never covered, so the run ends short of its goal;
+    # force closure does not depend on the magnitudes, so sufficient sets exist. With the
+    # palms' own contacts all refused, the fallback must return a sufficient set drawn at
+    # random (tried at a fresh palm search: no palm given), and must have tried every
+    # sufficient palm candidate before any sample, and every sample before the palms'
+    # insufficient contacts.
+    import graspsense.planning.spatial.state_machine as sm
+    from graspsense.planning.spatial.reach import Reach
+    from graspsense.planning.tasks import hypercube
+    from graspsense.planning.wrench import ferrari_canny, sufficiency
+
+    P = SpatialProblem(box_mesh((0.06, 0.06, 0.06)), ContactModel3D("friction", mu=0.5),
+                       hypercube(6, magnitude=50.0))
+    P.v_range = P.side_band()
+    real = sm._Machine._closing_reach
+    tried = []  # (sufficient, from a palm)
+
+    def palms_refused(self, uv, r, clearance=0.0):
+        tried.append((bool(sufficiency(P.generators(uv), P.task).sufficient), r is not None))
+        got = real(self, uv, r, clearance)
+        if r is not None and got is not None:
+            return Reach(False, got.X_OH, got.assignment, got.residuals, got.joints)
+        return got
+
+    monkeypatch.setattr(sm._Machine, "FALLBACK_SAMPLES", 40)  # fewer draws and tries:
+    monkeypatch.setattr(sm._Machine, "FALLBACK_SAMPLE_TRIES", 3)  # the order is the same
+    monkeypatch.setattr(sm._Machine, "_closing_reach", palms_refused)
+    r = plan_grasp_3d(P, Planner3DConfig(seed=0, max_restarts=1, hand=HandSpec()))
+    assert not r.goal and r.quality.sufficient and r.reach.reachable
+    assert tried[-1] == (True, False)  # the last tried was a sample, and it closed
+    first_sample = [palm for _, palm in tried].index(False)
+    assert all(suff for suff, _ in tried[:first_sample])
+    assert all(suff for suff, palm in tried if not palm)  # samples are all sufficient
+    assert ferrari_canny(P.generators(r.uv), 1.0) > 0
+
+    def all_refused(self, uv, r, clearance=0.0):
+        tried.append((bool(sufficiency(P.generators(uv), P.task).sufficient), r is not None))
+        got = real(self, uv, r, clearance)
+        return None if got is None else Reach(False, got.X_OH, got.assignment,
+                                              got.residuals, got.joints)
+
+    monkeypatch.setattr(sm._Machine, "_closing_reach", all_refused)
+    tried.clear()
+    r = plan_grasp_3d(P, Planner3DConfig(seed=0, max_restarts=1, hand=HandSpec()))
+    assert not r.reach.reachable
+    last_sample = len(tried) - 1 - [palm for _, palm in tried][::-1].index(False)
+    assert not any(suff for suff, _ in tried[last_sample + 1:])  # then the insufficient
+    assert all(palm for _, palm in tried[last_sample + 1:])
+
+
 def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
     # by hand: 1 / (4 min(M, N)), floored at 1/16
     assert stage_step((1, 1)) == 0.25
