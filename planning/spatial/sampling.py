@@ -17,11 +17,8 @@ import numpy as np
 
 from graspsense.planning.spatial.problem import SpatialProblem
 
-__all__ = ["SampledGrasp", "ranked_samples", "sample_grasp"]
-
-#: What :func:`ranked_samples` keeps: goals (task covered and sufficient), or every
-#: force-closure set (sufficient, the task perhaps not covered).
-KEEP = ("goal", "sufficient")
+__all__ = ["SampledGrasp", "ranked_samples", "sample_grasp", "uniform_sets", "hand_shaped_sets",
+           "rank_sufficient"]
 
 
 @dataclass
@@ -51,8 +48,9 @@ class SampledGrasp:
 
 
 def ranked_samples(problem: SpatialProblem, n_contacts: int, samples: int,
-                   rng: np.random.Generator, keep: str = "goal") -> tuple[list, float | None]:
-    """Draw ``samples`` random accessible contact sets; keep the ``keep`` ones (:data:`KEEP`).
+                   rng: np.random.Generator) -> tuple[list, float | None]:
+    """Draw ``samples`` random accessible contact sets, one contact at a time; keep the
+    goals (the task covered and the set sufficient).
 
     Returns
     -------
@@ -62,18 +60,15 @@ def ranked_samples(problem: SpatialProblem, n_contacts: int, samples: int,
     time_to_first_s : float or None
         Until the first kept set (s).
     """
-    from graspsense.planning.wrench import ferrari_canny, sufficiency
+    from graspsense.planning.wrench import ferrari_canny
 
-    if keep not in KEEP:
-        raise ValueError(f"keep must be one of {', '.join(KEEP)}, got '{str(keep)[:40]}'")
     t0 = time.perf_counter()
     first = None
     cands = []
     for _ in range(samples):
         uv = np.array([problem.sample(rng, j) for j in range(n_contacts)])
         g = problem.generators(uv)
-        if not (problem.goal_of(g) if keep == "goal"
-                else len(g) > 0 and sufficiency(g, problem.task).sufficient):
+        if not problem.goal_of(g):
             continue
         if first is None:
             first = time.perf_counter() - t0
@@ -104,3 +99,73 @@ def sample_grasp(problem: SpatialProblem, n_contacts: int = 3, samples: int = 20
             r = None
     return SampledGrasp(chosen[1], float(chosen[0]), len(cands), samples, first,
                         time.perf_counter() - t0, r)
+
+
+def _draw(problem: SpatialProblem, rng: np.random.Generator, j: int, k: int) -> np.ndarray:
+    """``k`` coordinate pairs (k, 2) drawn as :meth:`SpatialProblem.sample` draws one for
+    contact ``j`` (uniform over the periods, ``v_range`` and the contact's range), not yet
+    tested for access."""
+    pu, pv = problem.periods
+    if problem.ranges is not None:
+        (u0, u1), (v0, v1) = problem.ranges[j]
+        span = (u1 - u0) % pu or pu
+        return np.c_[(u0 + rng.uniform(0, span, k)) % pu, rng.uniform(v0, v1, k)]
+    v0, v1 = problem.v_range if problem.v_range is not None else (0.0, pv)
+    return np.c_[rng.uniform(0, pu, k), rng.uniform(v0, v1, k)]
+
+
+def uniform_sets(problem: SpatialProblem, n_contacts: int, count: int,
+                 rng: np.random.Generator, rounds: int = 8) -> np.ndarray:
+    """Up to ``count`` contact sets (m, n_contacts, 2), each contact drawn uniformly over
+    its own accessible surface, independently (:func:`ranked_samples`' draws, rejected in
+    batches of ``4 count`` rays cast together, at most ``rounds`` batches a contact);
+    fewer when a contact's accessible surface is that rare, none when it has none."""
+    if count < 1 or n_contacts < 1:
+        raise ValueError(f"count and n_contacts must be >= 1, got {count} and {n_contacts}")
+    per = []
+    for j in range(n_contacts):
+        got, have = [], 0
+        for _ in range(rounds):
+            uv = _draw(problem, rng, j, 4 * count)
+            ok = problem.accessible(uv, [j] * len(uv))
+            got.append(uv[ok])
+            have += int(ok.sum())
+            if have >= count:
+                break
+        per.append(np.concatenate(got)[:count])
+    m = min(len(x) for x in per)
+    return np.stack([x[:m] for x in per], axis=1)
+
+
+def hand_shaped_sets(problem: SpatialProblem, n_contacts: int, fingers: int, count: int,
+                     rng: np.random.Generator, jitter: float = 0.1) -> np.ndarray:
+    """Of ``count`` contact sets shaped like a hand of ``fingers`` closing at one height
+    (contact ``i`` at azimuth ``u0 + 2 pi i / fingers``, each jittered by up to ``jitter``
+    rad and 2% of the height's period; ``u0`` and the height uniform), the accessible ones
+    (m, n_contacts, 2), in the order drawn."""
+    if count < 1 or n_contacts < 1 or fingers < 1:
+        raise ValueError(f"count, n_contacts and fingers must be >= 1, got {count}, "
+                         f"{n_contacts} and {fingers}")
+    pu, pv = problem.periods
+    v0, v1 = problem.v_range if problem.v_range is not None else (0.0, pv)
+    u0, v = rng.uniform(0, pu, count), rng.uniform(v0, v1, count)
+    uv = np.stack([u0[:, None] + 2 * np.pi * np.arange(n_contacts) / fingers
+                   + rng.uniform(-jitter, jitter, (count, n_contacts)),
+                   v[:, None] + rng.uniform(-0.02, 0.02, (count, n_contacts)) * pv], axis=2)
+    uv = problem.wrap(uv.reshape(-1, 2)).reshape(count, n_contacts, 2)
+    ok = problem.accessible(uv.reshape(-1, 2), list(range(n_contacts)) * count)
+    return uv[ok.reshape(count, n_contacts).all(axis=1)]
+
+
+def rank_sufficient(problem: SpatialProblem, sets) -> list:
+    """The sufficient sets (force closure for the task) among ``sets`` (m, n, 2), as
+    ``(epsilon, uv (n, 2))`` (Ferrari-Canny, moment scale 1), the largest epsilon first."""
+    from graspsense.planning.wrench import ferrari_canny, sufficiency
+
+    out = []
+    for uv in sets:
+        g = problem.generators(uv)
+        if len(g) and sufficiency(g, problem.task).sufficient:
+            out.append((ferrari_canny(g, 1.0), uv))
+    out.sort(key=lambda c: -c[0])
+    return out

@@ -301,9 +301,10 @@ class _Machine(Machine):
            grasps that failed in the trial were such fallbacks, with epsilon 0;
         3. else the palms' other contacts, best first (:attr:`FALLBACK_TRIES`).
 
-        Each pass runs with the fingertips closing clear, then letting them graze (a tip's
-        sphere may start up to half its radius into the surface: on the 40 development
-        objects, two seeds, 3 runs found no palm closing clear, and grazing all 80 held).
+        Each step tries its candidates closing clear, then with the fingertips let graze,
+        before the next (a tip's sphere may start up to half its radius into the surface:
+        on the 40 development objects, two seeds, 3 runs found no palm closing clear, and
+        grazing all 80 held): a goal that closes grazing beats a random set.
         When none closes even so: the best contacts, unreachable.
         """
         _, uv, q = self.best
@@ -316,19 +317,19 @@ class _Machine(Machine):
                        key=lambda c: c[0], reverse=True)
         sufficient = [c for c in cands if c[0][1]][:self.FALLBACK_TRIES]
         others = [c for c in cands if not c[0][1]][:self.FALLBACK_TRIES]
-        sampled = None
-        for clearance in (0.0, -0.5 * self.cfg.hand.tip_radius):
+        graze = (0.0, -0.5 * self.cfg.hand.tip_radius)
+        for clearance in graze:
             for _, cuv, cq, r in sufficient:
                 got = self._closing_reach(cuv, r, clearance)
                 if got is not None and got.reachable:
                     return cuv, cq, got
-            if sampled is None:
-                sampled = self._sufficient_samples()
+        sampled = self._sufficient_samples()
+        for clearance in graze:
             for suv in sampled:
                 got = self._closing_reach(suv, None, clearance)
                 if got is not None and got.reachable:
                     return suv, self._quality(suv), got
-        for clearance in (0.0, -0.5 * self.cfg.hand.tip_radius):
+        for clearance in graze:
             for _, cuv, cq, r in others:
                 got = self._closing_reach(cuv, r, clearance)
                 if got is not None and got.reachable:
@@ -339,33 +340,18 @@ class _Machine(Machine):
 
     def _sufficient_samples(self) -> list:
         """The :attr:`FALLBACK_SAMPLE_TRIES` sufficient sets of largest epsilon among
-        :attr:`FALLBACK_SAMPLES` random sets shaped like the hand (as its starts are: the
-        contacts ``2 pi / F`` apart in azimuth at one height, each jittered by up to 0.1
-        rad and 2% of the height's period) and as many drawn uniformly
-        (:func:`planning.spatial.sampling.ranked_samples`), those with a contact out of
-        reach dropped. Any palm may take them: the last palm's finger ranges are lifted
-        first."""
-        from graspsense.planning.spatial.sampling import ranked_samples
-        from graspsense.planning.wrench import ferrari_canny, sufficiency
+        :attr:`FALLBACK_SAMPLES` random sets shaped like the hand, as its starts are, and as
+        many drawn uniformly over the accessible surface
+        (:mod:`planning.spatial.sampling`), the seed's own draws. Any palm may take them:
+        the last palm's finger ranges are lifted first."""
+        from graspsense.planning.spatial import sampling
 
         self.p.reach = None
-        n, f = self.cfg.n_contacts, self.cfg.hand.fingers
-        pu, pv = self.p.periods
-        v0, v1 = self.p.v_range if self.p.v_range is not None else (0.0, pv)
-        rng = np.random.default_rng([self.cfg.seed, 1])
-        ranked = []
-        for _ in range(self.FALLBACK_SAMPLES):
-            u0, v = rng.uniform(0, pu), rng.uniform(v0, v1)
-            uv = np.c_[u0 + 2 * np.pi * np.arange(n) / f + rng.uniform(-0.1, 0.1, n),
-                       v + rng.uniform(-0.02, 0.02, n) * pv]
-            uv = self.p.wrap(uv)
-            if not self.p.accessible(uv).all():
-                continue
-            g = self.p.generators(uv)
-            if len(g) and sufficiency(g, self.p.task).sufficient:
-                ranked.append((ferrari_canny(g, 1.0), uv))
-        ranked += ranked_samples(self.p, n, self.FALLBACK_SAMPLES, rng, keep="sufficient")[0]
-        ranked.sort(key=lambda c: -c[0])
+        n, rng = self.cfg.n_contacts, np.random.default_rng([self.cfg.seed, 1])
+        sets = [sampling.hand_shaped_sets(self.p, n, self.cfg.hand.fingers,
+                                          self.FALLBACK_SAMPLES, rng),
+                sampling.uniform_sets(self.p, n, self.FALLBACK_SAMPLES, rng)]
+        ranked = sampling.rank_sufficient(self.p, np.concatenate(sets))
         return [uv for _, uv in ranked[:self.FALLBACK_SAMPLE_TRIES]]
 
     def _closing_reach(self, uv, r, clearance: float = 0.0):

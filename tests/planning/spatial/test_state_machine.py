@@ -153,7 +153,7 @@ def test_a_failed_run_falls_back_to_force_closure_before_contacts_without_it(mon
     # palms' own contacts all refused, the fallback must return a sufficient set drawn at
     # random (tried at a fresh palm search: no palm given), and must have tried every
     # sufficient palm candidate before any sample, and every sample before the palms'
-    # insufficient contacts.
+    # insufficient contacts, each step closing clear and then grazing before the next.
     import graspsense.planning.spatial.state_machine as sm
     from graspsense.planning.spatial.reach import Reach
     from graspsense.planning.tasks import hypercube
@@ -183,19 +183,25 @@ def test_a_failed_run_falls_back_to_force_closure_before_contacts_without_it(mon
     assert all(suff for suff, palm in tried if not palm)  # samples are all sufficient
     assert ferrari_canny(P.generators(r.uv), 1.0) > 0
 
+    steps = []  # (step, pass): 0 the palms' sufficient, 1 the samples, 2 the palms' others;
+    # pass 0 closing clear, 1 grazing
+
     def all_refused(self, uv, r, clearance=0.0):
-        tried.append((bool(sufficiency(P.generators(uv), P.task).sufficient), r is not None))
+        suff = bool(sufficiency(P.generators(uv), P.task).sufficient)
+        steps.append((0 if r is not None and suff else 1 if r is None else 2,
+                      int(clearance < 0)))
         got = real(self, uv, r, clearance)
         return None if got is None else Reach(False, got.X_OH, got.assignment,
                                               got.residuals, got.joints)
 
     monkeypatch.setattr(sm._Machine, "_closing_reach", all_refused)
-    tried.clear()
     r = plan_grasp_3d(P, Planner3DConfig(seed=0, max_restarts=1, hand=HandSpec()))
     assert not r.reach.reachable
-    last_sample = len(tried) - 1 - [palm for _, palm in tried][::-1].index(False)
-    assert not any(suff for suff, _ in tried[last_sample + 1:])  # then the insufficient
-    assert all(palm for _, palm in tried[last_sample + 1:])
+    # each step closing clear and then grazing before the next: a palm's sufficient set
+    # that closes only grazing is taken before any random set (here every palm's kept
+    # contacts are sufficient, so there is no third step)
+    assert steps == sorted(steps)
+    assert {(0, 0), (0, 1), (1, 0), (1, 1)} <= set(steps)
 
 
 def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
