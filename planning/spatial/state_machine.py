@@ -292,8 +292,8 @@ class _Machine(Machine):
         their closing checked (:meth:`_closing_reach`), in this order, and the first that
         closes is returned:
 
-        1. the palms' sufficient contacts (force closure on the true geometry), best first
-           (at most :attr:`FALLBACK_TRIES`);
+        1. the palms' sufficient contacts (force closure on the problem's surface), best
+           first (at most :attr:`FALLBACK_TRIES`);
         2. else sufficient sets drawn at random (:meth:`_sufficient_samples`), the largest
            epsilon first, each at the best palm pose that closes on it. Contact Geometry
            descends the task's summed projections, which can be nearly covered with every
