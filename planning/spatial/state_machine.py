@@ -315,25 +315,18 @@ class _Machine(Machine):
         cands = sorted((c for kept in self._per_palm.values() for c in kept
                         if c[1].tobytes() not in self._blocked),
                        key=lambda c: c[0], reverse=True)
-        sufficient = [c for c in cands if c[0][1]][:self.FALLBACK_TRIES]
-        others = [c for c in cands if not c[0][1]][:self.FALLBACK_TRIES]
-        graze = (0.0, -0.5 * self.cfg.hand.tip_radius)
-        for clearance in graze:
-            for _, cuv, cq, r in sufficient:
-                got = self._closing_reach(cuv, r, clearance)
-                if got is not None and got.reachable:
-                    return cuv, cq, got
-        sampled = self._sufficient_samples()
-        for clearance in graze:
-            for suv in sampled:
-                got = self._closing_reach(suv, None, clearance)
-                if got is not None and got.reachable:
-                    return suv, self._quality(suv), got
-        for clearance in graze:
-            for _, cuv, cq, r in others:
-                got = self._closing_reach(cuv, r, clearance)
-                if got is not None and got.reachable:
-                    return cuv, cq, got
+
+        def steps():  # (uv, quality or None, palm or None), drawn only when reached
+            yield [c[1:] for c in cands if c[0][1]][:self.FALLBACK_TRIES]
+            yield [(suv, None, None) for suv in self._sufficient_samples()]
+            yield [c[1:] for c in cands if not c[0][1]][:self.FALLBACK_TRIES]
+
+        for step in steps():
+            for clearance in (0.0, -0.5 * self.cfg.hand.tip_radius):
+                for cuv, cq, r in step:
+                    got = self._closing_reach(cuv, r, clearance)
+                    if got is not None and got.reachable:
+                        return cuv, self._quality(cuv) if cq is None else cq, got
         r = self.best_reach
         return uv, q, None if r is None else Reach(False, r.X_OH, r.assignment, r.residuals,
                                                    r.joints)
