@@ -39,8 +39,9 @@ def side_cube():
 
 @pytest.fixture(scope="session")
 def loop_runs(tmp_path_factory):
-    """Explorations of LOOP_OBJECTS with seeds 0 and 1, run one by one (the reference the
-    sweeps must reproduce): ``(root, rows)``; the run directories are under root/runs.
+    """Explorations of LOOP_OBJECTS, one seed each (the cube's 1, the box's 0; the cube's
+    run is the one the replay tests replay): ``(root, rows)``; the run directories are
+    under root/runs.
 
     Made once per session: under pytest-xdist the first worker that asks runs them, in a
     folder all the workers share, while the others wait on a lock and then read its rows
@@ -59,8 +60,8 @@ def loop_runs(tmp_path_factory):
         fcntl.flock(lock, fcntl.LOCK_EX)
         if not done.exists():
             root.mkdir(exist_ok=True)
-            rows = [run_one(o, s, "task", str(root), LOOP_SETTINGS) for o in LOOP_OBJECTS
-                    for s in (0, 1)]
+            rows = [run_one(o, s, "task", str(root), LOOP_SETTINGS)
+                    for o, s in zip(LOOP_OBJECTS, (1, 0), strict=True)]
             done.write_text(json.dumps(rows))
         rows = json.loads(done.read_text())
     return root, rows

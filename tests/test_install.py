@@ -42,7 +42,7 @@ def test_installs_beside_the_index_perception_project(tmp_path):
         ".hypothesis"))
     _run([*pip, "install", "-q", src], tmp_path)
     out = json.loads(_run([venv / "bin" / "graspsense", "explore", "--object", "cube",
-                           "--views", "8", "--size", "320x240", "--touches", "1",
+                           "--views", "4", "--size", "160x120", "--touches", "1",
                            "--out", tmp_path / "run", "--json"], tmp_path))
     assert out["out"] == str(tmp_path / "run")
     assert (tmp_path / "run" / "run.json").exists() and out["held"] in (True, False)

@@ -3,7 +3,7 @@
 
 import numpy as np
 import pytest
-from support import LOOP_SETTINGS
+from support import FAST_SETTINGS
 
 from graspsense.planning.loop.bench import ANCHOR, bench_loop, bench_touch, touch_curves
 
@@ -11,8 +11,10 @@ pytestmark = pytest.mark.slow
 
 
 def test_bench_loop_compares_the_policies_on_the_same_runs(tmp_path):
+    # the comparison's bookkeeping, on the fast settings (the runs' quality is
+    # tests/planning/loop/test_explore.py's)
     r = bench_loop(seeds=1, workers=2, out=tmp_path, objects=("box:0.1,0.06,0.04",),
-                   policies=("task", "random"), settings=LOOP_SETTINGS)
+                   policies=("task", "random"), settings=dict(FAST_SETTINGS, touches=2))
     assert {x["policy"] for x in r["rows"]} == {"task", "random"}
     for p in ("task", "random"):
         rows = [x for x in r["rows"] if x["policy"] == p]
@@ -44,8 +46,6 @@ def test_touch_curves_are_medians_of_the_ratio_to_vision():
 
 
 def test_bench_touch_spends_the_budget_for_the_curve_and_not_for_the_hold(tmp_path):
-    from support import FAST_SETTINGS
-
     settings = dict(FAST_SETTINGS, touches=2)
     r = bench_touch(("cube",), seeds=1, workers=2, out=tmp_path, policies=("task", "random"),
                     settings=settings)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from support import LOOP_SETTINGS
+from support import FAST_SETTINGS, LOOP_SETTINGS
 
 from graspsense.perception.dataset.runs import RUN_FORMAT
 from graspsense.planning.cli import main
@@ -29,11 +29,23 @@ def test_run_name():
     assert run_name("/data/meshes/part.obj", 1) == "part-1"
 
 
-def _run(root, obj, seed):
+def _run(root, obj, seed, settings=LOOP_SETTINGS):
     from graspsense.planning.loop.sweep import run_key
 
     return Path(root) / "runs" / f"{run_name(obj, seed)}-task-" \
-        f"{run_key(obj, seed, 'task', LOOP_SETTINGS)}"
+        f"{run_key(obj, seed, 'task', settings)}"
+
+
+@pytest.fixture(scope="module")
+def fast_run(tmp_path_factory):
+    """A recorded run of the cube at seed 0 with the fast settings (3 views, one probe):
+    for the tests of what replay reads, where the run's quality does not matter."""
+    from graspsense.planning.loop.sweep import run_one
+
+    root = tmp_path_factory.mktemp("fast")
+    row = run_one("cube", 0, "task", str(root), FAST_SETTINGS)
+    assert row["status"] == "done", row
+    return _run(root, "cube", 0, FAST_SETTINGS)
 
 
 def test_explore_holds_on_two_objects_and_writes_the_run(loop_runs):
@@ -93,7 +105,7 @@ def test_replay_reproduces_the_run(loop_runs, tmp_path):
         np.testing.assert_allclose(a["F"], b["F"], atol=1e-12)
 
 
-def test_a_run_recorded_before_the_contour_generators_replays_without_them(loop_runs,
+def test_a_run_recorded_before_the_contour_generators_replays_without_them(fast_run,
                                                                           tmp_path,
                                                                           monkeypatch):
     # The run's manifest says it was perceived with them (the default); a manifest without
@@ -108,15 +120,14 @@ def test_a_run_recorded_before_the_contour_generators_replays_without_them(loop_
         return real(run, progress, contours=contours)
 
     monkeypatch.setattr(ex, "RecordedWorld", spy)
-    root, _ = loop_runs
     dst = tmp_path / "older"
-    shutil.copytree(_run(root, "cube", 1), dst)
+    shutil.copytree(fast_run, dst)
     assert replay(dst, out=tmp_path / "now")["reproduced"]
     m = json.loads((dst / "run.json").read_text())
     assert m["config"]["agent"]["contours"] is True
     del m["config"]["agent"]["contours"]
     (dst / "run.json").write_text(json.dumps(m))
-    replay(dst, out=tmp_path / "before")  # 8 views 45 degrees apart: no strips either way
+    replay(dst, out=tmp_path / "before")  # 3 views 120 degrees apart: no strips either way
     assert seen == [True, False]
 
 
@@ -132,13 +143,11 @@ def test_a_run_recorded_before_the_touch_floor_touches_above_its_trust():
     assert AgentConfig(**recorded_agent({"trust": 2e-3})).check().touch_floor == 2e-3
 
 
-def _tampered(loop_runs, tmp_path, edit, which):
-    """A copy of the cube-1 run with the last touch that ``which`` accepts edited;
+def _tampered(run, tmp_path, edit, which):
+    """A copy of the recorded ``run`` with the last touch that ``which`` accepts edited;
     returns (the copy, that touch's index)."""
-    root, _ = loop_runs
-    src = _run(root, "cube", 1)
     dst = tmp_path / "tampered"
-    shutil.copytree(src, dst)
+    shutil.copytree(run, dst)
     p = dst / "touches.jsonl"
     lines = [json.loads(x) for x in p.read_text().splitlines()]
     k = max(i for i, t in enumerate(lines) if which(t))
@@ -147,21 +156,21 @@ def _tampered(loop_runs, tmp_path, edit, which):
     return dst, k
 
 
-def test_replay_of_a_tampered_touch_fails_at_that_touch(loop_runs, tmp_path):
+def test_replay_of_a_tampered_touch_fails_at_that_touch(fast_run, tmp_path):
     def move(t):
         t["point"][2] += 0.002  # the datum of a touch, 2 mm off
 
-    d, k = _tampered(loop_runs, tmp_path, move, lambda t: t["hit"])  # a probe or a finger
+    d, k = _tampered(fast_run, tmp_path, move, lambda t: t["hit"])  # a probe or a finger
     with pytest.raises(Divergence, match=rf"model step {k + 1} \(after touch {k}\)"):
         replay(d, out=tmp_path / "out")
     assert not (tmp_path / "out").exists()
 
 
-def test_replay_of_a_tampered_request_names_the_touch(loop_runs, tmp_path, capsys):
+def test_replay_of_a_tampered_request_names_the_touch(fast_run, tmp_path, capsys):
     def turn(t):
         t["origin"][0] += 0.01  # the run "asked" for the touch from elsewhere
 
-    d, k = _tampered(loop_runs, tmp_path, turn, lambda t: not t["reason"].startswith("grasp"))
+    d, k = _tampered(fast_run, tmp_path, turn, lambda t: not t["reason"].startswith("grasp"))
     code = None
     try:
         main(["replay", str(d), "--out", str(tmp_path / "out"), "--json"])

@@ -29,18 +29,20 @@ def _same(rows_a, rows_b):
     assert a == b
 
 
-def _seed0(rows):
-    """The reference's seed-0 runs: the parallel sweeps run one seed per object (two
-    runs, one per worker), which shows the same as two seeds at half the time."""
-    return [r for r in rows if r["seed"] == 0]
+@pytest.fixture(scope="module")
+def fast_runs(tmp_path_factory):
+    """The reference the parallel sweeps must reproduce: LOOP_OBJECTS at seed 0 with the
+    fast settings, run one by one in this process (the sweeps' bookkeeping is under test
+    here, not the runs' quality: tests/planning/loop/test_explore.py has that)."""
+    root = tmp_path_factory.mktemp("one_by_one")
+    return [run_one(o, 0, "task", str(root), FAST_SETTINGS) for o in LOOP_OBJECTS]
 
 
-def test_a_pool_of_two_workers_gives_the_runs_one_by_one(loop_runs, tmp_path):
-    _, ref = loop_runs
+def test_a_pool_of_two_workers_gives_the_runs_one_by_one(fast_runs, tmp_path):
     r = sweep(LOOP_OBJECTS, 1, ("task",), out=tmp_path / "pool", workers=2,
-              settings=LOOP_SETTINGS)
+              settings=FAST_SETTINGS)
     assert r["backend"] == "pool:2" and len(r["rows"]) == 2
-    _same(r["rows"], _seed0(ref))
+    _same(r["rows"], fast_runs)
     rows = list(csv.DictReader((tmp_path / "pool" / "summary.csv").open()))
     assert [k for k in rows[0]] == list(ROW_KEYS) and len(rows) == 2
     s = json.loads((tmp_path / "pool" / "summary.json").read_text())
@@ -51,20 +53,19 @@ def test_a_pool_of_two_workers_gives_the_runs_one_by_one(loop_runs, tmp_path):
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "pool" / "runs").glob("*/run.json")}
     t0 = time.perf_counter()
     again = sweep(LOOP_OBJECTS, 1, ("task",), out=tmp_path / "pool", workers=1,
-                  settings=LOOP_SETTINGS)
+                  settings=FAST_SETTINGS)
     assert time.perf_counter() - t0 < 10
-    _same(again["rows"], _seed0(ref))
+    _same(again["rows"], fast_runs)
     assert before == {p: p.stat().st_mtime_ns for p in
                       (tmp_path / "pool" / "runs").glob("*/run.json")}
 
 
-def test_ray_local_gives_the_runs_one_by_one(loop_runs, tmp_path):
+def test_ray_local_gives_the_runs_one_by_one(fast_runs, tmp_path):
     pytest.importorskip("ray")
-    _, ref = loop_runs
     r = sweep(LOOP_OBJECTS, 1, ("task",), out=tmp_path / "ray", workers=2, ray="local",
-              settings=LOOP_SETTINGS)
+              settings=FAST_SETTINGS)
     assert r["backend"] == "ray:local" and len(r["rows"]) == 2
-    _same(r["rows"], _seed0(ref))
+    _same(r["rows"], fast_runs)
 
 
 def test_a_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path):
