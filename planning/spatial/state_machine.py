@@ -275,11 +275,13 @@ class _Machine(Machine):
     #: per palm) and tries so many of them, best first (:meth:`_fallback`).
     FALLBACK_PER_PALM = 3
     FALLBACK_TRIES = 4
-    #: Random contact sets the fallback draws when no sufficient contacts of its palms
-    #: close, and how many of the sufficient ones (largest epsilon first) it tries
-    #: (:meth:`_fallback`).
+    #: Random contact sets the fallback draws (of each kind, per round) when no
+    #: sufficient contacts of its palms close, how many of each round's sufficient ones
+    #: (largest epsilon first) it tries, and how many rounds it draws before it turns to
+    #: contacts without force closure (:meth:`_fallback`).
     FALLBACK_SAMPLES = 300
     FALLBACK_SAMPLE_TRIES = 10
+    FALLBACK_ROUNDS = 4
 
     def _fallback(self):
         """``(uv, quality, reach)`` of a run that ended short of its goal.
@@ -295,7 +297,10 @@ class _Machine(Machine):
         1. the palms' sufficient contacts (force closure on the problem's surface), best
            first (at most :attr:`FALLBACK_TRIES`);
         2. else sufficient sets drawn at random (:meth:`_sufficient_samples`), the largest
-           epsilon first, each at the best palm pose that closes on it. Contact Geometry
+           epsilon first, each at the best palm pose that closes on it, in up to
+           :attr:`FALLBACK_ROUNDS` rounds of fresh draws, each a step (on a flat object
+           few random sets have force closure, and fewer of those are in the hand's
+           reach). Contact Geometry
            descends the task's summed projections, which can be nearly covered with every
            contact pushing one way: on 64 development objects' ground truth, 10 of the 11
            grasps that failed in the trial were such fallbacks, with epsilon 0;
@@ -318,7 +323,9 @@ class _Machine(Machine):
 
         def steps():  # (uv, quality or None, palm or None), drawn only when reached
             yield [c[1:] for c in cands if c[0][1]][:self.FALLBACK_TRIES]
-            yield [(suv, None, None) for suv in self._sufficient_samples()]
+            rng = np.random.default_rng([self.cfg.seed, 1])
+            for _ in range(self.FALLBACK_ROUNDS):
+                yield [(suv, None, None) for suv in self._sufficient_samples(rng)]
             yield [c[1:] for c in cands if not c[0][1]][:self.FALLBACK_TRIES]
 
         for step in steps():
@@ -331,16 +338,17 @@ class _Machine(Machine):
         return uv, q, None if r is None else Reach(False, r.X_OH, r.assignment, r.residuals,
                                                    r.joints)
 
-    def _sufficient_samples(self) -> list:
+    def _sufficient_samples(self, rng) -> list:
         """The :attr:`FALLBACK_SAMPLE_TRIES` sufficient sets of largest epsilon among
         :attr:`FALLBACK_SAMPLES` random sets shaped like the hand, as its starts are, and as
         many drawn uniformly over the accessible surface
-        (:mod:`planning.spatial.sampling`), the seed's own draws. Any palm may take them:
-        the last palm's finger ranges are lifted first."""
+        (:mod:`planning.spatial.sampling`), drawn from ``rng`` (a Generator; the fallback's
+        own, seeded by the run's seed, so each round draws afresh). Any palm may take
+        them: the last palm's finger ranges are lifted first."""
         from graspsense.planning.spatial import sampling
 
         self.p.reach = None
-        n, rng = self.cfg.n_contacts, np.random.default_rng([self.cfg.seed, 1])
+        n = self.cfg.n_contacts
         sets = [sampling.hand_shaped_sets(self.p, n, self.cfg.hand.fingers,
                                           self.FALLBACK_SAMPLES, rng),
                 sampling.uniform_sets(self.p, n, self.FALLBACK_SAMPLES, rng)]

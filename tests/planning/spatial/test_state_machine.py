@@ -183,25 +183,42 @@ def test_a_failed_run_falls_back_to_force_closure_before_contacts_without_it(mon
     assert all(suff for suff, palm in tried if not palm)  # samples are all sufficient
     assert ferrari_canny(P.generators(r.uv), 1.0) > 0
 
-    steps = []  # (step, pass): 0 the palms' sufficient, 1 the samples, 2 the palms' others;
-    # pass 0 closing clear, 1 grazing
+    steps = []  # (step, round, pass): step 0 the palms' sufficient, 1 the samples (in
+    # rounds of fresh draws), 2 the palms' others; pass 0 closing clear, 1 grazing
+    rounds = []  # the sets each round of samples drew
+    real_samples = sm._Machine._sufficient_samples
+
+    def counted(self, rng):
+        rounds.append(real_samples(self, rng))
+        return rounds[-1]
 
     def all_refused(self, uv, r, clearance=0.0):
         suff = bool(sufficiency(P.generators(uv), P.task).sufficient)
-        steps.append((0 if r is not None and suff else 1 if r is None else 2,
-                      int(clearance < 0)))
+        step = 0 if r is not None and suff else 1 if r is None else 2
+        steps.append((step, len(rounds) if step == 1 else 0, int(clearance < 0)))
         got = real(self, uv, r, clearance)
         return None if got is None else Reach(False, got.X_OH, got.assignment,
                                               got.residuals, got.joints)
 
     monkeypatch.setattr(sm._Machine, "_closing_reach", all_refused)
+    monkeypatch.setattr(sm._Machine, "_sufficient_samples", counted)
     r = plan_grasp_3d(P, Planner3DConfig(seed=0, max_restarts=1, hand=HandSpec()))
     assert not r.reach.reachable
     # each step closing clear and then grazing before the next: a palm's sufficient set
     # that closes only grazing is taken before any random set (here every palm's kept
-    # contacts are sufficient, so there is no third step)
+    # contacts are sufficient, so there is no third step); every round of samples is
+    # tried, each with sets of its own
     assert steps == sorted(steps)
-    assert {(0, 0), (0, 1), (1, 0), (1, 1)} <= set(steps)
+    assert {(0, 0, 0), (0, 0, 1), (1, 1, 0), (1, 1, 1)} <= set(steps)
+    assert len(rounds) == sm._Machine.FALLBACK_ROUNDS
+    assert {(1, k, p) for k in range(1, len(rounds) + 1) for p in (0, 1)} <= set(steps)
+    drawn = [uv.tobytes() for sets in rounds for uv in sets]
+    assert len(set(drawn)) == len(drawn)
+    # the first round draws what the fallback drew before there were rounds: the
+    # fallback's own generator, seeded [seed, 1]
+    first = real_samples(sm._Machine(P, Planner3DConfig(seed=0, hand=HandSpec()), None),
+                         np.random.default_rng([0, 1]))
+    assert [uv.tobytes() for uv in first] == [uv.tobytes() for uv in rounds[0]]
 
 
 def test_stage_steps_are_a_quarter_wavelength_but_never_below_the_final_sixteenth():
