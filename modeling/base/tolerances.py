@@ -122,3 +122,9 @@ HOLE_GAP = 2e-3
 
 #: Inverse kinematics: a fingertip reaches its target when its centre is within this (m).
 IK_TOL = 1e-3
+
+#: A fingertip's sphere at its contact may overlap the object by at most this (m): its
+#: centre is within ``IK_TOL`` of where the sphere touches the contact alone, so a deeper
+#: overlap is another part of the object, where the sphere does not fit (a notch, a
+#: crevice), and the tip would stop there before it touches its contact.
+TIP_FIT_TOL = IK_TOL

@@ -19,7 +19,7 @@ import numpy as np
 
 from graspsense.modeling.hand import HandSpec, finger_base, ik_finger, palm_pose_for
 
-__all__ = ["Reach", "reach", "FingerReach", "closing_clearance", "closes_clear"]
+__all__ = ["Reach", "reach", "FingerReach", "closing_clearance", "closes_clear", "contact_fit"]
 
 
 @dataclass
@@ -114,12 +114,51 @@ def _tip_gap(centres: np.ndarray, tris: np.ndarray, radius: float) -> float:
     return float(points_triangle_distances(centres, t).min()) - radius
 
 
+def contact_fit(hand: HandSpec, X_OH, assignment, joints, triangles) -> np.ndarray:
+    """How far each fingertip's sphere at its contact posture lies clear of the object
+    (F,) (m; ``inf`` for an idle finger): about 0 where it touches its contact alone,
+    negative where it overlaps another part of the object (a notch the sphere does not
+    fit), which :func:`closing_clearance` does not see (it leaves the last fifth of the
+    path out, where the tip comes down onto its own face).
+
+    Parameters
+    ----------
+    X_OH : ndarray, shape (4, 4)
+        The palm in the object frame.
+    assignment : ndarray, shape (F,)
+        Contact index per finger, -1 idle.
+    joints : list of ndarray or None
+        Per finger, its joints at the contact.
+    triangles : ndarray, shape (n, 3, 3)
+        The object's surface (object frame, m).
+    """
+    from graspsense.modeling.hand import finger_points
+
+    X = np.asarray(X_OH, dtype=np.float64)
+    tris = np.asarray(triangles, dtype=np.float64)
+    out = np.full(hand.fingers, np.inf)
+    for f, c in enumerate(assignment):
+        if c < 0 or joints[f] is None:
+            continue
+        XB = X @ finger_base(hand, f)
+        tip = finger_points(hand, np.asarray(joints[f]))[-1] @ XB[:3, :3].T + XB[:3, 3]
+        out[f] = _tip_gap(tip[None], tris, hand.tip_radius)
+    return out
+
+
 def closes_clear(hand: HandSpec, X_OH, assignment, points, normals_in, joints, triangles,
                  clearance: float = 0.0) -> bool:
-    """Whether every assigned finger has its joints at the contact and closes on it at
-    least ``clearance`` (m) clear of the table and the object (:func:`closing_clearance`;
-    the arguments as there)."""
+    """Whether every assigned finger has its joints at the contact, closes on it at least
+    ``clearance`` (m) clear of the table and the object (:func:`closing_clearance`; the
+    arguments as there), and its tip fits there (:func:`contact_fit`): overlapping the
+    object by at most ``tolerances.TIP_FIT_TOL`` or, when ``clearance`` lets the tips
+    graze (negative), by at most that much."""
+    from graspsense.modeling.base.tolerances import TIP_FIT_TOL
+
     if any(q is None for q, c in zip(joints, assignment, strict=True) if c >= 0):
+        return False
+    if contact_fit(hand, X_OH, assignment, joints, triangles).min() < min(-TIP_FIT_TOL,
+                                                                          clearance):
         return False
     return bool(closing_clearance(hand, X_OH, assignment, points, normals_in, joints,
                                   triangles).min() >= clearance)

@@ -1,6 +1,7 @@
 """planning.spatial.reach: the hand's reach as contact ranges."""
 
 import numpy as np
+import pytest
 
 from graspsense.modeling.hand import HandSpec
 from graspsense.planning.spatial.reach import FingerReach, reach
@@ -65,6 +66,16 @@ def _cylinder_sides(radius=0.04, height=0.06, n=48):
     return prism_mesh(PolygonContour(np.c_[np.cos(a), np.sin(a)] * radius), 1.0, height)
 
 
+def _wall_before(p, out, distance):
+    """A square wall (two triangles, 4 cm a side) ``distance`` (m) out from the point ``p``
+    (3,) along the unit outward normal ``out`` (3,), facing it."""
+    side = np.cross(out, [0, 0, 1.0])
+    centre = p + distance * out
+    c = [centre + s * 0.02 * side + t * np.array([0, 0, 0.02])
+         for s, t in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    return np.array([[c[0], c[1], c[2]], [c[0], c[2], c[3]]])
+
+
 def test_closing_is_clear_on_an_open_side_and_blocked_by_the_table_or_a_wall():
     """Three contacts half-way up a cylinder's side close clear of it and of the table;
     the same contacts 2 mm above the table do not (the tip sphere, 8 mm in radius, sits
@@ -86,13 +97,7 @@ def test_closing_is_clear_on_an_open_side_and_blocked_by_the_table_or_a_wall():
     assert r_low.reachable and c_low.min() < -0.005  # ... but the table is in the way
     assert not reach(low, nl, hand, triangles=tris).reachable
     # a square wall (two triangles) facing contact 0, 1 cm out along its outward normal
-    out0 = -n[0]
-    side = np.cross(out0, [0, 0, 1.0])
-    centre = p[0] + 0.01 * out0
-    corners = [centre + s * 0.02 * side + t * np.array([0, 0, 0.02])
-               for s, t in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-    wall = np.array([[corners[0], corners[1], corners[2]], [corners[0], corners[2], corners[3]]])
-    walled = np.concatenate([tris, wall])
+    walled = np.concatenate([tris, _wall_before(p[0], -n[0], 0.01)])
     c_wall = closing_clearance(hand, r.X_OH, r.assignment, p, n, r.joints, walled)
     f0 = int(np.flatnonzero(r.assignment == 0)[0])
     assert c_wall[f0] < 0 and np.delete(c_wall, f0).min() > 0
@@ -120,3 +125,40 @@ def test_closes_clear_needs_every_finger_posed_and_clear():
     missing = list(r.joints)
     missing[int(np.flatnonzero(r.assignment >= 0)[0])] = None
     assert not closes_clear(hand, r.X_OH, r.assignment, p, n, missing, tris)
+
+
+def test_a_fingertip_that_does_not_fit_at_its_contact_is_refused(monkeypatch):
+    """At its contact a tip sphere (8 mm) on an open side touches that contact alone: its
+    fit is 0 (by hand: its centre 8 mm out along the normal from a point on the 48-gon's
+    circumcircle, which lies at most 0.04 (1 - cos(pi / 48)) = 0.09 mm outside the facet).
+    A wall 10 mm out in front of contact 0 passes 2 mm from that centre: the sphere
+    overlaps it by 8 - 2 = 6 mm (a notch 10 mm wide for a 16 mm tip); one 12 mm out by
+    4 mm. Closing clear, a fit may overlap by the IK's 1 mm only; grazing by as much as
+    the closing may (here 4.5 mm): the 6 mm notch is refused either way, the 4 mm one only
+    closing clear. (The closing path is taken as clear here, to judge the fit alone.)"""
+    import graspsense.planning.spatial.reach as rm
+
+    hand = HandSpec()
+    tris = _cylinder_sides()
+    p, n = _ring(0.03, [17, 137, 257])
+    r = reach(p, n, hand, triangles=tris)
+    fit = rm.contact_fit(hand, r.X_OH, r.assignment, r.joints, tris)
+    assert np.all(np.abs(fit) < 1e-4)
+    f0 = int(np.flatnonzero(r.assignment == 0)[0])
+    notch = np.concatenate([tris, _wall_before(p[0], -n[0], 0.010)])
+    fit_w = rm.contact_fit(hand, r.X_OH, r.assignment, r.joints, notch)
+    assert fit_w[f0] == pytest.approx(-0.006, abs=1e-4)
+    assert np.all(np.abs(np.delete(fit_w, f0)) < 1e-4)
+    wider = np.concatenate([tris, _wall_before(p[0], -n[0], 0.012)])
+    assert rm.contact_fit(hand, r.X_OH, r.assignment, r.joints, wider)[f0] == \
+        pytest.approx(-0.004, abs=1e-4)
+    monkeypatch.setattr(rm, "closing_clearance", lambda *a, **k: np.full(3, np.inf))
+    graze = -0.0045
+    assert rm.closes_clear(hand, r.X_OH, r.assignment, p, n, r.joints, tris)
+    assert not rm.closes_clear(hand, r.X_OH, r.assignment, p, n, r.joints, notch)
+    assert not rm.closes_clear(hand, r.X_OH, r.assignment, p, n, r.joints, notch, graze)
+    assert not rm.closes_clear(hand, r.X_OH, r.assignment, p, n, r.joints, wider)
+    assert rm.closes_clear(hand, r.X_OH, r.assignment, p, n, r.joints, wider, graze)
+    idle = r.assignment.copy()
+    idle[f0] = -1  # the finger at the wall idle: nothing of it to fit
+    assert np.isinf(rm.contact_fit(hand, r.X_OH, idle, r.joints, notch)[f0])
