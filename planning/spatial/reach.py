@@ -119,18 +119,10 @@ def contact_fit(hand: HandSpec, X_OH, assignment, joints, triangles) -> np.ndarr
     (F,) (m; ``inf`` for an idle finger): about 0 where it touches its contact alone,
     negative where it overlaps another part of the object (a notch the sphere does not
     fit), which :func:`closing_clearance` does not see (it leaves the last fifth of the
-    path out, where the tip comes down onto its own face).
-
-    Parameters
-    ----------
-    X_OH : ndarray, shape (4, 4)
-        The palm in the object frame.
-    assignment : ndarray, shape (F,)
-        Contact index per finger, -1 idle.
-    joints : list of ndarray or None
-        Per finger, its joints at the contact.
-    triangles : ndarray, shape (n, 3, 3)
-        The object's surface (object frame, m).
+    path out, where the tip comes down onto its own face). The arguments as there: the
+    palm ``X_OH`` (4, 4) in the object frame, ``assignment`` (F,) of contact indices (-1
+    idle), ``joints`` per finger at its contact (or None), the object's ``triangles``
+    (n, 3, 3) in its frame (m).
     """
     from graspsense.modeling.hand import finger_points
 
