@@ -300,10 +300,10 @@ class _Machine(Machine):
            epsilon first, each at the best palm pose that closes on it, in up to
            :attr:`FALLBACK_ROUNDS` rounds of fresh draws, each a step (on a flat object
            few random sets have force closure, and fewer of those are in the hand's
-           reach). Contact Geometry
-           descends the task's summed projections, which can be nearly covered with every
-           contact pushing one way: on 64 development objects' ground truth, 10 of the 11
-           grasps that failed in the trial were such fallbacks, with epsilon 0;
+           reach). Contact Geometry descends the task's summed projections, which can be
+           nearly covered with every contact pushing one way: on 64 development objects'
+           ground truth, 10 of the 11 grasps that failed in the trial were such
+           fallbacks, with epsilon 0;
         3. else the palms' other contacts, best first (:attr:`FALLBACK_TRIES`).
 
         Each step tries its candidates closing clear, then with the fingertips let graze,
