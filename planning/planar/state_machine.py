@@ -204,6 +204,18 @@ class _Machine(Machine):
             self._qcache[key] = q
         return q
 
+    def _stop(self, contacts) -> bool:
+        """Contact Geometry's stop test (``stop_at_goal``): the goal on the true geometry,
+        coverage first, the sufficiency test through the grasp's cached judgement (so
+        that a goal's linear programme runs once, not once here and again when it is
+        remembered)."""
+        if not self.cfg.stop_at_goal or not self.p.covered(contacts):
+            return False
+        if not self._quality(contacts).sufficient:
+            return False
+        self._consider(contacts)
+        return True
+
     def _consider(self, us):
         """Remember a grasp seen on the way (anytime). A goal is ranked at once (its
         sufficiency test has run); grasps that missed it are ranked only if no goal is

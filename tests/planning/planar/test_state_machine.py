@@ -226,3 +226,28 @@ def test_the_anytime_grasp_is_the_goal_else_the_best_sufficient_miss():
     us, q = m.best
     assert us[0] == 6.0 and m.time_to_goal is not None  # the goal with least residual, first
     assert len(m._missed) == 4  # the miss after the goal was not kept
+
+
+def test_a_goal_found_mid_step_runs_its_sufficiency_test_once(monkeypatch):
+    # Contact Geometry stops at the goal as soon as a step makes it; the goal's linear
+    # programme (the dearest part of the stop test) must run once for that grasp, not
+    # once in the stop test and again when the grasp is remembered. Counted on the
+    # square with three contacts with friction, from a start from which Contact Geometry
+    # reaches the goal without a restart.
+    import graspsense.planning.planar.problem as problem_module
+
+    p = _problem("square", "friction")
+    calls: list = []
+    real = problem_module.sufficiency
+
+    def counted(gens, task, *a, **k):
+        calls.append(np.array(gens).tobytes())
+        return real(gens, task, *a, **k)
+
+    monkeypatch.setattr(problem_module, "sufficiency", counted)
+    r = plan_grasp(p, PlannerConfig(n_contacts=3, seed=0), init=[0.3, 3.1, 5.9])
+    assert r.goal and r.trace[-1]["event"] == "GOAL_REACHED" and r.restarts == 0
+    goal_gens = p.generators(r.us).tobytes()
+    # after the run, the trace's sufficiency flags are filled in from cached judgements:
+    # the goal grasp's test ran exactly once in all
+    assert calls.count(goal_gens) == 1
