@@ -433,7 +433,18 @@ class SpatialProblem:
                 uv = np.array([(u0 + rng.uniform(0, span)) % pu, rng.uniform(v0, v1)])
             if self.accessible(uv[None], [j])[0]:
                 return uv
-        raise NoAccessibleSurface(f"contact {j} has no accessible surface")
+        raise NoAccessibleSurface(f"contact {j} has no accessible surface{self._too_low()}")
+
+    def _too_low(self) -> str:
+        """Why no contact can sit on an object lower than a fingertip can close on
+        (the rest of the sentence; empty when it is not that low)."""
+        top = float(self.triangles[..., 2].max()) - self.base_z
+        lowest = self.min_height + self.ridge_margin
+        if top >= lowest:
+            return ""
+        return (f": the object stands {top * 1e3:.1f} mm tall, and a contact must be "
+                f"{self.min_height * 1e3:g} mm above the table (where a fingertip closing on "
+                f"a side clears it) and {self.ridge_margin * 1e3:g} mm below the top rim")
 
     # -- wrenches -------------------------------------------------------------------------
     def contact_wrenches(self, points, normals_in) -> np.ndarray:

@@ -303,6 +303,23 @@ def test_validation():
         P.sample(np.random.default_rng(0), 0, tries=20)
 
 
+def test_an_object_too_low_for_a_fingertip_says_so():
+    # a slab 6 mm tall: every side point lies below the 10 mm a fingertip's centre needs
+    # above the table, so no contact can be placed, and the error says why in numbers
+    slab = box_mesh((0.06, 0.04, 0.006))
+    P = SpatialProblem(slab, ContactModel3D(), hypercube(6), edge_margin=0.008)
+    P.v_range = P.side_band()
+    msg = (r"contact 0 has no accessible surface: the object stands 6\.0 mm tall, and a "
+           r"contact must be 10 mm above the table .* and 2 mm below the top rim")
+    with pytest.raises(NoAccessibleSurface, match=msg):
+        P.sample(np.random.default_rng(0), 0, tries=50)
+    # the 6 cm cube with the height asked raised to 1 m: the same reason, its own numbers
+    P = _cube()
+    P.min_height = 1.0
+    with pytest.raises(NoAccessibleSurface, match=r"stands 60\.0 mm tall"):
+        P.sample(np.random.default_rng(0), 0, tries=20)
+
+
 def test_a_surface_judge_keeps_contacts_off_the_triangles_it_refuses():
     # the judge sees each hit's point and triangle row: refusing the +x face's two
     # triangles makes a contact there inaccessible and leaves the -x face as it was;
