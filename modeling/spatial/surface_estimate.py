@@ -17,11 +17,20 @@ separate estimates (vision fits each face on its own), so each takes its own res
 ``r_k``, the distance along ``n`` at which its plane passes ``p``. The hull's triangles
 and touch-born pieces are one surface meshed finely, not separate estimates: each takes
 the residual ``r`` measured at the touch (a triangle's own plane, carried a centimetre
-over a curved surface to ``p``, passes millimetres from it). Each patch keeps its own
-prior. The posterior is the textbook one-observation update:
+over a curved surface to ``p``, passes millimetres from it). A vision facet the touch
+does not lie on sees its own offset at ``p`` only through its plane carried there, off
+by its tilt as far as it is carried (its distance from ``p`` times the tangent of its
+normal's angle to ``n``: nothing for a parallel face, millimetres for the next facet
+of a curved surface); that adds to the noise of its observation, ``sigma_k^2 =
+sigma_t^2 + carried^2``, so a facet tilted to the touch moves little. (With the touch's
+noise alone, on random:251 three exact fingertip contacts moved facets 1-2 cm from them
+by up to 2.4 mm and left the whole model 2.3% worse; with the residual measured at the
+touch for every facet beside it, right facets beside a hull triangle far off moved with
+it, and random:194's model came out 10% worse, not 13% better.) Each
+patch keeps its own prior. The posterior is the textbook one-observation update:
 
-    mean shift   delta(x) = s_p^2 rho(|x - p|) / (s_p^2 + sigma_t^2) * r
-    variance     s(x)^2 - (s(x) s_p rho(|x - p|))^2 / (s_p^2 + sigma_t^2)
+    mean shift   delta(x) = s_p^2 rho(|x - p|) / (s_p^2 + sigma_k^2) * r_k
+    variance     s(x)^2 - (s(x) s_p rho(|x - p|))^2 / (s_p^2 + sigma_k^2)
 
 (the shift uses ``s_p`` at every point of a patch, so that a corner shared by two of its
 pieces moves once).
@@ -68,7 +77,8 @@ its nearest. So a residual within the probe's noise of a patch that is likely ri
 moves it little (a touch 0.4 mm off a facet that was 0.1 mm from the truth had moved the
 whole facet by 0.3 mm), one far beyond it moves the patch as the single Gaussian does,
 and nothing is claimed that the mixture does not hold. ``right = 0`` is the single
-Gaussian above.
+Gaussian above. (For a vision facet beside the touch, read ``sigma_k`` for ``sigma_t``
+throughout, and ``r_k`` for ``r``.)
 
 Successive touches compose: each uses the current pieces and heights as its prior (the
 cross-covariance that a full process would carry between touches is dropped, which makes
@@ -213,20 +223,32 @@ def subdivide_near(tri: np.ndarray, point: np.ndarray, radius: float, piece: flo
 
 def _residual(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray):
     """The signed distance (m) along ``n`` from the window's surface to ``p`` (positive:
-    the touch lies outside it) and the row it was measured on: along the line through
-    ``p`` where that meets a window patch (the nearest crossing), else to the nearest
-    window patch's plane."""
+    the touch lies outside it), the row it was measured on, and which window patches
+    (len(rows),) the line through ``p`` along ``n`` crosses: along that line where it
+    meets a window patch (the nearest crossing), else to the nearest window patch's
+    plane."""
     far = 1.0
     cross, s = TrianglePlanes(model.triangles[rows]).crossings(p - far * n, p + far * n)
     cross, s = cross[0], s[0]
     if cross.any():
         t = (s - 0.5) * 2 * far  # along n from p: the surface is at p + t n
         k = int(np.argmin(np.where(cross, np.abs(t), np.inf)))
-        return -float(t[k]), int(rows[k])
+        return -float(t[k]), int(rows[k]), cross
     d = point_triangle_distance(p, model.triangles[rows])
     k = int(np.argmin(d))
     row = int(rows[k])
-    return float((p - model.triangles[row, 0]) @ model.normals[row]), row
+    return float((p - model.triangles[row, 0]) @ model.normals[row]), row, cross
+
+
+def _carried(model: PatchModel, rows, p, n, on) -> np.ndarray:
+    """How far (m) each window patch's plane (len(rows),), carried to ``p``, may be off
+    there by its tilt alone: 0 for a vision facet the touch lies on (``on``: the line
+    through ``p`` along ``n`` crosses it) and for the pieces that share the residual
+    measured at the touch (the hull's, the touches'); for another vision facet its
+    distance from ``p`` times the tangent of its normal's angle to ``n`` (module doc)."""
+    cos = np.clip(model.normals[rows] @ n, 1e-9, 1.0)
+    far = point_triangle_distance(p, model.triangles[rows]) * np.sqrt(1 - cos**2) / cos
+    return np.where((model.provenance[rows] == 0) & ~on, far, 0.0)
 
 
 def _circumradii(tris: np.ndarray) -> np.ndarray:
@@ -259,11 +281,12 @@ def _window(model: PatchModel, p, n, base: float, est: LocalEstimate,
     return agree[near], lengths[near]
 
 
-def _right_or_off(h, s_p, r, sigma_t: float, est: LocalEstimate):
+def _right_or_off(h, s_p, r, sigma_t, est: LocalEstimate):
     """Per piece, the posterior probability that its patch is right (module doc, "Right
     or off") and the gains of the two hypotheses: ``(P, g_a, g_s)``, each (m,), from the
     prism heights ``h`` (m,), the off prior's spread at the touch ``s_p`` (m,), the
-    residuals ``r`` (m,) and the touch's noise ``sigma_t`` (all m)."""
+    residuals ``r`` (m,) and the noise of each piece's observation ``sigma_t`` (m,, or
+    one float; all m)."""
     a = np.minimum(est.right_height, h) / SIGMAS
     va, vs = a**2 + sigma_t**2, s_p**2 + sigma_t**2
     g_a = np.where(a > 0, a**2 / np.maximum(va, 1e-300), 0.0)
@@ -309,15 +332,19 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     rows, lengths = _window(model, p, n, est.length, est, agree_deg)
     if not len(rows):
         return None
-    r, row = _residual(model, rows, p, n)
+    r, row, on = _residual(model, rows, p, n)
     if abs(r) > est.length:  # a model off by r is off over at least r around
         rows, lengths = _window(model, p, n, abs(r), est, agree_deg)
+        on = _residual(model, rows, p, n)[2]  # r as measured on the first window
     sigma_t = max(noise, 0.0) / SIGMAS
     # each vision facet's own residual: how far along n its plane passes from p; the
-    # hull's and the touches' pieces share the one measured at the touch (module doc)
+    # hull's and the touches' pieces share the one measured at the touch (module doc).
+    # A facet beside the touch observes its own offset there only through its plane
+    # carried to p, off by its tilt as far as it is carried: that adds to the noise
     r_k = np.einsum("ij,ij->i", p - model.triangles[rows, 0], model.normals[rows]) / \
         np.maximum(model.normals[rows] @ n, 1e-9)
     r_k = np.where(model.provenance[rows] == 0, r_k, r)
+    noise_k = np.sqrt(sigma_t**2 + _carried(model, rows, p, n, on) ** 2)
     # the pieces: a patch longer than its piece size is subdivided (one at a time: few
     # are, on any model); the rest, as on a fine model, are their own piece
     tris = model.triangles[rows]
@@ -333,17 +360,17 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     rel = sub - p
     rel -= (rel @ n)[..., None] * n  # along the surface: the offset is the unknown
     rho = kernel(np.linalg.norm(rel, axis=2), lengths[owner][:, None])  # (m, 3) per corner
-    h, rk = model.uncertainty[rows][owner], r_k[owner]
+    h, rk, sig = model.uncertainty[rows][owner], r_k[owner], noise_k[owner]
     # the prior at the touch, widened to the evidence when the touch is outside it
     s_p = np.maximum(h, np.abs(rk)) / SIGMAS
-    p_right, g_a, g_s = _right_or_off(h, s_p, rk, sigma_t, est)
+    p_right, g_a, g_s = _right_or_off(h, s_p, rk, sig, est)
     gain = p_right * g_a + (1 - p_right) * g_s
     moved = sub + ((gain * rk)[:, None] * rho)[..., None] * n
     # each piece's prior: the patch's, widened as far as the evidence reaches it; its
     # spread the off posterior's and the means' disagreement where it is largest
     s_k = np.maximum(h, np.abs(rk) * rho.max(axis=1)) / SIGMAS
     apart = (g_a - g_s) * rk * rho.max(axis=1)
-    spread = np.sqrt(posterior_std(s_k, s_p, sigma_t, rho.min(axis=1)) ** 2
+    spread = np.sqrt(posterior_std(s_k, s_p, sig, rho.min(axis=1)) ** 2
                      + p_right * (1 - p_right) * apart**2)
     heights = SIGMAS * np.minimum(spread, s_k)  # a touch never widens the prior
     keep = np.linalg.norm(np.cross(moved[:, 1] - moved[:, 0], moved[:, 2] - moved[:, 0]),

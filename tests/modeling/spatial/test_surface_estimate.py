@@ -178,6 +178,34 @@ def test_hull_pieces_share_the_residual_measured_at_the_touch():
     np.testing.assert_allclose(c[on_b, 2], 2e-3 + shift, atol=1e-12)
 
 
+def test_a_tilted_facet_beside_the_touch_sees_it_through_its_tilt():
+    """Beside the facet touched (1 mm too high, the truth at z = 0), a vision facet tilted
+    15 degrees (a curved surface's next facet) passes, carried to the touch, at
+    r_b = 3 mm tan 15 - 1 mm = -0.196 mm from it. That is its own residual, but seen
+    through its tilt: from the touch 3.162 mm away (to its edge at (0, 0, 1 mm)), it may
+    be off there by 3.162 mm x tan 15 = 0.847 mm, which adds to the touch's noise of
+    0.25 mm: sigma_b^2 = 0.0625 + 0.718 mm^2. Its gain is then s^2 / (s^2 + sigma_b^2)
+    with s = max(h, |r_b|) / 2 = 1 mm: 0.562, where the touch's noise alone gives
+    1 / 1.0625. So its corners move along n by 0.562 r_b rho(d); undoing that leaves every
+    corner on its plane, to rounding."""
+    t = np.tan(np.radians(15.0))
+    a = np.array([[[-0.01, -0.01, 1e-3], [0.0, -0.01, 1e-3], [0.0, 0.01, 1e-3]]])
+    b = np.array([[[0.0, -0.01, 1e-3], [0.01, -0.01, 1e-3 + 0.01 * t], [0.0, 0.01, 1e-3]]])
+    v = PatchModel(np.concatenate([a, b]), 2e-3, provenance="vision")
+    p, n = np.array([-0.003, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    out = fuse_touch(v, p, n, noise=5e-4, estimate=EST)
+    assert out["residual_m"] == pytest.approx(-1e-3)  # measured on the facet touched
+    r_b = 0.003 * t - 1e-3
+    sig2 = 0.25e-3**2 + (np.hypot(0.003, 0.001) * t) ** 2
+    gain = 1e-6 / (1e-6 + sig2)
+    assert r_b == pytest.approx(-1.96e-4, abs=1e-6) and gain == pytest.approx(0.562, abs=1e-3)
+    c = v.triangles.reshape(-1, 3)
+    on_b = c[:, 0] > 1e-9
+    shift = gain * r_b * kernel(np.linalg.norm(c[on_b, :2] - p[:2], axis=1), 0.005)
+    np.testing.assert_allclose(c[on_b, 2] - shift, 1e-3 + t * c[on_b, 0], atol=1e-12)
+    assert shift.min() < -8e-5  # it moved: 0.085 mm at its corner nearest the touch
+
+
 def test_one_touch_beside_a_crease_moves_its_face_and_not_the_other():
     """Two faces of a box edge: the top (normal +z) 1 mm too high, the side (normal +x)
     right; a touch on the true top 3 mm from the edge moves the top only."""

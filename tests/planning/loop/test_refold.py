@@ -1,5 +1,6 @@
 """planning.loop.refold: recorded touches folded again, per variant, on the recorded
-cube run of datasets/ (its vision model, its four touches, its true mesh)."""
+cube run of datasets/ (its vision model, its three touches: the fingertips' contacts, its
+true mesh)."""
 
 import json
 from pathlib import Path
@@ -37,7 +38,7 @@ def test_refolding_a_run_with_its_own_rules_gives_its_recorded_figures():
     # vision model must give the metrics the run wrote (the same model, the same samples)
     rec = json.loads((DATASET / "metrics.json").read_text())
     r = refold_run(DATASET, [parse_variant("local"), parse_variant("literal")])
-    assert r["touches"] == 4
+    assert r["touches"] == 3
     assert r["near_chamfer_before_m"] == pytest.approx(
         rec["near_contacts_before"]["chamfer_m"], rel=1e-12)
     local = r["variants"]["local"]
