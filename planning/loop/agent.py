@@ -33,7 +33,8 @@ the changed cells of the force model), and the plan resumes from its contacts (C
 Geometry from where they were, or a fresh seeded start when a contact became
 inaccessible). Then the grasp is executed; the contacts the fingers made are integrated
 the same way; a grasp that did not hold is re-planned on the updated model and tried
-again while ``trials`` last.
+again while ``trials`` last (elsewhere on the surface when the re-plan comes back to
+the grasp that slipped).
 
 **Policies** (:mod:`planning.loop.policies`: ``task``, ``uncertainty``, ``random``,
 ``even``) share the budget and the stopping rule.
@@ -445,6 +446,22 @@ class _Exploration:
             self.integrate(c, c.reason, carve_path=False)
         return bool(trial.get("held"))
 
+    def failed_before(self, summ: dict) -> bool:
+        """Whether a plan's contacts (its summary's ``points``) are those of a trial that
+        did not hold: each within a fingertip's radius of one of that grasp's, and each
+        of those within it of one of the plan's. Re-planned from the contacts that
+        slipped, on a model their touches changed little, the planner comes back to the
+        same grasp; sent again, it slipped again in 4 of the 6 such runs over 144
+        development runs (a different grasp held in 6 of 9)."""
+        pts = np.asarray(summ["points"], dtype=np.float64).reshape(-1, 3)
+        for t in self.trials:
+            if t.get("held") or not t.get("sent", True) or "grasp_points_W" not in t:
+                continue
+            old = np.asarray(t["grasp_points_W"], dtype=np.float64).reshape(-1, 3)
+            if len(old) and len(pts) and same_contacts(pts, old, self.hand.tip_radius):
+                return True
+        return False
+
     def on_known_surface(self, k: int) -> None:
         """Before trial ``k``: when a contact of the plan lies where the model is
         uncertain by more than ``cfg.known_surface``, plan once more on the surface known
@@ -454,33 +471,35 @@ class _Exploration:
             return
         self.plan_within(thr, f"trial {k} on the surface known within {thr * 1e3:g} mm")
 
-    def plan_within(self, thr: float, why: str) -> None:
-        """Plan once more with every contact held to where the model's uncertainty is at
-        most ``thr`` (m) (the problem's ``surface_ok``), from fresh starts with four times
-        the restarts, and take that plan if it is a reachable goal there; else the plan
-        stays as it was (logged as ``known_surface``, the plan not recorded)."""
-        cfg, P, patches = self.cfg, self.P, self.patches
-        at = uncertainty_at(patches, P)
-
-        def known(p, tri) -> bool:
-            return at(p, tri) <= thr
-
-        pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand,
+    def _plan_where(self, ok, fallback: bool = True):
+        """A plan from fresh starts with four times the restarts, every contact where
+        ``ok(point, triangle)`` allows (the problem's ``surface_ok``): ``(result,
+        summary)``, both None when it allows no start."""
+        cfg, P = self.cfg, self.P
+        pc = Planner3DConfig(n_contacts=cfg.fingers, hand=self.hand, fallback=fallback,
                              seed=cfg.seed + self.rounds, max_restarts=4 * cfg.max_restarts)
         from graspsense.planning.spatial.problem import NoAccessibleSurface
 
         t = time.perf_counter()
-        P.surface_ok = known
+        P.surface_ok = ok
         try:
             result = plan_grasp_3d(P, pc)
-        except NoAccessibleSurface:  # too little of the surface is known for a start
+        except NoAccessibleSurface:  # too little of the surface allowed for a start
             result = None
         finally:
             P.surface_ok = None
         self.timings["plan_s"] += time.perf_counter() - t
-        summ = None if result is None else _plan_summary(result, P, patches)
+        return result, None if result is None else _plan_summary(result, P, self.patches)
+
+    def plan_within(self, thr: float, why: str) -> None:
+        """Plan once more with every contact held to where the model's uncertainty is at
+        most ``thr`` (m), and take that plan if it is a reachable goal there and no grasp
+        that slipped (:meth:`failed_before`); else the plan stays as it was (logged as
+        ``known_surface``, the plan not recorded)."""
+        at = uncertainty_at(self.patches, self.P)
+        result, summ = self._plan_where(lambda p, tri: at(p, tri) <= thr)
         if summ is not None and summ["goal"] and summ["reachable"] \
-                and max(summ["uncertainty_m"]) <= thr:
+                and max(summ["uncertainty_m"]) <= thr and not self.failed_before(summ):
             self._planned(result, summ, why, resumed=False)
             return
         self.log({"kind": "known_surface", "round": self.rounds, "why": why, "taken": False,
@@ -488,14 +507,41 @@ class _Exploration:
                      {"goal": summ["goal"], "reachable": summ["reachable"],
                       "uncertainty_m": summ["uncertainty_m"]})})
 
+    def plan_elsewhere(self, k: int) -> bool:
+        """Before trial ``k``, the plan being a grasp that slipped: plan with every contact
+        farther than a fingertip's radius from each contact of the trials that did not
+        hold, and take that plan when the hand closes on it and it is a goal (or, with
+        ``cfg.fallback``, the fallback's contacts). Returns whether it was taken (when not,
+        logged as ``elsewhere``)."""
+        done = [np.asarray(t["grasp_points_W"], dtype=np.float64).reshape(-1, 3)
+                for t in self.trials if not t.get("held") and "grasp_points_W" in t]
+        slipped, tol = np.concatenate(done), self.hand.tip_radius
+
+        def away(p, tri) -> bool:
+            return bool(np.min(np.linalg.norm(slipped - p, axis=1)) > tol)
+
+        why = f"trial {k} elsewhere: the grasp of a trial that did not hold came back"
+        result, summ = self._plan_where(away, fallback=self.cfg.fallback)
+        if summ is not None and summ["reachable"] and (summ["goal"] or self.cfg.fallback):
+            self._planned(result, summ, why, resumed=False)
+            return True
+        self.log({"kind": "elsewhere", "round": self.rounds, "why": why, "taken": False,
+                  **({"start": False} if summ is None else
+                     {"goal": summ["goal"], "reachable": summ["reachable"]})})
+        return False
+
     def execute(self) -> tuple[bool, int | None]:
         """Trials while they last, re-planning after one that did not hold: (held,
         probes used before the trial that held). A plan that is no reachable goal when
         its trial is due is planned once more with the fallback (``cfg.fallback``), with
         four times the restarts (the last search before a trial), and sent when the hand
-        closes on it."""
+        closes on it. A plan whose contacts are those of a trial that did not hold
+        (:meth:`failed_before`) is first planned elsewhere (:meth:`plan_elsewhere`), and
+        the known surface's plan may not bring it back."""
         for k in range(self.cfg.trials):
-            if self.cfg.fallback and not (self.summ["goal"] and self.summ["reachable"]):
+            moved = self.failed_before(self.summ) and self.plan_elsewhere(k)
+            if self.cfg.fallback and not moved and not (self.summ["goal"]
+                                                        and self.summ["reachable"]):
                 self.plan(self.result.uv, why=f"fallback for trial {k}", fallback=True,
                           restarts=4 * self.cfg.max_restarts)
             self.on_known_surface(k)
@@ -509,6 +555,13 @@ class _Exploration:
             if k + 1 < self.cfg.trials:
                 self.plan(self.result.uv, why=f"after trial {k}")
         return False, None
+
+
+def same_contacts(a, b, tol: float) -> bool:
+    """Whether contact points ``a`` (n, 3) and ``b`` (m, 3) (m) are one grasp: every point
+    of each within ``tol`` (m) of some point of the other."""
+    d = np.linalg.norm(np.asarray(a)[:, None, :] - np.asarray(b)[None, :, :], axis=2)
+    return bool((d.min(axis=1) <= tol).all() and (d.min(axis=0) <= tol).all())
 
 
 def explore_loop(world, cfg: AgentConfig, recorder=None, progress=None) -> ExploreResult:

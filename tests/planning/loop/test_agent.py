@@ -294,3 +294,50 @@ def test_the_surface_the_model_trusts_is_tried_before_any_touch():
     r = explore_loop(w, AgentConfig(touches=1, touch_all=True))
     assert r.probes_used == 1 and r.steps[2]["kind"] == "touch"
     assert not any(s.get("why", "").startswith("on the surface trusted") for s in r.steps)
+
+
+class SlipWorld(FakeWorld):
+    """The true box with a certain model; the first trial slips (its fingertips' contacts
+    are not reported), every later one holds."""
+
+    def execute(self, k, points, normals_in, X_WH, assignment, next_touch=0, joints=None):
+        self.grasps.append(np.array(points))
+        return {"held": len(self.grasps) > 1, "sent": True}, []
+
+
+def test_a_grasp_that_slipped_is_not_sent_again():
+    # On a certain model (0.5 mm everywhere) the first plan is trusted and sent, and
+    # slips. Re-planned from its contacts on a model nothing changed, the planner comes
+    # back to them (planned from fresh starts it comes back within 3 mm too: the box's
+    # best grasp); so before the second trial it plans with every contact more than a
+    # fingertip's 8 mm from each of the first grasp's, and sends that grasp.
+    from graspsense.planning.loop.agent import same_contacts
+
+    w = SlipWorld(uncertainty=5e-4)
+    r = explore_loop(w, AgentConfig(touches=0, trials=2))
+    plans = [s for s in r.steps if s["kind"] == "plan"]
+    assert [s["why"] for s in plans] == [
+        "start", "after trial 0",
+        "trial 1 elsewhere: the grasp of a trial that did not hold came back"]
+    assert same_contacts(plans[1]["points"], w.grasps[0], 1e-3)  # came back
+    assert len(w.grasps) == 2 and r.held and plans[2]["reachable"]
+    np.testing.assert_allclose(w.grasps[1], plans[2]["points"])
+    gap = np.linalg.norm(w.grasps[1][:, None] - w.grasps[0][None], axis=2).min(axis=1)
+    assert gap.min() > 0.008  # every contact away from every contact that slipped
+    # with one trial there is no second grasp to move
+    w = SlipWorld(uncertainty=5e-4)
+    r = explore_loop(w, AgentConfig(touches=0, trials=1))
+    assert len(w.grasps) == 1 and not r.held
+    assert not any("elsewhere" in s.get("why", "") for s in r.steps)
+
+
+def test_same_contacts_by_hand():
+    from graspsense.planning.loop.agent import same_contacts
+
+    a = np.array([[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.0, 0.05, 0.0]])
+    # the same points in another order, each moved 7 mm: one grasp within 8 mm
+    b = a[[2, 0, 1]] + np.array([0.007, 0.0, 0.0])
+    assert same_contacts(a, b, 0.008) and not same_contacts(a, b, 0.006)
+    # two of b on one of a's: a's third point (0, 5 cm) is 5 cm from every point of c
+    c = np.array([[0.0, 0.0, 0.0], [0.001, 0.0, 0.0], [0.05, 0.0, 0.0]])
+    assert not same_contacts(a, c, 0.008)
