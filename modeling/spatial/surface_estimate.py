@@ -221,34 +221,39 @@ def subdivide_near(tri: np.ndarray, point: np.ndarray, radius: float, piece: flo
     return np.concatenate(done)
 
 
-def _residual(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray):
-    """The signed distance (m) along ``n`` from the window's surface to ``p`` (positive:
-    the touch lies outside it), the row it was measured on, and which window patches
-    (len(rows),) the line through ``p`` along ``n`` crosses: along that line where it
-    meets a window patch (the nearest crossing), else to the nearest window patch's
-    plane."""
+def _crossings(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray):
+    """Which window patches (len(rows),) the line through ``p`` along ``n`` crosses, and
+    where: ``(cross, t)``, the surface at ``p + t n`` (m) on each crossed patch."""
     far = 1.0
     cross, s = TrianglePlanes(model.triangles[rows]).crossings(p - far * n, p + far * n)
-    cross, s = cross[0], s[0]
+    return cross[0], (s[0] - 0.5) * 2 * far
+
+
+def _residual(model: PatchModel, rows: np.ndarray, dist: np.ndarray, p: np.ndarray,
+              n: np.ndarray):
+    """The signed distance (m) along ``n`` from the window's surface to ``p`` (positive:
+    the touch lies outside it), the row it was measured on, and which window patches
+    (len(rows),) the line through ``p`` along ``n`` crosses (:func:`_crossings`): along
+    that line where it meets a window patch (the nearest crossing), else to the plane of
+    the window patch nearest ``p`` (``dist``, (len(rows),) m, from :func:`_window`)."""
+    cross, t = _crossings(model, rows, p, n)
     if cross.any():
-        t = (s - 0.5) * 2 * far  # along n from p: the surface is at p + t n
         k = int(np.argmin(np.where(cross, np.abs(t), np.inf)))
         return -float(t[k]), int(rows[k]), cross
-    d = point_triangle_distance(p, model.triangles[rows])
-    k = int(np.argmin(d))
-    row = int(rows[k])
+    row = int(rows[int(np.argmin(dist))])
     return float((p - model.triangles[row, 0]) @ model.normals[row]), row, cross
 
 
-def _carried(model: PatchModel, rows, p, n, on) -> np.ndarray:
-    """How far (m) each window patch's plane (len(rows),), carried to ``p``, may be off
-    there by its tilt alone: 0 for a vision facet the touch lies on (``on``: the line
-    through ``p`` along ``n`` crosses it) and for the pieces that share the residual
+def _carried(model: PatchModel, rows, dist, n, on) -> np.ndarray:
+    """How far (m) each window patch's plane (len(rows),), carried to the touch, may be
+    off there by its tilt alone: 0 for a vision facet the touch lies on (``on``: the line
+    through the touch along ``n`` crosses it) and for the pieces that share the residual
     measured at the touch (the hull's, the touches'); for another vision facet its
-    distance from ``p`` times the tangent of its normal's angle to ``n`` (module doc)."""
+    distance from the touch (``dist``, m, from :func:`_window`) times the tangent of its
+    normal's angle to ``n`` (module doc)."""
     cos = np.clip(model.normals[rows] @ n, 1e-9, 1.0)
-    far = point_triangle_distance(p, model.triangles[rows]) * np.sqrt(1 - cos**2) / cos
-    return np.where((model.provenance[rows] == 0) & ~on, far, 0.0)
+    return np.where((model.provenance[rows] == 0) & ~on, dist * np.sqrt(1 - cos**2) / cos,
+                    0.0)
 
 
 def _circumradii(tris: np.ndarray) -> np.ndarray:
@@ -265,20 +270,22 @@ def _lengths(model: PatchModel, rows, base: float, est: LocalEstimate) -> np.nda
 
 
 def _window(model: PatchModel, p, n, base: float, est: LocalEstimate,
-            agree_deg: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of the patches in the window (module doc, 1) and their length scales (m):
-    the agreeing patches within ``window`` of their own length scales of ``p``."""
+            agree_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows of the patches in the window (module doc, 1), their length scales (m) and
+    their distances from ``p`` (m): the agreeing patches within ``window`` of their own
+    length scales of ``p``."""
     cos = model.normals @ n
     agree = np.flatnonzero(cos >= np.cos(np.radians(agree_deg)))
     if not len(agree):
-        return agree, np.zeros(0)
+        return agree, np.zeros(0), np.zeros(0)
     # the touch must lie within the gate of each patch's plane: farther, it is on another
     # surface (a parallel face across a notch, say), not an error of this one
     off = np.abs(np.einsum("ij,ij->i", p - model.triangles[agree, 0], model.normals[agree]))
     agree = agree[off <= est.gate * np.maximum(model.uncertainty[agree], 1e-6)]
     lengths = _lengths(model, agree, base, est)
-    near = point_triangle_distance(p, model.triangles[agree]) <= est.window * lengths
-    return agree[near], lengths[near]
+    dist = point_triangle_distance(p, model.triangles[agree])
+    near = dist <= est.window * lengths
+    return agree[near], lengths[near], dist[near]
 
 
 def _right_or_off(h, s_p, r, sigma_t, est: LocalEstimate):
@@ -329,13 +336,13 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     n = np.asarray(normal, dtype=np.float64).reshape(3)
     if not len(model):
         return None
-    rows, lengths = _window(model, p, n, est.length, est, agree_deg)
+    rows, lengths, dist = _window(model, p, n, est.length, est, agree_deg)
     if not len(rows):
         return None
-    r, row, on = _residual(model, rows, p, n)
+    r, row, on = _residual(model, rows, dist, p, n)
     if abs(r) > est.length:  # a model off by r is off over at least r around
-        rows, lengths = _window(model, p, n, abs(r), est, agree_deg)
-        on = _residual(model, rows, p, n)[2]  # r as measured on the first window
+        rows, lengths, dist = _window(model, p, n, abs(r), est, agree_deg)
+        on = _crossings(model, rows, p, n)[0]  # r as measured on the first window
     sigma_t = max(noise, 0.0) / SIGMAS
     # each vision facet's own residual: how far along n its plane passes from p; the
     # hull's and the touches' pieces share the one measured at the touch (module doc).
@@ -344,7 +351,7 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     r_k = np.einsum("ij,ij->i", p - model.triangles[rows, 0], model.normals[rows]) / \
         np.maximum(model.normals[rows] @ n, 1e-9)
     r_k = np.where(model.provenance[rows] == 0, r_k, r)
-    noise_k = np.sqrt(sigma_t**2 + _carried(model, rows, p, n, on) ** 2)
+    noise_k = np.sqrt(sigma_t**2 + _carried(model, rows, dist, n, on) ** 2)
     # the pieces: a patch longer than its piece size is subdivided (one at a time: few
     # are, on any model); the rest, as on a fine model, are their own piece
     tris = model.triangles[rows]
