@@ -454,13 +454,14 @@ class _Exploration:
         same grasp; sent again, it slipped again in 4 of the 6 such runs over 144
         development runs (a different grasp held in 6 of 9)."""
         pts = np.asarray(summ["points"], dtype=np.float64).reshape(-1, 3)
-        for t in self.trials:
-            if t.get("held") or not t.get("sent", True) or "grasp_points_W" not in t:
-                continue
-            old = np.asarray(t["grasp_points_W"], dtype=np.float64).reshape(-1, 3)
-            if len(old) and len(pts) and same_contacts(pts, old, self.hand.tip_radius):
-                return True
-        return False
+        return bool(len(pts)) and any(same_contacts(pts, old, self.hand.tip_radius)
+                                      for old in self._slipped())
+
+    def _slipped(self) -> list:
+        """The contact points (F, 3) of each trial sent that did not hold (world, m)."""
+        return [np.asarray(t["grasp_points_W"], dtype=np.float64).reshape(-1, 3)
+                for t in self.trials if not t.get("held") and t.get("sent", True)
+                and len(t.get("grasp_points_W", ()))]
 
     def on_known_surface(self, k: int) -> None:
         """Before trial ``k``: when a contact of the plan lies where the model is
@@ -513,9 +514,7 @@ class _Exploration:
         hold, and take that plan when the hand closes on it and it is a goal (or, with
         ``cfg.fallback``, the fallback's contacts). Returns whether it was taken (when not,
         logged as ``elsewhere``)."""
-        done = [np.asarray(t["grasp_points_W"], dtype=np.float64).reshape(-1, 3)
-                for t in self.trials if not t.get("held") and "grasp_points_W" in t]
-        slipped, tol = np.concatenate(done), self.hand.tip_radius
+        slipped, tol = np.concatenate(self._slipped()), self.hand.tip_radius
 
         def away(p, tri) -> bool:
             return bool(np.min(np.linalg.norm(slipped - p, axis=1)) > tol)
