@@ -16,8 +16,10 @@ model's surface to ``p``) with the probe's noise ``sigma_t``. Vision's facets ar
 separate estimates (vision fits each face on its own), so each takes its own residual
 ``r_k``, the distance along ``n`` at which its plane passes ``p``. The hull's triangles
 and touch-born pieces are one surface meshed finely, not separate estimates: each takes
-the residual ``r`` measured at the touch (a triangle's own plane, carried a centimetre
-over a curved surface to ``p``, passes millimetres from it). A vision facet the touch
+the residual measured on that surface at the touch, where the touch's line crosses it
+(the nearest such crossing), else ``r`` (a triangle's own plane, carried a centimetre
+over a curved surface to ``p``, passes millimetres from it). A vision facet crossed
+nearer is another estimate, over their surface or under it, and its residual is its own. A vision facet the touch
 does not lie on sees its own offset at ``p`` only through its plane carried there, off
 by its tilt as far as it is carried (its distance from ``p`` times the tangent of its
 normal's angle to ``n``: nothing for a parallel face, millimetres for the next facet
@@ -232,23 +234,34 @@ def _crossings(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray
 def _residual(model: PatchModel, rows: np.ndarray, dist: np.ndarray, p: np.ndarray,
               n: np.ndarray):
     """The signed distance (m) along ``n`` from the window's surface to ``p`` (positive:
-    the touch lies outside it), the row it was measured on, and which window patches
-    (len(rows),) the line through ``p`` along ``n`` crosses (:func:`_crossings`): along
-    that line where it meets a window patch (the nearest crossing), else to the plane of
-    the window patch nearest ``p`` (``dist``, (len(rows),) m, from :func:`_window`)."""
+    the touch lies outside it), the row it was measured on, and :func:`_crossings`'s
+    answer for the window: along that line where it meets a window patch (the nearest
+    crossing), else to the plane of the window patch nearest ``p`` (``dist``,
+    (len(rows),) m, from :func:`_window`)."""
     cross, t = _crossings(model, rows, p, n)
     if cross.any():
         k = int(np.argmin(np.where(cross, np.abs(t), np.inf)))
-        return -float(t[k]), int(rows[k]), cross
+        return -float(t[k]), int(rows[k]), cross, t
     row = int(rows[int(np.argmin(dist))])
-    return float((p - model.triangles[row, 0]) @ model.normals[row]), row, cross
+    return float((p - model.triangles[row, 0]) @ model.normals[row]), row, cross, t
+
+
+def _layer_residual(model: PatchModel, rows, cross, t, r: float) -> float:
+    """The residual (m) the hull's and the touches' pieces share: measured on their own
+    layer where the touch's line crosses one of them (the nearest such crossing; ``cross``
+    and ``t`` from :func:`_crossings` for ``rows``), else ``r``, measured on the window. A
+    vision facet crossed nearer is a separate estimate, not their surface."""
+    layer = cross & (model.provenance[rows] != 0)
+    if not layer.any():
+        return r
+    return -float(t[layer][np.argmin(np.abs(t[layer]))])
 
 
 def _carried(model: PatchModel, rows, dist, n, on) -> np.ndarray:
     """How far (m) each window patch's plane (len(rows),), carried to the touch, may be
     off there by its tilt alone: 0 for a vision facet the touch lies on (``on``: the line
     through the touch along ``n`` crosses it) and for the pieces that share the residual
-    measured at the touch (the hull's, the touches'); for another vision facet its
+    measured on their layer at the touch (the hull's, the touches'); for another vision facet its
     distance from the touch (``dist``, m, from :func:`_window`) times the tangent of its
     normal's angle to ``n`` (module doc)."""
     cos = np.clip(model.normals[rows] @ n, 1e-9, 1.0)
@@ -339,18 +352,18 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     rows, lengths, dist = _window(model, p, n, est.length, est, agree_deg)
     if not len(rows):
         return None
-    r, row, on = _residual(model, rows, dist, p, n)
+    r, row, on, t = _residual(model, rows, dist, p, n)
     if abs(r) > est.length:  # a model off by r is off over at least r around
         rows, lengths, dist = _window(model, p, n, abs(r), est, agree_deg)
-        on = _crossings(model, rows, p, n)[0]  # r as measured on the first window
+        on, t = _crossings(model, rows, p, n)  # r as measured on the first window
     sigma_t = max(noise, 0.0) / SIGMAS
     # each vision facet's own residual: how far along n its plane passes from p; the
-    # hull's and the touches' pieces share the one measured at the touch (module doc).
+    # hull's and the touches' pieces share the one on their layer at the touch (doc).
     # A facet beside the touch observes its own offset there only through its plane
     # carried to p, off by its tilt as far as it is carried: that adds to the noise
     r_k = np.einsum("ij,ij->i", p - model.triangles[rows, 0], model.normals[rows]) / \
         np.maximum(model.normals[rows] @ n, 1e-9)
-    r_k = np.where(model.provenance[rows] == 0, r_k, r)
+    r_k = np.where(model.provenance[rows] == 0, r_k, _layer_residual(model, rows, on, t, r))
     noise_k = np.sqrt(sigma_t**2 + _carried(model, rows, dist, n, on) ** 2)
     # the pieces: a patch longer than its piece size is subdivided (one at a time: few
     # are, on any model); the rest, as on a fine model, are their own piece

@@ -206,6 +206,31 @@ def test_a_tilted_facet_beside_the_touch_sees_it_through_its_tilt():
     assert shift.min() < -8e-5  # it moved: 0.085 mm at its corner nearest the touch
 
 
+def test_hull_pieces_under_a_vision_facet_take_the_residual_on_the_hull():
+    """A vision facet 1 mm above the truth (z = 0) lies over the hull's square at 2.5 mm,
+    both crossed by the touch's line at the origin. The touch is measured on the facet
+    (r = -1 mm, the nearer crossing), but the hull is its own layer: its pieces move by
+    the residual on the hull, -2.5 mm. Its gain: s^2 / (s^2 + sigma_t^2) with s =
+    max(h, |r|) / 2 = 1.25 mm and sigma_t = 0.25 mm, 1.5625 / 1.625 = 0.961538. Moved by
+    the facet's -1 mm instead, the hull would stay 1.54 mm above the touch."""
+    facet = np.array([[[-0.01, -0.01, 1e-3], [0.01, -0.01, 1e-3], [0.0, 0.01, 1e-3]]])
+    hull = _square(z=2.5e-3).triangles
+    m = PatchModel(np.concatenate([facet, hull]), 2e-3, provenance=[0, 2, 2])
+    out = fuse_touch(m, [0.0, 0.0, 0.0], [0, 0, 1.0], noise=5e-4, estimate=EST)
+    assert out["residual_m"] == pytest.approx(-1e-3)  # measured on the facet, the nearer
+    c = m.triangles[m.provenance == 2].reshape(-1, 3)
+    d = np.linalg.norm(c[:, :2], axis=1)
+    gain = 1.5625 / 1.625
+    np.testing.assert_allclose(c[:, 2], 2.5e-3 - gain * 2.5e-3 * kernel(d, 0.005),
+                               atol=1e-12)
+    assert c[:, 2].min() < 1e-4  # the hull at the touch: nearly on the truth
+    # the facet took its own residual: its gain 1 / 1.0625 of -1 mm
+    v = m.triangles[m.provenance == 0].reshape(-1, 3)
+    np.testing.assert_allclose(
+        v[:, 2], 1e-3 - (1 / 1.0625) * 1e-3 * kernel(np.linalg.norm(v[:, :2], axis=1),
+                                                      0.005), atol=1e-12)
+
+
 def test_one_touch_beside_a_crease_moves_its_face_and_not_the_other():
     """Two faces of a box edge: the top (normal +z) 1 mm too high, the side (normal +x)
     right; a touch on the true top 3 mm from the edge moves the top only."""
