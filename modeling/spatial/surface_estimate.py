@@ -19,17 +19,17 @@ and touch-born pieces are one surface meshed finely, not separate estimates: eac
 the residual measured on that surface at the touch, where the touch's line crosses it
 (the nearest such crossing), else ``r`` (a triangle's own plane, carried a centimetre
 over a curved surface to ``p``, passes millimetres from it). A vision facet crossed
-nearer is another estimate, over their surface or under it, and its residual is its own. A vision facet the touch
-does not lie on sees its own offset at ``p`` only through its plane carried there, off
-by its tilt as far as it is carried (its distance from ``p`` times the tangent of its
-normal's angle to ``n``: nothing for a parallel face, millimetres for the next facet
-of a curved surface); that adds to the noise of its observation, ``sigma_k^2 =
-sigma_t^2 + carried^2``, so a facet tilted to the touch moves little. (With the touch's
-noise alone, on random:251 three exact fingertip contacts moved facets 1-2 cm from them
-by up to 2.4 mm and left the whole model 2.3% worse; with the residual measured at the
-touch for every facet beside it, right facets beside a hull triangle far off moved with
-it, and random:194's model came out 10% worse, not 13% better.) Each
-patch keeps its own prior. The posterior is the textbook one-observation update:
+nearer is another estimate, over their surface or under it, and its residual is its own.
+A vision facet the touch does not lie on sees its own offset at ``p`` only through its
+plane carried there, off by its tilt as far as it is carried (its distance from ``p``
+times the tangent of its normal's angle to ``n``: nothing for a parallel face,
+millimetres for the next facet of a curved surface); that adds to the noise of its
+observation, ``sigma_k^2 = sigma_t^2 + carried^2``, so a facet tilted to the touch moves
+little. (With the touch's noise alone, on random:251 three exact fingertip contacts
+moved facets 1-2 cm from them by up to 2.4 mm and left the whole model 2.3% worse; with
+the residual measured at the touch for every facet beside it, right facets beside a hull
+triangle far off moved with it, and random:194's model came out 10% worse, not 13%
+better.) Each patch keeps its own prior. The posterior is the textbook one-observation update:
 
     mean shift   delta(x) = s_p^2 rho(|x - p|) / (s_p^2 + sigma_k^2) * r_k
     variance     s(x)^2 - (s(x) s_p rho(|x - p|))^2 / (s_p^2 + sigma_k^2)
