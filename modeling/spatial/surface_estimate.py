@@ -233,11 +233,12 @@ def _crossings(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray
 
 def _residual(model: PatchModel, rows: np.ndarray, dist: np.ndarray, p: np.ndarray,
               n: np.ndarray):
-    """The signed distance (m) along ``n`` from the window's surface to ``p`` (positive:
-    the touch lies outside it), the row it was measured on, and :func:`_crossings`'s
-    answer for the window: along that line where it meets a window patch (the nearest
-    crossing), else to the plane of the window patch nearest ``p`` (``dist``,
-    (len(rows),) m, from :func:`_window`)."""
+    """The signed distance ``r`` (m) along ``n`` from the window's surface to ``p``
+    (positive: the touch lies outside it): along the line through ``p`` along ``n``
+    where it meets a window patch (the nearest crossing), else to the plane of the window
+    patch nearest ``p`` (``dist``, (len(rows),) m, from :func:`_window`). Returns ``(r,
+    row, cross, t)``: with it the row it was measured on and :func:`_crossings`'s answer
+    for the window."""
     cross, t = _crossings(model, rows, p, n)
     if cross.any():
         k = int(np.argmin(np.where(cross, np.abs(t), np.inf)))
@@ -261,9 +262,9 @@ def _carried(model: PatchModel, rows, dist, n, on) -> np.ndarray:
     """How far (m) each window patch's plane (len(rows),), carried to the touch, may be
     off there by its tilt alone: 0 for a vision facet the touch lies on (``on``: the line
     through the touch along ``n`` crosses it) and for the pieces that share the residual
-    measured on their layer at the touch (the hull's, the touches'); for another vision facet its
-    distance from the touch (``dist``, m, from :func:`_window`) times the tangent of its
-    normal's angle to ``n`` (module doc)."""
+    measured on their layer at the touch (the hull's, the touches'); for another vision
+    facet its distance from the touch (``dist``, m, from :func:`_window`) times the
+    tangent of its normal's angle to ``n`` (module doc)."""
     cos = np.clip(model.normals[rows] @ n, 1e-9, 1.0)
     return np.where((model.provenance[rows] == 0) & ~on, dist * np.sqrt(1 - cos**2) / cos,
                     0.0)

@@ -212,7 +212,8 @@ def test_hull_pieces_under_a_vision_facet_take_the_residual_on_the_hull():
     (r = -1 mm, the nearer crossing), but the hull is its own layer: its pieces move by
     the residual on the hull, -2.5 mm. Its gain: s^2 / (s^2 + sigma_t^2) with s =
     max(h, |r|) / 2 = 1.25 mm and sigma_t = 0.25 mm, 1.5625 / 1.625 = 0.961538. Moved by
-    the facet's -1 mm instead, the hull would stay 1.54 mm above the touch."""
+    the facet's -1 mm instead (gain 1 / 1.0625 with s = 1 mm), the hull would stay
+    2.5 - 0.941 = 1.56 mm above the touch."""
     facet = np.array([[[-0.01, -0.01, 1e-3], [0.01, -0.01, 1e-3], [0.0, 0.01, 1e-3]]])
     hull = _square(z=2.5e-3).triangles
     m = PatchModel(np.concatenate([facet, hull]), 2e-3, provenance=[0, 2, 2])
