@@ -231,6 +231,14 @@ def _crossings(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray
     return cross[0], (s[0] - 0.5) * 2 * far
 
 
+def _nearest_crossing(cross: np.ndarray, t: np.ndarray) -> int | None:
+    """Index of the crossing (``cross``, ``t`` from :func:`_crossings`, or a subset of
+    ``cross``) nearest the touch, None when there is none."""
+    if not cross.any():
+        return None
+    return int(np.argmin(np.where(cross, np.abs(t), np.inf)))
+
+
 def _residual(model: PatchModel, rows: np.ndarray, dist: np.ndarray, p: np.ndarray,
               n: np.ndarray):
     """The signed distance ``r`` (m) along ``n`` from the window's surface to ``p``
@@ -240,8 +248,8 @@ def _residual(model: PatchModel, rows: np.ndarray, dist: np.ndarray, p: np.ndarr
     row, cross, t)``: with it the row it was measured on and :func:`_crossings`'s answer
     for the window."""
     cross, t = _crossings(model, rows, p, n)
-    if cross.any():
-        k = int(np.argmin(np.where(cross, np.abs(t), np.inf)))
+    k = _nearest_crossing(cross, t)
+    if k is not None:
         return -float(t[k]), int(rows[k]), cross, t
     row = int(rows[int(np.argmin(dist))])
     return float((p - model.triangles[row, 0]) @ model.normals[row]), row, cross, t
@@ -252,10 +260,8 @@ def _layer_residual(model: PatchModel, rows, cross, t, r: float) -> float:
     layer where the touch's line crosses one of them (the nearest such crossing; ``cross``
     and ``t`` from :func:`_crossings` for ``rows``), else ``r``, measured on the window. A
     vision facet crossed nearer is a separate estimate, not their surface."""
-    layer = cross & (model.provenance[rows] != 0)
-    if not layer.any():
-        return r
-    return -float(t[layer][np.argmin(np.abs(t[layer]))])
+    k = _nearest_crossing(cross & (model.provenance[rows] != 0), t)
+    return r if k is None else -float(t[k])
 
 
 def _carried(model: PatchModel, rows, dist, n, on) -> np.ndarray:
