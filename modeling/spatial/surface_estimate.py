@@ -18,7 +18,12 @@ separate estimates (vision fits each face on its own), so each takes its own res
 and touch-born pieces are one surface meshed finely, not separate estimates: each takes
 the residual measured on that surface at the touch, where the touch's line crosses it
 (the nearest such crossing), else ``r`` (a triangle's own plane, carried a centimetre
-over a curved surface to ``p``, passes millimetres from it). A vision facet crossed
+over a curved surface to ``p``, passes millimetres from it). A crossing is the surface at
+the touch only if no patch lies nearer the touch than half its distance along the line:
+else the line passed through a seam between pieces or past an edge and met a surface
+behind, and the nearest patch's plane gives the residual (on random:391, a development
+object, a crossing 12.3 mm behind a seam with pieces 0.7 mm from the touch had pushed a
+window of right hull pieces 12 mm out). A vision facet crossed
 nearer is another estimate, over their surface or under it, and its residual is its own.
 A vision facet the touch does not lie on sees its own offset at ``p`` only through its
 plane carried there, off by its tilt as far as it is carried (its distance from ``p``
@@ -231,37 +236,48 @@ def _crossings(model: PatchModel, rows: np.ndarray, p: np.ndarray, n: np.ndarray
     return cross[0], (s[0] - 0.5) * 2 * far
 
 
-def _nearest_crossing(cross: np.ndarray, t: np.ndarray) -> int | None:
+def _nearest_crossing(cross: np.ndarray, t: np.ndarray, dist: np.ndarray) -> int | None:
     """Index of the crossing (``cross``, ``t`` from :func:`_crossings`, or a subset of
-    ``cross``) nearest the touch, None when there is none."""
+    ``cross``) nearest the touch, None when there is none or when it is another sheet:
+    some patch (``dist``, m, each candidate's distance from the touch) lies nearer the
+    touch than half the crossing's distance along the line, so that the line passed
+    beside the surface at the touch (through a seam between pieces, past an edge) and
+    met a surface behind it."""
     if not cross.any():
         return None
-    return int(np.argmin(np.where(cross, np.abs(t), np.inf)))
+    k = int(np.argmin(np.where(cross, np.abs(t), np.inf)))
+    return None if dist.min() < 0.5 * abs(float(t[k])) else k
 
 
 def _residual(model: PatchModel, rows: np.ndarray, dist: np.ndarray, p: np.ndarray,
               n: np.ndarray):
     """The signed distance ``r`` (m) along ``n`` from the window's surface to ``p``
     (positive: the touch lies outside it): along the line through ``p`` along ``n``
-    where it meets a window patch (the nearest crossing), else to the plane of the window
-    patch nearest ``p`` (``dist``, (len(rows),) m, from :func:`_window`). Returns ``(r,
+    where it meets a window patch (the nearest crossing, unless it is another sheet:
+    :func:`_nearest_crossing`), else to the plane of the window patch nearest ``p``
+    (``dist``, (len(rows),) m, from :func:`_window`). Returns ``(r,
     row, cross, t)``: with it the row it was measured on and :func:`_crossings`'s answer
     for the window."""
     cross, t = _crossings(model, rows, p, n)
-    k = _nearest_crossing(cross, t)
+    k = _nearest_crossing(cross, t, dist)
     if k is not None:
         return -float(t[k]), int(rows[k]), cross, t
     row = int(rows[int(np.argmin(dist))])
     return float((p - model.triangles[row, 0]) @ model.normals[row]), row, cross, t
 
 
-def _layer_residual(model: PatchModel, rows, cross, t, r: float) -> float:
+def _layer_residual(model: PatchModel, rows, cross, t, dist, r: float) -> float:
     """The residual (m) the hull's and the touches' pieces share: measured on their own
-    layer where the touch's line crosses one of them (the nearest such crossing; ``cross``
-    and ``t`` from :func:`_crossings` for ``rows``), else ``r``, measured on the window. A
-    vision facet crossed nearer is a separate estimate, not their surface."""
-    k = _nearest_crossing(cross & (model.provenance[rows] != 0), t)
-    return r if k is None else -float(t[k])
+    layer where the touch's line crosses one of them (the nearest such crossing, unless a
+    piece of the layer lies much nearer the touch: :func:`_nearest_crossing`; ``cross``
+    and ``t`` from :func:`_crossings` for ``rows``, ``dist`` from :func:`_window`), else
+    ``r``, measured on the window. A vision facet crossed nearer is a separate estimate,
+    not their surface."""
+    layer = model.provenance[rows] != 0
+    if not layer.any():
+        return r
+    k = _nearest_crossing(cross[layer], t[layer], dist[layer])
+    return r if k is None else -float(t[layer][k])
 
 
 def _carried(model: PatchModel, rows, dist, n, on) -> np.ndarray:
@@ -370,7 +386,7 @@ def fuse_touch(model: PatchModel, point, normal, noise: float = 5e-4,
     # carried to p, off by its tilt as far as it is carried: that adds to the noise
     r_k = np.einsum("ij,ij->i", p - model.triangles[rows, 0], model.normals[rows]) / \
         np.maximum(model.normals[rows] @ n, 1e-9)
-    r_k = np.where(model.provenance[rows] == 0, r_k, _layer_residual(model, rows, on, t, r))
+    r_k = np.where(model.provenance[rows] == 0, r_k, _layer_residual(model, rows, on, t, dist, r))
     noise_k = np.sqrt(sigma_t**2 + _carried(model, rows, dist, n, on) ** 2)
     # the pieces: a patch longer than its piece size is subdivided (one at a time: few
     # are, on any model); the rest, as on a fine model, are their own piece

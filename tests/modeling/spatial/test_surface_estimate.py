@@ -232,6 +232,37 @@ def test_hull_pieces_under_a_vision_facet_take_the_residual_on_the_hull():
                                                       0.005), atol=1e-12)
 
 
+def _rect(x0, x1, z, half=0.01):
+    """The rectangle x0..x1 by -half..half (m) at height z as two triangles, normal +z."""
+    return np.array([[[x0, -half, z], [x1, -half, z], [x1, half, z]],
+                     [[x0, -half, z], [x1, half, z], [x0, half, z]]])
+
+
+def test_a_touch_over_a_seam_is_measured_on_the_surface_beside_it_not_the_one_behind():
+    """The hull's sheet at z = 0 has a seam 1 mm wide along x = 0 (pieces that moved
+    apart), and a second sheet lies 12 mm behind it; every prism is 10 mm. A touch
+    0.3 mm above the seam's middle: its line along the normal passes through the seam and
+    crosses only the sheet behind, 12.3 mm away, while the sheet beside it is
+    sqrt(0.5^2 + 0.3^2) = 0.58 mm away. That crossing is another surface, so the residual
+    is the nearest piece's plane's, 0.3 mm, and the sheet moves up by gain * 0.3 mm *
+    rho(d), gain = s^2 / (s^2 + sigma_t^2) with s = 10 mm / 2 and sigma_t = 0.25 mm:
+    25 / 25.0625. Measured on the sheet behind, the residual was 12.3 mm, and the sheet
+    rose up to 12 mm past the touch (random:391 seed 0 of a development draw: a window
+    of right hull pieces pushed 12 mm out, the whole model 13% worse)."""
+    sheet = np.concatenate([_rect(-0.01, -5e-4, 0.0), _rect(5e-4, 0.01, 0.0)])
+    behind = _rect(-0.01, 0.01, -0.012)
+    m = PatchModel(np.concatenate([sheet, behind]), 0.01, provenance="hull")
+    p = np.array([0.0, 0.0, 3e-4])
+    out = fuse_touch(m, p, [0.0, 0.0, 1.0], noise=5e-4, estimate=EST)
+    assert out["residual_m"] == pytest.approx(3e-4, abs=1e-12)
+    c = m.triangles.reshape(-1, 3)
+    top = c[:, 2] > -0.006
+    d = np.linalg.norm(c[top, :2], axis=1)
+    np.testing.assert_allclose(c[top, 2], (25 / 25.0625) * 3e-4 * kernel(d, 0.005),
+                               atol=1e-12)
+    assert c[:, 2].max() <= p[2]  # nothing past the touch
+
+
 def test_one_touch_beside_a_crease_moves_its_face_and_not_the_other():
     """Two faces of a box edge: the top (normal +z) 1 mm too high, the side (normal +x)
     right; a touch on the true top 3 mm from the edge moves the top only."""
