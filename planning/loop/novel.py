@@ -12,7 +12,9 @@ Per object and seed, on the ground-truth mesh, side by side in one process:
 - *sampling*: the baseline (random contact sets ranked by epsilon, the best the hand
   reaches), executed the same way.
 
-A grasp the hand cannot reach is not sent and counts as not held; one the planner
+A grasp the hand cannot reach is not sent and counts as not held, as does a run whose
+object cannot be made (a mesh file without a finite vertex: the row says so, the study
+goes on); one the planner
 returned without reaching its goal is sent, as ``graspsense grasp`` sends it (the sampler
 returns only goals). Per run: held, the goal (covered and sufficient), epsilon, planning
 and trial time. With
@@ -56,7 +58,16 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
     from graspsense.planning.spatial.sampling import sample_grasp
     from graspsense.planning.spatial.scenario import SpatialScenario
 
-    tris, param, facts = surface(obj)
+    try:
+        tris, param, facts = surface(obj)
+    except ValueError as exc:
+        # the object itself cannot be made (random:168's mesh file has no finite vertex):
+        # its runs fail with what went wrong, for both methods alike, not the study
+        msg = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
+        return {"object": obj, "seed": int(seed), "error": msg,
+                **{m: {"goal": False, "epsilon": None, "plan_s": 0.0, "reachable": False,
+                       "sent": False, "held": False} for m in METHODS},
+                **{f"{m}_error": msg for m in METHODS}}
     hand = HandSpec()
     P = SpatialScenario.for_hand(hand, param=param).problem(tris)
     row = {"object": obj, "seed": int(seed), **facts}
@@ -108,8 +119,9 @@ def _required_grip(P, uv, mass_kg: float) -> float | None:
 
 
 def summarise(rows: list) -> dict:
-    """Held rates, goal rates and medians per method over rows."""
-    out = {"runs": len(rows)}
+    """Held rates, goal rates and medians per method over rows; ``errors``: the runs
+    whose object could not be made (counted, for both methods, as not held)."""
+    out = {"runs": len(rows), "errors": sum("error" in r for r in rows)}
     for m in METHODS:
         rs = [r[m] for r in rows]
         out[m] = {"held": int(sum(r["held"] for r in rs)),
@@ -235,5 +247,7 @@ def _run_jobs(jobs, surface, trial, samples, workers, say) -> list:
 
 
 def _line(row, k: int, n: int) -> str:
+    if "error" in row:
+        return f"bench novel [{k}/{n}]: {row['object']} seed {row['seed']}: {row['error']}"
     return (f"bench novel [{k}/{n}]: {row['object']} seed {row['seed']}: " + ", ".join(
         f"{m} {'held' if row[m]['held'] else 'not held'}" for m in METHODS))

@@ -17,7 +17,7 @@ def _row(held_b, held_s, eps=0.05):
 def test_summary_by_hand():
     """Three runs, the behaviours held 2 and the sampler 1: rates 2/3 and 1/3."""
     s = summarise([_row(True, False), _row(True, True, 0.1), _row(False, False, 0.2)])
-    assert s["runs"] == 3
+    assert s["runs"] == 3 and s["errors"] == 0
     assert s["behaviours"]["held"] == 2 and s["behaviours"]["held_rate"] == pytest.approx(2 / 3)
     assert s["sampling"]["held_rate"] == pytest.approx(1 / 3)
     assert s["behaviours"]["median_epsilon"] == pytest.approx(0.1)
@@ -111,6 +111,26 @@ def test_a_planner_error_fails_its_run_with_what_went_wrong(monkeypatch):
     assert row["behaviours_error"] == ("StateMachineError: CHECK entry: a contact is "
                                        "inaccessible")
     assert not row["behaviours"]["sent"] and "sampling_error" not in row
+
+
+def test_an_object_that_cannot_be_made_fails_its_runs_not_the_study():
+    """A surface that refuses one object (as a mesh file of no finite vertex is refused)
+    fails that object's runs, with the error in the row and counted in the summary, for
+    both methods alike; the study's other object runs as before (no trial here)."""
+    def surface(obj):
+        if obj == "broken":
+            raise ValueError("mesh file broken.obj: non-finite vertices\nmore")
+        return _box_surface(obj)
+
+    out = bench_novel(["broken", "box"], 1, surface, samples=20)
+    bad, good = out["runs"]
+    assert bad["error"] == "ValueError: mesh file broken.obj: non-finite vertices"
+    assert bad["behaviours_error"] == bad["sampling_error"] == bad["error"]
+    assert not any(bad[m]["held"] or bad[m]["sent"] for m in ("behaviours", "sampling"))
+    assert "error" not in good and good["behaviours"]["goal"]
+    s = out["novel"]["overall"]
+    assert s["runs"] == 2 and s["errors"] == 1 and s["behaviours"]["held"] == 0
+    assert out["novel"]["per_object"][1]["errors"] == 0
 
 
 def test_touch_effect_by_hand():
