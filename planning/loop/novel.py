@@ -14,10 +14,9 @@ Per object and seed, on the ground-truth mesh, side by side in one process:
 
 A grasp the hand cannot reach is not sent and counts as not held, as does a run whose
 object cannot be made (a mesh file without a finite vertex: the row says so, the study
-goes on); one the planner
-returned without reaching its goal is sent, as ``graspsense grasp`` sends it (the sampler
-returns only goals). Per run: held, the goal (covered and sufficient), epsilon, planning
-and trial time. With
+goes on); one the planner returned without reaching its goal is sent, as ``graspsense
+grasp`` sends it (the sampler returns only goals). Per run: held, the goal (covered and
+sufficient), epsilon, planning and trial time. With
 ``loop`` the closed loop (``graspsense explore``, defaults but the settings given) runs
 per object as a resumable sweep, and adds held, touches used and wall time; once per touch
 rule asked for (the local estimate, the literal rules), with what touch did to the model
