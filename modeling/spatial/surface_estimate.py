@@ -23,8 +23,8 @@ the touch only if no patch lies nearer the touch than half its distance along th
 else the line passed through a seam between pieces or past an edge and met a surface
 behind, and the nearest patch's plane gives the residual (on random:391, a development
 object, a crossing 12.3 mm behind a seam with pieces 0.7 mm from the touch had pushed a
-window of right hull pieces 12 mm out). A vision facet crossed
-nearer is another estimate, over their surface or under it, and its residual is its own.
+window of right hull pieces 12 mm out). A vision facet crossed nearer is another
+estimate, over their surface or under it, and its residual is its own.
 A vision facet the touch does not lie on sees its own offset at ``p`` only through its
 plane carried there, off by its tilt as far as it is carried (its distance from ``p``
 times the tangent of its normal's angle to ``n``: nothing for a parallel face,
@@ -34,7 +34,8 @@ little. (With the touch's noise alone, on random:251 three exact fingertip conta
 moved facets 1-2 cm from them by up to 2.4 mm and left the whole model 2.3% worse; with
 the residual measured at the touch for every facet beside it, right facets beside a hull
 triangle far off moved with it, and random:194's model came out 10% worse, not 13%
-better.) Each patch keeps its own prior. The posterior is the textbook one-observation update:
+better.) Each patch keeps its own prior. The posterior is the textbook one-observation
+update:
 
     mean shift   delta(x) = s_p^2 rho(|x - p|) / (s_p^2 + sigma_k^2) * r_k
     variance     s(x)^2 - (s(x) s_p rho(|x - p|))^2 / (s_p^2 + sigma_k^2)
