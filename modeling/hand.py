@@ -27,14 +27,23 @@ import numpy as np
 
 from graspsense.modeling.base.tolerances import IK_TOL
 
-__all__ = ["APPROACH_STANDOFF", "HandSpec", "IKResult", "finger_base", "fk", "jacobian",
-           "ik_finger", "ik_batch", "solve_hand", "palm_pose_for", "finger_points"]
+__all__ = ["APPROACH_STANDOFF", "APPROACH_STANDOFFS", "HandSpec", "IKResult", "finger_base",
+           "fk", "jacobian", "ik_finger", "ik_batch", "solve_hand", "approach_hand",
+           "palm_pose_for", "finger_points"]
 
 
 #: How far (m) outside its contact, along the outward normal, a fingertip starts its
 #: approach before it closes (the trial's approach pose; the planner keeps that path
 #: clear of the table).
 APPROACH_STANDOFF = 0.02
+
+#: The approach standoffs (m) a finger tries in turn, largest first (:func:`approach_hand`):
+#: 2 cm out along the normal is beyond the reach of many a finger whose contact is near
+#: the edge of its workspace (on 80 ground-truth plans of 40 development objects, 74 had a
+#: finger whose IK missed its 2 cm approach target, by up to 39 mm); its joints then start
+#: from a posture beside the normal, and the straight line in joint space from there swept
+#: the tip sideways into the object, knocking it away before the grasp closed.
+APPROACH_STANDOFFS = (APPROACH_STANDOFF, 0.012, 0.006, 0.003)
 
 
 @dataclass(frozen=True)
@@ -473,6 +482,59 @@ def _finger_targets(spec: HandSpec, poses, points_W, normals_W, standoff):
             approaches.append(T[:3, :3] @ (-normals_W[ci]))
             slots.append((i, f))
     return targets, approaches, slots
+
+
+def approach_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, q0=None):
+    """Every assigned finger's approach posture: the tip out along its contact's outward
+    normal by the largest standoff of :data:`APPROACH_STANDOFFS` its IK reaches (within
+    ``IK_TOL``). The 2 cm one is solved as :func:`solve_hand` solves it from ``q0``; the
+    shorter ones, for a finger that misses it, from its ``q0`` alone, all in one batch
+    (the contact posture is next to them, and the closing stays on its IK branch).
+
+    Parameters
+    ----------
+    X_WH : ndarray, shape (4, 4)
+        The palm in the contacts' frame W.
+    points_W, normals_W : ndarray, shape (k, 3)
+        Contacts (m) and outward unit normals, frame W.
+    assign : array-like of int, shape (F,)
+        Contact index per finger, -1 idle.
+    q0 : list of ndarray or None
+        Per finger its posture at the contact (or None: the 2 cm answer only).
+
+    Returns
+    -------
+    sols : list of IKResult or None, length F
+        The approach posture per finger (None idle); where no standoff is reached (a
+        finger at a joint limit that cannot back out along the normal at all), the
+        nearest answer at the largest, with ``reachable`` False.
+    standoffs : ndarray, shape (k,), float64
+        The standoff (m) each contact's approach takes (the largest for an unused one and
+        for one that none reaches).
+    """
+    pts = np.asarray(points_W, dtype=np.float64).reshape(-1, 3)
+    assign = np.asarray(assign, dtype=int)
+    away = np.full(len(pts), APPROACH_STANDOFFS[0])
+    sols = solve_hand(spec, X_WH, pts, normals_W, assign, standoff=away, q0=q0)
+    short = np.full(len(assign), -1)
+    for f, x in enumerate(sols):
+        if x is not None and not x.reachable and q0 is not None and q0[f] is not None:
+            short[f] = assign[f]
+    if (short < 0).all():
+        return sols, away
+    targets, approaches, slots = [], [], []
+    for s in APPROACH_STANDOFFS[1:]:
+        t, a, sl = _finger_targets(spec, [(X_WH, short)], pts, normals_W, s)
+        targets += t
+        approaches += a
+        slots += [(s, f) for _, f in sl]
+    Q = np.array([np.clip(np.asarray(q0[f], dtype=np.float64), spec.lower, spec.upper)
+                  for _, f in slots])
+    got = ik_batch(spec, np.array(targets), np.array(approaches), q0=Q)
+    for (s, f), x in zip(slots, got, strict=True):  # largest standoff first
+        if x.reachable and not sols[f].reachable:
+            sols[f], away[assign[f]] = x, s
+    return sols, away
 
 
 def solve_hand(spec: HandSpec, X_WH, points_W, normals_W, assign, standoff=0.0,

@@ -6,8 +6,9 @@ inward surface normals ``n_O`` there. The trial:
 1. *place*: the object stands on the table at ``X_WO``; the palm is put above the contacts
    (:func:`sim.hand.palm_pose_for`) and every finger's IK solved; a finger that cannot
    reach its contact is an error naming it (the plan must be re-planned, not sent);
-2. *approach*: the fingers are set ``modeling.hand.APPROACH_STANDOFF`` (2 cm) back from
-   their contacts along the normals; only
+2. *approach*: the fingers are set back from their contacts along the normals, each by
+   the largest standoff of ``modeling.hand.APPROACH_STANDOFFS`` (2 cm down to 3 mm) it
+   reaches (:func:`modeling.hand.approach_hand`); only
    the fingertips collide with the object (a fingertip grasp: the links and the palm do
    not, so nothing but the planned contacts can hold it);
 3. *close and squeeze*: position control drives each tip, along a straight line in joint
@@ -35,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspsense.modeling.base.reprs import short_repr
-from graspsense.modeling.hand import APPROACH_STANDOFF
+from graspsense.modeling.hand import approach_hand
 from graspsense.sim.engine import SETTINGS, Session
 from graspsense.sim.fingertips import tip_contacts
 from graspsense.sim.hand import HandSpec, load_hand, palm_pose_for, solve_hand
@@ -268,7 +269,8 @@ def grip_torque(cfg: TrialConfig, hand: HandSpec, weight_N: float) -> float:
 
 def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialConfig,
                    torque: float):
-    """Fingers at a 2 cm standoff, then position control toward the contacts pushed
+    """Fingers at their approach standoffs (:func:`modeling.hand.approach_hand`, 2 cm where
+    they reach it), then position control toward the contacts pushed
     ``cfg.squeeze`` (scaled by each contact's null-space weight) into the object, along
     a straight line in joint space (the returned :class:`_JointRamp`), each joint within
     ``torque`` (N m); idle fingers open.
@@ -280,7 +282,7 @@ def _close_fingers(s, h, body, hand, X_WH, p_W, out_W, assign, sols, cfg: TrialC
             s.call("setCollisionFilterPair", h.body, body, link, -1, 0)
     w = _squeeze_weights(-out_W)
     q0 = [None if x is None else x.q for x in sols]
-    pre = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=APPROACH_STANDOFF, q0=q0)
+    pre, _ = approach_hand(hand, X_WH, p_W, out_W, assign, q0=q0)
     press = solve_hand(hand, X_WH, p_W, out_W, assign, standoff=-cfg.squeeze * w, q0=q0)
     starts, mids, targets = [], [], []
     for f in range(hand.fingers):

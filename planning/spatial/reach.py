@@ -55,15 +55,16 @@ def closing_clearance(hand: HandSpec, X_OH, assignment, points, normals_in, join
                       triangles, steps: int = 10) -> np.ndarray:
     """How clear each finger's closing is (F,) (m; ``inf`` for an idle finger).
 
-    The trial sets each finger at its approach posture (the tip
-    :data:`~graspsense.modeling.hand.APPROACH_STANDOFF` out along the normal, solved from
-    the contact posture) and drives the joints to the contact along a straight line in
-    joint space (``sim.trial.TrialConfig.close_ramp_s``); along it, in ``steps`` steps,
-    the clearance is the least of the finger's height above the support (its link points
-    less the link radius, its tip centre less the tip radius; the support is the
+    The trial sets each finger at its approach posture (the tip out along the normal by
+    the largest standoff it reaches, :func:`~graspsense.modeling.hand.approach_hand`,
+    solved from the contact posture) and drives the joints to the contact along a straight
+    line in joint space (``sim.trial.TrialConfig.close_ramp_s``). Along it, in ``steps``
+    steps, the clearance is the least of the finger's height above the support (its link
+    points less the link radius, its tip centre less the tip radius; the support is the
     triangles' lowest point) and, before the last fifth of the path, the tip sphere's
-    distance from the object. Negative: the table or another part of
-    the object stops the finger before it touches its contact.
+    distance from the object (at most the tip's radius: nothing nearer counts as clear).
+    Negative: the table or another part of the object stops the finger before it touches
+    its contact.
 
     Parameters
     ----------
@@ -78,14 +79,14 @@ def closing_clearance(hand: HandSpec, X_OH, assignment, points, normals_in, join
     triangles : ndarray, shape (n, 3, 3)
         The object's surface (object frame, m).
     """
-    from graspsense.modeling.hand import APPROACH_STANDOFF, finger_points, solve_hand
+    from graspsense.modeling.hand import approach_hand, finger_points
 
     X = np.asarray(X_OH, dtype=np.float64)
     pts, n = np.asarray(points, float), np.asarray(normals_in, float)
     tris = np.asarray(triangles, dtype=np.float64)
     base_z = float(tris[..., 2].min())
     # from the contact postures, as the trial solves its approach (one IK branch)
-    pre = solve_hand(hand, X, pts, -n, assignment, standoff=APPROACH_STANDOFF, q0=joints)
+    pre, _ = approach_hand(hand, X, pts, -n, assignment, q0=joints)
     out = np.full(hand.fingers, np.inf)
     t = np.linspace(0.0, 1.0, steps + 1)
     for f, c in enumerate(assignment):

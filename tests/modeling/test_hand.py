@@ -173,3 +173,48 @@ def test_solve_hand_keeps_a_given_posture_that_reaches():
     cold = solve_hand(spec, X, points, n_out, assign)
     np.testing.assert_array_equal(sols[2].q, cold[2].q)
     assert not np.allclose(cold[0].q, qs[0], atol=1e-3)  # a fresh IK goes elsewhere
+
+
+def test_approach_hand_backs_off_as_far_as_the_finger_reaches():
+    """Finger 0's contact has its tip centre 11.2 cm out along its base's x axis, the
+    outward normal along that axis: the approach targets lie 11.2 cm + standoff from the
+    base, and the finger is 12 cm long (5 + 4 + 3 cm), so 2 cm (13.2) and 1.2 cm (12.4)
+    are out of reach and 6 mm (11.8) is the largest it reaches. Finger 1's contact, its tip
+    centre 8 cm out and 5 cm below the base, facing up, takes the full 2 cm (3 cm below
+    the base; the flexion limits keep the tip from rising much higher there). A contact
+    12.5 cm out is out of reach at every standoff: the nearest answer at the largest, not
+    reachable. The shorter standoffs start from the contact postures; without them, the
+    2 cm answer is all there is."""
+    from graspsense.modeling.hand import APPROACH_STANDOFFS, approach_hand, solve_hand
+
+    spec = HandSpec()
+    X = np.eye(4)
+    XB = [finger_base(spec, f) for f in range(2)]
+    n_B = [np.array([1.0, 0, 0]), np.array([0, 0, 1.0])]
+    centre_B = [np.array([0.112, 0, 0]), np.array([0.08, 0, -0.05])]
+    n_out = np.array([XB[f][:3, :3] @ n_B[f] for f in range(2)] + [[1.0, 0, 0]])
+    p = np.array([XB[f][:3, :3] @ (centre_B[f] - spec.tip_radius * n_B[f]) + XB[f][:3, 3]
+                  for f in range(2)] + [[0.0, 0, 0]])
+    assign = np.array([0, 1, -1])
+    at = solve_hand(spec, X, p[:2], n_out[:2], assign)
+    assert all(s.reachable for s in at[:2])
+    sols, away = approach_hand(spec, X, p, n_out, assign, q0=[s.q for s in at[:2]] + [None])
+    assert sols[2] is None
+    np.testing.assert_allclose(away, [0.006, APPROACH_STANDOFFS[0], APPROACH_STANDOFFS[0]])
+    # without the contact postures to start from, only the 2 cm answer
+    cold, away_cold = approach_hand(spec, X, p, n_out, assign)
+    assert not cold[0].reachable and cold[1].reachable
+    np.testing.assert_allclose(away_cold, APPROACH_STANDOFFS[0])
+    for f in range(2):
+        tip, _ = _world_tip(spec, X, f, sols[f].q)
+        assert sols[f].reachable
+        np.testing.assert_allclose(tip, p[f] + (spec.tip_radius + away[f]) * n_out[f],
+                                   atol=1e-3)
+    far = XB[0][:3, :3] @ np.array([0.125 - spec.tip_radius, 0, 0]) + XB[0][:3, 3]
+    one = np.array([0, -1, -1])
+    near = solve_hand(spec, X, far[None], n_out[:1], one)[0]  # the nearest it gets
+    sols, away = approach_hand(spec, X, far[None], n_out[:1], one, q0=[near.q, None, None])
+    assert not near.reachable and not sols[0].reachable and away[0] == APPROACH_STANDOFFS[0]
+    at2cm = solve_hand(spec, X, far[None], n_out[:1], one, standoff=APPROACH_STANDOFFS[0],
+                       q0=[near.q, None, None])
+    np.testing.assert_array_equal(sols[0].q, at2cm[0].q)

@@ -226,3 +226,32 @@ def test_the_grip_torque_follows_the_weight_by_hand():
     assert grip_torque(cfg, hand, 10.0) == pytest.approx(1.0)
     assert grip_torque(TrialConfig(grip_torque=0.7), hand, 10.0) == pytest.approx(0.7)
 
+
+
+@pytest.mark.slow
+def test_a_finger_out_of_reach_of_its_2cm_approach_closes_from_nearer_and_holds():
+    """The planned grasp of random:561 (seed 0, 24 g): its third finger's IK misses the
+    target 2 cm out along its contact's normal by 39 mm. Started there, the straight line
+    in joint space swept the tip sideways into the object and knocked it 15 cm away before
+    the fingers closed (no fingertip in contact while closing). Started at the largest
+    standoff it reaches (``modeling.hand.approach_hand``), every finger comes in along its
+    normal: all three touch while closing and the grasp holds."""
+    from graspsense.modeling.hand import HandSpec, approach_hand
+    from graspsense.planning.spatial.grasp import plan_spatial_grasp
+    from graspsense.planning.spatial.scenario import SpatialScenario
+    from graspsense.sim.objects import make_object
+
+    hand = HandSpec()
+    o = make_object("random:561")
+    P = SpatialScenario.for_hand(hand, param=o.param).problem(o.triangles)
+    g = plan_spatial_grasp(P, hand, "behaviours", seed=0)
+    h, r = P.surface(g.uv), g.reach
+    assert r.reachable
+    sols, away = approach_hand(hand, r.X_OH, h.points, -h.normals, r.assignment, q0=r.joints)
+    assert all(s.reachable for s in sols) and away.min() < 0.02  # one finger came nearer
+    res = run_trial(o, h.points, h.normals, palm=(r.X_OH, r.assignment, r.joints))
+    assert res.held, (res.max_displacement_m, res.max_rotation_deg)
+    # while closing, about 2.7 of the 3 tips touch on average (0.02 when knocked away);
+    # all three throughout the hold
+    assert res.phases[0]["tip_contacts_mean"] > 2.5
+    assert res.phases[1]["tip_contacts_min"] == 3

@@ -103,12 +103,41 @@ def test_closing_is_clear_on_an_open_side_and_blocked_by_the_table_or_a_wall():
     assert c_wall[f0] < 0 and np.delete(c_wall, f0).min() > 0
 
 
-def test_an_idle_finger_has_no_closing_to_clear():
+def test_the_closing_starts_from_the_approach_the_finger_reaches():
+    """Finger 0's contact has its tip centre 11.2 cm out along its base's x axis, facing
+    out along it; the finger is 12 cm long, so its approach is 6 mm out, not 2 cm
+    (``modeling.hand.approach_hand``): the tip's centre starts 0.8 + 0.6 = 1.4 cm out. A
+    wall 2.5 cm out, facing the contact, is more than the tip's radius from that closing,
+    so it is clear (the clearance is then the radius: nothing within it), where a tip
+    starting 2 cm out (its centre at 2.8 cm) would overlap it by 0.5 cm; a wall 1.2 cm out
+    stands across the path (the centre goes from 1.4 to 0.8 cm out): the centre passes
+    within 0.2 mm of it at one of the ten steps (a third of the way), about -0.8 cm."""
+    from graspsense.modeling.hand import finger_base, solve_hand
     from graspsense.planning.spatial.reach import closing_clearance
 
     hand = HandSpec()
+    X = np.eye(4)
+    XB = finger_base(hand, 0)
+    out = XB[:3, :3] @ np.array([1.0, 0, 0])
+    p = (XB[:3, :3] @ np.array([0.112 - hand.tip_radius, 0, 0]) + XB[:3, 3])[None]
+    assign = np.array([0, -1, -1])
+    sols = solve_hand(hand, X, p, out[None], assign)
+    assert sols[0].reachable
+    joints = [sols[0].q, None, None]
+    c = closing_clearance(hand, X, assign, p, -out[None], joints, _wall_before(p[0], out, 0.025))
+    assert c[0] == pytest.approx(hand.tip_radius) and np.isinf(c[1:]).all()
+    c = closing_clearance(hand, X, assign, p, -out[None], joints, _wall_before(p[0], out, 0.012))
+    assert c[0] == pytest.approx(-hand.tip_radius, abs=3e-4)
+
+
+def test_an_idle_finger_has_no_closing_to_clear():
+    from graspsense.planning.spatial.reach import closing_clearance
+
+    # a four-fingered hand on two opposite contacts: two fingers close, two stay open
+    hand = HandSpec(fingers=4)
     p, n = _ring(0.03, [0, 180])
     r = reach(p, n, hand)
+    assert r.reachable and (r.assignment < 0).sum() == 2
     c = closing_clearance(hand, r.X_OH, r.assignment, p, n, r.joints, _cylinder_sides())
     assert np.isinf(c[r.assignment < 0]).all() and np.isfinite(c[r.assignment >= 0]).all()
 
