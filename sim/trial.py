@@ -25,7 +25,9 @@ inward surface normals ``n_O`` there. The trial:
 
 The grasp *holds* when the object stays within 2 cm and 15 degrees of its pose in the
 hand frame at the end of the squeeze, throughout 4 and 5. Per phase the trial records
-fingertip contact counts, mean normal force, and the displacement and rotation reached.
+fingertip contact counts, mean normal force, and the displacement and rotation at its end
+(``displacement_m``, ``rotation_deg``) and the worst within it (``max_displacement_m``,
+``max_rotation_deg``; 0 while closing, before the pose in the hand is taken).
 """
 
 from __future__ import annotations
@@ -366,17 +368,23 @@ def _phases(cfg: TrialConfig) -> list:
 
 class _Watch:
     """The object's motion against its pose in the closed hand: the worst displacement
-    and rotation, and a trace sampled at 48 Hz."""
+    and rotation over the trial and within the current phase (``phase_d``, ``phase_r``,
+    from :meth:`start_phase`), and a trace sampled at 48 Hz."""
 
     def __init__(self):
         self.X_ref = None
         self.worst_d = self.worst_r = 0.0
+        self.phase_d = self.phase_r = 0.0
         self.trace = {"t": [], "displacement_m": [], "rotation_deg": [], "phase": []}
+
+    def start_phase(self) -> None:
+        self.phase_d = self.phase_r = 0.0
 
     def see(self, X, t_sim: float, phase: str) -> None:
         dpos = float(np.linalg.norm(X[:3, 3] - self.X_ref[:3, 3]))
         drot = _rotation_deg(self.X_ref[:3, :3].T @ X[:3, :3])
         self.worst_d, self.worst_r = max(self.worst_d, dpos), max(self.worst_r, drot)
+        self.phase_d, self.phase_r = max(self.phase_d, dpos), max(self.phase_r, drot)
         tr = self.trace
         if len(tr["t"]) == 0 or t_sim - tr["t"][-1] >= 1 / 48 - 1e-9:
             tr["t"].append(t_sim)
@@ -452,6 +460,7 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
         for name, dur, direction in _phases(cfg):
             if name == "hold":
                 s.call("removeBody", table)  # release the support
+            watch.start_phase()
             counts, forces, t_sim = _run_phase(s, h, body, name, dur, direction, push,
                                                watch, t_sim, control)
             X_end = s.pose(body)
@@ -467,7 +476,8 @@ def run_trial(obj, points_O, normals_in_O, X_WO=None, hand: HandSpec | None = No
                 "tip_contacts_mean": float(np.mean(counts)), "tip_contacts_min": int(min(counts)),
                 "normal_force_mean_N": float(np.mean(forces)),
                 "displacement_m": float(np.linalg.norm(X_end[:3, 3] - X_ref[:3, 3])),
-                "rotation_deg": _rotation_deg(X_ref[:3, :3].T @ X_end[:3, :3])})
+                "rotation_deg": _rotation_deg(X_ref[:3, :3].T @ X_end[:3, :3]),
+                "max_displacement_m": watch.phase_d, "max_rotation_deg": watch.phase_r})
     held = watch.worst_d < cfg.max_displacement and watch.worst_r < cfg.max_rotation_deg
     return TrialResult(
         held=bool(held), max_displacement_m=watch.worst_d, max_rotation_deg=watch.worst_r,

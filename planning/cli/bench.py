@@ -114,8 +114,8 @@ def novel_trial(obj, points, normals, palm):
         return None
     limits = TrialConfig()
     slipped = [ph["phase"] for ph in res.phases[1:]
-               if ph["displacement_m"] >= limits.max_displacement
-               or ph["rotation_deg"] >= limits.max_rotation_deg]
+               if ph["max_displacement_m"] >= limits.max_displacement
+               or ph["max_rotation_deg"] >= limits.max_rotation_deg]
     return {"held": res.held, "max_rotation_deg": res.max_rotation_deg,
             "max_displacement_m": res.max_displacement_m,
             "close_tip_contacts": res.phases[0]["tip_contacts_mean"],

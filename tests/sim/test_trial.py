@@ -37,6 +37,7 @@ def test_force_closure_grasps_hold(name):
     obj, p, n = GOOD[name]
     r = run_trial(obj, p, n)
     assert r.held, (name, r.max_displacement_m, r.max_rotation_deg)
+    _check_phase_worsts(r)
     assert [ph["phase"] for ph in r.phases][:2] == ["close", "hold"]
     assert len(r.phases) == 8 and r.phases[-1]["tip_contacts_mean"] >= 2
     # the grasp's own touch: each touching fingertip reports a contact on the object's
@@ -64,6 +65,26 @@ def test_bad_grasps_do_not_hold(name):
     obj, p, n = BAD[name]
     r = run_trial(obj, p, n)
     assert not r.held and r.max_displacement_m > 0.02
+    _check_phase_worsts(r)
+
+
+def _check_phase_worsts(r):
+    """Each phase's worst displacement and rotation are at least those at its end (0
+    while closing, which is not watched); the trial's worst is the phases' worst, so it
+    held exactly when no phase went past the limits."""
+    from graspsense.sim.trial import TrialConfig
+
+    close, rest = r.phases[0], r.phases[1:]
+    assert close["max_displacement_m"] == 0 and close["max_rotation_deg"] == 0
+    for ph in rest:
+        assert ph["max_displacement_m"] >= ph["displacement_m"] - 1e-12
+        assert ph["max_rotation_deg"] >= ph["rotation_deg"] - 1e-9
+    assert max(ph["max_displacement_m"] for ph in rest) == r.max_displacement_m
+    assert max(ph["max_rotation_deg"] for ph in rest) == r.max_rotation_deg
+    cfg = TrialConfig()
+    past = [ph for ph in rest if ph["max_displacement_m"] >= cfg.max_displacement
+            or ph["max_rotation_deg"] >= cfg.max_rotation_deg]
+    assert r.held == (not past)
 
 
 def test_unreachable_grasps_are_refused():

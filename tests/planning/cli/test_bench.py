@@ -89,3 +89,22 @@ def test_bench_refold_command(capsys, tmp_path, monkeypatch):
     code, _, err = run(capsys, "bench", "refold", "--runs", str(tmp_path / "sweep"),
                        "--variants", "local:size=1")
     assert code == 2 and "'size=1' is not NAME=VALUE" in err
+
+
+@pytest.mark.slow
+def test_a_grasp_that_does_not_hold_says_the_phase_it_slipped_in():
+    """``bench novel``'s trial on a bad hand-made grasp of the cube (two fingers on one
+    face, the third on the adjacent face: no force closure): not held, and it names the
+    phase it slipped in, the first whose worst motion went past the limits (that a trial
+    held exactly when no phase's worst did is checked in tests/sim/test_trial.py; the
+    phase's end alone had missed random:888's grasp at seed 1, which turned 18.1 degrees
+    in the hold and settled at 13.6)."""
+    from graspsense.planning.cli.bench import novel_trial
+    from graspsense.sim.bench import HAND_GRASPS
+
+    obj, _, p, n = next(g for g in HAND_GRASPS if g[0] == "cube" and g[1] == "bad")
+    out = novel_trial(obj, p, n, None)
+    assert out is not None and not out["held"]
+    assert out["slipped_in"] in ("hold", "push +x", "push -x", "push +y", "push -y",
+                                 "push +z", "push -z")
+    assert out["max_displacement_m"] >= 0.02 or out["max_rotation_deg"] >= 15
