@@ -39,10 +39,11 @@ APPROACH_STANDOFF = 0.02
 
 #: The approach standoffs (m) a finger tries in turn, largest first (:func:`approach_hand`):
 #: 2 cm out along the normal is beyond the reach of many a finger whose contact is near
-#: the edge of its workspace (on 80 ground-truth plans of 40 development objects, 74 had a
-#: finger whose IK missed its 2 cm approach target, by up to 39 mm); its joints then start
-#: from a posture beside the normal, and the straight line in joint space from there swept
-#: the tip sideways into the object, knocking it away before the grasp closed.
+#: the edge of its workspace (of the 75 reachable ground-truth plans on 40 development
+#: objects, two seeds, 68 had a finger whose IK missed its 2 cm approach target, by up to
+#: 39 mm); its joints then started from a posture beside the normal, and the straight line
+#: in joint space from there swept the tip sideways into the object, knocking it away
+#: before the grasp closed.
 APPROACH_STANDOFFS = (APPROACH_STANDOFF, 0.012, 0.006, 0.003)
 
 
