@@ -57,21 +57,21 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
     from graspsense.planning.spatial.sampling import sample_grasp
     from graspsense.planning.spatial.scenario import SpatialScenario
 
+    row = {"object": obj, "seed": int(seed)}
+    plans = dict.fromkeys(METHODS, (None, None, None, 0.0))  # (uv, reach, quality, plan_s)
     try:
         tris, param, facts = surface(obj)
     except ValueError as exc:
         # the object itself cannot be made (random:168's mesh file has no finite vertex):
         # its runs fail with what went wrong, for both methods alike, not the study
-        msg = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
-        return {"object": obj, "seed": int(seed), "error": msg,
-                **{m: {"goal": False, "epsilon": None, "plan_s": 0.0, "reachable": False,
-                       "sent": False, "held": False} for m in METHODS},
-                **{f"{m}_error": msg for m in METHODS}}
-    hand = HandSpec()
-    P = SpatialScenario.for_hand(hand, param=param).problem(tris)
-    row = {"object": obj, "seed": int(seed), **facts}
-    plans = {}
-    for name in METHODS:
+        facts, row["error"], todo = {}, _error_text(exc), ()
+        row.update({f"{m}_error": row["error"] for m in METHODS})
+    else:
+        hand = HandSpec()
+        P = SpatialScenario.for_hand(hand, param=param).problem(tris)
+        row.update(facts)
+        todo = METHODS
+    for name in todo:
         t0 = time.perf_counter()
         try:
             if name == "behaviours":
@@ -85,7 +85,7 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
             # no accessible surface, or a planner's internal error: this run fails, with
             # what went wrong, not the study (whose other runs are an hour's work)
             plans[name] = (None, None, None, time.perf_counter() - t0)
-            row[f"{name}_error"] = f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
+            row[f"{name}_error"] = _error_text(exc)
     for name, (uv, reach, q, plan_s) in plans.items():
         r = {"goal": bool(q is not None and q.goal),
              "epsilon": None if q is None else float(q.epsilon), "plan_s": plan_s,
@@ -103,6 +103,11 @@ def novel_run(obj: str, seed: int, surface, trial, samples: int = 200) -> dict:
                 r.update(res, sent=True, held=bool(res["held"]))
         row[name] = r
     return row
+
+
+def _error_text(exc: Exception) -> str:
+    """What went wrong, on one line: the exception's type and its message's first line."""
+    return f"{type(exc).__name__}: {str(exc).splitlines()[0]}"
 
 
 def _required_grip(P, uv, mass_kg: float) -> float | None:
